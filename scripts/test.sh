@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Runs every check and test of ferrobase: formatting, clippy (-D warnings), and the whole test suite
+# (unit, integration, asset and CLI tests) in the one release profile the project builds with.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+export CARGO_TERM_COLOR=never
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy (-D warnings)"
+cargo clippy --release --all-targets -- -D warnings
+echo "== cargo test"
+cargo test --release -- --test-threads=2

@@ -1,0 +1,24 @@
+//! Benchmarks behind `ferrobase bench …`: each times ferrobase and an in-repo baseline in the
+//! same run on the same inputs, and reports medians and their ratio (absolute times on shared
+//! machines are noisy; ratios measured side by side are not).
+
+mod costmap;
+mod mapgen;
+
+pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
+pub use mapgen::random_rectangles_map;
+
+use std::time::Instant;
+
+/// Median wall time of `reps` runs of `f`, milliseconds.
+pub fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}

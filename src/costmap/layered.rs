@@ -1,0 +1,258 @@
+//! `LayeredCostmap`: the master grid, the ordered layers, the footprint, and the update cycle
+//! (rolling move → every layer's bounds → reset the window → every layer's costs).
+
+use super::config::{CostmapConfig, PluginConfig};
+use super::cost::{FREE_SPACE, NO_INFORMATION};
+use super::observation::Observation;
+use super::static_layer::{MapReception, MapUpdate};
+use super::{
+    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, StaticLayer,
+    UpdateContext, Window,
+};
+use crate::geometry::{Footprint, Pose2};
+use crate::map::OccupancyGrid;
+
+/// The master grid and its layers.
+pub struct LayeredCostmap {
+    master: Costmap,
+    layers: Vec<Box<dyn Layer>>,
+    rolling_window: bool,
+    footprint: Footprint,
+    last_window: Option<Window>,
+}
+
+impl LayeredCostmap {
+    /// An empty layered costmap of the given geometry (no layers yet).
+    pub fn new(
+        geo: GridGeometry,
+        rolling_window: bool,
+        track_unknown_space: bool,
+        footprint: Footprint,
+    ) -> Result<Self, CostmapError> {
+        let default = if track_unknown_space {
+            NO_INFORMATION
+        } else {
+            FREE_SPACE
+        };
+        Ok(Self {
+            master: Costmap::new(geo, default)?,
+            layers: Vec::new(),
+            rolling_window,
+            footprint,
+            last_window: None,
+        })
+    }
+
+    /// Builds the master and the layers a configuration names, in order.
+    pub fn from_config(cfg: &CostmapConfig) -> Result<Self, CostmapError> {
+        let footprint = cfg.make_footprint()?;
+        // costmap_2d truncates: (unsigned int)(width / resolution).
+        let size_x = ((cfg.width / cfg.resolution) as u32).max(1);
+        let size_y = ((cfg.height / cfg.resolution) as u32).max(1);
+        let geo = GridGeometry {
+            size_x,
+            size_y,
+            resolution: cfg.resolution,
+            origin_x: cfg.origin_x,
+            origin_y: cfg.origin_y,
+        };
+        let mut lc = Self::new(geo, cfg.rolling_window, cfg.track_unknown_space, footprint)?;
+        for p in &cfg.plugins {
+            let layer: Box<dyn Layer> = match p {
+                PluginConfig::Static(n, c) => Box::new(StaticLayer::new(n, c.clone())),
+                PluginConfig::Obstacle(n, c) => Box::new(ObstacleLayer::new(n, c.clone())),
+                PluginConfig::Inflation(n, c) => Box::new(InflationLayer::new(n, c.clone())),
+            };
+            lc.add_layer(layer);
+        }
+        Ok(lc)
+    }
+
+    /// Appends a layer (it is told the current size and footprint).
+    pub fn add_layer(&mut self, mut layer: Box<dyn Layer>) {
+        layer.match_size(&self.master.geometry());
+        layer.on_footprint_changed(&self.footprint);
+        self.layers.push(layer);
+    }
+
+    /// The master grid.
+    pub fn master(&self) -> &Costmap {
+        &self.master
+    }
+
+    /// The footprint in use.
+    pub fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+
+    /// Replaces the footprint (layers recompute their caches).
+    pub fn set_footprint(&mut self, footprint: Footprint) {
+        self.footprint = footprint;
+        for l in &mut self.layers {
+            l.on_footprint_changed(&self.footprint);
+        }
+    }
+
+    /// Whether the master follows the robot.
+    pub fn is_rolling(&self) -> bool {
+        self.rolling_window
+    }
+
+    /// The window the last update rewrote.
+    pub fn last_window(&self) -> Option<Window> {
+        self.last_window
+    }
+
+    /// The layers' names, in order.
+    pub fn layer_names(&self) -> Vec<&str> {
+        self.layers.iter().map(|l| l.name()).collect()
+    }
+
+    /// A layer by name and type.
+    pub fn layer_mut<T: 'static>(&mut self, name: &str) -> Option<&mut T> {
+        self.layers
+            .iter_mut()
+            .find(|l| l.name() == name)
+            .and_then(|l| l.as_any_mut().downcast_mut::<T>())
+    }
+
+    /// Changes the master's geometry; every layer follows.
+    pub fn resize(&mut self, geo: GridGeometry) -> Result<(), CostmapError> {
+        self.master.resize(geo)?;
+        for l in &mut self.layers {
+            l.match_size(&geo);
+        }
+        Ok(())
+    }
+
+    /// Hands a map to every static layer; a non-rolling master takes the map's geometry, as
+    /// costmap_2d's static layer resizes the layered costmap.
+    pub fn set_map(&mut self, map: &OccupancyGrid) -> Result<MapReception, CostmapError> {
+        let geo = GridGeometry {
+            size_x: map.info.width,
+            size_y: map.info.height,
+            resolution: map.info.resolution as f64,
+            origin_x: map.info.origin.x,
+            origin_y: map.info.origin.y,
+        };
+        let mut reception = MapReception::IgnoredFirstMapOnly;
+        let mut any = false;
+        for l in &mut self.layers {
+            if let Some(s) = l.as_any_mut().downcast_mut::<StaticLayer>() {
+                reception = s.set_map(map)?;
+                any = true;
+            }
+        }
+        if !any {
+            return Err(CostmapError::BadMap(
+                "the costmap has no static layer to take a map".into(),
+            ));
+        }
+        if reception == MapReception::Applied
+            && !self.rolling_window
+            && self.master.geometry() != geo
+        {
+            self.resize(geo)?;
+        }
+        Ok(reception)
+    }
+
+    /// Applies a partial map update to every static layer.
+    pub fn apply_map_update(&mut self, update: &MapUpdate) -> Result<(), CostmapError> {
+        for l in &mut self.layers {
+            if let Some(s) = l.as_any_mut().downcast_mut::<StaticLayer>() {
+                s.apply_update(update)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds an observation to the obstacle layer that has `source`.
+    pub fn add_observation(
+        &mut self,
+        source: &str,
+        stamp: f64,
+        obs: Observation,
+    ) -> Result<(), CostmapError> {
+        let mut known = Vec::new();
+        for l in &mut self.layers {
+            if let Some(o) = l.as_any_mut().downcast_mut::<ObstacleLayer>() {
+                if o.buffer_mut(source).is_some() {
+                    return o.add_observation(source, stamp, obs);
+                }
+                known.extend(o.config().sources.iter().map(|s| s.name.clone()));
+            }
+        }
+        Err(CostmapError::UnknownSource {
+            name: source.into(),
+            known,
+        })
+    }
+
+    /// Whether every layer's inputs are current at `now`.
+    pub fn is_current(&self, now: f64) -> bool {
+        self.layers
+            .iter()
+            .filter(|l| l.enabled())
+            .all(|l| l.is_current(now))
+    }
+
+    /// Resets every layer and the master (the `clear_costmaps` service).
+    pub fn reset_layers(&mut self) {
+        self.master.reset();
+        for l in &mut self.layers {
+            l.reset();
+        }
+    }
+
+    /// One update cycle at the robot's pose and time `now` (seconds); returns the rewritten window.
+    pub fn update_map(&mut self, robot: Pose2, now: f64) -> Result<Option<Window>, CostmapError> {
+        if !(robot.x.is_finite() && robot.y.is_finite() && robot.yaw.is_finite()) {
+            return Err(CostmapError::BadPose {
+                x: robot.x,
+                y: robot.y,
+                yaw: robot.yaw,
+            });
+        }
+        if self.rolling_window {
+            let (w, h) = self.master.size_in_meters();
+            self.master
+                .update_origin(robot.x - w / 2.0, robot.y - h / 2.0);
+        }
+        let footprint = self.footprint.transformed(&robot);
+        let ctx = UpdateContext {
+            robot,
+            footprint: &footprint,
+            rolling_window: self.rolling_window,
+            master: self.master.geometry(),
+            now,
+        };
+        let mut bounds = Bounds::empty();
+        for l in self.layers.iter_mut().filter(|l| l.enabled()) {
+            l.update_bounds(&ctx, &mut bounds);
+        }
+        if bounds.is_empty() {
+            self.last_window = None;
+            return Ok(None);
+        }
+        let (min_x, min_y, max_x, max_y) = bounds.extent();
+        let (x0, y0) = self.master.world_to_map_clamped(min_x, min_y);
+        let (xn, yn) = self.master.world_to_map_clamped(max_x, max_y);
+        let window = Window {
+            x0,
+            y0,
+            xn: (xn + 1).min(self.master.size_x()),
+            yn: (yn + 1).min(self.master.size_y()),
+        };
+        if window.is_empty() {
+            self.last_window = None;
+            return Ok(None);
+        }
+        self.master.reset_window(window);
+        for l in self.layers.iter_mut().filter(|l| l.enabled()) {
+            l.update_costs(&ctx, &mut self.master, window);
+        }
+        self.last_window = Some(window);
+        Ok(Some(window))
+    }
+}

@@ -1,0 +1,574 @@
+//! Reading costmap_2d YAML as users write it: the plugin style (`plugins: [{name, type}]` with a
+//! namespace per layer) and the pre-Hydro style (`static_map`, `map_type`, layer keys at the top,
+//! moved into layer namespaces as costmap_2d's `loadOldParameters` does). Keys are looked up the
+//! way rosparam's `searchParam` finds them (source → layer → costmap), unknown keys become
+//! warnings and wrong types errors naming the full key.
+
+use super::config::*;
+use crate::geometry::Footprint;
+use serde_yaml::Value;
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// A parameter that could not be used; `key` is its full name (e.g. `global_costmap/inflation_layer/inflation_radius`).
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("parameter `{key}`: {reason}")]
+pub struct ParamError {
+    /// Full parameter name.
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// Merges `overlay` into `base` as successive `rosparam load`s do: mappings merge key by key,
+/// anything else is replaced.
+pub fn merge_yaml(base: &mut Value, overlay: Value) {
+    match (base, overlay) {
+        (Value::Mapping(b), Value::Mapping(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(existing) => merge_yaml(existing, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+/// Loads parameter files for the costmap namespace `ns` (e.g. `global_costmap`): a file whose top
+/// level has the key `ns` contributes that subtree (a `global_costmap_params.yaml`); any other file
+/// is taken as the namespace itself (a `costmap_common_params.yaml` loaded with `ns="global_costmap"`).
+/// Returns the merged tree and a warning for every repeated key.
+pub fn load_param_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>), ParamError> {
+    let mut tree = Value::Mapping(Default::default());
+    let mut warnings = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).map_err(|e| ParamError {
+            key: f.display().to_string(),
+            reason: format!("cannot read: {e}"),
+        })?;
+        let parsed = super::rosyaml::parse_ros_yaml(&text).map_err(|e| ParamError {
+            key: f.display().to_string(),
+            reason: format!("not valid YAML: {e}"),
+        })?;
+        warnings.extend(
+            parsed
+                .duplicates
+                .iter()
+                .map(|d| format!("{}: {d}", f.display())),
+        );
+        let doc = parsed.value;
+        let doc = match doc {
+            Value::Null => continue,
+            Value::Mapping(mut m) => match m.remove(ns) {
+                Some(sub) => sub,
+                None => Value::Mapping(m),
+            },
+            _ => {
+                return Err(ParamError {
+                    key: f.display().to_string(),
+                    reason: "the top level must be a mapping".into(),
+                })
+            }
+        };
+        merge_yaml(&mut tree, doc);
+    }
+    Ok((tree, warnings))
+}
+
+struct Params<'a> {
+    root: &'a Value,
+    prefix: String,
+    used: RefCell<BTreeSet<String>>,
+}
+
+type Path_<'p> = Vec<&'p str>;
+
+impl<'a> Params<'a> {
+    fn full(&self, path: &[&str]) -> String {
+        let mut s = self.prefix.clone();
+        for p in path {
+            if !s.is_empty() {
+                s.push('/');
+            }
+            s.push_str(p);
+        }
+        s
+    }
+
+    fn lookup(&self, path: &[&str]) -> Option<&'a Value> {
+        let mut v = self.root;
+        for p in path {
+            v = v.as_mapping()?.get(*p)?;
+        }
+        Some(v)
+    }
+
+    /// The first candidate path that is set, marked as used.
+    fn find(&self, candidates: &[Path_<'_>]) -> Option<(String, &'a Value)> {
+        for c in candidates {
+            if let Some(v) = self.lookup(c) {
+                let name = self.full(c);
+                self.used.borrow_mut().insert(name.clone());
+                return Some((name, v));
+            }
+        }
+        None
+    }
+
+    fn err(key: String, expected: &str, v: &Value) -> ParamError {
+        ParamError {
+            key,
+            reason: format!(
+                "expected {expected}, found {}",
+                crate::map::describe_yaml(v)
+            ),
+        }
+    }
+
+    fn f64(&self, c: &[Path_<'_>], default: f64) -> Result<f64, ParamError> {
+        match self.find(c) {
+            None => Ok(default),
+            Some((k, v)) => match v.as_f64() {
+                Some(x) if x.is_finite() => Ok(x),
+                _ => Err(Self::err(k, "a finite number", v)),
+            },
+        }
+    }
+
+    fn i64(&self, c: &[Path_<'_>], default: i64) -> Result<i64, ParamError> {
+        match self.find(c) {
+            None => Ok(default),
+            Some((k, v)) => v.as_i64().ok_or_else(|| Self::err(k, "an integer", v)),
+        }
+    }
+
+    fn bool(&self, c: &[Path_<'_>], default: bool) -> Result<bool, ParamError> {
+        match self.find(c) {
+            None => Ok(default),
+            Some((k, v)) => v.as_bool().ok_or_else(|| Self::err(k, "true or false", v)),
+        }
+    }
+
+    fn string(&self, c: &[Path_<'_>], default: &str) -> Result<String, ParamError> {
+        match self.find(c) {
+            None => Ok(default.to_string()),
+            Some((k, v)) => v
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| Self::err(k, "a string", v)),
+        }
+    }
+
+    /// Every leaf and namespace under the costmap namespace that nothing read.
+    fn unused(&self) -> Vec<String> {
+        let used = self.used.borrow();
+        let mut out = Vec::new();
+        fn walk(v: &Value, path: String, used: &BTreeSet<String>, out: &mut Vec<String>) {
+            if used.contains(&path) {
+                return;
+            }
+            match v.as_mapping() {
+                Some(_)
+                    if !path.is_empty()
+                        && !used.iter().any(|u| u.starts_with(&format!("{path}/"))) =>
+                {
+                    out.push(path)
+                }
+                Some(m) => {
+                    for (k, child) in m {
+                        let k = match k {
+                            Value::String(s) => s.clone(),
+                            other => format!("{other:?}"),
+                        };
+                        let p = if path.is_empty() {
+                            k
+                        } else {
+                            format!("{path}/{k}")
+                        };
+                        walk(child, p, used, out);
+                    }
+                }
+                None if !path.is_empty() => out.push(path),
+                None => {}
+            }
+        }
+        if let Some(m) = self.root.as_mapping() {
+            for (k, child) in m {
+                let k = match k {
+                    Value::String(s) => s.clone(),
+                    other => format!("{other:?}"),
+                };
+                walk(child, self.full(&[&k]), &used, &mut out);
+            }
+        }
+        out
+    }
+}
+
+/// Builds a costmap configuration from its parameter namespace (`ns` names it in messages).
+pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig, ParamError> {
+    if !(tree.is_mapping() || tree.is_null()) {
+        return Err(ParamError {
+            key: ns.into(),
+            reason: "the costmap namespace must be a mapping".into(),
+        });
+    }
+    let empty = Value::Mapping(Default::default());
+    let root = if tree.is_null() { &empty } else { tree };
+    let p = Params {
+        root,
+        prefix: ns.to_string(),
+        used: RefCell::new(BTreeSet::new()),
+    };
+    let d = CostmapConfig::default();
+    let mut warnings = Vec::new();
+
+    let mut cfg = CostmapConfig {
+        global_frame: p
+            .string(&[vec!["global_frame"]], &d.global_frame)?
+            .trim_start_matches('/')
+            .to_string(),
+        robot_base_frame: p
+            .string(&[vec!["robot_base_frame"]], &d.robot_base_frame)?
+            .trim_start_matches('/')
+            .to_string(),
+        update_frequency: p.f64(&[vec!["update_frequency"]], d.update_frequency)?,
+        publish_frequency: p.f64(&[vec!["publish_frequency"]], d.publish_frequency)?,
+        transform_tolerance: p.f64(&[vec!["transform_tolerance"]], d.transform_tolerance)?,
+        rolling_window: p.bool(&[vec!["rolling_window"]], d.rolling_window)?,
+        track_unknown_space: p.bool(&[vec!["track_unknown_space"]], d.track_unknown_space)?,
+        always_send_full_costmap: p.bool(
+            &[vec!["always_send_full_costmap"]],
+            d.always_send_full_costmap,
+        )?,
+        width: p.f64(&[vec!["width"]], d.width)?,
+        height: p.f64(&[vec!["height"]], d.height)?,
+        resolution: p.f64(&[vec!["resolution"]], d.resolution)?,
+        origin_x: p.f64(&[vec!["origin_x"]], d.origin_x)?,
+        origin_y: p.f64(&[vec!["origin_y"]], d.origin_y)?,
+        footprint_padding: p.f64(&[vec!["footprint_padding"]], d.footprint_padding)?,
+        footprint: d.footprint.clone(),
+        plugins: Vec::new(),
+        warnings: Vec::new(),
+    };
+    for (key, v) in [
+        ("width", cfg.width),
+        ("height", cfg.height),
+        ("resolution", cfg.resolution),
+    ] {
+        if v <= 0.0 {
+            return Err(ParamError {
+                key: p.full(&[key]),
+                reason: format!("must be > 0, got {v}"),
+            });
+        }
+    }
+
+    // Footprint: a polygon (string or list) wins over robot_radius, as in makeFootprintFromParams.
+    let fp_err = |k: String, e: crate::geometry::FootprintError| ParamError {
+        key: k,
+        reason: e.to_string(),
+    };
+    match p.find(&[vec!["footprint"]]) {
+        Some((k, Value::String(s))) if !s.trim().is_empty() && s.trim() != "[]" => {
+            let pts = Footprint::parse_points(s).map_err(|e| fp_err(k.clone(), e))?;
+            cfg.footprint = FootprintSpec::Polygon(pts);
+        }
+        Some((k, v @ Value::Sequence(seq))) if !seq.is_empty() => {
+            let text = serde_yaml::to_string(v).unwrap_or_default();
+            let pts = Footprint::parse_points(&text).map_err(|e| fp_err(k.clone(), e))?;
+            cfg.footprint = FootprintSpec::Polygon(pts);
+        }
+        Some((_, Value::String(_))) | Some((_, Value::Sequence(_))) => {
+            cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?);
+        }
+        Some((k, v)) => {
+            return Err(Params::err(
+                k,
+                "a list of [x, y] points or its string form",
+                v,
+            ))
+        }
+        None => cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?),
+    }
+    if let FootprintSpec::Polygon(_) = cfg.footprint {
+        if p.lookup(&["robot_radius"]).is_some() {
+            p.used.borrow_mut().insert(p.full(&["robot_radius"]));
+            warnings.push(format!(
+                "{}: ignored because `footprint` is set",
+                p.full(&["robot_radius"])
+            ));
+        }
+    }
+    cfg.make_footprint().map_err(|e| ParamError {
+        key: p.full(&["footprint"]),
+        reason: e.to_string(),
+    })?;
+
+    match p.find(&[vec!["plugins"]]) {
+        Some((k, Value::Sequence(list))) => {
+            for old in ["static_map", "map_type"] {
+                if p.find(&[vec![old]]).is_some() {
+                    warnings.push(format!(
+                        "{}: pre-Hydro parameter ignored because `plugins` is set",
+                        p.full(&[old])
+                    ));
+                }
+            }
+            for (i, entry) in list.iter().enumerate() {
+                let field = |f: &str| -> Result<String, ParamError> {
+                    entry
+                        .get(f)
+                        .and_then(Value::as_str)
+                        .map(str::to_string)
+                        .ok_or_else(|| ParamError {
+                            key: format!("{k}[{i}].{f}"),
+                            reason: "each plugin needs a string `name` and `type`".into(),
+                        })
+                };
+                let (name, ty) = (field("name")?, field("type")?);
+                let plugin = match ty.as_str() {
+                    "costmap_2d::StaticLayer" => PluginConfig::Static(name.clone(), static_layer(&p, &name, false, &cfg)?),
+                    "costmap_2d::ObstacleLayer" => {
+                        PluginConfig::Obstacle(name.clone(), obstacle_layer(&p, &name, false, false, &cfg)?)
+                    }
+                    "costmap_2d::VoxelLayer" => {
+                        warnings.push(format!(
+                            "{k}[{i}]: costmap_2d::VoxelLayer runs as the 2D obstacle layer (marks points between the height limits; no voxel columns)"
+                        ));
+                        PluginConfig::Obstacle(name.clone(), obstacle_layer(&p, &name, false, true, &cfg)?)
+                    }
+                    "costmap_2d::InflationLayer" => PluginConfig::Inflation(name.clone(), inflation_layer(&p, &name, false)?),
+                    other => {
+                        return Err(ParamError {
+                            key: format!("{k}[{i}].type"),
+                            reason: format!(
+                                "layer type {other:?} is not available (costmap_2d::StaticLayer, ObstacleLayer, VoxelLayer, InflationLayer are)"
+                            ),
+                        })
+                    }
+                };
+                cfg.plugins.push(plugin);
+            }
+        }
+        Some((k, v)) => return Err(Params::err(k, "a list of {name, type}", v)),
+        None => {
+            // Pre-Hydro: the layers loadOldParameters creates.
+            if p.bool(&[vec!["static_map"]], false)? {
+                cfg.plugins.push(PluginConfig::Static(
+                    "static_layer".into(),
+                    static_layer(&p, "static_layer", true, &cfg)?,
+                ));
+            }
+            let voxel = p.string(&[vec!["map_type"]], "costmap")? == "voxel";
+            cfg.plugins.push(PluginConfig::Obstacle(
+                "obstacle_layer".into(),
+                obstacle_layer(&p, "obstacle_layer", true, voxel, &cfg)?,
+            ));
+            cfg.plugins.push(PluginConfig::Inflation(
+                "inflation_layer".into(),
+                inflation_layer(&p, "inflation_layer", true)?,
+            ));
+        }
+    }
+
+    for u in p.unused() {
+        warnings.push(format!(
+            "{u}: not read by the costmap or any of its layers, ignored"
+        ));
+    }
+    cfg.warnings = warnings;
+    Ok(cfg)
+}
+
+/// Candidate paths for a layer key: in the pre-Hydro style a top-level key is moved into the
+/// layer's namespace (and wins), otherwise only the layer's namespace counts.
+fn layer_key<'p>(layer: &'p str, key: &'p str, moved: bool) -> Vec<Path_<'p>> {
+    if moved {
+        vec![vec![key], vec![layer, key]]
+    } else {
+        vec![vec![layer, key]]
+    }
+}
+
+fn static_layer(
+    p: &Params<'_>,
+    name: &str,
+    pre_hydro: bool,
+    _cm: &CostmapConfig,
+) -> Result<StaticLayerConfig, ParamError> {
+    let d = StaticLayerConfig::default();
+    let k = |key| layer_key(name, key, false);
+    let moved = |key| layer_key(name, key, pre_hydro);
+    // track_unknown_space is copied (not moved) from the costmap level in the pre-Hydro style.
+    let track = if pre_hydro {
+        match p.lookup(&["track_unknown_space"]) {
+            Some(_) => p.bool(&[vec!["track_unknown_space"]], d.track_unknown_space)?,
+            None => p.bool(&k("track_unknown_space"), d.track_unknown_space)?,
+        }
+    } else {
+        p.bool(&k("track_unknown_space"), d.track_unknown_space)?
+    };
+    let cfg = StaticLayerConfig {
+        enabled: p.bool(&k("enabled"), d.enabled)?,
+        map_topic: p.string(&moved("map_topic"), &d.map_topic)?,
+        first_map_only: p.bool(&k("first_map_only"), d.first_map_only)?,
+        subscribe_to_updates: p.bool(&k("subscribe_to_updates"), d.subscribe_to_updates)?,
+        track_unknown_space: track,
+        use_maximum: p.bool(&k("use_maximum"), d.use_maximum)?,
+        lethal_cost_threshold: p
+            .i64(&moved("lethal_cost_threshold"), d.lethal_cost_threshold)?
+            .clamp(0, 100),
+        unknown_cost_value: p.i64(&moved("unknown_cost_value"), d.unknown_cost_value)?,
+        trinary_costmap: p.bool(&k("trinary_costmap"), d.trinary_costmap)?,
+    };
+    Ok(cfg)
+}
+
+fn inflation_layer(
+    p: &Params<'_>,
+    name: &str,
+    pre_hydro: bool,
+) -> Result<InflationLayerConfig, ParamError> {
+    let d = InflationLayerConfig::default();
+    let k = |key| layer_key(name, key, false);
+    let moved = |key| layer_key(name, key, pre_hydro);
+    let cfg = InflationLayerConfig {
+        enabled: p.bool(&k("enabled"), d.enabled)?,
+        inflation_radius: p.f64(&moved("inflation_radius"), d.inflation_radius)?,
+        cost_scaling_factor: p.f64(&moved("cost_scaling_factor"), d.cost_scaling_factor)?,
+        inflate_unknown: p.bool(&k("inflate_unknown"), d.inflate_unknown)?,
+    };
+    if cfg.inflation_radius < 0.0 {
+        return Err(ParamError {
+            key: p.full(&[name, "inflation_radius"]),
+            reason: "must be >= 0".into(),
+        });
+    }
+    if cfg.cost_scaling_factor < 0.0 {
+        return Err(ParamError {
+            key: p.full(&[name, "cost_scaling_factor"]),
+            reason: "must be >= 0".into(),
+        });
+    }
+    Ok(cfg)
+}
+
+fn obstacle_layer(
+    p: &Params<'_>,
+    name: &str,
+    pre_hydro: bool,
+    voxel: bool,
+    cm: &CostmapConfig,
+) -> Result<ObstacleLayerConfig, ParamError> {
+    let d = ObstacleLayerConfig::default();
+    let k = |key| layer_key(name, key, false);
+    let moved = |key| layer_key(name, key, pre_hydro);
+    let mut max_h = p.f64(&moved("max_obstacle_height"), d.max_obstacle_height)?;
+    if voxel {
+        // The voxel grid's column ends at origin_z + z_resolution * z_voxels.
+        let origin_z = p.f64(&moved("origin_z"), 0.0)?;
+        let z_res = p.f64(&moved("z_resolution"), 0.2)?;
+        let z_voxels = p.i64(&moved("z_voxels"), 10)?;
+        for key in ["mark_threshold", "unknown_threshold"] {
+            p.i64(&moved(key), 0)?;
+        }
+        p.bool(&moved("publish_voxel_map"), false)?;
+        max_h = max_h.min(origin_z + z_res * z_voxels as f64);
+    }
+    let method = match p.i64(&k("combination_method"), 1)? {
+        0 => CombinationMethod::Overwrite,
+        1 => CombinationMethod::Maximum,
+        _ => CombinationMethod::Nothing,
+    };
+    let list = p.string(&moved("observation_sources"), "")?;
+    let mut sources = Vec::new();
+    for src in list.split_whitespace() {
+        // A pre-Hydro source namespace sits at the top level and is moved under the layer.
+        let base: Vec<&str> = if pre_hydro && p.lookup(&[src]).is_some() {
+            vec![src]
+        } else {
+            vec![name, src]
+        };
+        let at = |key: &'static str| -> Vec<Path_<'_>> {
+            let mut v = base.clone();
+            v.push(key);
+            vec![v]
+        };
+        if let Some(v) = p.lookup(&base) {
+            if !v.is_mapping() {
+                return Err(Params::err(
+                    p.full(&base),
+                    "a mapping of source parameters",
+                    v,
+                ));
+            }
+        }
+        let dsrc = ObservationSourceConfig::new(src);
+        let data_type_key = p.full(&[&base[..], &["data_type"]].concat());
+        let data_type = match p.string(&at("data_type"), "PointCloud")?.as_str() {
+            "LaserScan" => DataType::LaserScan,
+            "PointCloud" => DataType::PointCloud,
+            "PointCloud2" => DataType::PointCloud2,
+            other => {
+                return Err(ParamError {
+                    key: data_type_key,
+                    reason: format!("{other:?} is not LaserScan, PointCloud or PointCloud2"),
+                })
+            }
+        };
+        // obstacle_range / raytrace_range: searchParam from the source upward.
+        let search = |key: &'static str| -> Vec<Path_<'_>> {
+            let mut own = base.clone();
+            own.push(key);
+            let mut v = vec![own];
+            if pre_hydro {
+                v.push(vec![key]);
+                v.push(vec![name, key]);
+            } else {
+                v.push(vec![name, key]);
+                v.push(vec![key]);
+            }
+            v
+        };
+        let s = ObservationSourceConfig {
+            name: src.to_string(),
+            topic: p.string(&at("topic"), &dsrc.topic)?,
+            sensor_frame: p
+                .string(&at("sensor_frame"), "")?
+                .trim_start_matches('/')
+                .to_string(),
+            observation_persistence: p.f64(&at("observation_persistence"), 0.0)?,
+            expected_update_rate: p.f64(&at("expected_update_rate"), 0.0)?,
+            data_type,
+            min_obstacle_height: p.f64(&at("min_obstacle_height"), dsrc.min_obstacle_height)?,
+            max_obstacle_height: p.f64(&at("max_obstacle_height"), dsrc.max_obstacle_height)?,
+            inf_is_valid: p.bool(&at("inf_is_valid"), false)?,
+            clearing: p.bool(&at("clearing"), false)?,
+            marking: p.bool(&at("marking"), true)?,
+            obstacle_range: p.f64(&search("obstacle_range"), 2.5)?,
+            raytrace_range: p.f64(&search("raytrace_range"), 3.0)?,
+        };
+        sources.push(s);
+    }
+    // Keys at the costmap level that searchParam may reach even when no source uses them.
+    for key in ["obstacle_range", "raytrace_range"] {
+        if p.lookup(&[key]).is_some() {
+            p.used.borrow_mut().insert(p.full(&[key]));
+        }
+    }
+    let track_default = cm.track_unknown_space;
+    Ok(ObstacleLayerConfig {
+        enabled: p.bool(&k("enabled"), d.enabled)?,
+        max_obstacle_height: max_h,
+        track_unknown_space: p.bool(&moved("track_unknown_space"), track_default)?,
+        footprint_clearing_enabled: p.bool(&k("footprint_clearing_enabled"), true)?,
+        combination_method: method,
+        sources,
+    })
+}
