@@ -264,16 +264,19 @@ fn column_pass(
     if w == 0 {
         return;
     }
+    // Row 0 starts at "none" (inf); each later row is the previous one plus 1, or 0 on a lethal
+    // cell. Branch-free so the loop vectorises.
     for j in 0..ry1 - ry0 {
         let src = &data[(ry0 + j) * sx + xa..][..w];
         let (prev, cur) = g.split_at_mut(j * w);
         let cur = &mut cur[..w];
-        let prev: &[u16] = if j == 0 {
-            &cur.to_vec()
-        } else {
-            &prev[(j - 1) * w..]
-        };
-        for ((c, &s), &p) in cur.iter_mut().zip(src).zip(prev) {
+        if j == 0 {
+            for (c, &s) in cur.iter_mut().zip(src) {
+                *c = inf & ((s != LETHAL_OBSTACLE) as u16).wrapping_neg();
+            }
+            continue;
+        }
+        for ((c, &s), &p) in cur.iter_mut().zip(src).zip(&prev[(j - 1) * w..]) {
             let not_lethal = ((s != LETHAL_OBSTACLE) as u16).wrapping_neg();
             *c = p.saturating_add(1).min(inf) & not_lethal;
         }

@@ -173,12 +173,6 @@ impl<'a> Params<'a> {
                 return;
             }
             match v.as_mapping() {
-                Some(_)
-                    if !path.is_empty()
-                        && !used.iter().any(|u| u.starts_with(&format!("{path}/"))) =>
-                {
-                    out.push(path)
-                }
                 Some(m) => {
                     for (k, child) in m {
                         let k = match k {

@@ -238,9 +238,9 @@ impl Layer for StaticLayer {
                     let v = grid.data()[grid.index(mx, my)];
                     let i = master.index(x, y);
                     let d = &mut master.data_mut()[i];
-                    if !self.cfg.use_maximum {
-                        *d = v;
-                    } else if v != NO_INFORMATION && (*d == NO_INFORMATION || *d < v) {
+                    let take = !self.cfg.use_maximum
+                        || (v != NO_INFORMATION && (*d == NO_INFORMATION || *d < v));
+                    if take {
                         *d = v;
                     }
                 }

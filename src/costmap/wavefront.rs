@@ -18,9 +18,20 @@ struct CellData {
     src_y: u32,
 }
 
-#[derive(Clone, Copy, PartialEq, PartialOrd)]
+/// A distance bin's key, ordered as `std::map<double, …>` orders it.
+#[derive(Clone, Copy)]
 struct Key(f64);
+impl PartialEq for Key {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
 impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 impl Ord for Key {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)

@@ -1,0 +1,170 @@
+//! The `ferrobase` command line: `--json` keys, dumps equal to the library's results, errors.
+
+use std::process::Command;
+
+fn ferrobase(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ferrobase"))
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .unwrap()
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+#[test]
+fn map_show_reports_metadata_and_dumps_occupancy() {
+    let d = tempfile::tempdir().unwrap();
+    let dump = d.path().join("office.i8");
+    let png = d.path().join("office.png");
+    let v = json(&ferrobase(&[
+        "map",
+        "show",
+        "--map",
+        "maps/office.yaml",
+        "--dump-occupancy",
+        dump.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--json",
+    ]));
+    let loaded = ferrobase::map::load_map(std::path::Path::new("maps/office.yaml")).unwrap();
+    let c = loaded.grid.counts();
+    assert_eq!(v["width"], 800);
+    assert_eq!(v["height"], 500);
+    assert_eq!(v["resolution"].as_f64().unwrap(), 0.05f32 as f64);
+    assert_eq!(v["origin"], serde_json::json!([-1.0, -1.0, 0.0]));
+    assert_eq!(
+        (
+            v["free"].as_u64(),
+            v["occupied"].as_u64(),
+            v["unknown"].as_u64()
+        ),
+        (
+            Some(c.free as u64),
+            Some(c.occupied as u64),
+            Some(c.unknown as u64)
+        )
+    );
+    let bytes = std::fs::read(dump).unwrap();
+    let expected: Vec<u8> = loaded.grid.data.iter().map(|&x| x as u8).collect();
+    assert_eq!(bytes, expected);
+    let img = image::open(png).unwrap();
+    assert_eq!((img.width(), img.height()), (800, 500));
+}
+
+#[test]
+fn costmap_matches_the_library_and_writes_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let dump = d.path().join("cost.u8");
+    let png = d.path().join("cost.png");
+    let common = "launch/params/costmap_common_params.yaml";
+    let global = "launch/params/global_costmap_params.yaml";
+    let v = json(&ferrobase(&[
+        "costmap",
+        "--map",
+        "maps/lab.yaml",
+        "--params",
+        common,
+        "--params",
+        global,
+        "--dump",
+        dump.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--json",
+    ]));
+    for key in [
+        "size_x",
+        "size_y",
+        "resolution",
+        "origin",
+        "inscribed_radius",
+        "circumscribed_radius",
+        "millis",
+    ] {
+        assert!(!v[key].is_null(), "missing {key}: {v}");
+    }
+    assert_eq!(
+        (v["size_x"].as_u64(), v["size_y"].as_u64()),
+        (Some(240), Some(200))
+    );
+    assert!((v["inscribed_radius"].as_f64().unwrap() - 0.205879).abs() < 1e-6);
+    assert!((v["circumscribed_radius"].as_f64().unwrap() - 0.214142).abs() < 1e-6);
+
+    // The same costmap built through the library.
+    use ferrobase::costmap::params::*;
+    let paths = [std::path::Path::new(common), std::path::Path::new(global)];
+    let (tree, _) = load_param_files(&paths, "global_costmap").unwrap();
+    let cfg = costmap_config_from_yaml(&tree, "global_costmap").unwrap();
+    let mut lc = ferrobase::costmap::LayeredCostmap::from_config(&cfg).unwrap();
+    lc.set_map(
+        &ferrobase::map::load_map(std::path::Path::new("maps/lab.yaml"))
+            .unwrap()
+            .grid,
+    )
+    .unwrap();
+    lc.update_map(ferrobase::geometry::Pose2::new(5.5, 4.5, 0.0), 0.0)
+        .unwrap();
+    assert_eq!(std::fs::read(dump).unwrap(), lc.master().data());
+    let img = image::open(png).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (240, 200));
+    // rviz colours: lethal purple and inscribed cyan are both present
+    assert!(img.pixels().any(|p| p.0 == [255, 0, 255]));
+    assert!(img.pixels().any(|p| p.0 == [0, 255, 255]));
+}
+
+#[test]
+fn bench_costmap_reports_both_measurements() {
+    let v = json(&ferrobase(&[
+        "bench", "costmap", "--size", "300", "--reps", "1", "--json",
+    ]));
+    for key in [
+        "ferrobase_ms",
+        "baseline_ms",
+        "ratio",
+        "differing_cells",
+        "load_ms",
+        "load_baseline_ms",
+        "load_ratio",
+    ] {
+        assert!(v[key].as_f64().is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(
+        v["ferrobase_lower_cells"], 0,
+        "the exact transform is never below costmap_2d's wavefront"
+    );
+    assert!(v["differing_cells"].as_u64().unwrap() < 300 * 300 / 1000);
+}
+
+#[test]
+fn bad_input_fails_with_a_message_naming_it() {
+    let out = ferrobase(&["map", "show", "--map", "maps/does_not_exist.yaml"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does_not_exist.yaml"));
+
+    let d = tempfile::tempdir().unwrap();
+    let bad = d.path().join("bad.yaml");
+    std::fs::write(&bad, "plugins:\n  - {name: inflation_layer, type: 'costmap_2d::InflationLayer'}\ninflation_layer: {inflation_radius: wide}\n").unwrap();
+    let out = ferrobase(&[
+        "costmap",
+        "--map",
+        "maps/lab.yaml",
+        "--params",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("global_costmap/inflation_layer/inflation_radius"));
+
+    let out = ferrobase(&["costmap", "--map", "maps/lab.yaml", "--robot", "1,x"]);
+    assert!(!out.status.success());
+}
