@@ -90,7 +90,7 @@ enum BenchCommand {
         #[arg(long, default_value_t = 2000)]
         size: u32,
         /// Repetitions (the median is reported).
-        #[arg(long, default_value_t = 7)]
+        #[arg(long, default_value_t = 15)]
         reps: usize,
         /// One JSON object on stdout.
         #[arg(long)]
@@ -262,11 +262,14 @@ fn main() -> Result<()> {
             }
             let r = ferrobase::bench::bench_costmap(size, reps)?;
             let human = format!(
-                "costmap {n}x{n}: full update ferrobase {:.2} ms, costmap_2d wavefront baseline {:.2} ms, ratio {:.1}x; \
+                "costmap {n}x{n}: full update ferrobase {:.2} ms, costmap_2d wavefront baseline {:.2} ms, ratio {:.1}x \
+                 (one thread: {:.2} ms, {:.1}x); \
                  {} differing cells ({} lower in ferrobase, max difference {}); map load {:.2} ms vs map_server-style {:.2} ms, ratio {:.1}x",
                 r.ferrobase_ms,
                 r.baseline_ms,
                 r.ratio,
+                r.ferrobase_single_thread_ms,
+                r.single_thread_ratio,
                 r.differing_cells,
                 r.ferrobase_lower_cells,
                 r.max_cost_difference,

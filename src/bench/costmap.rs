@@ -1,11 +1,11 @@
 //! `ferrobase bench costmap`: the full static + inflation update of ferrobase against the
 //! costmap_2d-faithful wavefront, and map loading against a map_server-style per-pixel loader.
 
-use super::{median_ms, random_rectangles_map};
+use super::{median_ms, median_ms_with_setup, random_rectangles_map};
 use crate::costmap::config::{
     CostmapConfig, FootprintSpec, InflationLayerConfig, PluginConfig, StaticLayerConfig,
 };
-use crate::costmap::{Costmap, CostmapError, LayeredCostmap, WavefrontInflation};
+use crate::costmap::{Costmap, CostmapError, InflationLayer, LayeredCostmap, WavefrontInflation};
 use crate::geometry::Pose2;
 use crate::map::{decode_image, load_map, save_map, MapError, MapMetadata, SaveThresholds};
 
@@ -22,6 +22,10 @@ pub struct CostmapBenchReport {
     pub baseline_ms: f64,
     /// baseline_ms / ferrobase_ms.
     pub ratio: f64,
+    /// Median full update with inflation on one thread, ms.
+    pub ferrobase_single_thread_ms: f64,
+    /// baseline_ms / ferrobase_single_thread_ms.
+    pub single_thread_ratio: f64,
     /// Cells where the two master grids differ.
     pub differing_cells: usize,
     /// Of those, cells where ferrobase's cost is lower (must be 0: the exact transform is the more conservative).
@@ -91,16 +95,37 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
     let full = baseline.full_window();
     let mut err = None;
 
+    // Both time the same work: reset the window, static overwrite, inflate (costmap_2d's
+    // updateMap for a full-map update); ferrobase's layers are told to redo everything first.
     let baseline_ms = median_ms(reps, || {
+        baseline.reset_window(full);
         baseline.data_mut().copy_from_slice(static_costs.data());
         wave.inflate(&mut baseline, full);
     });
-    let ferrobase_ms = median_ms(reps, || {
-        lc.reset_layers();
-        if let Err(e) = lc.update_map(robot, 0.0) {
-            err = Some(e);
-        }
-    });
+    let ferrobase_ms = median_ms_with_setup(
+        reps,
+        &mut lc,
+        |lc| lc.reset_layers(),
+        |lc| {
+            if let Err(e) = lc.update_map(robot, 0.0) {
+                err = Some(e);
+            }
+        },
+    );
+    // The same on one thread, to show what the algorithm alone buys.
+    if let Some(l) = lc.layer_mut::<InflationLayer>("inflation_layer") {
+        l.set_threads(1);
+    }
+    let single_thread_ms = median_ms_with_setup(
+        reps,
+        &mut lc,
+        |lc| lc.reset_layers(),
+        |lc| {
+            if let Err(e) = lc.update_map(robot, 0.0) {
+                err = Some(e);
+            }
+        },
+    );
     if let Some(e) = err {
         return Err(e.into());
     }
@@ -145,6 +170,8 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
         ferrobase_ms,
         baseline_ms,
         ratio: baseline_ms / ferrobase_ms,
+        ferrobase_single_thread_ms: single_thread_ms,
+        single_thread_ratio: baseline_ms / single_thread_ms,
         differing_cells: differing,
         ferrobase_lower_cells: lower,
         max_cost_difference: max_diff,

@@ -12,10 +12,21 @@ use std::time::Instant;
 
 /// Median wall time of `reps` runs of `f`, milliseconds.
 pub fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    median_ms_with_setup(reps, &mut (), |_| {}, |_| f())
+}
+
+/// Median wall time of `reps` runs of `f` on `state`, each after an untimed `setup`, milliseconds.
+pub fn median_ms_with_setup<T>(
+    reps: usize,
+    state: &mut T,
+    mut setup: impl FnMut(&mut T),
+    mut f: impl FnMut(&mut T),
+) -> f64 {
     let mut t: Vec<f64> = (0..reps.max(1))
         .map(|_| {
+            setup(state);
             let s = Instant::now();
-            f();
+            f(state);
             s.elapsed().as_secs_f64() * 1e3
         })
         .collect();

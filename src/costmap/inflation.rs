@@ -347,23 +347,56 @@ fn row_pass(
 
 /// Writes the costs of a run of cells from their squared distances. Beyond the radius the padded
 /// table gives 0, which `combine` never lets change a cell.
+/// Runs of 16 cells that are all beyond the radius are skipped whole.
 fn write_costs(dst: &mut [u8], d2: &[i16], cost: &CostTables<'_>) {
     let lut = cost.padded;
-    if cost.inflate_unknown {
-        for (d, &k) in dst.iter_mut().zip(d2) {
-            *d = combine(*d, lut[k as usize], true);
+    let r2 = (cost.r * cost.r) as i16;
+    let write = |dst: &mut [u8], d2: &[i16]| {
+        if cost.inflate_unknown {
+            for (d, &k) in dst.iter_mut().zip(d2) {
+                *d = combine(*d, lut[k as usize], true);
+            }
+        } else {
+            for (d, &k) in dst.iter_mut().zip(d2) {
+                *d = combine(*d, lut[k as usize], false);
+            }
         }
-    } else {
-        for (d, &k) in dst.iter_mut().zip(d2) {
-            *d = combine(*d, lut[k as usize], false);
+    };
+    let mut dchunks = dst.chunks_exact_mut(16);
+    let mut kchunks = d2.chunks_exact(16);
+    for (d, k) in (&mut dchunks).zip(&mut kchunks) {
+        if k.iter().fold(i16::MAX, |m, &v| m.min(v)) > r2 {
+            continue;
         }
+        write(d, k);
     }
+    write(dchunks.into_remainder(), kchunks.remainder());
 }
 
 /// out[i] = min over |dx| ≤ r of dx² + buf[r + wx0 + i + dx] for `ww` columns, where `buf` holds
 /// the row's g² padded by r on each side (exact for every result ≤ r²). i16 lanes keep the loops
-/// vectorisable on baseline x86-64.
+/// vectorisable on baseline x86-64; where the CPU has AVX2 the same code runs twice as wide.
 fn window_eval(buf: &[i16], r: usize, wx0: usize, ww: usize, out: &mut Vec<i16>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above); the function is plain safe Rust
+            // compiled for that target feature.
+            unsafe { window_eval_avx2(buf, r, wx0, ww, out) };
+            return;
+        }
+    }
+    window_eval_portable(buf, r, wx0, ww, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn window_eval_avx2(buf: &[i16], r: usize, wx0: usize, ww: usize, out: &mut Vec<i16>) {
+    window_eval_portable(buf, r, wx0, ww, out);
+}
+
+#[inline(always)]
+fn window_eval_portable(buf: &[i16], r: usize, wx0: usize, ww: usize, out: &mut Vec<i16>) {
     out.clear();
     out.extend_from_slice(&buf[r + wx0..r + wx0 + ww]);
     for dx in 1..=r {
