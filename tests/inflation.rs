@@ -381,3 +381,60 @@ fn single_and_two_threads_agree() {
     assert_eq!(out[0], out[1]);
     assert_eq!(out[0].data(), lc.master().data());
 }
+
+#[test]
+fn wavefront_differences_are_the_documented_ones() {
+    // Scattered point obstacles: where two sources compete, costmap_2d's wavefront sometimes hands a
+    // cell the farther source. The exact transform gives the nearer one, so a higher cost, there only.
+    let mut total = 0;
+    for seed in 0..12u64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut data = vec![0i8; 200 * 200];
+        for _ in 0..140 {
+            data[rng.gen_range(0..200 * 200)] = 100;
+        }
+        let map = grid(200, 200, data);
+        let mut lc = build(
+            &map,
+            &config(
+                0.2,
+                InflationLayerConfig::default(),
+                StaticLayerConfig::default(),
+            ),
+        );
+        let st = static_costs(&mut lc);
+        let inscribed = lc.footprint().inscribed_radius();
+        assert_eq!(
+            lc.master().data(),
+            &brute_force(&st, 11, inscribed, 10.0, false)[..],
+            "seed {seed}"
+        );
+        let mut wave = st.clone();
+        WavefrontInflation::new(st.resolution(), 0.55, inscribed, 10.0, false)
+            .inflate(&mut wave, st.full_window());
+        let diffs: Vec<(u8, u8)> = lc
+            .master()
+            .data()
+            .iter()
+            .zip(wave.data())
+            .filter(|(a, b)| a != b)
+            .map(|(&a, &b)| (a, b))
+            .collect();
+        assert!(
+            diffs.len() <= 10,
+            "seed {seed}: {} cells differ",
+            diffs.len()
+        );
+        for (a, b) in &diffs {
+            assert!(
+                a > b && a - b <= 12,
+                "seed {seed}: ferrobase {a}, costmap_2d {b}"
+            );
+        }
+        total += diffs.len();
+    }
+    assert!(
+        total > 0,
+        "the wavefront is expected to be inexact somewhere on these maps"
+    );
+}
