@@ -309,3 +309,57 @@ fn rolling_window_keeps_marks_in_world_coordinates() {
     assert!((ox2 - ox - 0.5).abs() < 0.051);
     assert_eq!(cost_at(&lc, 1.0, 0.5), LETHAL_OBSTACLE);
 }
+
+#[test]
+fn combination_method_overwrite_clears_static_obstacles_maximum_keeps_them() {
+    for (method, expect) in [
+        (CombinationMethod::Overwrite, FREE_SPACE),
+        (CombinationMethod::Maximum, LETHAL_OBSTACLE),
+    ] {
+        let src = source(false);
+        let cfg = CostmapConfig {
+            footprint: FootprintSpec::Radius(0.2),
+            plugins: vec![
+                PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
+                PluginConfig::Obstacle(
+                    "obstacle_layer".into(),
+                    ObstacleLayerConfig {
+                        sources: vec![src.clone()],
+                        track_unknown_space: true,
+                        combination_method: method,
+                        ..Default::default()
+                    },
+                ),
+            ],
+            ..Default::default()
+        };
+        let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
+        let mut data = vec![0i8; 200 * 100];
+        // a static obstacle 1 m ahead of the sensor, on the beam's row
+        let res = 0.05f32 as f64; // the map's resolution as the grid holds it
+        let (mx, my) = ((SENSOR.x + 1.01) / res, SENSOR.y / res);
+        data[my as usize * 200 + mx as usize] = 100;
+        let map = OccupancyGrid {
+            info: MapInfo {
+                width: 200,
+                height: 100,
+                resolution: 0.05,
+                origin: Pose2::default(),
+            },
+            data,
+        };
+        lc.set_map(&map).unwrap();
+        lc.add_observation(
+            "scan",
+            0.0,
+            Observation::from_scan(&ahead(2.0), SENSOR, &src),
+        )
+        .unwrap();
+        lc.update_map(ROBOT, 0.0).unwrap();
+        assert_eq!(
+            cost_at(&lc, SENSOR.x + 1.01, SENSOR.y),
+            expect,
+            "{method:?}"
+        );
+    }
+}

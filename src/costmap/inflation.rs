@@ -140,6 +140,7 @@ impl InflationLayer {
 
     /// Inflates `master` inside `window`, seeding from lethal cells up to the radius outside it.
     pub fn inflate(&mut self, master: &mut Costmap, window: Window) {
+        let window = master.clip(window);
         let r = self.cell_radius;
         if r == 0 || window.is_empty() {
             return;
