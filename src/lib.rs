@@ -9,6 +9,8 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod clock;
 pub mod costmap;
 pub mod geometry;
 pub mod map;
+pub mod planning;

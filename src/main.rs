@@ -31,6 +31,8 @@ enum Command {
     },
     /// Build a costmap from a map and costmap_2d parameters.
     Costmap(CostmapArgs),
+    /// Plan a path on a map's costmap with navfn, global_planner or A* semantics.
+    Plan(PlanArgs),
     /// Benchmarks against in-repo baselines, measured in the same run.
     Bench {
         #[command(subcommand)]
@@ -82,6 +84,34 @@ struct CostmapArgs {
     json: bool,
 }
 
+#[derive(Args)]
+struct PlanArgs {
+    /// The map YAML.
+    #[arg(long)]
+    map: PathBuf,
+    /// Parameter files (costmap_2d and planner namespaces), loaded in order (repeatable).
+    #[arg(long)]
+    params: Vec<PathBuf>,
+    /// Start x,y[,yaw] (metres, radians, map frame).
+    #[arg(long)]
+    start: String,
+    /// Goal x,y[,yaw].
+    #[arg(long)]
+    goal: String,
+    /// navfn, global_planner or astar.
+    #[arg(long, default_value = "global_planner")]
+    planner: String,
+    /// Goal tolerance in metres (default: the planner's default_tolerance).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Write the costmap with the path drawn on it.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Subcommand)]
 enum BenchCommand {
     /// Full static + inflation update against costmap_2d's wavefront; map loading against map_server's loop.
@@ -91,6 +121,18 @@ enum BenchCommand {
         size: u32,
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 15)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Each planner against a plain binary-heap Dijkstra on generated maps.
+    Plan {
+        /// Map sides in cells (repeatable; default 400, 1000 and 2000).
+        #[arg(long)]
+        size: Vec<u32>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
         reps: usize,
         /// One JSON object on stdout.
         #[arg(long)]
@@ -171,15 +213,16 @@ fn map_show(map: &Path, dump: Option<&Path>, png: Option<&Path>, json: bool) -> 
     Ok(())
 }
 
-fn costmap(a: &CostmapArgs) -> Result<()> {
-    let loaded = load_map(&a.map)?;
-    let cfg = if a.params.is_empty() {
+/// Builds the costmap the way `ferrobase costmap` does; returns it with the time it took (ms).
+fn build_costmap(map: &Path, params: &[PathBuf], ns: &str, robot: Option<&str>) -> Result<(LayeredCostmap, Vec<String>, f64)> {
+    let loaded = load_map(map)?;
+    let cfg = if params.is_empty() {
         // No parameters: a static layer and costmap_2d's default inflation.
         CostmapConfig::default()
     } else {
-        let files: Vec<&Path> = a.params.iter().map(|p| p.as_path()).collect();
-        let (tree, duplicates) = load_param_files(&files, &a.ns)?;
-        let mut cfg = costmap_config_from_yaml(&tree, &a.ns)?;
+        let files: Vec<&Path> = params.iter().map(|p| p.as_path()).collect();
+        let (tree, duplicates) = load_param_files(&files, ns)?;
+        let mut cfg = costmap_config_from_yaml(&tree, ns)?;
         cfg.warnings.splice(0..0, duplicates);
         cfg
     };
@@ -189,20 +232,20 @@ fn costmap(a: &CostmapArgs) -> Result<()> {
     let start = Instant::now();
     let mut lc = LayeredCostmap::from_config(&cfg)?;
     lc.set_map(&loaded.grid)?;
-    let robot = match &a.robot {
+    let robot = match robot {
         Some(s) => parse_pose(s)?,
         None => {
             let i = loaded.grid.info;
             let r = i.resolution as f64;
-            Pose2::new(
-                i.origin.x + i.width as f64 * r / 2.0,
-                i.origin.y + i.height as f64 * r / 2.0,
-                0.0,
-            )
+            Pose2::new(i.origin.x + i.width as f64 * r / 2.0, i.origin.y + i.height as f64 * r / 2.0, 0.0)
         }
     };
     lc.update_map(robot, 0.0)?;
-    let millis = start.elapsed().as_secs_f64() * 1e3;
+    Ok((lc, cfg.warnings, start.elapsed().as_secs_f64() * 1e3))
+}
+
+fn costmap(a: &CostmapArgs) -> Result<()> {
+    let (lc, warnings, millis) = build_costmap(&a.map, &a.params, &a.ns, a.robot.as_deref())?;
     let m = lc.master();
     if let Some(p) = &a.png {
         render_png(m, p).with_context(|| format!("writing {}", p.display()))?;
@@ -225,7 +268,7 @@ fn costmap(a: &CostmapArgs) -> Result<()> {
     let value = json!({
         "size_x": m.size_x(), "size_y": m.size_y(), "resolution": m.resolution(), "origin": [ox, oy],
         "inscribed_radius": fp.inscribed_radius(), "circumscribed_radius": fp.circumscribed_radius(),
-        "millis": millis, "layers": lc.layer_names(), "warnings": cfg.warnings,
+        "millis": millis, "layers": lc.layer_names(), "warnings": warnings,
         "free": hist[0], "inscribed": hist[1], "lethal": hist[2], "unknown": hist[3],
     });
     let human = format!(
@@ -238,6 +281,79 @@ fn costmap(a: &CostmapArgs) -> Result<()> {
         fp.circumscribed_radius()
     );
     emit(a.json, value, human);
+    Ok(())
+}
+
+fn plan(a: &PlanArgs) -> Result<()> {
+    use ferrobase::planning::{path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+    let kind = match a.planner.as_str() {
+        "navfn" => PlannerKind::Navfn,
+        "global_planner" => PlannerKind::GlobalPlanner,
+        "astar" => PlannerKind::AStar,
+        other => bail!("--planner {other:?}: expected navfn, global_planner or astar"),
+    };
+    let start = parse_pose(&a.start)?;
+    let goal = parse_pose(&a.goal)?;
+    let (lc, _, _) = build_costmap(&a.map, &a.params, "global_costmap", Some(&a.start))?;
+    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    for f in &a.params {
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
+    }
+    let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
+    let planner_tree = tree.get(ns).cloned().unwrap_or(serde_yaml::Value::Mapping(Default::default()));
+    let (cfg, warnings) = PlannerConfig::from_params(&serde_yaml::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()), kind)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let model = CostModel::new(&cfg);
+    let mut planner = PotentialPlanner::new(cfg);
+    let costmap = lc.master();
+    let t = Instant::now();
+    let result = planner.plan(costmap, start, goal, a.tolerance, &CancelToken::new());
+    let millis = t.elapsed().as_secs_f64() * 1e3;
+    let (value, human) = match &result {
+        Ok(p) => {
+            let length: f64 = p.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum();
+            let cost_sum: u64 = p
+                .poses
+                .iter()
+                .filter_map(|q| costmap.world_to_map(q.x, q.y))
+                .map(|(x, y)| costmap.cost(x, y).unwrap_or(0) as u64)
+                .sum();
+            let poses: Vec<[f64; 3]> = p.poses.iter().map(|q| [q.x, q.y, q.yaw]).collect();
+            (
+                json!({"success": true, "poses": poses, "length_m": length, "cost_sum": cost_sum,
+                       "cost": path_cost(costmap, &model, &p.poses), "millis": millis, "expanded": p.expanded,
+                       "goal": [p.goal.x, p.goal.y, p.goal.yaw], "start_in_inscribed": p.start_in_inscribed}),
+                format!("{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms", a.planner, poses.len()),
+            )
+        }
+        Err(e) => (json!({"success": false, "error": e.to_string(), "millis": millis}), format!("{}: no plan: {e}", a.planner)),
+    };
+    if let Some(png) = &a.png {
+        let mut rgb = ferrobase::costmap::render_rgb(costmap);
+        if let Ok(p) = &result {
+            let (w, h) = (costmap.size_x() as usize, costmap.size_y() as usize);
+            for q in &p.poses {
+                if let Some((x, y)) = costmap.world_to_map(q.x, q.y) {
+                    let i = ((h - 1 - y as usize) * w + x as usize) * 3;
+                    rgb[i..i + 3].copy_from_slice(&[0, 255, 0]);
+                }
+            }
+        }
+        image::RgbImage::from_raw(costmap.size_x(), costmap.size_y(), rgb)
+            .context("image size")?
+            .save_with_format(png, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    emit(a.json, value, human);
+    if let Err(e) = result {
+        if !a.json {
+            bail!("{e}");
+        }
+    }
     Ok(())
 }
 
@@ -254,6 +370,28 @@ fn main() -> Result<()> {
                 },
         } => map_show(&map, dump_occupancy.as_deref(), png.as_deref(), json),
         Command::Costmap(a) => costmap(&a),
+        Command::Plan(a) => plan(&a),
+        Command::Bench { command: BenchCommand::Plan { size, reps, json } } => {
+            let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
+            if sizes.iter().any(|&n| n < 20) {
+                bail!("--size must be at least 20");
+            }
+            let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
+            let mut human = String::from("size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost");
+            for r in &rows {
+                human.push_str(&format!(
+                    "\n{:>5} {:<15} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",
+                    r.size,
+                    r.planner,
+                    r.millis,
+                    r.baseline_ms,
+                    r.ratio,
+                    r.cost / r.baseline_cost
+                ));
+            }
+            emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
         Command::Bench {
             command: BenchCommand::Costmap { size, reps, json },
         } => {

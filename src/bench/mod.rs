@@ -4,9 +4,11 @@
 
 mod costmap;
 mod mapgen;
+mod plan;
 
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
 pub use mapgen::random_rectangles_map;
+pub use plan::{bench_costmap_for_planning, bench_plan, PlanBenchError, PlanBenchRow};
 
 use std::time::Instant;
 

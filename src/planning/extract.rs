@@ -1,0 +1,146 @@
+//! Reading a path off the potential: gradient descent with an interpolated gradient and half-cell
+//! steps (navfn / GlobalPlanner `GradientPath`), falling back to the lowest of the eight
+//! neighbours near obstacles and on oscillation; or the grid path alone (`use_grid_path`).
+//! Points are in costmap cells (integer = cell centre).
+
+use super::potential::Workspace;
+
+const STEP: f64 = 0.5;
+
+fn lowest_neighbour(ws: &Workspace, n: usize) -> usize {
+    let pw = ws.pw;
+    let mut best = n;
+    for m in [n - pw - 1, n - pw, n - pw + 1, n - 1, n + 1, n + pw - 1, n + pw, n + pw + 1] {
+        if ws.pot[m] < ws.pot[best] {
+            best = m;
+        }
+    }
+    best
+}
+
+fn point(ws: &Workspace, n: usize, dx: f64, dy: f64) -> (f64, f64) {
+    let (x, y) = ws.cell(n);
+    (x as f64 + dx, y as f64 + dy)
+}
+
+/// The grid path from `from` down to the seed `to` (inclusive).
+pub(crate) fn grid_path(ws: &Workspace, from: usize, to: usize) -> Option<Vec<(f64, f64)>> {
+    let mut n = from;
+    let mut out = vec![point(ws, n, 0.0, 0.0)];
+    let limit = ws.pw * ws.ph;
+    while n != to {
+        let m = lowest_neighbour(ws, n);
+        if m == n || out.len() > limit {
+            return None;
+        }
+        n = m;
+        out.push(point(ws, n, 0.0, 0.0));
+    }
+    Some(out)
+}
+
+/// Normalised gradient of the potential at cell `n` (pointing downhill is its negative).
+fn gradient(ws: &Workspace, n: usize) -> (f64, f64) {
+    let p = &ws.pot;
+    let pw = ws.pw;
+    let cv = p[n] as f64;
+    let (mut dx, mut dy) = (0.0, 0.0);
+    if !p[n].is_finite() {
+        return (0.0, 0.0);
+    }
+    if p[n - 1].is_finite() {
+        dx += p[n - 1] as f64 - cv;
+    }
+    if p[n + 1].is_finite() {
+        dx += cv - p[n + 1] as f64;
+    }
+    if p[n - pw].is_finite() {
+        dy += p[n - pw] as f64 - cv;
+    }
+    if p[n + pw].is_finite() {
+        dy += cv - p[n + pw] as f64;
+    }
+    let norm = dx.hypot(dy);
+    if norm > 0.0 {
+        (dx / norm, dy / norm)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Gradient descent from `from` (offset `off` inside it) to the seed `to`.
+pub(crate) fn gradient_path(ws: &Workspace, from: usize, to: usize, to_off: (f64, f64), off: (f64, f64)) -> Option<Vec<(f64, f64)>> {
+    let pw = ws.pw;
+    let (tx, ty) = {
+        let (x, y) = ws.cell(to);
+        (x as f64 + to_off.0, y as f64 + to_off.1)
+    };
+    let mut n = from;
+    let (mut dx, mut dy) = off;
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let limit = ws.pw * ws.ph * 4;
+    for _ in 0..limit {
+        let (px, py) = point(ws, n, dx, dy);
+        if n == to || ((px - tx).abs() < 0.5 && (py - ty).abs() < 0.5) {
+            out.push(point(ws, to, 0.0, 0.0));
+            return Some(out);
+        }
+        out.push((px, py));
+        let k = out.len();
+        let oscillating = k > 2 && out[k - 1] == out[k - 3];
+        let near_edge = [n - pw - 1, n - pw, n - pw + 1, n - 1, n, n + 1, n + pw - 1, n + pw, n + pw + 1]
+            .iter()
+            .any(|&m| !ws.pot[m].is_finite());
+        if near_edge || oscillating {
+            let m = lowest_neighbour(ws, n);
+            if m == n || !ws.pot[m].is_finite() {
+                return None;
+            }
+            n = m;
+            dx = 0.0;
+            dy = 0.0;
+            continue;
+        }
+        // Bilinear interpolation of the gradient from the four cells around the position.
+        let (ix, iy) = (if dx < 0.0 { -1 } else { 0 }, if dy < 0.0 { -1isize } else { 0 });
+        let base = (n as isize + iy * pw as isize + ix) as usize;
+        let (fx, fy) = (dx - ix as f64, dy - iy as f64);
+        let g00 = gradient(ws, base);
+        let g10 = gradient(ws, base + 1);
+        let g01 = gradient(ws, base + pw);
+        let g11 = gradient(ws, base + pw + 1);
+        let gx = (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
+        let gy = (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
+        let norm = gx.hypot(gy);
+        if norm == 0.0 {
+            let m = lowest_neighbour(ws, n);
+            if m == n {
+                return None;
+            }
+            n = m;
+            dx = 0.0;
+            dy = 0.0;
+            continue;
+        }
+        dx += STEP * gx / norm;
+        dy += STEP * gy / norm;
+        // Move to the cell the position now lies in (offsets stay within ±0.5).
+        while dx > 0.5 {
+            n += 1;
+            dx -= 1.0;
+        }
+        while dx < -0.5 {
+            n -= 1;
+            dx += 1.0;
+        }
+        while dy > 0.5 {
+            n += pw;
+            dy -= 1.0;
+        }
+        while dy < -0.5 {
+            n -= pw;
+            dy += 1.0;
+        }
+    }
+    None
+}
