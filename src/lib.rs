@@ -5,6 +5,8 @@
 //! - [`geometry`]: poses, points, footprints.
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format.
 //! - [`costmap`]: the layered costmap (static, obstacle, inflation layers), costmap_2d-compatible.
+//! - [`planning`]: global planners (navfn / GlobalPlanner potential field, A*) on a costmap.
+//! - [`clock`]: injected time; [`total_order`]: ordered floats for queues.
 //! - [`bench`]: the benchmarks the `ferrobase bench` subcommands run, with their in-repo baselines.
 #![warn(missing_docs)]
 
@@ -14,3 +16,4 @@ pub mod costmap;
 pub mod geometry;
 pub mod map;
 pub mod planning;
+pub mod total_order;

@@ -71,7 +71,7 @@ struct CostmapArgs {
     #[arg(long, default_value = "global_costmap")]
     ns: String,
     /// Robot pose x,y[,yaw] (centre of a rolling window; footprint clearing).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     robot: Option<String>,
     /// Write a PNG in rviz's costmap colours.
     #[arg(long)]
@@ -93,10 +93,10 @@ struct PlanArgs {
     #[arg(long)]
     params: Vec<PathBuf>,
     /// Start x,y[,yaw] (metres, radians, map frame).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     start: String,
     /// Goal x,y[,yaw].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     goal: String,
     /// navfn, global_planner or astar.
     #[arg(long, default_value = "global_planner")]
@@ -214,7 +214,12 @@ fn map_show(map: &Path, dump: Option<&Path>, png: Option<&Path>, json: bool) -> 
 }
 
 /// Builds the costmap the way `ferrobase costmap` does; returns it with the time it took (ms).
-fn build_costmap(map: &Path, params: &[PathBuf], ns: &str, robot: Option<&str>) -> Result<(LayeredCostmap, Vec<String>, f64)> {
+fn build_costmap(
+    map: &Path,
+    params: &[PathBuf],
+    ns: &str,
+    robot: Option<&str>,
+) -> Result<(LayeredCostmap, Vec<String>, f64)> {
     let loaded = load_map(map)?;
     let cfg = if params.is_empty() {
         // No parameters: a static layer and costmap_2d's default inflation.
@@ -237,7 +242,11 @@ fn build_costmap(map: &Path, params: &[PathBuf], ns: &str, robot: Option<&str>) 
         None => {
             let i = loaded.grid.info;
             let r = i.resolution as f64;
-            Pose2::new(i.origin.x + i.width as f64 * r / 2.0, i.origin.y + i.height as f64 * r / 2.0, 0.0)
+            Pose2::new(
+                i.origin.x + i.width as f64 * r / 2.0,
+                i.origin.y + i.height as f64 * r / 2.0,
+                0.0,
+            )
         }
     };
     lc.update_map(robot, 0.0)?;
@@ -285,7 +294,10 @@ fn costmap(a: &CostmapArgs) -> Result<()> {
 }
 
 fn plan(a: &PlanArgs) -> Result<()> {
-    use ferrobase::planning::{path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+    use ferrobase::planning::{
+        path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind,
+        PotentialPlanner,
+    };
     let kind = match a.planner.as_str() {
         "navfn" => PlannerKind::Navfn,
         "global_planner" => PlannerKind::GlobalPlanner,
@@ -297,13 +309,25 @@ fn plan(a: &PlanArgs) -> Result<()> {
     let (lc, _, _) = build_costmap(&a.map, &a.params, "global_costmap", Some(&a.start))?;
     let mut tree = serde_yaml::Value::Mapping(Default::default());
     for f in &a.params {
-        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        let text =
+            std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
         ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
     }
-    let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
-    let planner_tree = tree.get(ns).cloned().unwrap_or(serde_yaml::Value::Mapping(Default::default()));
-    let (cfg, warnings) = PlannerConfig::from_params(&serde_yaml::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()), kind)?;
+    let ns = if kind == PlannerKind::Navfn {
+        "NavfnROS"
+    } else {
+        "GlobalPlanner"
+    };
+    let planner_tree = tree
+        .get(ns)
+        .cloned()
+        .unwrap_or(serde_yaml::Value::Mapping(Default::default()));
+    let (cfg, warnings) = PlannerConfig::from_params(
+        &serde_yaml::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()),
+        kind,
+    )?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
@@ -315,7 +339,11 @@ fn plan(a: &PlanArgs) -> Result<()> {
     let millis = t.elapsed().as_secs_f64() * 1e3;
     let (value, human) = match &result {
         Ok(p) => {
-            let length: f64 = p.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum();
+            let length: f64 = p
+                .poses
+                .windows(2)
+                .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+                .sum();
             let cost_sum: u64 = p
                 .poses
                 .iter()
@@ -327,10 +355,17 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 json!({"success": true, "poses": poses, "length_m": length, "cost_sum": cost_sum,
                        "cost": path_cost(costmap, &model, &p.poses), "millis": millis, "expanded": p.expanded,
                        "goal": [p.goal.x, p.goal.y, p.goal.yaw], "start_in_inscribed": p.start_in_inscribed}),
-                format!("{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms", a.planner, poses.len()),
+                format!(
+                    "{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms",
+                    a.planner,
+                    poses.len()
+                ),
             )
         }
-        Err(e) => (json!({"success": false, "error": e.to_string(), "millis": millis}), format!("{}: no plan: {e}", a.planner)),
+        Err(e) => (
+            json!({"success": false, "error": e.to_string(), "millis": millis}),
+            format!("{}: no plan: {e}", a.planner),
+        ),
     };
     if let Some(png) = &a.png {
         let mut rgb = ferrobase::costmap::render_rgb(costmap);
@@ -371,13 +406,21 @@ fn main() -> Result<()> {
         } => map_show(&map, dump_occupancy.as_deref(), png.as_deref(), json),
         Command::Costmap(a) => costmap(&a),
         Command::Plan(a) => plan(&a),
-        Command::Bench { command: BenchCommand::Plan { size, reps, json } } => {
-            let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
+        Command::Bench {
+            command: BenchCommand::Plan { size, reps, json },
+        } => {
+            let sizes = if size.is_empty() {
+                vec![400, 1000, 2000]
+            } else {
+                size
+            };
             if sizes.iter().any(|&n| n < 20) {
                 bail!("--size must be at least 20");
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
-            let mut human = String::from("size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost");
+            let mut human = String::from(
+                "size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost",
+            );
             for r in &rows {
                 human.push_str(&format!(
                     "\n{:>5} {:<15} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",

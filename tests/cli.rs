@@ -168,3 +168,104 @@ fn bad_input_fails_with_a_message_naming_it() {
     let out = ferrobase(&["costmap", "--map", "maps/lab.yaml", "--robot", "1,x"]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn plan_reports_the_path_and_failures() {
+    let common = "launch/params/costmap_common_params.yaml";
+    let global = "launch/params/global_costmap_params.yaml";
+    let d = tempfile::tempdir().unwrap();
+    let png = d.path().join("plan.png");
+    for planner in ["navfn", "global_planner", "astar"] {
+        let v = json(&ferrobase(&[
+            "plan",
+            "--map",
+            "maps/office.yaml",
+            "--params",
+            common,
+            "--params",
+            global,
+            "--start",
+            "3,5",
+            "--goal",
+            "35,20,1.57",
+            "--planner",
+            planner,
+            "--png",
+            png.to_str().unwrap(),
+            "--json",
+        ]));
+        assert_eq!(v["success"], true, "{v}");
+        let poses = v["poses"].as_array().unwrap();
+        assert!(poses.len() > 100);
+        assert_eq!(
+            poses[0],
+            serde_json::json!([3.0, 5.0, poses[0][2].as_f64().unwrap()])
+        );
+        let last = poses.last().unwrap();
+        assert_eq!(
+            (last[0].as_f64(), last[1].as_f64(), last[2].as_f64()),
+            (Some(35.0), Some(20.0), Some(1.57))
+        );
+        let length = v["length_m"].as_f64().unwrap();
+        assert!(length > 32.0 * 1.2 && length < 60.0, "{planner}: {length}");
+        for key in ["cost_sum", "millis"] {
+            assert!(v[key].as_f64().is_some(), "{key}");
+        }
+    }
+    assert!(image::open(&png).is_ok());
+    // a goal inside a wall: success false and the reason
+    let v = json(&ferrobase(&[
+        "plan",
+        "--map",
+        "maps/office.yaml",
+        "--params",
+        common,
+        "--params",
+        global,
+        "--start",
+        "3,5",
+        "--goal",
+        "0.05,5",
+        "--json",
+    ]));
+    assert_eq!(v["success"], false);
+    assert!(v["error"].as_str().unwrap().contains("lethal"), "{v}");
+    let out = ferrobase(&[
+        "plan",
+        "--map",
+        "maps/office.yaml",
+        "--start",
+        "3,5",
+        "--goal",
+        "35,20",
+        "--planner",
+        "dstar",
+    ]);
+    assert!(!out.status.success());
+}
+
+#[test]
+fn bench_plan_reports_rows_for_every_planner() {
+    let v = json(&ferrobase(&[
+        "bench", "plan", "--size", "120", "--reps", "1", "--json",
+    ]));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        for key in [
+            "size",
+            "millis",
+            "baseline_ms",
+            "ratio",
+            "cost",
+            "baseline_cost",
+        ] {
+            assert!(r[key].as_f64().is_some(), "{key}: {r}");
+        }
+        let (cost, base) = (
+            r["cost"].as_f64().unwrap(),
+            r["baseline_cost"].as_f64().unwrap(),
+        );
+        assert!(cost <= 1.01 * base, "{r}");
+    }
+}

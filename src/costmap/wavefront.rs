@@ -7,6 +7,7 @@
 use super::cost::LETHAL_OBSTACLE;
 use super::inflation::{combine, compute_cost};
 use super::{Costmap, Window};
+use crate::total_order::TotalF64 as Key;
 use std::collections::BTreeMap;
 
 #[derive(Clone, Copy)]
@@ -16,26 +17,6 @@ struct CellData {
     y: u32,
     src_x: u32,
     src_y: u32,
-}
-
-/// A distance bin's key, ordered as `std::map<double, …>` orders it.
-#[derive(Clone, Copy)]
-struct Key(f64);
-impl PartialEq for Key {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == std::cmp::Ordering::Equal
-    }
-}
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
 }
 
 /// costmap_2d's inflation, step for step.

@@ -116,14 +116,21 @@ impl PlannerConfig {
 
     /// A* with global_planner's cost model.
     pub fn astar() -> Self {
-        Self { kind: PlannerKind::AStar, ..Self::global_planner() }
+        Self {
+            kind: PlannerKind::AStar,
+            ..Self::global_planner()
+        }
     }
 
     /// Reads the planner's namespace (`NavfnROS` for navfn, `GlobalPlanner` otherwise) from a
     /// parameter tree; a tree without that namespace is taken as the namespace itself. Returns the
     /// settings and warnings for keys that were not understood.
     pub fn from_params(tree: &Value, kind: PlannerKind) -> Result<(Self, Vec<String>), ParamError> {
-        let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
+        let ns = if kind == PlannerKind::Navfn {
+            "NavfnROS"
+        } else {
+            "GlobalPlanner"
+        };
         let mut cfg = match kind {
             PlannerKind::Navfn => Self::navfn(),
             PlannerKind::GlobalPlanner => Self::global_planner(),
@@ -136,14 +143,24 @@ impl PlannerConfig {
             None => &empty,
         };
         let Some(map) = node.as_mapping() else {
-            return Err(ParamError { key: ns.into(), reason: "expected a mapping".into() });
+            return Err(ParamError {
+                key: ns.into(),
+                reason: "expected a mapping".into(),
+            });
         };
         let mut warnings = Vec::new();
         for (k, v) in map {
             let Some(key) = k.as_str() else { continue };
             let full = format!("{ns}/{key}");
-            let err = |what: &str| ParamError { key: full.clone(), reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)) };
-            let num = || v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err("a finite number"));
+            let err = |what: &str| ParamError {
+                key: full.clone(),
+                reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
+            };
+            let num = || {
+                v.as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| err("a finite number"))
+            };
             let boolean = || v.as_bool().ok_or_else(|| err("true or false"));
             match key {
                 "allow_unknown" => cfg.allow_unknown = boolean()?,
@@ -153,40 +170,59 @@ impl PlannerConfig {
                 "use_quadratic" => cfg.use_quadratic = boolean()?,
                 "use_grid_path" => cfg.use_grid_path = boolean()?,
                 "use_dijkstra" if kind != PlannerKind::Navfn => {
-                    cfg.kind = if boolean()? { PlannerKind::GlobalPlanner } else { PlannerKind::AStar }
+                    cfg.kind = if boolean()? {
+                        PlannerKind::GlobalPlanner
+                    } else {
+                        PlannerKind::AStar
+                    }
                 }
                 "lethal_cost" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer"))?;
                     if !(1..=255).contains(&c) {
-                        return Err(ParamError { key: full, reason: format!("must be within 1..=255, got {c}") });
+                        return Err(ParamError {
+                            key: full,
+                            reason: format!("must be within 1..=255, got {c}"),
+                        });
                     }
                     cfg.lethal_cost = c as u8;
                 }
                 "neutral_cost" => {
                     let c = num()?;
                     if c <= 0.0 {
-                        return Err(ParamError { key: full, reason: format!("must be > 0, got {c}") });
+                        return Err(ParamError {
+                            key: full,
+                            reason: format!("must be > 0, got {c}"),
+                        });
                     }
                     cfg.neutral_cost = c as f32;
                 }
                 "cost_factor" => {
                     let c = num()?;
                     if c < 0.0 {
-                        return Err(ParamError { key: full, reason: format!("must be >= 0, got {c}") });
+                        return Err(ParamError {
+                            key: full,
+                            reason: format!("must be >= 0, got {c}"),
+                        });
                     }
                     cfg.cost_factor = c as f32;
                 }
                 "orientation_mode" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer 0..=6"))?;
-                    cfg.orientation_mode = OrientationMode::from_code(c)
-                        .ok_or_else(|| ParamError { key: full.clone(), reason: format!("must be 0..=6, got {c}") })?;
+                    cfg.orientation_mode =
+                        OrientationMode::from_code(c).ok_or_else(|| ParamError {
+                            key: full.clone(),
+                            reason: format!("must be 0..=6, got {c}"),
+                        })?;
                 }
                 "orientation_window_size" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer"))?;
                     cfg.orientation_window_size = c.max(1) as usize;
                 }
                 "outline_map" => cfg.outline_map = boolean()?,
-                "visualize_potential" | "publish_potential" | "publish_scale" | "planner_costmap_publish_frequency" => {
+                "visualize_potential"
+                | "publish_potential"
+                | "publish_scale"
+                | "planner_costmap_publish_frequency" => {
                     boolean().or_else(|_| num().map(|_| true))?;
                 }
                 "old_navfn_behavior" => {

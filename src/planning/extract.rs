@@ -10,7 +10,16 @@ const STEP: f64 = 0.5;
 fn lowest_neighbour(ws: &Workspace, n: usize) -> usize {
     let pw = ws.pw;
     let mut best = n;
-    for m in [n - pw - 1, n - pw, n - pw + 1, n - 1, n + 1, n + pw - 1, n + pw, n + pw + 1] {
+    for m in [
+        n - pw - 1,
+        n - pw,
+        n - pw + 1,
+        n - 1,
+        n + 1,
+        n + pw - 1,
+        n + pw,
+        n + pw + 1,
+    ] {
         if ws.pot[m] < ws.pot[best] {
             best = m;
         }
@@ -23,17 +32,41 @@ fn point(ws: &Workspace, n: usize, dx: f64, dy: f64) -> (f64, f64) {
     (x as f64 + dx, y as f64 + dy)
 }
 
-/// The grid path from `from` down to the seed `to` (inclusive).
-pub(crate) fn grid_path(ws: &Workspace, from: usize, to: usize) -> Option<Vec<(f64, f64)>> {
+/// The grid path from `from` down to the seed `to` (inclusive): each step goes to the neighbour
+/// `m` minimising `potential(m) + |n − m| · cost(n)`, i.e. the predecessor an 8-connected search
+/// over the same costs would have chosen (a plain lowest-neighbour step zig-zags and costs more).
+pub(crate) fn grid_path(
+    ws: &Workspace,
+    cost: &dyn Fn(usize) -> f32,
+    from: usize,
+    to: usize,
+) -> Option<Vec<(f64, f64)>> {
     let mut n = from;
     let mut out = vec![point(ws, n, 0.0, 0.0)];
     let limit = ws.pw * ws.ph;
+    let pw = ws.pw;
     while n != to {
-        let m = lowest_neighbour(ws, n);
-        if m == n || out.len() > limit {
+        let c = cost(n).min(f32::MAX);
+        let mut best = (f32::INFINITY, n);
+        for (m, len) in [
+            (n - 1, 1.0),
+            (n + 1, 1.0),
+            (n - pw, 1.0),
+            (n + pw, 1.0),
+            (n - pw - 1, std::f32::consts::SQRT_2),
+            (n - pw + 1, std::f32::consts::SQRT_2),
+            (n + pw - 1, std::f32::consts::SQRT_2),
+            (n + pw + 1, std::f32::consts::SQRT_2),
+        ] {
+            let v = ws.pot[m] + len * c;
+            if ws.pot[m] < ws.pot[n] && v < best.0 {
+                best = (v, m);
+            }
+        }
+        if best.1 == n || out.len() > limit {
             return None;
         }
-        n = m;
+        n = best.1;
         out.push(point(ws, n, 0.0, 0.0));
     }
     Some(out)
@@ -69,7 +102,13 @@ fn gradient(ws: &Workspace, n: usize) -> (f64, f64) {
 }
 
 /// Gradient descent from `from` (offset `off` inside it) to the seed `to`.
-pub(crate) fn gradient_path(ws: &Workspace, from: usize, to: usize, to_off: (f64, f64), off: (f64, f64)) -> Option<Vec<(f64, f64)>> {
+pub(crate) fn gradient_path(
+    ws: &Workspace,
+    from: usize,
+    to: usize,
+    to_off: (f64, f64),
+    off: (f64, f64),
+) -> Option<Vec<(f64, f64)>> {
     let pw = ws.pw;
     let (tx, ty) = {
         let (x, y) = ws.cell(to);
@@ -88,9 +127,19 @@ pub(crate) fn gradient_path(ws: &Workspace, from: usize, to: usize, to_off: (f64
         out.push((px, py));
         let k = out.len();
         let oscillating = k > 2 && out[k - 1] == out[k - 3];
-        let near_edge = [n - pw - 1, n - pw, n - pw + 1, n - 1, n, n + 1, n + pw - 1, n + pw, n + pw + 1]
-            .iter()
-            .any(|&m| !ws.pot[m].is_finite());
+        let near_edge = [
+            n - pw - 1,
+            n - pw,
+            n - pw + 1,
+            n - 1,
+            n,
+            n + 1,
+            n + pw - 1,
+            n + pw,
+            n + pw + 1,
+        ]
+        .iter()
+        .any(|&m| !ws.pot[m].is_finite());
         if near_edge || oscillating {
             let m = lowest_neighbour(ws, n);
             if m == n || !ws.pot[m].is_finite() {
@@ -102,15 +151,20 @@ pub(crate) fn gradient_path(ws: &Workspace, from: usize, to: usize, to_off: (f64
             continue;
         }
         // Bilinear interpolation of the gradient from the four cells around the position.
-        let (ix, iy) = (if dx < 0.0 { -1 } else { 0 }, if dy < 0.0 { -1isize } else { 0 });
+        let (ix, iy) = (
+            if dx < 0.0 { -1 } else { 0 },
+            if dy < 0.0 { -1isize } else { 0 },
+        );
         let base = (n as isize + iy * pw as isize + ix) as usize;
         let (fx, fy) = (dx - ix as f64, dy - iy as f64);
         let g00 = gradient(ws, base);
         let g10 = gradient(ws, base + 1);
         let g01 = gradient(ws, base + pw);
         let g11 = gradient(ws, base + pw + 1);
-        let gx = (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
-        let gy = (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
+        let gx =
+            (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
+        let gy =
+            (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
         let norm = gx.hypot(gy);
         if norm == 0.0 {
             let m = lowest_neighbour(ws, n);

@@ -32,7 +32,9 @@ pub struct CancelToken {
 
 impl std::fmt::Debug for CancelToken {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CancelToken").field("cancelled", &self.is_cancelled()).finish()
+        f.debug_struct("CancelToken")
+            .field("cancelled", &self.is_cancelled())
+            .finish()
     }
 }
 
@@ -44,7 +46,10 @@ impl CancelToken {
 
     /// A token that also fires when `clock` passes `deadline` (seconds).
     pub fn with_deadline(clock: Arc<dyn crate::clock::Clock>, deadline: f64) -> Self {
-        Self { flag: Arc::default(), deadline: Some((clock, deadline)) }
+        Self {
+            flag: Arc::default(),
+            deadline: Some((clock, deadline)),
+        }
     }
 
     /// Asks the search to stop.
@@ -64,7 +69,9 @@ impl CancelToken {
         }
         if let Some((clock, deadline)) = &self.deadline {
             if clock.now() > *deadline {
-                return Err(PlanError::Timeout { deadline: *deadline });
+                return Err(PlanError::Timeout {
+                    deadline: *deadline,
+                });
             }
         }
         Ok(())

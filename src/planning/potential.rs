@@ -92,7 +92,10 @@ impl Workspace {
     /// Costmap cell of a workspace index.
     #[inline]
     pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
-        ((i % self.pw) as u32 - 1 + self.wx0, (i / self.pw) as u32 - 1 + self.wy0)
+        (
+            (i % self.pw) as u32 - 1 + self.wx0,
+            (i / self.pw) as u32 - 1 + self.wy0,
+        )
     }
 }
 
@@ -127,7 +130,11 @@ impl PotentialPlanner {
     /// A planner with these settings.
     pub fn new(cfg: PlannerConfig) -> Self {
         let model = CostModel::new(&cfg);
-        Self { cfg, model, ws: Workspace::default() }
+        Self {
+            cfg,
+            model,
+            ws: Workspace::default(),
+        }
     }
 
     /// The settings.
@@ -138,7 +145,12 @@ impl PotentialPlanner {
     /// Potential of a costmap cell after the last plan (infinite where not reached).
     pub fn potential(&self, x: u32, y: u32) -> f32 {
         let ws = &self.ws;
-        if ws.pw == 0 || x < ws.wx0 || y < ws.wy0 || (x - ws.wx0 + 2) as usize >= ws.pw || (y - ws.wy0 + 2) as usize >= ws.ph {
+        if ws.pw == 0
+            || x < ws.wx0
+            || y < ws.wy0
+            || (x - ws.wx0 + 2) as usize >= ws.pw
+            || (y - ws.wy0 + 2) as usize >= ws.ph
+        {
             return f32::INFINITY;
         }
         ws.pot[ws.index(x, y)]
@@ -146,7 +158,13 @@ impl PotentialPlanner {
 
     /// Runs the wavefront from `seed` until `target` is closed or nothing is left; returns the
     /// number of expanded cells and whether the target was reached.
-    fn propagate(&mut self, escape_cost: f32, seed: usize, target: usize, cancel: &CancelToken) -> Result<(usize, bool), PlanError> {
+    fn propagate(
+        &mut self,
+        escape_cost: f32,
+        seed: usize,
+        target: usize,
+        cancel: &CancelToken,
+    ) -> Result<(usize, bool), PlanError> {
         let ws = &mut self.ws;
         let pw = ws.pw;
         let quadratic = self.cfg.use_quadratic;
@@ -168,8 +186,16 @@ impl PotentialPlanner {
         let (tx, ty) = ((target - row_of(target) * pw) as f32, row_of(target) as f32);
         // A*: Euclidean distance at 98 % of the cheapest cell (the quadratic rule's diagonal
         // step is 0.4 % below the exact one), so the heuristic stays admissible.
-        let hscale = if self.cfg.kind == PlannerKind::AStar { 0.98 * self.model.min_cost() } else { 0.0 };
-        let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(escape_cost, f32::max);
+        let hscale = if self.cfg.kind == PlannerKind::AStar {
+            0.98 * self.model.min_cost()
+        } else {
+            0.0
+        };
+        let max_step = lut
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(escape_cost, f32::max);
         let ring = (((max_step + hscale) * inv_width).ceil() as usize + 4).next_power_of_two();
         let mask = ring - 1;
         if ws.buckets.len() < ring {
@@ -185,9 +211,14 @@ impl PotentialPlanner {
             hscale * (dx * dx + dy * dy).sqrt()
         };
 
-        let (pot, state, terrain, buckets) = (&mut ws.pot, &mut ws.state, &ws.terrain, &mut ws.buckets);
+        let (pot, state, terrain, buckets) =
+            (&mut ws.pot, &mut ws.state, &ws.terrain, &mut ws.buckets);
         pot[seed] = 0.0;
-        let mut cur = if hscale > 0.0 { (heur(seed) * inv_width) as usize } else { 0 };
+        let mut cur = if hscale > 0.0 {
+            (heur(seed) * inv_width) as usize
+        } else {
+            0
+        };
         buckets[cur & mask].push(seed as u32);
         let mut queued = 1usize;
         let mut expanded = 0usize;
@@ -214,15 +245,18 @@ impl PotentialPlanner {
             let mut ps = [f32::INFINITY; 4];
             for (k, &m) in ms.iter().enumerate() {
                 let s = state[m];
+                if s == CLOSED {
+                    // Closed cells (the padding among them) keep an infinite candidate.
+                    continue;
+                }
                 let (h, inv_h) = if s == ESCAPE {
                     (escape_cost, 1.0 / escape_cost)
                 } else {
                     let t = terrain[m] as usize;
                     (lut[t], inv_lut[t])
                 };
-                // Closed and blocked cells get an infinite candidate, which never wins.
-                let p = update(pot, m, pw, h, inv_h, quadratic);
-                ps[k] = if s == CLOSED { f32::INFINITY } else { p };
+                // Blocked cells get an infinite candidate, which never wins.
+                ps[k] = update(pot, m, pw, h, inv_h, quadratic);
             }
             for (&m, &p) in ms.iter().zip(&ps) {
                 if p < pot[m] {
@@ -259,12 +293,30 @@ impl PotentialPlanner {
 }
 
 impl GlobalPlanner for PotentialPlanner {
-    fn plan(&mut self, costmap: &Costmap, start: Pose2, goal: Pose2, tolerance: Option<f64>, cancel: &CancelToken) -> Result<Plan, PlanError> {
-        let req = super::request::Request::new(&self.cfg, &self.model, costmap, start, goal, tolerance.unwrap_or(self.cfg.default_tolerance))?;
+    fn plan(
+        &mut self,
+        costmap: &Costmap,
+        start: Pose2,
+        goal: Pose2,
+        tolerance: Option<f64>,
+        cancel: &CancelToken,
+    ) -> Result<Plan, PlanError> {
+        let req = super::request::Request::new(
+            &self.cfg,
+            &self.model,
+            costmap,
+            start,
+            goal,
+            tolerance.unwrap_or(self.cfg.default_tolerance),
+        )?;
         let w = req.window;
-        self.ws.reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
+        self.ws
+            .reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
         self.ws.load_terrain(costmap, self.cfg.outline_map);
-        let escape_cost = self.model.cost(self.cfg.lethal_cost.saturating_sub(1)).max(self.model.min_cost());
+        let escape_cost = self
+            .model
+            .cost(self.cfg.lethal_cost.saturating_sub(1))
+            .max(self.model.min_cost());
         let seed = self.ws.index(req.start_cell.0, req.start_cell.1);
         if req.start_in_inscribed {
             self.mark_escape(seed);
@@ -299,9 +351,24 @@ impl GlobalPlanner for PotentialPlanner {
         };
         let target = self.ws.index(goal_cell.0, goal_cell.1);
         let cells_path = if self.cfg.use_grid_path {
-            grid_path(&self.ws, target, seed)
+            let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
+            let ws = &self.ws;
+            let cost = |i: usize| {
+                if ws.state[i] == ESCAPE {
+                    escape_cost
+                } else {
+                    lut[ws.terrain[i] as usize]
+                }
+            };
+            grid_path(ws, &cost, target, seed)
         } else {
-            gradient_path(&self.ws, target, seed, req.start_offset, req.goal_offset_for(goal_cell))
+            gradient_path(
+                &self.ws,
+                target,
+                seed,
+                req.start_offset,
+                req.goal_offset_for(goal_cell),
+            )
         };
         let Some(mut pts) = cells_path else {
             return Err(req.no_path_error());
@@ -310,7 +377,10 @@ impl GlobalPlanner for PotentialPlanner {
         let res = costmap.resolution();
         let (ox, oy) = costmap.origin();
         let planned_goal = req.planned_goal(goal_cell, costmap);
-        let mut poses: Vec<Pose2> = pts.iter().map(|&(x, y)| Pose2::new(ox + (x + 0.5) * res, oy + (y + 0.5) * res, 0.0)).collect();
+        let mut poses: Vec<Pose2> = pts
+            .iter()
+            .map(|&(x, y)| Pose2::new(ox + (x + 0.5) * res, oy + (y + 0.5) * res, 0.0))
+            .collect();
         // Exact start and goal positions at the ends.
         if let Some(first) = poses.first_mut() {
             *first = Pose2::new(start.x, start.y, start.yaw);
@@ -321,7 +391,17 @@ impl GlobalPlanner for PotentialPlanner {
         } else {
             poses.push(planned_goal);
         }
-        apply_orientation(&mut poses, start, self.cfg.orientation_mode, self.cfg.orientation_window_size);
-        Ok(Plan { poses, goal: planned_goal, start_in_inscribed: req.start_in_inscribed, expanded: expanded_total })
+        apply_orientation(
+            &mut poses,
+            start,
+            self.cfg.orientation_mode,
+            self.cfg.orientation_window_size,
+        );
+        Ok(Plan {
+            poses,
+            goal: planned_goal,
+            start_in_inscribed: req.start_in_inscribed,
+            expanded: expanded_total,
+        })
     }
 }

@@ -25,37 +25,81 @@ pub(crate) struct Request {
 fn offset(c: &Costmap, p: Pose2, cell: (u32, u32)) -> (f64, f64) {
     let (ox, oy) = c.origin();
     let r = c.resolution();
-    ((p.x - ox) / r - cell.0 as f64 - 0.5, (p.y - oy) / r - cell.1 as f64 - 0.5)
+    (
+        (p.x - ox) / r - cell.0 as f64 - 0.5,
+        (p.y - oy) / r - cell.1 as f64 - 0.5,
+    )
 }
 
 impl Request {
-    pub fn new(cfg: &PlannerConfig, model: &CostModel, c: &Costmap, start: Pose2, goal: Pose2, tolerance: f64) -> Result<Self, PlanError> {
+    pub fn new(
+        cfg: &PlannerConfig,
+        model: &CostModel,
+        c: &Costmap,
+        start: Pose2,
+        goal: Pose2,
+        tolerance: f64,
+    ) -> Result<Self, PlanError> {
         for (what, p) in [("start", start), ("goal", goal)] {
             if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()) {
-                return Err(PlanError::NotFinite { what, x: p.x, y: p.y, yaw: p.yaw });
+                return Err(PlanError::NotFinite {
+                    what,
+                    x: p.x,
+                    y: p.y,
+                    yaw: p.yaw,
+                });
             }
         }
-        let start_cell = c.world_to_map(start.x, start.y).ok_or(PlanError::StartOffMap { x: start.x, y: start.y })?;
+        let start_cell = c
+            .world_to_map(start.x, start.y)
+            .ok_or(PlanError::StartOffMap {
+                x: start.x,
+                y: start.y,
+            })?;
         let goal_cell = c
             .world_to_map(goal.x, goal.y)
-            .ok_or(PlanError::GoalOffMap { x: goal.x, y: goal.y, detail: String::new() })?;
-        let start_cost = c.cost(start_cell.0, start_cell.1).unwrap_or(LETHAL_OBSTACLE);
+            .ok_or(PlanError::GoalOffMap {
+                x: goal.x,
+                y: goal.y,
+                detail: String::new(),
+            })?;
+        let start_cost = c
+            .cost(start_cell.0, start_cell.1)
+            .unwrap_or(LETHAL_OBSTACLE);
         if start_cost == LETHAL_OBSTACLE {
-            return Err(PlanError::StartInLethal { x: start.x, y: start.y, cell_x: start_cell.0, cell_y: start_cell.1, cost: start_cost });
+            return Err(PlanError::StartInLethal {
+                x: start.x,
+                y: start.y,
+                cell_x: start_cell.0,
+                cell_y: start_cell.1,
+                cost: start_cost,
+            });
         }
         let start_in_inscribed = !model.passable(start_cost);
 
         let mut window = c.full_window();
         if cfg.planner_window_x > 0.0 || cfg.planner_window_y > 0.0 {
-            let half = |m: f64, n: u32| if m > 0.0 { ((m / c.resolution() / 2.0).ceil() as u32).max(1) } else { n };
-            let (hx, hy) = (half(cfg.planner_window_x, c.size_x()), half(cfg.planner_window_y, c.size_y()));
+            let half = |m: f64, n: u32| {
+                if m > 0.0 {
+                    ((m / c.resolution() / 2.0).ceil() as u32).max(1)
+                } else {
+                    n
+                }
+            };
+            let (hx, hy) = (
+                half(cfg.planner_window_x, c.size_x()),
+                half(cfg.planner_window_y, c.size_y()),
+            );
             window = c.clip(Window {
                 x0: start_cell.0.saturating_sub(hx),
                 y0: start_cell.1.saturating_sub(hy),
                 xn: start_cell.0.saturating_add(hx + 1),
                 yn: start_cell.1.saturating_add(hy + 1),
             });
-            let inside = goal_cell.0 >= window.x0 && goal_cell.0 < window.xn && goal_cell.1 >= window.y0 && goal_cell.1 < window.yn;
+            let inside = goal_cell.0 >= window.x0
+                && goal_cell.0 < window.xn
+                && goal_cell.1 >= window.y0
+                && goal_cell.1 < window.yn;
             if !inside {
                 return Err(PlanError::GoalOffMap {
                     x: goal.x,
@@ -80,7 +124,12 @@ impl Request {
             for dy in -r..=r {
                 for dx in -r..=r {
                     let (x, y) = (goal_cell.0 as i64 + dx, goal_cell.1 as i64 + dy);
-                    if x < window.x0 as i64 || y < window.y0 as i64 || x >= window.xn as i64 || y >= window.yn as i64 || (dx == 0 && dy == 0) {
+                    if x < window.x0 as i64
+                        || y < window.y0 as i64
+                        || x >= window.xn as i64
+                        || y >= window.yn as i64
+                        || (dx == 0 && dy == 0)
+                    {
                         continue;
                     }
                     let (x, y) = (x as u32, y as u32);
@@ -160,5 +209,12 @@ pub fn path_cost(c: &Costmap, model: &CostModel, poses: &[Pose2]) -> f64 {
         }
     };
     let r = c.resolution();
-    poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y) / r * 0.5 * (cell_cost(&w[0]) + cell_cost(&w[1]))).sum()
+    poses
+        .windows(2)
+        .map(|w| {
+            (w[1].x - w[0].x).hypot(w[1].y - w[0].y) / r
+                * 0.5
+                * (cell_cost(&w[0]) + cell_cost(&w[1]))
+        })
+        .sum()
 }
