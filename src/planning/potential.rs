@@ -170,7 +170,8 @@ impl PotentialPlanner {
         let quadratic = self.cfg.use_quadratic;
         let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
         let inv_lut: [f32; 256] = std::array::from_fn(|c| 1.0 / lut[c]);
-        let width = (self.model.min_cost() * 0.25).max(1e-3);
+        // Buckets a tenth of the cheapest cell wide: cells are closed in order to within that.
+        let width = (self.model.min_cost() * 0.1).max(1e-3);
         let inv_width = 1.0 / width;
         let inv_pw = 1.0 / pw as f64;
         let row_of = |i: usize| -> usize {
@@ -222,17 +223,22 @@ impl PotentialPlanner {
         buckets[cur & mask].push(seed as u32);
         let mut queued = 1usize;
         let mut expanded = 0usize;
+        let mut head = 0usize;
         while queued > 0 {
-            let Some(n) = buckets[cur & mask].pop() else {
+            let bucket = &mut buckets[cur & mask];
+            let Some(&n) = bucket.get(head) else {
+                bucket.clear();
+                head = 0;
                 cur += 1;
                 continue;
             };
+            head += 1;
             queued -= 1;
             let n = n as usize;
-            if state[n] == CLOSED {
+            if state[n] & CLOSED != 0 {
                 continue;
             }
-            state[n] = CLOSED;
+            state[n] |= CLOSED;
             expanded += 1;
             if expanded % 8192 == 0 {
                 cancel.check()?;
@@ -240,25 +246,22 @@ impl PotentialPlanner {
             if n == target {
                 return Ok((expanded, true));
             }
-            // The four neighbours' updates are independent: compute them all, then push.
-            let ms = [n - 1, n + 1, n - pw, n + pw];
-            let mut ps = [f32::INFINITY; 4];
-            for (k, &m) in ms.iter().enumerate() {
+            for m in [n - 1, n + 1, n - pw, n + pw] {
                 let s = state[m];
-                if s == CLOSED {
-                    // Closed cells (the padding among them) keep an infinite candidate.
+                if s & CLOSED != 0 {
                     continue;
                 }
-                let (h, inv_h) = if s == ESCAPE {
+                let (h, inv_h) = if s & ESCAPE != 0 {
                     (escape_cost, 1.0 / escape_cost)
                 } else {
                     let t = terrain[m] as usize;
                     (lut[t], inv_lut[t])
                 };
-                // Blocked cells get an infinite candidate, which never wins.
-                ps[k] = update(pot, m, pw, h, inv_h, quadratic);
-            }
-            for (&m, &p) in ms.iter().zip(&ps) {
+                if !h.is_finite() {
+                    // blocked, or the padding
+                    continue;
+                }
+                let p = update(pot, m, pw, h, inv_h, quadratic);
                 if p < pot[m] {
                     pot[m] = p;
                     let f = if hscale > 0.0 { p + heur(m) } else { p };
@@ -277,14 +280,14 @@ impl PotentialPlanner {
         let mut stack = vec![start];
         let mut seen = 0;
         while let Some(i) = stack.pop() {
-            if self.ws.state[i] != 0 || seen > 100_000 {
+            if self.ws.state[i] & (CLOSED | ESCAPE) != 0 || seen > 100_000 {
                 continue;
             }
             let c = self.ws.terrain[i];
             if self.model.passable(c) || c == LETHAL_OBSTACLE {
                 continue;
             }
-            self.ws.state[i] = ESCAPE;
+            self.ws.state[i] |= ESCAPE;
             seen += 1;
             let pw = self.ws.pw;
             stack.extend([i - 1, i + 1, i - pw, i + pw]);
@@ -326,10 +329,6 @@ impl GlobalPlanner for PotentialPlanner {
         let mut chosen = None;
         for (k, &(gx, gy)) in req.goal_cells.iter().enumerate() {
             let target = self.ws.index(gx, gy);
-            if k > 0 && self.ws.state[target] == CLOSED {
-                chosen = Some((gx, gy));
-                break;
-            }
             if k > 0 {
                 // The wavefront already ran to exhaustion for the first candidate: later ones are
                 // reachable only if their potential is finite.
@@ -354,7 +353,7 @@ impl GlobalPlanner for PotentialPlanner {
             let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
             let ws = &self.ws;
             let cost = |i: usize| {
-                if ws.state[i] == ESCAPE {
+                if ws.state[i] & ESCAPE != 0 {
                     escape_cost
                 } else {
                     lut[ws.terrain[i] as usize]
