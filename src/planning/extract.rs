@@ -1,40 +1,18 @@
 //! Reading a path off the potential: gradient descent with an interpolated gradient and half-cell
-//! steps (navfn / GlobalPlanner `GradientPath`), falling back to the lowest of the eight
-//! neighbours near obstacles and on oscillation; or the grid path alone (`use_grid_path`).
+//! steps (navfn / GlobalPlanner `GradientPath`), falling back to grid steps near obstacles, at
+//! the edge of the expanded region and on oscillation; or the grid path alone (`use_grid_path`).
 //! Points are in costmap cells (integer = cell centre).
 
 use super::potential::Workspace;
 
 const STEP: f64 = 0.5;
 
-fn lowest_neighbour(ws: &Workspace, n: usize) -> usize {
-    let pw = ws.pw;
-    let mut best = n;
-    for m in [
-        n - pw - 1,
-        n - pw,
-        n - pw + 1,
-        n - 1,
-        n + 1,
-        n + pw - 1,
-        n + pw,
-        n + pw + 1,
-    ] {
-        if ws.pot[m] < ws.pot[best] {
-            best = m;
-        }
-    }
-    best
-}
-
 fn point(ws: &Workspace, n: usize, dx: f64, dy: f64) -> (f64, f64) {
     let (x, y) = ws.cell(n);
     (x as f64 + dx, y as f64 + dy)
 }
 
-/// The grid path from `from` down to the seed `to` (inclusive): each step goes to the neighbour
-/// `m` minimising `potential(m) + |n − m| · cost(n)`, i.e. the predecessor an 8-connected search
-/// over the same costs would have chosen (a plain lowest-neighbour step zig-zags and costs more).
+/// The grid path from `from` down to the seed `to` (inclusive), by [`grid_step`].
 pub(crate) fn grid_path(
     ws: &Workspace,
     cost: &dyn Fn(usize) -> f32,
@@ -44,32 +22,40 @@ pub(crate) fn grid_path(
     let mut n = from;
     let mut out = vec![point(ws, n, 0.0, 0.0)];
     let limit = ws.pw * ws.ph;
-    let pw = ws.pw;
     while n != to {
-        let c = cost(n).min(f32::MAX);
-        let mut best = (f32::INFINITY, n);
-        for (m, len) in [
-            (n - 1, 1.0),
-            (n + 1, 1.0),
-            (n - pw, 1.0),
-            (n + pw, 1.0),
-            (n - pw - 1, std::f32::consts::SQRT_2),
-            (n - pw + 1, std::f32::consts::SQRT_2),
-            (n + pw - 1, std::f32::consts::SQRT_2),
-            (n + pw + 1, std::f32::consts::SQRT_2),
-        ] {
-            let v = ws.pot[m] + len * c;
-            if ws.pot[m] < ws.pot[n] && v < best.0 {
-                best = (v, m);
-            }
-        }
-        if best.1 == n || out.len() > limit {
+        let m = grid_step(ws, cost, n);
+        if m == n || out.len() > limit {
             return None;
         }
-        n = best.1;
+        n = m;
         out.push(point(ws, n, 0.0, 0.0));
     }
     Some(out)
+}
+
+/// The downhill neighbour `m` minimising `potential(m) + |n − m| · cost(n)`: the predecessor an
+/// 8-connected search over the same costs would have chosen (a plain lowest-neighbour step
+/// zig-zags and costs more). `n` itself when no neighbour is downhill.
+fn grid_step(ws: &Workspace, cost: &dyn Fn(usize) -> f32, n: usize) -> usize {
+    let pw = ws.pw;
+    let c = cost(n).min(f32::MAX);
+    let mut best = (f32::INFINITY, n);
+    for (m, len) in [
+        (n - 1, 1.0),
+        (n + 1, 1.0),
+        (n - pw, 1.0),
+        (n + pw, 1.0),
+        (n - pw - 1, std::f32::consts::SQRT_2),
+        (n - pw + 1, std::f32::consts::SQRT_2),
+        (n + pw - 1, std::f32::consts::SQRT_2),
+        (n + pw + 1, std::f32::consts::SQRT_2),
+    ] {
+        let v = ws.pot[m] + len * c;
+        if ws.pot[m] < ws.pot[n] && v < best.0 {
+            best = (v, m);
+        }
+    }
+    best.1
 }
 
 /// Normalised gradient of the potential at cell `n` (pointing downhill is its negative).
@@ -104,6 +90,7 @@ fn gradient(ws: &Workspace, n: usize) -> (f64, f64) {
 /// Gradient descent from `from` (offset `off` inside it) to the seed `to`.
 pub(crate) fn gradient_path(
     ws: &Workspace,
+    cost: &dyn Fn(usize) -> f32,
     from: usize,
     to: usize,
     to_off: (f64, f64),
@@ -141,7 +128,7 @@ pub(crate) fn gradient_path(
         .iter()
         .any(|&m| !ws.pot[m].is_finite());
         if near_edge || oscillating {
-            let m = lowest_neighbour(ws, n);
+            let m = grid_step(ws, cost, n);
             if m == n || !ws.pot[m].is_finite() {
                 return None;
             }
@@ -167,7 +154,7 @@ pub(crate) fn gradient_path(
             (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
         let norm = gx.hypot(gy);
         if norm == 0.0 {
-            let m = lowest_neighbour(ws, n);
+            let m = grid_step(ws, cost, n);
             if m == n {
                 return None;
             }

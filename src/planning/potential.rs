@@ -349,20 +349,21 @@ impl GlobalPlanner for PotentialPlanner {
             return Err(req.no_path_error());
         };
         let target = self.ws.index(goal_cell.0, goal_cell.1);
+        let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
+        let ws = &self.ws;
+        let cost = |i: usize| {
+            if ws.state[i] & ESCAPE != 0 {
+                escape_cost
+            } else {
+                lut[ws.terrain[i] as usize]
+            }
+        };
         let cells_path = if self.cfg.use_grid_path {
-            let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
-            let ws = &self.ws;
-            let cost = |i: usize| {
-                if ws.state[i] & ESCAPE != 0 {
-                    escape_cost
-                } else {
-                    lut[ws.terrain[i] as usize]
-                }
-            };
             grid_path(ws, &cost, target, seed)
         } else {
             gradient_path(
-                &self.ws,
+                ws,
+                &cost,
                 target,
                 seed,
                 req.start_offset,
