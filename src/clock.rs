@@ -17,9 +17,7 @@ pub struct SystemClock {
 
 impl Default for SystemClock {
     fn default() -> Self {
-        Self {
-            start: std::time::Instant::now(),
-        }
+        Self { start: std::time::Instant::now() }
     }
 }
 
@@ -38,9 +36,7 @@ pub struct ManualClock {
 impl ManualClock {
     /// A clock at `t` seconds.
     pub fn new(t: f64) -> Self {
-        Self {
-            bits: AtomicU64::new(t.to_bits()),
-        }
+        Self { bits: AtomicU64::new(t.to_bits()) }
     }
 
     /// Sets the time.

@@ -12,11 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(
-    name = "ferrobase",
-    version,
-    about = "A Rust drop-in for the ROS 1 navigation stack"
-)]
+#[command(name = "ferrobase", version, about = "A Rust drop-in for the ROS 1 navigation stack")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -143,11 +139,7 @@ enum BenchCommand {
 fn parse_pose(s: &str) -> Result<Pose2> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .with_context(|| format!("{t:?} in pose {s:?} is not a number"))
-        })
+        .map(|t| t.trim().parse::<f64>().with_context(|| format!("{t:?} in pose {s:?} is not a number")))
         .collect::<Result<_>>()?;
     match v.as_slice() {
         [x, y] => Ok(Pose2::new(*x, *y, 0.0)),
@@ -242,11 +234,7 @@ fn build_costmap(
         None => {
             let i = loaded.grid.info;
             let r = i.resolution as f64;
-            Pose2::new(
-                i.origin.x + i.width as f64 * r / 2.0,
-                i.origin.y + i.height as f64 * r / 2.0,
-                0.0,
-            )
+            Pose2::new(i.origin.x + i.width as f64 * r / 2.0, i.origin.y + i.height as f64 * r / 2.0, 0.0)
         }
     };
     lc.update_map(robot, 0.0)?;
@@ -295,8 +283,7 @@ fn costmap(a: &CostmapArgs) -> Result<()> {
 
 fn plan(a: &PlanArgs) -> Result<()> {
     use ferrobase::planning::{
-        path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind,
-        PotentialPlanner,
+        path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner,
     };
     let kind = match a.planner.as_str() {
         "navfn" => PlannerKind::Navfn,
@@ -309,21 +296,13 @@ fn plan(a: &PlanArgs) -> Result<()> {
     let (lc, _, _) = build_costmap(&a.map, &a.params, "global_costmap", Some(&a.start))?;
     let mut tree = serde_yaml::Value::Mapping(Default::default());
     for f in &a.params {
-        let text =
-            std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let doc =
+            ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
         ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
     }
-    let ns = if kind == PlannerKind::Navfn {
-        "NavfnROS"
-    } else {
-        "GlobalPlanner"
-    };
-    let planner_tree = tree
-        .get(ns)
-        .cloned()
-        .unwrap_or(serde_yaml::Value::Mapping(Default::default()));
+    let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
+    let planner_tree = tree.get(ns).cloned().unwrap_or(serde_yaml::Value::Mapping(Default::default()));
     let (cfg, warnings) = PlannerConfig::from_params(
         &serde_yaml::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()),
         kind,
@@ -339,11 +318,7 @@ fn plan(a: &PlanArgs) -> Result<()> {
     let millis = t.elapsed().as_secs_f64() * 1e3;
     let (value, human) = match &result {
         Ok(p) => {
-            let length: f64 = p
-                .poses
-                .windows(2)
-                .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-                .sum();
+            let length: f64 = p.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum();
             let cost_sum: u64 = p
                 .poses
                 .iter()
@@ -355,11 +330,7 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 json!({"success": true, "poses": poses, "length_m": length, "cost_sum": cost_sum,
                        "cost": path_cost(costmap, &model, &p.poses), "millis": millis, "expanded": p.expanded,
                        "goal": [p.goal.x, p.goal.y, p.goal.yaw], "start_in_inscribed": p.start_in_inscribed}),
-                format!(
-                    "{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms",
-                    a.planner,
-                    poses.len()
-                ),
+                format!("{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms", a.planner, poses.len()),
             )
         }
         Err(e) => (
@@ -395,32 +366,18 @@ fn plan(a: &PlanArgs) -> Result<()> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Map {
-            command:
-                MapCommand::Show {
-                    map,
-                    dump_occupancy,
-                    png,
-                    json,
-                },
-        } => map_show(&map, dump_occupancy.as_deref(), png.as_deref(), json),
+        Command::Map { command: MapCommand::Show { map, dump_occupancy, png, json } } => {
+            map_show(&map, dump_occupancy.as_deref(), png.as_deref(), json)
+        }
         Command::Costmap(a) => costmap(&a),
         Command::Plan(a) => plan(&a),
-        Command::Bench {
-            command: BenchCommand::Plan { size, reps, json },
-        } => {
-            let sizes = if size.is_empty() {
-                vec![400, 1000, 2000]
-            } else {
-                size
-            };
+        Command::Bench { command: BenchCommand::Plan { size, reps, json } } => {
+            let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
             if sizes.iter().any(|&n| n < 20) {
                 bail!("--size must be at least 20");
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
-            let mut human = String::from(
-                "size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost",
-            );
+            let mut human = String::from("size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost");
             for r in &rows {
                 human.push_str(&format!(
                     "\n{:>5} {:<15} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",
@@ -435,9 +392,7 @@ fn main() -> Result<()> {
             emit(json, serde_json::json!({ "rows": rows }), human);
             Ok(())
         }
-        Command::Bench {
-            command: BenchCommand::Costmap { size, reps, json },
-        } => {
+        Command::Bench { command: BenchCommand::Costmap { size, reps, json } } => {
             if size < 50 {
                 bail!("--size must be at least 50");
             }

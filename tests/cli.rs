@@ -3,21 +3,12 @@
 use std::process::Command;
 
 fn ferrobase(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ferrobase"))
-        .args(args)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_ferrobase")).args(args).env("RUST_BACKTRACE", "0").output().unwrap()
 }
 
 fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
 }
 
 #[test]
@@ -43,16 +34,8 @@ fn map_show_reports_metadata_and_dumps_occupancy() {
     assert_eq!(v["resolution"].as_f64().unwrap(), 0.05f32 as f64);
     assert_eq!(v["origin"], serde_json::json!([-1.0, -1.0, 0.0]));
     assert_eq!(
-        (
-            v["free"].as_u64(),
-            v["occupied"].as_u64(),
-            v["unknown"].as_u64()
-        ),
-        (
-            Some(c.free as u64),
-            Some(c.occupied as u64),
-            Some(c.unknown as u64)
-        )
+        (v["free"].as_u64(), v["occupied"].as_u64(), v["unknown"].as_u64()),
+        (Some(c.free as u64), Some(c.occupied as u64), Some(c.unknown as u64))
     );
     let bytes = std::fs::read(dump).unwrap();
     let expected: Vec<u8> = loaded.grid.data.iter().map(|&x| x as u8).collect();
@@ -82,21 +65,10 @@ fn costmap_matches_the_library_and_writes_outputs() {
         png.to_str().unwrap(),
         "--json",
     ]));
-    for key in [
-        "size_x",
-        "size_y",
-        "resolution",
-        "origin",
-        "inscribed_radius",
-        "circumscribed_radius",
-        "millis",
-    ] {
+    for key in ["size_x", "size_y", "resolution", "origin", "inscribed_radius", "circumscribed_radius", "millis"] {
         assert!(!v[key].is_null(), "missing {key}: {v}");
     }
-    assert_eq!(
-        (v["size_x"].as_u64(), v["size_y"].as_u64()),
-        (Some(240), Some(200))
-    );
+    assert_eq!((v["size_x"].as_u64(), v["size_y"].as_u64()), (Some(240), Some(200)));
     assert!((v["inscribed_radius"].as_f64().unwrap() - 0.205879).abs() < 1e-6);
     assert!((v["circumscribed_radius"].as_f64().unwrap() - 0.214142).abs() < 1e-6);
 
@@ -106,14 +78,8 @@ fn costmap_matches_the_library_and_writes_outputs() {
     let (tree, _) = load_param_files(&paths, "global_costmap").unwrap();
     let cfg = costmap_config_from_yaml(&tree, "global_costmap").unwrap();
     let mut lc = ferrobase::costmap::LayeredCostmap::from_config(&cfg).unwrap();
-    lc.set_map(
-        &ferrobase::map::load_map(std::path::Path::new("maps/lab.yaml"))
-            .unwrap()
-            .grid,
-    )
-    .unwrap();
-    lc.update_map(ferrobase::geometry::Pose2::new(5.5, 4.5, 0.0), 0.0)
-        .unwrap();
+    lc.set_map(&ferrobase::map::load_map(std::path::Path::new("maps/lab.yaml")).unwrap().grid).unwrap();
+    lc.update_map(ferrobase::geometry::Pose2::new(5.5, 4.5, 0.0), 0.0).unwrap();
     assert_eq!(std::fs::read(dump).unwrap(), lc.master().data());
     let img = image::open(png).unwrap().to_rgb8();
     assert_eq!((img.width(), img.height()), (240, 200));
@@ -124,24 +90,12 @@ fn costmap_matches_the_library_and_writes_outputs() {
 
 #[test]
 fn bench_costmap_reports_both_measurements() {
-    let v = json(&ferrobase(&[
-        "bench", "costmap", "--size", "300", "--reps", "1", "--json",
-    ]));
-    for key in [
-        "ferrobase_ms",
-        "baseline_ms",
-        "ratio",
-        "differing_cells",
-        "load_ms",
-        "load_baseline_ms",
-        "load_ratio",
-    ] {
+    let v = json(&ferrobase(&["bench", "costmap", "--size", "300", "--reps", "1", "--json"]));
+    for key in ["ferrobase_ms", "baseline_ms", "ratio", "differing_cells", "load_ms", "load_baseline_ms", "load_ratio"]
+    {
         assert!(v[key].as_f64().is_some(), "missing {key}: {v}");
     }
-    assert_eq!(
-        v["ferrobase_lower_cells"], 0,
-        "the exact transform is never below costmap_2d's wavefront"
-    );
+    assert_eq!(v["ferrobase_lower_cells"], 0, "the exact transform is never below costmap_2d's wavefront");
     assert!(v["differing_cells"].as_u64().unwrap() < 300 * 300 / 1000);
 }
 
@@ -154,16 +108,9 @@ fn bad_input_fails_with_a_message_naming_it() {
     let d = tempfile::tempdir().unwrap();
     let bad = d.path().join("bad.yaml");
     std::fs::write(&bad, "plugins:\n  - {name: inflation_layer, type: 'costmap_2d::InflationLayer'}\ninflation_layer: {inflation_radius: wide}\n").unwrap();
-    let out = ferrobase(&[
-        "costmap",
-        "--map",
-        "maps/lab.yaml",
-        "--params",
-        bad.to_str().unwrap(),
-    ]);
+    let out = ferrobase(&["costmap", "--map", "maps/lab.yaml", "--params", bad.to_str().unwrap()]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr)
-        .contains("global_costmap/inflation_layer/inflation_radius"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("global_costmap/inflation_layer/inflation_radius"));
 
     let out = ferrobase(&["costmap", "--map", "maps/lab.yaml", "--robot", "1,x"]);
     assert!(!out.status.success());
@@ -197,15 +144,9 @@ fn plan_reports_the_path_and_failures() {
         assert_eq!(v["success"], true, "{v}");
         let poses = v["poses"].as_array().unwrap();
         assert!(poses.len() > 100);
-        assert_eq!(
-            poses[0],
-            serde_json::json!([3.0, 5.0, poses[0][2].as_f64().unwrap()])
-        );
+        assert_eq!(poses[0], serde_json::json!([3.0, 5.0, poses[0][2].as_f64().unwrap()]));
         let last = poses.last().unwrap();
-        assert_eq!(
-            (last[0].as_f64(), last[1].as_f64(), last[2].as_f64()),
-            (Some(35.0), Some(20.0), Some(1.57))
-        );
+        assert_eq!((last[0].as_f64(), last[1].as_f64(), last[2].as_f64()), (Some(35.0), Some(20.0), Some(1.57)));
         let length = v["length_m"].as_f64().unwrap();
         assert!(length > 32.0 * 1.2 && length < 60.0, "{planner}: {length}");
         for key in ["cost_sum", "millis"] {
@@ -230,42 +171,21 @@ fn plan_reports_the_path_and_failures() {
     ]));
     assert_eq!(v["success"], false);
     assert!(v["error"].as_str().unwrap().contains("lethal"), "{v}");
-    let out = ferrobase(&[
-        "plan",
-        "--map",
-        "maps/office.yaml",
-        "--start",
-        "3,5",
-        "--goal",
-        "35,20",
-        "--planner",
-        "dstar",
-    ]);
+    let out =
+        ferrobase(&["plan", "--map", "maps/office.yaml", "--start", "3,5", "--goal", "35,20", "--planner", "dstar"]);
     assert!(!out.status.success());
 }
 
 #[test]
 fn bench_plan_reports_rows_for_every_planner() {
-    let v = json(&ferrobase(&[
-        "bench", "plan", "--size", "120", "--reps", "1", "--json",
-    ]));
+    let v = json(&ferrobase(&["bench", "plan", "--size", "120", "--reps", "1", "--json"]));
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     for r in rows {
-        for key in [
-            "size",
-            "millis",
-            "baseline_ms",
-            "ratio",
-            "cost",
-            "baseline_cost",
-        ] {
+        for key in ["size", "millis", "baseline_ms", "ratio", "cost", "baseline_cost"] {
             assert!(r[key].as_f64().is_some(), "{key}: {r}");
         }
-        let (cost, base) = (
-            r["cost"].as_f64().unwrap(),
-            r["baseline_cost"].as_f64().unwrap(),
-        );
+        let (cost, base) = (r["cost"].as_f64().unwrap(), r["baseline_cost"].as_f64().unwrap());
         assert!(cost <= 1.01 * base, "{r}");
     }
 }

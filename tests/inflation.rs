@@ -3,30 +3,16 @@
 
 use ferrobase::costmap::config::*;
 use ferrobase::costmap::cost::*;
-use ferrobase::costmap::{
-    compute_cost, Costmap, InflationLayer, Layer, LayeredCostmap, WavefrontInflation, Window,
-};
+use ferrobase::costmap::{compute_cost, Costmap, InflationLayer, Layer, LayeredCostmap, WavefrontInflation, Window};
 use ferrobase::geometry::Pose2;
 use ferrobase::map::{MapInfo, OccupancyGrid};
 use rand::{Rng, SeedableRng};
 
 fn grid(w: u32, h: u32, data: Vec<i8>) -> OccupancyGrid {
-    OccupancyGrid {
-        info: MapInfo {
-            width: w,
-            height: h,
-            resolution: 0.05,
-            origin: Pose2::new(0.0, 0.0, 0.0),
-        },
-        data,
-    }
+    OccupancyGrid { info: MapInfo { width: w, height: h, resolution: 0.05, origin: Pose2::new(0.0, 0.0, 0.0) }, data }
 }
 
-fn config(
-    radius: f64,
-    inflation: InflationLayerConfig,
-    static_cfg: StaticLayerConfig,
-) -> CostmapConfig {
+fn config(radius: f64, inflation: InflationLayerConfig, static_cfg: StaticLayerConfig) -> CostmapConfig {
     CostmapConfig {
         footprint: FootprintSpec::Radius(radius),
         plugins: vec![
@@ -50,11 +36,7 @@ fn random_map(w: u32, h: u32, seed: u64, unknown: bool) -> OccupancyGrid {
     for _ in 0..(w * h / 400) {
         let (x0, y0) = (rng.gen_range(0..w), rng.gen_range(0..h));
         let (rw, rh) = (rng.gen_range(1..12), rng.gen_range(1..12));
-        let v = if unknown && rng.gen_bool(0.3) {
-            -1
-        } else {
-            100
-        };
+        let v = if unknown && rng.gen_bool(0.3) { -1 } else { 100 };
         for y in y0..(y0 + rh).min(h) {
             for x in x0..(x0 + rw).min(w) {
                 data[(y * w + x) as usize] = v;
@@ -75,13 +57,7 @@ fn random_map(w: u32, h: u32, seed: u64, unknown: bool) -> OccupancyGrid {
 }
 
 /// The exact answer: every cell gets the cost of its nearest lethal cell within the cell radius.
-fn brute_force(
-    static_costs: &Costmap,
-    radius_cells: u32,
-    inscribed: f64,
-    csf: f64,
-    inflate_unknown: bool,
-) -> Vec<u8> {
+fn brute_force(static_costs: &Costmap, radius_cells: u32, inscribed: f64, csf: f64, inflate_unknown: bool) -> Vec<u8> {
     let (w, h) = (static_costs.size_x() as i64, static_costs.size_y() as i64);
     let r = radius_cells as i64;
     let res = static_costs.resolution();
@@ -93,12 +69,7 @@ fn brute_force(
             for dy in -r..=r {
                 for dx in -r..=r {
                     let (xx, yy) = (x + dx, y + dy);
-                    if xx >= 0
-                        && yy >= 0
-                        && xx < w
-                        && yy < h
-                        && src[(yy * w + xx) as usize] == LETHAL_OBSTACLE
-                    {
+                    if xx >= 0 && yy >= 0 && xx < w && yy < h && src[(yy * w + xx) as usize] == LETHAL_OBSTACLE {
                         best = best.min(dx * dx + dy * dy);
                     }
                 }
@@ -106,16 +77,8 @@ fn brute_force(
             if best <= r * r {
                 let c = compute_cost((best as f64).sqrt(), res, inscribed, csf);
                 let old = out[(y * w + x) as usize];
-                let cond = if inflate_unknown {
-                    c > FREE_SPACE
-                } else {
-                    c >= INSCRIBED_INFLATED_OBSTACLE
-                };
-                out[(y * w + x) as usize] = if old == NO_INFORMATION && cond {
-                    c
-                } else {
-                    old.max(c)
-                };
+                let cond = if inflate_unknown { c > FREE_SPACE } else { c >= INSCRIBED_INFLATED_OBSTACLE };
+                out[(y * w + x) as usize] = if old == NO_INFORMATION && cond { c } else { old.max(c) };
             }
         }
     }
@@ -123,25 +86,14 @@ fn brute_force(
 }
 
 fn static_costs(lc: &mut LayeredCostmap) -> Costmap {
-    lc.layer_mut::<ferrobase::costmap::StaticLayer>("static_layer")
-        .unwrap()
-        .grid()
-        .unwrap()
-        .clone()
+    lc.layer_mut::<ferrobase::costmap::StaticLayer>("static_layer").unwrap().grid().unwrap().clone()
 }
 
 #[test]
 fn single_obstacle_hand_computed() {
     let mut data = vec![0i8; 31 * 31];
     data[15 * 31 + 15] = 100;
-    let lc = build(
-        &grid(31, 31, data),
-        &config(
-            0.2,
-            InflationLayerConfig::default(),
-            StaticLayerConfig::default(),
-        ),
-    );
+    let lc = build(&grid(31, 31, data), &config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default()));
     let m = lc.master();
     assert!((lc.footprint().inscribed_radius() - 0.205879).abs() < 1e-6);
     let at = |dx: i32, dy: i32| m.cost((15 + dx) as u32, (15 + dy) as u32).unwrap();
@@ -166,35 +118,22 @@ fn equals_exact_distance_oracle_and_is_never_below_costmap_2d() {
     for seed in 0..6 {
         let map = random_map(160, 120, seed, seed % 2 == 1);
         for inflate_unknown in [false, true] {
-            let infl = InflationLayerConfig {
-                inflate_unknown,
-                ..Default::default()
-            };
+            let infl = InflationLayerConfig { inflate_unknown, ..Default::default() };
             let mut lc = build(&map, &config(0.2, infl, StaticLayerConfig::default()));
             let st = static_costs(&mut lc);
             let inscribed = lc.footprint().inscribed_radius();
             let oracle = brute_force(&st, 11, inscribed, 10.0, inflate_unknown);
-            assert_eq!(
-                lc.master().data(),
-                &oracle[..],
-                "seed {seed}, inflate_unknown {inflate_unknown}"
-            );
+            assert_eq!(lc.master().data(), &oracle[..], "seed {seed}, inflate_unknown {inflate_unknown}");
 
             let mut wave = st.clone();
             WavefrontInflation::new(st.resolution(), 0.55, inscribed, 10.0, inflate_unknown)
                 .inflate(&mut wave, st.full_window());
             let mut differing = 0;
             for (i, (&a, &b)) in lc.master().data().iter().zip(wave.data()).enumerate() {
-                assert!(
-                    a >= b,
-                    "seed {seed}: cell {i} ferrobase {a} < costmap_2d {b}"
-                );
+                assert!(a >= b, "seed {seed}: cell {i} ferrobase {a} < costmap_2d {b}");
                 differing += (a != b) as usize;
             }
-            assert!(
-                differing * 1000 <= oracle.len(),
-                "seed {seed}: {differing} cells differ from the wavefront"
-            );
+            assert!(differing * 1000 <= oracle.len(), "seed {seed}: {differing} cells differ from the wavefront");
         }
     }
 }
@@ -202,12 +141,8 @@ fn equals_exact_distance_oracle_and_is_never_below_costmap_2d() {
 #[test]
 fn large_radius_uses_the_envelope_and_stays_exact() {
     let map = random_map(120, 90, 42, true);
-    let infl = InflationLayerConfig {
-        inflation_radius: 2.0,
-        cost_scaling_factor: 3.0,
-        inflate_unknown: false,
-        enabled: true,
-    };
+    let infl =
+        InflationLayerConfig { inflation_radius: 2.0, cost_scaling_factor: 3.0, inflate_unknown: false, enabled: true };
     let mut lc = build(&map, &config(0.3, infl, StaticLayerConfig::default()));
     let st = static_costs(&mut lc);
     let r = (2.0 / st.resolution()).ceil() as u32;
@@ -226,75 +161,30 @@ fn unknown_space_rules() {
     let map = grid(21, 21, data);
     let at = |lc: &LayeredCostmap, x: u32| lc.master().cost(x, 10).unwrap();
 
-    let lc = build(
-        &map,
-        &config(
-            0.2,
-            InflationLayerConfig::default(),
-            StaticLayerConfig::default(),
-        ),
-    );
-    assert_eq!(
-        at(&lc, 12),
-        INSCRIBED_INFLATED_OBSTACLE,
-        "unknown overwritten where the cost is inscribed"
-    );
-    assert_eq!(
-        at(&lc, 16),
-        NO_INFORMATION,
-        "unknown kept below inscribed with inflate_unknown false"
-    );
+    let lc = build(&map, &config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default()));
+    assert_eq!(at(&lc, 12), INSCRIBED_INFLATED_OBSTACLE, "unknown overwritten where the cost is inscribed");
+    assert_eq!(at(&lc, 16), NO_INFORMATION, "unknown kept below inscribed with inflate_unknown false");
 
-    let infl = InflationLayerConfig {
-        inflate_unknown: true,
-        ..Default::default()
-    };
+    let infl = InflationLayerConfig { inflate_unknown: true, ..Default::default() };
     let lc = build(&map, &config(0.2, infl, StaticLayerConfig::default()));
     assert_eq!(at(&lc, 16), 98);
 
-    let untracked = StaticLayerConfig {
-        track_unknown_space: false,
-        ..Default::default()
-    };
-    let lc = build(
-        &map,
-        &config(0.2, InflationLayerConfig::default(), untracked),
-    );
-    assert_eq!(
-        at(&lc, 16),
-        98,
-        "unknown became free and was inflated normally"
-    );
+    let untracked = StaticLayerConfig { track_unknown_space: false, ..Default::default() };
+    let lc = build(&map, &config(0.2, InflationLayerConfig::default(), untracked));
+    assert_eq!(at(&lc, 16), 98, "unknown became free and was inflated normally");
 
     // unknown cells never seed inflation
     let mut only_unknown = vec![0i8; 21 * 21];
     only_unknown[10 * 21 + 10] = -1;
-    let lc = build(
-        &grid(21, 21, only_unknown),
-        &config(
-            0.2,
-            InflationLayerConfig::default(),
-            StaticLayerConfig::default(),
-        ),
-    );
-    assert_eq!(
-        lc.master()
-            .data()
-            .iter()
-            .filter(|&&c| c != FREE_SPACE)
-            .count(),
-        1
-    );
+    let lc =
+        build(&grid(21, 21, only_unknown), &config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default()));
+    assert_eq!(lc.master().data().iter().filter(|&&c| c != FREE_SPACE).count(), 1);
 }
 
 #[test]
 fn window_update_matches_full_reinflation() {
     let map = random_map(150, 150, 9, false);
-    let cfg = config(
-        0.2,
-        InflationLayerConfig::default(),
-        StaticLayerConfig::default(),
-    );
+    let cfg = config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default());
     let mut lc = build(&map, &cfg);
     let st = static_costs(&mut lc);
     let geo = st.geometry();
@@ -311,12 +201,7 @@ fn window_update_matches_full_reinflation() {
     let mut full = changed.clone();
     let fw = full.full_window();
     layer.inflate(&mut full, fw);
-    let window = Window {
-        x0: 50,
-        y0: 30,
-        xn: 85,
-        yn: 90,
-    };
+    let window = Window { x0: 50, y0: 30, xn: 85, yn: 90 };
     let mut partial = changed.clone();
     layer.inflate(&mut partial, window);
     for y in window.y0..window.yn {
@@ -333,39 +218,18 @@ fn window_update_matches_full_reinflation() {
 fn zero_radius_and_disabled_layer_inflate_nothing() {
     let map = random_map(60, 60, 1, false);
     let st = StaticLayerConfig::default();
-    let zero = InflationLayerConfig {
-        inflation_radius: 0.0,
-        ..Default::default()
-    };
+    let zero = InflationLayerConfig { inflation_radius: 0.0, ..Default::default() };
     let lc = build(&map, &config(0.2, zero, st.clone()));
-    assert!(lc
-        .master()
-        .data()
-        .iter()
-        .all(|&c| c == 0 || c == LETHAL_OBSTACLE));
-    let off = InflationLayerConfig {
-        enabled: false,
-        ..Default::default()
-    };
+    assert!(lc.master().data().iter().all(|&c| c == 0 || c == LETHAL_OBSTACLE));
+    let off = InflationLayerConfig { enabled: false, ..Default::default() };
     let lc = build(&map, &config(0.2, off, st));
-    assert!(lc
-        .master()
-        .data()
-        .iter()
-        .all(|&c| c == 0 || c == LETHAL_OBSTACLE));
+    assert!(lc.master().data().iter().all(|&c| c == 0 || c == LETHAL_OBSTACLE));
 }
 
 #[test]
 fn single_and_two_threads_agree() {
     let map = random_map(700, 500, 5, true);
-    let mut lc = build(
-        &map,
-        &config(
-            0.2,
-            InflationLayerConfig::default(),
-            StaticLayerConfig::default(),
-        ),
-    );
+    let mut lc = build(&map, &config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default()));
     let st = static_costs(&mut lc);
     let mut out = Vec::new();
     for threads in [1, 2] {
@@ -394,47 +258,19 @@ fn wavefront_differences_are_the_documented_ones() {
             data[rng.gen_range(0..200 * 200)] = 100;
         }
         let map = grid(200, 200, data);
-        let mut lc = build(
-            &map,
-            &config(
-                0.2,
-                InflationLayerConfig::default(),
-                StaticLayerConfig::default(),
-            ),
-        );
+        let mut lc = build(&map, &config(0.2, InflationLayerConfig::default(), StaticLayerConfig::default()));
         let st = static_costs(&mut lc);
         let inscribed = lc.footprint().inscribed_radius();
-        assert_eq!(
-            lc.master().data(),
-            &brute_force(&st, 11, inscribed, 10.0, false)[..],
-            "seed {seed}"
-        );
+        assert_eq!(lc.master().data(), &brute_force(&st, 11, inscribed, 10.0, false)[..], "seed {seed}");
         let mut wave = st.clone();
-        WavefrontInflation::new(st.resolution(), 0.55, inscribed, 10.0, false)
-            .inflate(&mut wave, st.full_window());
-        let diffs: Vec<(u8, u8)> = lc
-            .master()
-            .data()
-            .iter()
-            .zip(wave.data())
-            .filter(|(a, b)| a != b)
-            .map(|(&a, &b)| (a, b))
-            .collect();
-        assert!(
-            diffs.len() <= 10,
-            "seed {seed}: {} cells differ",
-            diffs.len()
-        );
+        WavefrontInflation::new(st.resolution(), 0.55, inscribed, 10.0, false).inflate(&mut wave, st.full_window());
+        let diffs: Vec<(u8, u8)> =
+            lc.master().data().iter().zip(wave.data()).filter(|(a, b)| a != b).map(|(&a, &b)| (a, b)).collect();
+        assert!(diffs.len() <= 10, "seed {seed}: {} cells differ", diffs.len());
         for (a, b) in &diffs {
-            assert!(
-                a > b && a - b <= 12,
-                "seed {seed}: ferrobase {a}, costmap_2d {b}"
-            );
+            assert!(a > b && a - b <= 12, "seed {seed}: ferrobase {a}, costmap_2d {b}");
         }
         total += diffs.len();
     }
-    assert!(
-        total > 0,
-        "the wavefront is expected to be inexact somewhere on these maps"
-    );
+    assert!(total > 0, "the wavefront is expected to be inexact somewhere on these maps");
 }

@@ -29,23 +29,14 @@ fn costmap(src: ObservationSourceConfig) -> LayeredCostmap {
             PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
             PluginConfig::Obstacle(
                 "obstacle_layer".into(),
-                ObstacleLayerConfig {
-                    sources: vec![src],
-                    track_unknown_space: true,
-                    ..Default::default()
-                },
+                ObstacleLayerConfig { sources: vec![src], track_unknown_space: true, ..Default::default() },
             ),
         ],
         ..Default::default()
     };
     let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
     let map = OccupancyGrid {
-        info: MapInfo {
-            width: 200,
-            height: 100,
-            resolution: 0.05,
-            origin: Pose2::default(),
-        },
+        info: MapInfo { width: 200, height: 100, resolution: 0.05, origin: Pose2::default() },
         data: vec![0; 200 * 100],
     };
     lc.set_map(&map).unwrap();
@@ -54,13 +45,7 @@ fn costmap(src: ObservationSourceConfig) -> LayeredCostmap {
 
 fn scan(ranges: Vec<f32>) -> LaserScan {
     // beams at -0.3, -0.2, ... radians
-    LaserScan {
-        angle_min: -0.3,
-        angle_increment: 0.1,
-        range_min: 0.1,
-        range_max: 4.0,
-        ranges,
-    }
+    LaserScan { angle_min: -0.3, angle_increment: 0.1, range_min: 0.1, range_max: 4.0, ranges }
 }
 
 fn cost_at(lc: &LayeredCostmap, x: f64, y: f64) -> u8 {
@@ -68,24 +53,13 @@ fn cost_at(lc: &LayeredCostmap, x: f64, y: f64) -> u8 {
     lc.master().cost(mx, my).unwrap()
 }
 
-const SENSOR: SensorPose = SensorPose {
-    x: 1.0,
-    y: 2.5,
-    z: 0.3,
-    yaw: 0.0,
-};
+const SENSOR: SensorPose = SensorPose { x: 1.0, y: 2.5, z: 0.3, yaw: 0.0 };
 const ROBOT: Pose2 = Pose2::new(1.0, 2.5, 0.0);
 
 /// A one-beam scan straight ahead (rays along a grid row, so Bresenham visits exactly the cells
 /// the beam crosses).
 fn ahead(r: f32) -> LaserScan {
-    LaserScan {
-        angle_min: 0.0,
-        angle_increment: 0.1,
-        range_min: 0.1,
-        range_max: 4.0,
-        ranges: vec![r],
-    }
+    LaserScan { angle_min: 0.0, angle_increment: 0.1, range_min: 0.1, range_max: 4.0, ranges: vec![r] }
 }
 
 fn beam_end(angle: f64, r: f64) -> (f64, f64) {
@@ -97,30 +71,12 @@ fn marks_valid_returns_only() {
     let mut lc = costmap(source(false));
     // -0.3: 1.5 m hit; -0.2: NaN; -0.1: +inf; 0.0: max range; 0.1: below range_min; 0.2: 2.0 m hit;
     // 0.3: negative; 0.4: 3.0 m (beyond obstacle_range 2.5, not marked)
-    let s = scan(vec![
-        1.5,
-        f32::NAN,
-        f32::INFINITY,
-        4.0,
-        0.05,
-        2.0,
-        -1.0,
-        3.0,
-    ]);
+    let s = scan(vec![1.5, f32::NAN, f32::INFINITY, 4.0, 0.05, 2.0, -1.0, 3.0]);
     let obs = Observation::from_scan(&s, SENSOR, &source(false));
-    assert_eq!(
-        obs.points.len(),
-        3,
-        "only the finite in-range beams become points"
-    );
+    assert_eq!(obs.points.len(), 3, "only the finite in-range beams become points");
     lc.add_observation("scan", 0.0, obs).unwrap();
     lc.update_map(ROBOT, 0.0).unwrap();
-    let lethal: usize = lc
-        .master()
-        .data()
-        .iter()
-        .filter(|&&c| c == LETHAL_OBSTACLE)
-        .count();
+    let lethal: usize = lc.master().data().iter().filter(|&&c| c == LETHAL_OBSTACLE).count();
     assert_eq!(lethal, 2);
     let (x, y) = beam_end(-0.3, 1.5);
     assert_eq!(cost_at(&lc, x, y), LETHAL_OBSTACLE);
@@ -133,22 +89,12 @@ fn marks_valid_returns_only() {
 #[test]
 fn clearing_removes_old_obstacles_along_rays() {
     let mut lc = costmap(source(false));
-    lc.add_observation(
-        "scan",
-        0.0,
-        Observation::from_scan(&ahead(1.0), SENSOR, &source(false)),
-    )
-    .unwrap();
+    lc.add_observation("scan", 0.0, Observation::from_scan(&ahead(1.0), SENSOR, &source(false))).unwrap();
     lc.update_map(ROBOT, 0.0).unwrap();
     let (x, y) = beam_end(0.0, 1.0);
     assert_eq!(cost_at(&lc, x, y), LETHAL_OBSTACLE);
     // The obstacle moved away: the same beam now returns 2.0 m and clears the old cell.
-    lc.add_observation(
-        "scan",
-        0.1,
-        Observation::from_scan(&ahead(2.0), SENSOR, &source(false)),
-    )
-    .unwrap();
+    lc.add_observation("scan", 0.1, Observation::from_scan(&ahead(2.0), SENSOR, &source(false))).unwrap();
     lc.update_map(ROBOT, 0.1).unwrap();
     assert_eq!(cost_at(&lc, x, y), FREE_SPACE);
     let (x2, y2) = beam_end(0.0, 2.0);
@@ -159,26 +105,13 @@ fn clearing_removes_old_obstacles_along_rays() {
 fn infinite_readings_clear_only_with_inf_is_valid() {
     for inf_is_valid in [false, true] {
         let mut lc = costmap(source(inf_is_valid));
-        lc.add_observation(
-            "scan",
-            0.0,
-            Observation::from_scan(&ahead(1.0), SENSOR, &source(inf_is_valid)),
-        )
-        .unwrap();
+        lc.add_observation("scan", 0.0, Observation::from_scan(&ahead(1.0), SENSOR, &source(inf_is_valid))).unwrap();
         lc.update_map(ROBOT, 0.0).unwrap();
-        lc.add_observation(
-            "scan",
-            0.1,
-            Observation::from_scan(&ahead(f32::INFINITY), SENSOR, &source(inf_is_valid)),
-        )
-        .unwrap();
+        lc.add_observation("scan", 0.1, Observation::from_scan(&ahead(f32::INFINITY), SENSOR, &source(inf_is_valid)))
+            .unwrap();
         lc.update_map(ROBOT, 0.1).unwrap();
         let (x, y) = beam_end(0.0, 1.0);
-        let expect = if inf_is_valid {
-            FREE_SPACE
-        } else {
-            LETHAL_OBSTACLE
-        };
+        let expect = if inf_is_valid { FREE_SPACE } else { LETHAL_OBSTACLE };
         // Without inf_is_valid the infinite beam says nothing: the old mark is neither cleared nor
         // re-marked, but costmap_2d keeps the layer's cell (persistence is in the layer grid).
         assert_eq!(cost_at(&lc, x, y), expect, "inf_is_valid {inf_is_valid}");
@@ -190,28 +123,15 @@ fn infinite_readings_clear_only_with_inf_is_valid() {
 
 #[test]
 fn height_limits_filter_points() {
-    let low = ObservationSourceConfig {
-        min_obstacle_height: 0.5,
-        ..source(false)
-    };
+    let low = ObservationSourceConfig { min_obstacle_height: 0.5, ..source(false) };
     let mut lc = costmap(low.clone());
     // the scan plane is at z = 0.3, below min_obstacle_height 0.5
-    lc.add_observation(
-        "scan",
-        0.0,
-        Observation::from_scan(&scan(vec![1.0]), SENSOR, &low),
-    )
-    .unwrap();
+    lc.add_observation("scan", 0.0, Observation::from_scan(&scan(vec![1.0]), SENSOR, &low)).unwrap();
     lc.update_map(ROBOT, 0.0).unwrap();
     assert!(lc.master().data().iter().all(|&c| c != LETHAL_OBSTACLE));
     // clouds: NaN points and points outside the limits are dropped
     let src = source(false);
-    let cloud = [
-        [2.0, 2.0, 0.5],
-        [2.0, 3.0, 2.5],
-        [f64::NAN, 1.0, 0.5],
-        [3.0, 3.0, -0.1],
-    ];
+    let cloud = [[2.0, 2.0, 0.5], [2.0, 3.0, 2.5], [f64::NAN, 1.0, 0.5], [3.0, 3.0, -0.1]];
     let obs = Observation::from_cloud([1.0, 2.5, 0.3], &cloud, &src);
     assert_eq!(obs.points, vec![[2.0, 2.0, 0.5]]);
 }
@@ -220,29 +140,12 @@ fn height_limits_filter_points() {
 fn footprint_clears_obstacles_under_the_robot_and_off_map_points_are_ignored() {
     let mut lc = costmap(source(false));
     let src = source(false);
-    let cloud = [
-        [1.05, 2.5, 0.5],
-        [2.0, 2.5, 0.5],
-        [50.0, 50.0, 0.5],
-        [-3.0, 1.0, 0.5],
-    ];
-    lc.add_observation(
-        "scan",
-        0.0,
-        Observation::from_cloud([1.0, 2.5, 0.3], &cloud, &src),
-    )
-    .unwrap();
+    let cloud = [[1.05, 2.5, 0.5], [2.0, 2.5, 0.5], [50.0, 50.0, 0.5], [-3.0, 1.0, 0.5]];
+    lc.add_observation("scan", 0.0, Observation::from_cloud([1.0, 2.5, 0.3], &cloud, &src)).unwrap();
     lc.update_map(ROBOT, 0.0).unwrap();
     assert_eq!(cost_at(&lc, 1.05, 2.5), FREE_SPACE, "inside the footprint");
     assert_eq!(cost_at(&lc, 2.0, 2.5), LETHAL_OBSTACLE);
-    assert_eq!(
-        lc.master()
-            .data()
-            .iter()
-            .filter(|&&c| c == LETHAL_OBSTACLE)
-            .count(),
-        1
-    );
+    assert_eq!(lc.master().data().iter().filter(|&&c| c == LETHAL_OBSTACLE).count(), 1);
 }
 
 #[test]
@@ -256,10 +159,7 @@ fn unknown_source_and_staleness() {
         }
         other => panic!("{other:?}"),
     }
-    assert!(
-        !lc.is_current(0.0),
-        "no scan yet and expected_update_rate 0.5"
-    );
+    assert!(!lc.is_current(0.0), "no scan yet and expected_update_rate 0.5");
     lc.add_observation("scan", 1.0, obs).unwrap();
     assert!(lc.is_current(1.4));
     assert!(!lc.is_current(1.6));
@@ -269,10 +169,7 @@ fn unknown_source_and_staleness() {
 #[test]
 fn rolling_window_keeps_marks_in_world_coordinates() {
     // Observations expire after 0.05 s, so after the move only the layer's grid holds the mark.
-    let src = ObservationSourceConfig {
-        observation_persistence: 0.05,
-        ..source(false)
-    };
+    let src = ObservationSourceConfig { observation_persistence: 0.05, ..source(false) };
     let cfg = CostmapConfig {
         rolling_window: true,
         width: 3.0,
@@ -281,27 +178,16 @@ fn rolling_window_keeps_marks_in_world_coordinates() {
         footprint: FootprintSpec::Radius(0.2),
         plugins: vec![PluginConfig::Obstacle(
             "obstacle_layer".into(),
-            ObstacleLayerConfig {
-                sources: vec![src.clone()],
-                ..Default::default()
-            },
+            ObstacleLayerConfig { sources: vec![src.clone()], ..Default::default() },
         )],
         ..Default::default()
     };
     let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
     let cloud = [[1.0, 0.5, 0.5]];
-    lc.add_observation(
-        "scan",
-        0.0,
-        Observation::from_cloud([0.0, 0.0, 0.3], &cloud, &src),
-    )
-    .unwrap();
+    lc.add_observation("scan", 0.0, Observation::from_cloud([0.0, 0.0, 0.3], &cloud, &src)).unwrap();
     lc.update_map(Pose2::new(0.0, 0.0, 0.0), 0.0).unwrap();
     let (ox, oy) = lc.master().origin();
-    assert!(
-        (ox + 1.5).abs() < 0.051 && (oy + 1.5).abs() < 0.051,
-        "origin ({ox}, {oy})"
-    );
+    assert!((ox + 1.5).abs() < 0.051 && (oy + 1.5).abs() < 0.051, "origin ({ox}, {oy})");
     assert_eq!(cost_at(&lc, 1.0, 0.5), LETHAL_OBSTACLE);
     // move 0.5 m: the window follows, the mark stays where it is in the world
     lc.update_map(Pose2::new(0.5, 0.0, 0.0), 0.1).unwrap();
@@ -312,10 +198,8 @@ fn rolling_window_keeps_marks_in_world_coordinates() {
 
 #[test]
 fn combination_method_overwrite_clears_static_obstacles_maximum_keeps_them() {
-    for (method, expect) in [
-        (CombinationMethod::Overwrite, FREE_SPACE),
-        (CombinationMethod::Maximum, LETHAL_OBSTACLE),
-    ] {
+    for (method, expect) in [(CombinationMethod::Overwrite, FREE_SPACE), (CombinationMethod::Maximum, LETHAL_OBSTACLE)]
+    {
         let src = source(false);
         let cfg = CostmapConfig {
             footprint: FootprintSpec::Radius(0.2),
@@ -340,26 +224,12 @@ fn combination_method_overwrite_clears_static_obstacles_maximum_keeps_them() {
         let (mx, my) = ((SENSOR.x + 1.01) / res, SENSOR.y / res);
         data[my as usize * 200 + mx as usize] = 100;
         let map = OccupancyGrid {
-            info: MapInfo {
-                width: 200,
-                height: 100,
-                resolution: 0.05,
-                origin: Pose2::default(),
-            },
+            info: MapInfo { width: 200, height: 100, resolution: 0.05, origin: Pose2::default() },
             data,
         };
         lc.set_map(&map).unwrap();
-        lc.add_observation(
-            "scan",
-            0.0,
-            Observation::from_scan(&ahead(2.0), SENSOR, &src),
-        )
-        .unwrap();
+        lc.add_observation("scan", 0.0, Observation::from_scan(&ahead(2.0), SENSOR, &src)).unwrap();
         lc.update_map(ROBOT, 0.0).unwrap();
-        assert_eq!(
-            cost_at(&lc, SENSOR.x + 1.01, SENSOR.y),
-            expect,
-            "{method:?}"
-        );
+        assert_eq!(cost_at(&lc, SENSOR.x + 1.01, SENSOR.y), expect, "{method:?}");
     }
 }

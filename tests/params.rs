@@ -13,19 +13,14 @@ fn load(files: &[&str], ns: &str) -> (CostmapConfig, Vec<String>) {
 }
 
 fn from_text(text: &str) -> Result<CostmapConfig, ParamError> {
-    let tree = ferrobase::costmap::rosyaml::parse_ros_yaml(text)
-        .unwrap()
-        .value;
+    let tree = ferrobase::costmap::rosyaml::parse_ros_yaml(text).unwrap().value;
     costmap_config_from_yaml(&tree, "global_costmap")
 }
 
 #[test]
 fn wiki_tutorial_pre_hydro_loads_unchanged() {
     let (cfg, _) = load(
-        &[
-            "launch/params/costmap_common_params.yaml",
-            "launch/params/global_costmap_params.yaml",
-        ],
+        &["launch/params/costmap_common_params.yaml", "launch/params/global_costmap_params.yaml"],
         "global_costmap",
     );
     assert_eq!(cfg.global_frame, "map");
@@ -55,22 +50,11 @@ fn wiki_tutorial_pre_hydro_loads_unchanged() {
     }
     assert!(cfg.warnings.is_empty(), "{:?}", cfg.warnings);
 
-    let (local, _) = load(
-        &[
-            "launch/params/costmap_common_params.yaml",
-            "launch/params/local_costmap_params.yaml",
-        ],
-        "local_costmap",
-    );
+    let (local, _) =
+        load(&["launch/params/costmap_common_params.yaml", "launch/params/local_costmap_params.yaml"], "local_costmap");
     assert!(local.rolling_window);
-    assert_eq!(
-        (local.width, local.height, local.resolution),
-        (6.0, 6.0, 0.05)
-    );
-    assert_eq!(
-        local.plugins.iter().map(|p| p.name()).collect::<Vec<_>>(),
-        ["obstacle_layer", "inflation_layer"]
-    );
+    assert_eq!((local.width, local.height, local.resolution), (6.0, 6.0, 0.05));
+    assert_eq!(local.plugins.iter().map(|p| p.name()).collect::<Vec<_>>(), ["obstacle_layer", "inflation_layer"]);
     let lc = LayeredCostmap::from_config(&local).unwrap();
     assert_eq!((lc.master().size_x(), lc.master().size_y()), (120, 120));
 }
@@ -78,30 +62,13 @@ fn wiki_tutorial_pre_hydro_loads_unchanged() {
 #[test]
 fn turtlebot_plugin_layout_loads_unchanged() {
     let (cfg, dups) = load(
-        &[
-            "launch/params/turtlebot/costmap_common_params.yaml",
-            "launch/params/turtlebot/global_costmap_params.yaml",
-        ],
+        &["launch/params/turtlebot/costmap_common_params.yaml", "launch/params/turtlebot/global_costmap_params.yaml"],
         "global_costmap",
     );
-    assert_eq!(
-        dups.len(),
-        3,
-        "the file repeats origin_z, z_resolution and z_voxels: {dups:?}"
-    );
-    assert_eq!(
-        cfg.global_frame, "map",
-        "a leading slash is dropped as tf2 does"
-    );
+    assert_eq!(dups.len(), 3, "the file repeats origin_z, z_resolution and z_voxels: {dups:?}");
+    assert_eq!(cfg.global_frame, "map", "a leading slash is dropped as tf2 does");
     assert_eq!(cfg.robot_base_frame, "base_footprint");
-    assert_eq!(
-        (
-            cfg.update_frequency,
-            cfg.publish_frequency,
-            cfg.transform_tolerance
-        ),
-        (1.0, 0.5, 0.5)
-    );
+    assert_eq!((cfg.update_frequency, cfg.publish_frequency, cfg.transform_tolerance), (1.0, 0.5, 0.5));
     match &cfg.plugins[1] {
         PluginConfig::Obstacle(name, o) => {
             assert_eq!(name, "obstacle_layer");
@@ -111,13 +78,7 @@ fn turtlebot_plugin_layout_loads_unchanged() {
             assert!((o.max_obstacle_height - 0.4).abs() < 1e-12);
             let names: Vec<&str> = o.sources.iter().map(|s| s.name.as_str()).collect();
             assert_eq!(names, ["scan", "bump"]);
-            assert_eq!(
-                (
-                    o.sources[0].min_obstacle_height,
-                    o.sources[0].max_obstacle_height
-                ),
-                (0.25, 0.35)
-            );
+            assert_eq!((o.sources[0].min_obstacle_height, o.sources[0].max_obstacle_height), (0.25, 0.35));
             assert_eq!(o.sources[1].data_type, DataType::PointCloud2);
             assert_eq!(o.sources[1].topic, "mobile_base/sensors/bumper_pointcloud");
             assert!(!o.sources[1].clearing);
@@ -130,17 +91,10 @@ fn turtlebot_plugin_layout_loads_unchanged() {
         }
         other => panic!("{other:?}"),
     }
-    for expected in [
-        "global_costmap/static_map",
-        "global_costmap/map_type",
-        "VoxelLayer",
-        "global_costmap/max_obstacle_height",
-    ] {
-        assert!(
-            cfg.warnings.iter().any(|w| w.contains(expected)),
-            "no warning about {expected}: {:?}",
-            cfg.warnings
-        );
+    for expected in
+        ["global_costmap/static_map", "global_costmap/map_type", "VoxelLayer", "global_costmap/max_obstacle_height"]
+    {
+        assert!(cfg.warnings.iter().any(|w| w.contains(expected)), "no warning about {expected}: {:?}", cfg.warnings);
     }
     let lc = LayeredCostmap::from_config(&cfg).unwrap();
     assert!((lc.footprint().inscribed_radius() - 0.205879).abs() < 1e-6);
@@ -163,10 +117,8 @@ fn every_parameter_file_under_launch_loads() {
     assert!(files.len() >= 5);
     for f in &files {
         for ns in ["global_costmap", "local_costmap"] {
-            let (tree, _) = load_param_files(&[f.as_path()], ns)
-                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-            let cfg = costmap_config_from_yaml(&tree, ns)
-                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let (tree, _) = load_param_files(&[f.as_path()], ns).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let cfg = costmap_config_from_yaml(&tree, ns).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
             LayeredCostmap::from_config(&cfg).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         }
     }
@@ -187,8 +139,7 @@ fn wrong_types_name_the_key() {
     assert_eq!(e.key, "global_costmap/footprint");
     let e = from_text("footprint: '[[0.1, 0.1], [0.2, 0.1]]'\n").unwrap_err();
     assert_eq!(e.key, "global_costmap/footprint");
-    let e = from_text("plugins:\n  - {name: x, type: 'range_sensor_layer::RangeSensorLayer'}\n")
-        .unwrap_err();
+    let e = from_text("plugins:\n  - {name: x, type: 'range_sensor_layer::RangeSensorLayer'}\n").unwrap_err();
     assert_eq!(e.key, "global_costmap/plugins[0].type");
     let e = from_text("plugins:\n  - {name: x}\n").unwrap_err();
     assert_eq!(e.key, "global_costmap/plugins[0].type");
@@ -198,11 +149,10 @@ fn wrong_types_name_the_key() {
 
 #[test]
 fn footprint_forms_and_unknown_keys() {
-    let a = from_text(
-        "footprint: [[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]\nfootprint_padding: 0.0\n",
-    )
-    .unwrap();
-    let b = from_text("footprint: '[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]'\nfootprint_padding: 0.0\n").unwrap();
+    let a =
+        from_text("footprint: [[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]\nfootprint_padding: 0.0\n").unwrap();
+    let b = from_text("footprint: '[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]'\nfootprint_padding: 0.0\n")
+        .unwrap();
     assert_eq!(a.footprint, b.footprint);
     let fp = a.make_footprint().unwrap();
     assert!((fp.inscribed_radius() - 0.2).abs() < 1e-6);
@@ -212,20 +162,8 @@ fn footprint_forms_and_unknown_keys() {
     assert_eq!(d.footprint, FootprintSpec::Radius(0.46));
 
     let w = from_text("inflaton_radius: 0.3\nobstacle_layer: {foo: 1}\n").unwrap();
-    assert!(
-        w.warnings
-            .iter()
-            .any(|m| m.contains("global_costmap/inflaton_radius")),
-        "{:?}",
-        w.warnings
-    );
-    assert!(
-        w.warnings
-            .iter()
-            .any(|m| m.contains("global_costmap/obstacle_layer/foo")),
-        "{:?}",
-        w.warnings
-    );
+    assert!(w.warnings.iter().any(|m| m.contains("global_costmap/inflaton_radius")), "{:?}", w.warnings);
+    assert!(w.warnings.iter().any(|m| m.contains("global_costmap/obstacle_layer/foo")), "{:?}", w.warnings);
 }
 
 #[test]
@@ -234,14 +172,8 @@ fn search_param_finds_ranges_at_every_level() {
     let cfg = from_text(text).unwrap();
     match &cfg.plugins[0] {
         PluginConfig::Obstacle(_, o) => {
-            assert_eq!(
-                (o.sources[0].obstacle_range, o.sources[0].raytrace_range),
-                (1.0, 5.0)
-            );
-            assert_eq!(
-                (o.sources[1].obstacle_range, o.sources[1].raytrace_range),
-                (4.0, 5.0)
-            );
+            assert_eq!((o.sources[0].obstacle_range, o.sources[0].raytrace_range), (1.0, 5.0));
+            assert_eq!((o.sources[1].obstacle_range, o.sources[1].raytrace_range), (4.0, 5.0));
         }
         other => panic!("{other:?}"),
     }

@@ -28,55 +28,22 @@ fn costmap_from(rows: &[&str]) -> LayeredCostmap {
             };
         }
     }
-    let map = OccupancyGrid {
-        info: MapInfo {
-            width: w,
-            height: h,
-            resolution: 0.1,
-            origin: Pose2::default(),
-        },
-        data,
-    };
-    let cfg = CostmapConfig {
-        footprint: FootprintSpec::Radius(0.1),
-        ..Default::default()
-    };
+    let map = OccupancyGrid { info: MapInfo { width: w, height: h, resolution: 0.1, origin: Pose2::default() }, data };
+    let cfg = CostmapConfig { footprint: FootprintSpec::Radius(0.1), ..Default::default() };
     let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
     lc.set_map(&map).unwrap();
     lc.update_map(Pose2::default(), 0.0).unwrap();
     lc
 }
 
-fn plan(
-    cfg: PlannerConfig,
-    c: &Costmap,
-    s: (f64, f64),
-    g: (f64, f64),
-    tol: Option<f64>,
-) -> Result<Plan, PlanError> {
-    PotentialPlanner::new(cfg).plan(
-        c,
-        Pose2::new(s.0, s.1, 0.0),
-        Pose2::new(g.0, g.1, 0.0),
-        tol,
-        &CancelToken::new(),
-    )
+fn plan(cfg: PlannerConfig, c: &Costmap, s: (f64, f64), g: (f64, f64), tol: Option<f64>) -> Result<Plan, PlanError> {
+    PotentialPlanner::new(cfg).plan(c, Pose2::new(s.0, s.1, 0.0), Pose2::new(g.0, g.1, 0.0), tol, &CancelToken::new())
 }
 
 fn all_configs() -> Vec<PlannerConfig> {
-    let mut v = vec![
-        PlannerConfig::navfn(),
-        PlannerConfig::global_planner(),
-        PlannerConfig::astar(),
-    ];
-    v.push(PlannerConfig {
-        use_grid_path: true,
-        ..PlannerConfig::global_planner()
-    });
-    v.push(PlannerConfig {
-        use_quadratic: false,
-        ..PlannerConfig::global_planner()
-    });
+    let mut v = vec![PlannerConfig::navfn(), PlannerConfig::global_planner(), PlannerConfig::astar()];
+    v.push(PlannerConfig { use_grid_path: true, ..PlannerConfig::global_planner() });
+    v.push(PlannerConfig { use_quadratic: false, ..PlannerConfig::global_planner() });
     v
 }
 
@@ -84,60 +51,30 @@ fn all_configs() -> Vec<PlannerConfig> {
 /// next to the previous one.
 fn check_path(c: &Costmap, cfg: &PlannerConfig, p: &Plan) {
     let model = CostModel::new(cfg);
-    let cells: Vec<(u32, u32)> = p
-        .poses
-        .iter()
-        .map(|q| c.world_to_map(q.x, q.y).expect("pose off the map"))
-        .collect();
+    let cells: Vec<(u32, u32)> = p.poses.iter().map(|q| c.world_to_map(q.x, q.y).expect("pose off the map")).collect();
     for (k, &(x, y)) in cells.iter().enumerate() {
         let v = c.cost(x, y).unwrap();
         assert!(
-            model.passable(v)
-                || (k == 0 && p.start_in_inscribed)
-                || (p.start_in_inscribed && v != LETHAL_OBSTACLE),
+            model.passable(v) || (k == 0 && p.start_in_inscribed) || (p.start_in_inscribed && v != LETHAL_OBSTACLE),
             "pose {k} in blocked cell ({x}, {y}) cost {v}"
         );
     }
     for w in cells.windows(2) {
-        assert!(
-            w[0].0.abs_diff(w[1].0) <= 1 && w[0].1.abs_diff(w[1].1) <= 1,
-            "jump from {:?} to {:?}",
-            w[0],
-            w[1]
-        );
+        assert!(w[0].0.abs_diff(w[1].0) <= 1 && w[0].1.abs_diff(w[1].1) <= 1, "jump from {:?} to {:?}", w[0], w[1]);
     }
 }
 
 #[test]
 fn open_room_gives_a_straight_path() {
-    let rows: Vec<String> = (0..30)
-        .map(|j| {
-            if j == 0 || j == 29 {
-                "#".repeat(60)
-            } else {
-                format!("#{}#", ".".repeat(58))
-            }
-        })
-        .collect();
+    let rows: Vec<String> =
+        (0..30).map(|j| if j == 0 || j == 29 { "#".repeat(60) } else { format!("#{}#", ".".repeat(58)) }).collect();
     let lc = costmap_from(&rows.iter().map(|s| s.as_str()).collect::<Vec<_>>());
     for cfg in all_configs() {
         let p = plan(cfg.clone(), lc.master(), (1.0, 1.5), (5.0, 1.5), None).unwrap();
         check_path(lc.master(), &cfg, &p);
-        let length: f64 = p
-            .poses
-            .windows(2)
-            .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-            .sum();
-        assert!(
-            (length - 4.0).abs() < 0.15,
-            "{:?}: length {length}",
-            cfg.kind
-        );
-        assert!(
-            p.poses.iter().all(|q| (q.y - 1.5).abs() <= 0.1),
-            "{:?}: strays from the line",
-            cfg.kind
-        );
+        let length: f64 = p.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum();
+        assert!((length - 4.0).abs() < 0.15, "{:?}: length {length}", cfg.kind);
+        assert!(p.poses.iter().all(|q| (q.y - 1.5).abs() <= 0.1), "{:?}: strays from the line", cfg.kind);
         assert_eq!(p.poses.first().map(|q| (q.x, q.y)), Some((1.0, 1.5)));
         assert_eq!(p.poses.last().map(|q| (q.x, q.y)), Some((5.0, 1.5)));
     }
@@ -167,24 +104,12 @@ fn maze_path_takes_the_only_corridor() {
     let c = lc.master();
     for cfg in all_configs() {
         // from the bottom corridor to the top corridor, both at the left
-        let p = plan(cfg.clone(), c, (0.5, 0.2 + 0.1), (0.5, 1.3), None)
-            .unwrap_or_else(|e| panic!("{:?}: {e}", cfg.kind));
+        let p =
+            plan(cfg.clone(), c, (0.5, 0.2 + 0.1), (0.5, 1.3), None).unwrap_or_else(|e| panic!("{:?}: {e}", cfg.kind));
         check_path(c, &cfg, &p);
         // it must pass the right-hand gap of the upper wall (x > 2.3) and the left-hand gap of the lower (x < 0.7)
-        assert!(
-            p.poses
-                .iter()
-                .any(|q| q.x > 2.3 && (0.9..1.1).contains(&q.y)),
-            "{:?}: missed the upper gap",
-            cfg.kind
-        );
-        assert!(
-            p.poses
-                .iter()
-                .any(|q| q.x < 0.7 && (0.4..0.6).contains(&q.y)),
-            "{:?}: missed the lower gap",
-            cfg.kind
-        );
+        assert!(p.poses.iter().any(|q| q.x > 2.3 && (0.9..1.1).contains(&q.y)), "{:?}: missed the upper gap", cfg.kind);
+        assert!(p.poses.iter().any(|q| q.x < 0.7 && (0.4..0.6).contains(&q.y)), "{:?}: missed the lower gap", cfg.kind);
     }
 }
 
@@ -193,55 +118,24 @@ fn goal_in_obstacle_with_and_without_tolerance() {
     let lc = costmap_from(MAZE);
     let c = lc.master();
     // (1.0, 0.95) is inside the lower wall block
-    let e = plan(
-        PlannerConfig::global_planner(),
-        c,
-        (0.5, 0.3),
-        (1.0, 0.95),
-        None,
-    )
-    .unwrap_err();
+    let e = plan(PlannerConfig::global_planner(), c, (0.5, 0.3), (1.0, 0.95), None).unwrap_err();
     match &e {
-        PlanError::GoalInLethal {
-            cell_x,
-            cell_y,
-            tolerance,
-            ..
-        } => {
+        PlanError::GoalInLethal { cell_x, cell_y, tolerance, .. } => {
             assert_eq!((*cell_x, *cell_y), (9, 9));
             assert_eq!(*tolerance, 0.0);
         }
         other => panic!("{other:?}"),
     }
-    assert!(
-        e.to_string().contains("1.000") && e.to_string().contains("(9, 9)"),
-        "{e}"
-    );
-    let p = plan(
-        PlannerConfig::global_planner(),
-        c,
-        (0.5, 0.3),
-        (1.0, 0.95),
-        Some(0.6),
-    )
-    .unwrap();
+    assert!(e.to_string().contains("1.000") && e.to_string().contains("(9, 9)"), "{e}");
+    let p = plan(PlannerConfig::global_planner(), c, (0.5, 0.3), (1.0, 0.95), Some(0.6)).unwrap();
     assert!((p.goal.x - 1.0).hypot(p.goal.y - 0.95) <= 0.6);
     check_path(c, &PlannerConfig::global_planner(), &p);
     // the default_tolerance parameter does the same
-    let cfg = PlannerConfig {
-        default_tolerance: 0.6,
-        ..PlannerConfig::navfn()
-    };
+    let cfg = PlannerConfig { default_tolerance: 0.6, ..PlannerConfig::navfn() };
     assert!(plan(cfg, c, (0.5, 0.3), (1.0, 0.95), None).is_ok());
     // tolerance too small to reach free space
     assert!(matches!(
-        plan(
-            PlannerConfig::astar(),
-            c,
-            (0.5, 0.3),
-            (1.0, 0.95),
-            Some(0.05)
-        ),
+        plan(PlannerConfig::astar(), c, (0.5, 0.3), (1.0, 0.95), Some(0.05)),
         Err(PlanError::GoalInLethal { .. })
     ));
 }
@@ -255,45 +149,19 @@ fn start_in_inscribed_zone_leaves_it_and_the_costmap_is_untouched() {
     let (sx, sy) = c.world_to_map(0.15, 0.15).unwrap();
     assert_eq!(c.cost(sx, sy), Some(INSCRIBED_INFLATED_OBSTACLE));
     for cfg in all_configs() {
-        let p = plan(cfg.clone(), c, (0.15, 0.15), (2.5, 0.25), None)
-            .unwrap_or_else(|e| panic!("{:?}: {e}", cfg.kind));
+        let p = plan(cfg.clone(), c, (0.15, 0.15), (2.5, 0.25), None).unwrap_or_else(|e| panic!("{:?}: {e}", cfg.kind));
         assert!(p.start_in_inscribed);
         check_path(c, &cfg, &p);
     }
-    assert_eq!(
-        c.data(),
-        &before[..],
-        "planners must not write into the costmap"
-    );
+    assert_eq!(c.data(), &before[..], "planners must not write into the costmap");
     // a start inside a wall is refused
-    let e = plan(
-        PlannerConfig::global_planner(),
-        c,
-        (0.05, 0.05),
-        (2.5, 0.25),
-        None,
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            PlanError::StartInLethal {
-                cell_x: 0,
-                cell_y: 0,
-                cost: LETHAL_OBSTACLE,
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    let e = plan(PlannerConfig::global_planner(), c, (0.05, 0.05), (2.5, 0.25), None).unwrap_err();
+    assert!(matches!(e, PlanError::StartInLethal { cell_x: 0, cell_y: 0, cost: LETHAL_OBSTACLE, .. }), "{e:?}");
     assert!(matches!(
         plan(PlannerConfig::navfn(), c, (-1.0, 0.5), (2.5, 0.4), None),
         Err(PlanError::StartOffMap { .. })
     ));
-    assert!(matches!(
-        plan(PlannerConfig::navfn(), c, (0.5, 0.3), (9.0, 0.4), None),
-        Err(PlanError::GoalOffMap { .. })
-    ));
+    assert!(matches!(plan(PlannerConfig::navfn(), c, (0.5, 0.3), (9.0, 0.4), None), Err(PlanError::GoalOffMap { .. })));
     assert!(matches!(
         plan(PlannerConfig::navfn(), c, (f64::NAN, 0.3), (2.0, 0.4), None),
         Err(PlanError::NotFinite { .. })
@@ -320,42 +188,15 @@ fn unknown_space_only_when_allowed() {
     let lc = costmap_from(&rows);
     let c = lc.master();
     let through_unknown = |p: &Plan| {
-        p.poses.iter().any(|q| {
-            c.world_to_map(q.x, q.y).and_then(|(x, y)| c.cost(x, y)) == Some(NO_INFORMATION)
-        })
+        p.poses.iter().any(|q| c.world_to_map(q.x, q.y).and_then(|(x, y)| c.cost(x, y)) == Some(NO_INFORMATION))
     };
-    let yes = plan(
-        PlannerConfig {
-            allow_unknown: true,
-            ..PlannerConfig::global_planner()
-        },
-        c,
-        (1.3, 0.3),
-        (1.3, 1.0),
-        None,
-    )
-    .unwrap();
+    let yes =
+        plan(PlannerConfig { allow_unknown: true, ..PlannerConfig::global_planner() }, c, (1.3, 0.3), (1.3, 1.0), None)
+            .unwrap();
     assert!(through_unknown(&yes));
-    for cfg in [
-        PlannerConfig::navfn(),
-        PlannerConfig::global_planner(),
-        PlannerConfig::astar(),
-    ] {
-        let no = plan(
-            PlannerConfig {
-                allow_unknown: false,
-                ..cfg
-            },
-            c,
-            (1.3, 0.3),
-            (1.3, 1.0),
-            None,
-        )
-        .unwrap();
-        assert!(
-            !through_unknown(&no),
-            "crossed unknown space with allow_unknown false"
-        );
+    for cfg in [PlannerConfig::navfn(), PlannerConfig::global_planner(), PlannerConfig::astar()] {
+        let no = plan(PlannerConfig { allow_unknown: false, ..cfg }, c, (1.3, 0.3), (1.3, 1.0), None).unwrap();
+        assert!(!through_unknown(&no), "crossed unknown space with allow_unknown false");
         assert!(no.poses.iter().any(|q| q.x > 3.6), "takes the detour");
     }
 }
@@ -365,18 +206,11 @@ fn lethal_cost_is_honoured_exactly() {
     let lc = costmap_from(MAZE);
     let c = lc.master();
     for lethal in [120u8, 200, 253] {
-        let cfg = PlannerConfig {
-            lethal_cost: lethal,
-            ..PlannerConfig::global_planner()
-        };
+        let cfg = PlannerConfig { lethal_cost: lethal, ..PlannerConfig::global_planner() };
         let p = plan(cfg.clone(), c, (0.5, 0.3), (2.5, 1.3), None).unwrap();
         for q in &p.poses[1..] {
             let (x, y) = c.world_to_map(q.x, q.y).unwrap();
-            assert!(
-                c.cost(x, y).unwrap() < lethal,
-                "lethal_cost {lethal}: entered cost {}",
-                c.cost(x, y).unwrap()
-            );
+            assert!(c.cost(x, y).unwrap() < lethal, "lethal_cost {lethal}: entered cost {}", c.cost(x, y).unwrap());
         }
         // 252 is passable when lethal_cost is 253 (GlobalPlanner's Dijkstra would block it)
         if lethal == 253 {
@@ -403,20 +237,9 @@ fn orientation_modes_on_an_l() {
     let c = lc.master();
     let goal = Pose2::new(1.75, 0.75, std::f64::consts::FRAC_PI_2);
     let run = |mode| {
-        let cfg = PlannerConfig {
-            orientation_mode: mode,
-            orientation_window_size: 2,
-            ..PlannerConfig::global_planner()
-        };
-        PotentialPlanner::new(cfg)
-            .plan(
-                c,
-                Pose2::new(0.5, 0.25, 1.0),
-                goal,
-                None,
-                &CancelToken::new(),
-            )
-            .unwrap()
+        let cfg =
+            PlannerConfig { orientation_mode: mode, orientation_window_size: 2, ..PlannerConfig::global_planner() };
+        PotentialPlanner::new(cfg).plan(c, Pose2::new(0.5, 0.25, 1.0), goal, None, &CancelToken::new()).unwrap()
     };
     for mode in [
         OrientationMode::None,
@@ -429,10 +252,7 @@ fn orientation_modes_on_an_l() {
     ] {
         let p = run(mode);
         let last = p.poses.last().unwrap();
-        assert!(
-            (last.yaw - goal.yaw).abs() < 1e-9,
-            "{mode:?}: the goal keeps its heading"
-        );
+        assert!((last.yaw - goal.yaw).abs() < 1e-9, "{mode:?}: the goal keeps its heading");
         let mid = p.poses[p.poses.len() / 4];
         let heading = |q: &Pose2| q.yaw;
         let along = {
@@ -468,16 +288,10 @@ fn cancellation_and_deadline_stop_the_search() {
     let cancelled = CancelToken::new();
     cancelled.cancel();
     let mut p = PotentialPlanner::new(PlannerConfig::global_planner());
-    assert_eq!(
-        p.plan(c, s, g, Some(1.0), &cancelled).unwrap_err(),
-        PlanError::Cancelled
-    );
+    assert_eq!(p.plan(c, s, g, Some(1.0), &cancelled).unwrap_err(), PlanError::Cancelled);
     let clock = Arc::new(ManualClock::new(10.0));
     let late = CancelToken::with_deadline(clock.clone(), 5.0);
-    assert!(matches!(
-        p.plan(c, s, g, Some(1.0), &late),
-        Err(PlanError::Timeout { .. })
-    ));
+    assert!(matches!(p.plan(c, s, g, Some(1.0), &late), Err(PlanError::Timeout { .. })));
     clock.set(1.0);
     // the same planner, buffers reused, plans normally afterwards
     assert!(p.plan(c, s, g, Some(1.0), &late).is_ok());
@@ -514,8 +328,7 @@ fn random_maps_paths_are_valid_and_near_optimal() {
                                 Pose2::new(a, b, 0.0)
                             })
                             .collect();
-                        let (ours, theirs) =
-                            (path_cost(c, &model, &p.poses), path_cost(c, &model, &poses));
+                        let (ours, theirs) = (path_cost(c, &model, &p.poses), path_cost(c, &model, &poses));
                         assert!(
                             ours <= 1.01 * theirs,
                             "seed {seed} {:?} grid {}: cost {ours} vs baseline {theirs}",
@@ -524,10 +337,9 @@ fn random_maps_paths_are_valid_and_near_optimal() {
                         );
                         planned += 1;
                     }
-                    Err(PlanError::NoPath { .. }) => assert!(
-                        base.is_none(),
-                        "seed {seed}: no path but the baseline found one"
-                    ),
+                    Err(PlanError::NoPath { .. }) => {
+                        assert!(base.is_none(), "seed {seed}: no path but the baseline found one")
+                    }
                     Err(e) => panic!("seed {seed}: {e}"),
                 }
             }
@@ -553,16 +365,10 @@ fn astar_matches_the_dijkstra_potential_cost() {
         let (s, g) = (free(3, 3), free(150, 150));
         let d = plan(PlannerConfig::global_planner(), c, s, g, None).unwrap();
         let a = plan(PlannerConfig::astar(), c, s, g, None).unwrap();
-        let (cd, ca) = (
-            path_cost(c, &model, &d.poses),
-            path_cost(c, &model, &a.poses),
-        );
+        let (cd, ca) = (path_cost(c, &model, &d.poses), path_cost(c, &model, &a.poses));
         // A* leaves cells beside its corridor unexpanded, so the descent takes grid steps there
         // more often than on the full potential: its path is at most a few per cent costlier.
-        assert!(
-            ca <= 1.03 * cd && ca >= 0.99 * cd,
-            "seed {seed}: A* {ca} vs Dijkstra {cd}"
-        );
+        assert!(ca <= 1.03 * cd && ca >= 0.99 * cd, "seed {seed}: A* {ca} vs Dijkstra {cd}");
         assert!(a.expanded < d.expanded, "A* expands fewer cells");
     }
 }
@@ -571,16 +377,9 @@ fn astar_matches_the_dijkstra_potential_cost() {
 fn planner_window_and_parameters() {
     let lc = costmap_from(MAZE);
     let c = lc.master();
-    let cfg = PlannerConfig {
-        planner_window_x: 1.0,
-        planner_window_y: 1.0,
-        ..PlannerConfig::global_planner()
-    };
+    let cfg = PlannerConfig { planner_window_x: 1.0, planner_window_y: 1.0, ..PlannerConfig::global_planner() };
     let e = plan(cfg, c, (0.5, 0.3), (2.8, 1.3), None).unwrap_err();
-    assert!(
-        matches!(&e, PlanError::GoalOffMap { detail, .. } if detail.contains("planner_window")),
-        "{e}"
-    );
+    assert!(matches!(&e, PlanError::GoalOffMap { detail, .. } if detail.contains("planner_window")), "{e}");
 
     let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
         "GlobalPlanner:\n  use_dijkstra: false\n  neutral_cost: 66\n  cost_factor: 0.55\n  lethal_cost: 250\n  orientation_mode: 3\n  old_navfn_behavior: true\n  bogus: 1\n",
@@ -589,33 +388,61 @@ fn planner_window_and_parameters() {
     .value;
     let (cfg, warnings) = PlannerConfig::from_params(&yaml, PlannerKind::GlobalPlanner).unwrap();
     assert_eq!(cfg.kind, PlannerKind::AStar);
-    assert_eq!(
-        (cfg.neutral_cost, cfg.cost_factor, cfg.lethal_cost),
-        (66.0, 0.55, 250)
-    );
-    assert_eq!(
-        cfg.orientation_mode,
-        OrientationMode::ForwardThenInterpolate
-    );
+    assert_eq!((cfg.neutral_cost, cfg.cost_factor, cfg.lethal_cost), (66.0, 0.55, 250));
+    assert_eq!(cfg.orientation_mode, OrientationMode::ForwardThenInterpolate);
     assert_eq!(warnings.len(), 2, "{warnings:?}");
-    let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("NavfnROS:\n  allow_unknown: maybe\n")
-        .unwrap()
-        .value;
-    assert_eq!(
-        PlannerConfig::from_params(&bad, PlannerKind::Navfn)
-            .unwrap_err()
-            .key,
-        "NavfnROS/allow_unknown"
-    );
+    let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("NavfnROS:\n  allow_unknown: maybe\n").unwrap().value;
+    assert_eq!(PlannerConfig::from_params(&bad, PlannerKind::Navfn).unwrap_err().key, "NavfnROS/allow_unknown");
     // navfn's defaults from its parameter names
-    let (navfn, _) =
-        PlannerConfig::from_params(&serde_yaml::Value::Null, PlannerKind::Navfn).unwrap();
-    assert_eq!(
-        (
-            navfn.cost_factor,
-            navfn.neutral_cost,
-            navfn.orientation_mode
-        ),
-        (0.8, 50.0, OrientationMode::None)
-    );
+    let (navfn, _) = PlannerConfig::from_params(&serde_yaml::Value::Null, PlannerKind::Navfn).unwrap();
+    assert_eq!((navfn.cost_factor, navfn.neutral_cost, navfn.orientation_mode), (0.8, 50.0, OrientationMode::None));
+}
+
+#[test]
+fn smoother_never_leaves_the_cost_bound_and_shortens_the_path() {
+    let roughness = |p: &[Pose2]| -> f64 {
+        p.windows(3).map(|w| (w[0].x - 2.0 * w[1].x + w[2].x).powi(2) + (w[0].y - 2.0 * w[1].y + w[2].y).powi(2)).sum()
+    };
+    let length = |p: &[Pose2]| -> f64 { p.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum() };
+    for seed in 0..5u64 {
+        let lc = ferrobase::bench::bench_costmap_for_planning(160, 40 + seed).unwrap();
+        let c = lc.master();
+        let free = |x: u32, y: u32| -> (f64, f64) {
+            let (mut x, mut y) = (x, y);
+            while c.cost(x, y) != Some(0) {
+                x += 1;
+                y += 1;
+            }
+            c.map_to_world(x, y)
+        };
+        let (s, g) = (free(3, 3), free(120, 130));
+        let raw_cfg = PlannerConfig { use_grid_path: true, ..PlannerConfig::global_planner() };
+        let raw = plan(raw_cfg.clone(), c, s, g, None).unwrap();
+        let bound = 100u8;
+        let smooth_cfg = PlannerConfig {
+            smoothing: SmoothingConfig { enabled: true, cost_bound: bound, ..Default::default() },
+            ..raw_cfg.clone()
+        };
+        let smooth = plan(smooth_cfg, c, s, g, None).unwrap();
+        assert_eq!(smooth.poses.len(), raw.poses.len());
+        assert_eq!((smooth.poses[0].x, smooth.poses[0].y), (raw.poses[0].x, raw.poses[0].y));
+        let (a, b) = (smooth.poses.last().unwrap(), raw.poses.last().unwrap());
+        assert_eq!((a.x, a.y), (b.x, b.y));
+        for (i, (q, r)) in smooth.poses.iter().zip(&raw.poses).enumerate() {
+            let (x, y) = c.world_to_map(q.x, q.y).unwrap();
+            let moved = (q.x - r.x).abs() > 1e-9 || (q.y - r.y).abs() > 1e-9;
+            assert!(
+                !moved || c.cost(x, y).unwrap() < bound,
+                "seed {seed}: pose {i} moved into cost {}",
+                c.cost(x, y).unwrap()
+            );
+            assert!((q.x - r.x).abs() <= 0.3 + 1e-9 && (q.y - r.y).abs() <= 0.3 + 1e-9, "left the corridor");
+        }
+        assert!(roughness(&smooth.poses) < 0.5 * roughness(&raw.poses), "seed {seed}: not smoother");
+        assert!(length(&smooth.poses) < length(&raw.poses), "seed {seed}: not shorter");
+    }
+    // too short to smooth: returned as it is
+    let lc = ferrobase::bench::bench_costmap_for_planning(60, 1).unwrap();
+    let two = [Pose2::new(0.1, 0.1, 0.0), Pose2::new(0.2, 0.2, 0.0)];
+    assert_eq!(smooth_path(lc.master(), &two, &SmoothingConfig::default()), two.to_vec());
 }

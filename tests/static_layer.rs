@@ -8,12 +8,7 @@ use ferrobase::map::{MapInfo, OccupancyGrid};
 
 fn map(w: u32, h: u32, v: i8) -> OccupancyGrid {
     OccupancyGrid {
-        info: MapInfo {
-            width: w,
-            height: h,
-            resolution: 0.1,
-            origin: Pose2::new(-1.0, -1.0, 0.0),
-        },
+        info: MapInfo { width: w, height: h, resolution: 0.1, origin: Pose2::new(-1.0, -1.0, 0.0) },
         data: vec![v; (w * h) as usize],
     }
 }
@@ -42,20 +37,11 @@ fn partial_updates_touch_only_their_window() {
     let mut lc = costmap(StaticLayerConfig::default());
     lc.set_map(&map(30, 20, 0)).unwrap();
     lc.update_map(Pose2::default(), 0.0).unwrap();
-    let update = MapUpdate {
-        x: 5,
-        y: 3,
-        width: 4,
-        height: 2,
-        data: vec![100, -1, 50, 0, 100, 100, 100, 100],
-    };
+    let update = MapUpdate { x: 5, y: 3, width: 4, height: 2, data: vec![100, -1, 50, 0, 100, 100, 100, 100] };
     lc.apply_map_update(&update).unwrap();
     let window = lc.update_map(Pose2::default(), 1.0).unwrap().unwrap();
     assert!(window.x0 <= 5 && window.xn >= 9 && window.y0 <= 3 && window.yn >= 5);
-    assert!(
-        window.cells() < 30 * 20,
-        "only the updated area is redone: {window:?}"
-    );
+    assert!(window.cells() < 30 * 20, "only the updated area is redone: {window:?}");
     let m = lc.master();
     assert_eq!(m.cost(5, 3), Some(LETHAL_OBSTACLE));
     assert_eq!(m.cost(6, 3), Some(NO_INFORMATION));
@@ -64,51 +50,21 @@ fn partial_updates_touch_only_their_window() {
     assert_eq!(m.cost(4, 3), Some(FREE_SPACE));
 
     for bad in [
-        MapUpdate {
-            x: 28,
-            y: 0,
-            width: 4,
-            height: 1,
-            data: vec![0; 4],
-        },
-        MapUpdate {
-            x: 0,
-            y: 19,
-            width: 1,
-            height: 2,
-            data: vec![0; 2],
-        },
-        MapUpdate {
-            x: 0,
-            y: 0,
-            width: 2,
-            height: 2,
-            data: vec![0; 3],
-        },
+        MapUpdate { x: 28, y: 0, width: 4, height: 1, data: vec![0; 4] },
+        MapUpdate { x: 0, y: 19, width: 1, height: 2, data: vec![0; 2] },
+        MapUpdate { x: 0, y: 0, width: 2, height: 2, data: vec![0; 3] },
     ] {
-        assert!(
-            matches!(lc.apply_map_update(&bad), Err(CostmapError::BadMap(_))),
-            "{bad:?}"
-        );
+        assert!(matches!(lc.apply_map_update(&bad), Err(CostmapError::BadMap(_))), "{bad:?}");
     }
     let mut empty = costmap(StaticLayerConfig::default());
-    assert!(
-        empty.apply_map_update(&update).is_err(),
-        "an update before any map"
-    );
+    assert!(empty.apply_map_update(&update).is_err(), "an update before any map");
 }
 
 #[test]
 fn first_map_only_ignores_later_maps() {
-    let mut lc = costmap(StaticLayerConfig {
-        first_map_only: true,
-        ..Default::default()
-    });
+    let mut lc = costmap(StaticLayerConfig { first_map_only: true, ..Default::default() });
     assert_eq!(lc.set_map(&map(10, 10, 0)).unwrap(), MapReception::Applied);
-    assert_eq!(
-        lc.set_map(&map(12, 12, 100)).unwrap(),
-        MapReception::IgnoredFirstMapOnly
-    );
+    assert_eq!(lc.set_map(&map(12, 12, 100)).unwrap(), MapReception::IgnoredFirstMapOnly);
     lc.update_map(Pose2::default(), 0.0).unwrap();
     assert_eq!(lc.master().size_x(), 10);
     assert!(lc.master().data().iter().all(|&c| c == FREE_SPACE));
@@ -118,37 +74,19 @@ fn first_map_only_ignores_later_maps() {
 fn scaled_costs_thresholds_and_malformed_maps() {
     let mut m = map(4, 1, 0);
     m.data = vec![0, 40, 80, -1];
-    let mut lc = costmap(StaticLayerConfig {
-        trinary_costmap: false,
-        lethal_cost_threshold: 80,
-        ..Default::default()
-    });
+    let mut lc = costmap(StaticLayerConfig { trinary_costmap: false, lethal_cost_threshold: 80, ..Default::default() });
     lc.set_map(&m).unwrap();
     lc.update_map(Pose2::default(), 0.0).unwrap();
-    assert_eq!(
-        lc.master().data(),
-        &[0, 127, LETHAL_OBSTACLE, NO_INFORMATION]
-    );
+    assert_eq!(lc.master().data(), &[0, 127, LETHAL_OBSTACLE, NO_INFORMATION]);
 
-    let mut lc = costmap(StaticLayerConfig {
-        unknown_cost_value: 40,
-        track_unknown_space: true,
-        ..Default::default()
-    });
+    let mut lc = costmap(StaticLayerConfig { unknown_cost_value: 40, track_unknown_space: true, ..Default::default() });
     lc.set_map(&m).unwrap();
     lc.update_map(Pose2::default(), 0.0).unwrap();
-    assert_eq!(
-        lc.master().data()[1],
-        NO_INFORMATION,
-        "unknown_cost_value 40 marks 40 as unknown"
-    );
+    assert_eq!(lc.master().data()[1], NO_INFORMATION, "unknown_cost_value 40 marks 40 as unknown");
 
     let mut bad = map(4, 4, 0);
     bad.data.pop();
-    assert!(matches!(
-        costmap(StaticLayerConfig::default()).set_map(&bad),
-        Err(CostmapError::BadMap(_))
-    ));
+    assert!(matches!(costmap(StaticLayerConfig::default()).set_map(&bad), Err(CostmapError::BadMap(_))));
 }
 
 #[test]
@@ -158,13 +96,7 @@ fn use_maximum_keeps_higher_costs_below() {
         footprint: FootprintSpec::Radius(0.1),
         plugins: vec![
             PluginConfig::Static("a".into(), StaticLayerConfig::default()),
-            PluginConfig::Static(
-                "b".into(),
-                StaticLayerConfig {
-                    use_maximum: true,
-                    ..Default::default()
-                },
-            ),
+            PluginConfig::Static("b".into(), StaticLayerConfig { use_maximum: true, ..Default::default() }),
         ],
         ..Default::default()
     };
@@ -173,8 +105,5 @@ fn use_maximum_keeps_higher_costs_below() {
     m.data = vec![100, 0, -1];
     lc.set_map(&m).unwrap();
     lc.update_map(Pose2::default(), 0.0).unwrap();
-    assert_eq!(
-        lc.master().data(),
-        &[LETHAL_OBSTACLE, FREE_SPACE, NO_INFORMATION]
-    );
+    assert_eq!(lc.master().data(), &[LETHAL_OBSTACLE, FREE_SPACE, NO_INFORMATION]);
 }

@@ -2,9 +2,7 @@
 //! costmap_2d-faithful wavefront, and map loading against a map_server-style per-pixel loader.
 
 use super::{median_ms, median_ms_with_setup, random_rectangles_map};
-use crate::costmap::config::{
-    CostmapConfig, FootprintSpec, InflationLayerConfig, PluginConfig, StaticLayerConfig,
-};
+use crate::costmap::config::{CostmapConfig, FootprintSpec, InflationLayerConfig, PluginConfig, StaticLayerConfig};
 use crate::costmap::{Costmap, CostmapError, InflationLayer, LayeredCostmap, WavefrontInflation};
 use crate::geometry::Pose2;
 use crate::map::{decode_image, load_map, save_map, MapError, MapMetadata, SaveThresholds};
@@ -65,11 +63,7 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
             PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
             PluginConfig::Inflation(
                 "inflation_layer".into(),
-                InflationLayerConfig {
-                    inflation_radius: 0.55,
-                    cost_scaling_factor: 10.0,
-                    ..Default::default()
-                },
+                InflationLayerConfig { inflation_radius: 0.55, cost_scaling_factor: 10.0, ..Default::default() },
             ),
         ],
         ..Default::default()
@@ -84,13 +78,8 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
         .layer_mut::<crate::costmap::StaticLayer>("static_layer")
         .and_then(|s| s.grid().cloned())
         .ok_or_else(|| CostmapError::BadMap("static layer has no map".into()))?;
-    let mut wave = WavefrontInflation::new(
-        static_costs.resolution(),
-        0.55,
-        lc.footprint().inscribed_radius(),
-        10.0,
-        false,
-    );
+    let mut wave =
+        WavefrontInflation::new(static_costs.resolution(), 0.55, lc.footprint().inscribed_radius(), 10.0, false);
     let mut baseline = static_costs.clone();
     let full = baseline.full_window();
     let mut err = None;
@@ -140,9 +129,7 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
     }
 
     // Map loading: write the map as map_saver would, then load it back.
-    let dir = tempfile::Builder::new()
-        .prefix("ferrobase-bench")
-        .tempdir()?;
+    let dir = tempfile::Builder::new().prefix("ferrobase-bench").tempdir()?;
     let (_, yaml) = save_map(&map, &dir.path().join("bench"), SaveThresholds::default())?;
     let mut load_err = None;
     let load_ms = median_ms(reps, || {
@@ -151,8 +138,7 @@ pub fn bench_costmap(n: u32, reps: usize) -> Result<CostmapBenchReport, BenchErr
         }
     });
     let load_baseline_ms = median_ms(reps, || {
-        let r =
-            MapMetadata::from_file(&yaml).and_then(|m| decode_image(&m.image).map(|px| (m, px)));
+        let r = MapMetadata::from_file(&yaml).and_then(|m| decode_image(&m.image).map(|px| (m, px)));
         match r {
             Ok((m, px)) => {
                 std::hint::black_box(map_server_style_convert(&px, &m));
@@ -186,11 +172,7 @@ pub fn map_server_style_convert(px: &crate::map::Pixels, m: &MapMetadata) -> Vec
     use crate::map::MapMode;
     let n = px.channels as usize;
     let (w, h) = (px.width as usize, px.height as usize);
-    let avg_channels = if m.mode == MapMode::Trinary || !px.has_alpha {
-        n
-    } else {
-        n - 1
-    };
+    let avg_channels = if m.mode == MapMode::Trinary || !px.has_alpha { n } else { n - 1 };
     let mut out = vec![0i8; w * h];
     for j in 0..h {
         for i in 0..w {
@@ -215,8 +197,7 @@ pub fn map_server_style_convert(px: &crate::map::Pixels, m: &MapMetadata) -> Vec
                 } else if m.mode == MapMode::Trinary || alpha < 1 {
                     -1
                 } else {
-                    (1.0 + 98.0 * (occ - m.free_thresh) / (m.occupied_thresh - m.free_thresh))
-                        as i32
+                    (1.0 + 98.0 * (occ - m.free_thresh) / (m.occupied_thresh - m.free_thresh)) as i32
                 }
             };
             out[(h - j - 1) * w + i] = value as i8;

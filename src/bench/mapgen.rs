@@ -29,13 +29,5 @@ pub fn random_rectangles_map(n: u32, resolution: f32, fill: f64, seed: u64) -> O
             }
         }
     }
-    OccupancyGrid {
-        info: MapInfo {
-            width: n,
-            height: n,
-            resolution,
-            origin: Pose2::default(),
-        },
-        data,
-    }
+    OccupancyGrid { info: MapInfo { width: n, height: n, resolution, origin: Pose2::default() }, data }
 }

@@ -6,8 +6,7 @@ use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, CostmapError, LayeredCostmap};
 use crate::geometry::Pose2;
 use crate::planning::{
-    baseline_dijkstra, path_cost, CancelToken, CostModel, GlobalPlanner, PlanError, PlannerConfig,
-    PotentialPlanner,
+    baseline_dijkstra, path_cost, CancelToken, CostModel, GlobalPlanner, PlanError, PlannerConfig, PotentialPlanner,
 };
 
 /// One measurement.
@@ -55,9 +54,7 @@ fn free_near(c: &Costmap, model: &CostModel, x: u32, y: u32) -> Option<(u32, u32
                 if cx < 0 || cy < 0 || cx >= c.size_x() as i64 || cy >= c.size_y() as i64 {
                     continue;
                 }
-                if c.cost(cx as u32, cy as u32)
-                    .is_some_and(|v| v == 0 && model.passable(v))
-                {
+                if c.cost(cx as u32, cy as u32).is_some_and(|v| v == 0 && model.passable(v)) {
                     return Some((cx as u32, cy as u32));
                 }
             }
@@ -69,10 +66,7 @@ fn free_near(c: &Costmap, model: &CostModel, x: u32, y: u32) -> Option<(u32, u32
 /// The costmap the benchmark plans on: `n × n`, 0.05 m, ~10 % rectangles, inflation 0.55 m.
 pub fn bench_costmap_for_planning(n: u32, seed: u64) -> Result<LayeredCostmap, CostmapError> {
     let map = random_rectangles_map(n, 0.05, 0.10, seed);
-    let cfg = CostmapConfig {
-        footprint: FootprintSpec::Radius(0.2),
-        ..Default::default()
-    };
+    let cfg = CostmapConfig { footprint: FootprintSpec::Radius(0.2), ..Default::default() };
     let mut lc = LayeredCostmap::from_config(&cfg)?;
     lc.set_map(&map)?;
     lc.update_map(Pose2::default(), 0.0)?;
@@ -91,10 +85,7 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
             ("astar", PlannerConfig::astar()),
         ] {
             let model = CostModel::new(&cfg);
-            let (Some(s), Some(g)) = (
-                free_near(c, &model, 2, 2),
-                free_near(c, &model, n - 3, n - 3),
-            ) else {
+            let (Some(s), Some(g)) = (free_near(c, &model, 2, 2), free_near(c, &model, n - 3, n - 3)) else {
                 return Err(PlanBenchError::NoBaselinePath(n));
             };
             let (sx, sy) = c.map_to_world(s.0, s.1);
@@ -103,9 +94,7 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
             let mut planner = PotentialPlanner::new(cfg);
             let cancel = CancelToken::new();
             let mut result = Err(PlanError::Cancelled);
-            let millis = median_ms(reps, || {
-                result = planner.plan(c, start, goal, None, &cancel)
-            });
+            let millis = median_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
             let plan = result?;
             let mut base = None;
             let baseline_ms = median_ms(reps, || base = baseline_dijkstra(c, &model, s, g));

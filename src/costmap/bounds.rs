@@ -14,22 +14,12 @@ pub struct Bounds {
 impl Bounds {
     /// Touches nothing.
     pub fn empty() -> Self {
-        Self {
-            min_x: 1e30,
-            min_y: 1e30,
-            max_x: -1e30,
-            max_y: -1e30,
-        }
+        Self { min_x: 1e30, min_y: 1e30, max_x: -1e30, max_y: -1e30 }
     }
 
     /// Touches everything (costmap_2d uses ±float max for this).
     pub fn everything() -> Self {
-        Self {
-            min_x: -(f32::MAX as f64),
-            min_y: -(f32::MAX as f64),
-            max_x: f32::MAX as f64,
-            max_y: f32::MAX as f64,
-        }
+        Self { min_x: -(f32::MAX as f64), min_y: -(f32::MAX as f64), max_x: f32::MAX as f64, max_y: f32::MAX as f64 }
     }
 
     /// Grows to include a point.

@@ -103,9 +103,7 @@ impl PluginConfig {
     /// The layer's name.
     pub fn name(&self) -> &str {
         match self {
-            PluginConfig::Static(n, _)
-            | PluginConfig::Obstacle(n, _)
-            | PluginConfig::Inflation(n, _) => n,
+            PluginConfig::Static(n, _) | PluginConfig::Obstacle(n, _) | PluginConfig::Inflation(n, _) => n,
         }
     }
 }
@@ -164,12 +162,7 @@ pub struct InflationLayerConfig {
 
 impl Default for InflationLayerConfig {
     fn default() -> Self {
-        Self {
-            enabled: true,
-            inflation_radius: 0.55,
-            cost_scaling_factor: 10.0,
-            inflate_unknown: false,
-        }
+        Self { enabled: true, inflation_radius: 0.55, cost_scaling_factor: 10.0, inflate_unknown: false }
     }
 }
 

@@ -31,10 +31,7 @@ impl GridGeometry {
             )));
         }
         if !(self.resolution.is_finite() && self.resolution > 0.0) {
-            return Err(CostmapError::BadGeometry(format!(
-                "resolution {} must be > 0",
-                self.resolution
-            )));
+            return Err(CostmapError::BadGeometry(format!("resolution {} must be > 0", self.resolution)));
         }
         if !(self.origin_x.is_finite() && self.origin_y.is_finite()) {
             return Err(CostmapError::BadGeometry("origin must be finite".into()));
@@ -56,11 +53,7 @@ impl Costmap {
     pub fn new(geo: GridGeometry, default_value: u8) -> Result<Self, CostmapError> {
         geo.validate()?;
         let n = geo.size_x as usize * geo.size_y as usize;
-        Ok(Self {
-            geo,
-            default_value,
-            data: vec![default_value; n],
-        })
+        Ok(Self { geo, default_value, data: vec![default_value; n] })
     }
 
     /// Size, resolution and origin.
@@ -153,19 +146,13 @@ impl Costmap {
                 (((w - o) / g.resolution) as u32).min(n - 1)
             }
         };
-        (
-            clamp(wx, g.origin_x, g.size_x),
-            clamp(wy, g.origin_y, g.size_y),
-        )
+        (clamp(wx, g.origin_x, g.size_x), clamp(wy, g.origin_y, g.size_y))
     }
 
     /// World coordinates of a cell's centre.
     pub fn map_to_world(&self, mx: u32, my: u32) -> (f64, f64) {
         let g = &self.geo;
-        (
-            g.origin_x + (mx as f64 + 0.5) * g.resolution,
-            g.origin_y + (my as f64 + 0.5) * g.resolution,
-        )
+        (g.origin_x + (mx as f64 + 0.5) * g.resolution, g.origin_y + (my as f64 + 0.5) * g.resolution)
     }
 
     /// A distance in metres as a whole number of cells, rounded up (costmap_2d `cellDistance`).
@@ -183,12 +170,7 @@ impl Costmap {
 
     /// The window of the whole grid.
     pub fn full_window(&self) -> Window {
-        Window {
-            x0: 0,
-            y0: 0,
-            xn: self.geo.size_x,
-            yn: self.geo.size_y,
-        }
+        Window { x0: 0, y0: 0, xn: self.geo.size_x, yn: self.geo.size_y }
     }
 
     /// Fills a window with the default value.
@@ -221,10 +203,7 @@ impl Costmap {
         geo.validate()?;
         self.geo = geo;
         self.data.clear();
-        self.data.resize(
-            geo.size_x as usize * geo.size_y as usize,
-            self.default_value,
-        );
+        self.data.resize(geo.size_x as usize * geo.size_y as usize, self.default_value);
         Ok(())
     }
 
@@ -264,17 +243,7 @@ mod tests {
     use super::*;
 
     fn grid() -> Costmap {
-        Costmap::new(
-            GridGeometry {
-                size_x: 10,
-                size_y: 5,
-                resolution: 0.5,
-                origin_x: -1.0,
-                origin_y: 2.0,
-            },
-            0,
-        )
-        .unwrap()
+        Costmap::new(GridGeometry { size_x: 10, size_y: 5, resolution: 0.5, origin_x: -1.0, origin_y: 2.0 }, 0).unwrap()
     }
 
     #[test]
@@ -303,21 +272,9 @@ mod tests {
 
     #[test]
     fn bad_geometry_is_refused() {
-        let g = GridGeometry {
-            size_x: 0,
-            size_y: 5,
-            resolution: 0.5,
-            origin_x: 0.0,
-            origin_y: 0.0,
-        };
+        let g = GridGeometry { size_x: 0, size_y: 5, resolution: 0.5, origin_x: 0.0, origin_y: 0.0 };
         assert!(Costmap::new(g, 0).is_err());
-        let g = GridGeometry {
-            size_x: 5,
-            size_y: 5,
-            resolution: -0.5,
-            origin_x: 0.0,
-            origin_y: 0.0,
-        };
+        let g = GridGeometry { size_x: 5, size_y: 5, resolution: -0.5, origin_x: 0.0, origin_y: 0.0 };
         assert!(Costmap::new(g, 0).is_err());
     }
 }

@@ -20,12 +20,7 @@ use crate::geometry::Footprint;
 pub const WINDOW_PASS_MAX_CELLS: u32 = 32;
 
 /// costmap_2d `InflationLayer::computeCost` for a distance in cells.
-pub fn compute_cost(
-    distance_cells: f64,
-    resolution: f64,
-    inscribed_radius: f64,
-    cost_scaling_factor: f64,
-) -> u8 {
+pub fn compute_cost(distance_cells: f64, resolution: f64, inscribed_radius: f64, cost_scaling_factor: f64) -> u8 {
     if distance_cells == 0.0 {
         LETHAL_OBSTACLE
     } else if distance_cells * resolution <= inscribed_radius {
@@ -40,12 +35,7 @@ pub fn compute_cost(
 /// The cost rule costmap_2d applies when writing an inflated cost over an existing one.
 #[inline]
 pub(crate) fn combine(old: u8, cost: u8, inflate_unknown: bool) -> u8 {
-    if old == NO_INFORMATION
-        && (if inflate_unknown {
-            cost > FREE_SPACE
-        } else {
-            cost >= INSCRIBED_INFLATED_OBSTACLE
-        })
+    if old == NO_INFORMATION && (if inflate_unknown { cost > FREE_SPACE } else { cost >= INSCRIBED_INFLATED_OBSTACLE })
     {
         cost
     } else {
@@ -85,9 +75,7 @@ impl InflationLayer {
             cost_by_d2_padded: Vec::new(),
             column_dist: Vec::new(),
             scratch: Vec::new(),
-            threads: std::thread::available_parallelism()
-                .map(|n| n.get().min(2))
-                .unwrap_or(1),
+            threads: std::thread::available_parallelism().map(|n| n.get().min(2)).unwrap_or(1),
             need_reinflation: true,
             last_bounds: Bounds::empty(),
         }
@@ -118,18 +106,11 @@ impl InflationLayer {
             self.cell_radius = 0;
             return;
         }
-        self.cell_radius = (self.cfg.inflation_radius / self.resolution)
-            .ceil()
-            .max(0.0) as u32;
+        self.cell_radius = (self.cfg.inflation_radius / self.resolution).ceil().max(0.0) as u32;
         let r2 = self.cell_radius as u64 * self.cell_radius as u64;
         self.cost_by_d2 = (0..=r2)
             .map(|d2| {
-                compute_cost(
-                    (d2 as f64).sqrt(),
-                    self.resolution,
-                    self.inscribed_radius,
-                    self.cfg.cost_scaling_factor,
-                )
+                compute_cost((d2 as f64).sqrt(), self.resolution, self.inscribed_radius, self.cfg.cost_scaling_factor)
             })
             .collect();
         let inf = (self.cell_radius as u64 + 1).pow(2) as usize;
@@ -153,17 +134,12 @@ impl InflationLayer {
         let ry1 = (window.yn as usize + r as usize).min(sy);
         let rw = rx1 - rx0;
         let inf = (r + 1).min(u16::MAX as u32 - 1) as u16;
-        let threads = if window.cells() >= PARALLEL_MIN_CELLS {
-            self.threads.max(1)
-        } else {
-            1
-        };
+        let threads = if window.cells() >= PARALLEL_MIN_CELLS { self.threads.max(1) } else { 1 };
 
         // Vertical pass, one column stripe per thread: distance to the nearest lethal cell of the
         // same column, capped at r + 1.
-        let stripes: Vec<(usize, usize)> = (0..threads)
-            .map(|t| (rx0 + rw * t / threads, rx0 + rw * (t + 1) / threads))
-            .collect();
+        let stripes: Vec<(usize, usize)> =
+            (0..threads).map(|t| (rx0 + rw * t / threads, rx0 + rw * (t + 1) / threads)).collect();
         self.column_dist.resize_with(threads, Vec::new);
         self.column_dist.truncate(threads);
         {
@@ -189,12 +165,7 @@ impl InflationLayer {
             padded: &self.cost_by_d2_padded,
             inflate_unknown: self.cfg.inflate_unknown,
         };
-        let columns = ColumnDistances {
-            stripes: &stripes,
-            bufs: &self.column_dist,
-            rx0,
-            ry0,
-        };
+        let columns = ColumnDistances { stripes: &stripes, bufs: &self.column_dist, rx0, ry0 };
         self.scratch.resize_with(threads, Default::default);
         let data = &mut master.data_mut()[window.y0 as usize * sx..window.yn as usize * sx];
         std::thread::scope(|scope| {
@@ -249,16 +220,7 @@ struct RowScratch {
 
 /// Column distances for columns `xa..xb` of rows `ry0..ry1`, stripe-major (`(xb - xa)` per row).
 #[allow(clippy::too_many_arguments)]
-fn column_pass(
-    data: &[u8],
-    sx: usize,
-    xa: usize,
-    xb: usize,
-    ry0: usize,
-    ry1: usize,
-    inf: u16,
-    g: &mut Vec<u16>,
-) {
+fn column_pass(data: &[u8], sx: usize, xa: usize, xb: usize, ry0: usize, ry1: usize, inf: u16, g: &mut Vec<u16>) {
     let w = xb - xa;
     g.clear();
     g.resize(w * (ry1 - ry0), inf);
@@ -307,10 +269,7 @@ fn row_pass(
         s.g.extend_from_slice(&buf[j * w..(j + 1) * w]);
     }
     let (inf, r) = (cost.inf, cost.r);
-    let (Some(first), Some(last)) = (
-        s.g.iter().position(|&v| v < inf),
-        s.g.iter().rposition(|&v| v < inf),
-    ) else {
+    let (Some(first), Some(last)) = (s.g.iter().position(|&v| v < inf), s.g.iter().rposition(|&v| v < inf)) else {
         return;
     };
     if r > WINDOW_PASS_MAX_CELLS {
@@ -413,8 +372,7 @@ fn window_eval_portable(buf: &[i16], r: usize, wx0: usize, ww: usize, out: &mut 
 /// Meijster's second phase restricted to the finite column distances: calls `emit(x, d²)` for
 /// each window column (x relative to the window start).
 fn envelope_pass(g: &[u16], inf: u16, wx0: usize, ww: usize, mut emit: impl FnMut(usize, u64)) {
-    let f =
-        |x: i64, i: i64| -> i64 { (x - i) * (x - i) + g[i as usize] as i64 * g[i as usize] as i64 };
+    let f = |x: i64, i: i64| -> i64 { (x - i) * (x - i) + g[i as usize] as i64 * g[i as usize] as i64 };
     let (lo, hi) = (wx0 as i64, (wx0 + ww) as i64 - 1);
     let mut s: Vec<i64> = Vec::new();
     let mut t: Vec<i64> = Vec::new();

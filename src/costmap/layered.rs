@@ -6,8 +6,8 @@ use super::cost::{FREE_SPACE, NO_INFORMATION};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{
-    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, StaticLayer,
-    UpdateContext, Window,
+    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, StaticLayer, UpdateContext,
+    Window,
 };
 use crate::geometry::{Footprint, Pose2};
 use crate::map::OccupancyGrid;
@@ -29,11 +29,7 @@ impl LayeredCostmap {
         track_unknown_space: bool,
         footprint: Footprint,
     ) -> Result<Self, CostmapError> {
-        let default = if track_unknown_space {
-            NO_INFORMATION
-        } else {
-            FREE_SPACE
-        };
+        let default = if track_unknown_space { NO_INFORMATION } else { FREE_SPACE };
         Ok(Self {
             master: Costmap::new(geo, default)?,
             layers: Vec::new(),
@@ -49,13 +45,8 @@ impl LayeredCostmap {
         // costmap_2d truncates: (unsigned int)(width / resolution).
         let size_x = ((cfg.width / cfg.resolution) as u32).max(1);
         let size_y = ((cfg.height / cfg.resolution) as u32).max(1);
-        let geo = GridGeometry {
-            size_x,
-            size_y,
-            resolution: cfg.resolution,
-            origin_x: cfg.origin_x,
-            origin_y: cfg.origin_y,
-        };
+        let geo =
+            GridGeometry { size_x, size_y, resolution: cfg.resolution, origin_x: cfg.origin_x, origin_y: cfg.origin_y };
         let mut lc = Self::new(geo, cfg.rolling_window, cfg.track_unknown_space, footprint)?;
         for p in &cfg.plugins {
             let layer: Box<dyn Layer> = match p {
@@ -110,10 +101,7 @@ impl LayeredCostmap {
 
     /// A layer by name and type.
     pub fn layer_mut<T: 'static>(&mut self, name: &str) -> Option<&mut T> {
-        self.layers
-            .iter_mut()
-            .find(|l| l.name() == name)
-            .and_then(|l| l.as_any_mut().downcast_mut::<T>())
+        self.layers.iter_mut().find(|l| l.name() == name).and_then(|l| l.as_any_mut().downcast_mut::<T>())
     }
 
     /// Changes the master's geometry; every layer follows.
@@ -144,14 +132,9 @@ impl LayeredCostmap {
             }
         }
         if !any {
-            return Err(CostmapError::BadMap(
-                "the costmap has no static layer to take a map".into(),
-            ));
+            return Err(CostmapError::BadMap("the costmap has no static layer to take a map".into()));
         }
-        if reception == MapReception::Applied
-            && !self.rolling_window
-            && self.master.geometry() != geo
-        {
+        if reception == MapReception::Applied && !self.rolling_window && self.master.geometry() != geo {
             self.resize(geo)?;
         }
         Ok(reception)
@@ -168,12 +151,7 @@ impl LayeredCostmap {
     }
 
     /// Adds an observation to the obstacle layer that has `source`.
-    pub fn add_observation(
-        &mut self,
-        source: &str,
-        stamp: f64,
-        obs: Observation,
-    ) -> Result<(), CostmapError> {
+    pub fn add_observation(&mut self, source: &str, stamp: f64, obs: Observation) -> Result<(), CostmapError> {
         let mut known = Vec::new();
         for l in &mut self.layers {
             if let Some(o) = l.as_any_mut().downcast_mut::<ObstacleLayer>() {
@@ -183,18 +161,12 @@ impl LayeredCostmap {
                 known.extend(o.config().sources.iter().map(|s| s.name.clone()));
             }
         }
-        Err(CostmapError::UnknownSource {
-            name: source.into(),
-            known,
-        })
+        Err(CostmapError::UnknownSource { name: source.into(), known })
     }
 
     /// Whether every layer's inputs are current at `now`.
     pub fn is_current(&self, now: f64) -> bool {
-        self.layers
-            .iter()
-            .filter(|l| l.enabled())
-            .all(|l| l.is_current(now))
+        self.layers.iter().filter(|l| l.enabled()).all(|l| l.is_current(now))
     }
 
     /// Resets every layer and the master (the `clear_costmaps` service).
@@ -208,16 +180,11 @@ impl LayeredCostmap {
     /// One update cycle at the robot's pose and time `now` (seconds); returns the rewritten window.
     pub fn update_map(&mut self, robot: Pose2, now: f64) -> Result<Option<Window>, CostmapError> {
         if !(robot.x.is_finite() && robot.y.is_finite() && robot.yaw.is_finite()) {
-            return Err(CostmapError::BadPose {
-                x: robot.x,
-                y: robot.y,
-                yaw: robot.yaw,
-            });
+            return Err(CostmapError::BadPose { x: robot.x, y: robot.y, yaw: robot.yaw });
         }
         if self.rolling_window {
             let (w, h) = self.master.size_in_meters();
-            self.master
-                .update_origin(robot.x - w / 2.0, robot.y - h / 2.0);
+            self.master.update_origin(robot.x - w / 2.0, robot.y - h / 2.0);
         }
         let footprint = self.footprint.transformed(&robot);
         let ctx = UpdateContext {
@@ -238,12 +205,7 @@ impl LayeredCostmap {
         let (min_x, min_y, max_x, max_y) = bounds.extent();
         let (x0, y0) = self.master.world_to_map_clamped(min_x, min_y);
         let (xn, yn) = self.master.world_to_map_clamped(max_x, max_y);
-        let window = Window {
-            x0,
-            y0,
-            xn: (xn + 1).min(self.master.size_x()),
-            yn: (yn + 1).min(self.master.size_y()),
-        };
+        let window = Window { x0, y0, xn: (xn + 1).min(self.master.size_x()), yn: (yn + 1).min(self.master.size_y()) };
         if window.is_empty() {
             self.last_window = None;
             return Ok(None);

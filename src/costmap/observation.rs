@@ -57,21 +57,13 @@ impl Observation {
         let mut points = Vec::with_capacity(scan.ranges.len());
         let (s0, c0) = sensor.yaw.sin_cos();
         for (i, &raw) in scan.ranges.iter().enumerate() {
-            let r = if src.inf_is_valid && raw.is_infinite() && raw > 0.0 {
-                scan.range_max - 0.0001
-            } else {
-                raw
-            };
+            let r = if src.inf_is_valid && raw.is_infinite() && raw > 0.0 { scan.range_max - 0.0001 } else { raw };
             if !(r >= scan.range_min && r < scan.range_max) {
                 continue;
             }
             let a = (scan.angle_min + i as f32 * scan.angle_increment) as f64;
             let (lx, ly) = (r as f64 * a.cos(), r as f64 * a.sin());
-            let p = [
-                sensor.x + c0 * lx - s0 * ly,
-                sensor.y + s0 * lx + c0 * ly,
-                sensor.z,
-            ];
+            let p = [sensor.x + c0 * lx - s0 * ly, sensor.y + s0 * lx + c0 * ly, sensor.z];
             if p[2] >= src.min_obstacle_height && p[2] <= src.max_obstacle_height {
                 points.push(p);
             }
@@ -93,12 +85,7 @@ impl Observation {
             .filter(|p| p.iter().all(|v| v.is_finite()))
             .filter(|p| p[2] >= src.min_obstacle_height && p[2] <= src.max_obstacle_height)
             .collect();
-        Self {
-            origin,
-            points,
-            obstacle_range: src.obstacle_range,
-            raytrace_range: src.raytrace_range,
-        }
+        Self { origin, points, obstacle_range: src.obstacle_range, raytrace_range: src.raytrace_range }
     }
 }
 
@@ -115,11 +102,7 @@ pub struct ObservationBuffer {
 impl ObservationBuffer {
     /// An empty buffer.
     pub fn new(config: ObservationSourceConfig) -> Self {
-        Self {
-            config,
-            kept: Vec::new(),
-            last_update: None,
-        }
+        Self { config, kept: Vec::new(), last_update: None }
     }
 
     /// Adds an observation stamped `stamp` (seconds).
@@ -140,8 +123,7 @@ impl ObservationBuffer {
         } else {
             let keep = self.config.observation_persistence;
             let newest = self.kept.last().map(|(t, _)| *t).unwrap_or(now);
-            self.kept
-                .retain(|(t, _)| newest - *t <= keep && now - *t <= keep);
+            self.kept.retain(|(t, _)| newest - *t <= keep && now - *t <= keep);
         }
     }
 

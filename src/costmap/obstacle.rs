@@ -21,19 +21,8 @@ pub struct ObstacleLayer {
 impl ObstacleLayer {
     /// A layer with one buffer per observation source.
     pub fn new(name: &str, cfg: ObstacleLayerConfig) -> Self {
-        let buffers = cfg
-            .sources
-            .iter()
-            .cloned()
-            .map(ObservationBuffer::new)
-            .collect();
-        Self {
-            name: name.to_string(),
-            cfg,
-            grid: None,
-            buffers,
-            footprint: Vec::new(),
-        }
+        let buffers = cfg.sources.iter().cloned().map(ObservationBuffer::new).collect();
+        Self { name: name.to_string(), cfg, grid: None, buffers, footprint: Vec::new() }
     }
 
     /// The configuration.
@@ -52,19 +41,9 @@ impl ObstacleLayer {
     }
 
     /// Adds an observation from `source`, stamped `stamp` seconds.
-    pub fn add_observation(
-        &mut self,
-        source: &str,
-        stamp: f64,
-        obs: Observation,
-    ) -> Result<(), CostmapError> {
+    pub fn add_observation(&mut self, source: &str, stamp: f64, obs: Observation) -> Result<(), CostmapError> {
         let known: Vec<String> = self.buffers.iter().map(|b| b.config.name.clone()).collect();
-        let b = self
-            .buffer_mut(source)
-            .ok_or_else(|| CostmapError::UnknownSource {
-                name: source.into(),
-                known,
-            })?;
+        let b = self.buffer_mut(source).ok_or_else(|| CostmapError::UnknownSource { name: source.into(), known })?;
         b.push(stamp, obs);
         Ok(())
     }
@@ -119,11 +98,7 @@ impl ObstacleLayer {
             // updateRaytraceBounds
             let (dx, dy) = (wx - ox, wy - oy);
             let full = dx.hypot(dy);
-            let scale = if full > 0.0 {
-                (obs.raytrace_range / full).min(1.0)
-            } else {
-                1.0
-            };
+            let scale = if full > 0.0 { (obs.raytrace_range / full).min(1.0) } else { 1.0 };
             bounds.touch(ox + dx * scale, oy + dy * scale);
         }
     }
@@ -134,9 +109,7 @@ impl ObstacleLayer {
             if p[2] > max_obstacle_height {
                 continue;
             }
-            let d2 = (p[0] - obs.origin[0]).powi(2)
-                + (p[1] - obs.origin[1]).powi(2)
-                + (p[2] - obs.origin[2]).powi(2);
+            let d2 = (p[0] - obs.origin[0]).powi(2) + (p[1] - obs.origin[1]).powi(2) + (p[2] - obs.origin[2]).powi(2);
             if d2 >= sq_range {
                 continue;
             }
@@ -150,15 +123,7 @@ impl ObstacleLayer {
 
 /// Bresenham from (x0, y0) towards (x1, y1), at most `max_length` cells, not including the end cell
 /// (costmap_2d `raytraceLine` with `MarkCell`).
-pub fn raytrace_line(
-    grid: &mut Costmap,
-    x0: u32,
-    y0: u32,
-    x1: u32,
-    y1: u32,
-    max_length: u32,
-    value: u8,
-) {
+pub fn raytrace_line(grid: &mut Costmap, x0: u32, y0: u32, x1: u32, y1: u32, max_length: u32, value: u8) {
     let mut cells = Vec::new();
     line_cells(x0, y0, x1, y1, max_length, &mut cells);
     for (x, y) in cells {
@@ -173,11 +138,7 @@ pub fn line_cells(x0: u32, y0: u32, x1: u32, y1: u32, max_length: u32, out: &mut
     let (adx, ady) = (dx.unsigned_abs(), dy.unsigned_abs());
     let (sx, sy) = (dx.signum(), dy.signum());
     let dist = (dx as f64).hypot(dy as f64);
-    let scale = if dist == 0.0 {
-        1.0
-    } else {
-        (max_length as f64 / dist).min(1.0)
-    };
+    let scale = if dist == 0.0 { 1.0 } else { (max_length as f64 / dist).min(1.0) };
     let (mut x, mut y) = (x0 as i64, y0 as i64);
     if adx >= ady {
         let end = ((scale * adx as f64) as u64).min(adx);

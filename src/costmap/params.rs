@@ -47,20 +47,11 @@ pub fn load_param_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>
     let mut tree = Value::Mapping(Default::default());
     let mut warnings = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f).map_err(|e| ParamError {
-            key: f.display().to_string(),
-            reason: format!("cannot read: {e}"),
-        })?;
-        let parsed = super::rosyaml::parse_ros_yaml(&text).map_err(|e| ParamError {
-            key: f.display().to_string(),
-            reason: format!("not valid YAML: {e}"),
-        })?;
-        warnings.extend(
-            parsed
-                .duplicates
-                .iter()
-                .map(|d| format!("{}: {d}", f.display())),
-        );
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("cannot read: {e}") })?;
+        let parsed = super::rosyaml::parse_ros_yaml(&text)
+            .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("not valid YAML: {e}") })?;
+        warnings.extend(parsed.duplicates.iter().map(|d| format!("{}: {d}", f.display())));
         let doc = parsed.value;
         let doc = match doc {
             Value::Null => continue,
@@ -121,13 +112,7 @@ impl<'a> Params<'a> {
     }
 
     fn err(key: String, expected: &str, v: &Value) -> ParamError {
-        ParamError {
-            key,
-            reason: format!(
-                "expected {expected}, found {}",
-                crate::map::describe_yaml(v)
-            ),
-        }
+        ParamError { key, reason: format!("expected {expected}, found {}", crate::map::describe_yaml(v)) }
     }
 
     fn f64(&self, c: &[Path_<'_>], default: f64) -> Result<f64, ParamError> {
@@ -157,10 +142,7 @@ impl<'a> Params<'a> {
     fn string(&self, c: &[Path_<'_>], default: &str) -> Result<String, ParamError> {
         match self.find(c) {
             None => Ok(default.to_string()),
-            Some((k, v)) => v
-                .as_str()
-                .map(str::to_string)
-                .ok_or_else(|| Self::err(k, "a string", v)),
+            Some((k, v)) => v.as_str().map(str::to_string).ok_or_else(|| Self::err(k, "a string", v)),
         }
     }
 
@@ -179,11 +161,7 @@ impl<'a> Params<'a> {
                             Value::String(s) => s.clone(),
                             other => format!("{other:?}"),
                         };
-                        let p = if path.is_empty() {
-                            k
-                        } else {
-                            format!("{path}/{k}")
-                        };
+                        let p = if path.is_empty() { k } else { format!("{path}/{k}") };
                         walk(child, p, used, out);
                     }
                 }
@@ -207,26 +185,16 @@ impl<'a> Params<'a> {
 /// Builds a costmap configuration from its parameter namespace (`ns` names it in messages).
 pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig, ParamError> {
     if !(tree.is_mapping() || tree.is_null()) {
-        return Err(ParamError {
-            key: ns.into(),
-            reason: "the costmap namespace must be a mapping".into(),
-        });
+        return Err(ParamError { key: ns.into(), reason: "the costmap namespace must be a mapping".into() });
     }
     let empty = Value::Mapping(Default::default());
     let root = if tree.is_null() { &empty } else { tree };
-    let p = Params {
-        root,
-        prefix: ns.to_string(),
-        used: RefCell::new(BTreeSet::new()),
-    };
+    let p = Params { root, prefix: ns.to_string(), used: RefCell::new(BTreeSet::new()) };
     let d = CostmapConfig::default();
     let mut warnings = Vec::new();
 
     let mut cfg = CostmapConfig {
-        global_frame: p
-            .string(&[vec!["global_frame"]], &d.global_frame)?
-            .trim_start_matches('/')
-            .to_string(),
+        global_frame: p.string(&[vec!["global_frame"]], &d.global_frame)?.trim_start_matches('/').to_string(),
         robot_base_frame: p
             .string(&[vec!["robot_base_frame"]], &d.robot_base_frame)?
             .trim_start_matches('/')
@@ -236,10 +204,7 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         transform_tolerance: p.f64(&[vec!["transform_tolerance"]], d.transform_tolerance)?,
         rolling_window: p.bool(&[vec!["rolling_window"]], d.rolling_window)?,
         track_unknown_space: p.bool(&[vec!["track_unknown_space"]], d.track_unknown_space)?,
-        always_send_full_costmap: p.bool(
-            &[vec!["always_send_full_costmap"]],
-            d.always_send_full_costmap,
-        )?,
+        always_send_full_costmap: p.bool(&[vec!["always_send_full_costmap"]], d.always_send_full_costmap)?,
         width: p.f64(&[vec!["width"]], d.width)?,
         height: p.f64(&[vec!["height"]], d.height)?,
         resolution: p.f64(&[vec!["resolution"]], d.resolution)?,
@@ -250,24 +215,14 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         plugins: Vec::new(),
         warnings: Vec::new(),
     };
-    for (key, v) in [
-        ("width", cfg.width),
-        ("height", cfg.height),
-        ("resolution", cfg.resolution),
-    ] {
+    for (key, v) in [("width", cfg.width), ("height", cfg.height), ("resolution", cfg.resolution)] {
         if v <= 0.0 {
-            return Err(ParamError {
-                key: p.full(&[key]),
-                reason: format!("must be > 0, got {v}"),
-            });
+            return Err(ParamError { key: p.full(&[key]), reason: format!("must be > 0, got {v}") });
         }
     }
 
     // Footprint: a polygon (string or list) wins over robot_radius, as in makeFootprintFromParams.
-    let fp_err = |k: String, e: crate::geometry::FootprintError| ParamError {
-        key: k,
-        reason: e.to_string(),
-    };
+    let fp_err = |k: String, e: crate::geometry::FootprintError| ParamError { key: k, reason: e.to_string() };
     match p.find(&[vec!["footprint"]]) {
         Some((k, Value::String(s))) if !s.trim().is_empty() && s.trim() != "[]" => {
             let pts = Footprint::parse_points(s).map_err(|e| fp_err(k.clone(), e))?;
@@ -281,49 +236,30 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         Some((_, Value::String(_))) | Some((_, Value::Sequence(_))) => {
             cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?);
         }
-        Some((k, v)) => {
-            return Err(Params::err(
-                k,
-                "a list of [x, y] points or its string form",
-                v,
-            ))
-        }
+        Some((k, v)) => return Err(Params::err(k, "a list of [x, y] points or its string form", v)),
         None => cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?),
     }
     if let FootprintSpec::Polygon(_) = cfg.footprint {
         if p.lookup(&["robot_radius"]).is_some() {
             p.used.borrow_mut().insert(p.full(&["robot_radius"]));
-            warnings.push(format!(
-                "{}: ignored because `footprint` is set",
-                p.full(&["robot_radius"])
-            ));
+            warnings.push(format!("{}: ignored because `footprint` is set", p.full(&["robot_radius"])));
         }
     }
-    cfg.make_footprint().map_err(|e| ParamError {
-        key: p.full(&["footprint"]),
-        reason: e.to_string(),
-    })?;
+    cfg.make_footprint().map_err(|e| ParamError { key: p.full(&["footprint"]), reason: e.to_string() })?;
 
     match p.find(&[vec!["plugins"]]) {
         Some((k, Value::Sequence(list))) => {
             for old in ["static_map", "map_type"] {
                 if p.find(&[vec![old]]).is_some() {
-                    warnings.push(format!(
-                        "{}: pre-Hydro parameter ignored because `plugins` is set",
-                        p.full(&[old])
-                    ));
+                    warnings.push(format!("{}: pre-Hydro parameter ignored because `plugins` is set", p.full(&[old])));
                 }
             }
             for (i, entry) in list.iter().enumerate() {
                 let field = |f: &str| -> Result<String, ParamError> {
-                    entry
-                        .get(f)
-                        .and_then(Value::as_str)
-                        .map(str::to_string)
-                        .ok_or_else(|| ParamError {
-                            key: format!("{k}[{i}].{f}"),
-                            reason: "each plugin needs a string `name` and `type`".into(),
-                        })
+                    entry.get(f).and_then(Value::as_str).map(str::to_string).ok_or_else(|| ParamError {
+                        key: format!("{k}[{i}].{f}"),
+                        reason: "each plugin needs a string `name` and `type`".into(),
+                    })
                 };
                 let (name, ty) = (field("name")?, field("type")?);
                 let plugin = match ty.as_str() {
@@ -354,27 +290,21 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         None => {
             // Pre-Hydro: the layers loadOldParameters creates.
             if p.bool(&[vec!["static_map"]], false)? {
-                cfg.plugins.push(PluginConfig::Static(
-                    "static_layer".into(),
-                    static_layer(&p, "static_layer", true, &cfg)?,
-                ));
+                cfg.plugins
+                    .push(PluginConfig::Static("static_layer".into(), static_layer(&p, "static_layer", true, &cfg)?));
             }
             let voxel = p.string(&[vec!["map_type"]], "costmap")? == "voxel";
             cfg.plugins.push(PluginConfig::Obstacle(
                 "obstacle_layer".into(),
                 obstacle_layer(&p, "obstacle_layer", true, voxel, &cfg)?,
             ));
-            cfg.plugins.push(PluginConfig::Inflation(
-                "inflation_layer".into(),
-                inflation_layer(&p, "inflation_layer", true)?,
-            ));
+            cfg.plugins
+                .push(PluginConfig::Inflation("inflation_layer".into(), inflation_layer(&p, "inflation_layer", true)?));
         }
     }
 
     for u in p.unused() {
-        warnings.push(format!(
-            "{u}: not read by the costmap or any of its layers, ignored"
-        ));
+        warnings.push(format!("{u}: not read by the costmap or any of its layers, ignored"));
     }
     cfg.warnings = warnings;
     Ok(cfg)
@@ -415,20 +345,14 @@ fn static_layer(
         subscribe_to_updates: p.bool(&k("subscribe_to_updates"), d.subscribe_to_updates)?,
         track_unknown_space: track,
         use_maximum: p.bool(&k("use_maximum"), d.use_maximum)?,
-        lethal_cost_threshold: p
-            .i64(&moved("lethal_cost_threshold"), d.lethal_cost_threshold)?
-            .clamp(0, 100),
+        lethal_cost_threshold: p.i64(&moved("lethal_cost_threshold"), d.lethal_cost_threshold)?.clamp(0, 100),
         unknown_cost_value: p.i64(&moved("unknown_cost_value"), d.unknown_cost_value)?,
         trinary_costmap: p.bool(&k("trinary_costmap"), d.trinary_costmap)?,
     };
     Ok(cfg)
 }
 
-fn inflation_layer(
-    p: &Params<'_>,
-    name: &str,
-    pre_hydro: bool,
-) -> Result<InflationLayerConfig, ParamError> {
+fn inflation_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<InflationLayerConfig, ParamError> {
     let d = InflationLayerConfig::default();
     let k = |key| layer_key(name, key, false);
     let moved = |key| layer_key(name, key, pre_hydro);
@@ -439,16 +363,10 @@ fn inflation_layer(
         inflate_unknown: p.bool(&k("inflate_unknown"), d.inflate_unknown)?,
     };
     if cfg.inflation_radius < 0.0 {
-        return Err(ParamError {
-            key: p.full(&[name, "inflation_radius"]),
-            reason: "must be >= 0".into(),
-        });
+        return Err(ParamError { key: p.full(&[name, "inflation_radius"]), reason: "must be >= 0".into() });
     }
     if cfg.cost_scaling_factor < 0.0 {
-        return Err(ParamError {
-            key: p.full(&[name, "cost_scaling_factor"]),
-            reason: "must be >= 0".into(),
-        });
+        return Err(ParamError { key: p.full(&[name, "cost_scaling_factor"]), reason: "must be >= 0".into() });
     }
     Ok(cfg)
 }
@@ -484,11 +402,7 @@ fn obstacle_layer(
     let mut sources = Vec::new();
     for src in list.split_whitespace() {
         // A pre-Hydro source namespace sits at the top level and is moved under the layer.
-        let base: Vec<&str> = if pre_hydro && p.lookup(&[src]).is_some() {
-            vec![src]
-        } else {
-            vec![name, src]
-        };
+        let base: Vec<&str> = if pre_hydro && p.lookup(&[src]).is_some() { vec![src] } else { vec![name, src] };
         let at = |key: &'static str| -> Vec<Path_<'_>> {
             let mut v = base.clone();
             v.push(key);
@@ -496,11 +410,7 @@ fn obstacle_layer(
         };
         if let Some(v) = p.lookup(&base) {
             if !v.is_mapping() {
-                return Err(Params::err(
-                    p.full(&base),
-                    "a mapping of source parameters",
-                    v,
-                ));
+                return Err(Params::err(p.full(&base), "a mapping of source parameters", v));
             }
         }
         let dsrc = ObservationSourceConfig::new(src);
@@ -533,10 +443,7 @@ fn obstacle_layer(
         let s = ObservationSourceConfig {
             name: src.to_string(),
             topic: p.string(&at("topic"), &dsrc.topic)?,
-            sensor_frame: p
-                .string(&at("sensor_frame"), "")?
-                .trim_start_matches('/')
-                .to_string(),
+            sensor_frame: p.string(&at("sensor_frame"), "")?.trim_start_matches('/').to_string(),
             observation_persistence: p.f64(&at("observation_persistence"), 0.0)?,
             expected_update_rate: p.f64(&at("expected_update_rate"), 0.0)?,
             data_type,

@@ -24,9 +24,7 @@ fn palette(v: i8) -> [u8; 3] {
 
 /// RGB bytes of the costmap, top row first.
 pub fn render_rgb(c: &Costmap) -> Vec<u8> {
-    let lut: Vec<[u8; 3]> = (0..=255u8)
-        .map(|cost| palette(to_occupancy(cost)))
-        .collect();
+    let lut: Vec<[u8; 3]> = (0..=255u8).map(|cost| palette(to_occupancy(cost))).collect();
     let (w, h) = (c.size_x() as usize, c.size_y() as usize);
     let mut out = Vec::with_capacity(w * h * 3);
     for y in (0..h).rev() {
@@ -39,11 +37,10 @@ pub fn render_rgb(c: &Costmap) -> Vec<u8> {
 
 /// Writes the costmap as a PNG.
 pub fn render_png(c: &Costmap, path: &Path) -> Result<(), image::ImageError> {
-    let img =
-        image::RgbImage::from_raw(c.size_x(), c.size_y(), render_rgb(c)).ok_or_else(|| {
-            image::ImageError::Parameter(image::error::ParameterError::from_kind(
-                image::error::ParameterErrorKind::DimensionMismatch,
-            ))
-        })?;
+    let img = image::RgbImage::from_raw(c.size_x(), c.size_y(), render_rgb(c)).ok_or_else(|| {
+        image::ImageError::Parameter(image::error::ParameterError::from_kind(
+            image::error::ParameterErrorKind::DimensionMismatch,
+        ))
+    })?;
     img.save_with_format(path, image::ImageFormat::Png)
 }

@@ -32,10 +32,7 @@ struct Builder {
 fn key_text(k: &Value) -> String {
     match k {
         Value::String(s) => s.clone(),
-        other => serde_yaml::to_string(other)
-            .unwrap_or_default()
-            .trim()
-            .to_string(),
+        other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
     }
 }
 
@@ -43,12 +40,8 @@ fn key_text(k: &Value) -> String {
 fn resolve_plain(s: &str) -> Value {
     match s {
         "" | "~" | "null" | "Null" | "NULL" => return Value::Null,
-        "true" | "True" | "TRUE" | "yes" | "Yes" | "YES" | "on" | "On" | "ON" => {
-            return Value::Bool(true)
-        }
-        "false" | "False" | "FALSE" | "no" | "No" | "NO" | "off" | "Off" | "OFF" => {
-            return Value::Bool(false)
-        }
+        "true" | "True" | "TRUE" | "yes" | "Yes" | "YES" | "on" | "On" | "ON" => return Value::Bool(true),
+        "false" | "False" | "FALSE" | "no" | "No" | "NO" | "off" | "Off" | "OFF" => return Value::Bool(false),
         ".inf" | ".Inf" | ".INF" | "+.inf" => return Value::Number(Number::from(f64::INFINITY)),
         "-.inf" | "-.Inf" | "-.INF" => return Value::Number(Number::from(f64::NEG_INFINITY)),
         ".nan" | ".NaN" | ".NAN" => return Value::Number(Number::from(f64::NAN)),
@@ -60,13 +53,8 @@ fn resolve_plain(s: &str) -> Value {
             return Value::Number(Number::from(i));
         }
     }
-    let looks_float = digits
-        .bytes()
-        .next()
-        .is_some_and(|b| b.is_ascii_digit() || b == b'.')
-        && digits
-            .bytes()
-            .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-' | b'_'));
+    let looks_float = digits.bytes().next().is_some_and(|b| b.is_ascii_digit() || b == b'.')
+        && digits.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-' | b'_'));
     if looks_float {
         if let Ok(f) = s.replace('_', "").parse::<f64>() {
             return Value::Number(Number::from(f));
@@ -103,11 +91,8 @@ impl MarkedEventReceiver for Builder {
     fn on_event(&mut self, ev: Event, mark: Marker) {
         match ev {
             Event::Scalar(s, style, anchor, tag) => {
-                let v = if tag.is_some() || style != TScalarStyle::Plain {
-                    Value::String(s)
-                } else {
-                    resolve_plain(&s)
-                };
+                let v =
+                    if tag.is_some() || style != TScalarStyle::Plain { Value::String(s) } else { resolve_plain(&s) };
                 self.push_value(v, anchor, mark);
             }
             Event::Alias(id) => {
@@ -139,13 +124,8 @@ impl MarkedEventReceiver for Builder {
 /// Parses the first document of `text`.
 pub fn parse_ros_yaml(text: &str) -> Result<RosYaml, String> {
     let mut b = Builder::default();
-    Parser::new_from_str(text)
-        .load(&mut b, false)
-        .map_err(|e| e.to_string())?;
-    Ok(RosYaml {
-        value: b.root.unwrap_or(Value::Null),
-        duplicates: b.duplicates,
-    })
+    Parser::new_from_str(text).load(&mut b, false).map_err(|e| e.to_string())?;
+    Ok(RosYaml { value: b.root.unwrap_or(Value::Null), duplicates: b.duplicates })
 }
 
 #[cfg(test)]
@@ -162,10 +142,7 @@ mod tests {
 
     #[test]
     fn yaml_1_1_scalars() {
-        let y =
-            parse_ros_yaml("a: yes\nb: 0.5\nc: '0.5'\nd: -3\ne: [1, 2.0, foo]\nf: {x: on}\ng: ~\n")
-                .unwrap()
-                .value;
+        let y = parse_ros_yaml("a: yes\nb: 0.5\nc: '0.5'\nd: -3\ne: [1, 2.0, foo]\nf: {x: on}\ng: ~\n").unwrap().value;
         assert_eq!(y["a"], Value::Bool(true));
         assert_eq!(y["b"].as_f64(), Some(0.5));
         assert_eq!(y["c"].as_str(), Some("0.5"));

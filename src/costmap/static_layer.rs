@@ -49,14 +49,7 @@ impl StaticLayer {
         for (v, out) in lut.iter_mut().enumerate() {
             *out = interpret(&cfg, v as u8);
         }
-        Self {
-            name: name.to_string(),
-            cfg,
-            lut,
-            grid: None,
-            map_in_global: Pose2::default(),
-            dirty: None,
-        }
+        Self { name: name.to_string(), cfg, lut, grid: None, map_in_global: Pose2::default(), dirty: None }
     }
 
     /// The configuration.
@@ -107,12 +100,9 @@ impl StaticLayer {
 
     /// Applies a partial update (the `map_updates` topic); refuses one that does not fit the map.
     pub fn apply_update(&mut self, u: &MapUpdate) -> Result<(), CostmapError> {
-        let grid = self
-            .grid
-            .as_mut()
-            .ok_or_else(|| CostmapError::BadMap("map update before any map".into()))?;
-        let fits = u.x as u64 + u.width as u64 <= grid.size_x() as u64
-            && u.y as u64 + u.height as u64 <= grid.size_y() as u64;
+        let grid = self.grid.as_mut().ok_or_else(|| CostmapError::BadMap("map update before any map".into()))?;
+        let fits =
+            u.x as u64 + u.width as u64 <= grid.size_x() as u64 && u.y as u64 + u.height as u64 <= grid.size_y() as u64;
         if !fits || u.data.len() != u.width as usize * u.height as usize {
             return Err(CostmapError::BadMap(format!(
                 "update {}x{} at ({}, {}) with {} values does not fit the {}x{} map",
@@ -127,31 +117,16 @@ impl StaticLayer {
         }
         let sx = grid.size_x() as usize;
         let data = grid.data_mut();
-        for (j, row) in u
-            .data
-            .chunks_exact(u.width.max(1) as usize)
-            .enumerate()
-            .take(u.height as usize)
-        {
+        for (j, row) in u.data.chunks_exact(u.width.max(1) as usize).enumerate().take(u.height as usize) {
             let base = (u.y as usize + j) * sx + u.x as usize;
             for (d, &v) in data[base..base + row.len()].iter_mut().zip(row) {
                 *d = self.lut[v as u8 as usize];
             }
         }
-        let w = Window {
-            x0: u.x,
-            y0: u.y,
-            xn: u.x + u.width,
-            yn: u.y + u.height,
-        };
+        let w = Window { x0: u.x, y0: u.y, xn: u.x + u.width, yn: u.y + u.height };
         self.dirty = Some(match self.dirty {
             None => w,
-            Some(d) => Window {
-                x0: d.x0.min(w.x0),
-                y0: d.y0.min(w.y0),
-                xn: d.xn.max(w.xn),
-                yn: d.yn.max(w.yn),
-            },
+            Some(d) => Window { x0: d.x0.min(w.x0), y0: d.y0.min(w.y0), xn: d.xn.max(w.xn), yn: d.yn.max(w.yn) },
         });
         Ok(())
     }
@@ -202,9 +177,8 @@ impl Layer for StaticLayer {
             return;
         }
         let Some(grid) = &self.grid else { return };
-        let same_grid = !ctx.rolling_window
-            && grid.geometry() == master.geometry()
-            && self.map_in_global == Pose2::default();
+        let same_grid =
+            !ctx.rolling_window && grid.geometry() == master.geometry() && self.map_in_global == Pose2::default();
         if same_grid {
             let sx = master.size_x() as usize;
             let (src, dst) = (grid.data(), master.data_mut());
@@ -238,8 +212,7 @@ impl Layer for StaticLayer {
                     let v = grid.data()[grid.index(mx, my)];
                     let i = master.index(x, y);
                     let d = &mut master.data_mut()[i];
-                    let take = !self.cfg.use_maximum
-                        || (v != NO_INFORMATION && (*d == NO_INFORMATION || *d < v));
+                    let take = !self.cfg.use_maximum || (v != NO_INFORMATION && (*d == NO_INFORMATION || *d < v));
                     if take {
                         *d = v;
                     }
@@ -279,16 +252,9 @@ mod tests {
         assert_eq!(interpret(&c, 100), LETHAL_OBSTACLE);
         assert_eq!(interpret(&c, 50), FREE_SPACE);
         assert_eq!(interpret(&c, 255), NO_INFORMATION);
-        let untracked = StaticLayerConfig {
-            track_unknown_space: false,
-            ..cfg()
-        };
+        let untracked = StaticLayerConfig { track_unknown_space: false, ..cfg() };
         assert_eq!(interpret(&untracked, 255), FREE_SPACE);
-        let scaled = StaticLayerConfig {
-            trinary_costmap: false,
-            lethal_cost_threshold: 80,
-            ..cfg()
-        };
+        let scaled = StaticLayerConfig { trinary_costmap: false, lethal_cost_threshold: 80, ..cfg() };
         assert_eq!(interpret(&scaled, 40), 127);
         assert_eq!(interpret(&scaled, 80), LETHAL_OBSTACLE);
         // raw values above 100 read as unsigned bytes are lethal

@@ -45,17 +45,10 @@ impl WavefrontInflation {
             for j in 0..n {
                 let d = (i as f64).hypot(j as f64);
                 cached_distances[i * n + j] = d;
-                cached_costs[i * n + j] =
-                    compute_cost(d, resolution, inscribed_radius, cost_scaling_factor);
+                cached_costs[i * n + j] = compute_cost(d, resolution, inscribed_radius, cost_scaling_factor);
             }
         }
-        Self {
-            cell_radius,
-            inflate_unknown,
-            cached_distances,
-            cached_costs,
-            seen: Vec::new(),
-        }
+        Self { cell_radius, inflate_unknown, cached_distances, cached_costs, seen: Vec::new() }
     }
 
     fn lookup(&self, x: u32, y: u32, sx: u32, sy: u32) -> usize {
@@ -84,13 +77,7 @@ impl WavefrontInflation {
             for i in min_i..max_i {
                 let index = j * size_x + i;
                 if data[index as usize] == LETHAL_OBSTACLE {
-                    obs_bin.push(CellData {
-                        index,
-                        x: i,
-                        y: j,
-                        src_x: i,
-                        src_y: j,
-                    });
+                    obs_bin.push(CellData { index, x: i, y: j, src_x: i, src_y: j });
                 }
             }
         }
@@ -126,23 +113,14 @@ impl WavefrontInflation {
                     if self.seen[ni as usize] {
                         continue;
                     }
-                    let distance =
-                        self.cached_distances[self.lookup(nx, ny, cell.src_x, cell.src_y)];
+                    let distance = self.cached_distances[self.lookup(nx, ny, cell.src_x, cell.src_y)];
                     if distance > self.cell_radius as f64 {
                         continue;
                     }
-                    let c = CellData {
-                        index: ni,
-                        x: nx,
-                        y: ny,
-                        src_x: cell.src_x,
-                        src_y: cell.src_y,
-                    };
+                    let c = CellData { index: ni, x: nx, y: ny, src_x: cell.src_x, src_y: cell.src_y };
                     match Key(distance).cmp(&key) {
                         std::cmp::Ordering::Equal => cells.push(c),
-                        std::cmp::Ordering::Greater => {
-                            bins.entry(Key(distance)).or_default().push(c)
-                        }
+                        std::cmp::Ordering::Greater => bins.entry(Key(distance)).or_default().push(c),
                         // std::map::operator[] inserts behind the running iterator: never visited.
                         std::cmp::Ordering::Less => {}
                     }

@@ -69,11 +69,7 @@ impl Footprint {
             })
             .collect();
         let (inscribed_radius, circumscribed_radius) = min_max_distances(&padded);
-        Ok(Self {
-            points: padded,
-            inscribed_radius,
-            circumscribed_radius,
-        })
+        Ok(Self { points: padded, inscribed_radius, circumscribed_radius })
     }
 
     /// The 16-gon costmap_2d's `makeFootprintFromRadius` makes, padded.
@@ -96,26 +92,16 @@ impl Footprint {
 
     /// Parses costmap_2d's string form `"[[x, y], [x, y], ...]"`.
     pub fn parse_points(text: &str) -> Result<Vec<Point2>, FootprintError> {
-        let bad = |reason: &str| FootprintError::Malformed {
-            text: text.to_string(),
-            reason: reason.to_string(),
-        };
-        let value: serde_yaml::Value =
-            serde_yaml::from_str(text).map_err(|e| bad(&e.to_string()))?;
-        let seq = value
-            .as_sequence()
-            .ok_or_else(|| bad("expected a list of [x, y] points"))?;
+        let bad = |reason: &str| FootprintError::Malformed { text: text.to_string(), reason: reason.to_string() };
+        let value: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| bad(&e.to_string()))?;
+        let seq = value.as_sequence().ok_or_else(|| bad("expected a list of [x, y] points"))?;
         seq.iter()
             .map(|p| {
-                let xy = p
-                    .as_sequence()
-                    .ok_or_else(|| bad("each point must be a list [x, y]"))?;
+                let xy = p.as_sequence().ok_or_else(|| bad("each point must be a list [x, y]"))?;
                 if xy.len() != 2 {
                     return Err(bad("each point must have exactly two coordinates"));
                 }
-                let num = |v: &serde_yaml::Value| {
-                    v.as_f64().ok_or_else(|| bad("coordinates must be numbers"))
-                };
+                let num = |v: &serde_yaml::Value| v.as_f64().ok_or_else(|| bad("coordinates must be numbers"));
                 Ok(Point2::new(num(&xy[0])?, num(&xy[1])?))
             })
             .collect()
@@ -138,19 +124,12 @@ impl Footprint {
 
     /// The polygon placed at `pose`, in the parent frame.
     pub fn transformed(&self, pose: &Pose2) -> Vec<Point2> {
-        self.points
-            .iter()
-            .map(|p| pose.transform_point(*p))
-            .collect()
+        self.points.iter().map(|p| pose.transform_point(*p)).collect()
     }
 
     /// Whether a point of the robot frame lies inside the footprint's convex hull (parry2d).
     pub fn contains(&self, p: Point2) -> bool {
-        let pts: Vec<PPoint<f32>> = self
-            .points
-            .iter()
-            .map(|q| PPoint::new(q.x as f32, q.y as f32))
-            .collect();
+        let pts: Vec<PPoint<f32>> = self.points.iter().map(|q| PPoint::new(q.x as f32, q.y as f32)).collect();
         match ConvexPolygon::from_convex_hull(&pts) {
             Some(poly) => {
                 use parry2d::query::PointQuery;
@@ -201,22 +180,13 @@ mod tests {
         // Measured on costmap_2d (noetic): robot_radius 0.2 + padding 0.01.
         let f = Footprint::from_radius(0.2, 0.01).unwrap();
         assert_eq!(f.points().len(), 16);
-        assert!(
-            (f.inscribed_radius() - 0.205879).abs() < 1e-6,
-            "{}",
-            f.inscribed_radius()
-        );
-        assert!(
-            (f.circumscribed_radius() - 0.214142).abs() < 1e-6,
-            "{}",
-            f.circumscribed_radius()
-        );
+        assert!((f.inscribed_radius() - 0.205879).abs() < 1e-6, "{}", f.inscribed_radius());
+        assert!((f.circumscribed_radius() - 0.214142).abs() < 1e-6, "{}", f.circumscribed_radius());
     }
 
     #[test]
     fn rectangle_radii() {
-        let pts = Footprint::parse_points("[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]")
-            .unwrap();
+        let pts = Footprint::parse_points("[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]").unwrap();
         let f = Footprint::from_polygon(&pts, 0.0).unwrap();
         assert!((f.inscribed_radius() - 0.2).abs() < 1e-6);
         assert!((f.circumscribed_radius() - 0.13f64.sqrt()).abs() < 1e-6);
@@ -226,25 +196,10 @@ mod tests {
 
     #[test]
     fn bad_specs_are_refused() {
-        assert_eq!(
-            Footprint::from_polygon(&[Point2::new(0.0, 1.0)], 0.0),
-            Err(FootprintError::TooFewPoints(1))
-        );
-        assert!(matches!(
-            Footprint::parse_points("[[0.1, 0.2], [0.3]]"),
-            Err(FootprintError::Malformed { .. })
-        ));
-        assert!(matches!(
-            Footprint::parse_points("[[a, 0.2]]"),
-            Err(FootprintError::Malformed { .. })
-        ));
-        assert_eq!(
-            Footprint::from_radius(-1.0, 0.0),
-            Err(FootprintError::NegativeRadius(-1.0))
-        );
-        assert!(matches!(
-            Footprint::from_radius(f64::NAN, 0.0),
-            Err(FootprintError::NotFinite(_))
-        ));
+        assert_eq!(Footprint::from_polygon(&[Point2::new(0.0, 1.0)], 0.0), Err(FootprintError::TooFewPoints(1)));
+        assert!(matches!(Footprint::parse_points("[[0.1, 0.2], [0.3]]"), Err(FootprintError::Malformed { .. })));
+        assert!(matches!(Footprint::parse_points("[[a, 0.2]]"), Err(FootprintError::Malformed { .. })));
+        assert_eq!(Footprint::from_radius(-1.0, 0.0), Err(FootprintError::NegativeRadius(-1.0)));
+        assert!(matches!(Footprint::from_radius(f64::NAN, 0.0), Err(FootprintError::NotFinite(_))));
     }
 }

@@ -80,8 +80,7 @@ mod tests {
 
     #[test]
     fn transform_rotates_then_translates() {
-        let p = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2)
-            .transform_point(Point2::new(1.0, 0.0));
+        let p = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2).transform_point(Point2::new(1.0, 0.0));
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 3.0).abs() < 1e-12);
     }
 

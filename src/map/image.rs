@@ -25,31 +25,20 @@ pub struct Pixels {
 
 fn check_size(path: &Path, width: u64, height: u64) -> Result<(), MapError> {
     if width == 0 || height == 0 || width.saturating_mul(height) > MAX_MAP_CELLS {
-        return Err(MapError::BadSize {
-            path: path.to_path_buf(),
-            width,
-            height,
-            max: MAX_MAP_CELLS,
-        });
+        return Err(MapError::BadSize { path: path.to_path_buf(), width, height, max: MAX_MAP_CELLS });
     }
     Ok(())
 }
 
 /// Reads an image file by its content (PGM magic `P5`/`P2`, or PNG signature).
 pub fn decode_image(path: &Path) -> Result<Pixels, MapError> {
-    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| MapError::Io { path: path.to_path_buf(), source })?;
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
         decode_pgm(path, &bytes)
     } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
         decode_png(path, &bytes)
     } else {
-        Err(MapError::Image {
-            path: path.to_path_buf(),
-            reason: "not a PGM (P5/P2) or PNG file".into(),
-        })
+        Err(MapError::Image { path: path.to_path_buf(), reason: "not a PGM (P5/P2) or PNG file".into() })
     }
 }
 
@@ -74,9 +63,7 @@ impl Tokens<'_> {
             break;
         }
         let start = self.pos;
-        while self.pos < self.bytes.len()
-            && !self.bytes[self.pos].is_ascii_whitespace()
-            && self.bytes[self.pos] != b'#'
+        while self.pos < self.bytes.len() && !self.bytes[self.pos].is_ascii_whitespace() && self.bytes[self.pos] != b'#'
         {
             self.pos += 1;
         }
@@ -88,16 +75,10 @@ impl Tokens<'_> {
             path: path.to_path_buf(),
             reason: format!("PGM header ends before its {what}"),
         })?;
-        std::str::from_utf8(tok)
-            .ok()
-            .and_then(|s| s.parse::<u64>().ok())
-            .ok_or_else(|| MapError::Image {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "PGM {what} {:?} is not a number",
-                    String::from_utf8_lossy(tok)
-                ),
-            })
+        std::str::from_utf8(tok).ok().and_then(|s| s.parse::<u64>().ok()).ok_or_else(|| MapError::Image {
+            path: path.to_path_buf(),
+            reason: format!("PGM {what} {:?} is not a number", String::from_utf8_lossy(tok)),
+        })
     }
 }
 
@@ -108,15 +89,10 @@ fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
     let height = t.number(path, "height")?;
     let maxval = t.number(path, "maximum value")?;
     if maxval > 255 {
-        return Err(MapError::SixteenBit {
-            path: path.to_path_buf(),
-        });
+        return Err(MapError::SixteenBit { path: path.to_path_buf() });
     }
     if maxval == 0 {
-        return Err(MapError::Image {
-            path: path.to_path_buf(),
-            reason: "PGM maximum value is 0".into(),
-        });
+        return Err(MapError::Image { path: path.to_path_buf(), reason: "PGM maximum value is 0".into() });
     }
     check_size(path, width, height)?;
     let n = (width * height) as usize;
@@ -131,20 +107,10 @@ fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
         let mut data = Vec::with_capacity(n);
         for i in 0..n {
             let v = match t.next() {
-                Some(tok) => std::str::from_utf8(tok)
-                    .ok()
-                    .and_then(|s| s.parse::<u64>().ok())
-                    .ok_or_else(|| MapError::Image {
-                        path: path.to_path_buf(),
-                        reason: format!("pixel {i} is not a number"),
-                    })?,
-                None => {
-                    return Err(MapError::Truncated {
-                        path: path.to_path_buf(),
-                        expected: n,
-                        found: i,
-                    })
-                }
+                Some(tok) => std::str::from_utf8(tok).ok().and_then(|s| s.parse::<u64>().ok()).ok_or_else(|| {
+                    MapError::Image { path: path.to_path_buf(), reason: format!("pixel {i} is not a number") }
+                })?,
+                None => return Err(MapError::Truncated { path: path.to_path_buf(), expected: n, found: i }),
             };
             if v > maxval {
                 return Err(MapError::Image {
@@ -160,38 +126,22 @@ fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
         let start = t.pos + 1;
         let found = bytes.len().saturating_sub(start);
         if found < n {
-            return Err(MapError::Truncated {
-                path: path.to_path_buf(),
-                expected: n,
-                found,
-            });
+            return Err(MapError::Truncated { path: path.to_path_buf(), expected: n, found });
         }
         let raw = &bytes[start..start + n];
         if maxval == 255 {
             raw.to_vec()
         } else {
-            raw.iter()
-                .map(|&v| scale(v.min(maxval as u8) as u64))
-                .collect()
+            raw.iter().map(|&v| scale(v.min(maxval as u8) as u64)).collect()
         }
     };
-    Ok(Pixels {
-        width: width as u32,
-        height: height as u32,
-        channels: 1,
-        has_alpha: false,
-        data,
-    })
+    Ok(Pixels { width: width as u32, height: height as u32, channels: 1, has_alpha: false, data })
 }
 
 fn decode_png(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
     use image::{ColorType, ImageDecoder};
-    let bad = |e: image::ImageError| MapError::Image {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
-    let mut decoder =
-        image::codecs::png::PngDecoder::new(std::io::Cursor::new(bytes)).map_err(bad)?;
+    let bad = |e: image::ImageError| MapError::Image { path: path.to_path_buf(), reason: e.to_string() };
+    let mut decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(bytes)).map_err(bad)?;
     let (width, height) = decoder.dimensions();
     check_size(path, width as u64, height as u64)?;
     let color = decoder.color_type();
@@ -201,9 +151,7 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
         ColorType::Rgb8 => (3, false),
         ColorType::Rgba8 => (4, true),
         ColorType::L16 | ColorType::La16 | ColorType::Rgb16 | ColorType::Rgba16 => {
-            return Err(MapError::SixteenBit {
-                path: path.to_path_buf(),
-            })
+            return Err(MapError::SixteenBit { path: path.to_path_buf() })
         }
         other => {
             return Err(MapError::Image {
@@ -212,30 +160,13 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
             })
         }
     };
-    decoder
-        .set_limits(image::Limits::no_limits())
-        .map_err(bad)?;
+    decoder.set_limits(image::Limits::no_limits()).map_err(bad)?;
     let mut data = vec![0u8; decoder.total_bytes() as usize];
     decoder.read_image(&mut data).map_err(bad)?;
     if channels == 2 {
         // SDL_image expands gray+alpha to RGBA (png_set_gray_to_rgb); map_server sees four channels.
-        let rgba = data
-            .chunks_exact(2)
-            .flat_map(|ga| [ga[0], ga[0], ga[0], ga[1]])
-            .collect();
-        return Ok(Pixels {
-            width,
-            height,
-            channels: 4,
-            has_alpha: true,
-            data: rgba,
-        });
+        let rgba = data.chunks_exact(2).flat_map(|ga| [ga[0], ga[0], ga[0], ga[1]]).collect();
+        return Ok(Pixels { width, height, channels: 4, has_alpha: true, data: rgba });
     }
-    Ok(Pixels {
-        width,
-        height,
-        channels,
-        has_alpha,
-        data,
-    })
+    Ok(Pixels { width, height, channels, has_alpha, data })
 }

@@ -25,10 +25,7 @@ pub fn load_map(yaml: &Path) -> Result<LoadedMap, MapError> {
         resolution: metadata.resolution as f32,
         origin: Pose2::new(metadata.origin[0], metadata.origin[1], metadata.origin[2]),
     };
-    Ok(LoadedMap {
-        metadata,
-        grid: OccupancyGrid { info, data },
-    })
+    Ok(LoadedMap { metadata, grid: OccupancyGrid { info, data } })
 }
 
 /// Occupancy value of one pixel, as map_server's `loadMapFromFile` computes it: the mean of the
@@ -62,11 +59,7 @@ fn pixel_value(sum: u32, avg_channels: u32, last_channel_zero: bool, m: &MapMeta
 pub fn convert_pixels(px: &Pixels, m: &MapMetadata) -> Vec<i8> {
     let n = px.channels as usize;
     let (w, h) = (px.width as usize, px.height as usize);
-    let avg = if m.mode == MapMode::Trinary || !px.has_alpha {
-        n
-    } else {
-        n - 1
-    };
+    let avg = if m.mode == MapMode::Trinary || !px.has_alpha { n } else { n - 1 };
     let mut out = vec![0i8; w * h];
     if n == 1 {
         let lut: Vec<i8> = (0..256u32).map(|v| pixel_value(v, 1, false, m)).collect();
@@ -80,12 +73,7 @@ pub fn convert_pixels(px: &Pixels, m: &MapMetadata) -> Vec<i8> {
     }
     let max_sum = 255 * avg;
     let lut: Vec<[i8; 2]> = (0..=max_sum as u32)
-        .map(|s| {
-            [
-                pixel_value(s, avg as u32, false, m),
-                pixel_value(s, avg as u32, true, m),
-            ]
-        })
+        .map(|s| [pixel_value(s, avg as u32, false, m), pixel_value(s, avg as u32, true, m)])
         .collect();
     for (j, row) in px.data.chunks_exact(w * n).enumerate() {
         let dst = &mut out[(h - 1 - j) * w..(h - j) * w];

@@ -63,12 +63,7 @@ impl OccupancyGrid {
         let free = hist[0];
         let occupied = hist[100];
         let unknown = hist[255];
-        CellCounts {
-            free,
-            occupied,
-            unknown,
-            other: self.data.len() - free - occupied - unknown,
-        }
+        CellCounts { free, occupied, unknown, other: self.data.len() - free - occupied - unknown }
     }
 
     /// The value of cell (x, y), if it is on the grid.

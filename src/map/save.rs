@@ -18,21 +18,14 @@ pub struct SaveThresholds {
 
 impl Default for SaveThresholds {
     fn default() -> Self {
-        Self {
-            occupied: 65,
-            free: 25,
-        }
+        Self { occupied: 65, free: 25 }
     }
 }
 
 /// Writes `<base>.pgm` and `<base>.yaml`; returns both paths. The YAML's `image` is the PGM's file
 /// name, which map_server resolves relative to the YAML (map_saver writes the `-f` argument as
 /// given, which is the same whenever that argument has no folder in it).
-pub fn save_map(
-    grid: &OccupancyGrid,
-    base: &Path,
-    t: SaveThresholds,
-) -> Result<(PathBuf, PathBuf), MapError> {
+pub fn save_map(grid: &OccupancyGrid, base: &Path, t: SaveThresholds) -> Result<(PathBuf, PathBuf), MapError> {
     let pgm = base.with_extension("pgm");
     let yaml = base.with_extension("yaml");
     let (w, h) = (grid.info.width as usize, grid.info.height as usize);
@@ -41,11 +34,8 @@ pub fn save_map(
         move |source| MapError::Io { path, source }
     };
 
-    let mut bytes = format!(
-        "P5\n# CREATOR: map_saver.cpp {:.3} m/pix\n{} {}\n255\n",
-        grid.info.resolution, w, h
-    )
-    .into_bytes();
+    let mut bytes =
+        format!("P5\n# CREATOR: map_saver.cpp {:.3} m/pix\n{} {}\n255\n", grid.info.resolution, w, h).into_bytes();
     bytes.reserve(w * h);
     for y in 0..h {
         let row = &grid.data[(h - 1 - y) * w..(h - y) * w];
@@ -59,16 +49,11 @@ pub fn save_map(
             }
         }));
     }
-    std::fs::File::create(&pgm)
-        .and_then(|mut f| f.write_all(&bytes))
-        .map_err(io(&pgm))?;
+    std::fs::File::create(&pgm).and_then(|mut f| f.write_all(&bytes)).map_err(io(&pgm))?;
 
     // The yaw goes through a quaternion and back, as map_saver reads it from the message.
     let yaw = quaternion_to_yaw(yaw_to_quaternion(grid.info.origin.yaw));
-    let image = pgm
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let image = pgm.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let text = format!(
         "image: {image}\nresolution: {:.6}\norigin: [{:.6}, {:.6}, {:.6}]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n",
         grid.info.resolution, grid.info.origin.x, grid.info.origin.y, yaw

@@ -39,18 +39,9 @@ pub struct MapMetadata {
 }
 
 fn number(path: &Path, doc: &Value, key: &'static str) -> Result<f64, MapError> {
-    let v = doc.get(key).ok_or(MapError::MissingKey {
-        path: path.to_path_buf(),
-        key,
-    })?;
-    let invalid = |reason: String| MapError::InvalidKey {
-        path: path.to_path_buf(),
-        key,
-        reason,
-    };
-    let x = v
-        .as_f64()
-        .ok_or_else(|| invalid(format!("expected a number, found {}", describe(v))))?;
+    let v = doc.get(key).ok_or(MapError::MissingKey { path: path.to_path_buf(), key })?;
+    let invalid = |reason: String| MapError::InvalidKey { path: path.to_path_buf(), key, reason };
+    let x = v.as_f64().ok_or_else(|| invalid(format!("expected a number, found {}", describe(v))))?;
     if !x.is_finite() {
         return Err(invalid(format!("{x} is not finite")));
     }
@@ -72,41 +63,23 @@ pub(crate) fn describe(v: &Value) -> String {
 impl MapMetadata {
     /// Reads and validates a map YAML file.
     pub fn from_file(path: &Path) -> Result<Self, MapError> {
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io { path: path.to_path_buf(), source })?;
         Self::from_str(path, &text)
     }
 
     /// Parses and validates YAML text; `path` names the file in errors and anchors a relative image.
     pub fn from_str(path: &Path, text: &str) -> Result<Self, MapError> {
-        let doc: Value = serde_yaml::from_str(text).map_err(|e| MapError::Yaml {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+        let doc: Value = serde_yaml::from_str(text)
+            .map_err(|e| MapError::Yaml { path: path.to_path_buf(), reason: e.to_string() })?;
         if !doc.is_mapping() {
-            return Err(MapError::Yaml {
-                path: path.to_path_buf(),
-                reason: "the top level must be a mapping".into(),
-            });
+            return Err(MapError::Yaml { path: path.to_path_buf(), reason: "the top level must be a mapping".into() });
         }
-        let invalid = |key: &'static str, reason: String| MapError::InvalidKey {
-            path: path.to_path_buf(),
-            key,
-            reason,
-        };
+        let invalid =
+            |key: &'static str, reason: String| MapError::InvalidKey { path: path.to_path_buf(), key, reason };
 
         let image = match doc.get("image") {
-            None => {
-                return Err(MapError::MissingKey {
-                    path: path.to_path_buf(),
-                    key: "image",
-                })
-            }
-            Some(Value::String(s)) if s.is_empty() => {
-                return Err(invalid("image", "must not be empty".into()))
-            }
+            None => return Err(MapError::MissingKey { path: path.to_path_buf(), key: "image" }),
+            Some(Value::String(s)) if s.is_empty() => return Err(invalid("image", "must not be empty".into())),
             Some(Value::String(s)) => {
                 let p = PathBuf::from(s);
                 if p.is_absolute() {
@@ -115,75 +88,41 @@ impl MapMetadata {
                     path.parent().unwrap_or(Path::new("")).join(p)
                 }
             }
-            Some(v) => {
-                return Err(invalid(
-                    "image",
-                    format!("expected a file name, found {}", describe(v)),
-                ))
-            }
+            Some(v) => return Err(invalid("image", format!("expected a file name, found {}", describe(v)))),
         };
 
         let resolution = number(path, &doc, "resolution")?;
         if resolution <= 0.0 {
-            return Err(invalid(
-                "resolution",
-                format!("must be > 0, got {resolution}"),
-            ));
+            return Err(invalid("resolution", format!("must be > 0, got {resolution}")));
         }
 
         let origin = match doc.get("origin") {
-            None => {
-                return Err(MapError::MissingKey {
-                    path: path.to_path_buf(),
-                    key: "origin",
-                })
-            }
+            None => return Err(MapError::MissingKey { path: path.to_path_buf(), key: "origin" }),
             Some(Value::Sequence(s)) if s.len() == 3 => {
                 let mut o = [0.0; 3];
                 for (i, v) in s.iter().enumerate() {
                     o[i] = v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-                        invalid(
-                            "origin",
-                            format!("element {i} is {}, not a finite number", describe(v)),
-                        )
+                        invalid("origin", format!("element {i} is {}, not a finite number", describe(v)))
                     })?;
                 }
                 o
             }
-            Some(v) => {
-                return Err(invalid(
-                    "origin",
-                    format!("expected [x, y, yaw], found {}", describe(v)),
-                ))
-            }
+            Some(v) => return Err(invalid("origin", format!("expected [x, y, yaw], found {}", describe(v)))),
         };
 
         let negate = match doc.get("negate") {
-            None => {
-                return Err(MapError::MissingKey {
-                    path: path.to_path_buf(),
-                    key: "negate",
-                })
-            }
+            None => return Err(MapError::MissingKey { path: path.to_path_buf(), key: "negate" }),
             Some(Value::Bool(b)) => *b,
             Some(v) => match v.as_i64() {
                 Some(0) => false,
                 Some(1) => true,
-                _ => {
-                    return Err(invalid(
-                        "negate",
-                        format!("expected 0 or 1, found {}", describe(v)),
-                    ))
-                }
+                _ => return Err(invalid("negate", format!("expected 0 or 1, found {}", describe(v)))),
             },
         };
 
         let occupied_thresh = number(path, &doc, "occupied_thresh")?;
         let free_thresh = number(path, &doc, "free_thresh")?;
-        for (key, t) in [
-            ("occupied_thresh", occupied_thresh),
-            ("free_thresh", free_thresh),
-        ] {
+        for (key, t) in [("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)] {
             if !(0.0..=1.0).contains(&t) {
                 return Err(invalid(key, format!("must be within [0, 1], got {t}")));
             }
@@ -201,30 +140,12 @@ impl MapMetadata {
                 "trinary" => MapMode::Trinary,
                 "scale" => MapMode::Scale,
                 "raw" => MapMode::Raw,
-                other => {
-                    return Err(invalid(
-                        "mode",
-                        format!("expected trinary, scale or raw, found {other:?}"),
-                    ))
-                }
+                other => return Err(invalid("mode", format!("expected trinary, scale or raw, found {other:?}"))),
             },
-            Some(v) => {
-                return Err(invalid(
-                    "mode",
-                    format!("expected trinary, scale or raw, found {}", describe(v)),
-                ))
-            }
+            Some(v) => return Err(invalid("mode", format!("expected trinary, scale or raw, found {}", describe(v)))),
         };
 
-        Ok(Self {
-            image,
-            resolution,
-            origin,
-            negate,
-            occupied_thresh,
-            free_thresh,
-            mode,
-        })
+        Ok(Self { image, resolution, origin, negate, occupied_thresh, free_thresh, mode })
     }
 }
 
@@ -258,19 +179,8 @@ mod tests {
 
     #[test]
     fn every_missing_key_is_named() {
-        for key in [
-            "image",
-            "resolution",
-            "origin",
-            "negate",
-            "occupied_thresh",
-            "free_thresh",
-        ] {
-            let text: String = GOOD
-                .lines()
-                .filter(|l| !l.starts_with(key))
-                .map(|l| format!("{l}\n"))
-                .collect();
+        for key in ["image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"] {
+            let text: String = GOOD.lines().filter(|l| !l.starts_with(key)).map(|l| format!("{l}\n")).collect();
             let e = parse(&text).unwrap_err();
             assert!(matches!(e, MapError::MissingKey { .. }), "{key}: {e}");
             assert!(e.to_string().contains(key) && e.to_string().contains("/maps/test.yaml"));
@@ -284,11 +194,7 @@ mod tests {
             ("resolution: 0.05", "resolution: abc", "resolution"),
             ("resolution: 0.05", "resolution: 0", "resolution"),
             ("resolution: 0.05", "resolution: -0.1", "resolution"),
-            (
-                "occupied_thresh: 0.65",
-                "occupied_thresh: 1.5",
-                "occupied_thresh",
-            ),
+            ("occupied_thresh: 0.65", "occupied_thresh: 1.5", "occupied_thresh"),
             ("free_thresh: 0.196", "free_thresh: -0.1", "free_thresh"),
             ("free_thresh: 0.196", "free_thresh: 0.7", "free_thresh"),
             ("free_thresh: 0.196", "free_thresh: 0.65", "free_thresh"),
@@ -303,32 +209,15 @@ mod tests {
         }
         let e = parse(&format!("{GOOD}mode: fancy\n")).unwrap_err();
         assert_eq!(key_of(e), "mode");
-        assert!(matches!(
-            parse("image: [unclosed"),
-            Err(MapError::Yaml { .. })
-        ));
+        assert!(matches!(parse("image: [unclosed"), Err(MapError::Yaml { .. })));
         assert!(matches!(parse("- 1\n- 2\n"), Err(MapError::Yaml { .. })));
     }
 
     #[test]
     fn modes_and_negate_forms() {
-        assert_eq!(
-            parse(&format!("{GOOD}mode: scale\n")).unwrap().mode,
-            MapMode::Scale
-        );
-        assert_eq!(
-            parse(&format!("{GOOD}mode: raw\n")).unwrap().mode,
-            MapMode::Raw
-        );
-        assert!(
-            parse(&GOOD.replace("negate: 0", "negate: 1"))
-                .unwrap()
-                .negate
-        );
-        assert!(
-            parse(&GOOD.replace("negate: 0", "negate: true"))
-                .unwrap()
-                .negate
-        );
+        assert_eq!(parse(&format!("{GOOD}mode: scale\n")).unwrap().mode, MapMode::Scale);
+        assert_eq!(parse(&format!("{GOOD}mode: raw\n")).unwrap().mode, MapMode::Raw);
+        assert!(parse(&GOOD.replace("negate: 0", "negate: 1")).unwrap().negate);
+        assert!(parse(&GOOD.replace("negate: 0", "negate: true")).unwrap().negate);
     }
 }

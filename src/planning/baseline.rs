@@ -17,12 +17,7 @@ pub struct BaselinePath {
 }
 
 /// Dijkstra from `start` to `goal` (cells); `None` if unreachable or either end is blocked.
-pub fn baseline_dijkstra(
-    c: &Costmap,
-    model: &CostModel,
-    start: (u32, u32),
-    goal: (u32, u32),
-) -> Option<BaselinePath> {
+pub fn baseline_dijkstra(c: &Costmap, model: &CostModel, start: (u32, u32), goal: (u32, u32)) -> Option<BaselinePath> {
     let (w, h) = (c.size_x() as usize, c.size_y() as usize);
     let idx = |x: usize, y: usize| y * w + x;
     let data = c.data();
@@ -45,27 +40,13 @@ pub fn baseline_dijkstra(
             break;
         }
         let (x, y) = ((n % w) as i64, (n / w) as i64);
-        for (dx, dy) in [
-            (-1, 0),
-            (1, 0),
-            (0, -1),
-            (0, 1),
-            (-1, -1),
-            (1, -1),
-            (-1, 1),
-            (1, 1),
-        ] {
+        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
             let (nx, ny) = (x + dx, y + dy);
             if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
                 continue;
             }
             let m = idx(nx as usize, ny as usize);
-            let step = model.cost(data[m]) as f64
-                * if dx != 0 && dy != 0 {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                };
+            let step = model.cost(data[m]) as f64 * if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
             if !step.is_finite() {
                 continue;
             }
@@ -87,8 +68,5 @@ pub fn baseline_dijkstra(
         cells.push(((n % w) as u32, (n / w) as u32));
     }
     cells.reverse();
-    Some(BaselinePath {
-        cells,
-        cost: dist[g],
-    })
+    Some(BaselinePath { cells, cost: dist[g] })
 }

@@ -1,6 +1,7 @@
 //! Planner settings under the parameter names navfn (`NavfnROS/…`) and global_planner
 //! (`GlobalPlanner/…`) users already have, with each planner's defaults.
 
+use super::smoothing::SmoothingConfig;
 use crate::costmap::params::ParamError;
 use serde_yaml::Value;
 
@@ -81,6 +82,8 @@ pub struct PlannerConfig {
     pub orientation_window_size: usize,
     /// `outline_map`: treat the costmap border as lethal (default: true; navfn: false).
     pub outline_map: bool,
+    /// `smooth_path` and its settings (a ferrobase extension; off by default).
+    pub smoothing: SmoothingConfig,
 }
 
 impl PlannerConfig {
@@ -100,6 +103,7 @@ impl PlannerConfig {
             orientation_mode: OrientationMode::Forward,
             orientation_window_size: 1,
             outline_map: true,
+            smoothing: SmoothingConfig::default(),
         }
     }
 
@@ -116,21 +120,14 @@ impl PlannerConfig {
 
     /// A* with global_planner's cost model.
     pub fn astar() -> Self {
-        Self {
-            kind: PlannerKind::AStar,
-            ..Self::global_planner()
-        }
+        Self { kind: PlannerKind::AStar, ..Self::global_planner() }
     }
 
     /// Reads the planner's namespace (`NavfnROS` for navfn, `GlobalPlanner` otherwise) from a
     /// parameter tree; a tree without that namespace is taken as the namespace itself. Returns the
     /// settings and warnings for keys that were not understood.
     pub fn from_params(tree: &Value, kind: PlannerKind) -> Result<(Self, Vec<String>), ParamError> {
-        let ns = if kind == PlannerKind::Navfn {
-            "NavfnROS"
-        } else {
-            "GlobalPlanner"
-        };
+        let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
         let mut cfg = match kind {
             PlannerKind::Navfn => Self::navfn(),
             PlannerKind::GlobalPlanner => Self::global_planner(),
@@ -143,10 +140,7 @@ impl PlannerConfig {
             None => &empty,
         };
         let Some(map) = node.as_mapping() else {
-            return Err(ParamError {
-                key: ns.into(),
-                reason: "expected a mapping".into(),
-            });
+            return Err(ParamError { key: ns.into(), reason: "expected a mapping".into() });
         };
         let mut warnings = Vec::new();
         for (k, v) in map {
@@ -156,11 +150,7 @@ impl PlannerConfig {
                 key: full.clone(),
                 reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
             };
-            let num = || {
-                v.as_f64()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| err("a finite number"))
-            };
+            let num = || v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err("a finite number"));
             let boolean = || v.as_bool().ok_or_else(|| err("true or false"));
             match key {
                 "allow_unknown" => cfg.allow_unknown = boolean()?,
@@ -170,59 +160,52 @@ impl PlannerConfig {
                 "use_quadratic" => cfg.use_quadratic = boolean()?,
                 "use_grid_path" => cfg.use_grid_path = boolean()?,
                 "use_dijkstra" if kind != PlannerKind::Navfn => {
-                    cfg.kind = if boolean()? {
-                        PlannerKind::GlobalPlanner
-                    } else {
-                        PlannerKind::AStar
-                    }
+                    cfg.kind = if boolean()? { PlannerKind::GlobalPlanner } else { PlannerKind::AStar }
                 }
                 "lethal_cost" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer"))?;
                     if !(1..=255).contains(&c) {
-                        return Err(ParamError {
-                            key: full,
-                            reason: format!("must be within 1..=255, got {c}"),
-                        });
+                        return Err(ParamError { key: full, reason: format!("must be within 1..=255, got {c}") });
                     }
                     cfg.lethal_cost = c as u8;
                 }
                 "neutral_cost" => {
                     let c = num()?;
                     if c <= 0.0 {
-                        return Err(ParamError {
-                            key: full,
-                            reason: format!("must be > 0, got {c}"),
-                        });
+                        return Err(ParamError { key: full, reason: format!("must be > 0, got {c}") });
                     }
                     cfg.neutral_cost = c as f32;
                 }
                 "cost_factor" => {
                     let c = num()?;
                     if c < 0.0 {
-                        return Err(ParamError {
-                            key: full,
-                            reason: format!("must be >= 0, got {c}"),
-                        });
+                        return Err(ParamError { key: full, reason: format!("must be >= 0, got {c}") });
                     }
                     cfg.cost_factor = c as f32;
                 }
                 "orientation_mode" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer 0..=6"))?;
-                    cfg.orientation_mode =
-                        OrientationMode::from_code(c).ok_or_else(|| ParamError {
-                            key: full.clone(),
-                            reason: format!("must be 0..=6, got {c}"),
-                        })?;
+                    cfg.orientation_mode = OrientationMode::from_code(c)
+                        .ok_or_else(|| ParamError { key: full.clone(), reason: format!("must be 0..=6, got {c}") })?;
                 }
                 "orientation_window_size" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer"))?;
                     cfg.orientation_window_size = c.max(1) as usize;
                 }
                 "outline_map" => cfg.outline_map = boolean()?,
-                "visualize_potential"
-                | "publish_potential"
-                | "publish_scale"
-                | "planner_costmap_publish_frequency" => {
+                "smooth_path" => cfg.smoothing.enabled = boolean()?,
+                "smooth_cost_bound" => {
+                    let c = v.as_i64().ok_or_else(|| err("an integer"))?;
+                    if !(1..=255).contains(&c) {
+                        return Err(ParamError { key: full, reason: format!("must be within 1..=255, got {c}") });
+                    }
+                    cfg.smoothing.cost_bound = c as u8;
+                }
+                "smooth_corridor" => cfg.smoothing.corridor = num()?.max(0.0),
+                "smooth_weight_smoothness" => cfg.smoothing.w_smooth = num()?.max(0.0),
+                "smooth_weight_length" => cfg.smoothing.w_length = num()?.max(0.0),
+                "smooth_weight_data" => cfg.smoothing.w_data = num()?.max(1e-9),
+                "visualize_potential" | "publish_potential" | "publish_scale" | "planner_costmap_publish_frequency" => {
                     boolean().or_else(|_| num().map(|_| true))?;
                 }
                 "old_navfn_behavior" => {

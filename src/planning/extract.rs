@@ -114,19 +114,9 @@ pub(crate) fn gradient_path(
         out.push((px, py));
         let k = out.len();
         let oscillating = k > 2 && out[k - 1] == out[k - 3];
-        let near_edge = [
-            n - pw - 1,
-            n - pw,
-            n - pw + 1,
-            n - 1,
-            n,
-            n + 1,
-            n + pw - 1,
-            n + pw,
-            n + pw + 1,
-        ]
-        .iter()
-        .any(|&m| !ws.pot[m].is_finite());
+        let near_edge = [n - pw - 1, n - pw, n - pw + 1, n - 1, n, n + 1, n + pw - 1, n + pw, n + pw + 1]
+            .iter()
+            .any(|&m| !ws.pot[m].is_finite());
         if near_edge || oscillating {
             let m = grid_step(ws, cost, n);
             if m == n || !ws.pot[m].is_finite() {
@@ -138,20 +128,15 @@ pub(crate) fn gradient_path(
             continue;
         }
         // Bilinear interpolation of the gradient from the four cells around the position.
-        let (ix, iy) = (
-            if dx < 0.0 { -1 } else { 0 },
-            if dy < 0.0 { -1isize } else { 0 },
-        );
+        let (ix, iy) = (if dx < 0.0 { -1 } else { 0 }, if dy < 0.0 { -1isize } else { 0 });
         let base = (n as isize + iy * pw as isize + ix) as usize;
         let (fx, fy) = (dx - ix as f64, dy - iy as f64);
         let g00 = gradient(ws, base);
         let g10 = gradient(ws, base + 1);
         let g01 = gradient(ws, base + pw);
         let g11 = gradient(ws, base + pw + 1);
-        let gx =
-            (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
-        let gy =
-            (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
+        let gx = (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
+        let gy = (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
         let norm = gx.hypot(gy);
         if norm == 0.0 {
             let m = grid_step(ws, cost, n);

@@ -10,6 +10,7 @@ mod extract;
 mod orientation;
 mod potential;
 mod request;
+mod smoothing;
 
 pub use baseline::{baseline_dijkstra, BaselinePath};
 pub use config::{OrientationMode, PlannerConfig, PlannerKind};
@@ -17,6 +18,7 @@ pub use cost::CostModel;
 pub use orientation::apply_orientation;
 pub use potential::PotentialPlanner;
 pub use request::path_cost;
+pub use smoothing::{smooth_path, SmoothingConfig};
 
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
@@ -32,9 +34,7 @@ pub struct CancelToken {
 
 impl std::fmt::Debug for CancelToken {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CancelToken")
-            .field("cancelled", &self.is_cancelled())
-            .finish()
+        f.debug_struct("CancelToken").field("cancelled", &self.is_cancelled()).finish()
     }
 }
 
@@ -46,10 +46,7 @@ impl CancelToken {
 
     /// A token that also fires when `clock` passes `deadline` (seconds).
     pub fn with_deadline(clock: Arc<dyn crate::clock::Clock>, deadline: f64) -> Self {
-        Self {
-            flag: Arc::default(),
-            deadline: Some((clock, deadline)),
-        }
+        Self { flag: Arc::default(), deadline: Some((clock, deadline)) }
     }
 
     /// Asks the search to stop.
@@ -69,9 +66,7 @@ impl CancelToken {
         }
         if let Some((clock, deadline)) = &self.deadline {
             if clock.now() > *deadline {
-                return Err(PlanError::Timeout {
-                    deadline: *deadline,
-                });
+                return Err(PlanError::Timeout { deadline: *deadline });
             }
         }
         Ok(())

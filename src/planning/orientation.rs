@@ -80,9 +80,7 @@ mod tests {
 
     /// An L: east along y = 0 to x = 2, then north to y = 2; goal heading north.
     fn l_path() -> Vec<Pose2> {
-        let mut v: Vec<Pose2> = (0..=4)
-            .map(|i| Pose2::new(i as f64 * 0.5, 0.0, 0.0))
-            .collect();
+        let mut v: Vec<Pose2> = (0..=4).map(|i| Pose2::new(i as f64 * 0.5, 0.0, 0.0)).collect();
         v.extend((1..=4).map(|i| Pose2::new(2.0, i as f64 * 0.5, 0.0)));
         v.last_mut().unwrap().yaw = FRAC_PI_2;
         v
@@ -101,10 +99,7 @@ mod tests {
         assert!(none[..8].iter().all(|&y| y == 0.0) && close(none[8], FRAC_PI_2));
         let fwd = yaws(OrientationMode::Forward);
         assert!(close(fwd[1], 0.0) && close(fwd[6], FRAC_PI_2) && close(fwd[8], FRAC_PI_2));
-        assert!(
-            close(fwd[4], FRAC_PI_2 / 2.0),
-            "the corner looks one pose each way"
-        );
+        assert!(close(fwd[4], FRAC_PI_2 / 2.0), "the corner looks one pose each way");
         let back = yaws(OrientationMode::Backward);
         assert!(close(back[1], PI) && close(back[6], -FRAC_PI_2));
         let left = yaws(OrientationMode::Leftward);
@@ -116,10 +111,7 @@ mod tests {
         // PI -> PI/2 the short way: -PI/2 over 8 steps
         assert!(close(interp[4], PI - FRAC_PI_2 / 2.0));
         let fti = yaws(OrientationMode::ForwardThenInterpolate);
-        assert!(
-            close(fti[0], PI) && close(fti[1], 0.0),
-            "start heading, then forward"
-        );
+        assert!(close(fti[0], PI) && close(fti[1], 0.0), "start heading, then forward");
         assert!(close(fti[8], FRAC_PI_2) && close(fti[6], FRAC_PI_2));
     }
 }

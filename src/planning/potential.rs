@@ -7,6 +7,7 @@
 use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
 use super::orientation::apply_orientation;
+use super::smoothing::smooth_path;
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
 use crate::costmap::Costmap;
@@ -92,10 +93,7 @@ impl Workspace {
     /// Costmap cell of a workspace index.
     #[inline]
     pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
-        (
-            (i % self.pw) as u32 - 1 + self.wx0,
-            (i / self.pw) as u32 - 1 + self.wy0,
-        )
+        ((i % self.pw) as u32 - 1 + self.wx0, (i / self.pw) as u32 - 1 + self.wy0)
     }
 }
 
@@ -130,11 +128,7 @@ impl PotentialPlanner {
     /// A planner with these settings.
     pub fn new(cfg: PlannerConfig) -> Self {
         let model = CostModel::new(&cfg);
-        Self {
-            cfg,
-            model,
-            ws: Workspace::default(),
-        }
+        Self { cfg, model, ws: Workspace::default() }
     }
 
     /// The settings.
@@ -187,16 +181,8 @@ impl PotentialPlanner {
         let (tx, ty) = ((target - row_of(target) * pw) as f32, row_of(target) as f32);
         // A*: Euclidean distance at 98 % of the cheapest cell (the quadratic rule's diagonal
         // step is 0.4 % below the exact one), so the heuristic stays admissible.
-        let hscale = if self.cfg.kind == PlannerKind::AStar {
-            0.98 * self.model.min_cost()
-        } else {
-            0.0
-        };
-        let max_step = lut
-            .iter()
-            .copied()
-            .filter(|c| c.is_finite())
-            .fold(escape_cost, f32::max);
+        let hscale = if self.cfg.kind == PlannerKind::AStar { 0.98 * self.model.min_cost() } else { 0.0 };
+        let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(escape_cost, f32::max);
         let ring = (((max_step + hscale) * inv_width).ceil() as usize + 4).next_power_of_two();
         let mask = ring - 1;
         if ws.buckets.len() < ring {
@@ -212,14 +198,9 @@ impl PotentialPlanner {
             hscale * (dx * dx + dy * dy).sqrt()
         };
 
-        let (pot, state, terrain, buckets) =
-            (&mut ws.pot, &mut ws.state, &ws.terrain, &mut ws.buckets);
+        let (pot, state, terrain, buckets) = (&mut ws.pot, &mut ws.state, &ws.terrain, &mut ws.buckets);
         pot[seed] = 0.0;
-        let mut cur = if hscale > 0.0 {
-            (heur(seed) * inv_width) as usize
-        } else {
-            0
-        };
+        let mut cur = if hscale > 0.0 { (heur(seed) * inv_width) as usize } else { 0 };
         buckets[cur & mask].push(seed as u32);
         let mut queued = 1usize;
         let mut expanded = 0usize;
@@ -313,13 +294,9 @@ impl GlobalPlanner for PotentialPlanner {
             tolerance.unwrap_or(self.cfg.default_tolerance),
         )?;
         let w = req.window;
-        self.ws
-            .reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
+        self.ws.reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
         self.ws.load_terrain(costmap, self.cfg.outline_map);
-        let escape_cost = self
-            .model
-            .cost(self.cfg.lethal_cost.saturating_sub(1))
-            .max(self.model.min_cost());
+        let escape_cost = self.model.cost(self.cfg.lethal_cost.saturating_sub(1)).max(self.model.min_cost());
         let seed = self.ws.index(req.start_cell.0, req.start_cell.1);
         if req.start_in_inscribed {
             self.mark_escape(seed);
@@ -361,14 +338,7 @@ impl GlobalPlanner for PotentialPlanner {
         let cells_path = if self.cfg.use_grid_path {
             grid_path(ws, &cost, target, seed)
         } else {
-            gradient_path(
-                ws,
-                &cost,
-                target,
-                seed,
-                req.start_offset,
-                req.goal_offset_for(goal_cell),
-            )
+            gradient_path(ws, &cost, target, seed, req.start_offset, req.goal_offset_for(goal_cell))
         };
         let Some(mut pts) = cells_path else {
             return Err(req.no_path_error());
@@ -377,10 +347,8 @@ impl GlobalPlanner for PotentialPlanner {
         let res = costmap.resolution();
         let (ox, oy) = costmap.origin();
         let planned_goal = req.planned_goal(goal_cell, costmap);
-        let mut poses: Vec<Pose2> = pts
-            .iter()
-            .map(|&(x, y)| Pose2::new(ox + (x + 0.5) * res, oy + (y + 0.5) * res, 0.0))
-            .collect();
+        let mut poses: Vec<Pose2> =
+            pts.iter().map(|&(x, y)| Pose2::new(ox + (x + 0.5) * res, oy + (y + 0.5) * res, 0.0)).collect();
         // Exact start and goal positions at the ends.
         if let Some(first) = poses.first_mut() {
             *first = Pose2::new(start.x, start.y, start.yaw);
@@ -391,17 +359,10 @@ impl GlobalPlanner for PotentialPlanner {
         } else {
             poses.push(planned_goal);
         }
-        apply_orientation(
-            &mut poses,
-            start,
-            self.cfg.orientation_mode,
-            self.cfg.orientation_window_size,
-        );
-        Ok(Plan {
-            poses,
-            goal: planned_goal,
-            start_in_inscribed: req.start_in_inscribed,
-            expanded: expanded_total,
-        })
+        if self.cfg.smoothing.enabled {
+            poses = smooth_path(costmap, &poses, &self.cfg.smoothing);
+        }
+        apply_orientation(&mut poses, start, self.cfg.orientation_mode, self.cfg.orientation_window_size);
+        Ok(Plan { poses, goal: planned_goal, start_in_inscribed: req.start_in_inscribed, expanded: expanded_total })
     }
 }

@@ -25,10 +25,7 @@ pub(crate) struct Request {
 fn offset(c: &Costmap, p: Pose2, cell: (u32, u32)) -> (f64, f64) {
     let (ox, oy) = c.origin();
     let r = c.resolution();
-    (
-        (p.x - ox) / r - cell.0 as f64 - 0.5,
-        (p.y - oy) / r - cell.1 as f64 - 0.5,
-    )
+    ((p.x - ox) / r - cell.0 as f64 - 0.5, (p.y - oy) / r - cell.1 as f64 - 0.5)
 }
 
 impl Request {
@@ -42,30 +39,16 @@ impl Request {
     ) -> Result<Self, PlanError> {
         for (what, p) in [("start", start), ("goal", goal)] {
             if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()) {
-                return Err(PlanError::NotFinite {
-                    what,
-                    x: p.x,
-                    y: p.y,
-                    yaw: p.yaw,
-                });
+                return Err(PlanError::NotFinite { what, x: p.x, y: p.y, yaw: p.yaw });
             }
         }
-        let start_cell = c
-            .world_to_map(start.x, start.y)
-            .ok_or(PlanError::StartOffMap {
-                x: start.x,
-                y: start.y,
-            })?;
-        let goal_cell = c
-            .world_to_map(goal.x, goal.y)
-            .ok_or(PlanError::GoalOffMap {
-                x: goal.x,
-                y: goal.y,
-                detail: String::new(),
-            })?;
-        let start_cost = c
-            .cost(start_cell.0, start_cell.1)
-            .unwrap_or(LETHAL_OBSTACLE);
+        let start_cell = c.world_to_map(start.x, start.y).ok_or(PlanError::StartOffMap { x: start.x, y: start.y })?;
+        let goal_cell = c.world_to_map(goal.x, goal.y).ok_or(PlanError::GoalOffMap {
+            x: goal.x,
+            y: goal.y,
+            detail: String::new(),
+        })?;
+        let start_cost = c.cost(start_cell.0, start_cell.1).unwrap_or(LETHAL_OBSTACLE);
         if start_cost == LETHAL_OBSTACLE {
             return Err(PlanError::StartInLethal {
                 x: start.x,
@@ -86,10 +69,7 @@ impl Request {
                     n
                 }
             };
-            let (hx, hy) = (
-                half(cfg.planner_window_x, c.size_x()),
-                half(cfg.planner_window_y, c.size_y()),
-            );
+            let (hx, hy) = (half(cfg.planner_window_x, c.size_x()), half(cfg.planner_window_y, c.size_y()));
             window = c.clip(Window {
                 x0: start_cell.0.saturating_sub(hx),
                 y0: start_cell.1.saturating_sub(hy),
@@ -211,10 +191,6 @@ pub fn path_cost(c: &Costmap, model: &CostModel, poses: &[Pose2]) -> f64 {
     let r = c.resolution();
     poses
         .windows(2)
-        .map(|w| {
-            (w[1].x - w[0].x).hypot(w[1].y - w[0].y) / r
-                * 0.5
-                * (cell_cost(&w[0]) + cell_cost(&w[1]))
-        })
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y) / r * 0.5 * (cell_cost(&w[0]) + cell_cost(&w[1])))
         .sum()
 }
