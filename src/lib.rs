@@ -12,8 +12,10 @@
 
 pub mod bench;
 pub mod clock;
+pub mod control;
 pub mod costmap;
 pub mod geometry;
+pub mod kinematics;
 pub mod map;
 pub mod planning;
 pub mod total_order;

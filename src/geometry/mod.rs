@@ -5,6 +5,9 @@ mod footprint;
 
 pub use footprint::{Footprint, FootprintError};
 
+mod se2;
+pub use se2::integrate_twist;
+
 /// A point in the plane, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Point2 {
@@ -42,6 +45,37 @@ impl Pose2 {
     pub fn transform_point(&self, p: Point2) -> Point2 {
         let (s, c) = self.yaw.sin_cos();
         Point2::new(self.x + c * p.x - s * p.y, self.y + s * p.x + c * p.y)
+    }
+}
+
+/// A planar body twist: velocities in the robot frame (REP 103: x forward, y left).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Twist2 {
+    /// Forward velocity, m/s.
+    pub vx: f64,
+    /// Leftward velocity, m/s.
+    pub vy: f64,
+    /// Yaw rate, rad/s (counter-clockwise).
+    pub wz: f64,
+}
+
+impl Twist2 {
+    /// A twist from its components.
+    pub const fn new(vx: f64, vy: f64, wz: f64) -> Self {
+        Self { vx, vy, wz }
+    }
+
+    /// Zero velocity.
+    pub const ZERO: Twist2 = Twist2::new(0.0, 0.0, 0.0);
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.vx.is_finite() && self.vy.is_finite() && self.wz.is_finite()
+    }
+
+    /// Translational speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.vx.hypot(self.vy)
     }
 }
 

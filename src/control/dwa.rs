@@ -1,0 +1,317 @@
+//! Holonomic DWA, parameter-compatible with dwa_local_planner: velocity samples in the dynamic
+//! window (vx × vy × vθ), filtered through the wheel limits, simulated at constant velocity for
+//! `sim_time`, scored by plan distance, goal distance, alignment of the point
+//! `forward_point_distance` ahead, and obstacle cost under the footprint; pure rotations and
+//! strafes are scored like any other sample (the forward point makes turning toward the path pay).
+//! Inside the xy tolerance it stops and rotates to the goal heading (as DWA's latched
+//! stop-rotate controller); a simulated trajectory that arrives at the goal ends there, so the
+//! final approach is not penalised for the overshoot of a constant-velocity simulation. Sign flips of any axis are locked out until the robot has moved
+//! `oscillation_reset_dist` or turned `oscillation_reset_angle`.
+
+use super::plan::{LocalPlan, UNREACHABLE};
+use super::{ControlError, Controller, DwaConfig, GoalChecker, GoalStatus, RobotState};
+use crate::costmap::cost::{FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION};
+use crate::costmap::{line_cells, Costmap};
+use crate::geometry::{integrate_twist, normalize_angle, Footprint, Pose2, Twist2};
+use crate::kinematics::{Kinematics, WheelLimits};
+use std::sync::Arc;
+
+/// Footprint cost at a pose: `None` on collision (or off the map), else the highest cost under
+/// the footprint. A free centre cell means nothing lethal lies within the inflation radius, which
+/// (as move_base setups require) covers the circumscribed radius, so the outline is checked only
+/// on inflated cells.
+pub(crate) fn footprint_cost(c: &Costmap, fp: &Footprint, pose: Pose2, cells: &mut Vec<(u32, u32)>) -> Option<u8> {
+    let (mx, my) = c.world_to_map(pose.x, pose.y)?;
+    let center = c.cost(mx, my)?;
+    if center == FREE_SPACE {
+        return Some(0);
+    }
+    if center >= INSCRIBED_INFLATED_OBSTACLE {
+        return None;
+    }
+    let pts = fp.transformed(&pose);
+    let mut vs = Vec::with_capacity(pts.len());
+    for p in &pts {
+        vs.push(c.world_to_map(p.x, p.y)?);
+    }
+    cells.clear();
+    for i in 0..vs.len() {
+        let (a, b) = (vs[i], vs[(i + 1) % vs.len()]);
+        line_cells(a.0, a.1, b.0, b.1, u32::MAX, cells);
+        cells.push(b);
+    }
+    let mut worst = center;
+    for &(x, y) in cells.iter() {
+        let v = c.cost(x, y)?;
+        if v == LETHAL_OBSTACLE || v == NO_INFORMATION {
+            return None;
+        }
+        worst = worst.max(v);
+    }
+    Some(worst)
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct SignLock {
+    /// +1 / −1: only this sign allowed; 0: free.
+    sign: i8,
+    at: Pose2,
+}
+
+/// The holonomic DWA controller.
+pub struct Dwa {
+    cfg: DwaConfig,
+    kin: Arc<dyn Kinematics>,
+    limits: WheelLimits,
+    footprint: Footprint,
+    plan: LocalPlan,
+    checker: GoalChecker,
+    locks: [SignLock; 3],
+    last: Twist2,
+    reached: bool,
+    cells: Vec<(u32, u32)>,
+    /// Samples scored in the last cycle.
+    pub last_samples: usize,
+}
+
+fn samples(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if n <= 1 || hi - lo < 1e-12 {
+        return vec![if lo <= 0.0 && hi >= 0.0 { 0.0 } else { (lo + hi) / 2.0 }];
+    }
+    let mut v: Vec<f64> = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
+    // Always offer zero on an axis whose window contains it (stopping, pure rotation, pure strafe).
+    if lo < 0.0 && hi > 0.0 && !v.iter().any(|x| x.abs() < 1e-9) {
+        v.push(0.0);
+    }
+    v
+}
+
+impl Dwa {
+    /// A controller for a base with these kinematics, wheel limits and footprint.
+    pub fn new(cfg: DwaConfig, kin: Arc<dyn Kinematics>, limits: WheelLimits, footprint: Footprint) -> Self {
+        let checker =
+            GoalChecker::new(cfg.base.xy_goal_tolerance, cfg.base.yaw_goal_tolerance, cfg.base.latch_xy_goal_tolerance);
+        Self {
+            cfg,
+            kin,
+            limits,
+            footprint,
+            plan: LocalPlan::default(),
+            checker,
+            locks: [SignLock::default(); 3],
+            last: Twist2::ZERO,
+            reached: false,
+            cells: Vec::new(),
+            last_samples: 0,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &DwaConfig {
+        &self.cfg
+    }
+
+    fn period(&self) -> f64 {
+        1.0 / self.cfg.base.controller_frequency
+    }
+
+    /// DWA's rotate-to-goal: decelerate translation, then turn toward the goal heading within the
+    /// acceleration limit and slowly enough to stop on it.
+    fn rotate_to_goal(&mut self, state: &RobotState, costmap: &Costmap, goal_yaw: f64) -> Result<Twist2, ControlError> {
+        let b = &self.cfg.base;
+        let dt = self.period();
+        if state.twist.speed() > 0.05 {
+            let slow = |v: f64, a: f64| v.signum() * (v.abs() - a * dt).max(0.0);
+            return Ok(Twist2::new(slow(state.twist.vx, b.acc_lim_x), slow(state.twist.vy, b.acc_lim_y), 0.0));
+        }
+        let diff = normalize_angle(goal_yaw - state.pose.yaw);
+        let mut w = if diff > 0.0 {
+            b.max_vel_theta.min(b.min_vel_theta.max(diff))
+        } else {
+            (-b.max_vel_theta).max((-b.min_vel_theta).min(diff))
+        };
+        let (lo, hi) =
+            ((state.twist.wz.abs() - b.acc_lim_theta * dt).max(0.0), state.twist.wz.abs() + b.acc_lim_theta * dt);
+        w = w.signum() * w.abs().clamp(lo, hi);
+        w = w.signum() * w.abs().min((2.0 * b.acc_lim_theta * diff.abs()).sqrt());
+        let t = Twist2::new(0.0, 0.0, w);
+        let next = integrate_twist(state.pose, t, dt);
+        if footprint_cost(costmap, &self.footprint, next, &mut self.cells).is_none() {
+            return Err(ControlError::NoValidTrajectory {
+                candidates: 1,
+                reason: "rotating to the goal heading would collide".into(),
+            });
+        }
+        Ok(self.limits.apply(&*self.kin, t, state.twist, dt).twist)
+    }
+
+    fn locked_out(&self, t: Twist2) -> bool {
+        [t.vx, t.vy, t.wz]
+            .iter()
+            .zip(&self.locks)
+            .any(|(&v, l)| l.sign != 0 && v.abs() > 1e-6 && (v.signum() as i8) != l.sign)
+    }
+
+    fn update_locks(&mut self, chosen: Twist2, pose: Pose2) {
+        let (dist, ang) = (self.cfg.oscillation_reset_dist, self.cfg.oscillation_reset_angle);
+        for (k, (&new, &old)) in
+            [chosen.vx, chosen.vy, chosen.wz].iter().zip(&[self.last.vx, self.last.vy, self.last.wz]).enumerate()
+        {
+            let l = &mut self.locks[k];
+            if l.sign != 0
+                && ((pose.x - l.at.x).hypot(pose.y - l.at.y) >= dist
+                    || normalize_angle(pose.yaw - l.at.yaw).abs() >= ang)
+            {
+                l.sign = 0;
+            }
+            if new.abs() > 1e-6 && old.abs() > 1e-6 && new.signum() != old.signum() {
+                *l = SignLock { sign: new.signum() as i8, at: pose };
+            }
+        }
+    }
+}
+
+impl Controller for Dwa {
+    fn set_plan(&mut self, plan: &[Pose2]) -> Result<(), ControlError> {
+        self.plan.set(plan)?;
+        self.checker.reset();
+        self.reached = false;
+        self.locks = [SignLock::default(); 3];
+        Ok(())
+    }
+
+    fn goal_reached(&self) -> bool {
+        self.reached
+    }
+
+    fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
+        let p = state.pose;
+        if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite() && state.twist.is_finite()) {
+            return Err(ControlError::NotFinite("the robot state"));
+        }
+        let goal = self.plan.goal().ok_or(ControlError::NoPlan)?;
+        if costmap.world_to_map(p.x, p.y).is_none() {
+            return Err(ControlError::OffCostmap { x: p.x, y: p.y });
+        }
+        match self.checker.check(p, goal) {
+            GoalStatus::Reached => {
+                self.reached = true;
+                self.last = Twist2::ZERO;
+                return Ok(Twist2::ZERO);
+            }
+            GoalStatus::Rotating => {
+                let t = self.rotate_to_goal(state, costmap, goal.yaw)?;
+                self.last = t;
+                return Ok(t);
+            }
+            GoalStatus::Approaching => {}
+        }
+        self.plan.prune(p, self.cfg.base.prune_plan, self.cfg.base.max_off_plan_distance)?;
+        self.plan.update_maps(costmap, p)?;
+
+        let b = self.cfg.base.clone();
+        let dt = self.period();
+        let v0 = state.twist;
+        let window = |v: f64, a: f64, lo: f64, hi: f64| ((v - a * dt).max(lo), (v + a * dt).min(hi));
+        let (xl, xh) = window(v0.vx, b.acc_lim_x, b.min_vel_x, b.max_vel_x);
+        let (yl, yh) =
+            if self.kin.holonomic() { window(v0.vy, b.acc_lim_y, b.min_vel_y, b.max_vel_y) } else { (0.0, 0.0) };
+        let (tl, th) = window(v0.wz, b.acc_lim_theta, -b.max_vel_theta, b.max_vel_theta);
+        let (vxs, vys, vts) = (
+            samples(xl, xh, self.cfg.vx_samples),
+            samples(yl, yh, self.cfg.vy_samples),
+            samples(tl, th, self.cfg.vth_samples),
+        );
+
+        let res = costmap.resolution();
+        let (pdist, gdist) = (res * self.cfg.path_distance_bias, res * self.cfg.goal_distance_bias);
+        let near_goal = (p.x - goal.x).hypot(p.y - goal.y) < self.cfg.forward_point_distance * 2.0;
+        let mut best: Option<(f64, Twist2)> = None;
+        let (mut n, mut collide, mut slow, mut unreach) = (0usize, 0usize, 0usize, 0usize);
+        for &vx in &vxs {
+            for &vy in &vys {
+                for &vt in &vts {
+                    let t = Twist2::new(vx, vy, vt);
+                    let trans = t.speed();
+                    let rotating_in_place = trans < 1e-6 && vt.abs() >= b.min_vel_theta;
+                    if (trans > b.max_vel_trans + 1e-9) || (trans < b.min_vel_trans && !rotating_in_place) {
+                        slow += 1;
+                        continue;
+                    }
+                    if !self.limits.admits(&*self.kin, t) || self.locked_out(t) {
+                        slow += 1;
+                        continue;
+                    }
+                    n += 1;
+                    let steps = ((self.cfg.sim_time * trans / self.cfg.sim_granularity)
+                        .max(self.cfg.sim_time * vt.abs() / self.cfg.angular_sim_granularity))
+                    .ceil()
+                    .max(1.0) as usize;
+                    let step = self.cfg.sim_time / steps as f64;
+                    let mut pose = p;
+                    let mut worst = 0u8;
+                    let mut ok = true;
+                    let arrive = 0.5 * b.xy_goal_tolerance;
+                    for _ in 0..steps {
+                        pose = integrate_twist(pose, t, step);
+                        match footprint_cost(costmap, &self.footprint, pose, &mut self.cells) {
+                            Some(c) => worst = worst.max(c),
+                            None => {
+                                ok = false;
+                                break;
+                            }
+                        }
+                        // A trajectory that arrives at the goal ends there (DWA would score its
+                        // overshoot, so slow final approaches never look best).
+                        if (pose.x - goal.x).hypot(pose.y - goal.y) <= arrive {
+                            break;
+                        }
+                    }
+                    // It must also be able to stop: check the braking distance beyond the end.
+                    if ok && trans > 0.0 && self.cfg.stop_time_buffer > 0.0 {
+                        let stop = integrate_twist(pose, t, self.cfg.stop_time_buffer);
+                        ok = footprint_cost(costmap, &self.footprint, stop, &mut self.cells).is_some();
+                    }
+                    if !ok {
+                        collide += 1;
+                        continue;
+                    }
+                    let (s, c) = pose.yaw.sin_cos();
+                    let (fx, fy) =
+                        (pose.x + c * self.cfg.forward_point_distance, pose.y + s * self.cfg.forward_point_distance);
+                    let path_end = LocalPlan::at(&self.plan.path_dist, costmap, pose.x, pose.y);
+                    let goal_end = LocalPlan::at(&self.plan.goal_dist, costmap, pose.x, pose.y);
+                    let goal_front = LocalPlan::at(&self.plan.goal_dist, costmap, fx, fy);
+                    let path_front = LocalPlan::at(&self.plan.path_dist, costmap, fx, fy);
+                    if path_end == UNREACHABLE || goal_end == UNREACHABLE {
+                        unreach += 1;
+                        continue;
+                    }
+                    // The forward point may stick out over an obstacle; then it only counts via the end.
+                    let (gf, pf) = (
+                        if goal_front == UNREACHABLE { goal_end } else { goal_front },
+                        if path_front == UNREACHABLE { path_end } else { path_front },
+                    );
+                    let align = if near_goal { 0.0 } else { pdist * pf as f64 + gdist * gf as f64 };
+                    let score = pdist * path_end as f64
+                        + gdist * goal_end as f64
+                        + align
+                        + self.cfg.occdist_scale * worst as f64;
+                    if best.is_none_or(|(s, _)| score < s) {
+                        best = Some((score, t));
+                    }
+                }
+            }
+        }
+        self.last_samples = n;
+        let Some((_, t)) = best else {
+            let reason = format!(
+                "{collide} collide, {unreach} leave the reachable area, {slow} outside the speed or wheel limits"
+            );
+            return Err(ControlError::NoValidTrajectory { candidates: n + slow, reason });
+        };
+        self.update_locks(t, p);
+        self.last = t;
+        Ok(t)
+    }
+}
