@@ -297,7 +297,7 @@ impl Controller for Dwa {
                         + gdist * goal_end as f64
                         + align
                         + self.cfg.occdist_scale * worst as f64;
-                    if best.is_none_or(|(s, _)| score < s) {
+                    if best.map_or(true, |(s, _)| score < s) {
                         best = Some((score, t));
                     }
                 }
