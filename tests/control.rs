@@ -42,9 +42,7 @@ fn room(w: usize, h: usize, extra: &[(usize, usize, usize, usize)]) -> Vec<Strin
     }
     for &(x0, y0, x1, y1) in extra {
         for y in y0..=y1 {
-            for x in x0..=x1 {
-                g[h - 1 - y][x] = b'#';
-            }
+            g[h - 1 - y][x0..=x1].fill(b'#');
         }
     }
     g.into_iter().map(|r| String::from_utf8(r).unwrap()).collect()
