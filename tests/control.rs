@@ -165,3 +165,59 @@ fn blocked_corridor_is_a_typed_error() {
     let far = RobotState { pose: Pose2::new(50.0, 0.0, 0.0), twist: Twist2::ZERO };
     assert!(matches!(d.compute(&far, lc.master()), Err(ControlError::OffCostmap { .. })));
 }
+
+fn mpc() -> Mpc {
+    let (k, _) = base();
+    let limits = WheelLimits { max_speed: 0.8, max_accel: 2.0 };
+    let mut cfg = MpcConfig::default();
+    cfg.base.max_vel_y = 0.4;
+    cfg.base.min_vel_y = -0.4;
+    cfg.base.xy_goal_tolerance = 0.1;
+    cfg.base.yaw_goal_tolerance = 0.1;
+    Mpc::new(cfg, k, limits, Footprint::from_radius(0.2, 0.01).unwrap())
+}
+
+#[test]
+fn mpc_corridor_l_turn_strafe_rotation() {
+    let lc = costmap(&room(140, 40, &[]));
+    let (s, g) = (Pose2::new(0.6, 1.0, 0.0), Pose2::new(6.2, 1.0, 0.0));
+    let run = drive(&mut mpc(), lc.master(), s, g, 40.0);
+    assert_at_goal(&run, g, 0.1, 0.1);
+
+    let lc = costmap(&room(120, 120, &[(40, 0, 119, 70)]));
+    let (s, g) = (Pose2::new(0.7, 0.7, 0.0), Pose2::new(4.5, 4.5, std::f64::consts::FRAC_PI_2));
+    let run = drive(&mut mpc(), lc.master(), s, g, 60.0);
+    assert_at_goal(&run, g, 0.1, 0.1);
+
+    let lc = costmap(&room(100, 100, &[]));
+    let (s, g) = (Pose2::new(2.5, 1.5, 0.0), Pose2::new(2.5, 2.5, 0.0));
+    let run = drive(&mut mpc(), lc.master(), s, g, 40.0);
+    assert_at_goal(&run, g, 0.1, 0.1);
+    assert!(run.commands.iter().any(|c| c.vy > 0.1), "never strafed");
+
+    let (s, g) = (Pose2::new(2.5, 2.5, 0.0), Pose2::new(2.5, 2.5, 2.0));
+    let run = drive(&mut mpc(), lc.master(), s, g, 20.0);
+    assert_at_goal(&run, g, 0.05, 0.1);
+}
+
+#[test]
+fn mpc_commands_respect_wheel_speed_and_acceleration() {
+    let lc = costmap(&room(120, 120, &[(40, 0, 119, 70)]));
+    let (k, _) = base();
+    let mut m = mpc();
+    let plan = PotentialPlanner::new(PlannerConfig::global_planner())
+        .plan(lc.master(), Pose2::new(0.7, 0.7, 0.0), Pose2::new(4.5, 4.5, 1.0), None, &CancelToken::new())
+        .unwrap();
+    m.set_plan(&plan.poses).unwrap();
+    let mut state = RobotState { pose: Pose2::new(0.7, 0.7, 0.0), twist: Twist2::ZERO };
+    for _ in 0..200 {
+        let cmd = m.compute(&state, lc.master()).unwrap();
+        let (w0, w1) = (k.inverse(state.twist), k.inverse(cmd));
+        for (a, b) in w0.iter().zip(&w1) {
+            assert!(b.abs() <= 0.8 + 1e-9, "wheel speed {b}");
+            assert!((b - a).abs() <= 2.0 * 0.05 + 1e-9, "wheel acceleration {} m/s²", (b - a) / 0.05);
+        }
+        state.pose = integrate_twist(state.pose, cmd, 0.05);
+        state.twist = cmd;
+    }
+}

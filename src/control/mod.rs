@@ -6,12 +6,14 @@
 mod config;
 mod dwa;
 mod goal;
+mod mpc;
 mod plan;
 mod smoother;
 
 pub use config::{ControllerConfig, DwaConfig, MpcConfig};
 pub use dwa::Dwa;
 pub use goal::{GoalChecker, GoalStatus};
+pub use mpc::Mpc;
 pub use plan::LocalPlan;
 pub use smoother::VelocitySmoother;
 
