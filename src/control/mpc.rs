@@ -132,11 +132,11 @@ impl Mpc {
         let mut th = Vec::with_capacity(n);
         let mut nominal = Vec::with_capacity(n);
         let mut q = p0;
-        for k in 0..n {
+        for (k, r) in refs.iter().enumerate() {
             th.push(q.yaw);
             let u = self.warm.get(k).copied().unwrap_or(Twist2::ZERO);
             q = integrate_twist(q, u, dt);
-            nominal.push(if self.warm.is_empty() { refs[k] } else { q });
+            nominal.push(if self.warm.is_empty() { *r } else { q });
         }
         let mut h = vec![0.0f64; nv * nv];
         let mut f = vec![0.0f64; nv];
