@@ -29,6 +29,8 @@ enum Command {
     Costmap(CostmapArgs),
     /// Plan a path on a map's costmap with navfn, global_planner or A* semantics.
     Plan(PlanArgs),
+    /// Body twist <-> wheel speeds of a base, with saturation against wheel limits.
+    Kinematics(KinematicsArgs),
     /// Benchmarks against in-repo baselines, measured in the same run.
     Bench {
         #[command(subcommand)]
@@ -108,6 +110,37 @@ struct PlanArgs {
     json: bool,
 }
 
+#[derive(Args)]
+struct KinematicsArgs {
+    /// omni3 (the 3-wheel omni base, 120 deg apart) or diff.
+    #[arg(long, default_value = "omni3")]
+    base: String,
+    /// Wheel distance from the centre r (omni3), metres.
+    #[arg(long, default_value_t = 0.2)]
+    wheel_distance: f64,
+    /// The paper's angle alpha (omni3), degrees.
+    #[arg(long, default_value_t = 30.0)]
+    alpha: f64,
+    /// Wheel separation (diff), metres.
+    #[arg(long, default_value_t = 0.4)]
+    track: f64,
+    /// Wheel radius, metres (for rad/s).
+    #[arg(long, default_value_t = 0.05)]
+    wheel_radius: f64,
+    /// Largest rim speed, m/s (saturation is reported against it).
+    #[arg(long, default_value_t = 1.0)]
+    max_wheel_speed: f64,
+    /// Inverse kinematics of vx,vy,w.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "fk")]
+    ik: Option<String>,
+    /// Forward kinematics of wheel rim speeds v1,v2[,v3].
+    #[arg(long, allow_hyphen_values = true)]
+    fk: Option<String>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Subcommand)]
 enum BenchCommand {
     /// Full static + inflation update against costmap_2d's wavefront; map loading against map_server's loop.
@@ -117,6 +150,15 @@ enum BenchCommand {
         size: u32,
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 15)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One control cycle of DWA (20x20x20) and MPC (20 steps) against a no-reuse DWA baseline.
+    Control {
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 21)]
         reps: usize,
         /// One JSON object on stdout.
         #[arg(long)]
@@ -363,6 +405,68 @@ fn plan(a: &PlanArgs) -> Result<()> {
     Ok(())
 }
 
+fn parse_list(s: &str) -> Result<Vec<f64>> {
+    s.split(',').map(|t| t.trim().parse::<f64>().with_context(|| format!("{t:?} in {s:?} is not a number"))).collect()
+}
+
+fn kinematics(a: &KinematicsArgs) -> Result<()> {
+    use ferrobase::geometry::Twist2;
+    use ferrobase::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
+    let k: Box<dyn Kinematics> = match a.base.as_str() {
+        "omni3" => Box::new(Omni::three_wheel(a.alpha.to_radians(), a.wheel_distance, a.wheel_radius)?),
+        "diff" => Box::new(DiffDrive::new(a.track, a.wheel_radius)?),
+        other => bail!("--base {other:?}: expected omni3 or diff"),
+    };
+    if !(a.max_wheel_speed.is_finite() && a.max_wheel_speed > 0.0) {
+        bail!("--max-wheel-speed must be > 0");
+    }
+    let limits = WheelLimits { max_speed: a.max_wheel_speed, max_accel: f64::INFINITY };
+    match (&a.ik, &a.fk) {
+        (Some(ik), None) => {
+            let v = parse_list(ik)?;
+            let [vx, vy, w] = v[..] else { bail!("--ik wants vx,vy,w") };
+            let requested = Twist2::new(vx, vy, w);
+            let s = limits.apply(&*k, requested, Twist2::ZERO, 0.0);
+            let wheels = k.inverse(s.twist);
+            let rad: Vec<f64> = wheels.iter().map(|r| r / a.wheel_radius).collect();
+            let human = format!(
+                "wheels {wheels:.4?} m/s ({rad:.3?} rad/s){}",
+                if s.saturated {
+                    format!(
+                        "; saturated: twist scaled by {:.4} to ({:.4}, {:.4}, {:.4})",
+                        s.scale, s.twist.vx, s.twist.vy, s.twist.wz
+                    )
+                } else {
+                    String::new()
+                }
+            );
+            emit(
+                a.json,
+                json!({"wheels": wheels, "wheels_rad_s": rad, "saturated": s.saturated, "twist": [s.twist.vx, s.twist.vy, s.twist.wz], "scale": s.scale}),
+                human,
+            );
+        }
+        (None, Some(fk)) => {
+            let wheels = parse_list(fk)?;
+            let t = k.forward(&wheels)?;
+            let saturated = wheels.iter().any(|v| v.abs() > a.max_wheel_speed);
+            emit(
+                a.json,
+                json!({"twist": [t.vx, t.vy, t.wz], "saturated": saturated}),
+                format!(
+                    "twist vx {:.4} m/s, vy {:.4} m/s, w {:.4} rad/s{}",
+                    t.vx,
+                    t.vy,
+                    t.wz,
+                    if saturated { " (a wheel is beyond --max-wheel-speed)" } else { "" }
+                ),
+            );
+        }
+        _ => bail!("give exactly one of --ik vx,vy,w or --fk v1,v2,v3"),
+    }
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
@@ -371,6 +475,23 @@ fn main() -> Result<()> {
         }
         Command::Costmap(a) => costmap(&a),
         Command::Plan(a) => plan(&a),
+        Command::Kinematics(a) => kinematics(&a),
+        Command::Bench { command: BenchCommand::Control { reps, json } } => {
+            let rows = ferrobase::bench::bench_control(reps)?;
+            let mut human = String::from("controller  samples/horizon  median_ms  baseline_ms  ratio");
+            for r in &rows {
+                human.push_str(&format!(
+                    "\n{:<10} {:>16} {:>10.3} {:>12.3} {:>6.1}x",
+                    r.controller,
+                    r.samples.or(r.horizon).unwrap_or(0),
+                    r.median_ms,
+                    r.baseline_ms,
+                    r.ratio
+                ));
+            }
+            emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
         Command::Bench { command: BenchCommand::Plan { size, reps, json } } => {
             let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
             if sizes.iter().any(|&n| n < 20) {

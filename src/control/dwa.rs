@@ -51,6 +51,20 @@ pub(crate) fn footprint_cost(c: &Costmap, fp: &Footprint, pose: Pose2, cells: &m
     Some(worst)
 }
 
+/// The body-frame displacement of one step of a constant twist, with the sine and cosine of its
+/// rotation (one `sin_cos` for both).
+fn step_motion(t: Twist2, dt: f64) -> (Pose2, f64, f64) {
+    let dth = t.wz * dt;
+    let (s, c) = dth.sin_cos();
+    let (dx, dy) = if dth.abs() < 1e-9 {
+        (t.vx * dt - 0.5 * t.vy * dt * dth, t.vy * dt + 0.5 * t.vx * dt * dth)
+    } else {
+        let (a, b) = (s / t.wz, (1.0 - c) / t.wz);
+        (t.vx * a - t.vy * b, t.vx * b + t.vy * a)
+    };
+    (Pose2::new(dx, dy, dth), s, c)
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct SignLock {
     /// +1 / −1: only this sign allowed; 0: free.
@@ -70,6 +84,8 @@ pub struct Dwa {
     last: Twist2,
     reached: bool,
     cells: Vec<(u32, u32)>,
+    /// Chebyshev distance (cells) from each cell to the nearest non-free cell, capped.
+    clearance: Vec<u16>,
     /// Samples scored in the last cycle.
     pub last_samples: usize,
 }
@@ -102,6 +118,7 @@ impl Dwa {
             last: Twist2::ZERO,
             reached: false,
             cells: Vec::new(),
+            clearance: Vec::new(),
             last_samples: 0,
         }
     }
@@ -143,6 +160,55 @@ impl Dwa {
             });
         }
         Ok(self.limits.apply(&*self.kin, t, state.twist, dt).twist)
+    }
+
+    /// Recomputes the clearance map: the exact Chebyshev distance to the nearest non-free cell
+    /// (two raster passes of a 3 × 3 chamfer with unit weights); the map's edge counts as non-free.
+    fn update_clearance(&mut self, c: &Costmap) {
+        let (w, h) = (c.size_x() as usize, c.size_y() as usize);
+        let data = c.data();
+        let d = &mut self.clearance;
+        d.clear();
+        d.extend(data.iter().map(|&v| if v == FREE_SPACE { u16::MAX - 1 } else { 0 }));
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                let edge = (x.min(y).min(w - 1 - x).min(h - 1 - y) + 1).min(u16::MAX as usize - 1) as u16;
+                let mut v = d[i].min(edge);
+                if x > 0 {
+                    v = v.min(d[i - 1] + 1);
+                }
+                if y > 0 {
+                    v = v.min(d[i - w] + 1);
+                    if x > 0 {
+                        v = v.min(d[i - w - 1] + 1);
+                    }
+                    if x + 1 < w {
+                        v = v.min(d[i - w + 1] + 1);
+                    }
+                }
+                d[i] = v;
+            }
+        }
+        for y in (0..h).rev() {
+            for x in (0..w).rev() {
+                let i = y * w + x;
+                let mut v = d[i];
+                if x + 1 < w {
+                    v = v.min(d[i + 1] + 1);
+                }
+                if y + 1 < h {
+                    v = v.min(d[i + w] + 1);
+                    if x > 0 {
+                        v = v.min(d[i + w - 1] + 1);
+                    }
+                    if x + 1 < w {
+                        v = v.min(d[i + w + 1] + 1);
+                    }
+                }
+                d[i] = v;
+            }
+        }
     }
 
     fn locked_out(&self, t: Twist2) -> bool {
@@ -208,6 +274,7 @@ impl Controller for Dwa {
         }
         self.plan.prune(p, self.cfg.base.prune_plan, self.cfg.base.max_off_plan_distance)?;
         self.plan.update_maps(costmap, p)?;
+        self.update_clearance(costmap);
 
         let b = self.cfg.base.clone();
         let dt = self.period();
@@ -224,6 +291,10 @@ impl Controller for Dwa {
         );
 
         let res = costmap.resolution();
+        let (s0, c0) = p.yaw.sin_cos();
+        let inv_res = 1.0 / res;
+        let (ox, oy) = costmap.origin();
+        let (sx, sy, data) = (costmap.size_x(), costmap.size_y(), costmap.data());
         let (pdist, gdist) = (res * self.cfg.path_distance_bias, res * self.cfg.goal_distance_bias);
         let near_goal = (p.x - goal.x).hypot(p.y - goal.y) < self.cfg.forward_point_distance * 2.0;
         let mut best: Option<(f64, Twist2)> = None;
@@ -232,7 +303,7 @@ impl Controller for Dwa {
             for &vy in &vys {
                 for &vt in &vts {
                     let t = Twist2::new(vx, vy, vt);
-                    let trans = t.speed();
+                    let trans = (vx * vx + vy * vy).sqrt();
                     let rotating_in_place = trans < 1e-6 && vt.abs() >= b.min_vel_theta;
                     if (trans > b.max_vel_trans + 1e-9) || (trans < b.min_vel_trans && !rotating_in_place) {
                         slow += 1;
@@ -248,25 +319,58 @@ impl Controller for Dwa {
                     .ceil()
                     .max(1.0) as usize;
                     let step = self.cfg.sim_time / steps as f64;
-                    let mut pose = p;
-                    let mut worst = 0u8;
-                    let mut ok = true;
+                    // Constant twist: each step moves by the same body-frame displacement, so the
+                    // heading's sine and cosine advance by one fixed rotation (no trig per step).
+                    // Sphere tracing skips the map look-ups: from a pose whose nearest non-free
+                    // cell is k cells away (Chebyshev), every pose within (k − 2) cells of travel
+                    // has a free centre cell. Near the goal every step is looked at, so that a
+                    // trajectory arriving there ends there.
+                    let (delta, ds, dc) = step_motion(t, step);
+                    let (mut s, mut c) = (s0, c0);
+                    let step_len = trans * step;
                     let arrive = 0.5 * b.xy_goal_tolerance;
+                    let (mut pose, mut worst, mut ok, mut skip) = (p, 0u8, true, 0usize);
                     for _ in 0..steps {
-                        pose = integrate_twist(pose, t, step);
-                        match footprint_cost(costmap, &self.footprint, pose, &mut self.cells) {
-                            Some(c) => worst = worst.max(c),
-                            None => {
-                                ok = false;
-                                break;
-                            }
+                        pose.x += c * delta.x - s * delta.y;
+                        pose.y += s * delta.x + c * delta.y;
+                        pose.yaw += delta.yaw;
+                        (s, c) = (s * dc + c * ds, c * dc - s * ds);
+                        if skip > 0 {
+                            skip -= 1;
+                            continue;
                         }
-                        // A trajectory that arrives at the goal ends there (DWA would score its
-                        // overshoot, so slow final approaches never look best).
-                        if (pose.x - goal.x).hypot(pose.y - goal.y) <= arrive {
+                        let (gx, gy) = ((pose.x - ox) * inv_res, (pose.y - oy) * inv_res);
+                        if !(gx >= 0.0 && gy >= 0.0 && (gx as u32) < sx && (gy as u32) < sy) {
+                            ok = false;
                             break;
                         }
+                        let cell = gy as usize * sx as usize + gx as usize;
+                        if data[cell] != FREE_SPACE {
+                            match footprint_cost(costmap, &self.footprint, pose, &mut self.cells) {
+                                Some(v) => worst = worst.max(v),
+                                None => {
+                                    ok = false;
+                                    break;
+                                }
+                            }
+                        }
+                        let (ex, ey) = (pose.x - goal.x, pose.y - goal.y);
+                        let to_goal = (ex * ex + ey * ey).sqrt();
+                        // A trajectory that arrives at the goal ends there (DWA would score its
+                        // overshoot, so slow final approaches never look best).
+                        if to_goal <= arrive {
+                            break;
+                        }
+                        let here = self.clearance[cell];
+                        if here >= 3 && step_len > 0.0 {
+                            let free_steps = ((here - 2) as f64 * res / step_len) as usize;
+                            let goal_steps = ((to_goal - arrive) / step_len) as usize;
+                            skip = free_steps.min(goal_steps);
+                        } else if here >= 3 {
+                            skip = steps;
+                        }
                     }
+                    pose.yaw = normalize_angle(pose.yaw);
                     // It must also be able to stop: check the braking distance beyond the end.
                     if ok && trans > 0.0 && self.cfg.stop_time_buffer > 0.0 {
                         let stop = integrate_twist(pose, t, self.cfg.stop_time_buffer);
@@ -276,7 +380,6 @@ impl Controller for Dwa {
                         collide += 1;
                         continue;
                     }
-                    let (s, c) = pose.yaw.sin_cos();
                     let (fx, fy) =
                         (pose.x + c * self.cfg.forward_point_distance, pose.y + s * self.cfg.forward_point_distance);
                     let path_end = LocalPlan::at(&self.plan.path_dist, costmap, pose.x, pose.y);

@@ -75,7 +75,7 @@ impl Twist2 {
 
     /// Translational speed, m/s.
     pub fn speed(&self) -> f64 {
-        self.vx.hypot(self.vy)
+        (self.vx * self.vx + self.vy * self.vy).sqrt()
     }
 }
 

@@ -50,6 +50,11 @@ impl Kinematics for DiffDrive {
         false
     }
 
+    fn peak_speed(&self, t: Twist2) -> f64 {
+        let h = self.track / 2.0;
+        (t.vx - h * t.wz).abs().max((t.vx + h * t.wz).abs())
+    }
+
     fn matrix(&self) -> Vec<[f64; 3]> {
         let h = self.track / 2.0;
         vec![[1.0, 0.0, -h], [1.0, 0.0, h]]

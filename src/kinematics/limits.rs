@@ -31,7 +31,7 @@ impl WheelLimits {
         if !t.is_finite() {
             return Saturation { twist: Twist2::ZERO, scale: 0.0, saturated: true };
         }
-        let peak = |tw: Twist2| k.inverse(tw).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let peak = |tw: Twist2| k.peak_speed(tw);
         let mut s = 1.0;
         let p = peak(t);
         if p > self.max_speed {
@@ -62,6 +62,6 @@ impl WheelLimits {
 
     /// Whether `t` is within the speed limit on every wheel (with a small tolerance).
     pub fn admits(&self, k: &dyn Kinematics, t: Twist2) -> bool {
-        k.inverse(t).iter().all(|v| v.abs() <= self.max_speed * (1.0 + 1e-9))
+        k.peak_speed(t) <= self.max_speed * (1.0 + 1e-9)
     }
 }

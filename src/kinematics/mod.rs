@@ -55,6 +55,8 @@ pub trait Kinematics: Send + Sync {
     fn holonomic(&self) -> bool;
     /// Rim speed per unit of each twist component: wheel i's speed is `row_i · (vx, vy, ω)`.
     fn matrix(&self) -> Vec<[f64; 3]>;
+    /// The largest |rim speed| a twist needs (no allocation; used in sampling loops).
+    fn peak_speed(&self, t: Twist2) -> f64;
 }
 
 /// Integrates odometry: the pose after `dt` seconds at the twist the wheel speeds produce.

@@ -14,6 +14,8 @@ pub struct Omni {
     wheel_radius: f64,
     /// Left pseudo-inverse of the inverse-kinematics matrix (the exact inverse for three wheels).
     forward: Vec<[f64; 3]>,
+    /// Rows (cos φ, sin φ, r) of the inverse-kinematics matrix.
+    rows: Vec<[f64; 3]>,
 }
 
 impl Omni {
@@ -38,7 +40,8 @@ impl Omni {
         let inv = mtm.try_inverse().filter(|_| mtm.determinant().abs() > 1e-9).ok_or_else(singular)?;
         let pinv = inv * m.transpose(); // 3 × n
         let forward = (0..angles.len()).map(|i| [pinv[(0, i)], pinv[(1, i)], pinv[(2, i)]]).collect();
-        Ok(Self { angles, wheel_distance, wheel_radius, forward })
+        let rows = angles.iter().map(|a| [a.cos(), a.sin(), wheel_distance]).collect();
+        Ok(Self { angles, wheel_distance, wheel_radius, forward, rows })
     }
 
     /// The paper's three-wheel base: α (radians, 30° there) and wheel distance r.
@@ -69,7 +72,7 @@ impl Kinematics for Omni {
     }
 
     fn inverse(&self, t: Twist2) -> Vec<f64> {
-        self.angles.iter().map(|a| a.cos() * t.vx + a.sin() * t.vy + self.wheel_distance * t.wz).collect()
+        self.rows.iter().map(|r| r[0] * t.vx + r[1] * t.vy + r[2] * t.wz).collect()
     }
 
     fn forward(&self, wheels: &[f64]) -> Result<Twist2, KinematicsError> {
@@ -93,7 +96,11 @@ impl Kinematics for Omni {
     }
 
     fn matrix(&self) -> Vec<[f64; 3]> {
-        self.angles.iter().map(|a| [a.cos(), a.sin(), self.wheel_distance]).collect()
+        self.rows.clone()
+    }
+
+    fn peak_speed(&self, t: Twist2) -> f64 {
+        self.rows.iter().fold(0.0f64, |m, r| m.max((r[0] * t.vx + r[1] * t.vy + r[2] * t.wz).abs()))
     }
 }
 
