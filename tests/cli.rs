@@ -189,3 +189,47 @@ fn bench_plan_reports_rows_for_every_planner() {
         assert!(cost <= 1.01 * base, "{r}");
     }
 }
+
+#[test]
+fn kinematics_both_ways_with_saturation() {
+    let v = json(&ferrobase(&[
+        "kinematics",
+        "--base",
+        "omni3",
+        "--wheel-distance",
+        "0.2",
+        "--ik",
+        "0.3,0.1,0.5",
+        "--json",
+    ]));
+    let w: Vec<f64> = v["wheels"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let s3 = 3f64.sqrt();
+    let expect = [-0.5 * 0.3 - s3 / 2.0 * 0.1 + 0.2 * 0.5, 0.3 + 0.2 * 0.5, -0.5 * 0.3 + s3 / 2.0 * 0.1 + 0.2 * 0.5];
+    for (a, b) in w.iter().zip(&expect) {
+        assert!((a - b).abs() < 1e-12, "{w:?}");
+    }
+    assert_eq!(v["saturated"], false);
+    let fk = format!("{},{},{}", w[0], w[1], w[2]);
+    let t = json(&ferrobase(&["kinematics", "--fk", &fk, "--json"]));
+    let tw: Vec<f64> = t["twist"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((tw[0] - 0.3).abs() < 1e-12 && (tw[1] - 0.1).abs() < 1e-12 && (tw[2] - 0.5).abs() < 1e-12);
+    let sat = json(&ferrobase(&["kinematics", "--ik", "2,0,0", "--max-wheel-speed", "0.5", "--json"]));
+    assert_eq!(sat["saturated"], true);
+    assert!(sat["wheels"].as_array().unwrap().iter().all(|x| x.as_f64().unwrap().abs() <= 0.5 + 1e-12));
+    assert!(!ferrobase(&["kinematics", "--ik", "1,2"]).status.success());
+}
+
+#[test]
+fn bench_control_reports_both_controllers() {
+    let v = json(&ferrobase(&["bench", "control", "--reps", "3", "--json"]));
+    let rows = v["rows"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert_eq!(names, ["dwa", "mpc"]);
+    for r in rows {
+        for key in ["median_ms", "baseline_ms", "ratio"] {
+            assert!(r[key].as_f64().unwrap() > 0.0, "{key}: {r}");
+        }
+    }
+    assert!(rows[0]["samples"].as_u64().unwrap() >= 8000);
+    assert_eq!(rows[1]["horizon"], 20);
+}

@@ -105,6 +105,13 @@ fn assert_at_goal(run: &Run, goal: Pose2, xy: f64, yaw: f64) {
     let p = run.poses.last().unwrap();
     assert!((p.x - goal.x).hypot(p.y - goal.y) <= xy, "stopped at {p:?}");
     assert!(normalize_angle(p.yaw - goal.yaw).abs() <= yaw, "heading {}", p.yaw);
+    // no oscillation at the goal: over the last two seconds each axis reverses at most once
+    let tail = &run.commands[run.commands.len().saturating_sub(40)..];
+    for (axis, get) in [("vx", (|t: &Twist2| t.vx) as fn(&Twist2) -> f64), ("vy", |t| t.vy), ("wz", |t| t.wz)] {
+        let signs: Vec<f64> = tail.iter().map(get).filter(|v| v.abs() > 0.02).collect();
+        let flips = signs.windows(2).filter(|w| w[0] * w[1] < 0.0).count();
+        assert!(flips <= 1, "{axis} reversed {flips} times while arriving");
+    }
 }
 
 #[test]
@@ -158,6 +165,9 @@ fn blocked_corridor_is_a_typed_error() {
         Err(ControlError::PlanBlocked { cost, .. }) => assert!(cost >= INSCRIBED_INFLATED_OBSTACLE),
         other => panic!("{other:?}"),
     }
+    let mut m = mpc();
+    m.set_plan(&plan.poses).unwrap();
+    assert!(matches!(m.compute(&state, blocked.master()), Err(ControlError::PlanBlocked { .. })));
     // bad input: NaN state, no plan, off the costmap
     let nan = RobotState { pose: Pose2::new(f64::NAN, 0.0, 0.0), twist: Twist2::ZERO };
     assert!(matches!(d.compute(&nan, lc.master()), Err(ControlError::NotFinite(_))));
@@ -220,4 +230,43 @@ fn mpc_commands_respect_wheel_speed_and_acceleration() {
         state.pose = integrate_twist(state.pose, cmd, 0.05);
         state.twist = cmd;
     }
+}
+
+#[test]
+fn controller_parameters_from_move_base_yaml() {
+    let yaml = |t: &str| ferrobase::costmap::rosyaml::parse_ros_yaml(t).unwrap().value;
+    let (c, w) = DwaConfig::from_params(&yaml(
+        "DWAPlannerROS:\n  max_vel_x: 0.4\n  max_vel_y: 0.3\n  min_vel_y: -0.3\n  vy_samples: 6\n  sim_time: 2.0\n  acc_lim_theta: 2.0\n  latch_xy_goal_tolerance: true\n  bogus: 3\n",
+    ))
+    .unwrap();
+    assert_eq!((c.base.max_vel_x, c.base.max_vel_y, c.vy_samples, c.sim_time), (0.4, 0.3, 6, 2.0));
+    assert!(c.base.latch_xy_goal_tolerance);
+    assert_eq!(w.len(), 1, "{w:?}");
+    // TrajectoryPlannerROS: holonomic_robot with y_vels, its own names
+    let (t, w) = DwaConfig::from_params(&yaml(
+        "TrajectoryPlannerROS:\n  holonomic_robot: true\n  y_vels: [-0.3, -0.1, 0.1, 0.3]\n  acc_lim_th: 3.0\n  min_in_place_vel_theta: 0.5\n  vtheta_samples: 15\n  meter_scoring: true\n",
+    ))
+    .unwrap();
+    assert_eq!((t.base.max_vel_y, t.base.min_vel_y, t.vy_samples), (0.3, -0.3, 5));
+    assert_eq!((t.base.acc_lim_theta, t.base.min_vel_theta, t.vth_samples), (3.0, 0.5, 15));
+    assert!(w.is_empty(), "{w:?}");
+    let (nh, _) = DwaConfig::from_params(&yaml("TrajectoryPlannerROS:\n  holonomic_robot: false\n")).unwrap();
+    assert_eq!((nh.base.max_vel_y, nh.vy_samples), (0.0, 1));
+    // wrong types and impossible limits name the key
+    assert_eq!(
+        DwaConfig::from_params(&yaml("DWAPlannerROS:\n  max_vel_x: fast\n")).unwrap_err().key,
+        "DWAPlannerROS/max_vel_x"
+    );
+    assert_eq!(
+        DwaConfig::from_params(&yaml("DWAPlannerROS:\n  vx_samples: 0\n")).unwrap_err().key,
+        "DWAPlannerROS/vx_samples"
+    );
+    assert_eq!(
+        DwaConfig::from_params(&yaml("DWAPlannerROS:\n  max_vel_x: 0.1\n  min_vel_x: 0.3\n")).unwrap_err().key,
+        "DWAPlannerROS/max_vel_x"
+    );
+    let (m, _) =
+        MpcConfig::from_params(&yaml("MpcController:\n  horizon: 12\n  dt: 0.05\n  max_vel_theta: 1.5\n")).unwrap();
+    assert_eq!((m.horizon, m.dt, m.base.max_vel_theta), (12, 0.05, 1.5));
+    assert_eq!(MpcConfig::from_params(&yaml("MpcController:\n  dt: 0\n")).unwrap_err().key, "MpcController/dt");
 }

@@ -9,7 +9,7 @@
 //! `oscillation_reset_dist` or turned `oscillation_reset_angle`.
 
 use super::plan::{LocalPlan, UNREACHABLE};
-use super::{ControlError, Controller, DwaConfig, GoalChecker, GoalStatus, RobotState};
+use super::{ControlError, Controller, DwaConfig, GoalChecker, GoalStatus, RobotState, VelocitySmoother};
 use crate::costmap::cost::{FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION};
 use crate::costmap::{line_cells, Costmap};
 use crate::geometry::{integrate_twist, normalize_angle, Footprint, Pose2, Twist2};
@@ -86,6 +86,7 @@ pub struct Dwa {
     cells: Vec<(u32, u32)>,
     /// Chebyshev distance (cells) from each cell to the nearest non-free cell, capped.
     clearance: Vec<u16>,
+    smoother: VelocitySmoother,
     /// Samples scored in the last cycle.
     pub last_samples: usize,
 }
@@ -105,6 +106,10 @@ fn samples(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 impl Dwa {
     /// A controller for a base with these kinematics, wheel limits and footprint.
     pub fn new(cfg: DwaConfig, kin: Arc<dyn Kinematics>, limits: WheelLimits, footprint: Footprint) -> Self {
+        let smoother = VelocitySmoother::new(
+            Twist2::new(cfg.base.acc_lim_x, cfg.base.acc_lim_y, cfg.base.acc_lim_theta),
+            1.0 / cfg.base.controller_frequency,
+        );
         let checker =
             GoalChecker::new(cfg.base.xy_goal_tolerance, cfg.base.yaw_goal_tolerance, cfg.base.latch_xy_goal_tolerance);
         Self {
@@ -119,6 +124,7 @@ impl Dwa {
             reached: false,
             cells: Vec::new(),
             clearance: Vec::new(),
+            smoother,
             last_samples: 0,
         }
     }
@@ -126,6 +132,14 @@ impl Dwa {
     /// The settings.
     pub fn config(&self) -> &DwaConfig {
         &self.cfg
+    }
+
+    /// The shared last stage: the velocity smoother at the controller rate, then the wheel limits.
+    fn finish(&mut self, state: &RobotState, t: Twist2) -> Twist2 {
+        let dt = self.period();
+        self.smoother.set_current(state.twist);
+        let smooth = self.smoother.smooth(t);
+        self.limits.apply(&*self.kin, smooth, state.twist, dt).twist
     }
 
     fn period(&self) -> f64 {
@@ -267,6 +281,7 @@ impl Controller for Dwa {
             }
             GoalStatus::Rotating => {
                 let t = self.rotate_to_goal(state, costmap, goal.yaw)?;
+                let t = self.finish(state, t);
                 self.last = t;
                 return Ok(t);
             }
@@ -414,6 +429,7 @@ impl Controller for Dwa {
             return Err(ControlError::NoValidTrajectory { candidates: n + slow, reason });
         };
         self.update_locks(t, p);
+        let t = self.finish(state, t);
         self.last = t;
         Ok(t)
     }

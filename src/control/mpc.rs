@@ -8,7 +8,7 @@
 
 use super::dwa::footprint_cost;
 use super::plan::LocalPlan;
-use super::{ControlError, Controller, GoalChecker, GoalStatus, MpcConfig, RobotState};
+use super::{ControlError, Controller, GoalChecker, GoalStatus, MpcConfig, RobotState, VelocitySmoother};
 use crate::costmap::Costmap;
 use crate::geometry::{integrate_twist, normalize_angle, Footprint, Pose2, Twist2};
 use crate::kinematics::{Kinematics, WheelLimits};
@@ -28,6 +28,7 @@ pub struct Mpc {
     warm: Vec<Twist2>,
     reached: bool,
     cells: Vec<(u32, u32)>,
+    smoother: VelocitySmoother,
     /// Solver time budget per cycle, seconds (default: 0.02).
     pub time_budget: f64,
     /// Why the last cycle fell back to a safe stop, if it did.
@@ -92,6 +93,10 @@ impl Rows {
 impl Mpc {
     /// A controller for a base with these kinematics, wheel limits and footprint.
     pub fn new(cfg: MpcConfig, kin: Arc<dyn Kinematics>, limits: WheelLimits, footprint: Footprint) -> Self {
+        let smoother = VelocitySmoother::new(
+            Twist2::new(cfg.base.acc_lim_x, cfg.base.acc_lim_y, cfg.base.acc_lim_theta),
+            1.0 / cfg.base.controller_frequency,
+        );
         let checker =
             GoalChecker::new(cfg.base.xy_goal_tolerance, cfg.base.yaw_goal_tolerance, cfg.base.latch_xy_goal_tolerance);
         Self {
@@ -104,6 +109,7 @@ impl Mpc {
             warm: Vec::new(),
             reached: false,
             cells: Vec::new(),
+            smoother,
             time_budget: 0.02,
             last_fallback: None,
         }
@@ -324,7 +330,10 @@ impl Controller for Mpc {
             }
         }
         let dt = 1.0 / self.cfg.base.controller_frequency;
-        let cmd = self.limits.apply(&*self.kin, twists[0], state.twist, dt).twist;
+        // The shared last stage: the velocity smoother at the controller rate, then the wheel limits.
+        self.smoother.set_current(state.twist);
+        let smooth = self.smoother.smooth(twists[0]);
+        let cmd = self.limits.apply(&*self.kin, smooth, state.twist, dt).twist;
         self.warm = twists[1..].to_vec();
         self.warm.push(*twists.last().unwrap_or(&Twist2::ZERO));
         Ok(cmd)
