@@ -184,7 +184,30 @@ fn mpc() -> Mpc {
     cfg.base.min_vel_y = -0.4;
     cfg.base.xy_goal_tolerance = 0.1;
     cfg.base.yaw_goal_tolerance = 0.1;
-    Mpc::new(cfg, k, limits, Footprint::from_radius(0.2, 0.01).unwrap())
+    let mut m = Mpc::new(cfg, k, limits, Footprint::from_radius(0.2, 0.01).unwrap());
+    // A generous solver budget keeps the tests independent of how busy the machine is (the
+    // budget's fallback is tested on its own below).
+    m.time_budget = 1.0;
+    m
+}
+
+#[test]
+fn mpc_falls_back_to_a_safe_stop_when_the_solver_cannot_finish() {
+    let lc = costmap(&room(140, 40, &[]));
+    let (s, g) = (Pose2::new(0.6, 1.0, 0.0), Pose2::new(6.2, 1.0, 0.0));
+    let plan = PotentialPlanner::new(PlannerConfig::global_planner())
+        .plan(lc.master(), s, g, None, &CancelToken::new())
+        .unwrap();
+    let mut m = mpc();
+    m.time_budget = 0.0; // no time at all: the solver cannot report a solution
+    m.set_plan(&plan.poses).unwrap();
+    let moving = RobotState { pose: s, twist: Twist2::new(0.4, 0.0, 0.0) };
+    let cmd = m.compute(&moving, lc.master()).unwrap();
+    assert!(m.last_fallback.is_some());
+    assert!(cmd.vx < 0.4 && cmd.vx >= 0.0, "decelerates: {cmd:?}");
+    let (k, _) = base();
+    let (w0, w1) = (k.inverse(moving.twist), k.inverse(cmd));
+    assert!(w0.iter().zip(&w1).all(|(a, b)| (a - b).abs() <= 2.0 * 0.05 + 1e-9), "within the wheel deceleration");
 }
 
 #[test]
