@@ -219,8 +219,48 @@ struct RowScratch {
 }
 
 /// Column distances for columns `xa..xb` of rows `ry0..ry1`, stripe-major (`(xb - xa)` per row).
+/// The column pass, compiled for AVX2 where the CPU has it (u16 minimum needs SSE4.1 at least).
 #[allow(clippy::too_many_arguments)]
 fn column_pass(data: &[u8], sx: usize, xa: usize, xb: usize, ry0: usize, ry1: usize, inf: u16, g: &mut Vec<u16>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above); the body is plain safe Rust.
+            unsafe { column_pass_avx2(data, sx, xa, xb, ry0, ry1, inf, g) };
+            return;
+        }
+    }
+    column_pass_portable(data, sx, xa, xb, ry0, ry1, inf, g);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn column_pass_avx2(
+    data: &[u8],
+    sx: usize,
+    xa: usize,
+    xb: usize,
+    ry0: usize,
+    ry1: usize,
+    inf: u16,
+    g: &mut Vec<u16>,
+) {
+    column_pass_portable(data, sx, xa, xb, ry0, ry1, inf, g);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn column_pass_portable(
+    data: &[u8],
+    sx: usize,
+    xa: usize,
+    xb: usize,
+    ry0: usize,
+    ry1: usize,
+    inf: u16,
+    g: &mut Vec<u16>,
+) {
     let w = xb - xa;
     g.clear();
     g.resize(w * (ry1 - ry0), inf);
@@ -252,8 +292,44 @@ fn column_pass(data: &[u8], sx: usize, xa: usize, xb: usize, ry0: usize, ry1: us
     }
 }
 
-/// Exact squared distances for one master row and the cost write over `x0..xn`.
+/// Exact squared distances for one master row and the cost write over `x0..xn` (AVX2 where the
+/// CPU has it).
 fn row_pass(
+    cols: &ColumnDistances<'_>,
+    cost: &CostTables<'_>,
+    y: usize,
+    x0: usize,
+    xn: usize,
+    row: &mut [u8],
+    s: &mut RowScratch,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above); the body is plain safe Rust.
+            unsafe { row_pass_avx2(cols, cost, y, x0, xn, row, s) };
+            return;
+        }
+    }
+    row_pass_portable(cols, cost, y, x0, xn, row, s);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn row_pass_avx2(
+    cols: &ColumnDistances<'_>,
+    cost: &CostTables<'_>,
+    y: usize,
+    x0: usize,
+    xn: usize,
+    row: &mut [u8],
+    s: &mut RowScratch,
+) {
+    row_pass_portable(cols, cost, y, x0, xn, row, s);
+}
+
+#[inline(always)]
+fn row_pass_portable(
     cols: &ColumnDistances<'_>,
     cost: &CostTables<'_>,
     y: usize,

@@ -45,6 +45,13 @@ pub trait Layer: Send {
         true
     }
 
+    /// Whether `update_costs` will write every cell of the window regardless of what is there (a
+    /// static layer overwriting the master); when the first layer does, the master's reset of the
+    /// window is skipped as redundant.
+    fn overwrites_window(&self, _ctx: &UpdateContext<'_>, _master: &GridGeometry) -> bool {
+        false
+    }
+
     /// Whether the layer takes part in updates (`enabled`, default true).
     fn enabled(&self) -> bool {
         true

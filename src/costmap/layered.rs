@@ -210,7 +210,14 @@ impl LayeredCostmap {
             self.last_window = None;
             return Ok(None);
         }
-        self.master.reset_window(window);
+        let first_overwrites = self
+            .layers
+            .iter()
+            .find(|l| l.enabled())
+            .is_some_and(|l| l.overwrites_window(&ctx, &self.master.geometry()));
+        if !first_overwrites {
+            self.master.reset_window(window);
+        }
         for l in self.layers.iter_mut().filter(|l| l.enabled()) {
             l.update_costs(&ctx, &mut self.master, window);
         }

@@ -221,6 +221,14 @@ impl Layer for StaticLayer {
         }
     }
 
+    fn overwrites_window(&self, ctx: &UpdateContext<'_>, master: &GridGeometry) -> bool {
+        self.cfg.enabled
+            && !self.cfg.use_maximum
+            && !ctx.rolling_window
+            && self.map_in_global == Pose2::default()
+            && self.grid.as_ref().is_some_and(|g| g.geometry() == *master)
+    }
+
     fn reset(&mut self) {
         // The static map is not sensed data: a reset re-applies it whole.
         if let Some(g) = &self.grid {
