@@ -18,4 +18,5 @@ pub mod geometry;
 pub mod kinematics;
 pub mod map;
 pub mod planning;
+pub mod sim;
 pub mod total_order;

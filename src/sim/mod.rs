@@ -1,0 +1,241 @@
+//! The embedded simulator: a world file's map, obstacles and people as the true world; the robot's
+//! wheels driven through its kinematics with speed/acceleration limits and slip; collisions against
+//! the true world with the real footprint (the robot stops and the collision is counted); a laser
+//! cast against the true world; odometry that drifts; a localisation estimate with noise. The
+//! navigation stack sees only the laser, odometry and that estimate. Time is the simulator's own
+//! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
+
+mod truth;
+mod world;
+
+pub use truth::{person_at, Truth};
+pub use world::{point_in_polygon, BaseSpec, LaserSpec, NoiseSpec, ObstacleSpec, PersonSpec, RobotSpec, Room, World, WorldError};
+
+use crate::costmap::observation::LaserScan;
+use crate::geometry::{integrate_twist, normalize_angle, Footprint, Point2, Pose2, Twist2};
+use crate::kinematics::{DiffDrive, Kinematics, KinematicsError, Omni, WheelLimits};
+use crate::map::{load_map, LoadedMap};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// What the robot's sensors report after a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorFrame {
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// A scan, when one was due this step.
+    pub scan: Option<LaserScan>,
+    /// Odometry pose (odom frame; drifts).
+    pub odom: Pose2,
+    /// Body twist measured by the wheel encoders.
+    pub twist: Twist2,
+    /// The localisation estimate in the map frame (true pose plus noise).
+    pub pose: Pose2,
+}
+
+/// Why the simulator could not be built.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The world file.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The robot's kinematics.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// The robot's footprint.
+    #[error(transparent)]
+    Footprint(#[from] crate::geometry::FootprintError),
+    /// The start pose is inside an obstacle.
+    #[error("the start pose ({x:.2}, {y:.2}) collides with the world")]
+    StartInCollision {
+        /// x.
+        x: f64,
+        /// y.
+        y: f64,
+    },
+}
+
+/// A standard normal sample (Box–Muller).
+pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.gen::<f64>().max(1e-300);
+    let u2: f64 = rng.gen();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The simulator.
+pub struct Simulator {
+    /// The world file.
+    pub world: World,
+    /// The map as map_server would serve it.
+    pub map: LoadedMap,
+    /// The true world.
+    pub truth: Truth,
+    /// The robot's kinematics.
+    pub kinematics: Arc<dyn Kinematics>,
+    /// Its wheel limits.
+    pub limits: WheelLimits,
+    /// Its footprint (unpadded).
+    pub footprint: Footprint,
+    rng: ChaCha8Rng,
+    time: f64,
+    pose: Pose2,
+    odom: Pose2,
+    wheels: Vec<f64>,
+    next_scan: f64,
+    collisions: usize,
+    in_contact: bool,
+    travelled: f64,
+}
+
+impl Simulator {
+    /// Loads a world file and places the robot at its start.
+    pub fn new(world: World, seed: u64) -> Result<Self, SimError> {
+        let map = load_map(&world.map).map_err(WorldError::from)?;
+        let truth = Truth::new(&world, &map.grid);
+        let kinematics: Arc<dyn Kinematics> = match &world.robot.base {
+            BaseSpec::Omni3 { wheel_distance, alpha_deg, wheel_radius } => {
+                Arc::new(Omni::three_wheel(alpha_deg.to_radians(), *wheel_distance, *wheel_radius)?)
+            }
+            BaseSpec::Diff { track, wheel_radius } => Arc::new(DiffDrive::new(*track, *wheel_radius)?),
+        };
+        let footprint = match (&world.robot.footprint, world.robot.radius) {
+            (Some(poly), _) => {
+                let pts: Vec<Point2> = poly.iter().map(|p| Point2::new(p[0], p[1])).collect();
+                Footprint::from_polygon(&pts, 0.0)?
+            }
+            (None, Some(r)) => Footprint::from_radius(r, 0.0)?,
+            (None, None) => Footprint::from_radius(0.2, 0.0)?,
+        };
+        let limits = WheelLimits { max_speed: world.robot.max_wheel_speed, max_accel: world.robot.max_wheel_accel };
+        let start = Pose2::new(world.start[0], world.start[1], world.start[2]);
+        if truth.collides(footprint.points(), start, &truth.people_at(0.0)) {
+            return Err(SimError::StartInCollision { x: start.x, y: start.y });
+        }
+        let n = kinematics.wheel_count();
+        Ok(Self {
+            world,
+            map,
+            truth,
+            kinematics,
+            limits,
+            footprint,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            time: 0.0,
+            pose: start,
+            odom: start,
+            wheels: vec![0.0; n],
+            next_scan: 0.0,
+            collisions: 0,
+            in_contact: false,
+            travelled: 0.0,
+        })
+    }
+
+    /// Simulated time, seconds.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The true pose (for metrics and pictures; not for the navigation stack).
+    pub fn true_pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// Moves the robot (for tests and for placing it between goals).
+    pub fn teleport(&mut self, p: Pose2) {
+        self.pose = p;
+        self.odom = p;
+        self.wheels.iter_mut().for_each(|w| *w = 0.0);
+    }
+
+    /// Collisions so far (each contact counted once).
+    pub fn collisions(&self) -> usize {
+        self.collisions
+    }
+
+    /// Metres driven so far (true).
+    pub fn travelled(&self) -> f64 {
+        self.travelled
+    }
+
+    /// Whether the robot currently touches something.
+    pub fn in_contact(&self) -> bool {
+        self.in_contact
+    }
+
+    /// Advances `dt` seconds with the commanded body twist; returns what the sensors report.
+    pub fn step(&mut self, cmd: Twist2, dt: f64) -> SensorFrame {
+        let k = self.kinematics.clone();
+        let current = k.forward(&self.wheels).unwrap_or(Twist2::ZERO);
+        let limited = self.limits.apply(&*k, cmd, current, dt).twist;
+        let target = k.inverse(limited);
+        // Encoders measure the wheels; slip makes the ground speed differ from them.
+        let slip = self.world.robot.slip_noise;
+        let ground: Vec<f64> = target.iter().map(|&w| w * (1.0 + slip * gaussian(&mut self.rng))).collect();
+        self.wheels = target;
+        let true_twist = k.forward(&ground).unwrap_or(Twist2::ZERO);
+        let people = self.truth.people_at(self.time + dt);
+        let next = integrate_twist(self.pose, true_twist, dt);
+        if self.truth.collides(self.footprint.points(), next, &people) {
+            if !self.in_contact {
+                self.collisions += 1;
+            }
+            self.in_contact = true;
+            self.wheels.iter_mut().for_each(|w| *w = 0.0);
+        } else {
+            self.in_contact = self.truth.collides(self.footprint.points(), self.pose, &people);
+            self.travelled += (next.x - self.pose.x).hypot(next.y - self.pose.y);
+            self.pose = next;
+        }
+        let measured = k.forward(&self.wheels).unwrap_or(Twist2::ZERO);
+        // Odometry drift grows with distance and rotation.
+        let n = self.world.noise.clone();
+        let ds = measured.speed() * dt;
+        let dth = measured.wz.abs() * dt;
+        let drift = Twist2::new(
+            measured.vx * (1.0 + n.odom_translation * gaussian(&mut self.rng) * ds.min(1.0).sqrt()),
+            measured.vy * (1.0 + n.odom_translation * gaussian(&mut self.rng) * ds.min(1.0).sqrt()),
+            measured.wz * (1.0 + n.odom_rotation * gaussian(&mut self.rng) * dth.min(1.0).sqrt()),
+        );
+        self.odom = integrate_twist(self.odom, drift, dt);
+        self.time += dt;
+        let scan = if self.time + 1e-9 >= self.next_scan {
+            self.next_scan = self.time + 1.0 / self.world.laser.rate_hz;
+            Some(self.scan(&people))
+        } else {
+            None
+        };
+        let pose = Pose2::new(
+            self.pose.x + n.pose_xy * gaussian(&mut self.rng),
+            self.pose.y + n.pose_xy * gaussian(&mut self.rng),
+            normalize_angle(self.pose.yaw + n.pose_yaw * gaussian(&mut self.rng)),
+        );
+        SensorFrame { time: self.time, scan, odom: self.odom, twist: measured, pose }
+    }
+
+    fn scan(&mut self, people: &[(Point2, f64)]) -> LaserScan {
+        let l = self.world.laser.clone();
+        let inc = (l.angle_max - l.angle_min) / (l.beams - 1) as f64;
+        let o = Point2::new(self.pose.x, self.pose.y);
+        let ranges = (0..l.beams)
+            .map(|i| {
+                let a = self.pose.yaw + l.angle_min + inc * i as f64;
+                let r = self.truth.cast(o, a, l.range_max, people);
+                if r >= l.range_max {
+                    f32::INFINITY
+                } else {
+                    (r + l.noise * gaussian(&mut self.rng)).max(0.0) as f32
+                }
+            })
+            .collect();
+        LaserScan {
+            angle_min: l.angle_min as f32,
+            angle_increment: inc as f32,
+            range_min: l.range_min as f32,
+            range_max: l.range_max as f32,
+            ranges,
+        }
+    }
+}

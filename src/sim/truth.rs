@@ -1,0 +1,154 @@
+//! The true world the simulator checks against: the map's occupied cells plus the extra
+//! obstacles, and the people where they are at a given time. Laser rays are cast against it and
+//! footprints collide with it; the navigation stack never sees it directly.
+
+use super::world::{point_in_polygon, PersonSpec, World};
+use crate::geometry::{Point2, Pose2};
+use crate::map::OccupancyGrid;
+
+/// Solid cells and walking people.
+#[derive(Debug, Clone)]
+pub struct Truth {
+    solid: Vec<bool>,
+    w: usize,
+    h: usize,
+    res: f64,
+    ox: f64,
+    oy: f64,
+    people: Vec<PersonSpec>,
+}
+
+/// Where a person is at time `t` walking its polyline back and forth.
+pub fn person_at(p: &PersonSpec, t: f64) -> Point2 {
+    let segs: Vec<f64> = p.path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).collect();
+    let total: f64 = segs.iter().sum();
+    if total <= 0.0 || p.speed <= 0.0 {
+        return Point2::new(p.path[0][0], p.path[0][1]);
+    }
+    let mut s = (p.speed * t).rem_euclid(2.0 * total);
+    if s > total {
+        s = 2.0 * total - s;
+    }
+    for (i, &len) in segs.iter().enumerate() {
+        if s <= len {
+            let f = if len > 0.0 { s / len } else { 0.0 };
+            let (a, b) = (p.path[i], p.path[i + 1]);
+            return Point2::new(a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f);
+        }
+        s -= len;
+    }
+    let last = p.path[p.path.len() - 1];
+    Point2::new(last[0], last[1])
+}
+
+impl Truth {
+    /// The true world of `world` on its loaded map (occupied cells are solid; unknown is not).
+    pub fn new(world: &World, map: &OccupancyGrid) -> Self {
+        let (w, h) = (map.info.width as usize, map.info.height as usize);
+        let res = map.info.resolution as f64;
+        let (ox, oy) = (map.info.origin.x, map.info.origin.y);
+        let mut solid: Vec<bool> = map.data.iter().map(|&v| v >= 65).collect();
+        for o in &world.obstacles {
+            let xs = o.polygon.iter().map(|p| p[0]);
+            let ys = o.polygon.iter().map(|p| p[1]);
+            let (x0, x1) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(f64::MIN, f64::max));
+            let (y0, y1) = (ys.clone().fold(f64::MAX, f64::min), ys.fold(f64::MIN, f64::max));
+            let cx = |x: f64| (((x - ox) / res).floor().max(0.0) as usize).min(w.saturating_sub(1));
+            let cy = |y: f64| (((y - oy) / res).floor().max(0.0) as usize).min(h.saturating_sub(1));
+            for j in cy(y0)..=cy(y1) {
+                for i in cx(x0)..=cx(x1) {
+                    let c = Point2::new(ox + (i as f64 + 0.5) * res, oy + (j as f64 + 0.5) * res);
+                    if point_in_polygon(c, &o.polygon) {
+                        solid[j * w + i] = true;
+                    }
+                }
+            }
+        }
+        Self { solid, w, h, res, ox, oy, people: world.people.clone() }
+    }
+
+    /// Whether the static world is solid at a point (off the map counts as solid).
+    pub fn solid_at(&self, x: f64, y: f64) -> bool {
+        let (fx, fy) = ((x - self.ox) / self.res, (y - self.oy) / self.res);
+        if !(fx >= 0.0 && fy >= 0.0) || fx as usize >= self.w || fy as usize >= self.h {
+            return true;
+        }
+        self.solid[fy as usize * self.w + fx as usize]
+    }
+
+    /// Positions and radii of the people at time `t`.
+    pub fn people_at(&self, t: f64) -> Vec<(Point2, f64)> {
+        self.people.iter().map(|p| (person_at(p, t), p.radius)).collect()
+    }
+
+    /// Range of a ray from `o` along `angle` to the first solid cell or person, up to `max`.
+    pub fn cast(&self, o: Point2, angle: f64, max: f64, people: &[(Point2, f64)]) -> f64 {
+        let (dx, dy) = (angle.cos(), angle.sin());
+        // Grid traversal (Amanatides–Woo).
+        let (mut cx, mut cy) = (((o.x - self.ox) / self.res).floor() as i64, ((o.y - self.oy) / self.res).floor() as i64);
+        let step_x = if dx > 0.0 { 1 } else { -1 };
+        let step_y = if dy > 0.0 { 1 } else { -1 };
+        let next_boundary = |c: i64, step: i64, origin: f64, p: f64| origin + (c + if step > 0 { 1 } else { 0 }) as f64 * self.res - p;
+        let mut t_max_x = if dx != 0.0 { next_boundary(cx, step_x, self.ox, o.x) / dx } else { f64::INFINITY };
+        let mut t_max_y = if dy != 0.0 { next_boundary(cy, step_y, self.oy, o.y) / dy } else { f64::INFINITY };
+        let t_dx = if dx != 0.0 { self.res / dx.abs() } else { f64::INFINITY };
+        let t_dy = if dy != 0.0 { self.res / dy.abs() } else { f64::INFINITY };
+        let mut hit = max;
+        let mut t = 0.0;
+        while t <= max {
+            if cx < 0 || cy < 0 || cx as usize >= self.w || cy as usize >= self.h || self.solid[cy as usize * self.w + cx as usize] {
+                hit = t;
+                break;
+            }
+            if t_max_x < t_max_y {
+                t = t_max_x;
+                t_max_x += t_dx;
+                cx += step_x;
+            } else {
+                t = t_max_y;
+                t_max_y += t_dy;
+                cy += step_y;
+            }
+        }
+        for &(c, r) in people {
+            // Ray–circle intersection.
+            let (fx, fy) = (o.x - c.x, o.y - c.y);
+            let b = fx * dx + fy * dy;
+            let cc = fx * fx + fy * fy - r * r;
+            let disc = b * b - cc;
+            if disc >= 0.0 {
+                let s = -b - disc.sqrt();
+                if s >= 0.0 && s < hit {
+                    hit = s;
+                }
+            }
+        }
+        hit.min(max)
+    }
+
+    /// Whether a footprint (polygon, robot frame) at `pose` touches the static world or a person:
+    /// points every 2 cm along its outline and a grid over its inside are tested.
+    pub fn collides(&self, outline: &[Point2], pose: Pose2, people: &[(Point2, f64)]) -> bool {
+        let pts: Vec<Point2> = outline.iter().map(|p| pose.transform_point(*p)).collect();
+        let mut probes = vec![Point2::new(pose.x, pose.y)];
+        for i in 0..pts.len() {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            let n = ((a.x - b.x).hypot(a.y - b.y) / 0.02).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let f = k as f64 / n as f64;
+                probes.push(Point2::new(a.x + (b.x - a.x) * f, a.y + (b.y - a.y) * f));
+            }
+        }
+        // Inside: the outline shrunk toward the centre.
+        for shrink in [0.33, 0.66] {
+            for p in &pts {
+                probes.push(Point2::new(pose.x + (p.x - pose.x) * shrink, pose.y + (p.y - pose.y) * shrink));
+            }
+        }
+        let poly: Vec<[f64; 2]> = pts.iter().map(|p| [p.x, p.y]).collect();
+        probes.iter().any(|p| self.solid_at(p.x, p.y))
+            || people.iter().any(|&(c, r)| {
+                point_in_polygon(c, &poly) || probes.iter().any(|p| (p.x - c.x).hypot(p.y - c.y) < r)
+            })
+    }
+}
