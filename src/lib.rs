@@ -17,6 +17,7 @@ pub mod costmap;
 pub mod geometry;
 pub mod kinematics;
 pub mod map;
+pub mod navigation;
 pub mod planning;
 pub mod sim;
 pub mod total_order;

@@ -17,14 +17,21 @@ use crate::kinematics::{Kinematics, WheelLimits};
 use std::sync::Arc;
 
 /// Footprint cost at a pose: `None` on collision (or off the map), else the highest cost under
-/// the footprint. A free centre cell means nothing lethal lies within the inflation radius, which
-/// (as move_base setups require) covers the circumscribed radius, so the outline is checked only
-/// on inflated cells.
-pub(crate) fn footprint_cost(c: &Costmap, fp: &Footprint, pose: Pose2, cells: &mut Vec<(u32, u32)>) -> Option<u8> {
+/// the footprint. A centre cost below `skip_below` (the costmap's
+/// `footprint_check_threshold`: nothing lethal within the circumscribed radius) needs no outline
+/// check; with `skip_below` 1 only a free centre does, which holds when the inflation radius covers
+/// the circumscribed radius, as move_base setups require.
+pub(crate) fn footprint_cost(
+    c: &Costmap,
+    fp: &Footprint,
+    pose: Pose2,
+    cells: &mut Vec<(u32, u32)>,
+    skip_below: u8,
+) -> Option<u8> {
     let (mx, my) = c.world_to_map(pose.x, pose.y)?;
     let center = c.cost(mx, my)?;
-    if center == FREE_SPACE {
-        return Some(0);
+    if center == FREE_SPACE || center < skip_below {
+        return Some(center);
     }
     if center >= INSCRIBED_INFLATED_OBSTACLE {
         return None;
@@ -87,6 +94,7 @@ pub struct Dwa {
     /// Chebyshev distance (cells) from each cell to the nearest non-free cell, capped.
     clearance: Vec<u16>,
     smoother: VelocitySmoother,
+    skip_below: u8,
     /// Samples scored in the last cycle.
     pub last_samples: usize,
 }
@@ -125,8 +133,15 @@ impl Dwa {
             cells: Vec::new(),
             clearance: Vec::new(),
             smoother,
+            skip_below: 1,
             last_samples: 0,
         }
+    }
+
+    /// Centre costs below this need no footprint outline check (give it the local costmap's
+    /// `footprint_check_threshold`; default 1: only free centres).
+    pub fn set_footprint_check_threshold(&mut self, t: u8) {
+        self.skip_below = t.max(1);
     }
 
     /// The settings.
@@ -167,7 +182,7 @@ impl Dwa {
         w = w.signum() * w.abs().min((2.0 * b.acc_lim_theta * diff.abs()).sqrt());
         let t = Twist2::new(0.0, 0.0, w);
         let next = integrate_twist(state.pose, t, dt);
-        if footprint_cost(costmap, &self.footprint, next, &mut self.cells).is_none() {
+        if footprint_cost(costmap, &self.footprint, next, &mut self.cells, self.skip_below).is_none() {
             return Err(ControlError::NoValidTrajectory {
                 candidates: 1,
                 reason: "rotating to the goal heading would collide".into(),
@@ -262,6 +277,11 @@ impl Controller for Dwa {
 
     fn goal_reached(&self) -> bool {
         self.reached
+    }
+
+    fn set_tolerance(&mut self, xy: Option<f64>, yaw: Option<f64>) {
+        self.checker.xy_tolerance = xy.unwrap_or(self.cfg.base.xy_goal_tolerance);
+        self.checker.yaw_tolerance = yaw.unwrap_or(self.cfg.base.yaw_goal_tolerance);
     }
 
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
@@ -360,8 +380,15 @@ impl Controller for Dwa {
                             break;
                         }
                         let cell = gy as usize * sx as usize + gx as usize;
-                        if data[cell] != FREE_SPACE {
-                            match footprint_cost(costmap, &self.footprint, pose, &mut self.cells) {
+                        let centre = data[cell];
+                        if centre >= INSCRIBED_INFLATED_OBSTACLE {
+                            ok = false;
+                            break;
+                        }
+                        if centre < self.skip_below {
+                            worst = worst.max(centre);
+                        } else {
+                            match footprint_cost(costmap, &self.footprint, pose, &mut self.cells, self.skip_below) {
                                 Some(v) => worst = worst.max(v),
                                 None => {
                                     ok = false;
@@ -389,7 +416,7 @@ impl Controller for Dwa {
                     // It must also be able to stop: check the braking distance beyond the end.
                     if ok && trans > 0.0 && self.cfg.stop_time_buffer > 0.0 {
                         let stop = integrate_twist(pose, t, self.cfg.stop_time_buffer);
-                        ok = footprint_cost(costmap, &self.footprint, stop, &mut self.cells).is_some();
+                        ok = footprint_cost(costmap, &self.footprint, stop, &mut self.cells, self.skip_below).is_some();
                     }
                     if !ok {
                         collide += 1;

@@ -11,6 +11,7 @@ mod plan;
 mod smoother;
 
 pub use config::{ControllerConfig, DwaConfig, MpcConfig};
+pub(crate) use dwa::footprint_cost;
 pub use dwa::Dwa;
 pub use goal::{GoalChecker, GoalStatus};
 pub use mpc::Mpc;
@@ -87,4 +88,6 @@ pub trait Controller {
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError>;
     /// Whether the last `compute` found the goal reached (position and heading).
     fn goal_reached(&self) -> bool;
+    /// Overrides the goal tolerances for the current goal (`None` keeps the configured one).
+    fn set_tolerance(&mut self, xy: Option<f64>, yaw: Option<f64>);
 }

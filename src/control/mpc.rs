@@ -290,6 +290,11 @@ impl Controller for Mpc {
         self.reached
     }
 
+    fn set_tolerance(&mut self, xy: Option<f64>, yaw: Option<f64>) {
+        self.checker.xy_tolerance = xy.unwrap_or(self.cfg.base.xy_goal_tolerance);
+        self.checker.yaw_tolerance = yaw.unwrap_or(self.cfg.base.yaw_goal_tolerance);
+    }
+
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
         let p = state.pose;
         if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite() && state.twist.is_finite()) {
@@ -325,7 +330,7 @@ impl Controller for Mpc {
         let check = ((1.0 / self.cfg.dt).ceil() as usize).min(twists.len());
         for (k, u) in twists.iter().take(check).enumerate() {
             q = integrate_twist(q, *u, self.cfg.dt);
-            if footprint_cost(costmap, &self.footprint, q, &mut self.cells).is_none() {
+            if footprint_cost(costmap, &self.footprint, q, &mut self.cells, 1).is_none() {
                 return Ok(self.safe_stop(state.twist, format!("predicted collision at step {k}")));
             }
         }

@@ -96,6 +96,15 @@ impl InflationLayer {
         self.cell_radius
     }
 
+    /// The cost this layer gives a cell `d` cells from a lethal one (0 beyond the radius).
+    pub fn cost_at_cells(&self, d: f64) -> u8 {
+        if self.resolution <= 0.0 || d > self.cell_radius as f64 {
+            0
+        } else {
+            compute_cost(d, self.resolution, self.inscribed_radius, self.cfg.cost_scaling_factor)
+        }
+    }
+
     /// The inscribed radius in use.
     pub fn inscribed_radius(&self) -> f64 {
         self.inscribed_radius

@@ -164,6 +164,41 @@ impl LayeredCostmap {
         Err(CostmapError::UnknownSource { name: source.into(), known })
     }
 
+    /// Clears an area of the named obstacle layers (ClearCostmapRecovery); returns how many layers
+    /// were cleared.
+    pub fn clear_area(&mut self, layer_names: &[String], x: f64, y: f64, size: f64, invert: bool) -> usize {
+        let mut n = 0;
+        for l in &mut self.layers {
+            let name = l.name().to_string();
+            if !layer_names.contains(&name) {
+                continue;
+            }
+            if let Some(o) = l.as_any_mut().downcast_mut::<ObstacleLayer>() {
+                o.clear_area(x, y, size, invert);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// The centre-cell cost below which the footprint cannot touch a lethal cell: the inflation
+    /// cost at the circumscribed radius plus a cell diagonal (so the footprint's outline need not
+    /// be checked). 1 (only free centres) without an inflation layer covering that distance... 0.
+    pub fn footprint_check_threshold(&mut self) -> u8 {
+        let res = self.master.resolution();
+        let d = self.footprint.circumscribed_radius() / res + std::f64::consts::SQRT_2;
+        let mut best = 0u8;
+        let names: Vec<String> = self.layer_names().iter().map(|s| s.to_string()).collect();
+        for n in names {
+            if let Some(i) = self.layer_mut::<InflationLayer>(&n) {
+                if i.config().enabled {
+                    best = best.max(i.cost_at_cells(d));
+                }
+            }
+        }
+        best
+    }
+
     /// Whether every layer's inputs are current at `now`.
     pub fn is_current(&self, now: f64) -> bool {
         self.layers.iter().filter(|l| l.enabled()).all(|l| l.is_current(now))

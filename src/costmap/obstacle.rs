@@ -16,13 +16,14 @@ pub struct ObstacleLayer {
     grid: Option<Costmap>,
     buffers: Vec<ObservationBuffer>,
     footprint: Vec<Point2>,
+    redo_all: bool,
 }
 
 impl ObstacleLayer {
     /// A layer with one buffer per observation source.
     pub fn new(name: &str, cfg: ObstacleLayerConfig) -> Self {
         let buffers = cfg.sources.iter().cloned().map(ObservationBuffer::new).collect();
-        Self { name: name.to_string(), cfg, grid: None, buffers, footprint: Vec::new() }
+        Self { name: name.to_string(), cfg, grid: None, buffers, footprint: Vec::new(), redo_all: false }
     }
 
     /// The configuration.
@@ -33,6 +34,27 @@ impl ObstacleLayer {
     /// The layer's own grid.
     pub fn grid(&self) -> Option<&Costmap> {
         self.grid.as_ref()
+    }
+
+    /// ClearCostmapRecovery's `clearArea`: every cell outside (or, with `invert`, inside) the
+    /// square of side `size` metres centred at (`x`, `y`) becomes unknown in this layer, and the
+    /// whole layer is redone on the next update.
+    pub fn clear_area(&mut self, x: f64, y: f64, size: f64, invert: bool) {
+        let Some(g) = &mut self.grid else { return };
+        let (ox, oy) = g.origin();
+        let res = g.resolution();
+        let to_cell = |w: f64, o: f64| ((w - o) / res).floor() as i64;
+        let (x0, y0) = (to_cell(x - size / 2.0, ox), to_cell(y - size / 2.0, oy));
+        let (x1, y1) = (to_cell(x + size / 2.0, ox), to_cell(y + size / 2.0, oy));
+        let w = g.size_x() as usize;
+        for (i, c) in g.data_mut().iter_mut().enumerate() {
+            let (cx, cy) = ((i % w) as i64, (i / w) as i64);
+            let inside = cx > x0 && cx < x1 && cy > y0 && cy < y1;
+            if inside == invert {
+                *c = NO_INFORMATION;
+            }
+        }
+        self.redo_all = true;
     }
 
     /// The buffer of a source, by name.
@@ -137,7 +159,7 @@ pub fn line_cells(x0: u32, y0: u32, x1: u32, y1: u32, max_length: u32, out: &mut
     let dy = y1 as i64 - y0 as i64;
     let (adx, ady) = (dx.unsigned_abs(), dy.unsigned_abs());
     let (sx, sy) = (dx.signum(), dy.signum());
-    let dist = (dx as f64).hypot(dy as f64);
+    let dist = ((dx * dx + dy * dy) as f64).sqrt();
     let scale = if dist == 0.0 { 1.0 } else { (max_length as f64 / dist).min(1.0) };
     let (mut x, mut y) = (x0 as i64, y0 as i64);
     if adx >= ady {
@@ -216,6 +238,12 @@ impl Layer for ObstacleLayer {
         let Some(grid) = &mut self.grid else { return };
         if ctx.rolling_window {
             grid.update_origin(ctx.master.origin_x, ctx.master.origin_y);
+        }
+        if std::mem::take(&mut self.redo_all) {
+            let (ox, oy) = grid.origin();
+            let (w, h) = (grid.size_x() as f64 * grid.resolution(), grid.size_y() as f64 * grid.resolution());
+            bounds.touch(ox, oy);
+            bounds.touch(ox + w, oy + h);
         }
         for b in &mut self.buffers {
             b.purge(ctx.now);

@@ -5,11 +5,15 @@
 //! navigation stack sees only the laser, odometry and that estimate. Time is the simulator's own
 //! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
 
+mod run;
 mod truth;
 mod world;
 
+pub use run::{goal_rng, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};
-pub use world::{point_in_polygon, BaseSpec, LaserSpec, NoiseSpec, ObstacleSpec, PersonSpec, RobotSpec, Room, World, WorldError};
+pub use world::{
+    point_in_polygon, BaseSpec, LaserSpec, NoiseSpec, ObstacleSpec, PersonSpec, RobotSpec, Room, World, WorldError,
+};
 
 use crate::costmap::observation::LaserScan;
 use crate::geometry::{integrate_twist, normalize_angle, Footprint, Point2, Pose2, Twist2};

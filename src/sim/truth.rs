@@ -85,10 +85,12 @@ impl Truth {
     pub fn cast(&self, o: Point2, angle: f64, max: f64, people: &[(Point2, f64)]) -> f64 {
         let (dx, dy) = (angle.cos(), angle.sin());
         // Grid traversal (Amanatides–Woo).
-        let (mut cx, mut cy) = (((o.x - self.ox) / self.res).floor() as i64, ((o.y - self.oy) / self.res).floor() as i64);
+        let (mut cx, mut cy) =
+            (((o.x - self.ox) / self.res).floor() as i64, ((o.y - self.oy) / self.res).floor() as i64);
         let step_x = if dx > 0.0 { 1 } else { -1 };
         let step_y = if dy > 0.0 { 1 } else { -1 };
-        let next_boundary = |c: i64, step: i64, origin: f64, p: f64| origin + (c + if step > 0 { 1 } else { 0 }) as f64 * self.res - p;
+        let next_boundary =
+            |c: i64, step: i64, origin: f64, p: f64| origin + (c + if step > 0 { 1 } else { 0 }) as f64 * self.res - p;
         let mut t_max_x = if dx != 0.0 { next_boundary(cx, step_x, self.ox, o.x) / dx } else { f64::INFINITY };
         let mut t_max_y = if dy != 0.0 { next_boundary(cy, step_y, self.oy, o.y) / dy } else { f64::INFINITY };
         let t_dx = if dx != 0.0 { self.res / dx.abs() } else { f64::INFINITY };
@@ -96,7 +98,12 @@ impl Truth {
         let mut hit = max;
         let mut t = 0.0;
         while t <= max {
-            if cx < 0 || cy < 0 || cx as usize >= self.w || cy as usize >= self.h || self.solid[cy as usize * self.w + cx as usize] {
+            if cx < 0
+                || cy < 0
+                || cx as usize >= self.w
+                || cy as usize >= self.h
+                || self.solid[cy as usize * self.w + cx as usize]
+            {
                 hit = t;
                 break;
             }
@@ -147,8 +154,8 @@ impl Truth {
         }
         let poly: Vec<[f64; 2]> = pts.iter().map(|p| [p.x, p.y]).collect();
         probes.iter().any(|p| self.solid_at(p.x, p.y))
-            || people.iter().any(|&(c, r)| {
-                point_in_polygon(c, &poly) || probes.iter().any(|p| (p.x - c.x).hypot(p.y - c.y) < r)
-            })
+            || people
+                .iter()
+                .any(|&(c, r)| point_in_polygon(c, &poly) || probes.iter().any(|p| (p.x - c.x).hypot(p.y - c.y) < r))
     }
 }

@@ -202,7 +202,8 @@ pub struct World {
 impl World {
     /// Reads and checks a world file.
     pub fn load(path: &Path) -> Result<Self, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.to_path_buf(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.to_path_buf(), source })?;
         let invalid = |reason: String| WorldError::Invalid { path: path.to_path_buf(), reason };
         let raw: RawWorld = serde_yaml::from_str(&text).map_err(|e| invalid(e.to_string()))?;
         let map = path.parent().unwrap_or(Path::new("")).join(&raw.map);
@@ -229,7 +230,7 @@ impl World {
             }
         }
         for (i, p) in raw.people.iter().enumerate() {
-            if p.path.len() < 2 || !(p.speed >= 0.0) {
+            if p.path.len() < 2 || p.speed.is_nan() || p.speed < 0.0 {
                 return Err(invalid(format!("people[{i}]: needs two waypoints and a speed >= 0")));
             }
         }

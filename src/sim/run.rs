@@ -1,0 +1,367 @@
+//! Running the navigation stack in the simulator: each tick the simulator moves the robot with the
+//! last command, the laser feeds both costmaps, the costmaps update (local every tick, global at
+//! 5 Hz), and the executive decides the next command. Both costmaps are in the map frame and use
+//! the simulator's localisation estimate (as if from a localizer).
+
+use super::{SensorFrame, SimError, Simulator, World};
+use crate::control::{Dwa, DwaConfig};
+use crate::costmap::config::{
+    CostmapConfig, DataType, FootprintSpec, InflationLayerConfig, ObservationSourceConfig, ObstacleLayerConfig,
+    PluginConfig, StaticLayerConfig,
+};
+use crate::costmap::observation::{Observation, SensorPose};
+use crate::costmap::params::ParamError;
+use crate::costmap::{CostmapError, LayeredCostmap};
+use crate::geometry::{Pose2, Twist2};
+use crate::navigation::{Executive, Inputs, MoveBaseConfig, NavState, Outcome};
+use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_yaml::Value;
+
+/// Why a run could not be set up.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The simulator.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A costmap.
+    #[error(transparent)]
+    Costmap(#[from] CostmapError),
+    /// A parameter.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+}
+
+/// One tick of a recorded run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TickRecord {
+    /// Simulated time, s.
+    pub t: f64,
+    /// True pose [x, y, yaw].
+    pub pose: [f64; 3],
+    /// The pose the stack was given.
+    pub estimate: [f64; 3],
+    /// The command in force after this tick [vx, vy, w].
+    pub cmd: [f64; 3],
+    /// Executive state.
+    pub state: NavState,
+    /// Status text.
+    pub status: String,
+    /// Laser ranges, when a scan arrived.
+    pub scan: Option<Vec<f32>>,
+}
+
+/// How one goal went.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GoalReport {
+    /// The goal [x, y, yaw].
+    pub goal: [f64; 3],
+    /// Reached.
+    pub success: bool,
+    /// Why it ended.
+    pub reason: String,
+    /// Simulated seconds taken.
+    pub time_s: f64,
+    /// Metres driven.
+    pub path_length_m: f64,
+    /// Length of the plan on the static map from where the goal was given.
+    pub optimal_length_m: f64,
+    /// Success weighted by path length.
+    pub spl: f64,
+    /// Collisions during the goal.
+    pub collisions: usize,
+    /// Recovery behaviours run.
+    pub recoveries: usize,
+    /// Mean executive cycle (costmap updates excluded), ms of wall time.
+    pub mean_cycle_ms: f64,
+}
+
+/// The simulator with the whole navigation stack on it.
+pub struct NavSim {
+    /// The simulator.
+    pub sim: Simulator,
+    /// The global costmap (static + obstacle + inflation).
+    pub global: LayeredCostmap,
+    /// The local costmap (rolling 6 × 6 m: static + obstacle + inflation).
+    pub local: LayeredCostmap,
+    /// The executive.
+    pub exec: Executive,
+    cmd: Twist2,
+    frame: SensorFrame,
+    ticks: u64,
+    dt: f64,
+    /// Every tick, when recording.
+    pub record: Option<Vec<TickRecord>>,
+    /// The true poses driven for the current goal.
+    pub driven: Vec<Pose2>,
+}
+
+fn laser_source() -> ObservationSourceConfig {
+    ObservationSourceConfig {
+        data_type: DataType::LaserScan,
+        marking: true,
+        clearing: true,
+        inf_is_valid: true,
+        expected_update_rate: 0.5,
+        obstacle_range: 2.5,
+        raytrace_range: 3.0,
+        min_obstacle_height: 0.0,
+        max_obstacle_height: 2.0,
+        ..ObservationSourceConfig::new("scan")
+    }
+}
+
+/// The costmaps a params file describes, or the defaults built for the world's robot.
+fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConfig), RunError> {
+    let radius = world.robot.radius.unwrap_or(0.2);
+    let footprint = match &world.robot.footprint {
+        Some(p) => FootprintSpec::Polygon(p.iter().map(|q| crate::geometry::Point2::new(q[0], q[1])).collect()),
+        None => FootprintSpec::Radius(radius),
+    };
+    let obstacle = PluginConfig::Obstacle(
+        "obstacle_layer".into(),
+        ObstacleLayerConfig { sources: vec![laser_source()], track_unknown_space: false, ..Default::default() },
+    );
+    let inflation = PluginConfig::Inflation("inflation_layer".into(), InflationLayerConfig::default());
+    let mut global = CostmapConfig {
+        footprint: footprint.clone(),
+        plugins: vec![
+            PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
+            obstacle.clone(),
+            inflation.clone(),
+        ],
+        ..Default::default()
+    };
+    // The local costmap carries the static map too: the laser sees 270°, so walls behind the
+    // robot would otherwise vanish from it with the next scan.
+    let mut local = CostmapConfig {
+        footprint,
+        rolling_window: true,
+        width: 6.0,
+        height: 6.0,
+        plugins: vec![PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()), obstacle, inflation],
+        ..Default::default()
+    };
+    if let Some(g) = params.get("global_costmap") {
+        global = crate::costmap::params::costmap_config_from_yaml(g, "global_costmap")?;
+    }
+    if let Some(l) = params.get("local_costmap") {
+        local = crate::costmap::params::costmap_config_from_yaml(l, "local_costmap")?;
+    }
+    Ok((global, local))
+}
+
+impl NavSim {
+    /// Builds the simulator and the stack; `params` is a move_base parameter tree (move_base keys,
+    /// `global_costmap`, `local_costmap`, `NavfnROS`/`GlobalPlanner`, `DWAPlannerROS`), possibly empty.
+    pub fn new(world: World, seed: u64, params: &Value) -> Result<Self, RunError> {
+        let sim = Simulator::new(world, seed)?;
+        let (gcfg, lcfg) = costmaps(&sim.world, params)?;
+        let mut global = LayeredCostmap::from_config(&gcfg)?;
+        global.set_map(&sim.map.grid)?;
+        let mut local = LayeredCostmap::from_config(&lcfg)?;
+        if lcfg.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
+            local.set_map(&sim.map.grid)?;
+        }
+        let (mb, _) = MoveBaseConfig::from_params(params)?;
+        let planner_kind = match params.get("base_global_planner").and_then(Value::as_str) {
+            Some("navfn/NavfnROS") => PlannerKind::Navfn,
+            _ => PlannerKind::GlobalPlanner,
+        };
+        let (pcfg, _) = PlannerConfig::from_params(params, planner_kind)?;
+        let (mut dcfg, _) = DwaConfig::from_params(params)?;
+        if params.get("DWAPlannerROS").is_none() && params.get("TrajectoryPlannerROS").is_none() {
+            // The omni base strafes: give DWA a y window, and a slightly looser goal.
+            dcfg.base.max_vel_y = 0.3;
+            dcfg.base.min_vel_y = -0.3;
+            dcfg.vy_samples = 7;
+            dcfg.vx_samples = 6;
+            dcfg.base.xy_goal_tolerance = 0.15;
+            dcfg.base.yaw_goal_tolerance = 0.15;
+        }
+        dcfg.base.controller_frequency = mb.controller_frequency;
+        let footprint = global.footprint().clone();
+        let mut controller = Dwa::new(dcfg, sim.kinematics.clone(), sim.limits, footprint.clone());
+        let mut local_probe = LayeredCostmap::from_config(&lcfg)?;
+        controller.set_footprint_check_threshold(local_probe.footprint_check_threshold());
+        let planner = PotentialPlanner::new(pcfg);
+        let dt = 1.0 / mb.controller_frequency;
+        let exec = Executive::new(mb, Box::new(planner), Box::new(controller), footprint);
+        let start = sim.true_pose();
+        let frame = SensorFrame { time: 0.0, scan: None, odom: start, twist: Twist2::ZERO, pose: start };
+        let mut ns = Self {
+            sim,
+            global,
+            local,
+            exec,
+            cmd: Twist2::ZERO,
+            frame,
+            ticks: 0,
+            dt,
+            record: None,
+            driven: vec![start],
+        };
+        ns.global.update_map(start, 0.0)?;
+        ns.local.update_map(start, 0.0)?;
+        // A first scan so the costmaps are current before the first goal.
+        ns.step_world();
+        Ok(ns)
+    }
+
+    /// Simulated seconds per tick.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    fn step_world(&mut self) {
+        self.frame = self.sim.step(self.cmd, self.dt);
+        if let Some(scan) = &self.frame.scan {
+            let p = self.frame.pose;
+            let sensor = SensorPose { x: p.x, y: p.y, z: self.sim.world.laser.height, yaw: p.yaw };
+            let obs = Observation::from_scan(scan, sensor, &laser_source());
+            let t = self.frame.time;
+            // Both costmaps have a "scan" source in the default setup; others are ignored here.
+            let _ = self.global.add_observation("scan", t, obs.clone());
+            let _ = self.local.add_observation("scan", t, obs);
+        }
+        let (p, t) = (self.frame.pose, self.frame.time);
+        let _ = self.local.update_map(p, t);
+        if self.ticks % 4 == 0 {
+            let _ = self.global.update_map(p, t);
+        }
+        self.ticks += 1;
+    }
+
+    /// One tick: the world moves, the executive decides.
+    pub fn tick(&mut self) -> crate::navigation::Output {
+        self.step_world();
+        let mut inputs = Inputs {
+            now: self.frame.time,
+            pose: self.frame.pose,
+            pose_stamp: self.frame.time,
+            twist: self.frame.twist,
+            global: &mut self.global,
+            local: &mut self.local,
+        };
+        let out = self.exec.tick(&mut inputs);
+        if let Some(c) = out.cmd {
+            self.cmd = c;
+        }
+        self.driven.push(self.sim.true_pose());
+        if let Some(rec) = &mut self.record {
+            let (p, e) = (self.sim.true_pose(), self.frame.pose);
+            rec.push(TickRecord {
+                t: self.frame.time,
+                pose: [p.x, p.y, p.yaw],
+                estimate: [e.x, e.y, e.yaw],
+                cmd: [self.cmd.vx, self.cmd.vy, self.cmd.wz],
+                state: out.state,
+                status: out.status.clone(),
+                scan: self.frame.scan.as_ref().map(|s| s.ranges.clone()),
+            });
+        }
+        out
+    }
+
+    /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
+    pub fn optimal_length(&self, goal: Pose2) -> f64 {
+        let mut statics = match LayeredCostmap::from_config(&CostmapConfig {
+            footprint: FootprintSpec::Radius(self.global.footprint().inscribed_radius()),
+            footprint_padding: 0.0,
+            ..Default::default()
+        }) {
+            Ok(c) => c,
+            Err(_) => return 0.0,
+        };
+        if statics.set_map(&self.sim.map.grid).is_err() || statics.update_map(self.sim.true_pose(), 0.0).is_err() {
+            return 0.0;
+        }
+        let mut p = PotentialPlanner::new(PlannerConfig::global_planner());
+        match p.plan(statics.master(), self.sim.true_pose(), goal, None, &CancelToken::new()) {
+            Ok(plan) => plan.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum(),
+            Err(_) => 0.0,
+        }
+    }
+
+    /// Drives to `goal` until it ends or `timeout` simulated seconds pass.
+    pub fn run_goal(&mut self, goal: Pose2, tolerance: Option<f64>, timeout: f64) -> GoalReport {
+        let optimal = self.optimal_length(goal);
+        let (t0, c0, d0) = (self.sim.time(), self.sim.collisions(), self.sim.travelled());
+        self.driven = vec![self.sim.true_pose()];
+        let mut wall = 0.0;
+        let mut cycles = 0usize;
+        if let Some(out) = self.exec.set_goal(goal, tolerance, self.sim.time()) {
+            if let Some(c) = out.cmd {
+                self.cmd = c;
+            }
+        }
+        let mut outcome = None;
+        while self.sim.time() - t0 < timeout {
+            let start = std::time::Instant::now();
+            let out = self.tick();
+            wall += start.elapsed().as_secs_f64();
+            cycles += 1;
+            if let Some(o) = out.outcome {
+                outcome = Some(o);
+                break;
+            }
+        }
+        let outcome = match outcome {
+            Some(o) => o,
+            None => {
+                let cancelled = self.exec.cancel();
+                if let Some(c) = cancelled.and_then(|o| o.cmd) {
+                    self.cmd = c;
+                }
+                Outcome::Aborted(format!("timed out after {timeout:.0} s"))
+            }
+        };
+        let success = outcome == Outcome::Succeeded;
+        let driven = self.sim.travelled() - d0;
+        let reason = match &outcome {
+            Outcome::Succeeded => "goal reached".to_string(),
+            Outcome::Aborted(r) => r.clone(),
+            Outcome::Preempted => "preempted".to_string(),
+        };
+        let spl = if success && optimal > 0.0 { optimal / driven.max(optimal) } else { 0.0 };
+        GoalReport {
+            goal: [goal.x, goal.y, goal.yaw],
+            success,
+            reason,
+            time_s: self.sim.time() - t0,
+            path_length_m: driven,
+            optimal_length_m: optimal,
+            spl,
+            collisions: self.sim.collisions() - c0,
+            recoveries: self.exec.recoveries_run,
+            mean_cycle_ms: if cycles > 0 { wall * 1e3 / cycles as f64 } else { 0.0 },
+        }
+    }
+
+    /// A random free, reachable goal (deterministic for the RNG).
+    pub fn random_goal(&self, rng: &mut ChaCha8Rng) -> Option<Pose2> {
+        let c = self.global.master();
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        for _ in 0..500 {
+            let (x, y) = (rng.gen_range(0..c.size_x()), rng.gen_range(0..c.size_y()));
+            if c.cost(x, y) != Some(0) {
+                continue;
+            }
+            let (wx, wy) = c.map_to_world(x, y);
+            let yaw = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let goal = Pose2::new(wx, wy, yaw);
+            let far = (wx - self.sim.true_pose().x).hypot(wy - self.sim.true_pose().y) > 2.0;
+            if far && planner.plan(c, self.sim.true_pose(), goal, None, &CancelToken::new()).is_ok() {
+                return Some(goal);
+            }
+        }
+        None
+    }
+}
+
+/// A seeded RNG for goal picking.
+pub fn goal_rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15)
+}
