@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# The main job: builds the global costmap of the shipped office map with the tutorial parameters and
-# renders it to office_costmap.png (rviz's costmap colours).
+# The main job: the embedded simulator's office floor, three goals (conference room, kitchen,
+# office 3) driven by the whole stack (map, costmaps, planner, DWA, move_base executive);
+# progress per goal, a summary, and demo.png with the costmap, plan, driven path and people.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
-cargo run --release --quiet -- costmap --map maps/office.yaml \
-  --params launch/params/costmap_common_params.yaml --params launch/params/global_costmap_params.yaml \
-  --png office_costmap.png
-echo "wrote office_costmap.png"
+cargo run --release --quiet -- demo --png demo.png
+echo "wrote demo.png"

@@ -29,6 +29,20 @@ enum Command {
     Costmap(CostmapArgs),
     /// Plan a path on a map's costmap with navfn, global_planner or A* semantics.
     Plan(PlanArgs),
+    /// Navigate the embedded simulator: goals on a world, with metrics, a picture and a log.
+    Sim(SimArgs),
+    /// The main job: a short run on the shipped office world.
+    Demo {
+        /// Random seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where to write the picture.
+        #[arg(long, default_value = "demo.png")]
+        png: PathBuf,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Body twist <-> wheel speeds of a base, with saturation against wheel limits.
     Kinematics(KinematicsArgs),
     /// Benchmarks against in-repo baselines, measured in the same run.
@@ -111,6 +125,37 @@ struct PlanArgs {
 }
 
 #[derive(Args)]
+struct SimArgs {
+    /// The world file.
+    #[arg(long)]
+    world: PathBuf,
+    /// This many random reachable goals.
+    #[arg(long)]
+    goals: Option<usize>,
+    /// A goal x,y,yaw (repeatable).
+    #[arg(long = "goal", allow_hyphen_values = true)]
+    goal: Vec<String>,
+    /// Random seed (noise, people, goals).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// move_base parameter files (move_base keys, global_costmap, local_costmap, planner and controller namespaces).
+    #[arg(long)]
+    params: Vec<PathBuf>,
+    /// Give up on a goal after this many simulated seconds.
+    #[arg(long, default_value_t = 180.0)]
+    timeout: f64,
+    /// Write a picture of the run.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Write every tick as JSON lines.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct KinematicsArgs {
     /// omni3 (the 3-wheel omni base, 120 deg apart) or diff.
     #[arg(long, default_value = "omni3")]
@@ -151,6 +196,18 @@ enum BenchCommand {
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 15)]
         reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Random reachable goals on each shipped world: success, collisions, SPL, recoveries, speed.
+    Sim {
+        /// Goals per world.
+        #[arg(long, default_value_t = 200)]
+        goals: usize,
+        /// Random seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -405,6 +462,149 @@ fn plan(a: &PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// Runs goals (given, or `n` random ones) on a world; returns the summary and the per-goal rows.
+#[allow(clippy::too_many_arguments)]
+fn run_goals(
+    world: &Path,
+    n: usize,
+    given: &[Pose2],
+    seed: u64,
+    params: &[PathBuf],
+    timeout: f64,
+    progress: bool,
+    record: bool,
+) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>)> {
+    let (summary, reports, _) = run_goals_keep(world, n, given, seed, params, timeout, progress, record)?;
+    Ok((summary, reports))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_goals_keep(
+    world: &Path,
+    n: usize,
+    given: &[Pose2],
+    seed: u64,
+    params: &[PathBuf],
+    timeout: f64,
+    progress: bool,
+    record: bool,
+) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
+    use ferrobase::sim::{goal_rng, NavSim, World};
+    let w = World::load(world)?;
+    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    for f in params {
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let doc =
+            ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
+    }
+    let mut ns = NavSim::new(w, seed, &tree)?;
+    if record {
+        ns.record = Some(Vec::new());
+    }
+    let mut rng = goal_rng(seed);
+    let total = if given.is_empty() { n } else { given.len() };
+    let wall = Instant::now();
+    let t0 = ns.sim.time();
+    let static_before = 0usize;
+    let mut reports = Vec::new();
+    for k in 0..total {
+        let goal = if given.is_empty() {
+            match ns.random_goal(&mut rng) {
+                Some(g) => g,
+                None => bail!("no reachable goal found on {}", world.display()),
+            }
+        } else {
+            given[k]
+        };
+        let r = ns.run_goal(goal, None, timeout);
+        if progress {
+            let bar = if total > 1 {
+                let done = (k + 1) * 20 / total;
+                format!("[{}{}] ", "#".repeat(done), ".".repeat(20 - done))
+            } else {
+                String::new()
+            };
+            let room =
+                ns.sim.world.room_at(ferrobase::geometry::Point2::new(goal.x, goal.y)).unwrap_or("-").to_string();
+            eprintln!(
+                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries",
+                k + 1,
+                goal.x,
+                goal.y,
+                if r.success { "reached".to_string() } else { format!("failed: {}", r.reason) },
+                r.time_s,
+                r.path_length_m,
+                r.optimal_length_m,
+                r.spl,
+                r.collisions,
+                r.recoveries
+            );
+        }
+        reports.push(r);
+    }
+    let _ = static_before;
+    let sim_s = ns.sim.time() - t0;
+    let n = reports.len().max(1) as f64;
+    let summary = json!({
+        "goals": reports.len(),
+        "success_rate": reports.iter().filter(|r| r.success).count() as f64 / n,
+        "collisions": reports.iter().map(|r| r.collisions).sum::<usize>(),
+        "static_collisions": ns.sim.static_collisions(),
+        "people_collisions_while_moving": ns.sim.moving_people_collisions(),
+        "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
+        "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
+        "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
+        "mean_cycle_ms": reports.iter().map(|r| r.mean_cycle_ms).sum::<f64>() / n,
+    });
+    Ok((summary, reports, ns))
+}
+
+fn sim(a: &SimArgs) -> Result<()> {
+    let given: Vec<Pose2> = a.goal.iter().map(|g| parse_pose(g)).collect::<Result<_>>()?;
+    if given.is_empty() && a.goals.is_none() {
+        bail!("give --goals N or at least one --goal x,y,yaw");
+    }
+    let (summary, reports, ns) =
+        run_goals_keep(&a.world, a.goals.unwrap_or(0), &given, a.seed, &a.params, a.timeout, true, a.record.is_some())?;
+    if let Some(p) = &a.png {
+        let c = ns.global.master();
+        let people = ns.sim.truth.people_at(ns.sim.time());
+        let img = ferrobase::sim::render_run(
+            c,
+            ns.exec.plan(),
+            &ns.driven,
+            &people,
+            ns.sim.true_pose(),
+            ns.sim.footprint.circumscribed_radius(),
+        );
+        image::RgbImage::from_raw(c.size_x(), c.size_y(), img)
+            .context("image size")?
+            .save_with_format(p, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let (Some(path), Some(rec)) = (&a.record, &ns.record) {
+        let mut out = String::new();
+        for r in rec {
+            out.push_str(&serde_json::to_string(r)?);
+            out.push('\n');
+        }
+        std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
+    }
+    let human = format!(
+        "{} goals: success {:.0} %, {} collisions, SPL {:.3}, {:.2} recoveries per goal, {:.0}x real time, controller cycle {:.2} ms",
+        reports.len(),
+        summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
+        summary["collisions"],
+        summary["spl"].as_f64().unwrap_or(0.0),
+        summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
+        summary["sim_speedup"].as_f64().unwrap_or(0.0),
+        summary["mean_cycle_ms"].as_f64().unwrap_or(0.0)
+    );
+    emit(a.json, json!({"goals": reports, "summary": summary}), human);
+    Ok(())
+}
+
 fn parse_list(s: &str) -> Result<Vec<f64>> {
     s.split(',').map(|t| t.trim().parse::<f64>().with_context(|| format!("{t:?} in {s:?} is not a number"))).collect()
 }
@@ -476,6 +676,40 @@ fn main() -> Result<()> {
         Command::Costmap(a) => costmap(&a),
         Command::Plan(a) => plan(&a),
         Command::Kinematics(a) => kinematics(&a),
+        Command::Sim(a) => sim(&a),
+        Command::Demo { seed, png, json } => {
+            let a = SimArgs {
+                world: PathBuf::from("maps/office.world.yaml"),
+                goals: None,
+                goal: vec!["24,15.5,0".into(), "33,16,1.57".into(), "20,5,-1.57".into()],
+                seed,
+                params: Vec::new(),
+                timeout: 180.0,
+                png: Some(png),
+                record: None,
+                json,
+            };
+            sim(&a)
+        }
+        Command::Bench { command: BenchCommand::Sim { goals, seed, json } } => {
+            let mut rows = Vec::new();
+            let mut human = String::new();
+            for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
+                let (summary, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false)?;
+                human.push_str(&format!(
+                    "{w}: success {:.1} %, collisions {} (static {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
+                    summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
+                    summary["collisions"],
+                    summary["static_collisions"],
+                    summary["spl"].as_f64().unwrap_or(0.0),
+                    summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
+                    summary["sim_speedup"].as_f64().unwrap_or(0.0)
+                ));
+                rows.push(json!({"world": w, "summary": summary}));
+            }
+            emit(json, json!({ "worlds": rows }), human.trim_end().to_string());
+            Ok(())
+        }
         Command::Bench { command: BenchCommand::Control { reps, json } } => {
             let rows = ferrobase::bench::bench_control(reps)?;
             let mut human = String::from("controller  samples/horizon  median_ms  baseline_ms  ratio");

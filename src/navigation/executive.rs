@@ -226,7 +226,8 @@ impl Executive {
     /// preempted at once — even during a recovery — and the returned output says so.
     pub fn set_goal(&mut self, goal: Pose2, tolerance: Option<f64>, now: f64) -> Option<Output> {
         let previous = if self.goal.is_some() { Some(self.finish(Outcome::Preempted)) } else { None };
-        if !(goal.x.is_finite() && goal.y.is_finite() && goal.yaw.is_finite()) || tolerance.is_some_and(|t| t.is_nan() || t < 0.0)
+        if !(goal.x.is_finite() && goal.y.is_finite() && goal.yaw.is_finite())
+            || tolerance.is_some_and(|t| t.is_nan() || t < 0.0)
         {
             self.goal = Some((goal, tolerance));
             return Some(self.finish(Outcome::Aborted(format!(

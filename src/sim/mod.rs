@@ -5,10 +5,12 @@
 //! navigation stack sees only the laser, odometry and that estimate. Time is the simulator's own
 //! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
 
+mod picture;
 mod run;
 mod truth;
 mod world;
 
+pub use picture::render_run;
 pub use run::{goal_rng, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};
 pub use world::{
@@ -89,6 +91,8 @@ pub struct Simulator {
     wheels: Vec<f64>,
     next_scan: f64,
     collisions: usize,
+    static_collisions: usize,
+    moving_people_collisions: usize,
     in_contact: bool,
     travelled: f64,
 }
@@ -132,6 +136,8 @@ impl Simulator {
             wheels: vec![0.0; n],
             next_scan: 0.0,
             collisions: 0,
+            static_collisions: 0,
+            moving_people_collisions: 0,
             in_contact: false,
             travelled: 0.0,
         })
@@ -157,6 +163,17 @@ impl Simulator {
     /// Collisions so far (each contact counted once).
     pub fn collisions(&self) -> usize {
         self.collisions
+    }
+
+    /// Collisions with walls and obstacles (not people).
+    pub fn static_collisions(&self) -> usize {
+        self.static_collisions
+    }
+
+    /// Collisions with people while the robot was commanded to move (a person walking into a
+    /// stopped robot is not counted here).
+    pub fn moving_people_collisions(&self) -> usize {
+        self.moving_people_collisions
     }
 
     /// Metres driven so far (true).
@@ -185,6 +202,11 @@ impl Simulator {
         if self.truth.collides(self.footprint.points(), next, &people) {
             if !self.in_contact {
                 self.collisions += 1;
+                if self.truth.collides(self.footprint.points(), next, &[]) {
+                    self.static_collisions += 1;
+                } else if cmd.speed() + cmd.wz.abs() > 1e-6 {
+                    self.moving_people_collisions += 1;
+                }
             }
             self.in_contact = true;
             self.wheels.iter_mut().for_each(|w| *w = 0.0);
