@@ -233,3 +233,30 @@ fn combination_method_overwrite_clears_static_obstacles_maximum_keeps_them() {
         assert_eq!(cost_at(&lc, SENSOR.x + 1.01, SENSOR.y), expect, "{method:?}");
     }
 }
+
+/// Regression: a rolling window's obstacle layer followed its master by truncating a float shift,
+/// landed a cell short, and then contributed nothing at all.
+#[test]
+fn regression_rolling_obstacle_layer_stays_aligned_with_its_master() {
+    let src = source(false);
+    let cfg = CostmapConfig {
+        rolling_window: true,
+        width: 3.0,
+        height: 3.0,
+        footprint: FootprintSpec::Radius(0.2),
+        plugins: vec![PluginConfig::Obstacle(
+            "obstacle_layer".into(),
+            ObstacleLayerConfig { sources: vec![src.clone()], ..Default::default() },
+        )],
+        ..Default::default()
+    };
+    let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
+    for k in 0..200 {
+        let x = 0.0137 * k as f64;
+        let y = 0.0071 * k as f64;
+        let obstacle = [x + 1.0, y + 0.3, 0.5];
+        lc.add_observation("scan", k as f64 * 0.1, Observation::from_cloud([x, y, 0.3], &[obstacle], &src)).unwrap();
+        lc.update_map(Pose2::new(x, y, 0.0), k as f64 * 0.1).unwrap();
+        assert_eq!(cost_at(&lc, obstacle[0], obstacle[1]), LETHAL_OBSTACLE, "step {k}: the obstacle is missing");
+    }
+}

@@ -213,6 +213,22 @@ impl Costmap {
         let g = self.geo;
         let cell_ox = ((new_origin_x - g.origin_x) / g.resolution) as i64;
         let cell_oy = ((new_origin_y - g.origin_y) / g.resolution) as i64;
+        self.shift(cell_ox, cell_oy);
+    }
+
+    /// Moves the origin onto another grid-aligned origin (a layer following its master): the
+    /// shift is rounded to whole cells, and the origin then equals `(x, y)` exactly.
+    pub fn align_origin(&mut self, x: f64, y: f64) {
+        let g = self.geo;
+        let cell_ox = ((x - g.origin_x) / g.resolution).round() as i64;
+        let cell_oy = ((y - g.origin_y) / g.resolution).round() as i64;
+        self.shift(cell_ox, cell_oy);
+        self.geo.origin_x = x;
+        self.geo.origin_y = y;
+    }
+
+    fn shift(&mut self, cell_ox: i64, cell_oy: i64) {
+        let g = self.geo;
         if cell_ox == 0 && cell_oy == 0 {
             return;
         }

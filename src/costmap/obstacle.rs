@@ -237,7 +237,8 @@ impl Layer for ObstacleLayer {
         }
         let Some(grid) = &mut self.grid else { return };
         if ctx.rolling_window {
-            grid.update_origin(ctx.master.origin_x, ctx.master.origin_y);
+            // Follow the master exactly (truncating the float shift could land a cell short).
+            grid.align_origin(ctx.master.origin_x, ctx.master.origin_y);
         }
         if std::mem::take(&mut self.redo_all) {
             let (ox, oy) = grid.origin();

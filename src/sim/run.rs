@@ -122,10 +122,22 @@ fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConf
     };
     let obstacle = PluginConfig::Obstacle(
         "obstacle_layer".into(),
-        ObstacleLayerConfig { sources: vec![laser_source()], track_unknown_space: false, ..Default::default() },
+        // No footprint clearing: the simulated laser never sees the robot itself, and clearing the
+        // padded footprint would erase an obstacle the robot has come close to (costmap_2d does
+        // that too), letting the controller close in further.
+        ObstacleLayerConfig {
+            sources: vec![laser_source()],
+            track_unknown_space: false,
+            footprint_clearing_enabled: false,
+            ..Default::default()
+        },
     );
     let inflation = PluginConfig::Inflation("inflation_layer".into(), InflationLayerConfig::default());
+    // One cell of padding: costs are computed between cell centres, so without it the controller
+    // may put the true footprint up to a cell diagonal closer to an obstacle than the costmap says.
+    let padding = 0.05;
     let mut global = CostmapConfig {
+        footprint_padding: padding,
         footprint: footprint.clone(),
         plugins: vec![
             PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
@@ -137,6 +149,7 @@ fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConf
     // The local costmap carries the static map too: the laser sees 270°, so walls behind the
     // robot would otherwise vanish from it with the next scan.
     let mut local = CostmapConfig {
+        footprint_padding: padding,
         footprint,
         rolling_window: true,
         width: 6.0,

@@ -67,6 +67,20 @@ impl Truth {
         Self { solid, w, h, res, ox, oy, people: world.people.clone() }
     }
 
+    /// Adds a static obstacle (a polygon, map frame) to the true world, e.g. something put down
+    /// after the robot planned.
+    pub fn add_obstacle(&mut self, polygon: &[[f64; 2]]) {
+        let (w, h, res, ox, oy) = (self.w, self.h, self.res, self.ox, self.oy);
+        for j in 0..h {
+            for i in 0..w {
+                let c = Point2::new(ox + (i as f64 + 0.5) * res, oy + (j as f64 + 0.5) * res);
+                if point_in_polygon(c, polygon) {
+                    self.solid[j * w + i] = true;
+                }
+            }
+        }
+    }
+
     /// Whether the static world is solid at a point (off the map counts as solid).
     pub fn solid_at(&self, x: f64, y: f64) -> bool {
         let (fx, fy) = ((x - self.ox) / self.res, (y - self.oy) / self.res);

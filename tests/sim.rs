@@ -1,0 +1,133 @@
+//! The embedded simulator and whole navigation runs on the shipped worlds.
+
+use ferrobase::geometry::{Point2, Pose2, Twist2};
+use ferrobase::navigation::{NavState, Outcome};
+use ferrobase::sim::*;
+use std::path::Path;
+
+fn navsim(world: &str, seed: u64) -> NavSim {
+    NavSim::new(World::load(Path::new(world)).unwrap(), seed, &serde_yaml::Value::Null).unwrap()
+}
+
+#[test]
+fn every_shipped_world_loads_and_the_truth_behaves() {
+    let mut n = 0;
+    for e in std::fs::read_dir("maps").unwrap() {
+        let p = e.unwrap().path();
+        if p.to_string_lossy().ends_with(".world.yaml") {
+            let w = World::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let s = Simulator::new(w, 0).unwrap();
+            assert!(!s.world.rooms.is_empty() && !s.world.people.is_empty(), "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 2);
+    let s = Simulator::new(World::load(Path::new("maps/office.world.yaml")).unwrap(), 0).unwrap();
+    assert_eq!(s.world.room_at(Point2::new(24.0, 15.5)), Some("conference room"));
+    assert_eq!(s.world.room_at(Point2::new(33.0, 16.0)), Some("kitchen"));
+    // a ray east along the corridor from x = 2 hits nothing within 8 m; west it hits the wall
+    let o = Point2::new(2.0, 11.5);
+    let west = s.truth.cast(o, std::f64::consts::PI, 8.0, &[]);
+    assert!((west - 1.85).abs() < 0.1, "west wall at {west}");
+    // a person in the way shortens the ray
+    let person = [(Point2::new(4.0, 11.5), 0.25)];
+    assert!((s.truth.cast(o, 0.0, 8.0, &person) - 1.75).abs() < 1e-9);
+    let fp = s.footprint.points().to_vec();
+    assert!(s.truth.collides(&fp, Pose2::new(0.05, 11.5, 0.0), &[]));
+    assert!(!s.truth.collides(&fp, Pose2::new(2.0, 11.5, 0.0), &[]));
+    assert!(s.truth.collides(&fp, Pose2::new(3.8, 11.5, 0.0), &person));
+}
+
+#[test]
+fn bad_world_files_are_typed_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("maps/lab.world.yaml").unwrap();
+    let write = |name: &str, t: &str| {
+        let p = d.path().join(name);
+        std::fs::write(&p, t).unwrap();
+        p
+    };
+    let p = write("typo.world.yaml", &text.replace("rate_hz", "rate"));
+    assert!(matches!(World::load(&p), Err(WorldError::Invalid { .. })));
+    let p = write("nomap.world.yaml", &text.replace("map: lab.yaml", "map: nothere.yaml"));
+    let e = Simulator::new(World::load(&p).unwrap(), 0).err().unwrap();
+    assert!(e.to_string().contains("nothere"), "{e}");
+    std::fs::copy("maps/lab.yaml", d.path().join("lab.yaml")).unwrap();
+    std::fs::copy("maps/lab.pgm", d.path().join("lab.pgm")).unwrap();
+    let p = write("inwall.world.yaml", &text.replace("start: [1.0, 1.0, 0.0]", "start: [0.0, 0.0, 0.0]"));
+    assert!(matches!(Simulator::new(World::load(&p).unwrap(), 0), Err(SimError::StartInCollision { .. })));
+}
+
+#[test]
+fn a_full_run_to_a_goal_in_each_world() {
+    for (world, goal) in
+        [("maps/office.world.yaml", Pose2::new(24.0, 15.5, 0.0)), ("maps/lab.world.yaml", Pose2::new(9.0, 2.0, 0.0))]
+    {
+        let mut ns = navsim(world, 3);
+        let r = ns.run_goal(goal, None, 120.0);
+        assert!(r.success, "{world}: {r:?}");
+        assert_eq!(ns.sim.static_collisions(), 0, "{world}");
+        let p = ns.sim.true_pose();
+        assert!((p.x - goal.x).hypot(p.y - goal.y) < 0.3, "{world}: ended at {p:?}");
+        assert!(r.spl > 0.8, "{world}: {r:?}");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_log() {
+    let run = |seed| {
+        let mut ns = navsim("maps/lab.world.yaml", seed);
+        ns.record = Some(Vec::new());
+        ns.run_goal(Pose2::new(5.0, 7.0, 1.0), None, 30.0);
+        let rec = ns.record.take().unwrap();
+        rec.iter().map(|r| serde_json::to_string(r).unwrap()).collect::<Vec<_>>().join("\n")
+    };
+    let (a, b, c) = (run(11), run(11), run(12));
+    assert!(a.len() > 1000);
+    assert_eq!(a, b);
+    assert_ne!(a, c, "another seed, other noise");
+}
+
+#[test]
+fn a_gap_blocked_after_planning_is_driven_around() {
+    let mut ns = navsim("maps/lab.world.yaml", 5);
+    ns.sim.teleport(Pose2::new(6.0, 2.0, 0.0));
+    let goal = Pose2::new(9.0, 2.0, 0.0);
+    ns.exec.set_goal(goal, None, ns.sim.time());
+    for _ in 0..10 {
+        ns.tick();
+    }
+    assert_eq!(ns.exec.state(), NavState::Controlling);
+    assert!(
+        ns.exec.plan().iter().any(|p| (7.3..7.8).contains(&p.x) && (1.4..2.6).contains(&p.y)),
+        "plans through the gap first"
+    );
+    // someone puts a box in the gap
+    ns.sim.truth.add_obstacle(&[[7.35, 1.3], [7.8, 1.3], [7.8, 2.7], [7.35, 2.7]]);
+    let mut outcome = None;
+    for _ in 0..(120.0 / ns.dt()) as usize {
+        if let Some(o) = ns.tick().outcome {
+            outcome = Some(o);
+            break;
+        }
+    }
+    assert_eq!(outcome, Some(Outcome::Succeeded));
+    assert_eq!(ns.sim.static_collisions(), 0);
+    assert!(ns.driven.iter().any(|p| p.y > 3.6 && (7.0..9.0).contains(&p.x)), "went around the partition");
+}
+
+#[test]
+fn a_goal_in_a_wall_aborts_with_the_reason_and_the_robot_still() {
+    let mut ns = navsim("maps/office.world.yaml", 1);
+    let before = ns.sim.true_pose();
+    let r = ns.run_goal(Pose2::new(8.05, 5.0, 0.0), None, 20.0);
+    assert!(!r.success);
+    assert!(r.reason.contains("lethal"), "{}", r.reason);
+    let after = ns.sim.true_pose();
+    assert!((after.x - before.x).abs() < 1e-9 && (after.y - before.y).abs() < 1e-9);
+    assert!(r.time_s < 1.0, "aborted at once");
+    // and the simulator itself obeys the wheel limits
+    let mut s = Simulator::new(World::load(Path::new("maps/lab.world.yaml")).unwrap(), 0).unwrap();
+    let f = s.step(Twist2::new(5.0, 0.0, 0.0), 0.05);
+    assert!(f.twist.vx <= 2.0 * 0.05 + 1e-9, "acceleration-limited: {:?}", f.twist);
+}
