@@ -107,3 +107,49 @@ fn use_maximum_keeps_higher_costs_below() {
     lc.update_map(Pose2::default(), 0.0).unwrap();
     assert_eq!(lc.master().data(), &[LETHAL_OBSTACLE, FREE_SPACE, NO_INFORMATION]);
 }
+
+#[test]
+fn rolling_window_copies_the_map_cell_for_cell() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let (w, h) = (120u32, 90u32);
+    let data: Vec<i8> = (0..w * h)
+        .map(|_| match rng.gen_range(0..10) {
+            0 => 100,
+            1 => -1,
+            _ => 0,
+        })
+        .collect();
+    let map = OccupancyGrid {
+        info: MapInfo { width: w, height: h, resolution: 0.05, origin: Pose2::new(-1.0, -1.0, 0.0) },
+        data,
+    };
+    for (origin_x, origin_y) in [(0.0, 0.0), (0.013, -0.027)] {
+        let cfg = CostmapConfig {
+            rolling_window: true,
+            width: 2.0,
+            height: 1.5,
+            origin_x,
+            origin_y,
+            footprint: FootprintSpec::Radius(0.1),
+            plugins: vec![PluginConfig::Static("static_layer".into(), StaticLayerConfig::default())],
+            ..Default::default()
+        };
+        let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
+        lc.set_map(&map).unwrap();
+        for k in 0..25 {
+            let robot = Pose2::new(-0.5 + 0.173 * k as f64, 0.1 + 0.087 * k as f64, 0.0);
+            lc.update_map(robot, k as f64).unwrap();
+            let m = lc.master().clone();
+            let st = lc.layer_mut::<ferrobase::costmap::StaticLayer>("static_layer").unwrap().grid().unwrap().clone();
+            for y in 0..m.size_y() {
+                for x in 0..m.size_x() {
+                    let (wx, wy) = m.map_to_world(x, y);
+                    let want =
+                        st.world_to_map(wx, wy).map(|(a, b)| st.cost(a, b).unwrap()).unwrap_or(m.default_value());
+                    assert_eq!(m.cost(x, y), Some(want), "origin ({origin_x}, {origin_y}) step {k} cell ({x}, {y})");
+                }
+            }
+        }
+    }
+}

@@ -195,47 +195,35 @@ impl Dwa {
     /// (two raster passes of a 3 × 3 chamfer with unit weights); the map's edge counts as non-free.
     fn update_clearance(&mut self, c: &Costmap) {
         let (w, h) = (c.size_x() as usize, c.size_y() as usize);
-        let data = c.data();
         let d = &mut self.clearance;
         d.clear();
-        d.extend(data.iter().map(|&v| if v == FREE_SPACE { u16::MAX - 1 } else { 0 }));
+        d.extend(c.data().iter().map(|&v| if v == FREE_SPACE { u16::MAX - 1 } else { 0 }));
+        // Outside the map is non-free: the border cells are at most 1 from it.
+        for x in 0..w {
+            d[x] = d[x].min(1);
+            d[(h - 1) * w + x] = d[(h - 1) * w + x].min(1);
+        }
         for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                let edge = (x.min(y).min(w - 1 - x).min(h - 1 - y) + 1).min(u16::MAX as usize - 1) as u16;
-                let mut v = d[i].min(edge);
-                if x > 0 {
-                    v = v.min(d[i - 1] + 1);
-                }
-                if y > 0 {
-                    v = v.min(d[i - w] + 1);
-                    if x > 0 {
-                        v = v.min(d[i - w - 1] + 1);
-                    }
-                    if x + 1 < w {
-                        v = v.min(d[i - w + 1] + 1);
-                    }
-                }
-                d[i] = v;
+            d[y * w] = d[y * w].min(1);
+            d[y * w + w - 1] = d[y * w + w - 1].min(1);
+        }
+        if w < 3 || h < 3 {
+            return;
+        }
+        for y in 1..h {
+            let (prev, cur) = d.split_at_mut(y * w);
+            let (prev, cur) = (&prev[(y - 1) * w..], &mut cur[..w]);
+            for x in 1..w - 1 {
+                let v = cur[x].min(cur[x - 1] + 1).min(prev[x - 1] + 1).min(prev[x] + 1).min(prev[x + 1] + 1);
+                cur[x] = v;
             }
         }
-        for y in (0..h).rev() {
-            for x in (0..w).rev() {
-                let i = y * w + x;
-                let mut v = d[i];
-                if x + 1 < w {
-                    v = v.min(d[i + 1] + 1);
-                }
-                if y + 1 < h {
-                    v = v.min(d[i + w] + 1);
-                    if x > 0 {
-                        v = v.min(d[i + w - 1] + 1);
-                    }
-                    if x + 1 < w {
-                        v = v.min(d[i + w + 1] + 1);
-                    }
-                }
-                d[i] = v;
+        for y in (0..h - 1).rev() {
+            let (cur, next) = d.split_at_mut((y + 1) * w);
+            let (cur, next) = (&mut cur[y * w..], &next[..w]);
+            for x in (1..w - 1).rev() {
+                let v = cur[x].min(cur[x + 1] + 1).min(next[x - 1] + 1).min(next[x] + 1).min(next[x + 1] + 1);
+                cur[x] = v;
             }
         }
     }

@@ -104,34 +104,38 @@ impl LocalPlan {
         Ok(())
     }
 
+    /// Unit-step 4-connected breadth-first distances from `seeds` around blocked cells. The queue
+    /// holds cell coordinates, so no division per cell.
     fn bfs(data: &[u8], w: u32, h: u32, seeds: &[u32], dist: &mut [f32], q: &mut VecDeque<u32>) {
         q.clear();
         for &s in seeds {
             if dist[s as usize] != 0.0 {
                 dist[s as usize] = 0.0;
-                q.push_back(s);
+                q.push_back(((s / w) << 16) | (s % w));
             }
         }
-        while let Some(i) = q.pop_front() {
-            let d = dist[i as usize] + 1.0;
-            let (x, y) = (i % w, i / w);
-            let mut visit = |j: u32| {
-                if dist[j as usize] > d && !blocked(data[j as usize]) {
-                    dist[j as usize] = d;
-                    q.push_back(j);
+        let wu = w as usize;
+        while let Some(packed) = q.pop_front() {
+            let (x, y) = (packed & 0xffff, packed >> 16);
+            let i = y as usize * wu + x as usize;
+            let d = dist[i] + 1.0;
+            let mut visit = |j: usize, jx: u32, jy: u32| {
+                if dist[j] > d && !blocked(data[j]) {
+                    dist[j] = d;
+                    q.push_back((jy << 16) | jx);
                 }
             };
             if x > 0 {
-                visit(i - 1);
+                visit(i - 1, x - 1, y);
             }
             if x + 1 < w {
-                visit(i + 1);
+                visit(i + 1, x + 1, y);
             }
             if y > 0 {
-                visit(i - w);
+                visit(i - wu, x, y - 1);
             }
             if y + 1 < h {
-                visit(i + w);
+                visit(i + wu, x, y + 1);
             }
         }
     }

@@ -200,8 +200,45 @@ impl Layer for StaticLayer {
             }
             return;
         }
-        // Different grids (rolling window, or a map that differs from the master): look each master
-        // cell up in the map through the map pose.
+        // A rolling window on the map's own grid (same resolution, origins whole cells apart, no
+        // rotation): copy row slices at the cell offset.
+        let res = master.resolution();
+        let (mo, go) = (master.origin(), grid.origin());
+        let (fx, fy) = ((mo.0 - go.0 - self.map_in_global.x) / res, (mo.1 - go.1 - self.map_in_global.y) / res);
+        let aligned = self.map_in_global.yaw == 0.0
+            && (grid.resolution() - res).abs() <= 1e-6 * res
+            && (fx - fx.round()).abs() < 1e-6
+            && (fy - fy.round()).abs() < 1e-6;
+        if aligned {
+            let (dx, dy) = (fx.round() as i64, fy.round() as i64);
+            let (gw, gh) = (grid.size_x() as i64, grid.size_y() as i64);
+            let msx = master.size_x() as usize;
+            let x_lo = (window.x0 as i64).max(-dx);
+            let x_hi = (window.xn as i64).min(gw - dx);
+            if x_lo < x_hi {
+                for y in window.y0..window.yn {
+                    let gy = y as i64 + dy;
+                    if gy < 0 || gy >= gh {
+                        continue;
+                    }
+                    let src = &grid.data()[(gy * gw + x_lo + dx) as usize..(gy * gw + x_hi + dx) as usize];
+                    let row = y as usize * msx;
+                    let dst = &mut master.data_mut()[row + x_lo as usize..row + x_hi as usize];
+                    if self.cfg.use_maximum {
+                        for (d, &s) in dst.iter_mut().zip(src) {
+                            if s != NO_INFORMATION && (*d == NO_INFORMATION || *d < s) {
+                                *d = s;
+                            }
+                        }
+                    } else {
+                        dst.copy_from_slice(src);
+                    }
+                }
+            }
+            return;
+        }
+        // Different grids (a rotated or off-grid map): look each master cell up in the map through
+        // the map pose.
         let (s, c) = (-self.map_in_global.yaw).sin_cos();
         for y in window.y0..window.yn {
             for x in window.x0..window.xn {
