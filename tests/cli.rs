@@ -233,3 +233,55 @@ fn bench_control_reports_both_controllers() {
     assert!(rows[0]["samples"].as_u64().unwrap() >= 8000);
     assert_eq!(rows[1]["horizon"], 20);
 }
+
+#[test]
+fn sim_reports_goals_summary_picture_and_log() {
+    let d = tempfile::tempdir().unwrap();
+    let (png, log) = (d.path().join("run.png"), d.path().join("run.jsonl"));
+    let v = json(&ferrobase(&[
+        "sim",
+        "--world",
+        "maps/lab.world.yaml",
+        "--goal",
+        "5,7,1",
+        "--goal",
+        "9,2,0",
+        "--seed",
+        "2",
+        "--png",
+        png.to_str().unwrap(),
+        "--record",
+        log.to_str().unwrap(),
+        "--json",
+    ]));
+    let goals = v["goals"].as_array().unwrap();
+    assert_eq!(goals.len(), 2);
+    for g in goals {
+        for key in [
+            "goal",
+            "success",
+            "reason",
+            "time_s",
+            "path_length_m",
+            "optimal_length_m",
+            "spl",
+            "collisions",
+            "recoveries",
+        ] {
+            assert!(!g[key].is_null(), "{key}: {g}");
+        }
+        assert_eq!(g["success"], true, "{g}");
+    }
+    for key in ["success_rate", "collisions", "spl", "recoveries_per_goal", "sim_speedup"] {
+        assert!(v["summary"][key].as_f64().is_some(), "{key}");
+    }
+    assert!(image::open(&png).is_ok());
+    let lines = std::fs::read_to_string(&log).unwrap();
+    let first: serde_json::Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
+    for key in ["t", "pose", "estimate", "cmd", "state", "status"] {
+        assert!(!first[key].is_null(), "{key}");
+    }
+    assert!(lines.lines().count() > 100);
+    let out = ferrobase(&["sim", "--world", "maps/nothere.world.yaml", "--goals", "1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("nothere"));
+}

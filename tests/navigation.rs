@@ -261,7 +261,17 @@ fn goal_reached_stale_pose_and_bad_goals() {
     *r.mode.lock().unwrap() = Mode::Reach;
     let o = r.tick();
     assert_eq!((o.outcome, o.cmd), (Some(Outcome::Succeeded), Some(Twist2::ZERO)));
-    // a goal in a wall aborts at once, robot still
+    // a goal in a wall of the map aborts at once, robot still
+    let mut data = vec![0i8; 10000];
+    for y in 75..85 {
+        for x in 75..85 {
+            data[y * 100 + x] = 100;
+        }
+    }
+    let walled =
+        OccupancyGrid { info: MapInfo { width: 100, height: 100, resolution: 0.05, origin: Pose2::default() }, data };
+    r.global.set_map(&walled).unwrap();
+    r.global.update_map(Pose2::new(2.5, 2.5, 0.0), r.now).unwrap();
     *r.fail.lock().unwrap() =
         Some(PlanError::GoalInLethal { x: 4.0, y: 4.0, cell_x: 80, cell_y: 80, cost: 254, tolerance: 0.0 });
     r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), None, r.now);
@@ -270,6 +280,11 @@ fn goal_reached_stale_pose_and_bad_goals() {
         Some(Outcome::Aborted(t)) => assert!(t.contains("lethal"), "{t}"),
         other => panic!("{other:?}"),
     }
+    // blocked only by what the sensors see (the map is free there): the usual patience instead
+    r.global.set_map(&OccupancyGrid { info: walled.info, data: vec![0; 10000] }).unwrap();
+    r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), None, r.now);
+    assert!(r.tick().outcome.is_none());
+    r.exec.cancel();
     // non-finite goals are refused
     let o = r.exec.set_goal(Pose2::new(f64::NAN, 0.0, 0.0), None, r.now).unwrap();
     assert!(matches!(o.outcome, Some(Outcome::Aborted(_))));
@@ -306,4 +321,45 @@ fn recovery_and_move_base_parameters() {
         .unwrap()
         .value;
     assert_eq!(MoveBaseConfig::from_params(&bad).unwrap_err().key, "recovery_behaviors[0].type");
+}
+
+#[test]
+fn stale_sensor_data_stops_the_robot_and_says_why() {
+    use ferrobase::costmap::config::{
+        DataType, ObservationSourceConfig, ObstacleLayerConfig, PluginConfig, StaticLayerConfig,
+    };
+    use ferrobase::costmap::observation::Observation;
+    let src = ObservationSourceConfig {
+        data_type: DataType::LaserScan,
+        expected_update_rate: 0.5,
+        ..ObservationSourceConfig::new("scan")
+    };
+    let cfg = CostmapConfig {
+        footprint: FootprintSpec::Radius(0.2),
+        plugins: vec![
+            PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()),
+            PluginConfig::Obstacle(
+                "obstacle_layer".into(),
+                ObstacleLayerConfig { sources: vec![src.clone()], ..Default::default() },
+            ),
+        ],
+        ..Default::default()
+    };
+    let mut r = Rig::new(MoveBaseConfig::default());
+    let map = OccupancyGrid {
+        info: MapInfo { width: 100, height: 100, resolution: 0.05, origin: Pose2::default() },
+        data: vec![0; 10000],
+    };
+    r.local = LayeredCostmap::from_config(&cfg).unwrap();
+    r.local.set_map(&map).unwrap();
+    r.local.add_observation("scan", 0.0, Observation::from_cloud([2.5, 2.5, 0.3], &[[3.5, 2.5, 0.3]], &src)).unwrap();
+    r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), Some(0.2), r.now);
+    assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0));
+    // no scan for 0.6 s: stop once, say why
+    let outs = r.run(0.6);
+    let zeros: Vec<&Output> = outs.iter().filter(|o| o.cmd == Some(Twist2::ZERO)).collect();
+    assert_eq!(zeros.len(), 1);
+    assert!(zeros[0].status.contains("sensor data"), "{}", zeros[0].status);
+    r.local.add_observation("scan", r.now, Observation::from_cloud([2.5, 2.5, 0.3], &[[3.5, 2.5, 0.3]], &src)).unwrap();
+    assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0), "moves again with fresh data");
 }

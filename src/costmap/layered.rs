@@ -199,6 +199,31 @@ impl LayeredCostmap {
         best
     }
 
+    /// Whether a static layer has a lethal cell within `radius` metres of (`x`, `y`): the map
+    /// itself blocks that spot, whatever the sensors see.
+    pub fn static_blocked(&mut self, x: f64, y: f64, radius: f64) -> bool {
+        let names: Vec<String> = self.layer_names().iter().map(|s| s.to_string()).collect();
+        for n in names {
+            let Some(grid) = self.layer_mut::<StaticLayer>(&n).and_then(|s| s.grid()) else { continue };
+            let res = grid.resolution();
+            let k = (radius / res).ceil() as i64;
+            for dy in -k..=k {
+                for dx in -k..=k {
+                    let (px, py) = (x + dx as f64 * res, y + dy as f64 * res);
+                    if (px - x).hypot(py - y) > radius + 1e-9 {
+                        continue;
+                    }
+                    if let Some((mx, my)) = grid.world_to_map(px, py) {
+                        if grid.cost(mx, my) == Some(crate::costmap::cost::LETHAL_OBSTACLE) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Whether every layer's inputs are current at `now`.
     pub fn is_current(&self, now: f64) -> bool {
         self.layers.iter().filter(|l| l.enabled()).all(|l| l.is_current(now))

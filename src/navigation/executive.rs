@@ -320,17 +320,23 @@ impl Executive {
                     self.state = NavState::Controlling;
                     self.control(inp, goal, tol)
                 }
-                Err(e) => self.plan_failed(e, now),
+                Err(e) => {
+                    let blocked_by_map = matches!(e, PlanError::GoalInLethal { .. })
+                        && inp.global.static_blocked(goal.x, goal.y, self.footprint.inscribed_radius());
+                    self.plan_failed(e, now, blocked_by_map)
+                }
             },
             NavState::Controlling => self.control(inp, goal, tol),
             NavState::Clearing => self.clear(inp),
         }
     }
 
-    fn plan_failed(&mut self, e: PlanError, now: f64) -> Output {
+    fn plan_failed(&mut self, e: PlanError, now: f64, blocked_by_map: bool) -> Output {
         self.last_error = text::plan_error(&e);
-        // Recoveries cannot move a goal out of a wall or onto the map: abort at once, robot still.
-        if matches!(e, PlanError::GoalInLethal { .. } | PlanError::GoalOffMap { .. } | PlanError::NotFinite { .. }) {
+        // Recoveries cannot move a goal out of a wall of the map or onto the map: abort at once,
+        // robot still. (A goal blocked only by what the sensors see — a person standing there —
+        // gets the usual patience.)
+        if blocked_by_map || matches!(e, PlanError::GoalOffMap { .. } | PlanError::NotFinite { .. }) {
             return self.finish(Outcome::Aborted(format!("Aborting on goal: {}", self.last_error)));
         }
         self.planning_retries += 1;
