@@ -551,7 +551,7 @@ fn run_goals_keep(
         "success_rate": reports.iter().filter(|r| r.success).count() as f64 / n,
         "collisions": reports.iter().map(|r| r.collisions).sum::<usize>(),
         "static_collisions": ns.sim.static_collisions(),
-        "people_collisions_while_moving": ns.sim.moving_people_collisions(),
+        "robot_into_people_collisions": ns.sim.moving_people_collisions(),
         "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
         "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
         "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
@@ -697,10 +697,11 @@ fn main() -> Result<()> {
             for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
                 let (summary, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false)?;
                 human.push_str(&format!(
-                    "{w}: success {:.1} %, collisions {} (static {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
+                    "{w}: success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
                     summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
                     summary["collisions"],
                     summary["static_collisions"],
+                    summary["robot_into_people_collisions"],
                     summary["spl"].as_f64().unwrap_or(0.0),
                     summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
                     summary["sim_speedup"].as_f64().unwrap_or(0.0)

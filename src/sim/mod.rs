@@ -170,8 +170,8 @@ impl Simulator {
         self.static_collisions
     }
 
-    /// Collisions with people while the robot was commanded to move (a person walking into a
-    /// stopped robot is not counted here).
+    /// Collisions with people where the robot was driving toward the person (faster than 2 cm/s);
+    /// a person walking into a stopped, turning or retreating robot is not counted here.
     pub fn moving_people_collisions(&self) -> usize {
         self.moving_people_collisions
     }
@@ -204,8 +204,22 @@ impl Simulator {
                 self.collisions += 1;
                 if self.truth.collides(self.footprint.points(), next, &[]) {
                     self.static_collisions += 1;
-                } else if cmd.speed() + cmd.wz.abs() > 1e-6 {
-                    self.moving_people_collisions += 1;
+                } else {
+                    // A person: was the robot driving toward them, or did they walk into it?
+                    let (s, c) = self.pose.yaw.sin_cos();
+                    let v = (c * true_twist.vx - s * true_twist.vy, s * true_twist.vx + c * true_twist.vy);
+                    let nearest = people.iter().min_by(|a, b| {
+                        let da = (a.0.x - self.pose.x).hypot(a.0.y - self.pose.y);
+                        let db = (b.0.x - self.pose.x).hypot(b.0.y - self.pose.y);
+                        da.total_cmp(&db)
+                    });
+                    if let Some((p, _)) = nearest {
+                        let (dx, dy) = (p.x - self.pose.x, p.y - self.pose.y);
+                        let d = dx.hypot(dy).max(1e-9);
+                        if (v.0 * dx + v.1 * dy) / d > 0.02 {
+                            self.moving_people_collisions += 1;
+                        }
+                    }
                 }
             }
             self.in_contact = true;
