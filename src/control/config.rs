@@ -190,6 +190,19 @@ impl Reader<'_> {
     }
 }
 
+/// A namespace's mapping (an absent or empty one is an empty mapping).
+fn as_mapping<'a>(
+    ns: &str,
+    node: &'a Value,
+    empty: &'a serde_yaml::Mapping,
+) -> Result<&'a serde_yaml::Mapping, ParamError> {
+    match node {
+        Value::Mapping(m) => Ok(m),
+        Value::Null => Ok(empty),
+        _ => Err(ParamError { key: ns.into(), reason: "expected a mapping".into() }),
+    }
+}
+
 fn base_key(r: &Reader<'_>, b: &mut ControllerConfig, key: &str, v: &Value) -> Result<bool, ParamError> {
     let f = match key {
         "max_vel_x" => &mut b.max_vel_x,
@@ -257,11 +270,7 @@ impl DwaConfig {
             _ => ("DWAPlannerROS", tree),
         };
         let empty = serde_yaml::Mapping::new();
-        let map = match node {
-            Value::Mapping(m) => m,
-            Value::Null => &empty,
-            _ => return Err(ParamError { key: ns.into(), reason: "expected a mapping".into() }),
-        };
+        let map = as_mapping(ns, node, &empty)?;
         let mut r = Reader { ns, map, warnings: Vec::new() };
         let mut c = DwaConfig::default();
         let mut holonomic = None;
@@ -354,11 +363,7 @@ impl MpcConfig {
         let ns = "MpcController";
         let node = tree.get(ns).unwrap_or(tree);
         let empty = serde_yaml::Mapping::new();
-        let map = match node {
-            Value::Mapping(m) => m,
-            Value::Null => &empty,
-            _ => return Err(ParamError { key: ns.into(), reason: "expected a mapping".into() }),
-        };
+        let map = as_mapping(ns, node, &empty)?;
         let mut r = Reader { ns, map, warnings: Vec::new() };
         let mut c = MpcConfig::default();
         for (k, v) in r.map {

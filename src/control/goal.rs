@@ -33,6 +33,12 @@ impl GoalChecker {
         Self { xy_tolerance, yaw_tolerance, latch_xy, latched: false }
     }
 
+    /// Per-goal tolerances, or the configured ones where `None`.
+    pub fn set_tolerances(&mut self, xy: Option<f64>, yaw: Option<f64>, cfg: &super::ControllerConfig) {
+        self.xy_tolerance = xy.unwrap_or(cfg.xy_goal_tolerance);
+        self.yaw_tolerance = yaw.unwrap_or(cfg.yaw_goal_tolerance);
+    }
+
     /// Forgets the latch (a new goal).
     pub fn reset(&mut self) {
         self.latched = false;

@@ -291,19 +291,12 @@ impl Controller for Mpc {
     }
 
     fn set_tolerance(&mut self, xy: Option<f64>, yaw: Option<f64>) {
-        self.checker.xy_tolerance = xy.unwrap_or(self.cfg.base.xy_goal_tolerance);
-        self.checker.yaw_tolerance = yaw.unwrap_or(self.cfg.base.yaw_goal_tolerance);
+        self.checker.set_tolerances(xy, yaw, &self.cfg.base);
     }
 
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
         let p = state.pose;
-        if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite() && state.twist.is_finite()) {
-            return Err(ControlError::NotFinite("the robot state"));
-        }
-        let goal = self.plan.goal().ok_or(ControlError::NoPlan)?;
-        if costmap.world_to_map(p.x, p.y).is_none() {
-            return Err(ControlError::OffCostmap { x: p.x, y: p.y });
-        }
+        let goal = self.plan.check_inputs(state, costmap)?;
         self.last_fallback = None;
         let status = self.checker.check(p, goal);
         if status == GoalStatus::Reached {

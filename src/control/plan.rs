@@ -44,6 +44,20 @@ impl LocalPlan {
         &self.poses
     }
 
+    /// Checks a control cycle's inputs (finite state, a plan, the robot on the costmap) and
+    /// returns the final goal.
+    pub fn check_inputs(&self, state: &super::RobotState, costmap: &Costmap) -> Result<Pose2, ControlError> {
+        let p = state.pose;
+        if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite() && state.twist.is_finite()) {
+            return Err(ControlError::NotFinite("the robot state"));
+        }
+        let goal = self.goal().ok_or(ControlError::NoPlan)?;
+        if costmap.world_to_map(p.x, p.y).is_none() {
+            return Err(ControlError::OffCostmap { x: p.x, y: p.y });
+        }
+        Ok(goal)
+    }
+
     /// The final goal.
     pub fn goal(&self) -> Option<Pose2> {
         self.poses.last().copied()
