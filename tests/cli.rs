@@ -278,7 +278,7 @@ fn sim_reports_goals_summary_picture_and_log() {
     assert!(image::open(&png).is_ok());
     let lines = std::fs::read_to_string(&log).unwrap();
     let first: serde_json::Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
-    for key in ["t", "pose", "estimate", "cmd", "state", "status"] {
+    for key in ["t", "pose", "estimate", "odom", "cmd", "state", "status"] {
         assert!(!first[key].is_null(), "{key}");
     }
     assert!(lines.lines().count() > 100);

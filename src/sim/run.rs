@@ -43,6 +43,8 @@ pub struct TickRecord {
     pub pose: [f64; 3],
     /// The pose the stack was given.
     pub estimate: [f64; 3],
+    /// Odometry pose [x, y, yaw] and measured body twist [vx, vy, w].
+    pub odom: [f64; 6],
     /// The command in force after this tick [vx, vy, w].
     pub cmd: [f64; 3],
     /// Executive state.
@@ -269,6 +271,14 @@ impl NavSim {
                 t: self.frame.time,
                 pose: [p.x, p.y, p.yaw],
                 estimate: [e.x, e.y, e.yaw],
+                odom: [
+                    self.frame.odom.x,
+                    self.frame.odom.y,
+                    self.frame.odom.yaw,
+                    self.frame.twist.vx,
+                    self.frame.twist.vy,
+                    self.frame.twist.wz,
+                ],
                 cmd: [self.cmd.vx, self.cmd.vy, self.cmd.wz],
                 state: out.state,
                 status: out.status.clone(),
