@@ -16,6 +16,7 @@ pub mod control;
 pub mod costmap;
 pub mod geometry;
 pub mod kinematics;
+pub mod localization;
 pub mod map;
 pub mod navigation;
 pub mod planning;

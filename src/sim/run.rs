@@ -225,6 +225,11 @@ impl NavSim {
         Ok(ns)
     }
 
+    /// The sensors' last report.
+    pub fn last_frame(&self) -> &SensorFrame {
+        &self.frame
+    }
+
     /// Simulated seconds per tick.
     pub fn dt(&self) -> f64 {
         self.dt

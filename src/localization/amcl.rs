@@ -1,0 +1,423 @@
+//! The particle filter.
+
+use super::field::LikelihoodField;
+use super::motion::{sample, MotionModel};
+use crate::costmap::observation::LaserScan;
+use crate::costmap::params::ParamError;
+use crate::geometry::{normalize_angle, Pose2};
+use crate::map::OccupancyGrid;
+use crate::sim::gaussian;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_yaml::Value;
+use std::collections::HashSet;
+
+/// amcl's parameters (names and defaults as amcl's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AmclConfig {
+    /// `min_particles` (default: 100).
+    pub min_particles: usize,
+    /// `max_particles` (default: 5000).
+    pub max_particles: usize,
+    /// `kld_err` (default: 0.01).
+    pub kld_err: f64,
+    /// `kld_z` (default: 0.99).
+    pub kld_z: f64,
+    /// `laser_max_beams` (default: 30).
+    pub laser_max_beams: usize,
+    /// `laser_z_hit` (default: 0.95).
+    pub laser_z_hit: f64,
+    /// `laser_z_rand` (default: 0.05).
+    pub laser_z_rand: f64,
+    /// `laser_sigma_hit`, m (default: 0.2).
+    pub laser_sigma_hit: f64,
+    /// `laser_likelihood_max_dist`, m (default: 2.0).
+    pub laser_likelihood_max_dist: f64,
+    /// `odom_model_type` (default: diff).
+    pub odom_model: MotionModel,
+    /// `odom_alpha1`..`odom_alpha5` (default: 0.2 each).
+    pub odom_alpha: [f64; 5],
+    /// `update_min_d`, m (default: 0.2).
+    pub update_min_d: f64,
+    /// `update_min_a`, rad (default: π/6).
+    pub update_min_a: f64,
+    /// `resample_interval` (default: 2).
+    pub resample_interval: usize,
+    /// `recovery_alpha_slow` (default: 0, off).
+    pub recovery_alpha_slow: f64,
+    /// `recovery_alpha_fast` (default: 0, off).
+    pub recovery_alpha_fast: f64,
+    /// `initial_pose_x/y/a`.
+    pub initial_pose: Pose2,
+    /// `initial_cov_xx/yy/aa` (default: 0.25, 0.25, (π/12)²).
+    pub initial_cov: [f64; 3],
+}
+
+impl Default for AmclConfig {
+    fn default() -> Self {
+        Self {
+            min_particles: 100,
+            max_particles: 5000,
+            kld_err: 0.01,
+            kld_z: 0.99,
+            laser_max_beams: 30,
+            laser_z_hit: 0.95,
+            laser_z_rand: 0.05,
+            laser_sigma_hit: 0.2,
+            laser_likelihood_max_dist: 2.0,
+            odom_model: MotionModel::Diff,
+            odom_alpha: [0.2; 5],
+            update_min_d: 0.2,
+            update_min_a: std::f64::consts::PI / 6.0,
+            resample_interval: 2,
+            recovery_alpha_slow: 0.0,
+            recovery_alpha_fast: 0.0,
+            initial_pose: Pose2::default(),
+            initial_cov: [0.25, 0.25, (std::f64::consts::PI / 12.0).powi(2)],
+        }
+    }
+}
+
+impl AmclConfig {
+    /// Reads amcl's namespace; unknown keys warn, wrong types name the key.
+    pub fn from_params(tree: &Value) -> Result<(Self, Vec<String>), ParamError> {
+        let mut c = Self::default();
+        let mut warnings = Vec::new();
+        let Some(map) = tree.as_mapping() else { return Ok((c, warnings)) };
+        for (k, v) in map {
+            let Some(key) = k.as_str() else { continue };
+            let err = |what: &str| ParamError {
+                key: key.into(),
+                reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
+            };
+            let num = || v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err("a finite number"));
+            let count = || v.as_i64().filter(|&n| n >= 1).map(|n| n as usize).ok_or_else(|| err("a positive integer"));
+            match key {
+                "min_particles" => c.min_particles = count()?,
+                "max_particles" => c.max_particles = count()?,
+                "kld_err" => c.kld_err = num()?,
+                "kld_z" => c.kld_z = num()?,
+                "laser_max_beams" => c.laser_max_beams = count()?.max(2),
+                "laser_z_hit" => c.laser_z_hit = num()?,
+                "laser_z_rand" => c.laser_z_rand = num()?,
+                "laser_sigma_hit" => c.laser_sigma_hit = num()?,
+                "laser_likelihood_max_dist" => c.laser_likelihood_max_dist = num()?,
+                "odom_alpha1" | "odom_alpha2" | "odom_alpha3" | "odom_alpha4" | "odom_alpha5" => {
+                    let i = (key.as_bytes()[10] - b'1') as usize;
+                    c.odom_alpha[i] = num()?;
+                }
+                "odom_model_type" => {
+                    let s = v.as_str().ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
+                    c.odom_model =
+                        MotionModel::parse(s).ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
+                }
+                "laser_model_type" => {
+                    if v.as_str() != Some("likelihood_field") {
+                        return Err(ParamError {
+                            key: key.into(),
+                            reason: "only likelihood_field is available yet".into(),
+                        });
+                    }
+                }
+                "update_min_d" => c.update_min_d = num()?,
+                "update_min_a" => c.update_min_a = num()?,
+                "resample_interval" => c.resample_interval = count()?,
+                "recovery_alpha_slow" => c.recovery_alpha_slow = num()?,
+                "recovery_alpha_fast" => c.recovery_alpha_fast = num()?,
+                "initial_pose_x" => c.initial_pose.x = num()?,
+                "initial_pose_y" => c.initial_pose.y = num()?,
+                "initial_pose_a" => c.initial_pose.yaw = num()?,
+                "initial_cov_xx" => c.initial_cov[0] = num()?,
+                "initial_cov_yy" => c.initial_cov[1] = num()?,
+                "initial_cov_aa" => c.initial_cov[2] = num()?,
+                _ => warnings.push(format!("{key}: not an amcl parameter here, ignored")),
+            }
+        }
+        if c.min_particles > c.max_particles {
+            return Err(ParamError { key: "min_particles".into(), reason: "must not exceed max_particles".into() });
+        }
+        Ok((c, warnings))
+    }
+}
+
+/// The filter's estimate: mean pose and variances (xx, yy, yaw-yaw).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseEstimate {
+    /// Mean pose (map frame).
+    pub pose: Pose2,
+    /// Variances of x, y (m²) and yaw (rad²).
+    pub cov: [f64; 3],
+}
+
+/// AMCL.
+pub struct Amcl {
+    cfg: AmclConfig,
+    field: LikelihoodField,
+    particles: Vec<(Pose2, f64)>,
+    rng: ChaCha8Rng,
+    odom_at_update: Option<Pose2>,
+    updates: usize,
+    w_slow: f64,
+    w_fast: f64,
+    estimate: Option<PoseEstimate>,
+    force_update: bool,
+}
+
+impl Amcl {
+    /// A filter on `map`, particles around the configured initial pose.
+    pub fn new(cfg: AmclConfig, map: &OccupancyGrid, seed: u64) -> Self {
+        let field = LikelihoodField::new(map, cfg.laser_likelihood_max_dist);
+        let mut a = Self {
+            cfg,
+            field,
+            particles: Vec::new(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            odom_at_update: None,
+            updates: 0,
+            w_slow: 0.0,
+            w_fast: 0.0,
+            estimate: None,
+            force_update: false,
+        };
+        let (p, c) = (a.cfg.initial_pose, a.cfg.initial_cov);
+        a.set_pose(p, c);
+        a
+    }
+
+    /// The likelihood field.
+    pub fn field(&self) -> &LikelihoodField {
+        &self.field
+    }
+
+    /// The particles (pose, weight).
+    pub fn particles(&self) -> &[(Pose2, f64)] {
+        &self.particles
+    }
+
+    /// `initialpose`: particles drawn around `pose` with variances `cov` (xx, yy, aa).
+    pub fn set_pose(&mut self, pose: Pose2, cov: [f64; 3]) {
+        let n = self.cfg.max_particles;
+        let w = 1.0 / n as f64;
+        self.particles = (0..n)
+            .map(|_| {
+                let p = Pose2::new(
+                    pose.x + cov[0].max(0.0).sqrt() * gaussian(&mut self.rng),
+                    pose.y + cov[1].max(0.0).sqrt() * gaussian(&mut self.rng),
+                    normalize_angle(pose.yaw + cov[2].max(0.0).sqrt() * gaussian(&mut self.rng)),
+                );
+                (p, w)
+            })
+            .collect();
+        self.estimate = Some(PoseEstimate { pose, cov });
+        self.force_update = true;
+    }
+
+    fn random_free_pose(&mut self) -> Pose2 {
+        let f = &self.field;
+        if f.free.is_empty() {
+            return Pose2::default();
+        }
+        let i = f.free[self.rng.gen_range(0..f.free.len())] as usize;
+        let (x, y) = (i % f.width, i / f.width);
+        Pose2::new(
+            f.origin_x + (x as f64 + self.rng.gen::<f64>()) * f.resolution,
+            f.origin_y + (y as f64 + self.rng.gen::<f64>()) * f.resolution,
+            self.rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+        )
+    }
+
+    /// `global_localization`: particles uniform over the free space.
+    pub fn global_localization(&mut self) {
+        let n = self.cfg.max_particles;
+        let w = 1.0 / n as f64;
+        self.particles = (0..n).map(|_| (self.random_free_pose(), w)).collect();
+        self.estimate = None;
+        self.force_update = true;
+    }
+
+    /// `request_nomotion_update`: the next scan updates even without motion.
+    pub fn request_nomotion_update(&mut self) {
+        self.force_update = true;
+    }
+
+    /// The current estimate, moved by the odometry since the last update (the map → odom
+    /// correction applied to `odom_now`).
+    pub fn pose(&self, odom_now: Pose2) -> Option<PoseEstimate> {
+        let e = self.estimate?;
+        let Some(o) = self.odom_at_update else { return Some(e) };
+        // delta in the odom frame at the last update, expressed in the robot frame, re-applied.
+        let (s, c) = (-o.yaw).sin_cos();
+        let (dx, dy) = (odom_now.x - o.x, odom_now.y - o.y);
+        let (bx, by) = (c * dx - s * dy, s * dx + c * dy);
+        let (s2, c2) = e.pose.yaw.sin_cos();
+        let pose = Pose2::new(
+            e.pose.x + c2 * bx - s2 * by,
+            e.pose.y + s2 * bx + c2 * by,
+            normalize_angle(e.pose.yaw + normalize_angle(odom_now.yaw - o.yaw)),
+        );
+        Some(PoseEstimate { pose, cov: e.cov })
+    }
+
+    /// The likelihood-field weight factor of one particle for `scan` (beams subsampled).
+    fn likelihood(&self, p: Pose2, laser: Pose2, beams: &[(f64, f64, f64)], range_max: f64) -> f64 {
+        let (s, c) = p.yaw.sin_cos();
+        let lx = p.x + c * laser.x - s * laser.y;
+        let ly = p.y + s * laser.x + c * laser.y;
+        let (ls, lc) = (s * laser.yaw.cos() + c * laser.yaw.sin(), c * laser.yaw.cos() - s * laser.yaw.sin());
+        let denom = 2.0 * self.cfg.laser_sigma_hit * self.cfg.laser_sigma_hit;
+        let rand = self.cfg.laser_z_rand / range_max;
+        let mut total = 1.0;
+        for &(r, bc, bs) in beams {
+            // beam direction = laser yaw + bearing
+            let (dc, ds) = (lc * bc - ls * bs, ls * bc + lc * bs);
+            let z = self.field.at(lx + r * dc, ly + r * ds);
+            let pz = self.cfg.laser_z_hit * (-(z * z) / denom).exp() + rand;
+            total += pz * pz * pz;
+        }
+        total
+    }
+
+    /// KLD-sampling's bound for `k` occupied bins (amcl's `pf_resample_limit`).
+    fn resample_limit(&self, k: usize) -> usize {
+        if k <= 1 {
+            return self.cfg.max_particles;
+        }
+        let (a, b) = (1.0, 2.0 / (9.0 * (k as f64 - 1.0)));
+        let c = (2.0 / (9.0 * (k as f64 - 1.0))).sqrt() * self.cfg.kld_z;
+        let x = a - b + c;
+        let n = ((k as f64 - 1.0) / (2.0 * self.cfg.kld_err) * x * x * x).ceil() as usize;
+        n.clamp(self.cfg.min_particles, self.cfg.max_particles)
+    }
+
+    fn resample(&mut self) {
+        let w_diff = if self.w_slow > 0.0 { (1.0 - self.w_fast / self.w_slow).max(0.0) } else { 0.0 };
+        let mut cumulative = Vec::with_capacity(self.particles.len());
+        let mut acc = 0.0;
+        for (_, w) in &self.particles {
+            acc += w;
+            cumulative.push(acc);
+        }
+        let mut out: Vec<(Pose2, f64)> = Vec::with_capacity(self.cfg.max_particles);
+        let mut bins: HashSet<(i64, i64, i64)> = HashSet::new();
+        while out.len() < self.cfg.max_particles {
+            let p = if self.rng.gen::<f64>() < w_diff {
+                self.random_free_pose()
+            } else {
+                let r = self.rng.gen::<f64>() * acc;
+                let i = cumulative.partition_point(|&c| c < r).min(self.particles.len() - 1);
+                self.particles[i].0
+            };
+            bins.insert((
+                (p.x / 0.5).floor() as i64,
+                (p.y / 0.5).floor() as i64,
+                (p.yaw / 10f64.to_radians()).floor() as i64,
+            ));
+            out.push((p, 1.0));
+            if out.len() >= self.resample_limit(bins.len()) {
+                break;
+            }
+        }
+        let w = 1.0 / out.len() as f64;
+        for s in &mut out {
+            s.1 = w;
+        }
+        self.particles = out;
+        if w_diff > 0.0 {
+            self.w_slow = 0.0;
+            self.w_fast = 0.0;
+        }
+    }
+
+    fn update_estimate(&mut self) {
+        let total: f64 = self.particles.iter().map(|s| s.1).sum();
+        if total.is_nan() || total <= 0.0 {
+            return;
+        }
+        let (mut mx, mut my, mut ms, mut mc) = (0.0, 0.0, 0.0, 0.0);
+        for (p, w) in &self.particles {
+            mx += w * p.x;
+            my += w * p.y;
+            ms += w * p.yaw.sin();
+            mc += w * p.yaw.cos();
+        }
+        let (mx, my) = (mx / total, my / total);
+        let yaw = ms.atan2(mc);
+        let (mut vx, mut vy, mut va) = (0.0, 0.0, 0.0);
+        for (p, w) in &self.particles {
+            vx += w * (p.x - mx).powi(2);
+            vy += w * (p.y - my).powi(2);
+            va += w * normalize_angle(p.yaw - yaw).powi(2);
+        }
+        self.estimate = Some(PoseEstimate { pose: Pose2::new(mx, my, yaw), cov: [vx / total, vy / total, va / total] });
+    }
+
+    /// A laser scan with the odometry pose at its time and the laser's mounting pose on the base.
+    /// Returns whether the filter updated (amcl updates after `update_min_d` / `update_min_a` of
+    /// motion, or when asked).
+    pub fn on_scan(&mut self, scan: &LaserScan, laser_in_base: Pose2, odom: Pose2) -> bool {
+        let Some(old) = self.odom_at_update else {
+            self.odom_at_update = Some(odom);
+            return false;
+        };
+        let moved = (odom.x - old.x).hypot(odom.y - old.y) >= self.cfg.update_min_d
+            || normalize_angle(odom.yaw - old.yaw).abs() >= self.cfg.update_min_a;
+        if !moved && !self.force_update {
+            return false;
+        }
+        self.force_update = false;
+        if moved {
+            let (model, a) = (self.cfg.odom_model, self.cfg.odom_alpha);
+            for i in 0..self.particles.len() {
+                let p = self.particles[i].0;
+                self.particles[i].0 = sample(model, a, p, old, odom, &mut self.rng);
+            }
+        }
+        // Beams, subsampled as amcl does; max-range and non-finite readings are skipped.
+        let n = scan.ranges.len();
+        let step = ((n.saturating_sub(1)) / (self.cfg.laser_max_beams - 1).max(1)).max(1);
+        let beams: Vec<(f64, f64, f64)> = (0..n)
+            .step_by(step)
+            .filter_map(|i| {
+                let r = scan.ranges[i] as f64;
+                if !r.is_finite() || r >= scan.range_max as f64 || r < scan.range_min as f64 {
+                    return None;
+                }
+                let b = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
+                Some((r, b.cos(), b.sin()))
+            })
+            .collect();
+        let mut total = 0.0;
+        for i in 0..self.particles.len() {
+            let (p, w) = self.particles[i];
+            let l = self.likelihood(p, laser_in_base, &beams, scan.range_max as f64);
+            self.particles[i].1 = w * l;
+            total += w * l;
+        }
+        if total > 0.0 {
+            let w_avg = total / self.particles.len() as f64;
+            for s in &mut self.particles {
+                s.1 /= total;
+            }
+            if self.w_slow == 0.0 {
+                self.w_slow = w_avg;
+            } else {
+                self.w_slow += self.cfg.recovery_alpha_slow * (w_avg - self.w_slow);
+            }
+            if self.w_fast == 0.0 {
+                self.w_fast = w_avg;
+            } else {
+                self.w_fast += self.cfg.recovery_alpha_fast * (w_avg - self.w_fast);
+            }
+        } else {
+            let w = 1.0 / self.particles.len() as f64;
+            self.particles.iter_mut().for_each(|s| s.1 = w);
+        }
+        self.update_estimate();
+        self.updates += 1;
+        if self.updates % self.cfg.resample_interval == 0 {
+            self.resample();
+        }
+        self.odom_at_update = Some(odom);
+        true
+    }
+}
