@@ -71,14 +71,22 @@ fn likelihood_field_on_a_hand_built_map() {
     assert_eq!(f.free.len(), 21 * 21 - 2);
 }
 
+/// Drives to the goals with AMCL alongside; `kidnap` carries the robot away after the first goal.
 fn drive_with_amcl(world: &str, goals: &[Pose2], cfg: AmclConfig, kidnap: Option<Pose2>) -> (Vec<f64>, Vec<f64>) {
     let mut ns = NavSim::new(World::load(Path::new(world)).unwrap(), 4, &serde_yaml::Value::Null).unwrap();
     let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, 1);
-    if let Some(k) = kidnap {
-        ns.sim.teleport(k);
-    }
     let (mut errs, mut yaws) = (Vec::new(), Vec::new());
-    for &g in goals {
+    for (k, &g) in goals.iter().enumerate() {
+        if k == 1 {
+            if let Some(to) = kidnap {
+                // the odometry does not notice: the filter must find out from the scans
+                let odom = ns.last_frame().odom;
+                ns.sim.teleport(to);
+                ns.sim.set_odometry(odom);
+                errs.clear();
+                yaws.clear();
+            }
+        }
         ns.exec.set_goal(g, None, ns.sim.time());
         for _ in 0..3000 {
             let o = ns.tick();

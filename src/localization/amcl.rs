@@ -184,6 +184,12 @@ impl Amcl {
         a
     }
 
+    /// amcl's long- and short-term average likelihoods (w_slow, w_fast); random particles are
+    /// injected at rate 1 − w_fast / w_slow.
+    pub fn recovery_weights(&self) -> (f64, f64) {
+        (self.w_slow, self.w_fast)
+    }
+
     /// The likelihood field.
     pub fn field(&self) -> &LikelihoodField {
         &self.field
@@ -386,15 +392,19 @@ impl Amcl {
                 Some((r, b.cos(), b.sin()))
             })
             .collect();
-        let mut total = 0.0;
+        let (mut total, mut prior) = (0.0, 0.0);
         for i in 0..self.particles.len() {
             let (p, w) = self.particles[i];
             let l = self.likelihood(p, laser_in_base, &beams, scan.range_max as f64);
             self.particles[i].1 = w * l;
             total += w * l;
+            prior += w;
         }
         if total > 0.0 {
-            let w_avg = total / self.particles.len() as f64;
+            // The weighted mean likelihood per beam (amcl divides the weight sum by the particle
+            // count, so its averages jump whenever KLD-sampling changes the count and recovery
+            // triggers or not for that reason alone).
+            let w_avg = total / prior.max(f64::MIN_POSITIVE) / (beams.len().max(1) as f64);
             for s in &mut self.particles {
                 s.1 /= total;
             }

@@ -160,6 +160,11 @@ impl Simulator {
         self.wheels.iter_mut().for_each(|w| *w = 0.0);
     }
 
+    /// Sets the odometry pose (e.g. to carry the robot away without the odometry noticing).
+    pub fn set_odometry(&mut self, odom: Pose2) {
+        self.odom = odom;
+    }
+
     /// Collisions so far (each contact counted once).
     pub fn collisions(&self) -> usize {
         self.collisions
