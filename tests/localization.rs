@@ -68,7 +68,7 @@ fn likelihood_field_on_a_hand_built_map() {
     assert!((at(10.0, 16.0) - 0.6).abs() < 1e-6);
     assert!((at(0.0, 20.0) - 0.8).abs() < 1e-6, "capped");
     assert!((f.at(50.0, 50.0) - 0.8).abs() < 1e-12, "off the map: the cap");
-    assert_eq!(f.free.len(), 21 * 21 - 2);
+    assert_eq!(f.free_count, 21 * 21 - 2);
 }
 
 /// Drives to the goals with AMCL alongside; `kidnap` carries the robot away after the first goal.

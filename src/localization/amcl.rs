@@ -220,10 +220,18 @@ impl Amcl {
 
     fn random_free_pose(&mut self) -> Pose2 {
         let f = &self.field;
-        if f.free.is_empty() {
+        if f.free_count == 0 {
             return Pose2::default();
         }
-        let i = f.free[self.rng.gen_range(0..f.free.len())] as usize;
+        // Rejection sampling over the cells (the free ones are most of a map).
+        let n = f.width * f.height;
+        let mut i = self.rng.gen_range(0..n);
+        for _ in 0..10_000 {
+            if f.free[i] {
+                break;
+            }
+            i = self.rng.gen_range(0..n);
+        }
         let (x, y) = (i % f.width, i / f.width);
         Pose2::new(
             f.origin_x + (x as f64 + self.rng.gen::<f64>()) * f.resolution,

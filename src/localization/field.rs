@@ -1,7 +1,7 @@
 //! AMCL's likelihood field: for every cell the distance to the nearest occupied cell of the map,
-//! capped at `laser_likelihood_max_dist`, by an exact Euclidean distance transform in two
-//! linear-time passes (Felzenszwalb–Huttenlocher lower envelopes), the same kind of exact transform
-//! the inflation layer uses, instead of amcl's priority-queue expansion.
+//! capped at `laser_likelihood_max_dist`, by an exact Euclidean distance transform — a capped
+//! vertical sweep done row by row, then a Felzenszwalb–Huttenlocher lower envelope along each row
+//! (both linear time, as in the inflation layer) — instead of amcl's priority-queue expansion.
 
 use crate::map::OccupancyGrid;
 
@@ -22,8 +22,10 @@ pub struct LikelihoodField {
     pub max_dist: f64,
     /// Distance per cell, metres (capped).
     pub dist: Vec<f32>,
-    /// Indices of free cells (value 0), for uniform sampling.
-    pub free: Vec<u32>,
+    /// Whether each cell is free (value 0), for uniform sampling.
+    pub free: Vec<bool>,
+    /// How many cells are free.
+    pub free_count: usize,
 }
 
 /// 1-D squared distance transform of `f` (lower envelope of parabolas) into `d`.
@@ -64,32 +66,71 @@ impl LikelihoodField {
     pub fn new(map: &OccupancyGrid, max_dist: f64) -> Self {
         let (w, h) = (map.info.width as usize, map.info.height as usize);
         let res = map.info.resolution as f64;
-        // "No obstacle" is a large finite value, so that q² still counts next to it in f64.
-        let big = 4.0 * ((w + h) as f64).powi(2);
-        let mut g: Vec<f64> = map.data.iter().map(|&v| if v >= 65 { 0.0 } else { big }).collect();
-        let n = w.max(h);
-        let (mut f, mut d, mut v, mut z) = (vec![0f64; n], vec![0f64; n], vec![0usize; n], vec![0f64; n + 1]);
-        // columns
-        for x in 0..w {
-            for y in 0..h {
-                f[y] = g[y * w + x];
-            }
-            edt_1d(&f[..h], &mut d[..h], &mut v[..h], &mut z[..h + 1]);
-            for y in 0..h {
-                g[y * w + x] = d[y];
-            }
-        }
-        // rows
-        let cap = max_dist / res;
-        let mut dist = vec![0f32; w * h];
+        // Vertical pass, row-major (cache-friendly and vectorisable): distance in cells to the
+        // nearest obstacle of the same column, capped just beyond the field's cap — capping is
+        // exact, since any distance built on a capped value is beyond the cap too.
+        let cap_cells = (max_dist / res).ceil() as usize + 1;
+        let cap = cap_cells.min(u16::MAX as usize - 1) as u16;
+        let mut g = vec![cap; w * h];
         for y in 0..h {
-            f[..w].copy_from_slice(&g[y * w..(y + 1) * w]);
-            edt_1d(&f[..w], &mut d[..w], &mut v[..w], &mut z[..w + 1]);
-            for (o, &dd) in dist[y * w..(y + 1) * w].iter_mut().zip(&d[..w]) {
-                *o = (dd.sqrt().min(cap) * res) as f32;
+            let (prev, cur) = g.split_at_mut(y * w);
+            let src = &map.data[y * w..(y + 1) * w];
+            let cur = &mut cur[..w];
+            if y == 0 {
+                for (c, &v) in cur.iter_mut().zip(src) {
+                    *c = if v >= 65 { 0 } else { cap };
+                }
+            } else {
+                for ((c, &v), &p) in cur.iter_mut().zip(src).zip(&prev[(y - 1) * w..]) {
+                    *c = if v >= 65 { 0 } else { (p + 1).min(cap) };
+                }
             }
         }
-        let free = map.data.iter().enumerate().filter(|(_, &v)| v == 0).map(|(i, _)| i as u32).collect();
+        for y in (0..h.saturating_sub(1)).rev() {
+            let (cur, next) = g.split_at_mut((y + 1) * w);
+            for (c, &n) in cur[y * w..].iter_mut().zip(&next[..w]) {
+                *c = (*c).min(n + 1);
+            }
+        }
+        // Horizontal pass: the exact lower envelope along each row, rows split over two threads.
+        let capf = max_dist / res;
+        let mut dist = vec![max_dist as f32; w * h];
+        let threads = if w * h >= 1_000_000 {
+            std::thread::available_parallelism().map(|n| n.get().min(2)).unwrap_or(1)
+        } else {
+            1
+        };
+        let rows_per = h.div_ceil(threads).max(1);
+        std::thread::scope(|scope| {
+            for (t, band) in dist.chunks_mut(rows_per * w).enumerate() {
+                let g = &g;
+                let mut job = move || {
+                    let (mut f, mut d, mut v, mut z) =
+                        (vec![0f64; w], vec![0f64; w], vec![0usize; w], vec![0f64; w + 1]);
+                    for (k, out) in band.chunks_mut(w).enumerate() {
+                        let y = t * rows_per + k;
+                        let row = &g[y * w..(y + 1) * w];
+                        if row.iter().all(|&c| c >= cap) {
+                            continue; // nothing within the cap on this row
+                        }
+                        for (o, &c) in f.iter_mut().zip(row) {
+                            *o = (c as f64) * (c as f64);
+                        }
+                        edt_1d(&f, &mut d, &mut v, &mut z);
+                        for (o, &dd) in out.iter_mut().zip(&d) {
+                            *o = (dd.sqrt().min(capf) * res) as f32;
+                        }
+                    }
+                };
+                if threads == 1 {
+                    job();
+                } else {
+                    scope.spawn(job);
+                }
+            }
+        });
+        let free: Vec<bool> = map.data.iter().map(|&v| v == 0).collect();
+        let free_count = free.iter().filter(|&&f| f).count();
         Self {
             width: w,
             height: h,
@@ -99,6 +140,7 @@ impl LikelihoodField {
             max_dist,
             dist,
             free,
+            free_count,
         }
     }
 
