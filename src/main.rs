@@ -150,6 +150,11 @@ struct SimArgs {
     /// Write every tick as JSON lines.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Localise with AMCL instead of the simulator's noisy true pose (parameters from an `amcl:`
+    /// namespace in --params; unless given there: omni-corrected for omni bases, alphas 0.05,
+    /// 2000 particles, started at the known start pose).
+    #[arg(long)]
+    amcl: bool,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -474,7 +479,7 @@ fn run_goals(
     progress: bool,
     record: bool,
 ) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>)> {
-    let (summary, reports, _) = run_goals_keep(world, n, given, seed, params, timeout, progress, record)?;
+    let (summary, reports, _) = run_goals_keep(world, n, given, seed, params, timeout, progress, record, false)?;
     Ok((summary, reports))
 }
 
@@ -488,6 +493,7 @@ fn run_goals_keep(
     timeout: f64,
     progress: bool,
     record: bool,
+    amcl: bool,
 ) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
     use ferrobase::sim::{goal_rng, NavSim, World};
     let w = World::load(world)?;
@@ -499,6 +505,27 @@ fn run_goals_keep(
         ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
     }
     let mut ns = NavSim::new(w, seed, &tree)?;
+    if amcl {
+        let given = tree.get("amcl").cloned().unwrap_or(serde_yaml::Value::Null);
+        let (mut cfg, warnings) = ferrobase::localization::AmclConfig::from_params(&given)?;
+        for w in warnings {
+            eprintln!("warning: amcl/{w}");
+        }
+        let has = |k: &str| given.get(k).is_some();
+        if !has("odom_model_type") && ns.sim.kinematics.holonomic() {
+            cfg.odom_model = ferrobase::localization::MotionModel::OmniCorrected;
+        }
+        if !["odom_alpha1", "odom_alpha2", "odom_alpha3", "odom_alpha4", "odom_alpha5"].iter().any(|k| has(k)) {
+            cfg.odom_alpha = [0.05; 5];
+        }
+        if !has("max_particles") {
+            cfg.max_particles = 2000;
+        }
+        if !has("initial_cov_xx") {
+            cfg.initial_cov = [0.01, 0.01, 0.005];
+        }
+        ns.enable_amcl(cfg, seed);
+    }
     if record {
         ns.record = Some(Vec::new());
     }
@@ -565,8 +592,17 @@ fn sim(a: &SimArgs) -> Result<()> {
     if given.is_empty() && a.goals.is_none() {
         bail!("give --goals N or at least one --goal x,y,yaw");
     }
-    let (summary, reports, ns) =
-        run_goals_keep(&a.world, a.goals.unwrap_or(0), &given, a.seed, &a.params, a.timeout, true, a.record.is_some())?;
+    let (summary, reports, ns) = run_goals_keep(
+        &a.world,
+        a.goals.unwrap_or(0),
+        &given,
+        a.seed,
+        &a.params,
+        a.timeout,
+        true,
+        a.record.is_some(),
+        a.amcl,
+    )?;
     if let Some(p) = &a.png {
         let c = ns.global.master();
         let people = ns.sim.truth.people_at(ns.sim.time());
@@ -687,6 +723,7 @@ fn main() -> Result<()> {
                 timeout: 180.0,
                 png: Some(png),
                 record: None,
+                amcl: false,
                 json,
             };
             sim(&a)

@@ -131,3 +131,24 @@ fn a_goal_in_a_wall_aborts_with_the_reason_and_the_robot_still() {
     let f = s.step(Twist2::new(5.0, 0.0, 0.0), 0.05);
     assert!(f.twist.vx <= 2.0 * 0.05 + 1e-9, "acceleration-limited: {:?}", f.twist);
 }
+
+#[test]
+fn the_stack_navigates_on_amcl_alone() {
+    use ferrobase::localization::{AmclConfig, MotionModel};
+    let mut ns = navsim("maps/lab.world.yaml", 3);
+    let cfg = AmclConfig {
+        initial_cov: [0.01, 0.01, 0.005],
+        odom_model: MotionModel::OmniCorrected,
+        odom_alpha: [0.05; 5],
+        max_particles: 2000,
+        ..Default::default()
+    };
+    ns.enable_amcl(cfg, 3);
+    for goal in [Pose2::new(9.0, 2.0, 0.0), Pose2::new(5.0, 7.0, 1.0), Pose2::new(2.0, 2.0, 0.0)] {
+        let r = ns.run_goal(goal, None, 120.0);
+        assert!(r.success, "{r:?}");
+        let p = ns.sim.true_pose();
+        assert!((p.x - goal.x).hypot(p.y - goal.y) < 0.3, "the true pose ended at {p:?}");
+    }
+    assert_eq!(ns.sim.static_collisions(), 0);
+}

@@ -98,6 +98,8 @@ pub struct NavSim {
     pub record: Option<Vec<TickRecord>>,
     /// The true poses driven for the current goal.
     pub driven: Vec<Pose2>,
+    /// AMCL, when the stack localises itself (it then sees only laser and odometry).
+    pub amcl: Option<crate::localization::Amcl>,
 }
 
 fn laser_source() -> ObservationSourceConfig {
@@ -217,12 +219,20 @@ impl NavSim {
             dt,
             record: None,
             driven: vec![start],
+            amcl: None,
         };
         ns.global.update_map(start, 0.0)?;
         ns.local.update_map(start, 0.0)?;
         // A first scan so the costmaps are current before the first goal.
         ns.step_world();
         Ok(ns)
+    }
+
+    /// Localises with AMCL from here on, started at the robot's current true pose with `cfg`'s
+    /// covariance: the stack then sees only the laser and odometry.
+    pub fn enable_amcl(&mut self, mut cfg: crate::localization::AmclConfig, seed: u64) {
+        cfg.initial_pose = self.sim.true_pose();
+        self.amcl = Some(crate::localization::Amcl::new(cfg, &self.sim.map.grid, seed));
     }
 
     /// The sensors' last report.
@@ -237,6 +247,14 @@ impl NavSim {
 
     fn step_world(&mut self) {
         self.frame = self.sim.step(self.cmd, self.dt);
+        if let Some(amcl) = &mut self.amcl {
+            if let Some(scan) = &self.frame.scan {
+                amcl.on_scan(scan, Pose2::default(), self.frame.odom);
+            }
+            if let Some(e) = amcl.pose(self.frame.odom) {
+                self.frame.pose = e.pose;
+            }
+        }
         if let Some(scan) = &self.frame.scan {
             let p = self.frame.pose;
             let sensor = SensorPose { x: p.x, y: p.y, z: self.sim.world.laser.height, yaw: p.yaw };
