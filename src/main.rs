@@ -205,6 +205,21 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// AMCL: tracking error, global localisation, update time against a per-beam baseline, field builds.
+    Amcl {
+        /// Tracking goals per world.
+        #[arg(long, default_value_t = 10)]
+        goals: usize,
+        /// Global-localisation trials.
+        #[arg(long, default_value_t = 10)]
+        trials: usize,
+        /// Repetitions of each timing (the median is reported).
+        #[arg(long, default_value_t = 11)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Random reachable goals on each shipped world: success, collisions, SPL, recoveries, speed.
     Sim {
         /// Goals per world.
@@ -727,6 +742,40 @@ fn main() -> Result<()> {
                 json,
             };
             sim(&a)
+        }
+        Command::Bench { command: BenchCommand::Amcl { goals, trials, reps, json } } => {
+            let r = ferrobase::bench::bench_amcl(goals, trials, reps)?;
+            let mut human = format!(
+                "tracking: mean {:.3} m, max {:.3} m, mean yaw {:.4} rad; global localisation {:.0} % in {:.1} s mean",
+                r.mean_xy_error_m,
+                r.max_xy_error_m,
+                r.mean_yaw_error_rad,
+                r.global_success_rate * 100.0,
+                r.global_time_s
+            );
+            for (n, ms, base) in &r.update_ms {
+                human.push_str(&format!(
+                    "\nupdate {n} particles: {ms:.2} ms (per-beam baseline {base:.2} ms, {:.1}x)",
+                    base / ms
+                ));
+            }
+            for (size, ms) in &r.field_build_ms {
+                human.push_str(&format!("\nlikelihood field {size}: {ms:.0} ms"));
+            }
+            let update: Vec<_> = r
+                .update_ms
+                .iter()
+                .map(|(n, ms, b)| json!({"particles": n, "update_ms": ms, "baseline_ms": b}))
+                .collect();
+            let fields: Vec<_> =
+                r.field_build_ms.iter().map(|(s, ms)| json!({"size": s, "field_build_ms": ms})).collect();
+            let v = json!({
+                "mean_xy_error_m": r.mean_xy_error_m, "max_xy_error_m": r.max_xy_error_m, "mean_yaw_error_rad": r.mean_yaw_error_rad,
+                "global_success_rate": r.global_success_rate, "global_time_s": r.global_time_s,
+                "update_ms": update, "field_build_ms": fields,
+            });
+            emit(json, v, human);
+            Ok(())
         }
         Command::Bench { command: BenchCommand::Sim { goals, seed, json } } => {
             let mut rows = Vec::new();

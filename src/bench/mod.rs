@@ -2,11 +2,13 @@
 //! same run on the same inputs, and reports medians and their ratio (absolute times on shared
 //! machines are noisy; ratios measured side by side are not).
 
+mod amcl;
 mod control;
 mod costmap;
 mod mapgen;
 mod plan;
 
+pub use amcl::{bench_amcl, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, ControlBenchError, ControlBenchRow};
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
 pub use mapgen::random_rectangles_map;

@@ -365,27 +365,9 @@ impl Amcl {
         self.estimate = Some(PoseEstimate { pose: Pose2::new(mx, my, yaw), cov: [vx / total, vy / total, va / total] });
     }
 
-    /// A laser scan with the odometry pose at its time and the laser's mounting pose on the base.
-    /// Returns whether the filter updated (amcl updates after `update_min_d` / `update_min_a` of
-    /// motion, or when asked).
-    pub fn on_scan(&mut self, scan: &LaserScan, laser_in_base: Pose2, odom: Pose2) -> bool {
-        let Some(old) = self.odom_at_update else {
-            self.odom_at_update = Some(odom);
-            return false;
-        };
-        let moved = (odom.x - old.x).hypot(odom.y - old.y) >= self.cfg.update_min_d
-            || normalize_angle(odom.yaw - old.yaw).abs() >= self.cfg.update_min_a;
-        if !moved && !self.force_update {
-            return false;
-        }
-        self.force_update = false;
-        if moved {
-            let (model, a) = (self.cfg.odom_model, self.cfg.odom_alpha);
-            for i in 0..self.particles.len() {
-                let p = self.particles[i].0;
-                self.particles[i].0 = sample(model, a, p, old, odom, &mut self.rng);
-            }
-        }
+    /// The sensor update alone: multiplies every particle's weight by its likelihood for `scan`;
+    /// returns the new weight sum, the old one and the number of beams used.
+    pub fn weigh(&mut self, scan: &LaserScan, laser_in_base: Pose2) -> (f64, f64, usize) {
         // Beams, subsampled as amcl does; max-range and non-finite readings are skipped.
         let n = scan.ranges.len();
         let step = ((n.saturating_sub(1)) / (self.cfg.laser_max_beams - 1).max(1)).max(1);
@@ -408,11 +390,41 @@ impl Amcl {
             total += w * l;
             prior += w;
         }
+        (total, prior, beams.len())
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &AmclConfig {
+        &self.cfg
+    }
+
+    /// A laser scan with the odometry pose at its time and the laser's mounting pose on the base.
+    /// Returns whether the filter updated (amcl updates after `update_min_d` / `update_min_a` of
+    /// motion, or when asked).
+    pub fn on_scan(&mut self, scan: &LaserScan, laser_in_base: Pose2, odom: Pose2) -> bool {
+        let Some(old) = self.odom_at_update else {
+            self.odom_at_update = Some(odom);
+            return false;
+        };
+        let moved = (odom.x - old.x).hypot(odom.y - old.y) >= self.cfg.update_min_d
+            || normalize_angle(odom.yaw - old.yaw).abs() >= self.cfg.update_min_a;
+        if !moved && !self.force_update {
+            return false;
+        }
+        self.force_update = false;
+        if moved {
+            let (model, a) = (self.cfg.odom_model, self.cfg.odom_alpha);
+            for i in 0..self.particles.len() {
+                let p = self.particles[i].0;
+                self.particles[i].0 = sample(model, a, p, old, odom, &mut self.rng);
+            }
+        }
+        let (total, prior, beams) = self.weigh(scan, laser_in_base);
         if total > 0.0 {
             // The weighted mean likelihood per beam (amcl divides the weight sum by the particle
             // count, so its averages jump whenever KLD-sampling changes the count and recovery
             // triggers or not for that reason alone).
-            let w_avg = total / prior.max(f64::MIN_POSITIVE) / (beams.len().max(1) as f64);
+            let w_avg = total / prior.max(f64::MIN_POSITIVE) / (beams.max(1) as f64);
             for s in &mut self.particles {
                 s.1 /= total;
             }

@@ -1,0 +1,216 @@
+//! `ferrobase bench amcl`: tracking error over a long drive in each shipped world, global
+//! localisation from a uniform start on the office world, the sensor update at 500 / 2000 / 5000
+//! particles against a straightforward per-beam implementation (same run), and likelihood-field
+//! build times.
+
+use super::median_ms;
+use crate::costmap::observation::LaserScan;
+use crate::geometry::{normalize_angle, Pose2};
+use crate::localization::{Amcl, AmclConfig, LikelihoodField, MotionModel};
+use crate::map::{MapInfo, OccupancyGrid};
+use crate::sim::{goal_rng, NavSim, SimError, World, WorldError};
+use std::path::Path;
+
+/// What `bench amcl` measured.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AmclBenchReport {
+    /// Mean position error while tracking, m (all worlds).
+    pub mean_xy_error_m: f64,
+    /// Largest position error while tracking, m.
+    pub max_xy_error_m: f64,
+    /// Mean heading error while tracking, rad.
+    pub mean_yaw_error_rad: f64,
+    /// Share of global-localisation trials that ended within 0.5 m / 0.3 rad.
+    pub global_success_rate: f64,
+    /// Mean simulated seconds until converged, for the trials that converged.
+    pub global_time_s: f64,
+    /// Sensor-update medians: (particles, ms, baseline_ms).
+    pub update_ms: Vec<(usize, f64, f64)>,
+    /// Likelihood-field build medians: ("WxH", ms).
+    pub field_build_ms: Vec<(String, f64)>,
+}
+
+/// Why the benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AmclBenchError {
+    /// A world file.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The simulator.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Building the stack.
+    #[error(transparent)]
+    Run(#[from] crate::sim::RunError),
+}
+
+fn tracking_config() -> AmclConfig {
+    AmclConfig {
+        odom_model: MotionModel::OmniCorrected,
+        odom_alpha: [0.05; 5],
+        max_particles: 2000,
+        initial_cov: [0.01, 0.01, 0.005],
+        ..Default::default()
+    }
+}
+
+/// Drives `goals` random goals with AMCL alongside; returns the per-scan errors.
+fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), AmclBenchError> {
+    let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
+    let mut cfg = tracking_config();
+    cfg.initial_pose = ns.sim.true_pose();
+    let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
+    let mut rng = goal_rng(seed);
+    let (mut xy, mut yaw) = (Vec::new(), Vec::new());
+    for _ in 0..goals {
+        let Some(g) = ns.random_goal(&mut rng) else { break };
+        ns.exec.set_goal(g, None, ns.sim.time());
+        for _ in 0..(120.0 / ns.dt()) as usize {
+            let out = ns.tick();
+            let f = ns.last_frame().clone();
+            if let Some(scan) = &f.scan {
+                amcl.on_scan(scan, Pose2::default(), f.odom);
+                if let Some(e) = amcl.pose(f.odom) {
+                    let t = ns.sim.true_pose();
+                    xy.push((e.pose.x - t.x).hypot(e.pose.y - t.y));
+                    yaw.push(normalize_angle(e.pose.yaw - t.yaw).abs());
+                }
+            }
+            if out.outcome.is_some() {
+                break;
+            }
+        }
+    }
+    Ok((xy, yaw))
+}
+
+/// One global-localisation trial: uniform particles, drive to random goals for up to 90 s; the
+/// simulated time at which the estimate came (and stayed, to the end) within 0.5 m / 0.3 rad.
+fn global_trial(world: &Path, seed: u64) -> Result<Option<f64>, AmclBenchError> {
+    let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
+    let cfg = AmclConfig {
+        max_particles: 5000,
+        min_particles: 500,
+        recovery_alpha_slow: 0.001,
+        recovery_alpha_fast: 0.1,
+        ..tracking_config()
+    };
+    let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
+    amcl.global_localization();
+    let mut rng = goal_rng(seed + 100);
+    let t0 = ns.sim.time();
+    let mut since: Option<f64> = None;
+    while ns.sim.time() - t0 < 90.0 {
+        let Some(g) = ns.random_goal(&mut rng) else { break };
+        ns.exec.set_goal(g, None, ns.sim.time());
+        while ns.sim.time() - t0 < 90.0 {
+            let out = ns.tick();
+            let f = ns.last_frame().clone();
+            if let Some(scan) = &f.scan {
+                amcl.on_scan(scan, Pose2::default(), f.odom);
+                let ok = amcl.pose(f.odom).is_some_and(|e| {
+                    let t = ns.sim.true_pose();
+                    (e.pose.x - t.x).hypot(e.pose.y - t.y) < 0.5 && normalize_angle(e.pose.yaw - t.yaw).abs() < 0.3
+                });
+                since = if ok { since.or(Some(ns.sim.time() - t0)) } else { None };
+            }
+            if out.outcome.is_some() {
+                break;
+            }
+        }
+    }
+    Ok(since)
+}
+
+/// The straightforward sensor update: trig and a divided lookup for every beam of every particle.
+fn baseline_weigh(particles: &mut [(Pose2, f64)], scan: &LaserScan, field: &LikelihoodField, cfg: &AmclConfig) -> f64 {
+    let n = scan.ranges.len();
+    let step = ((n.saturating_sub(1)) / (cfg.laser_max_beams - 1).max(1)).max(1);
+    let mut total = 0.0;
+    for (p, w) in particles.iter_mut() {
+        let mut l = 1.0;
+        for i in (0..n).step_by(step) {
+            let r = scan.ranges[i] as f64;
+            if !r.is_finite() || r >= scan.range_max as f64 || r < scan.range_min as f64 {
+                continue;
+            }
+            let a = p.yaw + scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
+            let (hx, hy) = (p.x + r * a.cos(), p.y + r * a.sin());
+            let z = field.at(hx, hy);
+            let pz = cfg.laser_z_hit * (-(z * z) / (2.0 * cfg.laser_sigma_hit * cfg.laser_sigma_hit)).exp()
+                + cfg.laser_z_rand / scan.range_max as f64;
+            l += pz * pz * pz;
+        }
+        *w *= l;
+        total += *w;
+    }
+    total
+}
+
+/// Runs the benchmark; `trials` global-localisation trials, `goals` tracking goals per world.
+pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchReport, AmclBenchError> {
+    let (mut xy, mut yaw) = (Vec::new(), Vec::new());
+    for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
+        let (a, b) = track(Path::new(w), goals, 21)?;
+        xy.extend(a);
+        yaw.extend(b);
+    }
+    let n = xy.len().max(1) as f64;
+    let mut converged = Vec::new();
+    for t in 0..trials {
+        if let Some(s) = global_trial(Path::new("maps/office.world.yaml"), 300 + t as u64)? {
+            converged.push(s);
+        }
+    }
+    // Sensor update timing on a scan from the office world.
+    let mut ns = NavSim::new(World::load(Path::new("maps/office.world.yaml"))?, 5, &serde_yaml::Value::Null)?;
+    let mut scan = None;
+    while scan.is_none() {
+        ns.tick();
+        scan = ns.last_frame().scan.clone();
+    }
+    let scan = scan.unwrap_or_else(|| unreachable!("loop ends with a scan"));
+    let start = ns.sim.true_pose();
+    let mut update_ms = Vec::new();
+    for count in [500usize, 2000, 5000] {
+        let cfg = AmclConfig {
+            max_particles: count,
+            initial_pose: start,
+            initial_cov: [0.1, 0.1, 0.05],
+            ..Default::default()
+        };
+        let mut amcl = Amcl::new(cfg.clone(), &ns.sim.map.grid, 1);
+        let ours = median_ms(reps, || {
+            std::hint::black_box(amcl.weigh(&scan, Pose2::default()));
+        });
+        let mut particles = amcl.particles().to_vec();
+        let field = amcl.field().clone();
+        let base = median_ms(reps, || {
+            std::hint::black_box(baseline_weigh(&mut particles, &scan, &field, &cfg));
+        });
+        update_ms.push((count, ours, base));
+    }
+    let mut field_build_ms = Vec::new();
+    for (w, h) in [(2000u32, 2000u32), (10813, 6743)] {
+        let big = super::random_rectangles_map(w.max(h), 0.05, 0.10, 3);
+        let map = OccupancyGrid {
+            info: MapInfo { width: w, height: h, ..big.info },
+            data: big.data[..(w * h) as usize].to_vec(),
+        };
+        drop(big);
+        let ms = median_ms(if w > 5000 { 1 } else { reps.min(5) }, || {
+            std::hint::black_box(LikelihoodField::new(&map, 2.0));
+        });
+        field_build_ms.push((format!("{w}x{h}"), ms));
+    }
+    Ok(AmclBenchReport {
+        mean_xy_error_m: xy.iter().sum::<f64>() / n,
+        max_xy_error_m: xy.iter().copied().fold(0.0, f64::max),
+        mean_yaw_error_rad: yaw.iter().sum::<f64>() / n,
+        global_success_rate: converged.len() as f64 / trials.max(1) as f64,
+        global_time_s: if converged.is_empty() { 0.0 } else { converged.iter().sum::<f64>() / converged.len() as f64 },
+        update_ms,
+        field_build_ms,
+    })
+}
