@@ -168,3 +168,29 @@ fn parameters_from_amcl_yaml() {
     let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("odom_model_type: tank\n").unwrap().value;
     assert_eq!(AmclConfig::from_params(&bad).unwrap_err().key, "odom_model_type");
 }
+
+#[test]
+fn the_estimate_is_the_heaviest_cluster_not_the_mean_of_all_particles() {
+    // Two hypotheses 6 m apart, 70 % and 30 % of the weight; one straddles yaw ±180°.
+    let mut particles = Vec::new();
+    for i in 0..70 {
+        let d = (i as f64 / 70.0 - 0.5) * 0.4;
+        particles.push((Pose2::new(2.0 + d, 3.0 - d, normalize_angle(std::f64::consts::PI - 0.02 + d * 0.25)), 1.0));
+    }
+    for i in 0..30 {
+        let d = (i as f64 / 30.0 - 0.5) * 0.4;
+        particles.push((Pose2::new(8.0 + d, 3.0, 0.5), 1.0));
+    }
+    let h = hypotheses(&particles);
+    assert_eq!(h.len(), 2, "{h:?}");
+    assert!((h[0].weight - 0.7).abs() < 1e-9 && (h[1].weight - 0.3).abs() < 1e-9, "{h:?}");
+    let e = h[0].estimate;
+    assert!((e.pose.x - 2.0).abs() < 0.05 && (e.pose.y - 3.0).abs() < 0.05, "{e:?}");
+    // The yaw mean is circular: near ±π, not near 0.
+    assert!(e.pose.yaw.abs() > 3.0, "{e:?}");
+    assert!(e.cov[0] < 0.05 && e.cov[2] < 0.05, "{e:?}");
+    assert!((h[1].estimate.pose.x - 8.0).abs() < 0.05);
+    // Zero weights: no hypotheses rather than NaN poses.
+    let zero: Vec<_> = particles.iter().map(|(p, _)| (*p, 0.0)).collect();
+    assert!(hypotheses(&zero).is_empty());
+}

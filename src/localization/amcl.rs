@@ -10,7 +10,7 @@ use crate::sim::gaussian;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_yaml::Value;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 /// amcl's parameters (names and defaults as amcl's).
 #[derive(Debug, Clone, PartialEq)]
@@ -147,6 +147,103 @@ pub struct PoseEstimate {
     pub pose: Pose2,
     /// Variances of x, y (m²) and yaw (rad²).
     pub cov: [f64; 3],
+}
+
+/// One pose hypothesis: a cluster of particles in connected histogram bins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hypothesis {
+    /// The cluster's share of the total weight.
+    pub weight: f64,
+    /// Its weighted mean pose and variances.
+    pub estimate: PoseEstimate,
+}
+
+/// The histogram bin of a pose (amcl's kd-tree bins: 0.5 m × 0.5 m × 10°); yaw bins wrap.
+fn bin_of(p: Pose2) -> (i64, i64, i64) {
+    const YAW_BINS: i64 = 36;
+    (
+        (p.x / 0.5).floor() as i64,
+        (p.y / 0.5).floor() as i64,
+        ((p.yaw / 10f64.to_radians()).floor() as i64).rem_euclid(YAW_BINS),
+    )
+}
+
+/// Weighted mean and variances of `(pose, weight)` samples; `None` when the weights sum to 0.
+fn weighted_stats(samples: &[(Pose2, f64)]) -> Option<(f64, PoseEstimate)> {
+    let (mut total, mut mx, mut my, mut ms, mut mc) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (p, w) in samples {
+        total += w;
+        mx += w * p.x;
+        my += w * p.y;
+        ms += w * p.yaw.sin();
+        mc += w * p.yaw.cos();
+    }
+    if total.is_nan() || total <= 0.0 {
+        return None;
+    }
+    let (mx, my) = (mx / total, my / total);
+    let yaw = ms.atan2(mc);
+    let (mut vx, mut vy, mut va) = (0.0, 0.0, 0.0);
+    for (p, w) in samples {
+        vx += w * (p.x - mx).powi(2);
+        vy += w * (p.y - my).powi(2);
+        va += w * normalize_angle(p.yaw - yaw).powi(2);
+    }
+    Some((total, PoseEstimate { pose: Pose2::new(mx, my, yaw), cov: [vx / total, vy / total, va / total] }))
+}
+
+/// The pose hypotheses, heaviest first (amcl's `pf_cluster_stats`): particles are binned,
+/// bins touching in x, y or yaw (26-neighbourhood, yaw wrapping at ±180°) form one cluster,
+/// and each cluster gets its weight share, weighted mean and variances.
+pub fn hypotheses(particles: &[(Pose2, f64)]) -> Vec<Hypothesis> {
+    let total: f64 = particles.iter().map(|s| s.1).sum();
+    if total.is_nan() || total <= 0.0 {
+        return Vec::new();
+    }
+    let mut bins: HashMap<(i64, i64, i64), usize> = HashMap::new();
+    let keys: Vec<(i64, i64, i64)> = particles.iter().map(|s| bin_of(s.0)).collect();
+    for k in &keys {
+        let n = bins.len();
+        bins.entry(*k).or_insert(n);
+    }
+    // Connected components over occupied bins.
+    let mut label = vec![usize::MAX; bins.len()];
+    let mut clusters = 0;
+    let mut stack = Vec::new();
+    for (&k, &i) in &bins {
+        if label[i] != usize::MAX {
+            continue;
+        }
+        label[i] = clusters;
+        stack.push(k);
+        while let Some((x, y, a)) = stack.pop() {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for da in -1..=1 {
+                        let n = (x + dx, y + dy, (a + da).rem_euclid(36));
+                        if let Some(&j) = bins.get(&n) {
+                            if label[j] == usize::MAX {
+                                label[j] = clusters;
+                                stack.push(n);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        clusters += 1;
+    }
+    let mut members: Vec<Vec<(Pose2, f64)>> = vec![Vec::new(); clusters];
+    for (s, k) in particles.iter().zip(&keys) {
+        members[label[bins[k]]].push(*s);
+    }
+    let mut out: Vec<Hypothesis> = members
+        .iter()
+        .filter_map(|m| weighted_stats(m))
+        .map(|(w, estimate)| Hypothesis { weight: w / total, estimate })
+        .collect();
+    out.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+    out
 }
 
 /// AMCL.
@@ -321,11 +418,7 @@ impl Amcl {
                 let i = cumulative.partition_point(|&c| c < r).min(self.particles.len() - 1);
                 self.particles[i].0
             };
-            bins.insert((
-                (p.x / 0.5).floor() as i64,
-                (p.y / 0.5).floor() as i64,
-                (p.yaw / 10f64.to_radians()).floor() as i64,
-            ));
+            bins.insert(bin_of(p));
             out.push((p, 1.0));
             if out.len() >= self.resample_limit(bins.len()) {
                 break;
@@ -342,27 +435,16 @@ impl Amcl {
         }
     }
 
+    /// The pose hypotheses of the current particle set, heaviest first (see [`hypotheses`]).
+    pub fn hypotheses(&self) -> Vec<Hypothesis> {
+        hypotheses(&self.particles)
+    }
+
+    /// The estimate is the heaviest hypothesis, as amcl publishes.
     fn update_estimate(&mut self) {
-        let total: f64 = self.particles.iter().map(|s| s.1).sum();
-        if total.is_nan() || total <= 0.0 {
-            return;
+        if let Some(h) = self.hypotheses().first() {
+            self.estimate = Some(h.estimate);
         }
-        let (mut mx, mut my, mut ms, mut mc) = (0.0, 0.0, 0.0, 0.0);
-        for (p, w) in &self.particles {
-            mx += w * p.x;
-            my += w * p.y;
-            ms += w * p.yaw.sin();
-            mc += w * p.yaw.cos();
-        }
-        let (mx, my) = (mx / total, my / total);
-        let yaw = ms.atan2(mc);
-        let (mut vx, mut vy, mut va) = (0.0, 0.0, 0.0);
-        for (p, w) in &self.particles {
-            vx += w * (p.x - mx).powi(2);
-            vy += w * (p.y - my).powi(2);
-            va += w * normalize_angle(p.yaw - yaw).powi(2);
-        }
-        self.estimate = Some(PoseEstimate { pose: Pose2::new(mx, my, yaw), cov: [vx / total, vy / total, va / total] });
     }
 
     /// The sensor update alone: multiplies every particle's weight by its likelihood for `scan`;

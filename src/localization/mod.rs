@@ -6,6 +6,6 @@ mod amcl;
 mod field;
 mod motion;
 
-pub use amcl::{Amcl, AmclConfig, PoseEstimate};
+pub use amcl::{hypotheses, Amcl, AmclConfig, Hypothesis, PoseEstimate};
 pub use field::LikelihoodField;
 pub use motion::{sample as sample_motion, MotionModel};
