@@ -67,6 +67,21 @@ impl Default for ControllerConfig {
     }
 }
 
+impl ControllerConfig {
+    /// The acceleration limiter these limits ask for, one step per control cycle.
+    pub fn smoother(&self) -> super::VelocitySmoother {
+        super::VelocitySmoother::new(
+            crate::geometry::Twist2::new(self.acc_lim_x, self.acc_lim_y, self.acc_lim_theta),
+            1.0 / self.controller_frequency,
+        )
+    }
+
+    /// The goal check these tolerances ask for.
+    pub fn goal_checker(&self) -> super::GoalChecker {
+        super::GoalChecker::new(self.xy_goal_tolerance, self.yaw_goal_tolerance, self.latch_xy_goal_tolerance)
+    }
+}
+
 /// dwa_local_planner's trajectory settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DwaConfig {

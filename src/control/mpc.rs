@@ -93,12 +93,7 @@ impl Rows {
 impl Mpc {
     /// A controller for a base with these kinematics, wheel limits and footprint.
     pub fn new(cfg: MpcConfig, kin: Arc<dyn Kinematics>, limits: WheelLimits, footprint: Footprint) -> Self {
-        let smoother = VelocitySmoother::new(
-            Twist2::new(cfg.base.acc_lim_x, cfg.base.acc_lim_y, cfg.base.acc_lim_theta),
-            1.0 / cfg.base.controller_frequency,
-        );
-        let checker =
-            GoalChecker::new(cfg.base.xy_goal_tolerance, cfg.base.yaw_goal_tolerance, cfg.base.latch_xy_goal_tolerance);
+        let (smoother, checker) = (cfg.base.smoother(), cfg.base.goal_checker());
         Self {
             cfg,
             kin,
