@@ -482,24 +482,10 @@ fn plan(a: &PlanArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs goals (given, or `n` random ones) on a world; returns the summary and the per-goal rows.
+/// Runs goals (given, or `n` random ones) on a world, on the true pose or on AMCL; returns the
+/// summary, the per-goal rows and the simulation as it ended.
 #[allow(clippy::too_many_arguments)]
 fn run_goals(
-    world: &Path,
-    n: usize,
-    given: &[Pose2],
-    seed: u64,
-    params: &[PathBuf],
-    timeout: f64,
-    progress: bool,
-    record: bool,
-) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>)> {
-    let (summary, reports, _) = run_goals_keep(world, n, given, seed, params, timeout, progress, record, false)?;
-    Ok((summary, reports))
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_goals_keep(
     world: &Path,
     n: usize,
     given: &[Pose2],
@@ -607,7 +593,7 @@ fn sim(a: &SimArgs) -> Result<()> {
     if given.is_empty() && a.goals.is_none() {
         bail!("give --goals N or at least one --goal x,y,yaw");
     }
-    let (summary, reports, ns) = run_goals_keep(
+    let (summary, reports, ns) = run_goals(
         &a.world,
         a.goals.unwrap_or(0),
         &given,
@@ -781,7 +767,7 @@ fn main() -> Result<()> {
             let mut rows = Vec::new();
             let mut human = String::new();
             for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
-                let (summary, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false)?;
+                let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, false)?;
                 human.push_str(&format!(
                     "{w}: success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
                     summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
