@@ -21,3 +21,6 @@ fi
 
 command -v cargo >/dev/null || { echo "setup: cargo is not on PATH; install the Rust toolchain first" >&2; exit 1; }
 rustup component list --installed 2>/dev/null | grep -q '^clippy' || rustup component add clippy rustfmt >/dev/null 2>&1 || true
+
+# Vision data for MACK (weights, evaluation photos, ImageNet class names), checksummed.
+"$(dirname "$0")/fetch_vision.sh"

@@ -22,3 +22,4 @@ pub mod navigation;
 pub mod planning;
 pub mod sim;
 pub mod total_order;
+pub mod vision;
