@@ -9,5 +9,8 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (-D warnings)"
 cargo clippy --release --all-targets -- -D warnings
+echo "== default MACK knowledge (built from the shipped set when absent)"
+cargo build --release
+target/release/ferrobase mack build
 echo "== cargo test"
 cargo test --release -- --test-threads=2

@@ -14,6 +14,7 @@ pub mod bench;
 pub mod clock;
 pub mod control;
 pub mod costmap;
+pub mod fetch;
 pub mod geometry;
 pub mod kinematics;
 pub mod localization;

@@ -11,6 +11,8 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod cli_mack;
+
 #[derive(Parser)]
 #[command(name = "ferrobase", version, about = "A Rust drop-in for the ROS 1 navigation stack")]
 struct Cli {
@@ -45,6 +47,11 @@ enum Command {
     },
     /// Body twist <-> wheel speeds of a base, with saturation against wheel limits.
     Kinematics(KinematicsArgs),
+    /// MACK cross-modal retrieval: build knowledge, query a photo, evaluate.
+    Mack {
+        #[command(subcommand)]
+        command: cli_mack::MackCommand,
+    },
     /// Benchmarks against in-repo baselines, measured in the same run.
     Bench {
         #[command(subcommand)]
@@ -193,6 +200,18 @@ struct KinematicsArgs {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// MACK: backbone per image, pooling + matching of 100 regions × 100 words, crop-then-match.
+    Mack {
+        /// The photo (default: the shipped coffee.png).
+        #[arg(long)]
+        image: Option<PathBuf>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Full static + inflation update against costmap_2d's wavefront; map loading against map_server's loop.
     Costmap {
         /// Map side in cells.
@@ -711,6 +730,7 @@ fn main() -> Result<()> {
             map_show(&map, dump_occupancy.as_deref(), png.as_deref(), json)
         }
         Command::Costmap(a) => costmap(&a),
+        Command::Mack { command } => cli_mack::run(command),
         Command::Plan(a) => plan(&a),
         Command::Kinematics(a) => kinematics(&a),
         Command::Sim(a) => sim(&a),
@@ -728,6 +748,33 @@ fn main() -> Result<()> {
                 json,
             };
             sim(&a)
+        }
+        Command::Bench { command: BenchCommand::Mack { image, reps, json } } => {
+            let enc = ferrobase::fetch::mack::CnnEncoder::load(
+                &ferrobase::vision::default_weights(),
+                ferrobase::fetch::mack::CnnEncoder::DEFAULT_LONG_SIDE,
+            )
+            .context("loading the EfficientNet-Lite0 weights (run scripts/setup.sh)")?;
+            let path = image.unwrap_or_else(|| ferrobase::vision::photos_dir().join("coffee.png"));
+            let img = ferrobase::fetch::knowledge::open_rgb(&path)?;
+            let r = ferrobase::bench::bench_mack(&enc, &img, reps.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "backbone (EfficientNet-Lite0, {}x{} input): {:.1} ms/image; at 224x224: {:.1} ms",
+                    r.input.0, r.input.1, r.backbone_ms, r.backbone_224_ms
+                );
+                println!(
+                    "pooling + matching, 100 regions x 100 words x 1280: {:.3} ms vs direct baseline {:.3} ms ({:.1}x; max |diff| {:.1e})",
+                    r.matching_ms, r.matching_baseline_ms, r.matching_ratio, r.matching_max_diff
+                );
+                println!(
+                    "crop-then-match (6 views, {} proposals each, NMS): {:.0} ms = {:.2}x one full-image match",
+                    r.proposals_per_view, r.crop_then_match_ms, r.crop_then_match_vs_single
+                );
+            }
+            Ok(())
         }
         Command::Bench { command: BenchCommand::Amcl { goals, trials, reps, json } } => {
             let r = ferrobase::bench::bench_amcl(goals, trials, reps)?;

@@ -5,12 +5,14 @@
 mod amcl;
 mod control;
 mod costmap;
+mod mack;
 mod mapgen;
 mod plan;
 
 pub use amcl::{bench_amcl, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, ControlBenchError, ControlBenchRow};
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
+pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
 pub use plan::{bench_costmap_for_planning, bench_plan, PlanBenchError, PlanBenchRow};
 

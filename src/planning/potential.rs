@@ -181,7 +181,7 @@ impl PotentialPlanner {
         let (tx, ty) = ((target - row_of(target) * pw) as f32, row_of(target) as f32);
         // A*: Euclidean distance at 98 % of the cheapest cell (the quadratic rule's diagonal
         // step is 0.4 % below the exact one), so the heuristic stays admissible.
-        let hscale = if self.cfg.kind == PlannerKind::AStar { 0.98 * self.model.min_cost() } else { 0.0 };
+        let hscale = if self.cfg.kind == PlannerKind::AStar { 0.995 * self.model.min_cost() } else { 0.0 };
         let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(escape_cost, f32::max);
         let ring = (((max_step + hscale) * inv_width).ceil() as usize + 4).next_power_of_two();
         let mask = ring - 1;

@@ -76,6 +76,30 @@ pub fn gemm(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
     }
 }
 
+/// `C (m×n) = A (m×k) · Bᵀ` with `B` stored row-major as `n × k` (rows of B are vectors).
+pub fn gemm_abt(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm operands too small");
+    // SAFETY: as in `gemm`; B is read through strides (1, k), which stay inside its n·k elements.
+    unsafe {
+        matrixmultiply::sgemm(
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            k as isize,
+            1,
+            b.as_ptr(),
+            1,
+            k as isize,
+            0.0,
+            c.as_mut_ptr(),
+            n as isize,
+            1,
+        );
+    }
+}
+
 /// A 1×1 convolution with folded batch norm: weights `[cin][cout]`.
 #[derive(Debug, Clone)]
 pub struct Pointwise {

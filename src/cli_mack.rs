@@ -1,0 +1,362 @@
+//! `ferrobase mack …`: build knowledge, query an image, evaluate retrieval.
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use ferrobase::fetch::eval::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
+use ferrobase::fetch::knowledge::{build, calibrate, open_rgb, BuildConfig, Knowledge, Vocabulary};
+use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::fetch::openimages::read_boxes;
+use ferrobase::vision::default_weights;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Subcommand)]
+pub enum MackCommand {
+    /// Build knowledge from Open Images-format boxes (no paths: the shipped set's train split).
+    Build {
+        /// Box annotation CSV (Open Images V7 layout).
+        #[arg(long, requires_all = ["classes", "images", "out"])]
+        boxes: Option<PathBuf>,
+        /// Class-description CSV (LabelName,DisplayName).
+        #[arg(long)]
+        classes: Option<PathBuf>,
+        /// Image directory (ImageID.jpg / .png).
+        #[arg(long)]
+        images: Option<PathBuf>,
+        /// Output knowledge file (default: the cache's default knowledge).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Categories to keep (DisplayNames, comma-separated; default all).
+        #[arg(long, value_delimiter = ',')]
+        categories: Vec<String>,
+        /// Names, synonyms and small flags (DisplayName,Synonyms,Small).
+        #[arg(long)]
+        synonyms: Option<PathBuf>,
+        /// Held-out boxes for calibration (A@S_max, δ).
+        #[arg(long, requires = "calib_images")]
+        calib_boxes: Option<PathBuf>,
+        /// Images of the held-out boxes.
+        #[arg(long)]
+        calib_images: Option<PathBuf>,
+        /// δ = A@S_max − margin.
+        #[arg(long, default_value_t = 0.1)]
+        margin: f32,
+        /// Encode boxes only from the full image (no zoomed view per box).
+        #[arg(long)]
+        no_crop_views: bool,
+        /// Rebuild the default knowledge even if it exists.
+        #[arg(long)]
+        force: bool,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Match a word against a photo: S_max, δ, S_M and the best box.
+    Query {
+        /// Knowledge file (default: the shipped set's).
+        #[arg(long)]
+        knowledge: Option<PathBuf>,
+        /// The photo (default: the first evaluation photo labelled with the word).
+        #[arg(long)]
+        image: Option<PathBuf>,
+        /// The target word (any synonym).
+        #[arg(long)]
+        word: String,
+        /// Crop-then-match (six views) even if the word is not marked small.
+        #[arg(long)]
+        crop: bool,
+        /// Never crop.
+        #[arg(long, conflicts_with = "crop")]
+        no_crop: bool,
+        /// Draw the best box (and the next four) on the photo.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Per-category R@1/3/5 and A@S_max (the paper's Table 3; Table 4 with --crop).
+    Eval {
+        /// Knowledge file (default: the shipped set's).
+        #[arg(long)]
+        knowledge: Option<PathBuf>,
+        /// Image directory (default: the shipped photos).
+        #[arg(long, requires = "labels")]
+        images: Option<PathBuf>,
+        /// Box labels of those images (default: the shipped eval split).
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// Crop-then-match for every category.
+        #[arg(long)]
+        crop: bool,
+        /// JSON rows on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn encoder() -> Result<CnnEncoder> {
+    CnnEncoder::load(&default_weights(), CnnEncoder::DEFAULT_LONG_SIDE)
+        .with_context(|| format!("loading {} (run scripts/setup.sh to fetch it)", default_weights().display()))
+}
+
+/// The default knowledge, built (and saved) when absent.
+fn default_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
+    let p = default_knowledge_path();
+    if p.is_file() {
+        if let Ok(k) = Knowledge::load(&p) {
+            if k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc) {
+                return Ok(k);
+            }
+        }
+        eprintln!("mack: {} is stale or from another encoder; rebuilding", p.display());
+    } else {
+        eprintln!("mack: building the default knowledge into {}", p.display());
+    }
+    Ok(build_default(enc, &SlidingWindows::default(), &p)?)
+}
+
+fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
+    match path {
+        Some(p) => Ok(Knowledge::load(p)?),
+        None => default_knowledge(enc),
+    }
+}
+
+pub fn run(cmd: MackCommand) -> Result<()> {
+    match cmd {
+        MackCommand::Build {
+            boxes,
+            classes,
+            images,
+            out,
+            categories,
+            synonyms,
+            calib_boxes,
+            calib_images,
+            margin,
+            no_crop_views,
+            force,
+            json,
+        } => {
+            let enc = encoder()?;
+            let t = Instant::now();
+            let (k, stats, out) = match boxes {
+                None => {
+                    let out = out.unwrap_or_else(default_knowledge_path);
+                    if out.is_file() && !force {
+                        if let Ok(k) = Knowledge::load(&out) {
+                            if k.encoder == ferrobase::fetch::mack::RegionEncoder::info(&enc) {
+                                eprintln!("mack build: {} is up to date (--force rebuilds)", out.display());
+                                return Ok(());
+                            }
+                        }
+                    }
+                    let set = ShippedSet::locate()?;
+                    let (_, stats) = build(&enc, &set.build_config()?)?;
+                    let k = build_default(&enc, &SlidingWindows::default(), &out)?;
+                    (k, stats, out)
+                }
+                Some(boxes) => {
+                    let (Some(classes), Some(images), Some(out)) = (classes, images, out) else {
+                        bail!("--boxes needs --classes, --images and --out");
+                    };
+                    let vocabulary = match synonyms {
+                        Some(s) => Vocabulary::load(&s)?,
+                        None => Vocabulary::default(),
+                    };
+                    let cfg = BuildConfig {
+                        boxes,
+                        classes,
+                        images,
+                        categories,
+                        only_images: Default::default(),
+                        vocabulary,
+                        crop_views: !no_crop_views,
+                        skip_group_of: false,
+                        center: false,
+                        progress_every: 50,
+                    };
+                    let (mut k, stats) = build(&enc, &cfg)?;
+                    if let (Some(cb), Some(ci)) = (calib_boxes, calib_images) {
+                        let labels = read_boxes(&cb)?;
+                        let proposer = SlidingWindows::default();
+                        let s = {
+                            let m = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
+                            sample(&m, &ci, &labels)?
+                        };
+                        calibrate(&mut k, margin, &s.s_max);
+                    }
+                    k.save(&out)?;
+                    (k, stats, out)
+                }
+            };
+            let secs = t.elapsed().as_secs_f64();
+            if json {
+                println!(
+                    "{}",
+                    json!({"out": out, "images": stats.images, "boxes": stats.boxes, "skipped": stats.skipped,
+                        "words": stats.per_word.iter().map(|(w, r, i)| json!({"word": w, "regions": r, "images": i})).collect::<Vec<_>>(),
+                        "mean_regions": stats.mean_regions, "max_regions": stats.max_regions, "min_regions": stats.min_regions,
+                        "seconds": secs})
+                );
+            } else {
+                println!("{:<14} {:>8} {:>7} {:>8} {:>7}", "word", "regions", "images", "a_s_max", "delta");
+                for e in &k.entries {
+                    println!("{:<14} {:>8} {:>7} {:>8.3} {:>7.3}", e.name, e.regions, e.images, e.a_s_max, e.delta);
+                }
+                println!(
+                    "{} words from {} boxes in {} images ({} skipped); regions per word mean {:.1}, max {}, min {}; {:.1} s → {}",
+                    k.entries.len(),
+                    stats.boxes,
+                    stats.images,
+                    stats.skipped,
+                    stats.mean_regions,
+                    stats.max_regions,
+                    stats.min_regions,
+                    secs,
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        MackCommand::Query { knowledge, image, word, crop, no_crop, png, json } => {
+            let enc = encoder()?;
+            let k = load_knowledge(&enc, &knowledge)?;
+            let proposer = SlidingWindows::default();
+            let cfg = MatchConfig { crop_all: crop, no_crop, ..Default::default() };
+            let m = Matcher::new(&enc, &proposer, &k, cfg)?;
+            let entry = k.lookup(&word)?;
+            let image = match image {
+                Some(p) => p,
+                None => default_photo(&entry.label)?,
+            };
+            let img = open_rgb(&image)?;
+            let t = Instant::now();
+            let r = m.match_word(&word, &img)?;
+            let millis = t.elapsed().as_secs_f64() * 1e3;
+            if let Some(p) = &png {
+                draw_overlay(&img, &r, p)?;
+            }
+            if json {
+                println!(
+                    "{}",
+                    json!({"word": r.word, "image": image, "s_max": r.s_max, "delta": r.delta, "matched": r.matched,
+                        "box": r.best, "cropped": m.crops_for(entry), "millis": millis})
+                );
+            } else {
+                println!(
+                    "{} in {}: S_max {:.3}, δ {:.3} → {}; box [{:.0}, {:.0}, {:.0}, {:.0}]{} in {:.0} ms",
+                    r.word,
+                    image.display(),
+                    r.s_max,
+                    r.delta,
+                    if r.matched { "matched" } else { "not matched" },
+                    r.best[0],
+                    r.best[1],
+                    r.best[2],
+                    r.best[3],
+                    if m.crops_for(entry) { " (crop-then-match)" } else { "" },
+                    millis
+                );
+            }
+            Ok(())
+        }
+        MackCommand::Eval { knowledge, images, labels, crop, json } => {
+            let enc = encoder()?;
+            let k = load_knowledge(&enc, &knowledge)?;
+            let (images, labels) = match (images, labels) {
+                (Some(i), Some(l)) => (i, read_boxes(&l)?),
+                (None, None) => {
+                    let set = ShippedSet::locate()?;
+                    (set.photos.clone(), set.eval_labels()?)
+                }
+                _ => bail!("give both --images and --labels, or neither for the shipped set"),
+            };
+            let proposer = SlidingWindows::default();
+            let cfg = MatchConfig { crop_all: crop, no_crop: !crop, ..Default::default() };
+            let m = Matcher::new(&enc, &proposer, &k, cfg)?;
+            let t = Instant::now();
+            let s = sample(&m, &images, &labels)?;
+            let table = rows(&k, &s);
+            print_table(&table, crop, json, t.elapsed().as_secs_f64());
+            Ok(())
+        }
+    }
+}
+
+fn default_photo(label: &str) -> Result<PathBuf> {
+    let set = ShippedSet::locate()?;
+    let labels = set.eval_labels()?;
+    let Some(r) = labels.iter().find(|r| r.label == label) else {
+        bail!("no evaluation photo is labelled with {label}; give --image");
+    };
+    ferrobase::fetch::knowledge::find_image(&set.photos, &r.image_id)
+        .with_context(|| format!("photo {} missing from {}", r.image_id, set.photos.display()))
+}
+
+fn print_table(rows: &[EvalRow], crop: bool, json: bool, secs: f64) {
+    if json {
+        println!("{}", serde_json::to_string(&rows).unwrap_or_default());
+        return;
+    }
+    println!(
+        "Test category    n  A@S_max    R@1    R@3    R@5  delta  S_M=1  R@100{}",
+        if crop { "  (crop-then-match)" } else { "" }
+    );
+    for r in rows {
+        println!(
+            "{:<14} {:>3}  {:>7.3}  {:>5.1}%  {:>5.1}%  {:>5.1}%  {:>5.3}  {:>4.0}%  {:>4.0}%",
+            r.word,
+            r.n,
+            r.a_s_max,
+            100.0 * r.r1,
+            100.0 * r.r3,
+            100.0 * r.r5,
+            r.delta,
+            100.0 * r.matched,
+            100.0 * r.r_all
+        );
+    }
+    let n: usize = rows.iter().map(|r| r.n).sum();
+    let w = |f: fn(&EvalRow) -> f32| rows.iter().map(|r| f(r) * r.n as f32).sum::<f32>() / n.max(1) as f32;
+    println!(
+        "{:<14} {:>3}  {:>7.3}  {:>5.1}%  {:>5.1}%  {:>5.1}%                {:>5.0}%  ({:.1} s)",
+        "all",
+        n,
+        w(|r| r.a_s_max),
+        100.0 * w(|r| r.r1),
+        100.0 * w(|r| r.r3),
+        100.0 * w(|r| r.r5),
+        100.0 * w(|r| r.r_all),
+        secs
+    );
+}
+
+fn draw_overlay(img: &image::RgbImage, r: &ferrobase::fetch::mack::MatchResult, path: &Path) -> Result<()> {
+    let mut out = img.clone();
+    for (i, s) in r.regions.iter().take(5).enumerate().rev() {
+        let color = if i == 0 { [255, 40, 40] } else { [255, 210, 0] };
+        let t = if i == 0 { 3 } else { 1 };
+        let [x0, y0, x1, y1] = s.bbox.map(|v| v.max(0.0) as u32);
+        let (x1, y1) = (x1.min(out.width() - 1), y1.min(out.height() - 1));
+        for d in 0..t {
+            for x in x0..=x1 {
+                for y in [y0 + d, y1.saturating_sub(d)] {
+                    if y < out.height() {
+                        out.put_pixel(x, y, image::Rgb(color));
+                    }
+                }
+            }
+            for y in y0..=y1 {
+                for x in [x0 + d, x1.saturating_sub(d)] {
+                    if x < out.width() {
+                        out.put_pixel(x, y, image::Rgb(color));
+                    }
+                }
+            }
+        }
+    }
+    out.save(path).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,8 @@
+//! Object fetch after Yuan et al., "Multimodal Pretrained Knowledge for Real-world Object
+//! Navigation": MACK cross-modal retrieval (knowledge of word prototypes, region matching,
+//! crop-then-match) and its evaluation on Open Images-format annotations.
+
+pub mod eval;
+pub mod knowledge;
+pub mod mack;
+pub mod openimages;
