@@ -539,7 +539,7 @@ mod tests {
         let mut bad = k.clone();
         bad.entries[0].prototype.push(0.0);
         bad.save(&p).unwrap();
-        assert!(Knowledge::load(&p).unwrap_err().to_string().contains("2-d"));
+        assert!(Knowledge::load(&p).unwrap_err().to_string().contains("3-d prototype"));
         std::fs::write(&p, "{").unwrap();
         assert!(Knowledge::load(&p).is_err());
     }
