@@ -127,3 +127,27 @@ fn preprocess_normalises_like_the_training_pipeline() {
     assert_eq!(f.at(0, 0), &[-127.0 / 128.0, 0.0, 1.0]);
     assert_eq!(f.at(1, 3)[0], (255.0 - 127.0) / 128.0);
 }
+
+#[test]
+fn top1_agrees_with_pytorch_on_the_shipped_photos() {
+    // PyTorch's inputs were resized by PIL, ours by the image crate (both bilinear, different
+    // antialiasing), so a near-tie may flip; the agreement is counted and reported.
+    let r = reference();
+    let photos = r["photos_top3"].as_object().unwrap();
+    let mut agree = Vec::new();
+    let mut differ = Vec::new();
+    for (name, top3) in photos {
+        let path =
+            ["jpg", "png"].iter().map(|e| photos_dir().join(format!("{name}.{e}"))).find(|p| p.is_file()).unwrap();
+        let img = image::open(&path).unwrap().to_rgb8();
+        let ours = top_k(&model().classify(&img), 1)[0];
+        let theirs = top3[0][0].as_u64().unwrap() as usize;
+        if ours == theirs {
+            agree.push(name.clone());
+        } else {
+            differ.push(format!("{name}: {ours} vs {theirs}"));
+        }
+    }
+    eprintln!("top-1 agrees on {}/{}; differs: {differ:?}", agree.len(), photos.len());
+    assert!(agree.len() * 10 >= photos.len() * 9, "top-1 agrees on only {}/{}: {differ:?}", agree.len(), photos.len());
+}
