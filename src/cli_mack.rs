@@ -106,15 +106,21 @@ fn default_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
     let p = default_knowledge_path();
     if p.is_file() {
         if let Ok(k) = Knowledge::load(&p) {
-            if k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc) {
+            if is_current(&k, enc)? {
                 return Ok(k);
             }
         }
-        eprintln!("mack: {} is stale or from another encoder; rebuilding", p.display());
+        eprintln!("mack: {} is stale (other encoder or edited annotations); rebuilding", p.display());
     } else {
         eprintln!("mack: building the default knowledge into {}", p.display());
     }
-    Ok(build_default(enc, &SlidingWindows::default(), &p)?)
+    Ok(build_default(enc, &SlidingWindows::default(), &p)?.0)
+}
+
+/// Whether a default knowledge file matches this encoder and the shipped annotations.
+fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
+    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc)
+        && k.source == ShippedSet::locate()?.fingerprint()?)
 }
 
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
@@ -147,15 +153,13 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                     let out = out.unwrap_or_else(default_knowledge_path);
                     if out.is_file() && !force {
                         if let Ok(k) = Knowledge::load(&out) {
-                            if k.encoder == ferrobase::fetch::mack::RegionEncoder::info(&enc) {
+                            if is_current(&k, &enc)? {
                                 eprintln!("mack build: {} is up to date (--force rebuilds)", out.display());
                                 return Ok(());
                             }
                         }
                     }
-                    let set = ShippedSet::locate()?;
-                    let (_, stats) = build(&enc, &set.build_config()?)?;
-                    let k = build_default(&enc, &SlidingWindows::default(), &out)?;
+                    let (k, stats) = build_default(&enc, &SlidingWindows::default(), &out)?;
                     (k, stats, out)
                 }
                 Some(boxes) => {

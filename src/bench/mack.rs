@@ -127,6 +127,7 @@ pub fn bench_mack(enc: &CnnEncoder, img: &image::RgbImage, reps: usize) -> Resul
         encoder: enc.info(),
         margin: 0.1,
         center: vec![],
+        source: "bench".into(),
         entries: vec![Entry {
             name: "target".into(),
             label: "/m/bench".into(),

@@ -3,7 +3,7 @@
 //! similarity), with the category's δ; and the shipped evaluation set with its default knowledge.
 
 use super::knowledge::{
-    build, calibrate, find_image, open_rgb, to_pixels, BuildConfig, BuildError, Knowledge, Vocabulary,
+    build, calibrate, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats, Knowledge, Vocabulary,
 };
 use super::mack::{iou, CnnEncoder, MackError, MatchConfig, Matcher, RegionEncoder, RegionProposer};
 use super::openimages::{read_boxes, BoxRow, CsvError};
@@ -195,6 +195,19 @@ impl ShippedSet {
         Ok(out)
     }
 
+    /// A fingerprint of the annotation files (boxes, classes, split, synonyms).
+    pub fn fingerprint(&self) -> Result<String, EvalError> {
+        let mut h: u64 = 0xcbf29ce484222325;
+        for f in ["boxes.csv", "class-descriptions.csv", "split.csv", "synonyms.csv"] {
+            let p = self.data.join(f);
+            let bytes = std::fs::read(&p).map_err(|source| CsvError::Io { path: p.display().to_string(), source })?;
+            for b in bytes.iter().chain(f.as_bytes()) {
+                h = (h ^ *b as u64).wrapping_mul(0x100000001b3);
+            }
+        }
+        Ok(format!("shipped set {h:016x}"))
+    }
+
     /// Label rows of the eval split.
     pub fn eval_labels(&self) -> Result<Vec<BoxRow>, EvalError> {
         let eval = self.split("eval")?;
@@ -224,16 +237,21 @@ pub fn default_knowledge_path() -> PathBuf {
 }
 
 /// Builds the default knowledge from the shipped set's train split, calibrated (δ) on its eval
-/// split, and saves it.
-pub fn build_default<P: RegionProposer>(enc: &CnnEncoder, proposer: &P, out: &Path) -> Result<Knowledge, EvalError> {
+/// split, and saves it; returns it with the build's statistics.
+pub fn build_default<P: RegionProposer>(
+    enc: &CnnEncoder,
+    proposer: &P,
+    out: &Path,
+) -> Result<(Knowledge, BuildStats), EvalError> {
     let set = ShippedSet::locate()?;
-    let (mut k, _) = build(enc, &set.build_config()?)?;
+    let (mut k, stats) = build(enc, &set.build_config()?)?;
     let labels = set.eval_labels()?;
     let s = {
         let m = Matcher::new(enc, proposer, &k, MatchConfig::default())?;
         sample(&m, &set.photos, &labels)?
     };
     calibrate(&mut k, 0.1, &s.s_max);
+    k.source = set.fingerprint()?;
     k.save(out)?;
-    Ok(k)
+    Ok((k, stats))
 }

@@ -65,6 +65,10 @@ pub struct Knowledge {
     /// prototypes before the cosine (removes what every region shares); empty: none.
     #[serde(default)]
     pub center: Vec<f32>,
+    /// What it was built from (for the default knowledge: a fingerprint of the shipped set's
+    /// annotation files, so edits to them rebuild it); free text otherwise.
+    #[serde(default)]
+    pub source: String,
     /// Vocabulary.
     pub entries: Vec<Entry>,
 }
@@ -429,7 +433,8 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
         per_word,
     };
     let center = if center_n > 0 { center.iter().map(|c| (*c / center_n as f64) as f32).collect() } else { Vec::new() };
-    Ok((Knowledge { format: FORMAT.into(), encoder: enc.info(), margin: 0.1, center, entries }, stats))
+    let source = format!("boxes {}", cfg.boxes.display());
+    Ok((Knowledge { format: FORMAT.into(), encoder: enc.info(), margin: 0.1, center, source, entries }, stats))
 }
 
 /// Mean of S_max per word over annotated held-out images → `a_s_max`, `delta = a_s_max − margin`.
@@ -491,6 +496,7 @@ mod tests {
             encoder: EncoderInfo { name: "t".into(), version: "1".into(), dim: 2 },
             margin: 0.1,
             center: vec![],
+            source: String::new(),
             entries: vec![e("cup", &["mug", "杯子"]), e("apple", &["apples", "苹果"]), e("orange", &[])],
         }
     }
