@@ -3,9 +3,14 @@
 # Rust toolchain, and nothing that is already there. Safe to run again.
 set -euo pipefail
 
-# Debian packages the build and the tests need (none yet beyond the Rust toolchain; the ROS 1
-# interop tests and the opencv crate add theirs here).
-PACKAGES=()
+# Debian packages the build and the tests need: Debian's ROS 1 (ros_comm 1.15) for the interop tests
+# against real peers (roscore, rospy, rostopic, rosservice, rosparam, roslaunch, actionlib, tf2,
+# the message packages and `rosmsg` for the md5 check).
+PACKAGES=(ros-core python3-rospy python3-rosmaster python3-rostopic python3-rosservice python3-rosparam
+  python3-roslaunch python3-rosmsg python3-actionlib python3-tf2-ros python3-tf2-msgs ros-move-base-msgs
+  python3-move-base-msgs python3-std-srvs python3-nav-msgs python3-sensor-msgs python3-geometry-msgs
+  python3-map-msgs ros-map-msgs ros-nav-msgs ros-sensor-msgs ros-geometry-msgs ros-std-srvs ros-tf2-msgs
+  ros-actionlib-msgs python3-actionlib-msgs)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

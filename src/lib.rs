@@ -21,6 +21,8 @@ pub mod localization;
 pub mod map;
 pub mod navigation;
 pub mod planning;
+#[cfg(feature = "ros1")]
+pub mod ros;
 pub mod sim;
 pub mod total_order;
 pub mod vision;

@@ -1,0 +1,25 @@
+//! The ROS 1 bridge (feature `ros1`): ferrobase as a wire-compatible `move_base` node.
+//!
+//! ferrobase owns its ROS 1 transport rather than wrapping rosrust (see ARCHITECTURE.md, "ROS 1
+//! bridge"): every path rosrust 0.9.12 gets wrong against real peers — persistent service
+//! connections, unchecked wire array lengths, handshakes in the accept thread, one stalled
+//! subscriber stalling a topic, no re-registration after a master restart, no getBusInfo, silently
+//! dropped malformed messages — is a path this module implements itself.
+//!
+//! - [`wire`]: bounded little-endian (de)serialisation primitives; no length is trusted.
+//! - [`xmlrpc`]: XML-RPC values, client calls and a server, over HTTP/1.x with timeouts.
+//! - [`master`]: the ROS master and parameter-server API.
+//! - [`slave`]: the node's slave API server (requestTopic, publisherUpdate, getBusInfo, shutdown…).
+//! - [`msgs`]: the message types used, with md5sums computed from the vendored `msg/` definitions.
+//! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
+//! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
+//! - [`action`]: the actionlib server state machine.
+
+pub mod action;
+pub mod master;
+pub mod msgs;
+pub mod slave;
+pub mod tcpros;
+pub mod tf;
+pub mod wire;
+pub mod xmlrpc;
