@@ -10,6 +10,7 @@
 //! - [`xmlrpc`]: XML-RPC values, client calls and a server, over HTTP/1.x with timeouts.
 //! - [`master`]: the ROS master and parameter-server API.
 //! - [`slave`]: the node's slave API server (requestTopic, publisherUpdate, getBusInfo, shutdown…).
+//! - [`message`]: the `RosMessage` / `RosService` traits.
 //! - [`msgs`]: the message types used, with md5sums computed from the vendored `msg/` definitions.
 //! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
 //! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
@@ -17,6 +18,7 @@
 
 pub mod action;
 pub mod master;
+pub mod message;
 pub mod msgs;
 pub mod slave;
 pub mod tcpros;
