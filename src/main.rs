@@ -724,6 +724,16 @@ fn kinematics(a: &KinematicsArgs) -> Result<()> {
 }
 
 fn main() -> Result<()> {
+    // `ferrobase move_base [ROS args]`: ROS arguments (`__name:=`, `_param:=`, remaps) are not
+    // clap options, so the node takes the raw arguments.
+    #[cfg(feature = "ros1")]
+    {
+        let args: Vec<String> = std::env::args().collect();
+        if args.get(1).map(String::as_str) == Some("move_base") {
+            ferrobase::ros::move_base::run(&args[2..])?;
+            return Ok(());
+        }
+    }
     let cli = Cli::parse();
     match cli.command {
         Command::Map { command: MapCommand::Show { map, dump_occupancy, png, json } } => {

@@ -1,5 +1,8 @@
-//! Every vendored message definition hashes to the md5sum ROS 1 computes for it (genmsg's
-//! `compute_md5_text`): comments dropped, constants first, nested types replaced by their md5.
+//! Every vendored message and service definition hashes to the md5sum ROS 1 computes for it
+//! (genmsg's `compute_md5_text`): comments dropped, constants first, nested types replaced by
+//! their md5; a service hashes its request's md5 text followed by its response's. This is a second,
+//! independent implementation reading `msg/` from disk (no ROS install needed); the library's
+//! (`ferrobase::ros::msgs::genmsg`, over the embedded copies) must agree with it.
 
 use md5::{Digest, Md5};
 use std::collections::BTreeMap;
@@ -10,13 +13,12 @@ const BUILTINS: &[&str] = &[
     "time", "duration", "byte", "char",
 ];
 
-fn md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> String {
-    let full = format!("{pkg}/{name}");
-    if let Some(m) = cache.get(&full) {
-        return m.clone();
-    }
-    let text = std::fs::read_to_string(Path::new("msg").join(pkg).join(format!("{name}.msg")))
-        .unwrap_or_else(|e| panic!("msg/{full}.msg: {e}"));
+fn hex_md5(text: &str) -> String {
+    Md5::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `compute_md5_text` of one message text of package `pkg`.
+fn md5_text(pkg: &str, text: &str, cache: &mut BTreeMap<String, String>) -> String {
     let (mut constants, mut fields) = (Vec::new(), Vec::new());
     for line in text.lines() {
         let line = line.split('#').next().unwrap().trim();
@@ -44,42 +46,122 @@ fn md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> String
             fields.push(format!("{sub_md5} {rest}"));
         }
     }
-    let md5text = constants.into_iter().chain(fields).collect::<Vec<_>>().join("\n");
-    let digest = Md5::digest(md5text.as_bytes());
-    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+    constants.into_iter().chain(fields).collect::<Vec<_>>().join("\n")
+}
+
+fn md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> String {
+    let full = format!("{pkg}/{name}");
+    if let Some(m) = cache.get(&full) {
+        return m.clone();
+    }
+    let text = std::fs::read_to_string(Path::new("msg").join(pkg).join(format!("{name}.msg")))
+        .unwrap_or_else(|e| panic!("msg/{full}.msg: {e}"));
+    let hex = hex_md5(&md5_text(pkg, &text, cache));
     cache.insert(full, hex.clone());
     hex
 }
 
+/// A service's md5: the request's md5 text directly followed by the response's.
+fn srv_md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> String {
+    let text = std::fs::read_to_string(Path::new("msg").join(pkg).join(format!("{name}.srv")))
+        .unwrap_or_else(|e| panic!("msg/{pkg}/{name}.srv: {e}"));
+    let (mut req, mut resp, mut in_resp) = (String::new(), String::new(), false);
+    for line in text.split('\n') {
+        if line.starts_with("---") {
+            in_resp = true;
+        } else {
+            let out = if in_resp { &mut resp } else { &mut req };
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    let req = md5_text(pkg, &req, cache);
+    let resp = md5_text(pkg, &resp, cache);
+    hex_md5(&format!("{req}{resp}"))
+}
+
 #[test]
 fn vendored_messages_have_the_ros_md5sums() {
+    // (package, file, the md5sum ROS publishes for it: rosmsg md5 / rossrv md5)
     let expected = [
-        ("std_msgs", "Header", "2176decaecbce78abc3b96ef049fabed"),
-        ("geometry_msgs", "Point", "4a842b65f413084dc2b10fb484ea7f17"),
-        ("geometry_msgs", "Vector3", "4a842b65f413084dc2b10fb484ea7f17"),
-        ("geometry_msgs", "Quaternion", "a779879fadf0160734f906b8c19c7004"),
-        ("geometry_msgs", "Pose", "e45d45a5a1ce597b249e23fb30fc871f"),
-        ("geometry_msgs", "PoseStamped", "d3812c3cbc69362b77dc0b19b345f8f5"),
-        ("geometry_msgs", "Twist", "9f195f881246fdfa2798d1d3eebca84a"),
-        ("nav_msgs", "MapMetaData", "10cfc8a2818024d3248802c00c95f11b"),
-        ("nav_msgs", "OccupancyGrid", "3381f2d731d4076ec5c71b0759edbe4e"),
-        ("map_msgs", "OccupancyGridUpdate", "b295be292b335c34718bd939deebe1c9"),
-        ("sensor_msgs", "LaserScan", "90c7ef2dc6895d81024acba2ac42f369"),
+        ("actionlib_msgs", "GoalID.msg", "302881f31927c1df708a2dbab0e80ee8"),
+        ("actionlib_msgs", "GoalStatus.msg", "d388f9b87b3c471f784434d671988d4a"),
+        ("actionlib_msgs", "GoalStatusArray.msg", "8b2b82f13216d0a8ea88bd3af735e619"),
+        ("geometry_msgs", "Point.msg", "4a842b65f413084dc2b10fb484ea7f17"),
+        ("geometry_msgs", "Point32.msg", "cc153912f1453b708d221682bc23d9ac"),
+        ("geometry_msgs", "Polygon.msg", "cd60a26494a087f577976f0329fa120e"),
+        ("geometry_msgs", "PolygonStamped.msg", "c6be8f7dc3bee7fe9e8d296070f53340"),
+        ("geometry_msgs", "Pose.msg", "e45d45a5a1ce597b249e23fb30fc871f"),
+        ("geometry_msgs", "PoseArray.msg", "916c28c5764443f268b296bb671b9d97"),
+        ("geometry_msgs", "PoseStamped.msg", "d3812c3cbc69362b77dc0b19b345f8f5"),
+        ("geometry_msgs", "PoseWithCovariance.msg", "c23e848cf1b7533a8d7c259073a97e6f"),
+        ("geometry_msgs", "PoseWithCovarianceStamped.msg", "953b798c0f514ff060a53a3498ce6246"),
+        ("geometry_msgs", "Quaternion.msg", "a779879fadf0160734f906b8c19c7004"),
+        ("geometry_msgs", "Transform.msg", "ac9eff44abf714214112b05d54a3cf9b"),
+        ("geometry_msgs", "TransformStamped.msg", "b5764a33bfeb3588febc2682852579b0"),
+        ("geometry_msgs", "Twist.msg", "9f195f881246fdfa2798d1d3eebca84a"),
+        ("geometry_msgs", "TwistStamped.msg", "98d34b0043a2093cf9d9345ab6eef12e"),
+        ("geometry_msgs", "TwistWithCovariance.msg", "1fe8a28e6890a4cc3ae4c3ca5c7d82e6"),
+        ("geometry_msgs", "Vector3.msg", "4a842b65f413084dc2b10fb484ea7f17"),
+        ("map_msgs", "OccupancyGridUpdate.msg", "b295be292b335c34718bd939deebe1c9"),
+        ("move_base_msgs", "MoveBaseActionFeedback.msg", "7d1870ff6e0decea702b943b5af0b42e"),
+        ("move_base_msgs", "MoveBaseActionGoal.msg", "660d6895a1b9a16dce51fbdd9a64a56b"),
+        ("move_base_msgs", "MoveBaseActionResult.msg", "1eb06eeff08fa7ea874431638cb52332"),
+        ("move_base_msgs", "MoveBaseFeedback.msg", "3fb824c456a757373a226f6d08071bf0"),
+        ("move_base_msgs", "MoveBaseGoal.msg", "257d089627d7eb7136c24d3593d05a16"),
+        ("move_base_msgs", "MoveBaseResult.msg", "d41d8cd98f00b204e9800998ecf8427e"),
+        ("move_base_msgs", "RecoveryStatus.msg", "a2488e0805e1529a31044786ee1a2623"),
+        ("nav_msgs", "GetMap.srv", "6cdd0a18e0aff5b0a3ca2326a89b54ff"),
+        ("nav_msgs", "GetPlan.srv", "421c8ea4d21c6c9db7054b4bbdf1e024"),
+        ("nav_msgs", "MapMetaData.msg", "10cfc8a2818024d3248802c00c95f11b"),
+        ("nav_msgs", "OccupancyGrid.msg", "3381f2d731d4076ec5c71b0759edbe4e"),
+        ("nav_msgs", "Odometry.msg", "cd5e73d190d741a2f92e81eda573aca7"),
+        ("nav_msgs", "Path.msg", "6227e2b7e9cce15051f669a5e197bbf7"),
+        ("sensor_msgs", "CameraInfo.msg", "c9a58c1b0b154e0e6da7578cb991d214"),
+        ("sensor_msgs", "Image.msg", "060021388200f6f0f447d0fcd9c64743"),
+        ("sensor_msgs", "LaserScan.msg", "90c7ef2dc6895d81024acba2ac42f369"),
+        ("sensor_msgs", "PointCloud2.msg", "1158d486dd51d683ce2f1be655c3c181"),
+        ("sensor_msgs", "PointField.msg", "268eacb2962780ceac86cbd17e328150"),
+        ("sensor_msgs", "RegionOfInterest.msg", "bdb633039d588fcccb441a4d43ccfe09"),
+        ("std_msgs", "Empty.msg", "d41d8cd98f00b204e9800998ecf8427e"),
+        ("std_msgs", "Float32MultiArray.msg", "6a40e0ffa6a17a503ac3f8616991b1f6"),
+        ("std_msgs", "Header.msg", "2176decaecbce78abc3b96ef049fabed"),
+        ("std_msgs", "MultiArrayDimension.msg", "4cd0c83a8683deae40ecdac60e53bfa8"),
+        ("std_msgs", "MultiArrayLayout.msg", "0fed2a11c13e11c5571b4e2a995a91a3"),
+        ("std_msgs", "String.msg", "992ce8a1687cec8c8bd883ec73ca41d1"),
+        ("std_srvs", "Empty.srv", "d41d8cd98f00b204e9800998ecf8427e"),
+        ("tf2_msgs", "TFMessage.msg", "94810edda583a504dfda3829e70d7eec"),
     ];
     let mut cache = BTreeMap::new();
-    for (pkg, name, md5) in expected {
-        assert_eq!(md5_of(pkg, name, &mut cache), md5, "{pkg}/{name}");
+    for (pkg, file, md5) in expected {
+        let (name, ext) = file.split_once('.').unwrap();
+        let ours = if ext == "srv" { srv_md5_of(pkg, name, &mut cache) } else { md5_of(pkg, name, &mut cache) };
+        assert_eq!(ours, md5, "{pkg}/{file}");
+        // the library computes the same from the embedded copies
+        #[cfg(feature = "ros1")]
+        assert_eq!(ferrobase::ros::msgs::md5sum(&format!("{pkg}/{name}")), Some(md5), "{pkg}/{file} (library)");
     }
     // every vendored file is covered
-    let mut count = 0;
+    let mut files = Vec::new();
     for pkg in std::fs::read_dir("msg").unwrap() {
         let pkg = pkg.unwrap().path();
         if pkg.is_dir() {
-            count += std::fs::read_dir(&pkg)
-                .unwrap()
-                .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "msg"))
-                .count();
+            for f in std::fs::read_dir(&pkg).unwrap() {
+                let f = f.unwrap().path();
+                if f.extension().is_some_and(|x| x == "msg" || x == "srv") {
+                    let p = pkg.file_name().unwrap().to_str().unwrap().to_string();
+                    files.push((p, f.file_name().unwrap().to_str().unwrap().to_string()));
+                }
+            }
         }
     }
-    assert_eq!(count, expected.len());
+    files.sort();
+    let mut listed: Vec<(String, String)> = expected.iter().map(|(p, f, _)| (p.to_string(), f.to_string())).collect();
+    listed.sort();
+    assert_eq!(files, listed);
+    #[cfg(feature = "ros1")]
+    {
+        use ferrobase::ros::msgs::genmsg;
+        assert_eq!(genmsg::message_types().len() + genmsg::service_types().len(), files.len());
+    }
 }

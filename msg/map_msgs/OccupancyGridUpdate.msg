@@ -1,4 +1,4 @@
-Header header
+std_msgs/Header header
 int32 x
 int32 y
 uint32 width

@@ -150,6 +150,15 @@ impl LayeredCostmap {
         Ok(())
     }
 
+    /// The configuration of the observation source `source`, if an obstacle layer has it.
+    pub fn source_config(&mut self, source: &str) -> Option<crate::costmap::config::ObservationSourceConfig> {
+        self.layers.iter_mut().find_map(|l| {
+            l.as_any_mut()
+                .downcast_mut::<ObstacleLayer>()
+                .and_then(|o| o.config().sources.iter().find(|s| s.name == source).cloned())
+        })
+    }
+
     /// Adds an observation to the obstacle layer that has `source`.
     pub fn add_observation(&mut self, source: &str, stamp: f64, obs: Observation) -> Result<(), CostmapError> {
         let mut known = Vec::new();

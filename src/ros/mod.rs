@@ -19,7 +19,9 @@
 pub mod action;
 pub mod master;
 pub mod message;
+pub mod move_base;
 pub mod msgs;
+pub mod node;
 pub mod slave;
 pub mod tcpros;
 pub mod tf;

@@ -1,1 +1,662 @@
-//! (being written)
+//! TCPROS: connection headers, and the topic and service connections over them.
+//!
+//! One listener per node serves both topics and services (the header says which). Every
+//! accepted connection does its handshake in its own thread with a read timeout, so an idle
+//! connection never blocks the next subscriber; every subscriber of a topic has its own bounded
+//! queue and writer thread, so one stalled subscriber drops its own messages and never stalls the
+//! topic; service connections serve calls until the client closes them (persistent or not);
+//! frame and header lengths are bounded; malformed messages are counted and reported, not
+//! dropped silently.
+
+use super::message::{RosMessage, RosService};
+use super::wire::WireError;
+use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Largest connection header accepted.
+pub const MAX_HEADER: usize = 1 << 20;
+/// Largest message accepted (a 2000×2000 OccupancyGrid is 4 MB; point clouds can be larger).
+pub const MAX_FRAME: usize = 256 << 20;
+/// Handshake timeout.
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(5);
+/// A subscriber that cannot take a message within this long is dropped.
+pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Why a TCPROS exchange failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TcprosError {
+    /// Socket error.
+    #[error("{context}: {source}")]
+    Io {
+        /// What was being done.
+        context: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A malformed connection header.
+    #[error("bad connection header: {0}")]
+    Header(String),
+    /// The peer refused the connection (its header has `error=`).
+    #[error("{peer} refused: {error}")]
+    Refused {
+        /// Who.
+        peer: String,
+        /// Their error text.
+        error: String,
+    },
+    /// A message that does not decode.
+    #[error("malformed {ty} message: {source}")]
+    Decode {
+        /// Message type.
+        ty: &'static str,
+        /// The cause.
+        source: WireError,
+    },
+    /// A frame longer than allowed.
+    #[error("frame of {0} bytes exceeds the limit")]
+    TooLarge(usize),
+    /// The service handler failed (its text goes back to the caller).
+    #[error("service call failed: {0}")]
+    Service(String),
+    /// Name resolution or master lookups.
+    #[error("{0}")]
+    Lookup(String),
+}
+
+fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> TcprosError {
+    let context = context.into();
+    move |source| TcprosError::Io { context, source }
+}
+
+/// A connection header: `key=value` fields.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Header(pub BTreeMap<String, String>);
+
+impl Header {
+    /// A header from pairs.
+    pub fn from_pairs(pairs: &[(&str, &str)]) -> Self {
+        Self(pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect())
+    }
+
+    /// A field.
+    pub fn get(&self, k: &str) -> Option<&str> {
+        self.0.get(k).map(|s| s.as_str())
+    }
+
+    /// The wire form, with its 4-byte length prefix.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut body = Vec::new();
+        for (k, v) in &self.0 {
+            let f = format!("{k}={v}");
+            body.extend_from_slice(&(f.len() as u32).to_le_bytes());
+            body.extend_from_slice(f.as_bytes());
+        }
+        let mut out = (body.len() as u32).to_le_bytes().to_vec();
+        out.extend(body);
+        out
+    }
+
+    /// Parses a header body (without its outer length).
+    pub fn decode(body: &[u8]) -> Result<Self, TcprosError> {
+        let mut m = BTreeMap::new();
+        let mut i = 0;
+        while i < body.len() {
+            if body.len() - i < 4 {
+                return Err(TcprosError::Header("truncated field length".into()));
+            }
+            let n = u32::from_le_bytes([body[i], body[i + 1], body[i + 2], body[i + 3]]) as usize;
+            i += 4;
+            if n > body.len() - i {
+                return Err(TcprosError::Header(format!("field of {n} bytes, {} left", body.len() - i)));
+            }
+            let f =
+                std::str::from_utf8(&body[i..i + n]).map_err(|_| TcprosError::Header("field is not UTF-8".into()))?;
+            i += n;
+            let Some((k, v)) = f.split_once('=') else {
+                return Err(TcprosError::Header(format!("field '{f}' has no '='")));
+            };
+            m.insert(k.to_string(), v.to_string());
+        }
+        Ok(Self(m))
+    }
+
+    /// Reads a header from a stream.
+    pub fn read(s: &mut impl Read) -> Result<Self, TcprosError> {
+        let body = read_frame(s, MAX_HEADER, "reading a connection header")?;
+        Self::decode(&body)
+    }
+}
+
+/// Reads one length-prefixed frame of at most `max` bytes.
+pub fn read_frame(s: &mut impl Read, max: usize, what: &str) -> Result<Vec<u8>, TcprosError> {
+    let mut len = [0u8; 4];
+    s.read_exact(&mut len).map_err(io_err(what))?;
+    let n = u32::from_le_bytes(len) as usize;
+    if n > max {
+        return Err(TcprosError::TooLarge(n));
+    }
+    let mut buf = vec![0u8; n];
+    s.read_exact(&mut buf).map_err(io_err(what))?;
+    Ok(buf)
+}
+
+fn write_frame(s: &mut impl Write, body: &[u8], what: &str) -> Result<(), TcprosError> {
+    let mut out = Vec::with_capacity(body.len() + 4);
+    out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    out.extend_from_slice(body);
+    s.write_all(&out).map_err(io_err(what))
+}
+
+/// What the node's listener dispatches incoming connections to.
+#[derive(Default)]
+pub struct Dispatch {
+    topics: Mutex<BTreeMap<String, Arc<PublisherShared>>>,
+    services: Mutex<BTreeMap<String, Arc<ServiceShared>>>,
+    /// The node's name (`callerid` of its headers).
+    pub caller_id: String,
+    next_id: AtomicU64,
+}
+
+/// Bus statistics of one connection (for getBusInfo).
+#[derive(Debug, Clone)]
+pub struct ConnectionInfo {
+    /// Connection id.
+    pub id: i32,
+    /// The peer's caller id (or URI).
+    pub peer: String,
+    /// "o" for outbound (we publish), "i" for inbound.
+    pub direction: String,
+    /// The topic.
+    pub topic: String,
+    /// Still connected.
+    pub connected: bool,
+}
+
+impl Dispatch {
+    /// An empty dispatcher for a node.
+    pub fn new(caller_id: &str) -> Arc<Self> {
+        Arc::new(Self { caller_id: caller_id.into(), ..Default::default() })
+    }
+
+    fn next_id(&self) -> u64 {
+        self.next_id.fetch_add(1, Ordering::Relaxed) + 1
+    }
+
+    /// Outbound connections of every topic.
+    pub fn connections(&self) -> Vec<ConnectionInfo> {
+        let topics = self.topics.lock().unwrap_or_else(|e| e.into_inner());
+        let mut out = Vec::new();
+        for p in topics.values() {
+            for s in p.subs.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+                out.push(ConnectionInfo {
+                    id: s.id as i32,
+                    peer: s.caller_id.clone(),
+                    direction: "o".into(),
+                    topic: p.topic.clone(),
+                    connected: s.alive.load(Ordering::Relaxed),
+                });
+            }
+        }
+        out
+    }
+
+    /// Whether this node publishes `topic`.
+    pub fn publishes(&self, topic: &str) -> bool {
+        self.topics.lock().unwrap_or_else(|e| e.into_inner()).contains_key(topic)
+    }
+
+    /// Serves one accepted connection: the handshake (with a timeout), then the topic or service.
+    fn serve(self: &Arc<Self>, mut s: TcpStream) {
+        let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
+        let _ = s.set_nodelay(true);
+        let h = match Header::read(&mut s) {
+            Ok(h) => h,
+            Err(_) => return,
+        };
+        if let Some(topic) = h.get("topic") {
+            let p = self.topics.lock().unwrap_or_else(|e| e.into_inner()).get(topic).cloned();
+            match p {
+                Some(p) => p.add_subscriber(self, s, &h),
+                None => refuse(&mut s, &format!("{} does not publish {topic}", self.caller_id)),
+            }
+        } else if let Some(service) = h.get("service") {
+            let sv = self.services.lock().unwrap_or_else(|e| e.into_inner()).get(service).cloned();
+            match sv {
+                Some(sv) => sv.serve(self, s, &h),
+                None => refuse(&mut s, &format!("{} does not provide {service}", self.caller_id)),
+            }
+        } else {
+            refuse(&mut s, "header has neither topic nor service");
+        }
+    }
+}
+
+fn refuse(s: &mut TcpStream, error: &str) {
+    let _ = s.write_all(&Header::from_pairs(&[("error", error)]).encode());
+    let _ = s.shutdown(Shutdown::Both);
+}
+
+/// The node's TCPROS listener.
+pub struct Listener {
+    /// Port.
+    pub port: u16,
+    stop: Arc<AtomicBool>,
+}
+
+impl Listener {
+    /// Binds `host:0` and serves connections for `dispatch` until dropped.
+    pub fn start(bind_host: &str, dispatch: Arc<Dispatch>) -> Result<Self, TcprosError> {
+        let l = TcpListener::bind((bind_host, 0)).map_err(io_err("binding the TCPROS port"))?;
+        let port = l.local_addr().map_err(io_err("TCPROS port"))?.port();
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop2 = stop.clone();
+        std::thread::Builder::new()
+            .name("tcpros-accept".into())
+            .spawn(move || {
+                for s in l.incoming() {
+                    if stop2.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let Ok(s) = s else { continue };
+                    let d = dispatch.clone();
+                    let _ = std::thread::Builder::new().name("tcpros-conn".into()).spawn(move || d.serve(s));
+                }
+            })
+            .map_err(io_err("starting the TCPROS thread"))?;
+        Ok(Self { port, stop })
+    }
+}
+
+impl Drop for Listener {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        // wake the accept loop
+        let _ = TcpStream::connect_timeout(
+            &std::net::SocketAddr::from(([127, 0, 0, 1], self.port)),
+            Duration::from_millis(200),
+        );
+    }
+}
+
+struct SubConn {
+    id: u64,
+    caller_id: String,
+    tx: SyncSender<Arc<Vec<u8>>>,
+    alive: Arc<AtomicBool>,
+    dropped: Arc<AtomicU64>,
+}
+
+/// Shared state of one advertised topic.
+pub struct PublisherShared {
+    /// Resolved topic name.
+    pub topic: String,
+    ty: &'static str,
+    md5: &'static str,
+    definition: &'static str,
+    latch: bool,
+    queue: usize,
+    last: Mutex<Option<Arc<Vec<u8>>>>,
+    subs: Mutex<Vec<SubConn>>,
+}
+
+impl PublisherShared {
+    fn add_subscriber(&self, d: &Dispatch, mut s: TcpStream, h: &Header) {
+        let their = h.get("md5sum").unwrap_or("");
+        if their != "*" && their != self.md5 {
+            refuse(
+                &mut s,
+                &format!(
+                    "md5sum mismatch on {}: {} publishes {} ({}), subscriber expects {their}",
+                    self.topic, d.caller_id, self.ty, self.md5
+                ),
+            );
+            return;
+        }
+        let reply = Header::from_pairs(&[
+            ("callerid", &d.caller_id),
+            ("md5sum", self.md5),
+            ("type", self.ty),
+            ("message_definition", self.definition),
+            ("latching", if self.latch { "1" } else { "0" }),
+            ("topic", &self.topic),
+        ]);
+        let _ = s.set_write_timeout(Some(WRITE_TIMEOUT));
+        if s.write_all(&reply.encode()).is_err() {
+            return;
+        }
+        let (tx, rx) = sync_channel::<Arc<Vec<u8>>>(self.queue.max(1));
+        let alive = Arc::new(AtomicBool::new(true));
+        let dropped = Arc::new(AtomicU64::new(0));
+        if self.latch {
+            if let Some(m) = self.last.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+                let _ = tx.try_send(m);
+            }
+        }
+        let caller = h.get("callerid").unwrap_or("unknown").to_string();
+        self.subs.lock().unwrap_or_else(|e| e.into_inner()).push(SubConn {
+            id: d.next_id(),
+            caller_id: caller,
+            tx,
+            alive: alive.clone(),
+            dropped,
+        });
+        writer_loop(s, rx, alive);
+    }
+}
+
+/// Writes queued messages to one subscriber until it fails or the publisher goes away.
+fn writer_loop(mut s: TcpStream, rx: Receiver<Arc<Vec<u8>>>, alive: Arc<AtomicBool>) {
+    while let Ok(m) = rx.recv() {
+        if write_frame(&mut s, &m, "writing to a subscriber").is_err() {
+            break;
+        }
+    }
+    alive.store(false, Ordering::Relaxed);
+    let _ = s.shutdown(Shutdown::Both);
+}
+
+/// A typed publisher. Publishing never blocks: each subscriber has its own queue.
+pub struct Publisher<M: RosMessage> {
+    shared: Arc<PublisherShared>,
+    _m: std::marker::PhantomData<fn(M)>,
+}
+
+impl<M: RosMessage> Clone for Publisher<M> {
+    fn clone(&self) -> Self {
+        Self { shared: self.shared.clone(), _m: std::marker::PhantomData }
+    }
+}
+
+impl<M: RosMessage> Publisher<M> {
+    /// Registers a topic with the dispatcher (the node registers it with the master).
+    pub fn new(d: &Dispatch, topic: &str, queue: usize, latch: bool) -> Self {
+        let shared = Arc::new(PublisherShared {
+            topic: topic.into(),
+            ty: M::TYPE,
+            md5: M::md5(),
+            definition: M::definition(),
+            latch,
+            queue,
+            last: Mutex::new(None),
+            subs: Mutex::new(Vec::new()),
+        });
+        d.topics.lock().unwrap_or_else(|e| e.into_inner()).insert(topic.into(), shared.clone());
+        Self { shared, _m: std::marker::PhantomData }
+    }
+
+    /// The topic.
+    pub fn topic(&self) -> &str {
+        &self.shared.topic
+    }
+
+    /// Sends a message to every connected subscriber (and keeps it for late ones when latched).
+    /// Returns how many subscribers took it.
+    pub fn publish(&self, m: &M) -> usize {
+        self.publish_bytes(Arc::new(m.to_bytes()))
+    }
+
+    /// Sends pre-serialised bytes.
+    pub fn publish_bytes(&self, bytes: Arc<Vec<u8>>) -> usize {
+        if self.shared.latch {
+            *self.shared.last.lock().unwrap_or_else(|e| e.into_inner()) = Some(bytes.clone());
+        }
+        let mut subs = self.shared.subs.lock().unwrap_or_else(|e| e.into_inner());
+        subs.retain(|s| s.alive.load(Ordering::Relaxed));
+        let mut n = 0;
+        for s in subs.iter() {
+            match s.tx.try_send(bytes.clone()) {
+                Ok(()) => n += 1,
+                Err(TrySendError::Full(_)) => {
+                    s.dropped.fetch_add(1, Ordering::Relaxed);
+                }
+                Err(TrySendError::Disconnected(_)) => s.alive.store(false, Ordering::Relaxed),
+            }
+        }
+        n
+    }
+
+    /// Connected subscribers.
+    pub fn num_subscribers(&self) -> usize {
+        self.shared
+            .subs
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .filter(|s| s.alive.load(Ordering::Relaxed))
+            .count()
+    }
+
+    /// Messages dropped for slow subscribers, in total.
+    pub fn dropped(&self) -> u64 {
+        self.shared
+            .subs
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .map(|s| s.dropped.load(Ordering::Relaxed))
+            .sum()
+    }
+}
+
+/// Counters of one subscription.
+#[derive(Debug, Default)]
+pub struct SubStats {
+    /// Messages delivered.
+    pub received: AtomicU64,
+    /// Messages that did not decode (each also logged).
+    pub malformed: AtomicU64,
+    /// The last decode or connection error.
+    pub last_error: Mutex<Option<String>>,
+}
+
+/// Connects to one publisher's TCPROS endpoint and delivers decoded messages to `cb` until the
+/// connection ends or `stop` is set. Malformed messages are counted, logged and skipped.
+pub fn subscribe_to<M: RosMessage>(
+    addr: (&str, u16),
+    caller_id: &str,
+    topic: &str,
+    stats: &SubStats,
+    stop: &AtomicBool,
+    cb: &(dyn Fn(M) + Send + Sync),
+) -> Result<(), TcprosError> {
+    let sa = (addr.0, addr.1)
+        .to_socket_addrs()
+        .map_err(io_err(format!("resolving {}:{}", addr.0, addr.1)))?
+        .next()
+        .ok_or_else(|| TcprosError::Lookup(format!("{}:{} does not resolve", addr.0, addr.1)))?;
+    let mut s = TcpStream::connect_timeout(&sa, HANDSHAKE_TIMEOUT)
+        .map_err(io_err(format!("connecting to {sa} for {topic}")))?;
+    let _ = s.set_nodelay(true);
+    let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
+    let h = Header::from_pairs(&[
+        ("callerid", caller_id),
+        ("topic", topic),
+        ("md5sum", M::md5()),
+        ("type", M::TYPE),
+        ("message_definition", M::definition()),
+        ("tcp_nodelay", "1"),
+    ]);
+    s.write_all(&h.encode()).map_err(io_err(format!("handshake with {sa}")))?;
+    let reply = Header::read(&mut s)?;
+    if let Some(e) = reply.get("error") {
+        return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
+    }
+    // Poll so `stop` is honoured on quiet topics.
+    let _ = s.set_read_timeout(Some(Duration::from_millis(500)));
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(());
+        }
+        let mut len = [0u8; 4];
+        match read_exact_polling(&mut s, &mut len, stop) {
+            Ok(true) => {}
+            Ok(false) => return Ok(()),
+            Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+        }
+        let n = u32::from_le_bytes(len) as usize;
+        if n > MAX_FRAME {
+            return Err(TcprosError::TooLarge(n));
+        }
+        let mut buf = vec![0u8; n];
+        match read_exact_polling(&mut s, &mut buf, stop) {
+            Ok(true) => {}
+            Ok(false) => return Ok(()),
+            Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+        }
+        match M::from_bytes(&buf) {
+            Ok(m) => {
+                stats.received.fetch_add(1, Ordering::Relaxed);
+                cb(m)
+            }
+            Err(e) => {
+                let k = stats.malformed.fetch_add(1, Ordering::Relaxed) + 1;
+                let text = format!("dropped malformed {} on {topic} from {sa} ({k} so far): {e}", M::TYPE);
+                if k.is_power_of_two() {
+                    eprintln!("ferrobase: {text}");
+                }
+                *stats.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(text);
+            }
+        }
+    }
+}
+
+/// `read_exact` that keeps waiting through read timeouts while `stop` is unset; false on EOF/stop.
+fn read_exact_polling(s: &mut TcpStream, buf: &mut [u8], stop: &AtomicBool) -> std::io::Result<bool> {
+    let mut got = 0;
+    while got < buf.len() {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(false);
+        }
+        match s.read(&mut buf[got..]) {
+            Ok(0) => return Ok(false),
+            Ok(n) => got += n,
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(true)
+}
+
+type ServiceFn = dyn Fn(&[u8]) -> Result<Vec<u8>, String> + Send + Sync;
+
+/// One advertised service.
+pub struct ServiceShared {
+    name: String,
+    ty: &'static str,
+    md5: &'static str,
+    req_type: &'static str,
+    resp_type: &'static str,
+    handler: Box<ServiceFn>,
+}
+
+impl ServiceShared {
+    fn serve(&self, d: &Dispatch, mut s: TcpStream, h: &Header) {
+        let their = h.get("md5sum").unwrap_or("*");
+        if their != "*" && their != self.md5 {
+            refuse(&mut s, &format!("md5sum mismatch on service {}: {} vs {their}", self.name, self.md5));
+            return;
+        }
+        let reply = Header::from_pairs(&[
+            ("callerid", &d.caller_id),
+            ("md5sum", self.md5),
+            ("type", self.ty),
+            ("request_type", self.req_type),
+            ("response_type", self.resp_type),
+        ]);
+        let _ = s.set_write_timeout(Some(WRITE_TIMEOUT));
+        if s.write_all(&reply.encode()).is_err() || h.get("probe") == Some("1") {
+            return;
+        }
+        // Calls until the client closes: persistent connections get every call answered.
+        let _ = s.set_read_timeout(None);
+        while let Ok(req) = read_frame(&mut s, MAX_FRAME, "reading a service request") {
+            let (ok, body) = match (self.handler)(&req) {
+                Ok(b) => (1u8, b),
+                // a failed call answers ok = 0 and the error text as the frame
+                Err(e) => (0u8, e.into_bytes()),
+            };
+            if s.write_all(&[ok]).is_err() || write_frame(&mut s, &body, "writing a service response").is_err() {
+                break;
+            }
+        }
+    }
+}
+
+/// Registers a service handler with the dispatcher (the node registers it with the master).
+pub fn advertise_service<S: RosService>(
+    d: &Dispatch,
+    name: &str,
+    handler: impl Fn(S::Request) -> Result<S::Response, String> + Send + Sync + 'static,
+) {
+    let f = move |bytes: &[u8]| -> Result<Vec<u8>, String> {
+        let req = S::Request::from_bytes(bytes).map_err(|e| format!("malformed {} request: {e}", S::TYPE))?;
+        handler(req).map(|r| r.to_bytes())
+    };
+    let shared = Arc::new(ServiceShared {
+        name: name.into(),
+        ty: S::TYPE,
+        md5: S::md5(),
+        req_type: S::Request::TYPE,
+        resp_type: S::Response::TYPE,
+        handler: Box::new(f),
+    });
+    d.services.lock().unwrap_or_else(|e| e.into_inner()).insert(name.into(), shared);
+}
+
+/// Calls a service at a `rosrpc://host:port` URI.
+pub fn call_service<S: RosService>(
+    uri: &str,
+    caller_id: &str,
+    name: &str,
+    req: &S::Request,
+) -> Result<S::Response, TcprosError> {
+    let hp = uri.trim_start_matches("rosrpc://").trim_end_matches('/');
+    let sa = hp
+        .to_socket_addrs()
+        .map_err(io_err(format!("resolving {hp}")))?
+        .next()
+        .ok_or_else(|| TcprosError::Lookup(format!("{hp} does not resolve")))?;
+    let mut s = TcpStream::connect_timeout(&sa, HANDSHAKE_TIMEOUT).map_err(io_err(format!("connecting to {sa}")))?;
+    let _ = s.set_read_timeout(Some(Duration::from_secs(30)));
+    let h =
+        Header::from_pairs(&[("callerid", caller_id), ("service", name), ("md5sum", S::md5()), ("persistent", "0")]);
+    s.write_all(&h.encode()).map_err(io_err("service handshake"))?;
+    let reply = Header::read(&mut s)?;
+    if let Some(e) = reply.get("error") {
+        return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
+    }
+    write_frame(&mut s, &req.to_bytes(), "sending a service request")?;
+    let mut ok = [0u8; 1];
+    s.read_exact(&mut ok).map_err(io_err("reading a service response"))?;
+    let body = read_frame(&mut s, MAX_FRAME, "reading a service response")?;
+    if ok[0] != 1 {
+        return Err(TcprosError::Service(String::from_utf8_lossy(&body).into_owned()));
+    }
+    S::Response::from_bytes(&body).map_err(|source| TcprosError::Decode { ty: S::Response::TYPE, source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_round_trip_and_malformed_headers() {
+        let h = Header::from_pairs(&[("callerid", "/move_base"), ("topic", "/cmd_vel"), ("md5sum", "abc=d")]);
+        let enc = h.encode();
+        let body = &enc[4..];
+        assert_eq!(Header::decode(body).unwrap(), h);
+        assert_eq!(Header::decode(body).unwrap().get("md5sum"), Some("abc=d"));
+        assert!(Header::decode(&[10, 0, 0, 0, b'a']).is_err());
+        assert!(Header::decode(&[3, 0, 0, 0, b'a', b'b', b'c']).is_err());
+        assert!(Header::decode(&[1, 0]).is_err());
+        let huge = (u32::MAX).to_le_bytes();
+        assert!(matches!(read_frame(&mut &huge[..], MAX_HEADER, "t"), Err(TcprosError::TooLarge(_))));
+    }
+}

@@ -1,0 +1,745 @@
+//! `ferrobase move_base`: the move_base node on the ROS 1 bridge — the same action, topics,
+//! services and parameters as move_base, driving ferrobase's executive, costmaps, planners and
+//! controllers.
+
+use super::action::{ActionEvent, GoalId, SimpleActionServerCore};
+use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base_msgs as mbm, nav_msgs as nm};
+use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs, tf2_msgs};
+use super::msgs::{Duration as RosDuration, Time};
+use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
+use super::tcpros::Publisher;
+use super::tf::{StampedTransform, TfBuffer};
+use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
+use crate::costmap::config::{CostmapConfig, DataType, PluginConfig};
+use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
+use crate::costmap::params::costmap_config_from_yaml;
+use crate::costmap::{LayeredCostmap, MapUpdate};
+use crate::geometry::{Pose2, Twist2};
+use crate::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
+use crate::map::{MapInfo, OccupancyGrid};
+use crate::navigation::{Executive, Inputs, MoveBaseConfig, Outcome};
+use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+use serde_yaml::Value;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Length and end points of a plan: a changed signature means a new plan to publish.
+type PlanSignature = (usize, Option<(f64, f64)>, Option<(f64, f64)>);
+
+/// Why the node stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MoveBaseError {
+    /// The node could not start or talk to the master.
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    /// A parameter is wrong (the message names it).
+    #[error("parameter: {0}")]
+    Param(String),
+    /// A plugin name ferrobase does not implement.
+    #[error("unknown {kind} '{name}'; ferrobase provides {known}")]
+    UnknownPlugin {
+        /// `base_global_planner` or `base_local_planner`.
+        kind: &'static str,
+        /// The configured name.
+        name: String,
+        /// What is available.
+        known: &'static str,
+    },
+    /// A costmap failed.
+    #[error("costmap: {0}")]
+    Costmap(String),
+}
+
+/// The global planners by move_base plugin name.
+pub const GLOBAL_PLANNERS: &str = "navfn/NavfnROS, global_planner/GlobalPlanner, ferrobase/AStar";
+/// The local planners by move_base plugin name.
+pub const LOCAL_PLANNERS: &str =
+    "dwa_local_planner/DWAPlannerROS, base_local_planner/TrajectoryPlannerROS, ferrobase/MpcController";
+
+/// The planner kind a `base_global_planner` names.
+pub fn global_planner_kind(name: &str) -> Result<PlannerKind, MoveBaseError> {
+    match name {
+        "navfn/NavfnROS" => Ok(PlannerKind::Navfn),
+        "global_planner/GlobalPlanner" => Ok(PlannerKind::GlobalPlanner),
+        "ferrobase/AStar" => Ok(PlannerKind::AStar),
+        _ => {
+            Err(MoveBaseError::UnknownPlugin { kind: "base_global_planner", name: name.into(), known: GLOBAL_PLANNERS })
+        }
+    }
+}
+
+/// The topic the global plan goes to for rviz configs of that planner.
+fn plan_topic(kind: PlannerKind) -> &'static str {
+    match kind {
+        PlannerKind::Navfn => "~NavfnROS/plan",
+        _ => "~GlobalPlanner/plan",
+    }
+}
+
+/// The base a `~kinematics` parameter describes (ferrobase's own; absent: a holonomic base whose
+/// wheel limits are loose, so the controller's velocity limits are what bind).
+fn kinematics(params: &Value) -> Result<(Arc<dyn Kinematics>, WheelLimits, bool), MoveBaseError> {
+    let Some(k) = params.get("kinematics") else {
+        let omni = Omni::three_wheel(std::f64::consts::FRAC_PI_6, 0.2, 0.05)
+            .map_err(|e| MoveBaseError::Param(e.to_string()))?;
+        return Ok((Arc::new(omni), WheelLimits { max_speed: 100.0, max_accel: 1000.0 }, false));
+    };
+    let f = |key: &str, d: f64| -> Result<f64, MoveBaseError> {
+        match k.get(key) {
+            None => Ok(d),
+            Some(v) => v.as_f64().ok_or_else(|| MoveBaseError::Param(format!("~kinematics/{key} must be a number"))),
+        }
+    };
+    let base = k.get("base").and_then(Value::as_str).unwrap_or("omni3");
+    let kin: Arc<dyn Kinematics> = match base {
+        "omni3" => Arc::new(
+            Omni::three_wheel(f("alpha_deg", 30.0)?.to_radians(), f("wheel_distance", 0.2)?, f("wheel_radius", 0.05)?)
+                .map_err(|e| MoveBaseError::Param(format!("~kinematics: {e}")))?,
+        ),
+        "diff" => Arc::new(
+            DiffDrive::new(f("track", 0.3)?, f("wheel_radius", 0.05)?)
+                .map_err(|e| MoveBaseError::Param(format!("~kinematics: {e}")))?,
+        ),
+        other => return Err(MoveBaseError::Param(format!("~kinematics/base '{other}' is not omni3 or diff"))),
+    };
+    let limits = WheelLimits { max_speed: f("max_wheel_speed", 1.0)?, max_accel: f("max_wheel_accel", 3.0)? };
+    Ok((kin, limits, true))
+}
+
+/// costmap_2d's publisher translation: 0 → 0, 253 (inscribed) → 99, 254 (lethal) → 100,
+/// 255 (unknown) → −1, 1…252 → 1…97 linearly.
+pub fn cost_translation(c: u8) -> i8 {
+    match c {
+        0 => 0,
+        253 => 99,
+        254 => 100,
+        255 => -1,
+        c => (1 + (97 * (c as i32 - 1)) / 251) as i8,
+    }
+}
+
+fn now_time() -> Time {
+    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+    Time { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
+}
+
+fn secs(t: &Time) -> f64 {
+    t.sec as f64 + t.nsec as f64 * 1e-9
+}
+
+fn yaw_of(q: &gm::Quaternion) -> f64 {
+    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+}
+
+fn quat(yaw: f64) -> gm::Quaternion {
+    gm::Quaternion { x: 0.0, y: 0.0, z: (yaw / 2.0).sin(), w: (yaw / 2.0).cos() }
+}
+
+fn header(frame: &str, stamp: Time) -> std_msgs::Header {
+    std_msgs::Header { seq: 0, stamp, frame_id: frame.into() }
+}
+
+fn pose_stamped(p: Pose2, frame: &str, stamp: Time) -> gm::PoseStamped {
+    gm::PoseStamped {
+        header: header(frame, stamp),
+        pose: gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: quat(p.yaw) },
+    }
+}
+
+fn path_msg(poses: &[Pose2], frame: &str, stamp: Time) -> nm::Path {
+    nm::Path { header: header(frame, stamp), poses: poses.iter().map(|p| pose_stamped(*p, frame, stamp)).collect() }
+}
+
+fn to_grid(m: &nm::OccupancyGrid) -> OccupancyGrid {
+    let o = &m.info.origin;
+    OccupancyGrid {
+        info: MapInfo {
+            width: m.info.width,
+            height: m.info.height,
+            resolution: m.info.resolution,
+            origin: Pose2::new(o.position.x, o.position.y, yaw_of(&o.orientation)),
+        },
+        data: m.data.clone(),
+    }
+}
+
+fn costmap_msg(c: &LayeredCostmap, frame: &str, stamp: Time) -> nm::OccupancyGrid {
+    let m = c.master();
+    let (ox, oy) = m.origin();
+    nm::OccupancyGrid {
+        header: header(frame, stamp),
+        info: nm::MapMetaData {
+            map_load_time: stamp,
+            resolution: m.resolution() as f32,
+            width: m.size_x(),
+            height: m.size_y(),
+            origin: gm::Pose { position: gm::Point { x: ox, y: oy, z: 0.0 }, orientation: quat(0.0) },
+        },
+        data: m.data().iter().map(|&v| cost_translation(v)).collect(),
+    }
+}
+
+fn footprint_msg(c: &LayeredCostmap, pose: Pose2, frame: &str, stamp: Time) -> gm::PolygonStamped {
+    let (s, co) = pose.yaw.sin_cos();
+    gm::PolygonStamped {
+        header: header(frame, stamp),
+        polygon: gm::Polygon {
+            points: c
+                .footprint()
+                .points()
+                .iter()
+                .map(|p| gm::Point32 {
+                    x: (pose.x + co * p.x - s * p.y) as f32,
+                    y: (pose.y + s * p.x + co * p.y) as f32,
+                    z: 0.0,
+                })
+                .collect(),
+        },
+    }
+}
+
+/// What the subscriptions hand to the control loop.
+#[derive(Default)]
+struct Inbox {
+    map: Option<nm::OccupancyGrid>,
+    map_updates: Vec<map_msgs::OccupancyGridUpdate>,
+    scans: Vec<(String, sm::LaserScan)>,
+    clouds: Vec<(String, sm::PointCloud2)>,
+    twist: Twist2,
+    odom_stamp: f64,
+    clear: bool,
+    goals: Vec<mbm::MoveBaseActionGoal>,
+    cancels: Vec<am::GoalID>,
+}
+
+/// The observation sources of a costmap config: (layer, source name, topic, frame, type).
+fn sources(cfg: &CostmapConfig) -> Vec<(String, String, DataType, f64)> {
+    let mut out = Vec::new();
+    for p in &cfg.plugins {
+        if let PluginConfig::Obstacle(_, o) = p {
+            for s in &o.sources {
+                let topic = if s.topic.is_empty() { s.name.clone() } else { s.topic.clone() };
+                out.push((s.name.clone(), topic, s.data_type, 0.0));
+            }
+        }
+    }
+    out
+}
+
+/// Runs the node until shutdown. `args` are the command-line arguments after `move_base`.
+pub fn run(args: &[String]) -> Result<(), MoveBaseError> {
+    let ros = parse_ros_args(args);
+    let node = Node::init("move_base", &ros)?;
+    // After init: until then the default handlers end the process (nothing is registered yet).
+    install_signal_handlers();
+    let result = run_node(&node);
+    node.shutdown();
+    result
+}
+
+fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
+    let params = node.param("~").unwrap_or(Value::Mapping(Default::default()));
+    let gname = params.get("base_global_planner").and_then(Value::as_str).unwrap_or("navfn/NavfnROS").to_string();
+    let lname = params
+        .get("base_local_planner")
+        .and_then(Value::as_str)
+        .unwrap_or("base_local_planner/TrajectoryPlannerROS")
+        .to_string();
+    let kind = global_planner_kind(&gname)?;
+    let (mb, warns) = MoveBaseConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
+    for w in warns {
+        eprintln!("ferrobase move_base: {w}");
+    }
+    let (pcfg, _) = PlannerConfig::from_params(&params, kind).map_err(|e| MoveBaseError::Param(e.to_string()))?;
+    let gtree = params.get("global_costmap").cloned().unwrap_or(Value::Mapping(Default::default()));
+    let ltree = params.get("local_costmap").cloned().unwrap_or(Value::Mapping(Default::default()));
+    let gcfg = costmap_config_from_yaml(&gtree, "global_costmap").map_err(|e| MoveBaseError::Param(e.to_string()))?;
+    let lcfg = costmap_config_from_yaml(&ltree, "local_costmap").map_err(|e| MoveBaseError::Param(e.to_string()))?;
+    let mut global = LayeredCostmap::from_config(&gcfg).map_err(|e| MoveBaseError::Costmap(e.to_string()))?;
+    let mut local = LayeredCostmap::from_config(&lcfg).map_err(|e| MoveBaseError::Costmap(e.to_string()))?;
+    let (kin, limits, has_kinematics) = kinematics(&params)?;
+    let footprint = global.footprint().clone();
+    let controller: Box<dyn Controller + Send> = match lname.as_str() {
+        "dwa_local_planner/DWAPlannerROS" | "base_local_planner/TrajectoryPlannerROS" => {
+            let (mut dcfg, _) = DwaConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
+            dcfg.base.controller_frequency = mb.controller_frequency;
+            let mut d = Dwa::new(dcfg, kin.clone(), limits, footprint.clone());
+            d.set_footprint_check_threshold(local.footprint_check_threshold());
+            Box::new(d)
+        }
+        "ferrobase/MpcController" => {
+            let (m, _) = MpcConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
+            Box::new(Mpc::new(m, kin.clone(), limits, footprint.clone()))
+        }
+        _ => {
+            return Err(MoveBaseError::UnknownPlugin { kind: "base_local_planner", name: lname, known: LOCAL_PLANNERS })
+        }
+    };
+    let mut exec = Executive::new(mb.clone(), Box::new(PotentialPlanner::new(pcfg.clone())), controller, footprint);
+    let planner_for_service = Arc::new(Mutex::new(PotentialPlanner::new(pcfg)));
+    let gframe = gcfg.global_frame.clone();
+    let base_frame = gcfg.robot_base_frame.clone();
+    let tol = gcfg.transform_tolerance;
+
+    // Inputs.
+    let inbox = Arc::new(Mutex::new(Inbox::default()));
+    let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
+    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
+        let tf = tf.clone();
+        node.subscribe::<tf2_msgs::TFMessage>(topic, move |m| {
+            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            for t in m.transforms {
+                let tr = &t.transform;
+                let st = StampedTransform {
+                    parent: t.header.frame_id.clone(),
+                    child: t.child_frame_id.clone(),
+                    stamp: secs(&t.header.stamp),
+                    translation: [tr.translation.x, tr.translation.y, tr.translation.z],
+                    rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
+                };
+                if let Err(e) = b.insert(st, is_static) {
+                    eprintln!("ferrobase move_base: ignoring a transform: {e}");
+                }
+            }
+        })?;
+    }
+    {
+        let ib = inbox.clone();
+        node.subscribe::<nm::OccupancyGrid>("map", move |m| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).map = Some(m)
+        })?;
+        let ib = inbox.clone();
+        node.subscribe::<map_msgs::OccupancyGridUpdate>("map_updates", move |m| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).map_updates.push(m)
+        })?;
+        let ib = inbox.clone();
+        node.subscribe::<nm::Odometry>("odom", move |m| {
+            let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
+            let t = &m.twist.twist;
+            i.twist = Twist2 { vx: t.linear.x, vy: t.linear.y, wz: t.angular.z };
+            i.odom_stamp = secs(&m.header.stamp);
+        })?;
+    }
+    let mut all_sources = sources(&gcfg);
+    for s in sources(&lcfg) {
+        if !all_sources.iter().any(|a| a.1 == s.1) {
+            all_sources.push(s);
+        }
+    }
+    for (name, topic, ty, _) in &all_sources {
+        let (ib, name) = (inbox.clone(), name.clone());
+        match ty {
+            DataType::LaserScan => {
+                node.subscribe::<sm::LaserScan>(topic, move |m| {
+                    let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
+                    if i.scans.len() < 64 {
+                        i.scans.push((name.clone(), m));
+                    }
+                })?;
+            }
+            DataType::PointCloud2 | DataType::PointCloud => {
+                node.subscribe::<sm::PointCloud2>(topic, move |m| {
+                    let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
+                    if i.clouds.len() < 16 {
+                        i.clouds.push((name.clone(), m));
+                    }
+                })?;
+            }
+        }
+    }
+
+    // Outputs.
+    let cmd_pub: Publisher<gm::Twist> = node.advertise("cmd_vel", 1, false)?;
+    let wheel_pub: Option<Publisher<std_msgs::Float32MultiArray>> =
+        if has_kinematics { Some(node.advertise("wheel_speeds", 1, false)?) } else { None };
+    let goal_pub: Publisher<gm::PoseStamped> = node.advertise("~current_goal", 1, false)?;
+    let gcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~global_costmap/costmap", 1, true)?;
+    let lcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~local_costmap/costmap", 1, true)?;
+    let _gupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
+        node.advertise("~global_costmap/costmap_updates", 1, false)?;
+    let _lupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
+        node.advertise("~local_costmap/costmap_updates", 1, false)?;
+    let gfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~global_costmap/footprint", 1, false)?;
+    let lfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~local_costmap/footprint", 1, false)?;
+    let plan_pub: Publisher<nm::Path> = node.advertise(plan_topic(kind), 1, true)?;
+    let dwa_global_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/global_plan", 1, false)?;
+    let _dwa_local_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/local_plan", 1, false)?;
+    let status_pub: Publisher<am::GoalStatusArray> = node.advertise("~status", 5, false)?;
+    let feedback_pub: Publisher<mbm::MoveBaseActionFeedback> = node.advertise("~feedback", 5, false)?;
+    let result_pub: Publisher<mbm::MoveBaseActionResult> = node.advertise("~result", 5, false)?;
+
+    // Action and goal inputs.
+    {
+        let ib = inbox.clone();
+        node.subscribe::<mbm::MoveBaseActionGoal>("~goal", move |m| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(m)
+        })?;
+        let ib = inbox.clone();
+        node.subscribe::<am::GoalID>("~cancel", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).cancels.push(m))?;
+        let ib = inbox.clone();
+        node.subscribe::<gm::PoseStamped>("~move_base_simple/goal", move |m| {
+            // move_base_simple/goal: a goal with an empty id, stamped now (move_base wraps it the same way).
+            let g = mbm::MoveBaseActionGoal {
+                header: header("", now_time()),
+                goal_id: am::GoalID { stamp: now_time(), id: String::new() },
+                goal: mbm::MoveBaseGoal { target_pose: m },
+            };
+            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
+        })?;
+        // move_base's own name for it is `move_base_simple/goal` in the node's namespace.
+        let ib = inbox.clone();
+        node.subscribe::<gm::PoseStamped>("move_base_simple/goal", move |m| {
+            let g = mbm::MoveBaseActionGoal {
+                header: header("", now_time()),
+                goal_id: am::GoalID { stamp: now_time(), id: String::new() },
+                goal: mbm::MoveBaseGoal { target_pose: m },
+            };
+            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
+        })?;
+    }
+
+    // Services.
+    let shared_costmap: Arc<Mutex<Option<crate::costmap::Costmap>>> = Arc::new(Mutex::new(None));
+    {
+        let (sc, pl, tf2, gf, bf) =
+            (shared_costmap.clone(), planner_for_service.clone(), tf.clone(), gframe.clone(), base_frame.clone());
+        let default_tol = mb.clone();
+        let _ = default_tol;
+        node.advertise_service::<nm::GetPlan>("~make_plan", move |req| {
+            let c =
+                sc.lock().unwrap_or_else(|e| e.into_inner()).clone().ok_or("no costmap yet (waiting for the map)")?;
+            let start = if req.start.header.frame_id.is_empty() {
+                let b = tf2.lock().unwrap_or_else(|e| e.into_inner());
+                let (x, y, yaw) = b.lookup_2d(&gf, &bf, None).map_err(|e| e.to_string())?;
+                Pose2::new(x, y, yaw)
+            } else {
+                let p = &req.start.pose;
+                Pose2::new(p.position.x, p.position.y, yaw_of(&p.orientation))
+            };
+            let g = &req.goal.pose;
+            let goal = Pose2::new(g.position.x, g.position.y, yaw_of(&g.orientation));
+            let tol = if req.tolerance.is_finite() && req.tolerance > 0.0 { Some(req.tolerance as f64) } else { None };
+            let mut p = pl.lock().unwrap_or_else(|e| e.into_inner());
+            let stamp = now_time();
+            match p.plan(&c, start, goal, tol, &CancelToken::new()) {
+                Ok(plan) => Ok(nm::GetPlanResponse { plan: path_msg(&plan.poses, &gf, stamp) }),
+                // move_base answers an empty plan when planning fails
+                Err(e) => {
+                    eprintln!("ferrobase move_base: make_plan: {e}");
+                    Ok(nm::GetPlanResponse { plan: path_msg(&[], &gf, stamp) })
+                }
+            }
+        })?;
+        let ib = inbox.clone();
+        node.advertise_service::<std_srvs::Empty>("~clear_costmaps", move |_req| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).clear = true;
+            Ok(std_srvs::EmptyResponse {})
+        })?;
+    }
+
+    let mut action: SimpleActionServerCore<mbm::MoveBaseGoal> = SimpleActionServerCore::new(&node.name);
+    let dt = 1.0 / mb.controller_frequency.max(0.1);
+    let start = Instant::now();
+    let mut last_status = 0.0f64;
+    let mut last_global = -1.0f64;
+    let (mut last_gpub, mut last_lpub) = (-1.0f64, -1.0f64);
+    let mut last_plan_sig: PlanSignature = (0, None, None);
+    let mut map_received = false;
+    eprintln!("ferrobase move_base: {} up ({gname}, {lname}), waiting for the map and tf", node.name);
+    while !node.is_shutdown() {
+        let tick_start = Instant::now();
+        let now_wall = secs(&now_time());
+        let elapsed = start.elapsed().as_secs_f64();
+        let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
+        {
+            let mut i = inbox.lock().unwrap_or_else(|e| e.into_inner());
+            i.twist = ib.twist;
+            i.odom_stamp = ib.odom_stamp;
+        }
+        if let Some(m) = ib.map.take() {
+            let g = to_grid(&m);
+            match global.set_map(&g) {
+                Ok(_) => {
+                    map_received = true;
+                    if lcfg.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
+                        let _ = local.set_map(&g);
+                    }
+                    eprintln!("ferrobase move_base: map {}x{} at {} m", g.info.width, g.info.height, g.info.resolution);
+                }
+                Err(e) => eprintln!("ferrobase move_base: refusing the map: {e}"),
+            }
+        }
+        for u in ib.map_updates.drain(..) {
+            let mu = MapUpdate {
+                x: u.x.max(0) as u32,
+                y: u.y.max(0) as u32,
+                width: u.width,
+                height: u.height,
+                data: u.data,
+            };
+            if let Err(e) = global.apply_map_update(&mu) {
+                eprintln!("ferrobase move_base: refusing a map update: {e}");
+            }
+        }
+        // Robot pose from tf.
+        let pose = {
+            let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            b.lookup_with_tolerance(&gframe, &base_frame, None, tol).ok().map(|iso| {
+                let t = iso.translation.vector;
+                let (_, _, yaw) = iso.rotation.euler_angles();
+                let stamp = b.latest_common_time(&gframe, &base_frame).ok().flatten().unwrap_or(now_wall);
+                (Pose2::new(t.x, t.y, yaw), stamp)
+            })
+        };
+        // Observations into the costmaps.
+        for (source, scan) in ib.scans.drain(..) {
+            let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            let stamp = secs(&scan.header.stamp);
+            let Ok(iso) = b.lookup_with_tolerance(&gframe, &scan.header.frame_id, Some(stamp), tol) else { continue };
+            let t = iso.translation.vector;
+            let (_, _, yaw) = iso.rotation.euler_angles();
+            let cs = CmScan {
+                angle_min: scan.angle_min,
+                angle_increment: scan.angle_increment,
+                range_min: scan.range_min,
+                range_max: scan.range_max,
+                ranges: scan.ranges,
+            };
+            let sp = SensorPose { x: t.x, y: t.y, z: t.z, yaw };
+            for cm in [&mut global, &mut local] {
+                if let Some(cfg) = cm.source_config(&source) {
+                    let obs = Observation::from_scan(&cs, sp, &cfg);
+                    let _ = cm.add_observation(&source, stamp, obs);
+                }
+            }
+        }
+        ib.clouds.clear();
+        if ib.clear {
+            global.reset_layers();
+            local.reset_layers();
+        }
+        let Some((pose, pose_stamp)) = pose else {
+            if elapsed - last_status > 5.0 && map_received {
+                eprintln!("ferrobase move_base: no transform {gframe} → {base_frame} yet");
+                last_status = elapsed;
+            }
+            sleep_rest(tick_start, dt);
+            continue;
+        };
+        let _ = local.update_map(pose, now_wall);
+        if map_received && (elapsed - last_global >= 1.0 / gcfg.update_frequency.max(0.1) || last_global < 0.0) {
+            let _ = global.update_map(pose, now_wall);
+            last_global = elapsed;
+            *shared_costmap.lock().unwrap_or_else(|e| e.into_inner()) = Some(global.master().clone());
+        }
+
+        // Goals and cancels.
+        let publish_results = |events: Vec<ActionEvent>| {
+            for e in events {
+                if let ActionEvent::Result(s) = e {
+                    result_pub.publish(&result_msg(&s, &node.name));
+                }
+            }
+        };
+        for g in ib.goals.drain(..) {
+            let id = GoalId { id: g.goal_id.id.clone(), stamp: secs(&g.goal_id.stamp) };
+            publish_results(action.on_goal(id, g.goal, now_wall));
+        }
+        for c in ib.cancels.drain(..) {
+            publish_results(action.on_cancel(GoalId { id: c.id, stamp: secs(&c.stamp) }, now_wall));
+        }
+        if action.is_preempt_requested() && !action.is_new_goal_available() {
+            if let Some(out) = exec.cancel() {
+                publish_cmd(&cmd_pub, out.cmd.unwrap_or(Twist2::ZERO));
+            }
+            if let Ok(s) = action.set_preempted("preempted") {
+                result_pub.publish(&result_msg(&s, &node.name));
+            }
+        }
+        if action.is_new_goal_available() {
+            if let Some(acc) = action.accept_new_goal(now_wall) {
+                publish_results(acc.events);
+                let goal = acc.goal;
+                let tp = &goal.target_pose;
+                let mut g = Pose2::new(tp.pose.position.x, tp.pose.position.y, yaw_of(&tp.pose.orientation));
+                let frame = if tp.header.frame_id.is_empty() {
+                    gframe.clone()
+                } else {
+                    tp.header.frame_id.trim_start_matches('/').to_string()
+                };
+                if frame != gframe {
+                    let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+                    match b.lookup_with_tolerance(&gframe, &frame, None, tol) {
+                        Ok(iso) => {
+                            let p = iso * nalgebra::Point3::new(g.x, g.y, 0.0);
+                            let (_, _, yaw) = iso.rotation.euler_angles();
+                            g = Pose2::new(p.x, p.y, g.yaw + yaw);
+                        }
+                        Err(e) => {
+                            drop(b);
+                            if let Ok(s) = action.set_aborted(&format!(
+                                "Failed to transform the goal pose from {frame} into the {gframe} frame: {e}"
+                            )) {
+                                result_pub.publish(&result_msg(&s, &node.name));
+                            }
+                            continue;
+                        }
+                    }
+                }
+                goal_pub.publish(&pose_stamped(g, &gframe, now_time()));
+                if let Some(prev) = exec.set_goal(g, None, now_wall) {
+                    if let Some(Outcome::Aborted(t)) = prev.outcome {
+                        if let Ok(s) = action.set_aborted(&t) {
+                            result_pub.publish(&result_msg(&s, &node.name));
+                        }
+                    }
+                }
+            }
+        }
+
+        // One control cycle.
+        let mut inputs =
+            Inputs { now: now_wall, pose, pose_stamp, twist: ib.twist, global: &mut global, local: &mut local };
+        let out = exec.tick(&mut inputs);
+        if let Some(c) = out.cmd {
+            publish_cmd(&cmd_pub, c);
+            if let Some(wp) = &wheel_pub {
+                let w = kin.inverse(c);
+                wp.publish(&std_msgs::Float32MultiArray {
+                    layout: std_msgs::MultiArrayLayout { dim: vec![], data_offset: 0 },
+                    data: w.iter().map(|v| *v as f32).collect(),
+                });
+            }
+        }
+        let stamp = now_time();
+        if action.is_active() {
+            let fb = mbm::MoveBaseActionFeedback {
+                header: header("", stamp),
+                status: status_of(&action, now_wall),
+                feedback: mbm::MoveBaseFeedback { base_position: pose_stamped(pose, &gframe, stamp) },
+            };
+            feedback_pub.publish(&fb);
+        }
+        match &out.outcome {
+            Some(Outcome::Succeeded) => {
+                if let Ok(s) = action.set_succeeded("Goal reached.") {
+                    result_pub.publish(&result_msg(&s, &node.name));
+                }
+            }
+            Some(Outcome::Aborted(text)) => {
+                if let Ok(s) = action.set_aborted(text) {
+                    result_pub.publish(&result_msg(&s, &node.name));
+                }
+            }
+            Some(Outcome::Preempted) | None => {}
+        }
+        if elapsed - last_status >= 0.2 {
+            status_pub.publish(&am::GoalStatusArray {
+                header: header("", stamp),
+                status_list: action
+                    .status_list(now_wall)
+                    .into_iter()
+                    .map(|e| am::GoalStatus {
+                        goal_id: am::GoalID { stamp: Time::from_secs_f64(e.goal_id.stamp), id: e.goal_id.id },
+                        status: e.status,
+                        text: e.text,
+                    })
+                    .collect(),
+            });
+            last_status = elapsed;
+        }
+        // Costmaps as costmap_2d publishes them: every 1/publish_frequency (latched, so a new
+        // subscriber gets the last one), and once as soon as there is one even when
+        // publish_frequency is 0 (costmap_2d sends the full map to each new subscriber).
+        if map_received {
+            for (pub_, cm, frame, pf, last, fp_pub) in [
+                (&gcost_pub, &global, &gframe, gcfg.publish_frequency, &mut last_gpub, &gfp_pub),
+                (&lcost_pub, &local, &lcfg.global_frame, lcfg.publish_frequency, &mut last_lpub, &lfp_pub),
+            ] {
+                if *last < 0.0 || (pf > 0.0 && elapsed - *last >= 1.0 / pf) {
+                    pub_.publish(&costmap_msg(cm, frame, stamp));
+                    fp_pub.publish(&footprint_msg(cm, pose, frame, stamp));
+                    *last = elapsed;
+                }
+            }
+        }
+        // The global plan whenever it changes.
+        let plan = exec.plan();
+        let sig = (plan.len(), plan.first().map(|p| (p.x, p.y)), plan.last().map(|p| (p.x, p.y)));
+        if exec.goal().is_some() && sig != last_plan_sig {
+            let p = path_msg(plan, &gframe, stamp);
+            plan_pub.publish(&p);
+            dwa_global_pub.publish(&p);
+            last_plan_sig = sig;
+        }
+        sleep_rest(tick_start, dt);
+    }
+    publish_cmd(&cmd_pub, Twist2::ZERO);
+    Ok(())
+}
+
+fn sleep_rest(start: Instant, dt: f64) {
+    let spent = start.elapsed().as_secs_f64();
+    if spent < dt {
+        std::thread::sleep(Duration::from_secs_f64(dt - spent));
+    }
+}
+
+fn publish_cmd(p: &Publisher<gm::Twist>, c: Twist2) {
+    p.publish(&gm::Twist {
+        linear: gm::Vector3 { x: c.vx, y: c.vy, z: 0.0 },
+        angular: gm::Vector3 { x: 0.0, y: 0.0, z: c.wz },
+    });
+}
+
+fn status_of(a: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) -> am::GoalStatus {
+    let list = a.status_list(now);
+    let cur = a.current().cloned();
+    let e = list.into_iter().find(|e| Some(&e.goal_id) == cur.as_ref());
+    match e {
+        Some(e) => am::GoalStatus {
+            goal_id: am::GoalID { stamp: Time::from_secs_f64(e.goal_id.stamp), id: e.goal_id.id },
+            status: e.status,
+            text: e.text,
+        },
+        None => am::GoalStatus::default(),
+    }
+}
+
+fn result_msg(s: &super::action::StatusEntry, _node: &str) -> mbm::MoveBaseActionResult {
+    let _ = RosDuration::default();
+    mbm::MoveBaseActionResult {
+        header: header("", now_time()),
+        status: am::GoalStatus {
+            goal_id: am::GoalID { stamp: Time::from_secs_f64(s.goal_id.stamp), id: s.goal_id.id.clone() },
+            status: s.status,
+            text: s.text.clone(),
+        },
+        result: mbm::MoveBaseResult {},
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn costmap_values_are_translated_as_costmap_2d_publishes_them() {
+        assert_eq!(cost_translation(0), 0);
+        assert_eq!(cost_translation(1), 1);
+        assert_eq!(cost_translation(252), 97);
+        assert_eq!(cost_translation(253), 99);
+        assert_eq!(cost_translation(254), 100);
+        assert_eq!(cost_translation(255), -1);
+        assert_eq!(cost_translation(128), (1 + 97 * 127 / 251) as i8);
+    }
+
+    #[test]
+    fn plugin_names_select_implementations_and_unknown_ones_are_errors() {
+        assert_eq!(global_planner_kind("navfn/NavfnROS").unwrap(), PlannerKind::Navfn);
+        assert_eq!(global_planner_kind("global_planner/GlobalPlanner").unwrap(), PlannerKind::GlobalPlanner);
+        let e = global_planner_kind("carrot_planner/CarrotPlanner").unwrap_err().to_string();
+        assert!(e.contains("carrot_planner/CarrotPlanner") && e.contains("navfn/NavfnROS"), "{e}");
+    }
+}

@@ -1,0 +1,150 @@
+#!/usr/bin/python3
+"""A simulated robot for the interop tests, on real rospy: a 10 m x 8 m room with a box in it,
+published as a latched /map; a holonomic base that integrates /cmd_vel; /odom, tf (map->odom
+static identity, odom->base_link at 20 Hz, base_link->base_laser static) and /scan (raycast on
+the map, 10 Hz, 270 degrees, 181 beams). Writes the true pose to /tmp-like file given by --pose-file
+on exit and on every second so tests can check where the robot ended."""
+import math
+import sys
+import threading
+
+import rospy
+import tf2_ros
+from geometry_msgs.msg import TransformStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
+from sensor_msgs.msg import LaserScan
+
+RES = 0.05
+W, H = 200, 160  # 10 m x 8 m
+
+
+def make_map():
+    grid = [0] * (W * H)
+
+    def fill(x0, y0, x1, y1):
+        for y in range(int(y0 / RES), int(y1 / RES)):
+            for x in range(int(x0 / RES), int(x1 / RES)):
+                grid[y * W + x] = 100
+
+    fill(0, 0, 10, 0.1)
+    fill(0, 7.9, 10, 8)
+    fill(0, 0, 0.1, 8)
+    fill(9.9, 0, 10, 8)
+    fill(4.5, 2.5, 5.5, 5.5)  # a box in the middle
+    return grid
+
+
+def main():
+    args = rospy.myargv(sys.argv)
+    pose_file = None
+    if "--pose-file" in args:
+        pose_file = args[args.index("--pose-file") + 1]
+    rospy.init_node("fake_robot")
+    grid = make_map()
+    state = {"x": 2.0, "y": 4.0, "yaw": 0.0, "vx": 0.0, "vy": 0.0, "wz": 0.0, "last_cmd": 0.0}
+    lock = threading.Lock()
+
+    def on_cmd(msg):
+        with lock:
+            state["vx"], state["vy"], state["wz"] = msg.linear.x, msg.linear.y, msg.angular.z
+            state["last_cmd"] = rospy.get_time()
+
+    rospy.Subscriber("cmd_vel", Twist, on_cmd, queue_size=1)
+    map_pub = rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True)
+    odom_pub = rospy.Publisher("odom", Odometry, queue_size=5)
+    scan_pub = rospy.Publisher("scan", LaserScan, queue_size=5)
+    br = tf2_ros.TransformBroadcaster()
+    sbr = tf2_ros.StaticTransformBroadcaster()
+
+    m = OccupancyGrid()
+    m.header.frame_id = "map"
+    m.header.stamp = rospy.Time.now()
+    m.info.resolution = RES
+    m.info.width, m.info.height = W, H
+    m.info.origin.orientation.w = 1.0
+    m.data = grid
+    map_pub.publish(m)
+
+    statics = []
+    for parent, child, x in (("map", "odom", 0.0), ("base_link", "base_laser", 0.1)):
+        t = TransformStamped()
+        t.header.stamp = rospy.Time.now()
+        t.header.frame_id, t.child_frame_id = parent, child
+        t.transform.translation.x = x
+        t.transform.rotation.w = 1.0
+        statics.append(t)
+    sbr.sendTransform(statics)
+
+    def occupied(x, y):
+        cx, cy = int(x / RES), int(y / RES)
+        if cx < 0 or cy < 0 or cx >= W or cy >= H:
+            return True
+        return grid[cy * W + cx] == 100
+
+    rate = rospy.Rate(20)
+    tick = 0
+    last = rospy.get_time()
+    while not rospy.is_shutdown():
+        now = rospy.get_time()
+        dt = min(now - last, 0.2)
+        last = now
+        with lock:
+            if now - state["last_cmd"] > 0.5:  # a base stops without fresh commands
+                state["vx"] = state["vy"] = state["wz"] = 0.0
+            c, s = math.cos(state["yaw"]), math.sin(state["yaw"])
+            nx = state["x"] + (c * state["vx"] - s * state["vy"]) * dt
+            ny = state["y"] + (s * state["vx"] + c * state["vy"]) * dt
+            if not occupied(nx, ny):
+                state["x"], state["y"] = nx, ny
+            state["yaw"] = math.atan2(math.sin(state["yaw"] + state["wz"] * dt), math.cos(state["yaw"] + state["wz"] * dt))
+            x, y, yaw = state["x"], state["y"], state["yaw"]
+            vx, vy, wz = state["vx"], state["vy"], state["wz"]
+        stamp = rospy.Time.now()
+        t = TransformStamped()
+        t.header.stamp = stamp
+        t.header.frame_id, t.child_frame_id = "odom", "base_link"
+        t.transform.translation.x, t.transform.translation.y = x, y
+        t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        br.sendTransform(t)
+        o = Odometry()
+        o.header.stamp = stamp
+        o.header.frame_id, o.child_frame_id = "odom", "base_link"
+        o.pose.pose.position.x, o.pose.pose.position.y = x, y
+        o.pose.pose.orientation = t.transform.rotation
+        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.angular.z = vx, vy, wz
+        odom_pub.publish(o)
+        if tick % 2 == 0:
+            sc = LaserScan()
+            sc.header.stamp = stamp
+            sc.header.frame_id = "base_laser"
+            sc.angle_min, sc.angle_max = -2.356, 2.356
+            n = 181
+            sc.angle_increment = (sc.angle_max - sc.angle_min) / (n - 1)
+            sc.range_min, sc.range_max = 0.05, 6.0
+            lx, ly = x + 0.1 * math.cos(yaw), y + 0.1 * math.sin(yaw)
+            ranges = []
+            for i in range(n):
+                a = yaw + sc.angle_min + i * sc.angle_increment
+                ca, sa = math.cos(a), math.sin(a)
+                r = 0.0
+                hit = float("inf")
+                while r < sc.range_max:
+                    r += RES * 0.7
+                    if occupied(lx + r * ca, ly + r * sa):
+                        hit = r
+                        break
+                ranges.append(hit)
+            sc.ranges = ranges
+            scan_pub.publish(sc)
+        if pose_file and tick % 20 == 0:
+            with open(pose_file, "w") as f:
+                f.write("%f %f %f\n" % (x, y, yaw))
+        tick += 1
+        rate.sleep()
+    if pose_file:
+        with open(pose_file, "w") as f:
+            f.write("%f %f %f\n" % (state["x"], state["y"], state["yaw"]))
+
+
+if __name__ == "__main__":
+    main()

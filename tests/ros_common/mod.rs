@@ -1,0 +1,185 @@
+//! Shared helpers of the ROS 1 interop tests: a real rosmaster from Debian on a free port
+//! ([`Roscore`]) and running ROS command-line tools and rospy scripts against it.
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use ferrobase::ros::xmlrpc;
+
+/// Where Debian's ROS 1 master lives.
+pub const ROSMASTER: &str = "/usr/bin/rosmaster";
+/// The Python that has ROS's modules (not the `python3` first on PATH).
+pub const PYTHON: &str = "/usr/bin/python3";
+/// How long [`Roscore::start`] waits for the master to answer.
+pub const START_TIMEOUT: Duration = Duration::from_secs(20);
+/// How long [`Roscore::run`] / [`Roscore::python`] let a command run.
+pub const COMMAND_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// A TCP port nothing listens on right now (bound once and released).
+pub fn free_port() -> u16 {
+    let l = TcpListener::bind("127.0.0.1:0").expect("binding 127.0.0.1:0");
+    l.local_addr().expect("local_addr").port()
+}
+
+/// Whether an XML-RPC `getUri` at `uri` answers.
+pub fn master_answers(uri: &str) -> bool {
+    xmlrpc::call(uri, "getUri", &[xmlrpc::Value::from("/ros_common")], Duration::from_millis(500)).is_ok()
+}
+
+/// A running `rosmaster --core` (what `roscore` starts, minus rosout), killed on drop.
+pub struct Roscore {
+    /// Its port.
+    pub port: u16,
+    /// `http://127.0.0.1:PORT/`.
+    pub uri: String,
+    child: Child,
+    home: tempfile::TempDir,
+}
+
+impl Roscore {
+    /// Starts a master on a free port and waits until it answers `getUri`.
+    pub fn start() -> Roscore {
+        Self::start_on(free_port())
+    }
+
+    /// Starts a master on `port` (e.g. the port of a master that was just stopped).
+    pub fn start_on(port: u16) -> Roscore {
+        if !Path::new(ROSMASTER).exists() {
+            panic!("{ROSMASTER} is missing: run scripts/setup.sh (it installs Debian's ROS 1 packages)");
+        }
+        let home = tempfile::tempdir().expect("creating a temporary ROS_HOME");
+        let uri = format!("http://127.0.0.1:{port}/");
+        let log_path = home.path().join("rosmaster.out");
+        let log = std::fs::File::create(&log_path).expect("creating the rosmaster log");
+        let log2 = log.try_clone().expect("cloning the rosmaster log");
+        let mut cmd = Command::new(ROSMASTER);
+        cmd.args(["--core", "-p", &port.to_string()])
+            .env("ROS_HOME", home.path())
+            .env("ROS_LOG_DIR", home.path().join("log"))
+            .env("ROS_MASTER_URI", &uri)
+            .env("ROS_IP", "127.0.0.1")
+            .env_remove("ROS_HOSTNAME")
+            .stdin(Stdio::null())
+            .stdout(log)
+            .stderr(log2);
+        let child = cmd.spawn().unwrap_or_else(|e| panic!("starting {ROSMASTER}: {e}"));
+        let mut core = Roscore { port, uri, child, home };
+        let t0 = Instant::now();
+        loop {
+            if master_answers(&core.uri) {
+                return core;
+            }
+            if let Ok(Some(status)) = core.child.try_wait() {
+                panic!("rosmaster on port {port} exited ({status}) before answering:\n{}", core.log_tail());
+            }
+            if t0.elapsed() > START_TIMEOUT {
+                panic!("rosmaster on port {port} did not answer getUri within {START_TIMEOUT:?}:\n{}", core.log_tail());
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    /// The master's temporary ROS_HOME.
+    pub fn home(&self) -> &Path {
+        self.home.path()
+    }
+
+    /// The master's ROS_LOG_DIR.
+    pub fn log_dir(&self) -> PathBuf {
+        self.home.path().join("log")
+    }
+
+    /// The end of the master's stdout/stderr.
+    pub fn log_tail(&self) -> String {
+        let s = std::fs::read_to_string(self.home.path().join("rosmaster.out")).unwrap_or_default();
+        let start = s.len().saturating_sub(4000);
+        let start = (start..s.len()).find(|&i| s.is_char_boundary(i)).unwrap_or(s.len());
+        s[start..].to_string()
+    }
+
+    /// Sets what a ROS tool needs to talk to this master: ROS_MASTER_URI, ROS_HOME, ROS_LOG_DIR,
+    /// ROS_IP=127.0.0.1 (and removes ROS_HOSTNAME, which would take precedence over ROS_IP).
+    pub fn ros_env(&self, cmd: &mut Command) {
+        cmd.env("ROS_MASTER_URI", &self.uri)
+            .env("ROS_HOME", self.home.path())
+            .env("ROS_LOG_DIR", self.log_dir())
+            .env("ROS_IP", "127.0.0.1")
+            .env_remove("ROS_HOSTNAME")
+            .env_remove("ROS_NAMESPACE");
+    }
+
+    /// Runs `/usr/bin/python3 -c script` with [`Roscore::ros_env`] (at most [`COMMAND_TIMEOUT`]).
+    pub fn python(&self, script: &str) -> Output {
+        self.run(PYTHON, &["-c", script])
+    }
+
+    /// Runs `program args…` with [`Roscore::ros_env`], capturing its output; panics if it runs
+    /// longer than [`COMMAND_TIMEOUT`].
+    pub fn run(&self, program: &str, args: &[&str]) -> Output {
+        let mut cmd = Command::new(program);
+        cmd.args(args);
+        self.ros_env(&mut cmd);
+        run_with_timeout(cmd, COMMAND_TIMEOUT)
+    }
+
+    /// Like [`Roscore::run`], returning stdout; panics with stdout and stderr if it fails.
+    pub fn run_ok(&self, program: &str, args: &[&str]) -> String {
+        let out = self.run(program, args);
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{program} {args:?} failed ({}):\nstdout:\n{stdout}\nstderr:\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    }
+}
+
+impl Drop for Roscore {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs `cmd` with piped output; kills it and panics after `timeout`.
+pub fn run_with_timeout(mut cmd: Command, timeout: Duration) -> Output {
+    cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    let mut child = cmd.spawn().unwrap_or_else(|e| panic!("starting {cmd:?}: {e}"));
+    let mut out = child.stdout.take().map(|mut s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.read_to_end(&mut b);
+            b
+        })
+    });
+    let mut err = child.stderr.take().map(|mut s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.read_to_end(&mut b);
+            b
+        })
+    });
+    let t0 = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if t0.elapsed() > timeout => {
+                let _ = child.kill();
+                let _ = child.wait();
+                let e = err.take().and_then(|h| h.join().ok()).unwrap_or_default();
+                panic!("{cmd:?} ran longer than {timeout:?}; stderr:\n{}", String::from_utf8_lossy(&e));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => panic!("waiting for {cmd:?}: {e}"),
+        }
+    };
+    let stdout = out.take().and_then(|h| h.join().ok()).unwrap_or_default();
+    let stderr = err.take().and_then(|h| h.join().ok()).unwrap_or_default();
+    Output { status, stdout, stderr }
+}
