@@ -108,7 +108,7 @@ fn kinematics(params: &Value) -> Result<(Arc<dyn Kinematics>, WheelLimits, bool)
 }
 
 /// costmap_2d's publisher translation: 0 → 0, 253 (inscribed) → 99, 254 (lethal) → 100,
-/// 255 (unknown) → −1, 1…252 → 1…97 linearly.
+/// 255 (unknown) → −1, 1…252 → 1 + 97·(c − 1)/251 (1…98).
 pub fn cost_translation(c: u8) -> i8 {
     match c {
         0 => 0,
@@ -728,7 +728,7 @@ mod tests {
     fn costmap_values_are_translated_as_costmap_2d_publishes_them() {
         assert_eq!(cost_translation(0), 0);
         assert_eq!(cost_translation(1), 1);
-        assert_eq!(cost_translation(252), 97);
+        assert_eq!(cost_translation(252), 98);
         assert_eq!(cost_translation(253), 99);
         assert_eq!(cost_translation(254), 100);
         assert_eq!(cost_translation(255), -1);
