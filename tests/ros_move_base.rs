@@ -135,3 +135,34 @@ fn move_base_drives_the_rospy_robot_through_the_action_interface() {
         "robot kept moving after cancel: {before:?} → {after:?}"
     );
 }
+
+#[test]
+fn roslaunch_starts_the_shipped_launch_files() {
+    let core = Roscore::start();
+    let mut cmd = Command::new("roslaunch");
+    cmd.args(["ferrobase", "fake_robot_demo.launch"]).env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
+    // roslaunch finds `type="ferrobase"` under the package directory: the binary this test run built.
+    assert!(std::path::Path::new(env!("CARGO_BIN_EXE_ferrobase")).starts_with(env!("CARGO_MANIFEST_DIR")));
+    let mut launch = spawn(&core, cmd, "roslaunch");
+    let t = Instant::now();
+    let mut nodes = String::new();
+    while t.elapsed() < Duration::from_secs(40) {
+        let (_, out, _) = run(&core, "rosnode", &["list"]);
+        nodes = out;
+        if nodes.contains("/move_base") && nodes.contains("/fake_robot") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    if !(nodes.contains("/move_base") && nodes.contains("/fake_robot")) {
+        panic!("nodes: {nodes}\nroslaunch stderr:\n{}", stderr_of(&mut launch));
+    }
+    // The launch file's rosparam loads reached the node's namespace.
+    let (ok, out, _) = run(&core, "rosparam", &["get", "/move_base/base_global_planner"]);
+    assert!(ok && out.contains("navfn/NavfnROS"), "{out}");
+    let (ok, out, _) = run(&core, "rosparam", &["get", "/move_base/global_costmap/robot_radius"]);
+    assert!(ok && out.trim() == "0.2", "{out}");
+    // The action server is up: its status topic is published.
+    let (ok, out, err) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
+    assert!(ok && out.contains("status_list"), "{out}{err}");
+}

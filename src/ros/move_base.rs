@@ -514,7 +514,37 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 }
             }
         }
-        ib.clouds.clear();
+        for (source, cloud) in ib.clouds.drain(..) {
+            let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            let stamp = secs(&cloud.header.stamp);
+            let Ok(iso) = b.lookup_with_tolerance(&gframe, &cloud.header.frame_id, Some(stamp), tol) else { continue };
+            drop(b);
+            let pts = match cloud_points(&cloud) {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("ferrobase move_base: ignoring a PointCloud2 on {source}: {e}");
+                    continue;
+                }
+            };
+            let o = iso.translation.vector;
+            for cm in [&mut global, &mut local] {
+                if let Some(cfg) = cm.source_config(&source) {
+                    let points = pts
+                        .iter()
+                        .map(|p| iso * nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+                        .filter(|p| p.z >= cfg.min_obstacle_height && p.z <= cfg.max_obstacle_height)
+                        .map(|p| [p.x, p.y, p.z])
+                        .collect();
+                    let obs = Observation {
+                        origin: [o.x, o.y, o.z],
+                        points,
+                        obstacle_range: cfg.obstacle_range,
+                        raytrace_range: cfg.raytrace_range,
+                    };
+                    let _ = cm.add_observation(&source, stamp, obs);
+                }
+            }
+        }
         if ib.clear {
             global.reset_layers();
             local.reset_layers();
@@ -679,6 +709,42 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     Ok(())
 }
 
+/// The finite (x, y, z) points of a little-endian PointCloud2 with float32 x, y, z fields.
+pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
+    if c.is_bigendian {
+        return Err("big-endian clouds are not supported".into());
+    }
+    let off = |name: &str| -> Result<usize, String> {
+        let f = c.fields.iter().find(|f| f.name == name).ok_or_else(|| format!("no {name} field"))?;
+        if f.datatype != sm::PointField::FLOAT32 {
+            return Err(format!("field {name} is not float32"));
+        }
+        Ok(f.offset as usize)
+    };
+    let (ox, oy, oz) = (off("x")?, off("y")?, off("z")?);
+    let (step, row) = (c.point_step as usize, c.row_step as usize);
+    if step < 12 || ox.max(oy).max(oz) + 4 > step {
+        return Err(format!("point_step {step} too small for its fields"));
+    }
+    let rows = c.height as usize;
+    let cols = c.width as usize;
+    if row < cols * step || c.data.len() < rows.saturating_sub(1) * row + cols * step {
+        return Err(format!("{} data bytes for {rows}x{cols} points of {step} bytes (row_step {row})", c.data.len()));
+    }
+    let f = |b: &[u8], o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
+    let mut out = Vec::with_capacity(rows * cols);
+    for r in 0..rows {
+        for k in 0..cols {
+            let p = &c.data[r * row + k * step..][..step];
+            let v = [f(p, ox), f(p, oy), f(p, oz)];
+            if v.iter().all(|x| x.is_finite()) {
+                out.push(v);
+            }
+        }
+    }
+    Ok(out)
+}
+
 fn sleep_rest(start: Instant, dt: f64) {
     let spent = start.elapsed().as_secs_f64();
     if spent < dt {
@@ -733,6 +799,37 @@ mod tests {
         assert_eq!(cost_translation(254), 100);
         assert_eq!(cost_translation(255), -1);
         assert_eq!(cost_translation(128), (1 + 97 * 127 / 251) as i8);
+    }
+
+    #[test]
+    fn point_clouds_are_read_and_bad_ones_refused() {
+        let field = |name: &str, offset| sm::PointField {
+            name: name.into(),
+            offset,
+            datatype: sm::PointField::FLOAT32,
+            count: 1,
+        };
+        let mut data = Vec::new();
+        for p in [[1.0f32, 2.0, 0.5, 9.0], [f32::NAN, 0.0, 0.0, 0.0], [3.0, -1.0, 0.1, 0.0]] {
+            for v in p {
+                data.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        let mut c = sm::PointCloud2 {
+            height: 1,
+            width: 3,
+            fields: vec![field("x", 0), field("y", 4), field("z", 8)],
+            point_step: 16,
+            row_step: 48,
+            data,
+            ..Default::default()
+        };
+        assert_eq!(cloud_points(&c).unwrap(), vec![[1.0, 2.0, 0.5], [3.0, -1.0, 0.1]]);
+        c.width = 4;
+        assert!(cloud_points(&c).unwrap_err().contains("data bytes"));
+        c.width = 3;
+        c.fields.pop();
+        assert!(cloud_points(&c).unwrap_err().contains("no z"));
     }
 
     #[test]
