@@ -356,15 +356,15 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let goal_pub: Publisher<gm::PoseStamped> = node.advertise("~current_goal", 1, false)?;
     let gcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~global_costmap/costmap", 1, true)?;
     let lcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~local_costmap/costmap", 1, true)?;
-    let _gupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
+    let gupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
         node.advertise("~global_costmap/costmap_updates", 1, false)?;
-    let _lupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
+    let lupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
         node.advertise("~local_costmap/costmap_updates", 1, false)?;
     let gfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~global_costmap/footprint", 1, false)?;
     let lfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~local_costmap/footprint", 1, false)?;
     let plan_pub: Publisher<nm::Path> = node.advertise(plan_topic(kind), 1, true)?;
     let dwa_global_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/global_plan", 1, false)?;
-    let _dwa_local_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/local_plan", 1, false)?;
+    let dwa_local_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/local_plan", 1, false)?;
     let status_pub: Publisher<am::GoalStatusArray> = node.advertise("~status", 5, false)?;
     let feedback_pub: Publisher<mbm::MoveBaseActionFeedback> = node.advertise("~feedback", 5, false)?;
     let result_pub: Publisher<mbm::MoveBaseActionResult> = node.advertise("~result", 5, false)?;
@@ -683,16 +683,45 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         // subscriber gets the last one), and once as soon as there is one even when
         // publish_frequency is 0 (costmap_2d sends the full map to each new subscriber).
         if map_received {
-            for (pub_, cm, frame, pf, last, fp_pub) in [
-                (&gcost_pub, &global, &gframe, gcfg.publish_frequency, &mut last_gpub, &gfp_pub),
-                (&lcost_pub, &local, &lcfg.global_frame, lcfg.publish_frequency, &mut last_lpub, &lfp_pub),
+            for (pub_, upd_pub, cm, cfg, last, fp_pub) in [
+                (&gcost_pub, &gupd_pub, &global, &gcfg, &mut last_gpub, &gfp_pub),
+                (&lcost_pub, &lupd_pub, &local, &lcfg, &mut last_lpub, &lfp_pub),
             ] {
+                let pf = cfg.publish_frequency;
                 if *last < 0.0 || (pf > 0.0 && elapsed - *last >= 1.0 / pf) {
-                    pub_.publish(&costmap_msg(cm, frame, stamp));
-                    fp_pub.publish(&footprint_msg(cm, pose, frame, stamp));
+                    let full = costmap_msg(cm, &cfg.global_frame, stamp);
+                    // A rolling window moves its origin: only a full costmap says where it is now.
+                    if *last < 0.0 || cfg.always_send_full_costmap || cm.is_rolling() {
+                        pub_.publish(&full);
+                    } else {
+                        upd_pub.publish(&map_msgs::OccupancyGridUpdate {
+                            header: full.header.clone(),
+                            x: 0,
+                            y: 0,
+                            width: full.info.width,
+                            height: full.info.height,
+                            data: full.data,
+                        });
+                    }
+                    fp_pub.publish(&footprint_msg(cm, pose, &cfg.global_frame, stamp));
                     *last = elapsed;
                 }
             }
+        }
+        // The local plan: the commanded twist rolled out over 1.5 s, as the controller scored it.
+        if let Some(c) = out.cmd.filter(|_| exec.goal().is_some()) {
+            let mut p = pose;
+            let mut traj = vec![p];
+            for _ in 0..15 {
+                let (sn, cs) = p.yaw.sin_cos();
+                p = Pose2::new(
+                    p.x + (cs * c.vx - sn * c.vy) * 0.1,
+                    p.y + (sn * c.vx + cs * c.vy) * 0.1,
+                    p.yaw + c.wz * 0.1,
+                );
+                traj.push(p);
+            }
+            dwa_local_pub.publish(&path_msg(&traj, &gframe, stamp));
         }
         // The global plan whenever it changes.
         let plan = exec.plan();
