@@ -272,6 +272,17 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// ROS 1 transport against rospy: 4 MB grid latency and throughput, 40 Hz scans, cmd_vel jitter.
+    /// Uses ROS_MASTER_URI, or starts /usr/bin/rosmaster on a free port (and stops it) if none answers.
+    #[cfg(feature = "ros1")]
+    Ros {
+        /// Fewer messages (a CI smoke run of about half a minute).
+        #[arg(long)]
+        quick: bool,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn parse_pose(s: &str) -> Result<Pose2> {
@@ -724,14 +735,17 @@ fn kinematics(a: &KinematicsArgs) -> Result<()> {
 }
 
 fn main() -> Result<()> {
-    // `ferrobase move_base [ROS args]`: ROS arguments (`__name:=`, `_param:=`, remaps) are not
-    // clap options, so the node takes the raw arguments.
+    // The ROS nodes (`ferrobase move_base|amcl|map_server [ROS args]`, `ferrobase map save`): ROS
+    // arguments (`__name:=`, `_param:=`, remaps) are not clap options, so they take the raw arguments.
     #[cfg(feature = "ros1")]
     {
         let args: Vec<String> = std::env::args().collect();
-        if args.get(1).map(String::as_str) == Some("move_base") {
-            ferrobase::ros::move_base::run(&args[2..])?;
-            return Ok(());
+        match (args.get(1).map(String::as_str), args.get(2).map(String::as_str)) {
+            (Some("move_base"), _) => return Ok(ferrobase::ros::move_base::run(&args[2..])?),
+            (Some("amcl"), _) => return Ok(ferrobase::ros::amcl_node::run(&args[2..])?),
+            (Some("map_server"), _) => return Ok(ferrobase::ros::map_server::run(&args[2..])?),
+            (Some("map"), Some("save")) => return Ok(ferrobase::ros::map_server::save(&args[3..])?),
+            _ => {}
         }
     }
     let cli = Cli::parse();
@@ -900,6 +914,17 @@ fn main() -> Result<()> {
                 n = r.size
             );
             emit(json, serde_json::to_value(&r)?, human);
+            Ok(())
+        }
+        #[cfg(feature = "ros1")]
+        Command::Bench { command: BenchCommand::Ros { quick, json } } => {
+            let cfg = if quick {
+                ferrobase::bench::RosBenchConfig::quick()
+            } else {
+                ferrobase::bench::RosBenchConfig::full()
+            };
+            let r = ferrobase::bench::bench_ros(&cfg, &mut |m| eprintln!("bench ros: {m}"))?;
+            emit(json, serde_json::to_value(&r)?, r.table());
             Ok(())
         }
     }

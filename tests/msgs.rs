@@ -113,6 +113,8 @@ fn vendored_messages_have_the_ros_md5sums() {
         ("move_base_msgs", "RecoveryStatus.msg", "a2488e0805e1529a31044786ee1a2623"),
         ("nav_msgs", "GetMap.srv", "6cdd0a18e0aff5b0a3ca2326a89b54ff"),
         ("nav_msgs", "GetPlan.srv", "421c8ea4d21c6c9db7054b4bbdf1e024"),
+        ("nav_msgs", "LoadMap.srv", "22e647fdfbe3b23c8c9f419908afaebd"),
+        ("nav_msgs", "SetMap.srv", "c36922319011e63ed7784112ad4fdd32"),
         ("nav_msgs", "MapMetaData.msg", "10cfc8a2818024d3248802c00c95f11b"),
         ("nav_msgs", "OccupancyGrid.msg", "3381f2d731d4076ec5c71b0759edbe4e"),
         ("nav_msgs", "Odometry.msg", "cd5e73d190d741a2f92e81eda573aca7"),

@@ -8,6 +8,8 @@ mod costmap;
 mod mack;
 mod mapgen;
 mod plan;
+#[cfg(feature = "ros1")]
+mod ros;
 
 pub use amcl::{bench_amcl, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, ControlBenchError, ControlBenchRow};
@@ -15,6 +17,11 @@ pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBe
 pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
 pub use plan::{bench_costmap_for_planning, bench_plan, PlanBenchError, PlanBenchRow};
+#[cfg(feature = "ros1")]
+pub use ros::{
+    bench_grid, bench_ros, bench_scan, JitterRow, JitterStats, LatencyRow, LatencyStats, RosBenchConfig, RosBenchError,
+    RosBenchReport, RosBenchRow, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
+};
 
 use std::time::Instant;
 

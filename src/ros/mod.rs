@@ -17,6 +17,8 @@
 //! - [`action`]: the actionlib server state machine.
 
 pub mod action;
+pub mod amcl_node;
+pub mod map_server;
 pub mod master;
 pub mod message;
 pub mod move_base;

@@ -289,7 +289,6 @@ struct SubConn {
     caller_id: String,
     tx: SyncSender<Arc<Vec<u8>>>,
     alive: Arc<AtomicBool>,
-    dropped: Arc<AtomicU64>,
 }
 
 /// Shared state of one advertised topic.
@@ -303,6 +302,9 @@ pub struct PublisherShared {
     queue: usize,
     last: Mutex<Option<Arc<Vec<u8>>>>,
     subs: Mutex<Vec<SubConn>>,
+    /// Messages dropped for full subscriber queues, over the topic's life (subscribers cut off
+    /// for stalling are forgotten; their drops are not).
+    dropped: AtomicU64,
 }
 
 impl PublisherShared {
@@ -332,7 +334,6 @@ impl PublisherShared {
         }
         let (tx, rx) = sync_channel::<Arc<Vec<u8>>>(self.queue.max(1));
         let alive = Arc::new(AtomicBool::new(true));
-        let dropped = Arc::new(AtomicU64::new(0));
         if self.latch {
             if let Some(m) = self.last.lock().unwrap_or_else(|e| e.into_inner()).clone() {
                 let _ = tx.try_send(m);
@@ -344,7 +345,6 @@ impl PublisherShared {
             caller_id: caller,
             tx,
             alive: alive.clone(),
-            dropped,
         });
         writer_loop(s, rx, alive);
     }
@@ -385,6 +385,7 @@ impl<M: RosMessage> Publisher<M> {
             queue,
             last: Mutex::new(None),
             subs: Mutex::new(Vec::new()),
+            dropped: AtomicU64::new(0),
         });
         d.topics.lock().unwrap_or_else(|e| e.into_inner()).insert(topic.into(), shared.clone());
         Self { shared, _m: std::marker::PhantomData }
@@ -413,7 +414,7 @@ impl<M: RosMessage> Publisher<M> {
             match s.tx.try_send(bytes.clone()) {
                 Ok(()) => n += 1,
                 Err(TrySendError::Full(_)) => {
-                    s.dropped.fetch_add(1, Ordering::Relaxed);
+                    self.shared.dropped.fetch_add(1, Ordering::Relaxed);
                 }
                 Err(TrySendError::Disconnected(_)) => s.alive.store(false, Ordering::Relaxed),
             }
@@ -432,15 +433,9 @@ impl<M: RosMessage> Publisher<M> {
             .count()
     }
 
-    /// Messages dropped for slow subscribers, in total.
+    /// Messages dropped for slow subscribers, in total (including subscribers since cut off).
     pub fn dropped(&self) -> u64 {
-        self.shared
-            .subs
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .map(|s| s.dropped.load(Ordering::Relaxed))
-            .sum()
+        self.shared.dropped.load(Ordering::Relaxed)
     }
 }
 

@@ -39,8 +39,19 @@ def main():
     pose_file = None
     if "--pose-file" in args:
         pose_file = args[args.index("--pose-file") + 1]
+    no_map = "--no-map" in args  # leave /map and map->odom to map_server and amcl
+    write_map = args[args.index("--write-map") + 1] if "--write-map" in args else None
     rospy.init_node("fake_robot")
     grid = make_map()
+    if write_map:
+        # The room as map_server files: PGM (0 occupied, 254 free) + YAML.
+        with open(write_map + ".pgm", "wb") as f:
+            f.write(b"P5\n%d %d\n255\n" % (W, H))
+            for y in range(H - 1, -1, -1):
+                f.write(bytes(0 if grid[y * W + x] == 100 else 254 for x in range(W)))
+        with open(write_map + ".yaml", "w") as f:
+            f.write("image: %s.pgm\nresolution: %f\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n" % (write_map.split("/")[-1], RES))
     state = {"x": 2.0, "y": 4.0, "yaw": 0.0, "vx": 0.0, "vy": 0.0, "wz": 0.0, "last_cmd": 0.0}
     lock = threading.Lock()
 
@@ -63,10 +74,12 @@ def main():
     m.info.width, m.info.height = W, H
     m.info.origin.orientation.w = 1.0
     m.data = grid
-    map_pub.publish(m)
+    if not no_map:
+        map_pub.publish(m)
 
     statics = []
-    for parent, child, x in (("map", "odom", 0.0), ("base_link", "base_laser", 0.1)):
+    links = (("base_link", "base_laser", 0.1),) if no_map else (("map", "odom", 0.0), ("base_link", "base_laser", 0.1))
+    for parent, child, x in links:
         t = TransformStamped()
         t.header.stamp = rospy.Time.now()
         t.header.frame_id, t.child_frame_id = parent, child

@@ -54,7 +54,8 @@ const MESSAGES: &[(&str, &str)] = vendored!("msg":
 );
 
 /// Every vendored `.srv`: (`pkg/Type`, verbatim text).
-const SERVICES: &[(&str, &str)] = vendored!("srv": nav_msgs/GetPlan, nav_msgs/GetMap, std_srvs/Empty);
+const SERVICES: &[(&str, &str)] =
+    vendored!("srv": nav_msgs/GetPlan, nav_msgs/GetMap, nav_msgs/SetMap, nav_msgs/LoadMap, std_srvs/Empty);
 
 /// The types genmsg treats as builtin (`BUILTIN_TYPES`).
 const BUILTINS: &[&str] = &[

@@ -1,6 +1,6 @@
-//! `nav_msgs`: maps, odometry, paths and the `GetPlan` / `GetMap` services.
+//! `nav_msgs`: maps, odometry, paths and the `GetPlan`, `GetMap`, `SetMap`, `LoadMap` services.
 
-use super::geometry_msgs::{Pose, PoseStamped, PoseWithCovariance, TwistWithCovariance};
+use super::geometry_msgs::{Pose, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, TwistWithCovariance};
 use super::std_msgs::Header;
 use super::Time;
 
@@ -105,4 +105,67 @@ message! {
 service! {
     /// `nav_msgs/GetMap`: the map.
     pub struct GetMap = "nav_msgs/GetMap" (GetMapRequest, GetMapResponse);
+}
+
+message! {
+    /// Request of `nav_msgs/SetMap` (amcl's `set_map`).
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct SetMapRequest = "nav_msgs/SetMapRequest" {
+        /// The new map.
+        pub map: OccupancyGrid,
+        /// Where the robot is on it.
+        pub initial_pose: PoseWithCovarianceStamped,
+    }
+}
+
+message! {
+    /// Response of `nav_msgs/SetMap`.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub struct SetMapResponse = "nav_msgs/SetMapResponse" {
+        /// Whether the map was taken.
+        pub success: bool,
+    }
+}
+
+service! {
+    /// `nav_msgs/SetMap`: a new map with an initial pose.
+    pub struct SetMap = "nav_msgs/SetMap" (SetMapRequest, SetMapResponse);
+}
+
+message! {
+    /// Request of `nav_msgs/LoadMap` (map_server's `change_map`).
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct LoadMapRequest = "nav_msgs/LoadMapRequest" {
+        /// `file:///path/map.yaml`, a plain path, or `package://pkg/path`.
+        pub map_url: String,
+    }
+}
+
+message! {
+    /// Response of `nav_msgs/LoadMap`.
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct LoadMapResponse = "nav_msgs/LoadMapResponse" {
+        /// The map (valid when `result` is `RESULT_SUCCESS`).
+        pub map: OccupancyGrid,
+        /// One of the `RESULT_*` codes.
+        pub result: u8,
+    }
+}
+
+impl LoadMapResponse {
+    /// Loaded.
+    pub const RESULT_SUCCESS: u8 = 0;
+    /// No such file.
+    pub const RESULT_MAP_DOES_NOT_EXIST: u8 = 1;
+    /// The image could not be read.
+    pub const RESULT_INVALID_MAP_DATA: u8 = 2;
+    /// The YAML is wrong.
+    pub const RESULT_INVALID_MAP_METADATA: u8 = 3;
+    /// Anything else.
+    pub const RESULT_UNDEFINED_FAILURE: u8 = 255;
+}
+
+service! {
+    /// `nav_msgs/LoadMap`: load another map.
+    pub struct LoadMap = "nav_msgs/LoadMap" (LoadMapRequest, LoadMapResponse);
 }

@@ -393,7 +393,10 @@ fn md5sums_and_definitions_follow_genmsg() {
     assert_eq!(genmsg::definition("nav_msgs/GetPlan"), None, "services have no message_definition");
     assert_eq!(genmsg::md5sum("nav_msgs/Nope"), None);
     assert_eq!(genmsg::message_types().len(), 44);
-    assert_eq!(genmsg::service_types(), ["nav_msgs/GetPlan", "nav_msgs/GetMap", "std_srvs/Empty"]);
+    assert_eq!(
+        genmsg::service_types(),
+        ["nav_msgs/GetPlan", "nav_msgs/GetMap", "nav_msgs/SetMap", "nav_msgs/LoadMap", "std_srvs/Empty"]
+    );
     for t in genmsg::message_types() {
         assert!(genmsg::md5sum(t).is_some() && genmsg::definition(t).is_some(), "{t}");
     }

@@ -1,0 +1,277 @@
+//! `ferrobase amcl`: amcl's node on ferrobase's particle filter — subscribes `scan`,
+//! `initialpose` and `map` (or calls `static_map` when `use_map_topic` is false), publishes
+//! `amcl_pose`, `particlecloud` and the `map → odom` transform, and serves
+//! `global_localization`, `request_nomotion_update` and `set_map`.
+
+use super::map_server::grid_of;
+use super::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, std_msgs, std_srvs, tf2_msgs, Time};
+use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
+use super::tcpros::call_service;
+use super::tf::{StampedTransform, TfBuffer};
+use crate::costmap::observation::LaserScan;
+use crate::geometry::Pose2;
+use crate::localization::{Amcl, AmclConfig};
+use serde_yaml::Value;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Why the node stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AmclNodeError {
+    /// The node.
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    /// A parameter.
+    #[error("parameter: {0}")]
+    Param(String),
+}
+
+fn now_time() -> Time {
+    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+    Time { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
+}
+
+fn secs(t: &Time) -> f64 {
+    t.sec as f64 + t.nsec as f64 * 1e-9
+}
+
+fn yaw_of(q: &gm::Quaternion) -> f64 {
+    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+}
+
+fn quat(yaw: f64) -> gm::Quaternion {
+    gm::Quaternion { x: 0.0, y: 0.0, z: (yaw / 2.0).sin(), w: (yaw / 2.0).cos() }
+}
+
+fn pose_msg(p: Pose2) -> gm::Pose {
+    gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: quat(p.yaw) }
+}
+
+/// `a ∘ b` in SE(2).
+fn compose(a: Pose2, b: Pose2) -> Pose2 {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2::new(a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, a.yaw + b.yaw)
+}
+
+/// The inverse in SE(2).
+fn inverse(a: Pose2) -> Pose2 {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2::new(-(c * a.x + s * a.y), s * a.x - c * a.y, -a.yaw)
+}
+
+#[derive(Default)]
+struct Inbox {
+    scan: Option<sm::LaserScan>,
+    initial: Option<gm::PoseWithCovarianceStamped>,
+    map: Option<nm::OccupancyGrid>,
+    global: bool,
+    nomotion: bool,
+}
+
+/// Runs the node until shutdown.
+pub fn run(args: &[String]) -> Result<(), AmclNodeError> {
+    let ros = parse_ros_args(args);
+    let node = Node::init("amcl", &ros)?;
+    install_signal_handlers();
+    let r = run_node(&node);
+    node.shutdown();
+    r
+}
+
+fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
+    let params = node.param("~").unwrap_or(Value::Mapping(Default::default()));
+    let (cfg, warnings) = AmclConfig::from_params(&params).map_err(|e| AmclNodeError::Param(e.to_string()))?;
+    for w in warnings {
+        eprintln!("ferrobase amcl: {w}");
+    }
+    let s = |k: &str, d: &str| params.get(k).and_then(Value::as_str).unwrap_or(d).trim_start_matches('/').to_string();
+    let (global_frame, odom_frame, base_frame) =
+        (s("global_frame_id", "map"), s("odom_frame_id", "odom"), s("base_frame_id", "base_link"));
+    let tf_broadcast = params.get("tf_broadcast").and_then(Value::as_bool).unwrap_or(true);
+    let use_map_topic = params.get("use_map_topic").and_then(Value::as_bool).unwrap_or(false);
+    let tolerance = params.get("transform_tolerance").and_then(Value::as_f64).unwrap_or(0.1);
+
+    let inbox = Arc::new(Mutex::new(Inbox::default()));
+    let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
+    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
+        let tf = tf.clone();
+        node.subscribe::<tf2_msgs::TFMessage>(topic, move |m| {
+            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            for t in m.transforms {
+                let tr = &t.transform;
+                let _ = b.insert(
+                    StampedTransform {
+                        parent: t.header.frame_id.clone(),
+                        child: t.child_frame_id.clone(),
+                        stamp: secs(&t.header.stamp),
+                        translation: [tr.translation.x, tr.translation.y, tr.translation.z],
+                        rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
+                    },
+                    is_static,
+                );
+            }
+        })?;
+    }
+    let ib = inbox.clone();
+    node.subscribe::<sm::LaserScan>("scan", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).scan = Some(m))?;
+    let ib = inbox.clone();
+    node.subscribe::<gm::PoseWithCovarianceStamped>("initialpose", move |m| {
+        ib.lock().unwrap_or_else(|e| e.into_inner()).initial = Some(m)
+    })?;
+    if use_map_topic {
+        let ib = inbox.clone();
+        node.subscribe::<nm::OccupancyGrid>("map", move |m| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).map = Some(m)
+        })?;
+    }
+    let ib = inbox.clone();
+    node.advertise_service::<std_srvs::Empty>("global_localization", move |_| {
+        ib.lock().unwrap_or_else(|e| e.into_inner()).global = true;
+        Ok(std_srvs::EmptyResponse {})
+    })?;
+    let ib = inbox.clone();
+    node.advertise_service::<std_srvs::Empty>("request_nomotion_update", move |_| {
+        ib.lock().unwrap_or_else(|e| e.into_inner()).nomotion = true;
+        Ok(std_srvs::EmptyResponse {})
+    })?;
+    let ib = inbox.clone();
+    node.advertise_service::<nm::SetMap>("set_map", move |req| {
+        let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
+        i.map = Some(req.map);
+        i.initial = Some(req.initial_pose);
+        Ok(nm::SetMapResponse { success: true })
+    })?;
+    let pose_pub = node.advertise::<gm::PoseWithCovarianceStamped>("amcl_pose", 2, true)?;
+    let cloud_pub = node.advertise::<gm::PoseArray>("particlecloud", 2, true)?;
+    let tf_pub = node.advertise::<tf2_msgs::TFMessage>("/tf", 100, false)?;
+
+    let mut amcl: Option<Amcl> = None;
+    let mut map_to_odom: Option<Pose2> = None;
+    let mut last_service_try = -10.0f64;
+    let start = std::time::Instant::now();
+    eprintln!("ferrobase amcl: {} up, waiting for the map", node.name);
+    while !node.is_shutdown() {
+        let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
+        let elapsed = start.elapsed().as_secs_f64();
+        // The map: from the topic / set_map, or static_map until it answers.
+        if ib.map.is_none() && amcl.is_none() && !use_map_topic && elapsed - last_service_try > 1.0 {
+            last_service_try = elapsed;
+            let name = node.resolve("static_map");
+            match node.master().lookup_service(&name) {
+                Ok(uri) => match call_service::<nm::GetMap>(&uri, &node.name, &name, &nm::GetMapRequest {}) {
+                    Ok(r) => ib.map = Some(r.map),
+                    Err(e) => eprintln!("ferrobase amcl: {name}: {e}"),
+                },
+                Err(_) => eprintln!("ferrobase amcl: waiting for the {name} service"),
+            }
+        }
+        if let Some(m) = ib.map.take() {
+            let grid = grid_of(&m);
+            let mut c = cfg.clone();
+            if let Some(e) = amcl.as_ref().and_then(|a| a.pose(Pose2::default())) {
+                c.initial_pose = e.pose;
+            }
+            eprintln!("ferrobase amcl: map {}x{} at {} m", grid.info.width, grid.info.height, grid.info.resolution);
+            amcl = Some(Amcl::new(c, &grid, 1));
+        }
+        let Some(a) = amcl.as_mut() else {
+            std::thread::sleep(Duration::from_millis(50));
+            continue;
+        };
+        if let Some(p) = ib.initial.take() {
+            let q = &p.pose.pose;
+            let cv = &p.pose.covariance;
+            a.set_pose(Pose2::new(q.position.x, q.position.y, yaw_of(&q.orientation)), [cv[0], cv[7], cv[35]]);
+            eprintln!(
+                "ferrobase amcl: initial pose ({:.2}, {:.2}, {:.2})",
+                q.position.x,
+                q.position.y,
+                yaw_of(&q.orientation)
+            );
+        }
+        if ib.global {
+            a.global_localization();
+        }
+        if ib.nomotion {
+            a.request_nomotion_update();
+        }
+        let Some(scan) = ib.scan.take() else {
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        };
+        let stamp = secs(&scan.header.stamp);
+        let (odom, laser) = {
+            let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            let odom = b.lookup_with_tolerance(&odom_frame, &base_frame, Some(stamp), tolerance);
+            let laser = b.lookup_with_tolerance(&base_frame, &scan.header.frame_id, Some(stamp), tolerance);
+            (odom, laser)
+        };
+        let (Ok(odom), Ok(laser)) = (odom, laser) else {
+            continue;
+        };
+        let to2 = |iso: nalgebra::Isometry3<f64>| {
+            let t = iso.translation.vector;
+            Pose2::new(t.x, t.y, iso.rotation.euler_angles().2)
+        };
+        let (odom, laser) = (to2(odom), to2(laser));
+        let ls = LaserScan {
+            angle_min: scan.angle_min,
+            angle_increment: scan.angle_increment,
+            range_min: scan.range_min,
+            range_max: scan.range_max,
+            ranges: scan.ranges,
+        };
+        let updated = a.on_scan(&ls, laser, odom);
+        if let Some(e) = a.pose(odom) {
+            map_to_odom = Some(compose(e.pose, inverse(odom)));
+            if updated {
+                let mut cov = [0.0; 36];
+                (cov[0], cov[7], cov[35]) = (e.cov[0], e.cov[1], e.cov[2]);
+                pose_pub.publish(&gm::PoseWithCovarianceStamped {
+                    header: std_msgs::Header { seq: 0, stamp: scan.header.stamp, frame_id: global_frame.clone() },
+                    pose: gm::PoseWithCovariance { pose: pose_msg(e.pose), covariance: cov },
+                });
+                cloud_pub.publish(&gm::PoseArray {
+                    header: std_msgs::Header { seq: 0, stamp: now_time(), frame_id: global_frame.clone() },
+                    poses: a.particles().iter().map(|(p, _)| pose_msg(*p)).collect(),
+                });
+            }
+        }
+        // map → odom, future-dated by transform_tolerance as amcl does.
+        if let (true, Some(t)) = (tf_broadcast, map_to_odom) {
+            tf_pub.publish(&tf2_msgs::TFMessage {
+                transforms: vec![gm::TransformStamped {
+                    header: std_msgs::Header {
+                        seq: 0,
+                        stamp: Time::from_secs_f64(stamp + tolerance),
+                        frame_id: global_frame.clone(),
+                    },
+                    child_frame_id: odom_frame.clone(),
+                    transform: gm::Transform {
+                        translation: gm::Vector3 { x: t.x, y: t.y, z: 0.0 },
+                        rotation: quat(t.yaw),
+                    },
+                }],
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn se2_algebra() {
+        let a = Pose2::new(1.0, 2.0, 0.5);
+        let b = Pose2::new(-0.3, 0.7, -1.2);
+        let id = compose(a, inverse(a));
+        assert!(id.x.abs() < 1e-12 && id.y.abs() < 1e-12 && id.yaw.abs() < 1e-12);
+        // map→odom ∘ odom→base = map→base
+        let m2o = compose(a, inverse(b));
+        let back = compose(m2o, b);
+        assert!((back.x - a.x).abs() < 1e-12 && (back.y - a.y).abs() < 1e-12 && (back.yaw - a.yaw).abs() < 1e-12);
+    }
+}

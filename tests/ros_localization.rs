@@ -1,0 +1,161 @@
+//! `ferrobase map_server` and `ferrobase amcl` against real ROS 1 peers: the rospy robot drives
+//! (odometry, tf odom → base_link, laser) without publishing a map or map → odom; ferrobase's
+//! map_server serves the room, ferrobase's amcl localises, and a rospy tf2 listener looks up
+//! map → base_link through amcl's transform while the robot moves. Also `static_map`,
+//! `map_metadata`, `change_map`, `global_localization`, `initialpose` and `ferrobase map save`.
+
+mod ros_common;
+
+use ros_common::Roscore;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = Command::new("kill").args(["-INT", &self.0.id().to_string()]).status();
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(3) {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn spawn(core: &Roscore, mut cmd: Command) -> Proc {
+    core.ros_env(&mut cmd);
+    cmd.stdout(Stdio::null()).stderr(Stdio::null());
+    Proc(cmd.spawn().expect("spawn"))
+}
+
+fn run(core: &Roscore, program: &str, args: &[&str]) -> (bool, String) {
+    let mut cmd = Command::new(program);
+    cmd.args(args);
+    core.ros_env(&mut cmd);
+    let out = cmd.output().expect("run");
+    (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+}
+
+fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
+    let s = std::fs::read_to_string(path).ok()?;
+    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    Some((*v.first()?, *v.get(1)?, *v.get(2)?))
+}
+
+/// map → base_link through tf2 (rospy), as any ROS node would see it.
+const LOOKUP: &str = r#"
+import rospy, tf2_ros, math, sys
+rospy.init_node("tf_probe")
+b = tf2_ros.Buffer(); l = tf2_ros.TransformListener(b)
+t = b.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(10.0))
+q = t.transform.rotation
+print("%f %f %f" % (t.transform.translation.x, t.transform.translation.y, math.atan2(2*(q.w*q.z), 1-2*q.z*q.z)))
+"#;
+
+fn lookup(core: &Roscore) -> (f64, f64, f64) {
+    let out = core.python(LOOKUP);
+    let s = String::from_utf8_lossy(&out.stdout);
+    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    assert_eq!(v.len(), 3, "tf lookup failed: {s}{}", String::from_utf8_lossy(&out.stderr));
+    (v[0], v[1], v[2])
+}
+
+#[test]
+fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let (pose_file, map_base) = (dir.path().join("pose"), dir.path().join("room"));
+    let mut robot = Command::new("/usr/bin/python3");
+    robot
+        .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
+        .arg(&map_base)
+        .arg("--pose-file")
+        .arg(&pose_file);
+    let _robot = spawn(&core, robot);
+    let yaml = map_base.with_extension("yaml");
+    let t = Instant::now();
+    while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut ms = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+    ms.arg("map_server").arg(&yaml);
+    let _map_server = spawn(&core, ms);
+    // amcl's parameters, loaded the usual way; the initial guess is 0.25 m and 0.1 rad off.
+    let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.2, initial_pose_y: 3.85, initial_pose_a: 0.1, update_min_d: 0.05, update_min_a: 0.05, min_particles: 300, max_particles: 2000}"]);
+    assert!(ok, "{out}");
+    let _amcl = spawn(&core, {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+        c.arg("amcl");
+        c
+    });
+
+    // map_server's interfaces.
+    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
+    assert!(ok && out.contains("width: 200") && out.contains("height: 160"), "{out}");
+    let (ok, out) = run(&core, "rosservice", &["call", "/static_map"]);
+    assert!(ok && out.contains("resolution: 0.05"), "static_map: {}", &out[..out.len().min(400)]);
+
+    // Drive: forward, sideways, turning; amcl's map → odom makes map → base_link follow the truth.
+    let mut drive = Command::new("rostopic");
+    drive.args([
+        "pub",
+        "-r",
+        "10",
+        "/cmd_vel",
+        "geometry_msgs/Twist",
+        "{linear: {x: 0.25, y: 0.1}, angular: {z: 0.2}}",
+    ]);
+    let driver = spawn(&core, drive);
+    std::thread::sleep(Duration::from_secs(8));
+    drop(driver);
+    std::thread::sleep(Duration::from_secs(1));
+    let (tx, ty, tyaw) = true_pose(&pose_file).expect("robot pose");
+    let (x, y, yaw) = lookup(&core);
+    let err = (x - tx).hypot(y - ty);
+    let dyaw =
+        ((yaw - tyaw + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs();
+    assert!(err < 0.15 && dyaw < 0.15, "amcl says ({x:.3}, {y:.3}, {yaw:.3}), truth ({tx:.3}, {ty:.3}, {tyaw:.3})");
+    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/amcl_pose"]);
+    assert!(ok && out.contains("frame_id: \"map\"") && out.contains("covariance"), "{out}");
+
+    // Services.
+    let (ok, out) = run(&core, "rosservice", &["call", "/global_localization"]);
+    assert!(ok, "global_localization: {out}");
+    let (ok, out) = run(&core, "rosservice", &["call", "/request_nomotion_update"]);
+    assert!(ok, "request_nomotion_update: {out}");
+    // initialpose puts the filter back on the robot.
+    let (tx, ty, tyaw) = true_pose(&pose_file).unwrap();
+    let ip = format!(
+        "{{header: {{frame_id: map}}, pose: {{pose: {{position: {{x: {tx}, y: {ty}}}, orientation: {{z: {}, w: {}}}}}, covariance: [0.01,0,0,0,0,0, 0,0.01,0,0,0,0, 0,0,0,0,0,0, 0,0,0,0,0,0, 0,0,0,0,0,0, 0,0,0,0,0,0.01]}}}}",
+        (tyaw / 2.0).sin(),
+        (tyaw / 2.0).cos()
+    );
+    let (ok, out) =
+        run(&core, "rostopic", &["pub", "-1", "/initialpose", "geometry_msgs/PoseWithCovarianceStamped", &ip]);
+    assert!(ok, "{out}");
+    let (ok, out) = run(&core, "rosservice", &["call", "/request_nomotion_update"]);
+    assert!(ok, "{out}");
+    std::thread::sleep(Duration::from_secs(1));
+    let (x, y, _) = lookup(&core);
+    assert!((x - tx).hypot(y - ty) < 0.15, "after initialpose: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
+
+    // change_map: a missing file is refused with map_server's code; the same map loads.
+    let (ok, out) = run(&core, "rosservice", &["call", "/change_map", "/no/such/map.yaml"]);
+    assert!(ok && out.contains("result: 1"), "{out}");
+    let (ok, out) = run(&core, "rosservice", &["call", "/change_map", yaml.to_str().unwrap()]);
+    assert!(ok && out.contains("result: 0"), "{}", &out[out.len().saturating_sub(300)..]);
+
+    // map save: map_saver's files from the live topic.
+    let saved = dir.path().join("saved");
+    let (ok, out) = run(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
+    assert!(ok, "map save: {out}");
+    let y = std::fs::read_to_string(saved.with_extension("yaml")).unwrap();
+    assert!(y.contains("resolution: 0.05"), "{y}");
+    let pgm = std::fs::read(saved.with_extension("pgm")).unwrap();
+    assert!(pgm.starts_with(b"P5") && pgm.len() > 200 * 160, "pgm of {} bytes", pgm.len());
+}
