@@ -159,3 +159,43 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let pgm = std::fs::read(saved.with_extension("pgm")).unwrap();
     assert!(pgm.starts_with(b"P5") && pgm.len() > 200 * 160, "pgm of {} bytes", pgm.len());
 }
+
+#[test]
+fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let (pose_file, map_base) = (dir.path().join("pose"), dir.path().join("room"));
+    let mut robot = Command::new("/usr/bin/python3");
+    robot
+        .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
+        .arg(&map_base)
+        .arg("--pose-file")
+        .arg(&pose_file);
+    let _robot = spawn(&core, robot);
+    let yaml = map_base.with_extension("yaml");
+    let t = Instant::now();
+    while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut launch = Command::new("roslaunch");
+    launch
+        .args(["ferrobase", "ferrobase_navigation.launch", "initial_pose_x:=2.0", "initial_pose_y:=4.0"])
+        .arg(format!("map:={}", yaml.display()))
+        .env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
+    let _launch = spawn(&core, launch);
+    let t = Instant::now();
+    let mut nodes = String::new();
+    while t.elapsed() < Duration::from_secs(40) {
+        nodes = run(&core, "rosnode", &["list"]).1;
+        if ["/map_server", "/amcl", "/move_base"].iter().all(|n| nodes.contains(n)) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    assert!(["/map_server", "/amcl", "/move_base"].iter().all(|n| nodes.contains(n)), "{nodes}");
+    // amcl's map → odom closes the tree: map → base_link resolves at the robot.
+    let (x, y, _) = lookup(&core);
+    assert!((x - 2.0).hypot(y - 4.0) < 0.2, "map → base_link at ({x}, {y})");
+    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
+    assert!(ok && out.contains("status_list"), "{out}");
+}
