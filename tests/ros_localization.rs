@@ -122,6 +122,10 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     assert!(err < 0.15 && dyaw < 0.15, "amcl says ({x:.3}, {y:.3}, {yaw:.3}), truth ({tx:.3}, {ty:.3}, {tyaw:.3})");
     let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/amcl_pose"]);
     assert!(ok && out.contains("frame_id: \"map\"") && out.contains("covariance"), "{out}");
+    // save_pose_rate: the estimate is written back as the node's initial pose parameters.
+    let (ok, out) = run(&core, "rosparam", &["get", "/amcl/initial_pose_x"]);
+    let saved: f64 = out.trim().parse().unwrap_or(f64::NAN);
+    assert!(ok && (saved - tx).abs() < 0.3, "saved initial_pose_x {out} vs truth {tx}");
 
     // Services.
     let (ok, out) = run(&core, "rosservice", &["call", "/global_localization"]);

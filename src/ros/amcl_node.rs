@@ -91,6 +91,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
     let tf_broadcast = params.get("tf_broadcast").and_then(Value::as_bool).unwrap_or(true);
     let use_map_topic = params.get("use_map_topic").and_then(Value::as_bool).unwrap_or(false);
     let tolerance = params.get("transform_tolerance").and_then(Value::as_f64).unwrap_or(0.1);
+    // amcl writes its estimate back as ~initial_pose_* / ~initial_cov_* every save_pose_rate s,
+    // so a restarted node starts where the robot is.
+    let save_pose_rate = params.get("save_pose_rate").and_then(Value::as_f64).unwrap_or(0.5);
+    let mut last_save = 0.0f64;
 
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
@@ -225,6 +229,20 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         let updated = a.on_scan(&ls, laser, odom);
         if let Some(e) = a.pose(odom) {
             map_to_odom = Some(compose(e.pose, inverse(odom)));
+            if save_pose_rate > 0.0 && elapsed - last_save >= 1.0 / save_pose_rate {
+                last_save = elapsed;
+                let m = node.master();
+                for (k, v) in [
+                    ("initial_pose_x", e.pose.x),
+                    ("initial_pose_y", e.pose.y),
+                    ("initial_pose_a", e.pose.yaw),
+                    ("initial_cov_xx", e.cov[0]),
+                    ("initial_cov_yy", e.cov[1]),
+                    ("initial_cov_aa", e.cov[2]),
+                ] {
+                    let _ = m.set_param(&format!("{}/{k}", node.name), &super::xmlrpc::Value::Double(v));
+                }
+            }
             if updated {
                 let mut cov = [0.0; 36];
                 (cov[0], cov[7], cov[35]) = (e.cov[0], e.cov[1], e.cov[2]);
