@@ -166,3 +166,58 @@ fn roslaunch_starts_the_shipped_launch_files() {
     let (ok, out, err) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
     assert!(ok && out.contains("status_list"), "{out}{err}");
 }
+
+#[test]
+fn ros_arguments_name_remap_and_set_parameters() {
+    let core = Roscore::start();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+    cmd.args(["move_base", "__name:=navigator", "cmd_vel:=/base/cmd_vel", "_controller_frequency:=5.0"]);
+    let _mb = spawn(&core, cmd, "ferrobase move_base");
+    let t = Instant::now();
+    let mut info = String::new();
+    while t.elapsed() < Duration::from_secs(20) {
+        info = run(&core, "rostopic", &["info", "/base/cmd_vel"]).1;
+        if info.contains("/navigator") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    assert!(info.contains("/navigator"), "remapped cmd_vel: {info}");
+    let (ok, out, _) = run(&core, "rosparam", &["get", "/navigator/controller_frequency"]);
+    assert!(ok && out.trim() == "5.0", "{out}");
+    // The private names follow the node name.
+    let (_, out, _) = run(&core, "rostopic", &["list"]);
+    assert!(out.contains("/navigator/global_costmap/costmap") && !out.contains("/move_base/"), "{out}");
+}
+
+#[test]
+fn without_a_master_the_node_waits_and_says_so() {
+    let port = ros_common::free_port();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ferrobase"))
+        .arg("move_base")
+        .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(4));
+    assert!(child.try_wait().unwrap().is_none(), "the node exited instead of waiting for the master");
+    // SIGINT while waiting ends the process (nothing is registered yet).
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let t = Instant::now();
+    let mut exited = false;
+    while t.elapsed() < Duration::from_secs(5) {
+        if child.try_wait().unwrap().is_some() {
+            exited = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    if !exited {
+        let _ = child.kill();
+    }
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(exited, "SIGINT did not end the waiting node");
+    assert!(err.contains("waiting for the ROS master"), "{err}");
+}

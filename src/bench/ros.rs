@@ -13,7 +13,7 @@
 //! - `geometry_msgs/Twist` on a cmd_vel topic at 20 Hz from a loop like ferrobase's `move_base`
 //!   control loop (publish, then sleep the rest of the period), inter-arrival periods at a
 //!   ferrobase subscriber: mean, std, p99 |period − 50 ms|; the baseline is a `rospy.Rate` loop
-//!   into the same subscriber;
+//!   running at the same time into the same subscriber node (so both see the same load);
 //! - for information, the serialisation and deserialisation time of the grid in Rust and genpy.
 //!
 //! Every ratio is ferrobase / rospy baseline: below 1 means ferrobase takes less time (latency,
@@ -254,7 +254,7 @@ pub struct JitterRow {
     pub hz: f64,
     /// ferrobase's control-loop publisher.
     pub ferrobase: JitterStats,
-    /// A `rospy.Rate` publisher into the same subscriber.
+    /// A `rospy.Rate` publisher, at the same time, into the same subscriber node.
     pub baseline: JitterStats,
     /// ferrobase p99 |period − nominal| / baseline's.
     pub p99_ratio: f64,
@@ -325,6 +325,10 @@ pub struct RosBenchReport {
     pub started_master: bool,
     /// Whether this was the `--quick` configuration.
     pub quick: bool,
+    /// The 1-minute load average (`/proc/loadavg`) when the bench started and when it ended: the
+    /// figures of a loaded machine are noisier (the ratios less so, each pair is measured close in
+    /// time).
+    pub load_average: [Option<f64>; 2],
     /// The rows, named as in [`ROS_BENCH_ROWS`].
     pub rows: Vec<RosBenchRow>,
 }
@@ -340,6 +344,13 @@ impl RosBenchReport {
             if self.started_master { " (started by the bench, stopped at the end)" } else { "" },
             if self.quick { ", --quick" } else { "" }
         );
+        let load = |l: Option<f64>| l.map_or("?".to_string(), |l| format!("{l:.2}"));
+        s.push_str(&format!(
+            "load average (1 min) {} at the start, {} at the end, on {} CPUs\n",
+            load(self.load_average[0]),
+            load(self.load_average[1]),
+            std::thread::available_parallelism().map_or(0, |n| n.get())
+        ));
         let path = |p: &str, q: &str| format!("{p} -> {q}");
         s.push_str(&format!(
             "\n{:<26} {:<24} {:>7} {:>8} {:>8} {:>8} | {:<16} {:>7} {:>8} {:>8} {:>8} | {:>6} {:>6}",
@@ -500,6 +511,10 @@ impl Stamped for sm::LaserScan {
         self.header.stamp = stamp;
         frame.clone_into(&mut self.header.frame_id);
     }
+}
+
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()
 }
 
 fn wall_now() -> std::time::Duration {
@@ -975,12 +990,14 @@ pub fn bench_ros(cfg: &RosBenchConfig, log: &mut dyn FnMut(&str)) -> Result<RosB
         ChildEnv { master_uri: master_uri.clone(), home: work.path().to_path_buf(), loopback: own_master.is_some() };
 
     let started_master = own_master.is_some();
+    let load_start = load_average();
     let rows = run(cfg, log, &master_uri, started_master, &env, &sub_py, &pub_py);
     if started_master {
         log("stopping the rosmaster the bench started");
     }
     drop(own_master);
-    Ok(RosBenchReport { master_uri, started_master, quick: cfg.quick, rows: rows? })
+    let load_average = [load_start, load_average()];
+    Ok(RosBenchReport { master_uri, started_master, quick: cfg.quick, load_average, rows: rows? })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1133,13 +1150,16 @@ fn run(
     let scan_base = latency_stats("rospy", "rospy", sent, &inbox.wait_take(&scan_pp, "scan", sent, scan_wait))?;
     settle();
 
-    // 3. cmd_vel.
+    // 3. cmd_vel: both loops at once, into the same subscriber node, so they see the same load.
     let nc = ((cfg.cmd_hz * cfg.cmd_secs).round() as usize).max(3);
-    log(&format!("cmd_vel: {nc} at {} Hz from ferrobase's move_base loop, then from rospy.Rate", cfg.cmd_hz));
-    let sent_f = publish_control_loop(&p_cmd, nc, cfg.cmd_hz);
-    std::thread::sleep(Duration::from_millis(500));
+    log(&format!("cmd_vel: {nc} at {} Hz from ferrobase's move_base loop and from rospy.Rate, together", cfg.cmd_hz));
     let timeout = Duration::from_secs_f64(cfg.cmd_secs + 60.0);
-    let sent_p = sent_of(&py_pub.command(&format!("paced cmd {nc} {} x", cfg.cmd_hz), timeout)?, "paced cmd")?;
+    let (sent_f, answer) = std::thread::scope(|scope| {
+        let h = scope.spawn(|| publish_control_loop(&p_cmd, nc, cfg.cmd_hz));
+        let answer = py_pub.command(&format!("paced cmd {nc} {} x", cfg.cmd_hz), timeout);
+        (h.join().unwrap_or(0), answer)
+    });
+    let sent_p = sent_of(&answer?, "paced cmd")?;
     std::thread::sleep(Duration::from_millis(500));
     let take = |t: &str| std::mem::take(&mut *arrivals[t].lock().unwrap_or_else(|e| e.into_inner()));
     let jf = jitter_stats("ferrobase (move_base loop)", sent_f, cfg.cmd_hz, &take(&cmd_f))?;
