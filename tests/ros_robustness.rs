@@ -6,7 +6,7 @@
 
 mod ros_common;
 
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::process::{Child, ChildStdin, Command, Stdio};
@@ -294,12 +294,15 @@ for k, stage in enumerate(stages):
 sys.stdin.readline()
 "#;
 
+/// `(frame_id, ranges)` of every scan delivered, in order.
+type Scans = Arc<Mutex<Vec<(String, Vec<f32>)>>>;
+
 /// A node subscribed to a raw publisher's LaserScan topic: the publisher, the node and the
 /// `(frame_id, ranges)` of every scan delivered.
 struct ScanSetup {
     publisher: Peer,
     node: Arc<Node>,
-    scans: Arc<Mutex<Vec<(String, Vec<f32>)>>>,
+    scans: Scans,
 }
 
 fn raw_publisher_and_subscriber(core: &Roscore, node_name: &str, topic: &str, stages: &[&str]) -> ScanSetup {
@@ -308,7 +311,7 @@ fn raw_publisher_and_subscriber(core: &Roscore, node_name: &str, topic: &str, st
     let mut publisher = Peer::python(core, RAW_PUBLISHER, &args, "the raw LaserScan publisher");
     publisher.line("registered", PEER_TIMEOUT);
     let node = start_node(core, node_name);
-    let scans = Arc::new(Mutex::new(Vec::new()));
+    let scans: Scans = Arc::default();
     let s = scans.clone();
     node.subscribe::<LaserScan>(topic, move |m| s.lock().unwrap().push((m.header.frame_id, m.ranges)))
         .unwrap_or_else(|e| panic!("subscribing to {topic}: {e}"));
@@ -448,12 +451,13 @@ print('stalled', flush=True)
 sys.stdin.readline()
 "#;
 
-/// A rospy subscriber printing the first 8 characters of every message.
+/// A rospy subscriber printing the first 8 characters of every message and when it arrived.
 const ROSPY_LISTENER: &str = r#"
-import rospy, sys
+import rospy, sys, time
 from std_msgs.msg import String
 rospy.init_node('big_listener', disable_signals=True)
-rospy.Subscriber(sys.argv[1], String, lambda m: print('got', m.data[:8], flush=True), buff_size=1 << 24)
+cb = lambda m: print('got', m.data[:8], time.monotonic(), flush=True)
+rospy.Subscriber(sys.argv[1], String, cb, buff_size=1 << 24)
 print('subscribed', flush=True)
 rospy.spin()
 "#;
@@ -490,21 +494,25 @@ fn a_stalled_subscriber_does_not_stall_the_others() {
     assert!(took < 5 * nominal, "{SENT} publish calls took {took:?} (nominal {nominal:?})");
     assert!(publisher.dropped() > 0, "nothing was dropped for the stalled subscriber");
 
-    // The rospy listener got most messages, and from all through the run (not only before the
-    // stalled subscriber's buffers filled).
-    let mut got = BTreeSet::new();
+    // The rospy listener got most messages, from all through the run (not only before the
+    // stalled subscriber's buffers filled), with no pause near the write timeout (which is what
+    // waiting on the stalled subscriber would cost).
+    let mut got = BTreeMap::new();
     let t1 = Instant::now();
     while got.len() < SENT * 9 / 10 && t1.elapsed() < Duration::from_secs(5) {
         for l in listener.drain() {
-            if let Some(seq) = l.strip_prefix("got ").and_then(|s| s.parse::<usize>().ok()) {
-                got.insert(seq);
+            let mut w = l.split(' ').skip(1);
+            if let (Some(Ok(seq)), Some(Ok(t))) = (w.next().map(str::parse::<usize>), w.next().map(str::parse::<f64>)) {
+                got.insert(seq, t);
             }
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let second_half = got.iter().filter(|&&s| s >= SENT / 2).count();
+    let second_half = got.keys().filter(|&&s| s >= SENT / 2).count();
     assert!(got.len() >= SENT / 2, "the rospy listener got {} of {SENT} messages: {got:?}", got.len());
     assert!(second_half >= SENT / 4, "the rospy listener got {second_half} of the last {} messages", SENT / 2);
+    let pause = got.values().zip(got.values().skip(1)).map(|(a, b)| b - a).fold(0.0, f64::max);
+    assert!(pause < WRITE_TIMEOUT.as_secs_f64() / 2.0, "the rospy listener waited {pause:.2} s between messages");
 
     // The stalled subscriber is cut off after the write timeout; the listener stays; the count of
     // dropped messages survives the subscriber.

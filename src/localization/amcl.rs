@@ -1,5 +1,6 @@
 //! The particle filter.
 
+use super::beam::{self, BeamParams};
 use super::field::LikelihoodField;
 use super::motion::{sample, MotionModel};
 use crate::costmap::observation::LaserScan;
@@ -11,6 +12,34 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_yaml::Value;
 use std::collections::{HashMap, HashSet};
+
+/// `laser_model_type`: amcl's three laser models (`AMCLLaser::BeamModel`, `LikelihoodFieldModel`,
+/// `LikelihoodFieldModelProb`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LaserModel {
+    /// `beam`: every used beam against the range ray cast on the map (see [`map_range`](super::map_range));
+    /// 1 + Σ pz³ with pz = z_hit·N(r; r*) + z_short·λ·e^{−λr} (r < r*) + z_max (r = range_max)
+    /// + z_rand / range_max (r < range_max).
+    Beam,
+    /// `likelihood_field`: 1 + Σ pz³ with pz = z_hit·N(d) + z_rand / range_max, d the distance from
+    /// the beam's endpoint to the nearest obstacle; max-range readings are ignored.
+    LikelihoodField,
+    /// `likelihood_field_prob`: the same pz, multiplied (exp Σ ln pz), with optional beam skipping
+    /// (`do_beamskip`).
+    LikelihoodFieldProb,
+}
+
+impl LaserModel {
+    /// From amcl's parameter value.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "beam" => Self::Beam,
+            "likelihood_field" => Self::LikelihoodField,
+            "likelihood_field_prob" => Self::LikelihoodFieldProb,
+            _ => return None,
+        })
+    }
+}
 
 /// amcl's parameters (names and defaults as amcl's).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,14 +54,33 @@ pub struct AmclConfig {
     pub kld_z: f64,
     /// `laser_max_beams` (default: 30).
     pub laser_max_beams: usize,
+    /// `laser_model_type` (default: likelihood_field).
+    pub laser_model: LaserModel,
     /// `laser_z_hit` (default: 0.95).
     pub laser_z_hit: f64,
+    /// `laser_z_short` (default: 0.1; beam model).
+    pub laser_z_short: f64,
+    /// `laser_z_max` (default: 0.05; beam model).
+    pub laser_z_max: f64,
     /// `laser_z_rand` (default: 0.05).
     pub laser_z_rand: f64,
     /// `laser_sigma_hit`, m (default: 0.2).
     pub laser_sigma_hit: f64,
+    /// `laser_lambda_short`, 1/m (default: 0.1; beam model).
+    pub laser_lambda_short: f64,
     /// `laser_likelihood_max_dist`, m (default: 2.0).
     pub laser_likelihood_max_dist: f64,
+    /// `do_beamskip` (default: false; likelihood_field_prob only).
+    pub do_beamskip: bool,
+    /// `beam_skip_distance`, m (default: 0.5): a beam agrees with the map for a particle when its
+    /// endpoint is closer than this to an obstacle.
+    pub beam_skip_distance: f64,
+    /// `beam_skip_threshold` (default: 0.3): a beam is integrated only when more than this share of
+    /// the particles agree with it.
+    pub beam_skip_threshold: f64,
+    /// `beam_skip_error_threshold` (default: 0.9): when at least this share of the beams would be
+    /// skipped, all are integrated.
+    pub beam_skip_error_threshold: f64,
     /// `odom_model_type` (default: diff).
     pub odom_model: MotionModel,
     /// `odom_alpha1`..`odom_alpha5` (default: 0.2 each).
@@ -61,10 +109,18 @@ impl Default for AmclConfig {
             kld_err: 0.01,
             kld_z: 0.99,
             laser_max_beams: 30,
+            laser_model: LaserModel::LikelihoodField,
             laser_z_hit: 0.95,
+            laser_z_short: 0.1,
+            laser_z_max: 0.05,
             laser_z_rand: 0.05,
             laser_sigma_hit: 0.2,
+            laser_lambda_short: 0.1,
             laser_likelihood_max_dist: 2.0,
+            do_beamskip: false,
+            beam_skip_distance: 0.5,
+            beam_skip_threshold: 0.3,
+            beam_skip_error_threshold: 0.9,
             odom_model: MotionModel::Diff,
             odom_alpha: [0.2; 5],
             update_min_d: 0.2,
@@ -99,9 +155,16 @@ impl AmclConfig {
                 "kld_z" => c.kld_z = num()?,
                 "laser_max_beams" => c.laser_max_beams = count()?.max(2),
                 "laser_z_hit" => c.laser_z_hit = num()?,
+                "laser_z_short" => c.laser_z_short = num()?,
+                "laser_z_max" => c.laser_z_max = num()?,
                 "laser_z_rand" => c.laser_z_rand = num()?,
                 "laser_sigma_hit" => c.laser_sigma_hit = num()?,
+                "laser_lambda_short" => c.laser_lambda_short = num()?,
                 "laser_likelihood_max_dist" => c.laser_likelihood_max_dist = num()?,
+                "do_beamskip" => c.do_beamskip = v.as_bool().ok_or_else(|| err("true or false"))?,
+                "beam_skip_distance" => c.beam_skip_distance = num()?,
+                "beam_skip_threshold" => c.beam_skip_threshold = num()?,
+                "beam_skip_error_threshold" => c.beam_skip_error_threshold = num()?,
                 "odom_alpha1" | "odom_alpha2" | "odom_alpha3" | "odom_alpha4" | "odom_alpha5" => {
                     let i = (key.as_bytes()[10] - b'1') as usize;
                     c.odom_alpha[i] = num()?;
@@ -112,12 +175,8 @@ impl AmclConfig {
                         MotionModel::parse(s).ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
                 }
                 "laser_model_type" => {
-                    if v.as_str() != Some("likelihood_field") {
-                        return Err(ParamError {
-                            key: key.into(),
-                            reason: "only likelihood_field is available yet".into(),
-                        });
-                    }
+                    const MODELS: &str = "beam, likelihood_field or likelihood_field_prob";
+                    c.laser_model = v.as_str().and_then(LaserModel::parse).ok_or_else(|| err(MODELS))?;
                 }
                 "update_min_d" => c.update_min_d = num()?,
                 "update_min_a" => c.update_min_a = num()?,
@@ -258,6 +317,7 @@ pub struct Amcl {
     w_fast: f64,
     estimate: Option<PoseEstimate>,
     force_update: bool,
+    converged: bool,
 }
 
 impl Amcl {
@@ -275,6 +335,7 @@ impl Amcl {
             w_fast: 0.0,
             estimate: None,
             force_update: false,
+            converged: false,
         };
         let (p, c) = (a.cfg.initial_pose, a.cfg.initial_cov);
         a.set_pose(p, c);
@@ -313,6 +374,23 @@ impl Amcl {
             .collect();
         self.estimate = Some(PoseEstimate { pose, cov });
         self.force_update = true;
+        self.update_converged();
+    }
+
+    /// amcl's `pf_update_converged`: every particle within 0.5 m of the particles' (unweighted)
+    /// mean in x and in y. Evaluated after initialisation and after every resampling, as amcl does;
+    /// beam skipping happens only while it holds.
+    fn update_converged(&mut self) {
+        let n = self.particles.len().max(1) as f64;
+        let mx = self.particles.iter().map(|s| s.0.x).sum::<f64>() / n;
+        let my = self.particles.iter().map(|s| s.0.y).sum::<f64>() / n;
+        self.converged = self.particles.iter().all(|s| (s.0.x - mx).abs() <= 0.5 && (s.0.y - my).abs() <= 0.5);
+    }
+
+    /// Whether the filter has converged (amcl's `pf->converged`: all particles within 0.5 m of
+    /// their mean in x and y, as of the last initialisation or resampling).
+    pub fn converged(&self) -> bool {
+        self.converged
     }
 
     fn random_free_pose(&mut self) -> Pose2 {
@@ -344,6 +422,7 @@ impl Amcl {
         self.particles = (0..n).map(|_| (self.random_free_pose(), w)).collect();
         self.estimate = None;
         self.force_update = true;
+        self.update_converged();
     }
 
     /// `request_nomotion_update`: the next scan updates even without motion.
@@ -369,12 +448,17 @@ impl Amcl {
         Some(PoseEstimate { pose, cov: e.cov })
     }
 
-    /// The likelihood-field weight factor of one particle for `scan` (beams subsampled).
-    fn likelihood(&self, p: Pose2, laser: Pose2, beams: &[(f64, f64, f64)], range_max: f64) -> f64 {
+    /// The laser's pose in the map for particle `p`: position and heading (cosine, sine), from its
+    /// mounting pose `laser` on the base and that pose's heading (sine, cosine).
+    #[inline]
+    fn laser_in_map(p: Pose2, laser: Pose2, (lys, lyc): (f64, f64)) -> (f64, f64, f64, f64) {
         let (s, c) = p.yaw.sin_cos();
-        let lx = p.x + c * laser.x - s * laser.y;
-        let ly = p.y + s * laser.x + c * laser.y;
-        let (ls, lc) = (s * laser.yaw.cos() + c * laser.yaw.sin(), c * laser.yaw.cos() - s * laser.yaw.sin());
+        (p.x + c * laser.x - s * laser.y, p.y + s * laser.x + c * laser.y, c * lyc - s * lys, s * lyc + c * lys)
+    }
+
+    /// The likelihood-field weight factor of one laser pose: 1 + Σ pz³.
+    #[inline]
+    fn likelihood(&self, (lx, ly, lc, ls): (f64, f64, f64, f64), beams: &[(f64, f64, f64)], range_max: f64) -> f64 {
         let denom = 2.0 * self.cfg.laser_sigma_hit * self.cfg.laser_sigma_hit;
         let rand = self.cfg.laser_z_rand / range_max;
         let mut total = 1.0;
@@ -433,6 +517,7 @@ impl Amcl {
             self.w_slow = 0.0;
             self.w_fast = 0.0;
         }
+        self.update_converged();
     }
 
     /// The pose hypotheses of the current particle set, heaviest first (see [`hypotheses`]).
@@ -447,32 +532,128 @@ impl Amcl {
         }
     }
 
-    /// The sensor update alone: multiplies every particle's weight by its likelihood for `scan`;
-    /// returns the new weight sum, the old one and the number of beams used.
+    /// The sensor update alone: multiplies every particle's weight by its likelihood for `scan`
+    /// under `laser_model_type`; returns the new weight sum, the old one and the number of beams
+    /// used.
+    ///
+    /// Readings at or below `range_min` count as `range_max` readings, as amcl_node maps them. The
+    /// likelihood-field models ignore max-range readings; the beam model uses them (z_max) and
+    /// ignores +∞ readings, whose pz is 0 in amcl. NaN readings are ignored by every model (amcl's
+    /// beam model would turn the weights into NaN).
     pub fn weigh(&mut self, scan: &LaserScan, laser_in_base: Pose2) -> (f64, f64, usize) {
-        // Beams, subsampled as amcl does; max-range and non-finite readings are skipped.
         let n = scan.ranges.len();
-        let step = ((n.saturating_sub(1)) / (self.cfg.laser_max_beams - 1).max(1)).max(1);
-        let beams: Vec<(f64, f64, f64)> = (0..n)
-            .step_by(step)
-            .filter_map(|i| {
-                let r = scan.ranges[i] as f64;
-                if !r.is_finite() || r >= scan.range_max as f64 || r < scan.range_min as f64 {
-                    return None;
-                }
-                let b = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
-                Some((r, b.cos(), b.sin()))
-            })
-            .collect();
+        let (range_min, range_max) = (scan.range_min as f64, scan.range_max as f64);
+        let model = self.cfg.laser_model;
+        // (range, cos and sin of the bearing) of reading i; None when the model ignores it.
+        let reading = |i: usize| {
+            let r = scan.ranges[i] as f64;
+            let r = if r <= range_min { range_max } else { r };
+            let ignored = r.is_nan() || if model == LaserModel::Beam { r == f64::INFINITY } else { r >= range_max };
+            let b = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
+            (!ignored).then(|| (r, b.cos(), b.sin()))
+        };
+        let yaw = laser_in_base.yaw.sin_cos();
+        if model == LaserModel::LikelihoodFieldProb {
+            // amcl's LikelihoodFieldModelProb subsamples differently: ceil(n / max_beams).
+            let max_beams = self.cfg.laser_max_beams.max(1);
+            let slots: Vec<Option<(f64, f64, f64)>> = (0..n).step_by(n.div_ceil(max_beams).max(1)).map(reading).collect();
+            return self.weigh_prob(&slots, laser_in_base, yaw, range_max);
+        }
+        // Beams, subsampled as amcl does.
+        let step = ((n.saturating_sub(1)) / self.cfg.laser_max_beams.saturating_sub(1).max(1)).max(1);
+        let beams: Vec<(f64, f64, f64)> = (0..n).step_by(step).filter_map(reading).collect();
+        let params = BeamParams {
+            z_hit: self.cfg.laser_z_hit,
+            z_short: self.cfg.laser_z_short,
+            z_max: self.cfg.laser_z_max,
+            z_rand: self.cfg.laser_z_rand,
+            sigma_hit: self.cfg.laser_sigma_hit,
+            lambda_short: self.cfg.laser_lambda_short,
+        };
         let (mut total, mut prior) = (0.0, 0.0);
         for i in 0..self.particles.len() {
             let (p, w) = self.particles[i];
-            let l = self.likelihood(p, laser_in_base, &beams, scan.range_max as f64);
+            let at = Self::laser_in_map(p, laser_in_base, yaw);
+            let l = if model == LaserModel::Beam {
+                beam::weight(&self.field, &params, at.0, at.1, at.2, at.3, &beams, range_max)
+            } else {
+                self.likelihood(at, &beams, range_max)
+            };
             self.particles[i].1 = w * l;
             total += w * l;
             prior += w;
         }
         (total, prior, beams.len())
+    }
+
+    /// amcl's `LikelihoodFieldModelProb` over `slots` (one per subsampled beam, `None` for
+    /// ignored readings): every particle's weight is multiplied by exp Σ ln pz.
+    ///
+    /// With `do_beamskip`, and only while the filter has [converged](Self::converged), a beam is
+    /// integrated only if its endpoint lies on the map within `beam_skip_distance` of an obstacle
+    /// for more than `beam_skip_threshold` of the particles; the others are skipped for every
+    /// particle. If at least `beam_skip_error_threshold` of the `laser_max_beams` slots would be
+    /// skipped — amcl counts slots beyond the subsampled beams and ignored readings as skipped —
+    /// the filter has probably converged to a wrong pose and every beam is integrated. Deviation:
+    /// in that fallback amcl also multiplies in stale per-beam values for ignored (max-range or NaN)
+    /// readings; here they stay ignored.
+    fn weigh_prob(
+        &mut self,
+        slots: &[Option<(f64, f64, f64)>],
+        laser: Pose2,
+        yaw: (f64, f64),
+        range_max: f64,
+    ) -> (f64, f64, usize) {
+        let c = &self.cfg;
+        let denom = 2.0 * c.laser_sigma_hit * c.laser_sigma_hit;
+        let rand = c.laser_z_rand / range_max;
+        let max_dist_prob = (-(self.field.max_dist * self.field.max_dist) / denom).exp();
+        let (z_hit, skip_distance) = (c.laser_z_hit, c.beam_skip_distance);
+        let field = &self.field;
+        // pz of one beam from laser pose `at`, and whether its endpoint agrees with the map.
+        let pz = |at: (f64, f64, f64, f64), (r, bc, bs): (f64, f64, f64)| {
+            let (dc, ds) = (at.2 * bc - at.3 * bs, at.3 * bc + at.2 * bs);
+            match field.get(at.0 + r * dc, at.1 + r * ds) {
+                Some(z) => (z_hit * (-(z * z) / denom).exp() + rand, z < skip_distance),
+                None => (z_hit * max_dist_prob + rand, false),
+            }
+        };
+        let (mut total, mut prior) = (0.0, 0.0);
+        if !(c.do_beamskip && self.converged) {
+            for s in &mut self.particles {
+                let at = Self::laser_in_map(s.0, laser, yaw);
+                let log_p: f64 = slots.iter().flatten().map(|&b| pz(at, b).0.ln()).sum();
+                prior += s.1;
+                s.1 *= log_p.exp();
+                total += s.1;
+            }
+            return (total, prior, slots.iter().flatten().count());
+        }
+        let (nb, np) = (slots.len(), self.particles.len());
+        let mut temp = vec![0.0; nb * np];
+        let mut agree = vec![0usize; nb];
+        for (s, row) in self.particles.iter().zip(temp.chunks_mut(nb.max(1))) {
+            let at = Self::laser_in_map(s.0, laser, yaw);
+            for (b, slot) in slots.iter().enumerate() {
+                if let Some(beam) = *slot {
+                    let (p, ok) = pz(at, beam);
+                    row[b] = p;
+                    agree[b] += ok as usize;
+                }
+            }
+        }
+        let max_beams = c.laser_max_beams.max(nb);
+        let integrate: Vec<bool> = agree.iter().map(|&a| a as f64 / np.max(1) as f64 > c.beam_skip_threshold).collect();
+        let skipped = max_beams - nb + integrate.iter().filter(|&&i| !i).count();
+        let all = skipped as f64 >= max_beams as f64 * c.beam_skip_error_threshold;
+        let used: Vec<bool> = slots.iter().zip(&integrate).map(|(s, &i)| s.is_some() && (all || i)).collect();
+        for (s, row) in self.particles.iter_mut().zip(temp.chunks(nb.max(1))) {
+            let log_p: f64 = row.iter().zip(&used).filter(|(_, &u)| u).map(|(p, _)| p.ln()).sum();
+            prior += s.1;
+            s.1 *= log_p.exp();
+            total += s.1;
+        }
+        (total, prior, used.iter().filter(|&&u| u).count())
     }
 
     /// The configuration.

@@ -147,11 +147,17 @@ impl LikelihoodField {
     /// Distance to the nearest obstacle at a world point (the cap off the map).
     #[inline]
     pub fn at(&self, x: f64, y: f64) -> f64 {
+        self.get(x, y).unwrap_or(self.max_dist)
+    }
+
+    /// Distance to the nearest obstacle at a world point; `None` off the map.
+    #[inline]
+    pub fn get(&self, x: f64, y: f64) -> Option<f64> {
         let (fx, fy) = ((x - self.origin_x) / self.resolution, (y - self.origin_y) / self.resolution);
         if fx >= 0.0 && fy >= 0.0 && (fx as usize) < self.width && (fy as usize) < self.height {
-            self.dist[fy as usize * self.width + fx as usize] as f64
+            Some(self.dist[fy as usize * self.width + fx as usize] as f64)
         } else {
-            self.max_dist
+            None
         }
     }
 }
