@@ -263,13 +263,7 @@ fn room_scan(laser: Pose2) -> LaserScan {
             }
         })
         .collect();
-    LaserScan {
-        angle_min: -std::f32::consts::PI,
-        angle_increment: inc as f32,
-        range_min: 0.05,
-        range_max: 8.0,
-        ranges,
-    }
+    LaserScan { angle_min: -std::f32::consts::PI, angle_increment: inc as f32, range_min: 0.05, range_max: 8.0, ranges }
 }
 
 /// The likelihood factor of one pose: all particles at `pose`, one sensor update.
@@ -290,11 +284,8 @@ fn every_laser_model_scores_the_true_pose_above_displaced_ones() {
     // the laser sits ahead of the base, turned a little
     let mount = Pose2::new(0.15, 0.05, 0.1);
     let (s, c) = truth.yaw.sin_cos();
-    let laser = Pose2::new(
-        truth.x + c * mount.x - s * mount.y,
-        truth.y + s * mount.x + c * mount.y,
-        truth.yaw + mount.yaw,
-    );
+    let laser =
+        Pose2::new(truth.x + c * mount.x - s * mount.y, truth.y + s * mount.x + c * mount.y, truth.yaw + mount.yaw);
     let scan = room_scan(laser);
     for model in [LaserModel::Beam, LaserModel::LikelihoodField, LaserModel::LikelihoodFieldProb] {
         let mut amcl = Amcl::new(model_config(model), &map, 1);
@@ -319,10 +310,7 @@ fn walls() -> OccupancyGrid {
         data[35 * 40 + i] = 100;
     }
     data[23 * 40 + 7] = -1;
-    OccupancyGrid {
-        info: MapInfo { width: 40, height: 40, resolution: 0.1, origin: Pose2::default() },
-        data,
-    }
+    OccupancyGrid { info: MapInfo { width: 40, height: 40, resolution: 0.1, origin: Pose2::default() }, data }
 }
 
 #[test]
@@ -526,31 +514,7 @@ fn the_beam_model_tracks_the_simulated_robot() {
     let worst = errs.iter().cloned().fold(0.0, f64::max);
     eprintln!("beam model: mean {mean:.4} m, worst {worst:.3} m, mean yaw {mean_yaw:.4} rad");
     assert!(errs.len() > 500);
-    assert!(mean <= 0.1, "mean position error {mean}");
-    assert!(worst <= 0.5, "worst position error {worst}");
-    assert!(mean_yaw <= 3f64.to_radians(), "mean yaw error {mean_yaw}");
-}
-
-#[test]
-#[ignore]
-fn tmp_timing() {
-    let mut ns = NavSim::new(World::load(Path::new("maps/office.world.yaml")).unwrap(), 5, &serde_yaml::Value::Null).unwrap();
-    let mut scan = None;
-    while scan.is_none() {
-        ns.tick();
-        scan = ns.last_frame().scan.clone();
-    }
-    let scan = scan.unwrap();
-    let start = ns.sim.true_pose();
-    for model in [LaserModel::LikelihoodField, LaserModel::Beam, LaserModel::LikelihoodFieldProb] {
-        for beamskip in [false, true] {
-        let cfg = AmclConfig { laser_model: model, max_particles: 5000, laser_max_beams: 60, do_beamskip: beamskip, initial_pose: start, initial_cov: [0.01, 0.01, 0.005], ..Default::default() };
-        let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, 1);
-        let t = std::time::Instant::now();
-        let reps = 20;
-        let mut b = 0;
-        for _ in 0..reps { b = std::hint::black_box(amcl.weigh(&scan, Pose2::default())).2; }
-        eprintln!("{model:?} skip={beamskip} conv={}: {:.2} ms/update, {b} beams", amcl.converged(), t.elapsed().as_secs_f64() * 1e3 / reps as f64);
-        }
-    }
+    assert!(mean <= 0.05, "mean position error {mean}");
+    assert!(worst <= 0.3, "worst position error {worst}");
+    assert!(mean_yaw <= 2f64.to_radians(), "mean yaw error {mean_yaw}");
 }

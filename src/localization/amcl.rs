@@ -556,7 +556,8 @@ impl Amcl {
         if model == LaserModel::LikelihoodFieldProb {
             // amcl's LikelihoodFieldModelProb subsamples differently: ceil(n / max_beams).
             let max_beams = self.cfg.laser_max_beams.max(1);
-            let slots: Vec<Option<(f64, f64, f64)>> = (0..n).step_by(n.div_ceil(max_beams).max(1)).map(reading).collect();
+            let slots: Vec<Option<(f64, f64, f64)>> =
+                (0..n).step_by(n.div_ceil(max_beams).max(1)).map(reading).collect();
             return self.weigh_prob(&slots, laser_in_base, yaw, range_max);
         }
         // Beams, subsampled as amcl does.
@@ -619,7 +620,7 @@ impl Amcl {
             }
         };
         let (mut total, mut prior) = (0.0, 0.0);
-        if !(c.do_beamskip && self.converged) {
+        if !(c.do_beamskip && self.converged) || slots.is_empty() {
             for s in &mut self.particles {
                 let at = Self::laser_in_map(s.0, laser, yaw);
                 let log_p: f64 = slots.iter().flatten().map(|&b| pz(at, b).0.ln()).sum();

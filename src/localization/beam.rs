@@ -25,8 +25,13 @@ pub fn map_range(field: &LikelihoodField, x: f64, y: f64, angle: f64, range_max:
 pub(super) fn cast(f: &LikelihoodField, ox: f64, oy: f64, c: f64, s: f64, range_max: f64) -> f64 {
     let cell = |v: f64, origin: f64| ((v - origin) / f.resolution).floor() as i64;
     let (x0, y0) = (cell(ox, f.origin_x), cell(oy, f.origin_y));
-    let (x1, y1) = (cell(ox + range_max * c, f.origin_x), cell(oy + range_max * s, f.origin_y));
     let (w, h) = (f.width as i64, f.height as i64);
+    if !((x0 as u64) < w as u64 && (y0 as u64) < h as u64 && f.free[(y0 * w + x0) as usize]) {
+        return 0.0;
+    }
+    // (the walk leaves any map long before 1000 km; the bound keeps the integers small)
+    let reach = range_max.min(1e6);
+    let (x1, y1) = (cell(ox + reach * c, f.origin_x), cell(oy + reach * s, f.origin_y));
     // amcl's Bresenham walk along the major axis (x and y swapped for steep lines): `major` and
     // `minor` are the walk's coordinates; `idx` is the map cell's index, stepped along with them.
     let steep = (y1 - y0).abs() > (x1 - x0).abs();
@@ -40,24 +45,18 @@ pub(super) fn cast(f: &LikelihoodField, ox: f64, oy: f64, c: f64, s: f64, range_
         let (dm, dn) = ((major - m0) as f64, (minor - n0) as f64);
         ((dm * dm + dn * dn).sqrt() * f.resolution).min(range_max)
     };
-    if !((x0 as u64) < w as u64 && (y0 as u64) < h as u64 && f.free[(y0 * w + x0) as usize]) {
-        return 0.0;
-    }
-    let (mut major, mut minor, mut error, mut idx) = (m0, n0, 0i64, y0 * w + x0);
+    let (mut major, mut minor, mut err2, mut idx) = (m0, n0, 0i64, y0 * w + x0);
     let end = m1 + mstep;
     while major != end {
         major += mstep;
-        idx += mstride;
-        error += dminor;
-        if 2 * error >= dmajor {
-            minor += nstep;
-            idx += nstride;
-            error -= dmajor;
-            if minor as u64 >= nlen as u64 {
-                return dist(major, minor);
-            }
-        }
-        if major as u64 >= mlen as u64 || !f.free[idx as usize] {
+        // amcl's `error += deltaerr; if 2 * error >= deltax { …; error -= deltax }`, on twice the
+        // error and without a branch (the pattern of minor steps is hard to predict)
+        err2 += 2 * dminor;
+        let t = err2 >= dmajor;
+        err2 = if t { err2 - 2 * dmajor } else { err2 };
+        minor += if t { nstep } else { 0 };
+        idx += if t { mstride + nstride } else { mstride };
+        if (major as u64 >= mlen as u64) | (minor as u64 >= nlen as u64) || !f.free[idx as usize] {
             return dist(major, minor);
         }
     }
@@ -110,4 +109,80 @@ pub(super) fn weight(
         p += pz * pz * pz;
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::{MapInfo, OccupancyGrid};
+    use rand::{Rng, SeedableRng};
+
+    /// amcl's map_calc_range step by step (coordinates swapped for steep lines), on this crate's
+    /// cell indexing and with the cap.
+    fn literal(f: &LikelihoodField, ox: f64, oy: f64, oa: f64, max_range: f64) -> f64 {
+        let gx = |x: f64| ((x - f.origin_x) / f.resolution).floor() as i64;
+        let gy = |y: f64| ((y - f.origin_y) / f.resolution).floor() as i64;
+        let (mut x0, mut y0) = (gx(ox), gy(oy));
+        let (mut x1, mut y1) = (gx(ox + max_range * oa.cos()), gy(oy + max_range * oa.sin()));
+        let steep = (y1 - y0).abs() > (x1 - x0).abs();
+        if steep {
+            std::mem::swap(&mut x0, &mut y0);
+            std::mem::swap(&mut x1, &mut y1);
+        }
+        let (deltax, deltay) = ((x1 - x0).abs(), (y1 - y0).abs());
+        let (mut x, mut y, mut error) = (x0, y0, 0);
+        let xstep = if x0 < x1 { 1 } else { -1 };
+        let ystep = if y0 < y1 { 1 } else { -1 };
+        let occupied = |x: i64, y: i64| {
+            let (i, j) = if steep { (y, x) } else { (x, y) };
+            i < 0 || j < 0 || i >= f.width as i64 || j >= f.height as i64 || !f.free[(j * f.width as i64 + i) as usize]
+        };
+        let range =
+            |x: i64, y: i64| ((((x - x0).pow(2) + (y - y0).pow(2)) as f64).sqrt() * f.resolution).min(max_range);
+        if occupied(x, y) {
+            return range(x, y);
+        }
+        while x != x1 + xstep {
+            x += xstep;
+            error += deltay;
+            if 2 * error >= deltax {
+                y += ystep;
+                error -= deltax;
+            }
+            if occupied(x, y) {
+                return range(x, y);
+            }
+        }
+        max_range
+    }
+
+    #[test]
+    fn the_ray_cast_is_amcls_bresenham_walk() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (w, h) = (70u32, 45u32);
+        let data = (0..w * h)
+            .map(|_| match rng.gen_range(0..40) {
+                0 => 100,
+                1 => -1,
+                _ => 0,
+            })
+            .collect();
+        let map = OccupancyGrid {
+            info: MapInfo { width: w, height: h, resolution: 0.05, origin: Pose2::new(-1.0, 0.5, 0.0) },
+            data,
+        };
+        let f = LikelihoodField::new(&map, 1.0);
+        for _ in 0..20_000 {
+            let (x, y) = (rng.gen_range(-1.2..2.7), rng.gen_range(0.3..3.0));
+            let a = rng.gen_range(-4.0..4.0);
+            let max = [0.0, 0.01, 0.3, 1.0, 8.0][rng.gen_range(0..5)];
+            assert_eq!(map_range(&f, x, y, a, max), literal(&f, x, y, a, max), "{x} {y} {a} {max}");
+        }
+        // axis-aligned and diagonal rays exactly
+        for a in [0.0f64, 45.0, 90.0, 135.0, 180.0, -45.0, -90.0, -135.0] {
+            let a = a.to_radians();
+            assert_eq!(map_range(&f, 0.5, 1.5, a, 3.0), literal(&f, 0.5, 1.5, a, 3.0));
+        }
+    }
 }
