@@ -57,7 +57,7 @@ fn bench_ros_quick_reports_every_row() {
         let want: &[&str] = match kind {
             "latency" => &["p50_ratio", "p90_ratio", "ferrobase", "baseline"],
             "throughput" => &["ratio", "ferrobase", "baseline"],
-            "jitter" => &["p99_ratio", "ferrobase", "baseline"],
+            "jitter" => &["p99_ratio", "ferrobase", "baseline", "sleep_only"],
             "serialize" => &["ferrobase_ms", "baseline_ms", "ratio"],
             k => panic!("row {} has kind {k:?}", r["name"]),
         };

@@ -13,7 +13,8 @@
 //! - `geometry_msgs/Twist` on a cmd_vel topic at 20 Hz from a loop like ferrobase's `move_base`
 //!   control loop (publish, then sleep the rest of the period), inter-arrival periods at a
 //!   ferrobase subscriber: mean, std, p99 |period − 50 ms|; the baseline is a `rospy.Rate` loop
-//!   running at the same time into the same subscriber node (so both see the same load);
+//!   running at the same time into the same subscriber node (so both see the same load), and a
+//!   bare sleep loop, also at the same time, shows the machine's own floor;
 //! - for information, the serialisation and deserialisation time of the grid in Rust and genpy.
 //!
 //! Every ratio is ferrobase / rospy baseline: below 1 means ferrobase takes less time (latency,
@@ -256,6 +257,9 @@ pub struct JitterRow {
     pub ferrobase: JitterStats,
     /// A `rospy.Rate` publisher, at the same time, into the same subscriber node.
     pub baseline: JitterStats,
+    /// The machine's floor, at the same time: a bare sleep loop in the bench process (no ROS, no
+    /// socket), its periods taken between its own wake-ups.
+    pub sleep_only: JitterStats,
     /// ferrobase p99 |period − nominal| / baseline's.
     pub p99_ratio: f64,
 }
@@ -423,7 +427,7 @@ impl RosBenchReport {
                     "p99|dev|",
                     "max|dev|"
                 ));
-                for (st, tag) in [(&r.ferrobase, ""), (&r.baseline, ", baseline")] {
+                for (st, tag) in [(&r.ferrobase, ""), (&r.baseline, ", baseline"), (&r.sleep_only, " (floor)")] {
                     s.push_str(&format!(
                         "\n  {:<49} {:>9} {:>8.3} {:>7.3} {:>9.3} {:>9.3}",
                         format!("{}{tag}", st.publisher),
@@ -624,10 +628,16 @@ fn throughput_stats(
     })
 }
 
-fn jitter_stats(publisher: &str, sent: usize, hz: f64, arrivals: &[Instant]) -> Result<JitterStats, RosBenchError> {
+fn jitter_stats(
+    publisher: &str,
+    subscriber: &str,
+    sent: usize,
+    hz: f64,
+    arrivals: &[Instant],
+) -> Result<JitterStats, RosBenchError> {
     if arrivals.len() < 3 {
         return Err(RosBenchError::Delivery(format!(
-            "the ferrobase cmd_vel subscriber received {} of the {sent} messages of the {publisher} publisher",
+            "the {subscriber} cmd_vel subscriber received {} of the {sent} messages of the {publisher} publisher",
             arrivals.len()
         )));
     }
@@ -639,7 +649,7 @@ fn jitter_stats(publisher: &str, sent: usize, hz: f64, arrivals: &[Instant]) -> 
     dev.sort_by(f64::total_cmp);
     Ok(JitterStats {
         publisher: publisher.into(),
-        subscriber: "ferrobase".into(),
+        subscriber: subscriber.into(),
         sent,
         received: arrivals.len(),
         delivered: (arrivals.len() as f64 / sent.max(1) as f64).min(1.0),
@@ -690,20 +700,40 @@ fn publish_paced<M: RosMessage + Stamped>(p: &Publisher<M>, msg: &mut M, n: usiz
     n
 }
 
-/// ferrobase `move_base`'s control loop: publish, then sleep the rest of the period
-/// (`sleep_rest` in `src/ros/move_base.rs`).
+/// ferrobase `move_base`'s control loop: absolute deadlines one period apart (as `ros::Rate`;
+/// restarted when more than a period behind), publishing once per tick (`src/ros/move_base.rs`).
 fn publish_control_loop(p: &Publisher<gm::Twist>, n: usize, hz: f64) -> usize {
-    let dt = 1.0 / hz;
+    let dt = Duration::from_secs_f64(1.0 / hz);
     let msg = twist();
+    let mut next = Instant::now();
+    for _ in 0..n {
+        next += dt;
+        let now = Instant::now();
+        if next + dt < now {
+            next = now;
+        }
+        p.publish(&msg);
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        }
+    }
+    n
+}
+
+/// The loop of [`publish_control_loop`] without the publishing: its wake-up times.
+fn sleep_loop(n: usize, hz: f64) -> Vec<Instant> {
+    let dt = 1.0 / hz;
+    let mut wakeups = Vec::with_capacity(n);
     for _ in 0..n {
         let tick_start = Instant::now();
-        p.publish(&msg);
+        wakeups.push(tick_start);
         let spent = tick_start.elapsed().as_secs_f64();
         if spent < dt {
             std::thread::sleep(Duration::from_secs_f64(dt - spent));
         }
     }
-    n
+    wakeups
 }
 
 fn wait_subscribed<M: RosMessage>(p: &Publisher<M>, who: &str) -> Result<(), RosBenchError> {
@@ -1154,16 +1184,18 @@ fn run(
     let nc = ((cfg.cmd_hz * cfg.cmd_secs).round() as usize).max(3);
     log(&format!("cmd_vel: {nc} at {} Hz from ferrobase's move_base loop and from rospy.Rate, together", cfg.cmd_hz));
     let timeout = Duration::from_secs_f64(cfg.cmd_secs + 60.0);
-    let (sent_f, answer) = std::thread::scope(|scope| {
+    let (sent_f, wakeups, answer) = std::thread::scope(|scope| {
         let h = scope.spawn(|| publish_control_loop(&p_cmd, nc, cfg.cmd_hz));
+        let floor = scope.spawn(|| sleep_loop(nc, cfg.cmd_hz));
         let answer = py_pub.command(&format!("paced cmd {nc} {} x", cfg.cmd_hz), timeout);
-        (h.join().unwrap_or(0), answer)
+        (h.join().unwrap_or(0), floor.join().unwrap_or_default(), answer)
     });
     let sent_p = sent_of(&answer?, "paced cmd")?;
     std::thread::sleep(Duration::from_millis(500));
     let take = |t: &str| std::mem::take(&mut *arrivals[t].lock().unwrap_or_else(|e| e.into_inner()));
-    let jf = jitter_stats("ferrobase (move_base loop)", sent_f, cfg.cmd_hz, &take(&cmd_f))?;
-    let jp = jitter_stats("rospy (rospy.Rate)", sent_p, cfg.cmd_hz, &take(&cmd_p))?;
+    let jf = jitter_stats("ferrobase (move_base loop)", "ferrobase", sent_f, cfg.cmd_hz, &take(&cmd_f))?;
+    let jp = jitter_stats("rospy (rospy.Rate)", "ferrobase", sent_p, cfg.cmd_hz, &take(&cmd_p))?;
+    let js = jitter_stats("bare sleep loop, no ROS", "none", nc, cfg.cmd_hz, &wakeups)?;
 
     drop(py_pub);
     drop(py_sub);
@@ -1213,6 +1245,7 @@ fn run(
         p99_ratio: ratio(jf.p99_abs_dev_ms, jp.p99_abs_dev_ms),
         ferrobase: jf,
         baseline: jp,
+        sleep_only: js,
     }));
     for (name, f, p) in [("grid_serialize", rust_ser, py_ser), ("grid_deserialize", rust_de, py_de)] {
         rows.push(RosBenchRow::Serialize(SerializeRow {

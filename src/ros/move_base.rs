@@ -447,8 +447,14 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let mut last_plan_sig: PlanSignature = (0, None, None);
     let mut map_received = false;
     eprintln!("ferrobase move_base: {} up ({gname}, {lname}), waiting for the map and tf", node.name);
+    let mut next_tick = Instant::now();
     while !node.is_shutdown() {
-        let tick_start = Instant::now();
+        // Absolute deadlines, as ros::Rate: a late wake-up is made up, the rate does not drift.
+        next_tick += Duration::from_secs_f64(dt);
+        let now_i = Instant::now();
+        if next_tick + Duration::from_secs_f64(dt) < now_i {
+            next_tick = now_i; // more than a cycle behind: start over rather than burst
+        }
         let now_wall = secs(&now_time());
         let elapsed = start.elapsed().as_secs_f64();
         let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
@@ -554,7 +560,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 eprintln!("ferrobase move_base: no transform {gframe} → {base_frame} yet");
                 last_status = elapsed;
             }
-            sleep_rest(tick_start, dt);
+            sleep_until(next_tick);
             continue;
         };
         let _ = local.update_map(pose, now_wall);
@@ -732,7 +738,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             dwa_global_pub.publish(&p);
             last_plan_sig = sig;
         }
-        sleep_rest(tick_start, dt);
+        sleep_until(next_tick);
     }
     publish_cmd(&cmd_pub, Twist2::ZERO);
     Ok(())
@@ -774,10 +780,10 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
     Ok(out)
 }
 
-fn sleep_rest(start: Instant, dt: f64) {
-    let spent = start.elapsed().as_secs_f64();
-    if spent < dt {
-        std::thread::sleep(Duration::from_secs_f64(dt - spent));
+fn sleep_until(t: Instant) {
+    let now = Instant::now();
+    if t > now {
+        std::thread::sleep(t - now);
     }
 }
 
