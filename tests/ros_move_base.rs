@@ -171,7 +171,13 @@ fn roslaunch_starts_the_shipped_launch_files() {
 fn ros_arguments_name_remap_and_set_parameters() {
     let core = Roscore::start();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
-    cmd.args(["move_base", "__name:=navigator", "cmd_vel:=/base/cmd_vel", "_controller_frequency:=5.0"]);
+    cmd.args([
+        "move_base",
+        "__name:=navigator",
+        "cmd_vel:=/base/cmd_vel",
+        "_controller_frequency:=5.0",
+        "_kinematics:={base: omni3, wheel_distance: 0.2, wheel_radius: 0.05}",
+    ]);
     let _mb = spawn(&core, cmd, "ferrobase move_base");
     let t = Instant::now();
     let mut info = String::new();
@@ -188,6 +194,9 @@ fn ros_arguments_name_remap_and_set_parameters() {
     // The private names follow the node name.
     let (_, out, _) = run(&core, "rostopic", &["list"]);
     assert!(out.contains("/navigator/global_costmap/costmap") && !out.contains("/move_base/"), "{out}");
+    // With ~kinematics the omni base's per-wheel speeds are published too.
+    let (_, info, _) = run(&core, "rostopic", &["info", "/wheel_speeds"]);
+    assert!(info.contains("std_msgs/Float32MultiArray") && info.contains("/navigator"), "{info}");
 }
 
 #[test]
