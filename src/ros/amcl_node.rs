@@ -5,9 +5,9 @@
 
 use super::map_server::grid_of;
 use super::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, std_msgs, std_srvs, tf2_msgs, Time};
-use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
+use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
 use super::tcpros::call_service;
-use super::tf::{StampedTransform, TfBuffer};
+use super::tf::TfBuffer;
 use crate::costmap::observation::LaserScan;
 use crate::geometry::Pose2;
 use crate::localization::{Amcl, AmclConfig};
@@ -27,25 +27,8 @@ pub enum AmclNodeError {
     Param(String),
 }
 
-fn now_time() -> Time {
-    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
-    Time { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
-}
-
-fn secs(t: &Time) -> f64 {
-    t.sec as f64 + t.nsec as f64 * 1e-9
-}
-
-fn yaw_of(q: &gm::Quaternion) -> f64 {
-    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-}
-
-fn quat(yaw: f64) -> gm::Quaternion {
-    gm::Quaternion { x: 0.0, y: 0.0, z: (yaw / 2.0).sin(), w: (yaw / 2.0).cos() }
-}
-
 fn pose_msg(p: Pose2) -> gm::Pose {
-    gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: quat(p.yaw) }
+    gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: gm::Quaternion::from_yaw(p.yaw) }
 }
 
 /// `a ∘ b` in SE(2).
@@ -98,25 +81,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
 
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
-    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
-        let tf = tf.clone();
-        node.subscribe::<tf2_msgs::TFMessage>(topic, move |m| {
-            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            for t in m.transforms {
-                let tr = &t.transform;
-                let _ = b.insert(
-                    StampedTransform {
-                        parent: t.header.frame_id.clone(),
-                        child: t.child_frame_id.clone(),
-                        stamp: secs(&t.header.stamp),
-                        translation: [tr.translation.x, tr.translation.y, tr.translation.z],
-                        rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
-                    },
-                    is_static,
-                );
-            }
-        })?;
-    }
+    listen_tf(node, &tf)?;
     let ib = inbox.clone();
     node.subscribe::<sm::LaserScan>("scan", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).scan = Some(m))?;
     let ib = inbox.clone();
@@ -186,12 +151,12 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         if let Some(p) = ib.initial.take() {
             let q = &p.pose.pose;
             let cv = &p.pose.covariance;
-            a.set_pose(Pose2::new(q.position.x, q.position.y, yaw_of(&q.orientation)), [cv[0], cv[7], cv[35]]);
+            a.set_pose(Pose2::new(q.position.x, q.position.y, q.orientation.yaw()), [cv[0], cv[7], cv[35]]);
             eprintln!(
                 "ferrobase amcl: initial pose ({:.2}, {:.2}, {:.2})",
                 q.position.x,
                 q.position.y,
-                yaw_of(&q.orientation)
+                q.orientation.yaw()
             );
         }
         if ib.global {
@@ -204,7 +169,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
             std::thread::sleep(Duration::from_millis(10));
             continue;
         };
-        let stamp = secs(&scan.header.stamp);
+        let stamp = scan.header.stamp.to_secs_f64();
         let (odom, laser) = {
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
             let odom = b.lookup_with_tolerance(&odom_frame, &base_frame, Some(stamp), tolerance);
@@ -251,7 +216,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
                     pose: gm::PoseWithCovariance { pose: pose_msg(e.pose), covariance: cov },
                 });
                 cloud_pub.publish(&gm::PoseArray {
-                    header: std_msgs::Header { seq: 0, stamp: now_time(), frame_id: global_frame.clone() },
+                    header: std_msgs::Header { seq: 0, stamp: Time::now(), frame_id: global_frame.clone() },
                     poses: a.particles().iter().map(|(p, _)| pose_msg(*p)).collect(),
                 });
             }
@@ -268,7 +233,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
                     child_frame_id: odom_frame.clone(),
                     transform: gm::Transform {
                         translation: gm::Vector3 { x: t.x, y: t.y, z: 0.0 },
-                        rotation: quat(t.yaw),
+                        rotation: gm::Quaternion::from_yaw(t.yaw),
                     },
                 }],
             });

@@ -27,11 +27,6 @@ pub enum MapNodeError {
     NoMap(String, u64),
 }
 
-fn now_time() -> Time {
-    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
-    Time { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
-}
-
 /// The ROS message of a grid, in `frame`, stamped `stamp`.
 pub fn grid_msg(g: &OccupancyGrid, frame: &str, stamp: Time) -> nm::OccupancyGrid {
     nm::OccupancyGrid {
@@ -94,7 +89,7 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
     let frame = node.param("~frame_id").and_then(|v| v.as_str().map(str::to_string)).unwrap_or_else(|| "map".into());
     let map_pub = node.advertise::<nm::OccupancyGrid>("map", 1, true)?;
     let meta_pub = node.advertise::<nm::MapMetaData>("map_metadata", 1, true)?;
-    let current = Arc::new(Mutex::new(grid_msg(&loaded.grid, &frame, now_time())));
+    let current = Arc::new(Mutex::new(grid_msg(&loaded.grid, &frame, Time::now())));
     {
         let m = current.lock().unwrap_or_else(|e| e.into_inner()).clone();
         meta_pub.publish(&m.info);
@@ -117,7 +112,7 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
         }
         match load_map(&path) {
             Ok(l) => {
-                let m = grid_msg(&l.grid, &fr, now_time());
+                let m = grid_msg(&l.grid, &fr, Time::now());
                 mt.publish(&m.info);
                 mp.publish(&m);
                 *c.lock().unwrap_or_else(|e| e.into_inner()) = m.clone();

@@ -4,11 +4,11 @@
 
 use super::action::{ActionEvent, GoalId, SimpleActionServerCore};
 use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base_msgs as mbm, nav_msgs as nm};
-use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs, tf2_msgs};
+use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs};
 use super::msgs::{Duration as RosDuration, Time};
-use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
+use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
 use super::tcpros::Publisher;
-use super::tf::{StampedTransform, TfBuffer};
+use super::tf::TfBuffer;
 use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
 use crate::costmap::config::{CostmapConfig, DataType, PluginConfig};
 use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
@@ -119,23 +119,6 @@ pub fn cost_translation(c: u8) -> i8 {
     }
 }
 
-fn now_time() -> Time {
-    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
-    Time { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
-}
-
-fn secs(t: &Time) -> f64 {
-    t.sec as f64 + t.nsec as f64 * 1e-9
-}
-
-fn yaw_of(q: &gm::Quaternion) -> f64 {
-    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-}
-
-fn quat(yaw: f64) -> gm::Quaternion {
-    gm::Quaternion { x: 0.0, y: 0.0, z: (yaw / 2.0).sin(), w: (yaw / 2.0).cos() }
-}
-
 fn header(frame: &str, stamp: Time) -> std_msgs::Header {
     std_msgs::Header { seq: 0, stamp, frame_id: frame.into() }
 }
@@ -143,7 +126,7 @@ fn header(frame: &str, stamp: Time) -> std_msgs::Header {
 fn pose_stamped(p: Pose2, frame: &str, stamp: Time) -> gm::PoseStamped {
     gm::PoseStamped {
         header: header(frame, stamp),
-        pose: gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: quat(p.yaw) },
+        pose: gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: gm::Quaternion::from_yaw(p.yaw) },
     }
 }
 
@@ -158,7 +141,7 @@ fn to_grid(m: &nm::OccupancyGrid) -> OccupancyGrid {
             width: m.info.width,
             height: m.info.height,
             resolution: m.info.resolution,
-            origin: Pose2::new(o.position.x, o.position.y, yaw_of(&o.orientation)),
+            origin: Pose2::new(o.position.x, o.position.y, o.orientation.yaw()),
         },
         data: m.data.clone(),
     }
@@ -174,7 +157,10 @@ fn costmap_msg(c: &LayeredCostmap, frame: &str, stamp: Time) -> nm::OccupancyGri
             resolution: m.resolution() as f32,
             width: m.size_x(),
             height: m.size_y(),
-            origin: gm::Pose { position: gm::Point { x: ox, y: oy, z: 0.0 }, orientation: quat(0.0) },
+            origin: gm::Pose {
+                position: gm::Point { x: ox, y: oy, z: 0.0 },
+                orientation: gm::Quaternion::from_yaw(0.0),
+            },
         },
         data: m.data().iter().map(|&v| cost_translation(v)).collect(),
     }
@@ -285,25 +271,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     // Inputs.
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
-    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
-        let tf = tf.clone();
-        node.subscribe::<tf2_msgs::TFMessage>(topic, move |m| {
-            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            for t in m.transforms {
-                let tr = &t.transform;
-                let st = StampedTransform {
-                    parent: t.header.frame_id.clone(),
-                    child: t.child_frame_id.clone(),
-                    stamp: secs(&t.header.stamp),
-                    translation: [tr.translation.x, tr.translation.y, tr.translation.z],
-                    rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
-                };
-                if let Err(e) = b.insert(st, is_static) {
-                    eprintln!("ferrobase move_base: ignoring a transform: {e}");
-                }
-            }
-        })?;
-    }
+    listen_tf(node, &tf)?;
     {
         let ib = inbox.clone();
         node.subscribe::<nm::OccupancyGrid>("map", move |m| {
@@ -318,7 +286,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
             let t = &m.twist.twist;
             i.twist = Twist2 { vx: t.linear.x, vy: t.linear.y, wz: t.angular.z };
-            i.odom_stamp = secs(&m.header.stamp);
+            i.odom_stamp = m.header.stamp.to_secs_f64();
         })?;
     }
     let mut all_sources = sources(&gcfg);
@@ -381,8 +349,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         node.subscribe::<gm::PoseStamped>("~move_base_simple/goal", move |m| {
             // move_base_simple/goal: a goal with an empty id, stamped now (move_base wraps it the same way).
             let g = mbm::MoveBaseActionGoal {
-                header: header("", now_time()),
-                goal_id: am::GoalID { stamp: now_time(), id: String::new() },
+                header: header("", Time::now()),
+                goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
             ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
@@ -391,8 +359,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         let ib = inbox.clone();
         node.subscribe::<gm::PoseStamped>("move_base_simple/goal", move |m| {
             let g = mbm::MoveBaseActionGoal {
-                header: header("", now_time()),
-                goal_id: am::GoalID { stamp: now_time(), id: String::new() },
+                header: header("", Time::now()),
+                goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
             ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
@@ -415,13 +383,13 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 Pose2::new(x, y, yaw)
             } else {
                 let p = &req.start.pose;
-                Pose2::new(p.position.x, p.position.y, yaw_of(&p.orientation))
+                Pose2::new(p.position.x, p.position.y, p.orientation.yaw())
             };
             let g = &req.goal.pose;
-            let goal = Pose2::new(g.position.x, g.position.y, yaw_of(&g.orientation));
+            let goal = Pose2::new(g.position.x, g.position.y, g.orientation.yaw());
             let tol = if req.tolerance.is_finite() && req.tolerance > 0.0 { Some(req.tolerance as f64) } else { None };
             let mut p = pl.lock().unwrap_or_else(|e| e.into_inner());
-            let stamp = now_time();
+            let stamp = Time::now();
             match p.plan(&c, start, goal, tol, &CancelToken::new()) {
                 Ok(plan) => Ok(nm::GetPlanResponse { plan: path_msg(&plan.poses, &gf, stamp) }),
                 // move_base answers an empty plan when planning fails
@@ -455,7 +423,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         if next_tick + Duration::from_secs_f64(dt) < now_i {
             next_tick = now_i; // more than a cycle behind: start over rather than burst
         }
-        let now_wall = secs(&now_time());
+        let now_wall = Time::now().to_secs_f64();
         let elapsed = start.elapsed().as_secs_f64();
         let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
         {
@@ -501,7 +469,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         // Observations into the costmaps.
         for (source, scan) in ib.scans.drain(..) {
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            let stamp = secs(&scan.header.stamp);
+            let stamp = scan.header.stamp.to_secs_f64();
             let Ok(iso) = b.lookup_with_tolerance(&gframe, &scan.header.frame_id, Some(stamp), tol) else { continue };
             let t = iso.translation.vector;
             let (_, _, yaw) = iso.rotation.euler_angles();
@@ -522,7 +490,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         }
         for (source, cloud) in ib.clouds.drain(..) {
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            let stamp = secs(&cloud.header.stamp);
+            let stamp = cloud.header.stamp.to_secs_f64();
             let Ok(iso) = b.lookup_with_tolerance(&gframe, &cloud.header.frame_id, Some(stamp), tol) else { continue };
             drop(b);
             let pts = match cloud_points(&cloud) {
@@ -579,11 +547,11 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             }
         };
         for g in ib.goals.drain(..) {
-            let id = GoalId { id: g.goal_id.id.clone(), stamp: secs(&g.goal_id.stamp) };
+            let id = GoalId { id: g.goal_id.id.clone(), stamp: g.goal_id.stamp.to_secs_f64() };
             publish_results(action.on_goal(id, g.goal, now_wall));
         }
         for c in ib.cancels.drain(..) {
-            publish_results(action.on_cancel(GoalId { id: c.id, stamp: secs(&c.stamp) }, now_wall));
+            publish_results(action.on_cancel(GoalId { id: c.id, stamp: c.stamp.to_secs_f64() }, now_wall));
         }
         if action.is_preempt_requested() && !action.is_new_goal_available() {
             if let Some(out) = exec.cancel() {
@@ -598,7 +566,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 publish_results(acc.events);
                 let goal = acc.goal;
                 let tp = &goal.target_pose;
-                let mut g = Pose2::new(tp.pose.position.x, tp.pose.position.y, yaw_of(&tp.pose.orientation));
+                let mut g = Pose2::new(tp.pose.position.x, tp.pose.position.y, tp.pose.orientation.yaw());
                 let frame = if tp.header.frame_id.is_empty() {
                     gframe.clone()
                 } else {
@@ -623,7 +591,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                         }
                     }
                 }
-                goal_pub.publish(&pose_stamped(g, &gframe, now_time()));
+                goal_pub.publish(&pose_stamped(g, &gframe, Time::now()));
                 if let Some(prev) = exec.set_goal(g, None, now_wall) {
                     if let Some(Outcome::Aborted(t)) = prev.outcome {
                         if let Ok(s) = action.set_aborted(&t) {
@@ -648,7 +616,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 });
             }
         }
-        let stamp = now_time();
+        let stamp = Time::now();
         if action.is_active() {
             let fb = mbm::MoveBaseActionFeedback {
                 header: header("", stamp),
@@ -811,7 +779,7 @@ fn status_of(a: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) -> am::Goa
 fn result_msg(s: &super::action::StatusEntry, _node: &str) -> mbm::MoveBaseActionResult {
     let _ = RosDuration::default();
     mbm::MoveBaseActionResult {
-        header: header("", now_time()),
+        header: header("", Time::now()),
         status: am::GoalStatus {
             goal_id: am::GoalID { stamp: Time::from_secs_f64(s.goal_id.stamp), id: s.goal_id.id.clone() },
             status: s.status,

@@ -442,6 +442,31 @@ pub fn request_topic(publisher_uri: &str, caller_id: &str, topic: &str) -> Resul
     Ok((host, port as u16))
 }
 
+/// Subscribes `/tf` and `/tf_static` into a tf buffer (frames normalised, bad transforms logged
+/// and skipped), as a tf2_ros::TransformListener does.
+pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Result<(), NodeError> {
+    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
+        let tf = tf.clone();
+        node.subscribe::<super::msgs::tf2_msgs::TFMessage>(topic, move |m| {
+            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            for t in m.transforms {
+                let tr = &t.transform;
+                let st = super::tf::StampedTransform {
+                    parent: t.header.frame_id.clone(),
+                    child: t.child_frame_id.clone(),
+                    stamp: t.header.stamp.to_secs_f64(),
+                    translation: [tr.translation.x, tr.translation.y, tr.translation.z],
+                    rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
+                };
+                if let Err(e) = b.insert(st, is_static) {
+                    eprintln!("ferrobase: ignoring a transform: {e}");
+                }
+            }
+        })?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -225,6 +225,12 @@ impl Time {
         Self { sec, nsec }
     }
 
+    /// The wall-clock time now (ros::Time::now() without simulated time).
+    pub fn now() -> Self {
+        let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        Self { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
+    }
+
     /// Seconds to `time`, nanoseconds rounded as roscpp's `Time::fromSec` does; negative or NaN
     /// is 0 and beyond the `u32` range saturates.
     pub fn from_secs_f64(t: f64) -> Self {
