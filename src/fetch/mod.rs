@@ -2,7 +2,10 @@
 //! Navigation": MACK cross-modal retrieval (knowledge of word prototypes, region matching,
 //! crop-then-match) and its evaluation on Open Images-format annotations.
 
+pub mod approach;
+pub mod command;
 pub mod eval;
 pub mod knowledge;
 pub mod mack;
 pub mod openimages;
+pub mod projection;
