@@ -5,6 +5,7 @@
 pub mod approach;
 pub mod command;
 pub mod eval;
+pub mod keypoints;
 pub mod knowledge;
 pub mod mack;
 pub mod openimages;
