@@ -468,9 +468,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         };
         // Observations into the costmaps.
         for (source, scan) in ib.scans.drain(..) {
+            let frame = sensor_frame(&mut global, &mut local, &source, &scan.header.frame_id);
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
             let stamp = scan.header.stamp.to_secs_f64();
-            let Ok(iso) = b.lookup_with_tolerance(&gframe, &scan.header.frame_id, Some(stamp), tol) else { continue };
+            let Ok(iso) = b.lookup_with_tolerance(&gframe, &frame, Some(stamp), tol) else { continue };
             let t = iso.translation.vector;
             let (_, _, yaw) = iso.rotation.euler_angles();
             let cs = CmScan {
@@ -489,9 +490,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             }
         }
         for (source, cloud) in ib.clouds.drain(..) {
+            let frame = sensor_frame(&mut global, &mut local, &source, &cloud.header.frame_id);
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
             let stamp = cloud.header.stamp.to_secs_f64();
-            let Ok(iso) = b.lookup_with_tolerance(&gframe, &cloud.header.frame_id, Some(stamp), tol) else { continue };
+            let Ok(iso) = b.lookup_with_tolerance(&gframe, &frame, Some(stamp), tol) else { continue };
             drop(b);
             let pts = match cloud_points(&cloud) {
                 Ok(p) => p,
@@ -710,6 +712,16 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     }
     publish_cmd(&cmd_pub, Twist2::ZERO);
     Ok(())
+}
+
+/// The frame an observation source's readings are in: its `sensor_frame` if set (costmap_2d's
+/// override), else the message's own frame.
+fn sensor_frame(global: &mut LayeredCostmap, local: &mut LayeredCostmap, source: &str, header_frame: &str) -> String {
+    let configured = global.source_config(source).or_else(|| local.source_config(source)).map(|c| c.sensor_frame);
+    match configured {
+        Some(f) if !f.trim().is_empty() => f.trim_start_matches('/').to_string(),
+        _ => header_frame.to_string(),
+    }
 }
 
 /// The finite (x, y, z) points of a little-endian PointCloud2 with float32 x, y, z fields.
