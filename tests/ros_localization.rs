@@ -6,26 +6,9 @@
 
 mod ros_common;
 
-use ros_common::Roscore;
-use std::process::{Child, Command, Stdio};
+use ros_common::{Proc, Roscore};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = Command::new("kill").args(["-INT", &self.0.id().to_string()]).status();
-        let t = Instant::now();
-        while t.elapsed() < Duration::from_secs(3) {
-            if let Ok(Some(_)) = self.0.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 fn spawn(core: &Roscore, mut cmd: Command) -> Proc {
     core.ros_env(&mut cmd);
@@ -45,6 +28,25 @@ fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
     let s = std::fs::read_to_string(path).ok()?;
     let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
     Some((*v.first()?, *v.get(1)?, *v.get(2)?))
+}
+
+/// Starts the rospy robot without map or map → odom; returns it, its pose file and the map
+/// YAML it wrote (waited for).
+fn start_robot(core: &Roscore, dir: &std::path::Path) -> (Proc, std::path::PathBuf, std::path::PathBuf) {
+    let (pose_file, map_base) = (dir.join("pose"), dir.join("room"));
+    let mut robot = Command::new("/usr/bin/python3");
+    robot
+        .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
+        .arg(&map_base)
+        .arg("--pose-file")
+        .arg(&pose_file);
+    let proc = spawn(core, robot);
+    let yaml = map_base.with_extension("yaml");
+    let t = Instant::now();
+    while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    (proc, pose_file, yaml)
 }
 
 /// map → base_link through tf2 (rospy), as any ROS node would see it.
@@ -69,19 +71,7 @@ fn lookup(core: &Roscore) -> (f64, f64, f64) {
 fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let core = Roscore::start();
     let dir = tempfile::tempdir().unwrap();
-    let (pose_file, map_base) = (dir.path().join("pose"), dir.path().join("room"));
-    let mut robot = Command::new("/usr/bin/python3");
-    robot
-        .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
-        .arg(&map_base)
-        .arg("--pose-file")
-        .arg(&pose_file);
-    let _robot = spawn(&core, robot);
-    let yaml = map_base.with_extension("yaml");
-    let t = Instant::now();
-    while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let (_robot, pose_file, yaml) = start_robot(&core, dir.path());
     let mut ms = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     ms.arg("map_server").arg(&yaml);
     let _map_server = spawn(&core, ms);
@@ -168,19 +158,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
 fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
     let core = Roscore::start();
     let dir = tempfile::tempdir().unwrap();
-    let (pose_file, map_base) = (dir.path().join("pose"), dir.path().join("room"));
-    let mut robot = Command::new("/usr/bin/python3");
-    robot
-        .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
-        .arg(&map_base)
-        .arg("--pose-file")
-        .arg(&pose_file);
-    let _robot = spawn(&core, robot);
-    let yaml = map_base.with_extension("yaml");
-    let t = Instant::now();
-    while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let (_robot, _pose_file, yaml) = start_robot(&core, dir.path());
     let mut launch = Command::new("roslaunch");
     launch
         .args(["ferrobase", "ferrobase_navigation.launch", "initial_pose_x:=2.0", "initial_pose_y:=4.0"])

@@ -5,28 +5,10 @@
 
 mod ros_common;
 
-use ros_common::Roscore;
+use ros_common::{Proc, Roscore};
 use std::io::Read;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        // SIGINT first (clean unregistration), then kill.
-        let _ = Command::new("kill").args(["-INT", &self.0.id().to_string()]).status();
-        let t = Instant::now();
-        while t.elapsed() < Duration::from_secs(3) {
-            if let Ok(Some(_)) = self.0.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 fn spawn(core: &Roscore, mut cmd: Command, what: &'static str) -> Proc {
     core.ros_env(&mut cmd);

@@ -332,35 +332,6 @@ pub fn most_open_heading(costmap: &Costmap, x: f64, y: f64) -> f64 {
     best.0
 }
 
-/// Squared Euclidean distance transform (Felzenszwalb–Huttenlocher) in one dimension.
-fn edt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
-    let n = f.len();
-    let mut k = 0usize;
-    v[0] = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    let s_of = |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
-    for q in 1..n {
-        let mut s = s_of(q, v[k]);
-        while s <= z[k] {
-            k -= 1;
-            s = s_of(q, v[k]);
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for (q, o) in out.iter_mut().enumerate() {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let d = q as f64 - v[k] as f64;
-        *o = d * d + f[v[k]];
-    }
-}
-
 /// Clearance in cells of every cell to the nearest non-navigable cell or the map border.
 fn clearance(nav: &[bool], w: usize, h: usize) -> Vec<f64> {
     let (pw, ph) = (w + 2, h + 2);
@@ -379,14 +350,14 @@ fn clearance(nav: &[bool], w: usize, h: usize) -> Vec<f64> {
         for y in 0..ph {
             f[y] = g[y * pw + x];
         }
-        edt_1d(&f[..ph], &mut out[..ph], &mut v, &mut z);
+        crate::localization::edt_1d(&f[..ph], &mut out[..ph], &mut v, &mut z);
         for y in 0..ph {
             g[y * pw + x] = out[y];
         }
     }
     for y in 0..ph {
         f[..pw].copy_from_slice(&g[y * pw..(y + 1) * pw]);
-        edt_1d(&f[..pw], &mut out[..pw], &mut v, &mut z);
+        crate::localization::edt_1d(&f[..pw], &mut out[..pw], &mut v, &mut z);
         g[y * pw..(y + 1) * pw].copy_from_slice(&out[..pw]);
     }
     let mut d = vec![0.0; w * h];

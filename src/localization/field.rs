@@ -28,8 +28,9 @@ pub struct LikelihoodField {
     pub free_count: usize,
 }
 
-/// 1-D squared distance transform of `f` (lower envelope of parabolas) into `d`.
-fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+/// 1-D squared distance transform of `f` (lower envelope of parabolas) into `d`; `v` holds
+/// `f.len()` and `z` `f.len() + 1` scratch values.
+pub(crate) fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     if n == 0 {
         return;

@@ -183,3 +183,22 @@ pub fn run_with_timeout(mut cmd: Command, timeout: Duration) -> Output {
     let stderr = err.take().and_then(|h| h.join().ok()).unwrap_or_default();
     Output { status, stdout, stderr }
 }
+
+/// A child process that gets SIGINT (clean unregistration) and then, after 3 s, SIGKILL when
+/// dropped.
+pub struct Proc(pub Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = Command::new("kill").args(["-INT", &self.0.id().to_string()]).status();
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(3) {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
