@@ -8,5 +8,6 @@ pub mod eval;
 pub mod keypoints;
 pub mod knowledge;
 pub mod mack;
+pub mod mission;
 pub mod openimages;
 pub mod projection;

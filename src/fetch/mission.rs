@@ -1,0 +1,639 @@
+//! The fetch mission (Yuan et al. §3): parse the command → screen key-points (in the named room,
+//! if any) → travel to the nearest unvisited key-point → look (MACK, crop-then-match for small
+//! objects) at one or more headings → when the target matches, locate it from depth → pick the
+//! approach pose on the ring around it → drive there → done; or failed, with the reason.
+//!
+//! The mission is written against [`FetchEnv`] (navigation, localisation, an RGB-D capture) and
+//! [`ObjectMatcher`], so the same code drives the embedded simulator and a ROS robot. Every
+//! stage reports [`Feedback`]; the mission is bounded in time and stops the robot (zero velocity,
+//! [`FetchEnv::stop`]) when cancelled, timed out or failed.
+
+use super::approach::{approach_poses, ApproachConfig, Candidate};
+use super::command::{parse_command, Command};
+use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
+use super::knowledge::Knowledge;
+use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer};
+use super::projection::{project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, TargetEstimate};
+use crate::costmap::Costmap;
+use crate::geometry::{normalize_angle, Pose2};
+use crate::planning::{CancelToken, GlobalPlanner, PlanError};
+use image::RgbImage;
+use nalgebra::Isometry3;
+
+/// One RGB-D capture with everything [`project_target`] needs.
+#[derive(Debug, Clone)]
+pub struct Capture {
+    /// The colour image.
+    pub color: RgbImage,
+    /// Its intrinsics.
+    pub color_intrinsics: CameraIntrinsics,
+    /// The depth image (metres).
+    pub depth: DepthImage,
+    /// Its intrinsics.
+    pub depth_intrinsics: CameraIntrinsics,
+    /// Depth optical frame → colour optical frame.
+    pub depth_to_color: Isometry3<f64>,
+    /// The depth camera on the base.
+    pub depth_mount: CameraMount,
+    /// The robot's (estimated) pose in the map when the images were taken.
+    pub robot_pose: Pose2,
+}
+
+/// How a drive ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arrival {
+    /// The navigation stack reports the goal reached.
+    pub reached: bool,
+    /// Its words.
+    pub reason: String,
+    /// Metres driven on the way.
+    pub driven_m: f64,
+}
+
+/// What the mission needs from a robot.
+pub trait FetchEnv {
+    /// The global costmap, map frame.
+    fn costmap(&self) -> &Costmap;
+    /// The robot's localised pose in the map.
+    fn pose(&self) -> Pose2;
+    /// Seconds (simulated or wall), for the mission's time bound.
+    fn time(&self) -> f64;
+    /// Drives to `goal` (blocking) for at most `timeout_s`; `tolerance` is the planner's goal
+    /// tolerance (move_base's `make_plan` tolerance; `None`: the configured default). `Err` when the
+    /// drive could not even start.
+    fn navigate(
+        &mut self,
+        goal: Pose2,
+        tolerance: Option<f64>,
+        timeout_s: f64,
+        cancel: &CancelToken,
+    ) -> Result<Arrival, String>;
+    /// An RGB-D capture from where the robot stands.
+    fn capture(&mut self) -> Result<Capture, String>;
+    /// Zero velocity, now.
+    fn stop(&mut self);
+}
+
+/// Matches a vocabulary word against an image (MACK, §3.3).
+pub trait ObjectMatcher {
+    /// The match (S_max, δ, S_M, best box).
+    fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError>;
+}
+
+impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
+    fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
+        Matcher::match_word(self, word, img)
+    }
+}
+
+/// In which order key-points are visited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VisitOrder {
+    /// The nearest unvisited key-point in straight-line distance (the paper).
+    Euclidean,
+    /// The unvisited key-point with the shortest planned path.
+    PathLength,
+}
+
+impl std::str::FromStr for VisitOrder {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "euclidean" => Ok(Self::Euclidean),
+            "path" | "path_length" => Ok(Self::PathLength),
+            _ => Err(format!("unknown visit order '{s}' (euclidean, path)")),
+        }
+    }
+}
+
+/// Settings of a fetch.
+#[derive(Debug, Clone)]
+pub struct FetchConfig {
+    /// Key-point screening (density range, optimisation, seed).
+    pub keypoints: KeypointConfig,
+    /// Visit order.
+    pub order: VisitOrder,
+    /// Headings looked at on each key-point, radians relative to the key-point's heading
+    /// (`[0.0]`: look once; more turns in place before each look).
+    pub look_headings: Vec<f64>,
+    /// Approach ring (R, r, step, widening).
+    pub approach: ApproachConfig,
+    /// Depth statistics and range.
+    pub projection: ProjectionConfig,
+    /// The whole mission's time bound, seconds.
+    pub time_limit_s: f64,
+    /// One drive's time bound, seconds.
+    pub leg_timeout_s: f64,
+    /// Goal tolerance used when travelling to key-points, metres (they are only places to look from).
+    pub keypoint_tolerance: f64,
+}
+
+impl Default for FetchConfig {
+    fn default() -> Self {
+        let d = 60f64.to_radians();
+        Self {
+            keypoints: KeypointConfig::default(),
+            order: VisitOrder::Euclidean,
+            look_headings: vec![0.0, d, -d, 2.0 * d, -2.0 * d, 3.0 * d],
+            approach: ApproachConfig::default(),
+            projection: ProjectionConfig::default(),
+            time_limit_s: 900.0,
+            leg_timeout_s: 180.0,
+            keypoint_tolerance: 0.3,
+        }
+    }
+}
+
+/// Where a mission is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Understanding the command.
+    Parse,
+    /// Screening key-points.
+    Keypoints,
+    /// Driving to a key-point.
+    Travel,
+    /// Looking for the object.
+    Match,
+    /// Projecting the match into the map.
+    Locate,
+    /// Driving to the approach pose.
+    Approach,
+    /// Ended, at the object.
+    Done,
+    /// Ended without it.
+    Failed,
+}
+
+impl Stage {
+    /// Its name, as the ROS feedback carries it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Parse => "parse",
+            Stage::Keypoints => "keypoints",
+            Stage::Travel => "travel",
+            Stage::Match => "match",
+            Stage::Locate => "locate",
+            Stage::Approach => "approach",
+            Stage::Done => "done",
+            Stage::Failed => "failed",
+        }
+    }
+}
+
+/// Progress of a mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Feedback {
+    /// The stage.
+    pub stage: Stage,
+    /// The key-point being visited (index into [`FetchReport::keypoints`]).
+    pub keypoint: Option<usize>,
+    /// The last S_max.
+    pub s_max: Option<f32>,
+    /// A line for the log.
+    pub text: String,
+}
+
+/// One look at a key-point.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MatchRecord {
+    /// Key-point index.
+    pub keypoint: usize,
+    /// The robot's pose at the capture [x, y, yaw].
+    pub pose: [f64; 3],
+    /// S_max (eq. 3).
+    pub s_max: f32,
+    /// δ of the word.
+    pub delta: f32,
+    /// S_M (eq. 4).
+    pub matched: bool,
+    /// Best box [x0, y0, x1, y1] in colour pixels.
+    pub bbox: [f32; 4],
+}
+
+/// The result of a mission.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FetchReport {
+    /// Ended at the object (for the mission: the approach pose was reached).
+    pub success: bool,
+    /// Why it ended.
+    pub reason: String,
+    /// The object asked for (vocabulary name), empty if the command was not understood.
+    pub object: String,
+    /// The room named, if any.
+    pub room: Option<String>,
+    /// Key-points after optimisation, in the order screened [[x, y, yaw], ...].
+    pub keypoints: Vec<[f64; 3]>,
+    /// Key-points before optimisation (the navigable random waypoints).
+    pub keypoints_before: Vec<[f64; 3]>,
+    /// Key-point indices in the order visited.
+    pub visited: Vec<usize>,
+    /// Every look.
+    pub matches: Vec<MatchRecord>,
+    /// The projected target, map frame.
+    pub target_map_xy: Option<[f64; 2]>,
+    /// The chosen approach pose [x, y, yaw].
+    pub approach_pose: Option<[f64; 3]>,
+    /// Every approach candidate examined [x, y, yaw, valid (1/0)].
+    pub approach_candidates: Vec<[f64; 4]>,
+    /// Metres driven.
+    pub path_length_m: f64,
+    /// Seconds from start to end.
+    pub time_s: f64,
+    /// The step-by-step log.
+    pub log: Vec<String>,
+}
+
+/// Why a mission could not start at all.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FetchError {
+    /// A setting is unusable.
+    #[error("bad fetch config: {0}")]
+    BadConfig(String),
+}
+
+fn p3(p: Pose2) -> [f64; 3] {
+    [p.x, p.y, p.yaw]
+}
+
+/// A named room for command parsing and key-point restriction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoomSpec {
+    /// Its name.
+    pub name: String,
+    /// Other names (any language).
+    pub synonyms: Vec<String>,
+    /// Outline, map frame, metres.
+    pub polygon: Vec<(f64, f64)>,
+}
+
+/// Chinese names of the usual room words, so "去厨房拿杯子" finds the kitchen.
+pub fn default_room_synonyms(name: &str) -> Vec<String> {
+    let n = name.to_lowercase();
+    let mut out = Vec::new();
+    let table: &[(&str, &[&str])] = &[
+        ("kitchen", &["厨房"]),
+        ("conference room", &["会议室", "meeting room"]),
+        ("corridor", &["走廊", "hallway", "hall"]),
+        ("reception", &["前台", "接待处", "lobby"]),
+        ("open office", &["开放办公区"]),
+        ("office", &["办公室"]),
+        ("lab", &["实验室", "laboratory"]),
+    ];
+    for (word, syns) in table {
+        if n == *word {
+            out.extend(syns.iter().map(|s| s.to_string()));
+        } else if let Some(rest) = n.strip_prefix(word) {
+            // "office 2" → "办公室2", "2号办公室".
+            let num = rest.trim();
+            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) {
+                for s in syns.iter().filter(|s| !s.is_ascii()) {
+                    out.push(format!("{s}{num}"));
+                    out.push(format!("{num}号{s}"));
+                }
+            }
+        }
+    }
+    out
+}
+
+struct Run<'a> {
+    report: FetchReport,
+    feedback: &'a mut dyn FnMut(&Feedback),
+    t0: f64,
+}
+
+impl Run<'_> {
+    fn say(&mut self, stage: Stage, keypoint: Option<usize>, s_max: Option<f32>, text: String) {
+        self.report.log.push(format!("[{}] {}", stage.name(), text));
+        (self.feedback)(&Feedback { stage, keypoint, s_max, text });
+    }
+}
+
+/// Runs a fetch of `text` on `env`. `knowledge` gives the vocabulary, `matcher` the matching,
+/// `planner` the paths (approach-pose reachability and path-length visit order), `rooms` the
+/// named rooms. Never panics on bad input; a mission that cannot go on ends with
+/// `success: false` and the reason, the robot stopped.
+#[allow(clippy::too_many_arguments)] // the mission's collaborators, one each
+pub fn run_fetch(
+    text: &str,
+    env: &mut dyn FetchEnv,
+    knowledge: &Knowledge,
+    matcher: &dyn ObjectMatcher,
+    planner: &mut dyn GlobalPlanner,
+    rooms: &[RoomSpec],
+    cfg: &FetchConfig,
+    cancel: &CancelToken,
+    feedback: &mut dyn FnMut(&Feedback),
+) -> Result<FetchReport, FetchError> {
+    if !(cfg.time_limit_s.is_finite() && cfg.time_limit_s > 0.0)
+        || !(cfg.leg_timeout_s.is_finite() && cfg.leg_timeout_s > 0.0)
+        || !(cfg.keypoint_tolerance.is_finite() && cfg.keypoint_tolerance >= 0.0)
+        || cfg.look_headings.is_empty()
+        || cfg.look_headings.iter().any(|h| !h.is_finite())
+    {
+        return Err(FetchError::BadConfig(format!(
+            "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} look_headings {:?}",
+            cfg.time_limit_s, cfg.leg_timeout_s, cfg.keypoint_tolerance, cfg.look_headings
+        )));
+    }
+    let t0 = env.time();
+    let mut run = Run {
+        report: FetchReport {
+            success: false,
+            reason: String::new(),
+            object: String::new(),
+            room: None,
+            keypoints: Vec::new(),
+            keypoints_before: Vec::new(),
+            visited: Vec::new(),
+            matches: Vec::new(),
+            target_map_xy: None,
+            approach_pose: None,
+            approach_candidates: Vec::new(),
+            path_length_m: 0.0,
+            time_s: 0.0,
+            log: Vec::new(),
+        },
+        feedback,
+        t0,
+    };
+    let outcome = mission(text, env, knowledge, matcher, planner, rooms, cfg, cancel, &mut run);
+    env.stop();
+    let (success, reason) = match outcome {
+        Ok(reason) => (true, reason),
+        Err(reason) => (false, reason),
+    };
+    run.report.success = success;
+    run.report.reason = reason.clone();
+    run.report.time_s = env.time() - run.t0;
+    let stage = if success { Stage::Done } else { Stage::Failed };
+    let last = run.report.matches.last().map(|m| m.s_max);
+    run.say(stage, None, last, reason);
+    Ok(run.report)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn mission(
+    text: &str,
+    env: &mut dyn FetchEnv,
+    knowledge: &Knowledge,
+    matcher: &dyn ObjectMatcher,
+    planner: &mut dyn GlobalPlanner,
+    rooms: &[RoomSpec],
+    cfg: &FetchConfig,
+    cancel: &CancelToken,
+    run: &mut Run<'_>,
+) -> Result<String, String> {
+    // Parse.
+    let vocab = super::command::vocabulary_of(knowledge);
+    let room_words: Vec<(String, Vec<String>)> = rooms.iter().map(|r| (r.name.clone(), r.synonyms.clone())).collect();
+    let Command { object, room, verb } =
+        parse_command(text, &vocab, &room_words).map_err(|e| format!("command not understood: {e}"))?;
+    run.report.object = object.clone();
+    run.report.room = room.clone();
+    run.say(
+        Stage::Parse,
+        None,
+        None,
+        format!("'{text}' → {verb:?} '{object}'{}", room.as_ref().map(|r| format!(" in the {r}")).unwrap_or_default()),
+    );
+
+    // Key-points.
+    let region: Option<Vec<(f64, f64)>> =
+        room.as_ref().and_then(|r| rooms.iter().find(|s| &s.name == r)).map(|s| s.polygon.clone());
+    let kps: Keypoints = screen_keypoints(env.costmap(), region.as_deref(), &cfg.keypoints)
+        .map_err(|e| format!("no key-points: {e}"))?;
+    run.report.keypoints = kps.after.iter().copied().map(p3).collect();
+    run.report.keypoints_before = kps.before.iter().copied().map(p3).collect();
+    run.say(
+        Stage::Keypoints,
+        None,
+        None,
+        format!(
+            "{} key-points ({} before optimisation, {} map features), density {:.1}–{:.1} m/point",
+            kps.after.len(),
+            kps.before.len(),
+            kps.features.len(),
+            cfg.keypoints.density_min,
+            cfg.keypoints.density_max
+        ),
+    );
+    if kps.after.is_empty() {
+        return Err("no key-points to visit".into());
+    }
+
+    let mut unvisited: Vec<usize> = (0..kps.after.len()).collect();
+    let mut projection_failures = 0usize;
+    while !unvisited.is_empty() {
+        check(env, run, cfg, cancel)?;
+        let here = env.pose();
+        let pick = next_keypoint(env.costmap(), planner, here, &kps.after, &unvisited, cfg.order);
+        let k = unvisited.remove(pick);
+        run.report.visited.push(k);
+        let kp = kps.after[k];
+        run.say(Stage::Travel, Some(k), None, format!("key-point {k} at ({:.2}, {:.2})", kp.x, kp.y));
+        let arrival = drive(env, run, kp, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+        if !arrival.reached {
+            run.say(Stage::Travel, Some(k), None, format!("key-point {k} not reached ({}), next", arrival.reason));
+            continue;
+        }
+        for (hi, &dh) in cfg.look_headings.iter().enumerate() {
+            check(env, run, cfg, cancel)?;
+            if hi > 0 {
+                let p = env.pose();
+                let turn = Pose2::new(p.x, p.y, normalize_angle(kp.yaw + dh));
+                let a = drive(env, run, turn, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+                if !a.reached {
+                    run.say(
+                        Stage::Match,
+                        Some(k),
+                        None,
+                        format!("turn to {:.0}° failed ({})", turn.yaw.to_degrees(), a.reason),
+                    );
+                    continue;
+                }
+            }
+            let cap = match env.capture() {
+                Ok(c) => c,
+                Err(e) => {
+                    run.say(Stage::Match, Some(k), None, format!("no camera image: {e}"));
+                    continue;
+                }
+            };
+            let m = match matcher.match_word(&object, &cap.color) {
+                Ok(m) => m,
+                Err(e) => {
+                    run.say(Stage::Match, Some(k), None, format!("matching failed: {e}"));
+                    continue;
+                }
+            };
+            let b = m.best;
+            run.report.matches.push(MatchRecord {
+                keypoint: k,
+                pose: p3(cap.robot_pose),
+                s_max: m.s_max,
+                delta: m.delta,
+                matched: m.matched,
+                bbox: b,
+            });
+            run.say(
+                Stage::Match,
+                Some(k),
+                Some(m.s_max),
+                format!(
+                    "heading {:.0}°: S_max {:.3} vs δ {:.3} → {}",
+                    cap.robot_pose.yaw.to_degrees(),
+                    m.s_max,
+                    m.delta,
+                    if m.matched { "matched" } else { "no" }
+                ),
+            );
+            if !m.matched {
+                continue;
+            }
+            // Locate.
+            let bbox = b.map(f64::from);
+            let pose = cap.robot_pose;
+            let est: TargetEstimate = match project_target(
+                bbox,
+                &cap.depth,
+                &cap.depth_intrinsics,
+                &cap.color_intrinsics,
+                &cap.depth_to_color,
+                &cap.depth_mount,
+                (pose.x, pose.y, pose.yaw),
+                &cfg.projection,
+            ) {
+                Ok(e) => e,
+                Err(e) => {
+                    projection_failures += 1;
+                    run.say(Stage::Locate, Some(k), Some(m.s_max), format!("cannot locate the match: {e}; moving on"));
+                    continue;
+                }
+            };
+            run.report.target_map_xy = Some([est.map_xy.0, est.map_xy.1]);
+            run.say(
+                Stage::Locate,
+                Some(k),
+                Some(m.s_max),
+                format!(
+                    "target at ({:.2}, {:.2}), z {:.2} m, depth {:.2} m from {} pixels",
+                    est.map_xy.0, est.map_xy.1, est.z, est.depth_m, est.valid_pixels
+                ),
+            );
+            // Approach.
+            let here = env.pose();
+            let appr = approach_poses(env.costmap(), planner, here, est.map_xy, &cfg.approach);
+            let appr = match appr {
+                Ok(a) => a,
+                Err(e) => {
+                    run.report.approach_candidates = Vec::new();
+                    run.say(Stage::Approach, Some(k), Some(m.s_max), format!("{e}; moving on"));
+                    continue;
+                }
+            };
+            run.report.approach_candidates = appr.candidates.iter().map(candidate_row).collect();
+            run.report.approach_pose = Some(p3(appr.pose));
+            run.say(
+                Stage::Approach,
+                Some(k),
+                Some(m.s_max),
+                format!(
+                    "approach pose ({:.2}, {:.2}, {:.0}°) on R = {:.2} m, path {:.2} m ({} of {} candidates valid)",
+                    appr.pose.x,
+                    appr.pose.y,
+                    appr.pose.yaw.to_degrees(),
+                    appr.radius,
+                    appr.path_length,
+                    appr.candidates.iter().filter(|c| c.valid).count(),
+                    appr.candidates.len()
+                ),
+            );
+            let a = drive(env, run, appr.pose, cfg, cancel, Some(0.0))?;
+            if a.reached {
+                return Ok(format!("reached the {object} at ({:.2}, {:.2})", est.map_xy.0, est.map_xy.1));
+            }
+            run.say(Stage::Approach, Some(k), Some(m.s_max), format!("approach failed ({}), looking on", a.reason));
+        }
+    }
+    let mut why = format!("'{object}' not found at {} key-points", kps.after.len());
+    if projection_failures > 0 {
+        why.push_str(&format!(" ({projection_failures} matches could not be located from depth)"));
+    }
+    Err(why)
+}
+
+fn candidate_row(c: &Candidate) -> [f64; 4] {
+    [c.pose.x, c.pose.y, c.pose.yaw, if c.valid { 1.0 } else { 0.0 }]
+}
+
+fn check(env: &mut dyn FetchEnv, run: &Run<'_>, cfg: &FetchConfig, cancel: &CancelToken) -> Result<(), String> {
+    if cancel.is_cancelled() {
+        env.stop();
+        return Err("cancelled".into());
+    }
+    if env.time() - run.t0 > cfg.time_limit_s {
+        env.stop();
+        return Err(format!("time limit of {:.0} s reached", cfg.time_limit_s));
+    }
+    Ok(())
+}
+
+fn drive(
+    env: &mut dyn FetchEnv,
+    run: &mut Run<'_>,
+    goal: Pose2,
+    cfg: &FetchConfig,
+    cancel: &CancelToken,
+    tolerance: Option<f64>,
+) -> Result<Arrival, String> {
+    let left = cfg.time_limit_s - (env.time() - run.t0);
+    let timeout = cfg.leg_timeout_s.min(left.max(1.0));
+    let a = env.navigate(goal, tolerance, timeout, cancel);
+    if cancel.is_cancelled() {
+        env.stop();
+        return Err("cancelled".into());
+    }
+    match a {
+        Ok(a) => {
+            run.report.path_length_m += a.driven_m;
+            Ok(a)
+        }
+        Err(e) => Ok(Arrival { reached: false, reason: e, driven_m: 0.0 }),
+    }
+}
+
+/// Index into `unvisited` of the next key-point to visit.
+fn next_keypoint(
+    costmap: &Costmap,
+    planner: &mut dyn GlobalPlanner,
+    here: Pose2,
+    kps: &[Pose2],
+    unvisited: &[usize],
+    order: VisitOrder,
+) -> usize {
+    let euclid = |i: usize| (kps[i].x - here.x).hypot(kps[i].y - here.y);
+    let cost: Vec<f64> = match order {
+        VisitOrder::Euclidean => unvisited.iter().map(|&i| euclid(i)).collect(),
+        VisitOrder::PathLength => unvisited
+            .iter()
+            .map(|&i| {
+                let r: Result<_, PlanError> = planner.plan(costmap, here, kps[i], None, &CancelToken::new());
+                // An unreachable key-point goes last (it is still tried: the costmap may change).
+                r.map(|p| super::approach::path_length(&p.poses)).unwrap_or(f64::INFINITY)
+            })
+            .collect(),
+    };
+    let mut best = 0;
+    for (j, c) in cost.iter().enumerate() {
+        let tie_unreachable = c.is_infinite() && cost[best].is_infinite();
+        if *c < cost[best] || (tie_unreachable && euclid(unvisited[j]) < euclid(unvisited[best])) {
+            best = j;
+        }
+    }
+    best
+}
