@@ -329,8 +329,9 @@ pub fn run_fetch(
     cancel: &CancelToken,
     feedback: &mut dyn FnMut(&Feedback),
 ) -> Result<FetchReport, FetchError> {
-    if !(cfg.time_limit_s.is_finite() && cfg.time_limit_s > 0.0)
-        || !(cfg.leg_timeout_s.is_finite() && cfg.leg_timeout_s > 0.0)
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(cfg.time_limit_s)
+        || !positive(cfg.leg_timeout_s)
         || !(cfg.keypoint_tolerance.is_finite() && cfg.keypoint_tolerance >= 0.0)
         || cfg.look_headings.is_empty()
         || cfg.look_headings.iter().any(|h| !h.is_finite())
