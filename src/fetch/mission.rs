@@ -330,12 +330,13 @@ pub fn run_fetch(
     feedback: &mut dyn FnMut(&Feedback),
 ) -> Result<FetchReport, FetchError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !positive(cfg.time_limit_s)
-        || !positive(cfg.leg_timeout_s)
-        || !(cfg.keypoint_tolerance.is_finite() && cfg.keypoint_tolerance >= 0.0)
-        || cfg.look_headings.is_empty()
-        || cfg.look_headings.iter().any(|h| !h.is_finite())
-    {
+    let usable = positive(cfg.time_limit_s)
+        && positive(cfg.leg_timeout_s)
+        && cfg.keypoint_tolerance.is_finite()
+        && cfg.keypoint_tolerance >= 0.0
+        && !cfg.look_headings.is_empty()
+        && cfg.look_headings.iter().all(|h| h.is_finite());
+    if !usable {
         return Err(FetchError::BadConfig(format!(
             "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} look_headings {:?}",
             cfg.time_limit_s, cfg.leg_timeout_s, cfg.keypoint_tolerance, cfg.look_headings
