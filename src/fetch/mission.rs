@@ -639,3 +639,276 @@ fn next_keypoint(
     }
     best
 }
+
+#[cfg(test)]
+mod tests {
+    //! The executive's logic on a scripted robot: navigation teleports, the camera "sees" a
+    //! target as a red column at its true bearing with its true depth, and the matcher finds red.
+    use super::*;
+    use crate::costmap::GridGeometry;
+    use crate::fetch::knowledge::Entry;
+    use crate::fetch::mack::EncoderInfo;
+    use crate::planning::{PlannerConfig, PotentialPlanner};
+
+    struct Scripted {
+        costmap: Costmap,
+        pose: Pose2,
+        t: f64,
+        target: (f64, f64),
+        depth_ok: bool,
+        stopped: usize,
+        goals: Vec<Pose2>,
+    }
+
+    const W: usize = 128;
+    const H: usize = 96;
+
+    fn intr() -> CameraIntrinsics {
+        CameraIntrinsics::from_fov(W, H, 70.0, 60.0)
+    }
+
+    impl FetchEnv for Scripted {
+        fn costmap(&self) -> &Costmap {
+            &self.costmap
+        }
+        fn pose(&self) -> Pose2 {
+            self.pose
+        }
+        fn time(&self) -> f64 {
+            self.t
+        }
+        fn navigate(&mut self, goal: Pose2, _: Option<f64>, _: f64, _: &CancelToken) -> Result<Arrival, String> {
+            let d = (goal.x - self.pose.x).hypot(goal.y - self.pose.y);
+            self.t += d / 0.5 + 1.0;
+            self.pose = goal;
+            self.goals.push(goal);
+            Ok(Arrival { reached: true, reason: "goal reached".into(), driven_m: d })
+        }
+        fn capture(&mut self) -> Result<Capture, String> {
+            let k = intr();
+            let mut color = RgbImage::new(W as u32, H as u32);
+            let mut depth = DepthImage { width: W, height: H, data: vec![f32::NAN; W * H] };
+            let (dx, dy) = (self.target.0 - self.pose.x, self.target.1 - self.pose.y);
+            let bearing = normalize_angle(dy.atan2(dx) - self.pose.yaw);
+            if bearing.abs() < 30f64.to_radians() {
+                let z = dx.hypot(dy) * bearing.cos();
+                // Optical x is to the right: a target to the left (bearing > 0) has u < cx.
+                let u = (k.cx - k.fx * bearing.tan()).round() as i64;
+                for du in -3..=3 {
+                    let uu = u + du;
+                    if uu < 0 || uu >= W as i64 {
+                        continue;
+                    }
+                    for v in 40..56 {
+                        color.put_pixel(uu as u32, v as u32, image::Rgb([255, 0, 0]));
+                        if self.depth_ok {
+                            depth.data[v * W + uu as usize] = z as f32;
+                        }
+                    }
+                }
+            }
+            Ok(Capture {
+                color,
+                color_intrinsics: k,
+                depth,
+                depth_intrinsics: k,
+                depth_to_color: Isometry3::identity(),
+                // The optical centre at the height of the target's column centre (v 40..56 ≈ cy).
+                depth_mount: CameraMount { z: 0.8, ..Default::default() },
+                robot_pose: self.pose,
+            })
+        }
+        fn stop(&mut self) {
+            self.stopped += 1;
+        }
+    }
+
+    struct Red;
+    impl ObjectMatcher for Red {
+        fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
+            let mut b = [f32::MAX, f32::MAX, f32::MIN, f32::MIN];
+            for (x, y, p) in img.enumerate_pixels() {
+                if p.0 == [255, 0, 0] {
+                    b = [b[0].min(x as f32), b[1].min(y as f32), b[2].max(x as f32 + 1.0), b[3].max(y as f32 + 1.0)];
+                }
+            }
+            let found = b[0] <= b[2];
+            let best = if found { b } else { [0.0, 0.0, 1.0, 1.0] };
+            let s = if found { 0.9 } else { 0.1 };
+            Ok(MatchResult { word: word.into(), s_max: s, delta: 0.5, matched: found, best, regions: Vec::new() })
+        }
+    }
+
+    fn knowledge() -> Knowledge {
+        let e = |name: &str, syn: &[&str]| Entry {
+            name: name.into(),
+            label: String::new(),
+            synonyms: syn.iter().map(|s| s.to_string()).collect(),
+            small: true,
+            regions: 1,
+            images: 1,
+            a_s_max: 0.6,
+            delta: 0.5,
+            calibration_images: 1,
+            prototype: vec![1.0],
+        };
+        Knowledge {
+            format: "test".into(),
+            encoder: EncoderInfo { name: "t".into(), version: "t".into(), dim: 1 },
+            margin: 0.1,
+            center: Vec::new(),
+            source: String::new(),
+            entries: vec![e("cup", &["mug", "杯子"]), e("apple", &["苹果"])],
+        }
+    }
+
+    fn env(depth_ok: bool) -> Scripted {
+        let geo = GridGeometry { size_x: 200, size_y: 200, resolution: 0.05, origin_x: 0.0, origin_y: 0.0 };
+        Scripted {
+            costmap: Costmap::new(geo, 0).unwrap(),
+            pose: Pose2::new(1.0, 1.0, 0.0),
+            t: 0.0,
+            target: (7.3, 6.1),
+            depth_ok,
+            stopped: 0,
+            goals: Vec::new(),
+        }
+    }
+
+    fn rooms() -> Vec<RoomSpec> {
+        vec![RoomSpec {
+            name: "kitchen".into(),
+            synonyms: default_room_synonyms("kitchen"),
+            polygon: vec![(5.0, 5.0), (10.0, 5.0), (10.0, 10.0), (5.0, 10.0)],
+        }]
+    }
+
+    fn go(
+        text: &str,
+        env: &mut Scripted,
+        cfg: &FetchConfig,
+        cancel: &CancelToken,
+        fb: &mut dyn FnMut(&Feedback),
+    ) -> FetchReport {
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        run_fetch(text, env, &knowledge(), &Red, &mut planner, &rooms(), cfg, cancel, fb).unwrap()
+    }
+
+    #[test]
+    fn finds_locates_and_approaches_the_target() {
+        let mut e = env(true);
+        let mut stages = Vec::new();
+        let r = go("去厨房拿杯子", &mut e, &FetchConfig::default(), &CancelToken::new(), &mut |f| {
+            stages.push(f.stage)
+        });
+        assert!(r.success, "{}", r.reason);
+        assert_eq!((r.object.as_str(), r.room.as_deref()), ("cup", Some("kitchen")));
+        // Key-points were restricted to the kitchen.
+        assert!(r.keypoints.iter().all(|k| k[0] >= 5.0 && k[1] >= 5.0), "{:?}", r.keypoints);
+        let t = r.target_map_xy.unwrap();
+        assert!((t[0] - 7.3).hypot(t[1] - 6.1) < 0.05, "target {t:?}");
+        let a = r.approach_pose.unwrap();
+        assert!(((a[0] - t[0]).hypot(a[1] - t[1]) - 1.0).abs() < 1e-6, "approach {a:?} not on R = 1 m");
+        // Facing the target (eq. 13).
+        let facing = (t[1] - a[1]).atan2(t[0] - a[0]);
+        assert!(normalize_angle(facing - a[2]).abs() < 1e-6);
+        // The last drive went to the approach pose; the robot was stopped at the end.
+        let last = e.goals.last().unwrap();
+        assert!((last.x - a[0]).abs() < 1e-9 && (last.y - a[1]).abs() < 1e-9);
+        assert!(e.stopped >= 1);
+        for s in
+            [Stage::Parse, Stage::Keypoints, Stage::Travel, Stage::Match, Stage::Locate, Stage::Approach, Stage::Done]
+        {
+            assert!(stages.contains(&s), "no {s:?} feedback in {stages:?}");
+        }
+        let first = |s: Stage| stages.iter().position(|x| *x == s).unwrap();
+        assert!(first(Stage::Parse) < first(Stage::Keypoints) && first(Stage::Keypoints) < first(Stage::Travel));
+        assert!(first(Stage::Match) < first(Stage::Locate) && first(Stage::Locate) < first(Stage::Approach));
+    }
+
+    #[test]
+    fn a_match_without_depth_moves_on_and_the_mission_fails_with_the_reason() {
+        let mut e = env(false);
+        let r = go("find a cup in the kitchen", &mut e, &FetchConfig::default(), &CancelToken::new(), &mut |_| {});
+        assert!(!r.success);
+        assert!(r.reason.contains("could not be located from depth"), "{}", r.reason);
+        assert_eq!(r.visited.len(), r.keypoints.len(), "every key-point visited");
+        assert!(r.matches.iter().any(|m| m.matched));
+        assert!(r.target_map_xy.is_none());
+        assert!(e.stopped >= 1);
+    }
+
+    #[test]
+    fn cancel_stops_the_robot_and_ends_the_mission() {
+        let mut e = env(true);
+        let cancel = CancelToken::new();
+        let c2 = cancel.clone();
+        let r = go("find a cup", &mut e, &FetchConfig::default(), &cancel, &mut |f| {
+            if f.stage == Stage::Travel {
+                c2.cancel();
+            }
+        });
+        assert!(!r.success);
+        assert_eq!(r.reason, "cancelled");
+        assert_eq!(r.visited.len(), 1);
+        assert!(e.stopped >= 1);
+    }
+
+    #[test]
+    fn the_time_limit_ends_the_mission() {
+        let mut e = env(true);
+        e.target = (-50.0, -50.0); // never in view
+        let cfg = FetchConfig { time_limit_s: 30.0, ..Default::default() };
+        let r = go("find an apple", &mut e, &cfg, &CancelToken::new(), &mut |_| {});
+        assert!(!r.success);
+        assert!(r.reason.starts_with("time limit of 30 s"), "{}", r.reason);
+        assert!(r.visited.len() < r.keypoints.len());
+    }
+
+    #[test]
+    fn unknown_objects_and_bad_settings_are_refused_with_the_reason() {
+        let mut e = env(true);
+        let r = go("find a spaceship", &mut e, &FetchConfig::default(), &CancelToken::new(), &mut |_| {});
+        assert!(!r.success);
+        assert!(r.reason.starts_with("command not understood: unknown object 'spaceship'"), "{}", r.reason);
+        assert!(e.goals.is_empty(), "the robot must not move");
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        let bad = FetchConfig { look_headings: vec![f64::NAN], ..Default::default() };
+        let err = run_fetch(
+            "find a cup",
+            &mut e,
+            &knowledge(),
+            &Red,
+            &mut planner,
+            &[],
+            &bad,
+            &CancelToken::new(),
+            &mut |_| {},
+        );
+        assert!(matches!(err, Err(FetchError::BadConfig(_))));
+    }
+
+    #[test]
+    fn path_length_order_visits_the_nearest_by_path() {
+        // A wall between the robot and the nearest key-point by straight line.
+        let mut c = env(true).costmap;
+        for my in 0..180 {
+            for mx in 60..62 {
+                c.set_cost(mx, my, crate::costmap::cost::LETHAL_OBSTACLE);
+            }
+        }
+        let kps = [Pose2::new(3.5, 1.0, 0.0), Pose2::new(1.0, 5.0, 0.0)];
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        let here = Pose2::new(1.0, 1.0, 0.0);
+        assert_eq!(next_keypoint(&c, &mut planner, here, &kps, &[0, 1], VisitOrder::Euclidean), 0);
+        assert_eq!(next_keypoint(&c, &mut planner, here, &kps, &[0, 1], VisitOrder::PathLength), 1);
+    }
+
+    #[test]
+    fn room_synonyms_cover_chinese_and_numbered_rooms() {
+        assert!(default_room_synonyms("kitchen").contains(&"厨房".to_string()));
+        let o2 = default_room_synonyms("office 2");
+        assert!(o2.contains(&"办公室2".to_string()) && o2.contains(&"2号办公室".to_string()), "{o2:?}");
+        assert!(default_room_synonyms("boiler room").is_empty());
+    }
+}

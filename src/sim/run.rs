@@ -311,6 +311,12 @@ impl NavSim {
         out
     }
 
+    /// Zero velocity now: the current goal (if any) is cancelled and the command zeroed.
+    pub fn stop(&mut self) {
+        let _ = self.exec.cancel();
+        self.cmd = Twist2::ZERO;
+    }
+
     /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
     pub fn optimal_length(&self, goal: Pose2) -> f64 {
         let mut statics = match LayeredCostmap::from_config(&CostmapConfig {
