@@ -1,6 +1,7 @@
 # The office floor (maps/office.yaml, 38 x 23 m inside): four offices to the south, reception,
 # open office, conference room and kitchen to the north, a corridor between them; two people walk
-# the corridor and a cart stands in the open office (not in the map).
+# the corridor and a cart stands in the open office (not in the map). Tables carry objects for the
+# fetch tasks (photographs, see data/fetch/README.md); the RGB-D camera is a Kinect v2 on a 1.1 m mast.
 map: office.yaml
 rooms:
   - {name: office 1, polygon: [[0.1, 0.1], [7.9, 0.1], [7.9, 9.9], [0.1, 9.9]]}
@@ -26,3 +27,64 @@ obstacles:
 people:
   - {path: [[5.0, 12.2], [33.0, 12.2]], speed: 0.5, radius: 0.25}
   - {path: [[30.0, 10.8], [10.0, 10.8]], speed: 0.4, radius: 0.25}
+# Furniture: the tables the map already shows (desks, the conference table and its chairs, the
+# kitchen counter) get their heights and colours here; the kitchen table and the reception's coffee
+# table are not in the map (the laser sees them, the static map does not).
+tables:
+  # conference room: the table (0) and its ten chairs (1-10)
+  - {polygon: [[21.5, 16.45], [26.55, 16.45], [26.55, 18.05], [21.5, 18.05]], height: 0.75, colour: [150, 110, 70]}
+  - {polygon: [[22.0, 15.8], [22.4, 15.8], [22.4, 16.2], [22.0, 16.2]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[23.0, 15.8], [23.4, 15.8], [23.4, 16.2], [23.0, 16.2]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[24.0, 15.8], [24.4, 15.8], [24.4, 16.2], [24.0, 16.2]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[25.0, 15.8], [25.4, 15.8], [25.4, 16.2], [25.0, 16.2]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[26.0, 15.8], [26.4, 15.8], [26.4, 16.2], [26.0, 16.2]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[22.0, 18.3], [22.4, 18.3], [22.4, 18.75], [22.0, 18.75]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[23.0, 18.3], [23.4, 18.3], [23.4, 18.75], [23.0, 18.75]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[24.0, 18.3], [24.4, 18.3], [24.4, 18.75], [24.0, 18.75]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[25.0, 18.3], [25.4, 18.3], [25.4, 18.75], [25.0, 18.75]], height: 0.45, colour: [60, 60, 70]}
+  - {polygon: [[26.0, 18.3], [26.4, 18.3], [26.4, 18.75], [26.0, 18.75]], height: 0.45, colour: [60, 60, 70]}
+  # kitchen: the counter along the north wall (11) and a table in the middle (12, not in the map)
+  - {polygon: [[30.0, 21.8], [37.55, 21.8], [37.55, 22.7], [30.0, 22.7]], height: 0.9, colour: [205, 205, 200]}
+  - {polygon: [[32.4, 16.6], [34.0, 16.6], [34.0, 17.6], [32.4, 17.6]], height: 0.75, colour: [225, 222, 215]}
+  # reception: a coffee table (13, not in the map)
+  - {polygon: [[3.0, 17.0], [4.2, 17.0], [4.2, 17.6], [3.0, 17.6]], height: 0.5, colour: [150, 110, 70]}
+  # desks: offices 1-4 (14-21), open office (22-30)
+  - {polygon: [[6.0, 6.5], [7.6, 6.5], [7.6, 7.35], [6.0, 7.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[0.5, 1.0], [2.25, 1.0], [2.25, 1.8], [0.5, 1.8]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[14.0, 6.5], [15.65, 6.5], [15.65, 7.35], [14.0, 7.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[8.4, 1.0], [10.1, 1.0], [10.1, 1.8], [8.4, 1.8]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[24.0, 6.5], [25.65, 6.5], [25.65, 7.35], [24.0, 7.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[16.4, 1.0], [18.15, 1.0], [18.15, 1.8], [16.4, 1.8]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[35.75, 6.5], [37.4, 6.5], [37.4, 7.35], [35.75, 7.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[26.4, 1.0], [28.15, 1.0], [28.15, 1.85], [26.4, 1.85]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[8.5, 15.0], [10.1, 15.0], [10.1, 15.9], [8.5, 15.9]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[8.5, 18.45], [10.1, 18.45], [10.1, 19.35], [8.5, 19.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[8.5, 21.0], [10.1, 21.0], [10.1, 21.85], [8.5, 21.85]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[11.5, 15.0], [13.15, 15.0], [13.15, 15.9], [11.5, 15.9]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[11.5, 18.45], [13.15, 18.45], [13.15, 19.35], [11.5, 19.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[11.5, 21.0], [13.15, 21.0], [13.15, 21.85], [11.5, 21.85]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[14.5, 15.0], [16.15, 15.0], [16.15, 15.9], [14.5, 15.9]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[14.5, 18.45], [16.15, 18.45], [16.15, 19.35], [14.5, 19.35]], height: 0.75, colour: [176, 150, 118]}
+  - {polygon: [[14.5, 21.0], [16.15, 21.0], [16.15, 21.85], [14.5, 21.85]], height: 0.75, colour: [176, 150, 118]}
+# Objects on the tables: photos of the `world` split of data/fetch/stamps.csv (the fetch knowledge
+# never saw them). label = the word the robot is asked for.
+objects:
+  # kitchen
+  - {label: cup, photo: household/dishes/mug.png, position: [31.5, 22.05], height: 0.11}
+  - {label: kettle, photo: household/kettle.png, position: [34.6, 22.2], height: 0.25}
+  - {label: banana, photo: food/fruit/banana.png, position: [36.4, 22.0], height: 0.18}
+  - {label: apple, photo: food/fruit/apple_granny_smith.png, position: [33.0, 16.85], height: 0.08}
+  - {label: orange, photo: food/fruit/orange.png, position: [33.6, 17.35], height: 0.08}
+  # conference room
+  - {label: cup, photo: household/dishes/mug.png, position: [21.8, 17.0], height: 0.11}
+  - {label: bottle, photo: skimage/motorcycle_right.png, position: [26.3, 17.5], height: 0.25}
+  - {label: camera, photo: hobbies/camera_35mm.png, position: [24.0, 17.3], height: 0.1}
+  # reception
+  - {label: teddy bear, photo: animals/mammals/bears/toys/edward_bear.png, position: [3.4, 17.3], height: 0.25}
+  - {label: ball, photo: sports/tennis_ball.png, position: [3.9, 17.3], height: 0.067}
+  # offices
+  - {label: apple, photo: food/fruit/apple_green.png, position: [6.8, 7.0], height: 0.08}
+  - {label: toy, photo: household/rubberduck.png, position: [14.8, 7.0], height: 0.1}
+camera:
+  mount: {x: 0.1, y: 0.0, z: 1.1, yaw: 0.0, pitch: 0.2618, roll: 0.0}
+  depth_offset: [0.0, -0.052, 0.0]

@@ -12,5 +12,7 @@ cargo clippy --release --all-targets -- -D warnings
 echo "== default MACK knowledge (built from the shipped set when absent)"
 cargo build --release
 target/release/ferrobase mack build
+echo "== fetch knowledge (the MACK photos and the knowledge-split stamps; built when absent or stale)"
+target/release/ferrobase mack build --set fetch
 echo "== cargo test"
 cargo test --release -- --test-threads=2

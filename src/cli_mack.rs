@@ -6,6 +6,7 @@ use ferrobase::fetch::eval::{build_default, default_knowledge_path, rows, sample
 use ferrobase::fetch::knowledge::{build, calibrate, open_rgb, BuildConfig, Knowledge, Vocabulary};
 use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::fetch::openimages::read_boxes;
+use ferrobase::fetch::stamps::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
 use ferrobase::vision::default_weights;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -13,8 +14,12 @@ use std::time::Instant;
 
 #[derive(Subcommand)]
 pub enum MackCommand {
-    /// Build knowledge from Open Images-format boxes (no paths: the shipped set's train split).
+    /// Build knowledge from Open Images-format boxes (no paths: the shipped set's train split;
+    /// `--set fetch`: the fetch knowledge from every MACK photo plus the knowledge-split stamps).
     Build {
+        /// Which default knowledge to build when no --boxes are given: `mack` or `fetch`.
+        #[arg(long, default_value = "mack", value_parser = ["mack", "fetch"], conflicts_with = "boxes")]
+        set: String,
         /// Box annotation CSV (Open Images V7 layout).
         #[arg(long, requires_all = ["classes", "images", "out"])]
         boxes: Option<PathBuf>,
@@ -123,6 +128,12 @@ fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
         && k.source == ShippedSet::locate()?.fingerprint()?)
 }
 
+/// Whether a fetch knowledge file matches this encoder and the shipped CSVs.
+pub fn is_current_fetch(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
+    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc)
+        && k.source == fetch_fingerprint(&ferrobase::fetch::stamps::data_dir())?)
+}
+
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
     match path {
         Some(p) => Ok(Knowledge::load(p)?),
@@ -133,6 +144,7 @@ fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge>
 pub fn run(cmd: MackCommand) -> Result<()> {
     match cmd {
         MackCommand::Build {
+            set,
             boxes,
             classes,
             images,
@@ -149,6 +161,21 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             let enc = encoder()?;
             let t = Instant::now();
             let (k, stats, out) = match boxes {
+                None if set == "fetch" => {
+                    let out = out.unwrap_or_else(default_fetch_knowledge_path);
+                    if out.is_file() && !force {
+                        if let Ok(k) = Knowledge::load(&out) {
+                            if is_current_fetch(&k, &enc)? {
+                                eprintln!("mack build: {} is up to date (--force rebuilds)", out.display());
+                                return Ok(());
+                            }
+                        }
+                    }
+                    eprintln!("mack build: building the fetch knowledge into {}", out.display());
+                    let work = ferrobase::vision::vision_dir().join("fetch-build");
+                    let (k, stats) = build_fetch_knowledge(&enc, &work, &out, margin)?;
+                    (k, stats, out)
+                }
                 None => {
                     let out = out.unwrap_or_else(default_knowledge_path);
                     if out.is_file() && !force {

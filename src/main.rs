@@ -11,6 +11,7 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod cli_camera;
 mod cli_mack;
 
 #[derive(Parser)]
@@ -51,6 +52,11 @@ enum Command {
     Mack {
         #[command(subcommand)]
         command: cli_mack::MackCommand,
+    },
+    /// The simulator's RGB-D camera: capture frames of a world.
+    Camera {
+        #[command(subcommand)]
+        command: cli_camera::CameraCommand,
     },
     /// Benchmarks against in-repo baselines, measured in the same run.
     Bench {
@@ -755,6 +761,7 @@ fn main() -> Result<()> {
         }
         Command::Costmap(a) => costmap(&a),
         Command::Mack { command } => cli_mack::run(command),
+        Command::Camera { command } => cli_camera::run(command),
         Command::Plan(a) => plan(&a),
         Command::Kinematics(a) => kinematics(&a),
         Command::Sim(a) => sim(&a),

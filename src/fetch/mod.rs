@@ -10,3 +10,4 @@ pub mod knowledge;
 pub mod mack;
 pub mod openimages;
 pub mod projection;
+pub mod stamps;

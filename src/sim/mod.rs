@@ -5,16 +5,19 @@
 //! navigation stack sees only the laser, odometry and that estimate. Time is the simulator's own
 //! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
 
+mod camera;
 mod picture;
 mod run;
 mod truth;
 mod world;
 
+pub use camera::{camera_geometry, object_box, RgbdFrame, SceneGrid, Texture};
 pub use picture::render_run;
 pub use run::{goal_rng, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};
 pub use world::{
-    point_in_polygon, BaseSpec, LaserSpec, NoiseSpec, ObstacleSpec, PersonSpec, RobotSpec, Room, World, WorldError,
+    point_in_polygon, BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec,
+    RobotSpec, Room, TableSpec, World, WorldError,
 };
 
 use crate::costmap::observation::LaserScan;
@@ -53,6 +56,9 @@ pub enum SimError {
     /// The robot's footprint.
     #[error(transparent)]
     Footprint(#[from] crate::geometry::FootprintError),
+    /// An object's photo could not be loaded (run scripts/fetch_vision.sh).
+    #[error(transparent)]
+    Photo(#[from] crate::fetch::stamps::StampError),
     /// The start pose is inside an obstacle.
     #[error("the start pose ({x:.2}, {y:.2}) collides with the world")]
     StartInCollision {
@@ -95,6 +101,8 @@ pub struct Simulator {
     moving_people_collisions: usize,
     in_contact: bool,
     travelled: f64,
+    camera_rng: ChaCha8Rng,
+    scene: Option<Arc<(SceneGrid, Vec<Texture>)>>,
 }
 
 impl Simulator {
@@ -140,6 +148,8 @@ impl Simulator {
             moving_people_collisions: 0,
             in_contact: false,
             travelled: 0.0,
+            camera_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6361_6d65_7261),
+            scene: None,
         })
     }
 
@@ -189,6 +199,33 @@ impl Simulator {
     /// Whether the robot currently touches something.
     pub fn in_contact(&self) -> bool {
         self.in_contact
+    }
+
+    /// The wall grid and the objects' photos the camera renders (loaded on first use).
+    pub fn scene(&mut self) -> Result<Arc<(SceneGrid, Vec<Texture>)>, SimError> {
+        if let Some(s) = &self.scene {
+            return Ok(s.clone());
+        }
+        let grid = SceneGrid::new(&self.world, &self.map.grid);
+        let catalogue =
+            crate::fetch::stamps::PhotoCatalogue::shipped().map_err(crate::fetch::stamps::StampError::from)?;
+        let textures = self
+            .world
+            .objects
+            .iter()
+            .map(|o| catalogue.cutout(&o.photo).map(|image| Texture { image }))
+            .collect::<Result<Vec<_>, _>>()?;
+        let s = Arc::new((grid, textures));
+        self.scene = Some(s.clone());
+        Ok(s)
+    }
+
+    /// An RGB-D frame from the camera at the current true pose, people included. Noise comes from
+    /// the camera's own seeded RNG, so capturing does not change the other sensors' noise.
+    pub fn capture_rgbd(&mut self) -> Result<RgbdFrame, SimError> {
+        let scene = self.scene()?;
+        let people = self.truth.people_at(self.time);
+        Ok(camera::render(&self.world, &scene.0, &scene.1, people, self.pose, self.time, &mut self.camera_rng))
     }
 
     /// Advances `dt` seconds with the commanded body twist; returns what the sensors report.

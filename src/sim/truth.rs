@@ -1,5 +1,5 @@
 //! The true world the simulator checks against: the map's occupied cells plus the extra
-//! obstacles, and the people where they are at a given time. Laser rays are cast against it and
+//! obstacles and the tables, and the people where they are at a given time. Laser rays are cast against it and
 //! footprints collide with it; the navigation stack never sees it directly.
 
 use super::world::{point_in_polygon, PersonSpec, World};
@@ -48,9 +48,10 @@ impl Truth {
         let res = map.info.resolution as f64;
         let (ox, oy) = (map.info.origin.x, map.info.origin.y);
         let mut solid: Vec<bool> = map.data.iter().map(|&v| v >= 65).collect();
-        for o in &world.obstacles {
-            let xs = o.polygon.iter().map(|p| p[0]);
-            let ys = o.polygon.iter().map(|p| p[1]);
+        let polygons = world.obstacles.iter().map(|o| &o.polygon).chain(world.tables.iter().map(|t| &t.polygon));
+        for polygon in polygons {
+            let xs = polygon.iter().map(|p| p[0]);
+            let ys = polygon.iter().map(|p| p[1]);
             let (x0, x1) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(f64::MIN, f64::max));
             let (y0, y1) = (ys.clone().fold(f64::MAX, f64::min), ys.fold(f64::MIN, f64::max));
             let cx = |x: f64| (((x - ox) / res).floor().max(0.0) as usize).min(w.saturating_sub(1));
@@ -58,7 +59,7 @@ impl Truth {
             for j in cy(y0)..=cy(y1) {
                 for i in cx(x0)..=cx(x1) {
                     let c = Point2::new(ox + (i as f64 + 0.5) * res, oy + (j as f64 + 0.5) * res);
-                    if point_in_polygon(c, &o.polygon) {
+                    if point_in_polygon(c, polygon) {
                         solid[j * w + i] = true;
                     }
                 }

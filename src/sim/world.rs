@@ -1,5 +1,7 @@
 //! World files (`maps/*.world.yaml`): the map the world is built on, named rooms, the robot,
-//! its sensors, its start, extra static obstacles the map does not show, and people walking.
+//! its sensors, its start, extra static obstacles the map does not show, people walking, tables
+//! (solid boxes the laser sees; furniture the map may or may not show), objects standing on the
+//! tables (photographs, see `data/fetch/stamps.csv`) and the RGB-D camera.
 
 use crate::geometry::Point2;
 use serde::Deserialize;
@@ -28,6 +30,44 @@ pub enum WorldError {
     /// The map it names could not be loaded.
     #[error(transparent)]
     Map(#[from] crate::map::MapError),
+    /// A value is out of range (non-finite, a negative size, an empty field of view, …).
+    #[error("{}: {key}: {reason}", path.display())]
+    BadValue {
+        /// The file.
+        path: PathBuf,
+        /// Which value (`objects[2].height`).
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An object names a photo that is neither in `data/fetch/stamps.csv` nor a box of the MACK set.
+    #[error("{}: objects[{index}] ({label}): unknown photo '{photo}' (a File of data/fetch/stamps.csv, or ImageID#DisplayName of data/mack)", path.display())]
+    UnknownPhoto {
+        /// The file.
+        path: PathBuf,
+        /// Index in `objects`.
+        index: usize,
+        /// The object's label.
+        label: String,
+        /// The photo named.
+        photo: String,
+    },
+    /// An object does not stand on (or above) a table.
+    #[error("{}: objects[{index}] ({label}) at ({x:.2}, {y:.2}) is not on a table{}", path.display(), .below.map(|h| format!(" (z is below the top at {h:.2} m)")).unwrap_or_default())]
+    NotOnTable {
+        /// The file.
+        path: PathBuf,
+        /// Index in `objects`.
+        index: usize,
+        /// The object's label.
+        label: String,
+        /// Position x.
+        x: f64,
+        /// Position y.
+        y: f64,
+        /// The top of the table under it, when it stands inside one.
+        below: Option<f64>,
+    },
 }
 
 /// A named room.
@@ -159,6 +199,139 @@ fn default_person_radius() -> f64 {
     0.25
 }
 
+/// A table: a solid box (prism over its outline) from the floor to `height`. The laser sees it
+/// like an obstacle; the camera renders its top and sides.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    /// Outline, metres, map frame.
+    pub polygon: Vec<[f64; 2]>,
+    /// Top height, metres (default: 0.75).
+    #[serde(default = "default_table_height")]
+    pub height: f64,
+    /// Colour of the top, RGB 0–255 (default: [150, 110, 70], wood); the sides are darker.
+    #[serde(default = "default_table_colour")]
+    pub colour: [u8; 3],
+}
+
+fn default_table_height() -> f64 {
+    0.75
+}
+
+fn default_table_colour() -> [u8; 3] {
+    [150, 110, 70]
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    label: String,
+    photo: String,
+    position: [f64; 2],
+    height: f64,
+    #[serde(default)]
+    z: Option<f64>,
+    #[serde(default)]
+    transparent: bool,
+}
+
+/// An object standing on a table, rendered as a camera-facing photo cut-out (billboard).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSpec {
+    /// What it is: the knowledge word the robot is asked for (`cup`).
+    pub label: String,
+    /// Its appearance: a `File` of `data/fetch/stamps.csv` (path under the stamps directory) or
+    /// `ImageID#DisplayName` (the first box of that class in a `data/mack` photo, cut as a rectangle).
+    pub photo: String,
+    /// Centre of its base, metres, map frame (the billboard stands on this point).
+    pub position: [f64; 2],
+    /// Physical height, metres; the width follows from the photo's aspect.
+    pub height: f64,
+    /// Height of its base above the floor, metres (default: the top of the table under it).
+    pub z: f64,
+    /// Transparent (glass): the depth camera gets holes or what is behind it.
+    pub transparent: bool,
+    /// Index in `tables` of the table it stands on.
+    pub table: usize,
+}
+
+/// Where a camera sits on the base (radians; see `fetch::projection::CameraMount`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountSpec {
+    /// Forward, metres.
+    #[serde(default)]
+    pub x: f64,
+    /// Left, metres.
+    #[serde(default)]
+    pub y: f64,
+    /// Height of the optical centre above the floor, metres.
+    pub z: f64,
+    /// Pan, radians, positive = left.
+    #[serde(default)]
+    pub yaw: f64,
+    /// Tilt, radians, positive = looking down.
+    #[serde(default)]
+    pub pitch: f64,
+    /// Roll, radians.
+    #[serde(default)]
+    pub roll: f64,
+}
+
+/// The RGB-D camera (defaults: a Kinect v2 on a 1.1 m mast tilted 15° down).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    /// Colour image width, pixels (default: 640).
+    pub colour_width: usize,
+    /// Colour image height, pixels (default: 480).
+    pub colour_height: usize,
+    /// Colour horizontal field of view, degrees (default: 70).
+    pub hfov_deg: f64,
+    /// Colour vertical field of view, degrees (default: 60).
+    pub vfov_deg: f64,
+    /// Depth image width (default: 512).
+    pub depth_width: usize,
+    /// Depth image height (default: 424).
+    pub depth_height: usize,
+    /// Depth horizontal field of view, degrees (default: 70.6).
+    pub depth_hfov_deg: f64,
+    /// Depth vertical field of view, degrees (default: 60).
+    pub depth_vfov_deg: f64,
+    /// Nearest depth reading, metres (default: 0.5).
+    pub min_depth: f64,
+    /// Farthest depth reading, metres (default: 4.5).
+    pub max_depth: f64,
+    /// The colour camera on the base (default: x 0.1, z 1.1, pitch 15°).
+    pub mount: MountSpec,
+    /// The depth camera's optical centre relative to the colour camera's, metres, in the colour
+    /// camera's body axes (x forward, y left, z up; same orientation) (default: [0, -0.052, 0],
+    /// Kinect v2's IR camera 5.2 cm to the right of the colour camera).
+    pub depth_offset: [f64; 3],
+    /// Height the map's occupied cells are extruded to, metres (default: 2.5).
+    pub wall_height: f64,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        Self {
+            colour_width: 640,
+            colour_height: 480,
+            hfov_deg: 70.0,
+            vfov_deg: 60.0,
+            depth_width: 512,
+            depth_height: 424,
+            depth_hfov_deg: 70.6,
+            depth_vfov_deg: 60.0,
+            min_depth: 0.5,
+            max_depth: 4.5,
+            mount: MountSpec { x: 0.1, y: 0.0, z: 1.1, yaw: 0.0, pitch: 15f64.to_radians(), roll: 0.0 },
+            depth_offset: [0.0, -0.052, 0.0],
+            wall_height: 2.5,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawWorld {
@@ -174,6 +347,12 @@ struct RawWorld {
     obstacles: Vec<ObstacleSpec>,
     #[serde(default)]
     people: Vec<PersonSpec>,
+    #[serde(default)]
+    tables: Vec<TableSpec>,
+    #[serde(default)]
+    objects: Vec<RawObject>,
+    #[serde(default)]
+    camera: CameraSpec,
 }
 
 /// A validated world file.
@@ -197,6 +376,12 @@ pub struct World {
     pub obstacles: Vec<ObstacleSpec>,
     /// People.
     pub people: Vec<PersonSpec>,
+    /// Tables.
+    pub tables: Vec<TableSpec>,
+    /// Objects on the tables.
+    pub objects: Vec<ObjectSpec>,
+    /// The RGB-D camera.
+    pub camera: CameraSpec,
 }
 
 impl World {
@@ -234,6 +419,69 @@ impl World {
                 return Err(invalid(format!("people[{i}]: needs two waypoints and a speed >= 0")));
             }
         }
+        let bad =
+            |key: String, reason: &str| WorldError::BadValue { path: path.to_path_buf(), key, reason: reason.into() };
+        for (i, t) in raw.tables.iter().enumerate() {
+            if t.polygon.len() < 3 {
+                return Err(bad(format!("tables[{i}].polygon"), "needs three points"));
+            }
+            if t.polygon.iter().flatten().any(|v| !v.is_finite()) {
+                return Err(bad(format!("tables[{i}].polygon"), "must be finite"));
+            }
+            if !(t.height.is_finite() && t.height > 0.0) {
+                return Err(bad(format!("tables[{i}].height"), "must be finite and > 0"));
+            }
+        }
+        check_camera(&raw.camera).map_err(|(k, r)| bad(format!("camera.{k}"), r))?;
+        let photos = crate::fetch::stamps::PhotoCatalogue::shipped();
+        let mut objects = Vec::with_capacity(raw.objects.len());
+        for (i, o) in raw.objects.into_iter().enumerate() {
+            let finite = o.position.iter().chain([&o.height]).chain(o.z.iter()).all(|v| v.is_finite());
+            if !finite {
+                return Err(bad(format!("objects[{i}]"), "position, height and z must be finite"));
+            }
+            if o.height <= 0.0 || o.height > 2.0 {
+                return Err(bad(format!("objects[{i}].height"), "must be in (0, 2] m"));
+            }
+            if !photos.as_ref().is_ok_and(|c| c.knows(&o.photo)) {
+                return Err(WorldError::UnknownPhoto {
+                    path: path.to_path_buf(),
+                    index: i,
+                    label: o.label,
+                    photo: o.photo,
+                });
+            }
+            let p = Point2::new(o.position[0], o.position[1]);
+            // The highest table whose outline contains the position.
+            let under = raw
+                .tables
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| point_in_polygon(p, &t.polygon))
+                .max_by(|a, b| a.1.height.total_cmp(&b.1.height));
+            let not_on = |below| WorldError::NotOnTable {
+                path: path.to_path_buf(),
+                index: i,
+                label: o.label.clone(),
+                x: p.x,
+                y: p.y,
+                below,
+            };
+            let Some((table, t)) = under else { return Err(not_on(None)) };
+            let z = o.z.unwrap_or(t.height);
+            if z < t.height - 0.01 {
+                return Err(not_on(Some(t.height)));
+            }
+            objects.push(ObjectSpec {
+                label: o.label,
+                photo: o.photo,
+                position: o.position,
+                height: o.height,
+                z,
+                transparent: o.transparent,
+                table,
+            });
+        }
         Ok(Self {
             path: path.to_path_buf(),
             map,
@@ -244,13 +492,61 @@ impl World {
             start: raw.start,
             obstacles: raw.obstacles,
             people: raw.people,
+            tables: raw.tables,
+            objects,
+            camera: raw.camera,
         })
+    }
+
+    /// The objects with their true positions (for `true_target_xy`).
+    pub fn objects(&self) -> &[ObjectSpec] {
+        &self.objects
     }
 
     /// The room containing a point, by name.
     pub fn room_at(&self, p: Point2) -> Option<&str> {
         self.rooms.iter().find(|r| point_in_polygon(p, &r.polygon)).map(|r| r.name.as_str())
     }
+}
+
+fn check_camera(c: &CameraSpec) -> Result<(), (&'static str, &'static str)> {
+    for (k, v) in [
+        ("colour_width", c.colour_width),
+        ("colour_height", c.colour_height),
+        ("depth_width", c.depth_width),
+        ("depth_height", c.depth_height),
+    ] {
+        if v == 0 || v > 8192 {
+            return Err((k, "must be in 1..=8192 pixels"));
+        }
+    }
+    for (k, v) in [
+        ("hfov_deg", c.hfov_deg),
+        ("vfov_deg", c.vfov_deg),
+        ("depth_hfov_deg", c.depth_hfov_deg),
+        ("depth_vfov_deg", c.depth_vfov_deg),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v < 170.0) {
+            return Err((k, "must be a field of view in (0, 170) degrees"));
+        }
+    }
+    if !(c.min_depth.is_finite() && c.max_depth.is_finite() && c.min_depth >= 0.0 && c.min_depth < c.max_depth) {
+        return Err(("min_depth", "needs 0 <= min_depth < max_depth, both finite"));
+    }
+    if !(c.wall_height.is_finite() && c.wall_height > 0.0) {
+        return Err(("wall_height", "must be finite and > 0"));
+    }
+    let m = c.mount;
+    if ![m.x, m.y, m.z, m.yaw, m.pitch, m.roll].iter().all(|v| v.is_finite()) {
+        return Err(("mount", "must be finite"));
+    }
+    if !(m.z > 0.0 && m.z < c.wall_height) {
+        return Err(("mount.z", "must be above the floor and below the ceiling"));
+    }
+    if !c.depth_offset.iter().all(|v| v.is_finite()) {
+        return Err(("depth_offset", "must be finite"));
+    }
+    Ok(())
 }
 
 /// Even-odd point-in-polygon test.

@@ -1,0 +1,105 @@
+//! `ferrobase camera capture`: one RGB-D frame of a world from a pose, as PNGs.
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use ferrobase::geometry::Pose2;
+use ferrobase::sim::{Simulator, World};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Subcommand)]
+pub enum CameraCommand {
+    /// Render the simulated RGB-D camera at a pose: colour PNG, optionally depth (16-bit mm PNG).
+    Capture {
+        /// The world file.
+        #[arg(long)]
+        world: PathBuf,
+        /// Robot pose x,y,yaw (metres, radians, map frame).
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Simulated time (where the people are), seconds.
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Colour image out.
+        #[arg(long)]
+        out: PathBuf,
+        /// Depth image out (16-bit grey PNG, millimetres, 0 = no reading).
+        #[arg(long)]
+        depth: Option<PathBuf>,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn parse_pose(s: &str) -> Result<Pose2> {
+    let v: Vec<f64> =
+        s.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().context("--pose x,y,yaw")?;
+    match v.as_slice() {
+        [x, y, yaw] if v.iter().all(|a| a.is_finite()) => Ok(Pose2::new(*x, *y, *yaw)),
+        _ => bail!("--pose needs three finite numbers x,y,yaw, got '{s}'"),
+    }
+}
+
+pub fn run(cmd: CameraCommand) -> Result<()> {
+    match cmd {
+        CameraCommand::Capture { world, pose, time, out, depth, seed, json } => {
+            let pose = parse_pose(&pose)?;
+            let w = World::load(&world)?;
+            let mut sim = Simulator::new(w, seed)?;
+            sim.teleport(pose);
+            while sim.time() + 1e-9 < time {
+                sim.step(ferrobase::geometry::Twist2::ZERO, (time - sim.time()).min(0.05));
+                sim.teleport(pose);
+            }
+            sim.scene()?; // load photos outside the timing
+            let t = Instant::now();
+            let f = sim.capture_rgbd()?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            f.color.save(&out).with_context(|| format!("writing {}", out.display()))?;
+            if let Some(p) = &depth {
+                let mm: Vec<u16> = f
+                    .depth
+                    .data
+                    .iter()
+                    .map(|&d| if d.is_finite() && d > 0.0 { (d * 1000.0).round().min(65535.0) as u16 } else { 0 })
+                    .collect();
+                let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
+                    f.depth.width as u32,
+                    f.depth.height as u32,
+                    mm,
+                )
+                .context("depth buffer")?;
+                img.save(p).with_context(|| format!("writing {}", p.display()))?;
+            }
+            let valid = f.depth.data.iter().filter(|d| d.is_finite()).count();
+            if json {
+                println!(
+                    "{}",
+                    json!({"pose": [pose.x, pose.y, pose.yaw], "colour": [f.color.width(), f.color.height()],
+                        "depth": [f.depth.width, f.depth.height], "valid_depth_fraction": valid as f64 / f.depth.data.len() as f64,
+                        "millis": ms, "out": out, "depth_out": depth})
+                );
+            } else {
+                println!(
+                    "{}x{} colour + {}x{} depth ({:.0} % valid) at ({:.2}, {:.2}, {:.2}) in {:.1} ms → {}",
+                    f.color.width(),
+                    f.color.height(),
+                    f.depth.width,
+                    f.depth.height,
+                    100.0 * valid as f64 / f.depth.data.len() as f64,
+                    pose.x,
+                    pose.y,
+                    pose.yaw,
+                    ms,
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+    }
+}
