@@ -11,3 +11,4 @@ pub mod mack;
 pub mod mission;
 pub mod openimages;
 pub mod projection;
+pub mod stamps;
