@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use ferrobase::fetch::eval::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
-use ferrobase::fetch::knowledge::{build, calibrate, open_rgb, BuildConfig, Knowledge, Vocabulary};
+use ferrobase::fetch::knowledge::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
 use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::fetch::openimages::read_boxes;
 use ferrobase::fetch::stamps::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
@@ -130,8 +130,7 @@ fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
 
 /// Whether a fetch knowledge file matches this encoder and the shipped CSVs.
 pub fn is_current_fetch(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
-    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc)
-        && k.source == fetch_fingerprint(&ferrobase::fetch::stamps::data_dir())?)
+    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc) && k.source == fetch_source()?)
 }
 
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
@@ -139,6 +138,61 @@ fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge>
         Some(p) => Ok(Knowledge::load(p)?),
         None => default_knowledge(enc),
     }
+}
+
+/// The calibration scene of the fetch knowledge's thresholds.
+pub fn calibration_world() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps/calibration.world.yaml")
+}
+
+/// The fetch knowledge's source tag: the fetch set's fingerprint plus the calibration scene's.
+fn fetch_source() -> Result<String> {
+    let world =
+        std::fs::read(calibration_world()).with_context(|| format!("reading {}", calibration_world().display()))?;
+    let h = world.iter().fold(0xcbf29ce484222325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100000001b3));
+    Ok(format!("{} + sim calibration {h:016x}", fetch_fingerprint(&ferrobase::fetch::stamps::data_dir())?))
+}
+
+/// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator.
+fn build_and_calibrate_fetch(enc: &CnnEncoder, out: &Path, margin: f32) -> Result<(Knowledge, BuildStats)> {
+    let work = ferrobase::vision::vision_dir().join("fetch-build");
+    let (mut k, stats) = build_fetch_knowledge(enc, &work, out, margin)?;
+    let world = ferrobase::sim::World::load(&calibration_world())?;
+    let cal = {
+        let proposer = SlidingWindows::default();
+        let m = Matcher::new(enc, &proposer, &k, MatchConfig::default())?;
+        ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
+    };
+    for c in &cal {
+        if let Some(e) = k.entries.iter_mut().find(|e| e.name == c.word) {
+            e.a_s_max = c.a_s_max;
+            e.delta = c.delta;
+            e.calibration_images = c.frames;
+        }
+        eprintln!(
+            "fetch knowledge: '{}' calibrated in the simulator on {} frames: A@S_max {:.3}, δ {:.3} (max S_max where absent {:.3})",
+            c.word, c.frames, c.a_s_max, c.delta, c.max_absent
+        );
+    }
+    k.source = fetch_source()?;
+    k.save(out)?;
+    Ok((k, stats))
+}
+
+/// The default fetch knowledge, built (and saved) when absent or stale.
+pub fn fetch_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
+    let out = default_fetch_knowledge_path();
+    if out.is_file() {
+        if let Ok(k) = Knowledge::load(&out) {
+            if is_current_fetch(&k, enc)? {
+                return Ok(k);
+            }
+        }
+        eprintln!("fetch: {} is stale (other encoder or edited data); rebuilding", out.display());
+    } else {
+        eprintln!("fetch: building the fetch knowledge into {}", out.display());
+    }
+    Ok(build_and_calibrate_fetch(enc, &out, 0.1)?.0)
 }
 
 pub fn run(cmd: MackCommand) -> Result<()> {
@@ -172,8 +226,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                         }
                     }
                     eprintln!("mack build: building the fetch knowledge into {}", out.display());
-                    let work = ferrobase::vision::vision_dir().join("fetch-build");
-                    let (k, stats) = build_fetch_knowledge(&enc, &work, &out, margin)?;
+                    let (k, stats) = build_and_calibrate_fetch(&enc, &out, margin)?;
                     (k, stats, out)
                 }
                 None => {

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod cli_camera;
+mod cli_fetch;
 mod cli_mack;
 
 #[derive(Parser)]
@@ -46,6 +47,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fetch an object on the embedded simulator from a spoken or typed command (Yuan et al.).
+    Fetch(cli_fetch::FetchArgs),
     /// Body twist <-> wheel speeds of a base, with saturation against wheel limits.
     Kinematics(KinematicsArgs),
     /// MACK cross-modal retrieval: build knowledge, query a photo, evaluate.
@@ -206,6 +209,9 @@ struct KinematicsArgs {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Object fetch: SR, APL, SPL per key-point density, with and without optimisation (Table 5),
+    /// and per object (Table 7).
+    Fetch(cli_fetch::BenchFetchArgs),
     /// MACK: backbone per image, pooling + matching of 100 regions × 100 words, crop-then-match.
     Mack {
         /// The photo (default: the shipped coffee.png).
@@ -762,6 +768,8 @@ fn main() -> Result<()> {
         Command::Costmap(a) => costmap(&a),
         Command::Mack { command } => cli_mack::run(command),
         Command::Camera { command } => cli_camera::run(command),
+        Command::Fetch(a) => cli_fetch::fetch(&a),
+        Command::Bench { command: BenchCommand::Fetch(a) } => cli_fetch::bench_fetch(&a),
         Command::Plan(a) => plan(&a),
         Command::Kinematics(a) => kinematics(&a),
         Command::Sim(a) => sim(&a),

@@ -6,6 +6,7 @@
 //! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
 
 mod camera;
+pub mod fetch;
 mod picture;
 mod run;
 mod truth;

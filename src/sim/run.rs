@@ -100,6 +100,38 @@ pub struct NavSim {
     pub driven: Vec<Pose2>,
     /// AMCL, when the stack localises itself (it then sees only laser and odometry).
     pub amcl: Option<crate::localization::Amcl>,
+    /// The map the stack was given: the world's map with its tables drawn in, as a map made with
+    /// the furniture in place shows them (the extra obstacles and the people are not in it).
+    pub stack_map: crate::map::OccupancyGrid,
+}
+
+/// `grid` with every cell whose centre lies inside one of the world's tables marked occupied.
+pub fn furnished_map(grid: &crate::map::OccupancyGrid, world: &World) -> crate::map::OccupancyGrid {
+    let mut out = grid.clone();
+    let (w, h) = (grid.info.width as usize, grid.info.height as usize);
+    let res = f64::from(grid.info.resolution);
+    let o = grid.info.origin;
+    let (c, s) = (o.yaw.cos(), o.yaw.sin());
+    for t in &world.tables {
+        // Cells in the table's bounding box only.
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for p in &t.polygon {
+            let (dx, dy) = (p[0] - o.x, p[1] - o.y);
+            let (mx, my) = ((c * dx + s * dy) / res, (-s * dx + c * dy) / res);
+            (x0, y0, x1, y1) = (x0.min(mx), y0.min(my), x1.max(mx), y1.max(my));
+        }
+        let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n);
+        for my in clamp(y0.floor(), h)..clamp(y1.ceil() + 1.0, h) {
+            for mx in clamp(x0.floor(), w)..clamp(x1.ceil() + 1.0, w) {
+                let (lx, ly) = ((mx as f64 + 0.5) * res, (my as f64 + 0.5) * res);
+                let p = crate::geometry::Point2::new(o.x + c * lx - s * ly, o.y + s * lx + c * ly);
+                if super::world::point_in_polygon(p, &t.polygon) {
+                    out.data[my * w + mx] = 100;
+                }
+            }
+        }
+    }
+    out
 }
 
 fn laser_source() -> ObservationSourceConfig {
@@ -175,12 +207,13 @@ impl NavSim {
     /// `global_costmap`, `local_costmap`, `NavfnROS`/`GlobalPlanner`, `DWAPlannerROS`), possibly empty.
     pub fn new(world: World, seed: u64, params: &Value) -> Result<Self, RunError> {
         let sim = Simulator::new(world, seed)?;
+        let stack_map = furnished_map(&sim.map.grid, &sim.world);
         let (gcfg, lcfg) = costmaps(&sim.world, params)?;
         let mut global = LayeredCostmap::from_config(&gcfg)?;
-        global.set_map(&sim.map.grid)?;
+        global.set_map(&stack_map)?;
         let mut local = LayeredCostmap::from_config(&lcfg)?;
         if lcfg.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
-            local.set_map(&sim.map.grid)?;
+            local.set_map(&stack_map)?;
         }
         let (mb, _) = MoveBaseConfig::from_params(params)?;
         let planner_kind = match params.get("base_global_planner").and_then(Value::as_str) {
@@ -220,6 +253,7 @@ impl NavSim {
             record: None,
             driven: vec![start],
             amcl: None,
+            stack_map,
         };
         ns.global.update_map(start, 0.0)?;
         ns.local.update_map(start, 0.0)?;
@@ -232,7 +266,7 @@ impl NavSim {
     /// covariance: the stack then sees only the laser and odometry.
     pub fn enable_amcl(&mut self, mut cfg: crate::localization::AmclConfig, seed: u64) {
         cfg.initial_pose = self.sim.true_pose();
-        self.amcl = Some(crate::localization::Amcl::new(cfg, &self.sim.map.grid, seed));
+        self.amcl = Some(crate::localization::Amcl::new(cfg, &self.stack_map, seed));
     }
 
     /// The sensors' last report.
@@ -327,7 +361,7 @@ impl NavSim {
             Ok(c) => c,
             Err(_) => return 0.0,
         };
-        if statics.set_map(&self.sim.map.grid).is_err() || statics.update_map(self.sim.true_pose(), 0.0).is_err() {
+        if statics.set_map(&self.stack_map).is_err() || statics.update_map(self.sim.true_pose(), 0.0).is_err() {
             return 0.0;
         }
         let mut p = PotentialPlanner::new(PlannerConfig::global_planner());

@@ -1,0 +1,369 @@
+//! `ferrobase fetch` and `ferrobase bench fetch`: the object-fetch mission on the embedded simulator.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use ferrobase::fetch::keypoints::KeypointConfig;
+use ferrobase::fetch::knowledge::Knowledge;
+use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::fetch::mission::{Feedback, FetchConfig, VisitOrder};
+use ferrobase::sim::fetch::{render_episode, run_episode, Episode};
+use ferrobase::sim::World;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `ferrobase fetch`.
+#[derive(Args, Debug, Clone)]
+pub struct FetchArgs {
+    /// The command, English or Chinese ("find a cup in the kitchen", "去会议室找杯子").
+    pub command: String,
+    /// World file.
+    #[arg(long, default_value = "maps/office.world.yaml")]
+    pub world: PathBuf,
+    /// Key-point density range, metres per point ("3.5-4.5").
+    #[arg(long, default_value = "3.5-4.5")]
+    pub density: String,
+    /// Skip key-point optimisation (random navigable waypoints only).
+    #[arg(long)]
+    pub no_optimize: bool,
+    /// Seed (key-points and simulator noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Visit order: euclidean (the paper) or path.
+    #[arg(long, default_value = "euclidean")]
+    pub order: String,
+    /// Headings looked at per key-point (evenly spaced from the key-point's heading).
+    #[arg(long, default_value_t = 6)]
+    pub looks: usize,
+    /// Knowledge file (default: the fetch knowledge in the vision cache, built when absent).
+    #[arg(long)]
+    pub knowledge: Option<PathBuf>,
+    /// Mission time limit, simulated seconds.
+    #[arg(long, default_value_t = 900.0)]
+    pub time_limit: f64,
+    /// Picture of the map, key-points, path, target and approach ring.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses "a-b" (metres per point).
+pub fn parse_density(s: &str) -> Result<(f64, f64)> {
+    let (a, b) = s.split_once('-').with_context(|| format!("density '{s}': expected MIN-MAX, e.g. 3.5-4.5"))?;
+    let (a, b): (f64, f64) = (
+        a.trim().parse().with_context(|| format!("density '{s}': '{a}' is not a number"))?,
+        b.trim().parse().with_context(|| format!("density '{s}': '{b}' is not a number"))?,
+    );
+    if !(a.is_finite() && b.is_finite() && a > 0.0 && b >= a) {
+        bail!("density '{s}': need 0 < MIN <= MAX");
+    }
+    Ok((a, b))
+}
+
+/// Evenly spaced look headings relative to the key-point's heading, alternating left/right.
+pub fn look_headings(n: usize) -> Vec<f64> {
+    let n = n.max(1);
+    let step = std::f64::consts::TAU / n as f64;
+    let mut out = vec![0.0];
+    let mut k = 1;
+    while out.len() < n {
+        out.push(step * k as f64);
+        if out.len() < n {
+            out.push(-step * k as f64);
+        }
+        k += 1;
+    }
+    out.into_iter().map(ferrobase::geometry::normalize_angle).collect()
+}
+
+/// The mission settings of the command line.
+pub fn fetch_config(
+    density: (f64, f64),
+    optimize: bool,
+    seed: u64,
+    order: VisitOrder,
+    looks: usize,
+    time_limit: f64,
+) -> FetchConfig {
+    FetchConfig {
+        keypoints: KeypointConfig {
+            density_min: density.0,
+            density_max: density.1,
+            optimize,
+            seed,
+            ..Default::default()
+        },
+        order,
+        look_headings: look_headings(looks),
+        time_limit_s: time_limit,
+        ..Default::default()
+    }
+}
+
+/// The CNN encoder from the vision cache.
+pub fn encoder() -> Result<CnnEncoder> {
+    CnnEncoder::load(&ferrobase::vision::default_weights(), CnnEncoder::DEFAULT_LONG_SIDE)
+        .context("loading the EfficientNet-Lite0 weights (run scripts/setup.sh)")
+}
+
+/// The knowledge at `path`, or the default fetch knowledge (built when absent or stale).
+pub fn knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
+    match path {
+        Some(p) => Ok(Knowledge::load(p)?),
+        None => crate::cli_mack::fetch_knowledge(enc),
+    }
+}
+
+fn print_feedback(quiet: bool) -> impl FnMut(&Feedback) {
+    move |f: &Feedback| {
+        if !quiet {
+            eprintln!("[{}] {}", f.stage.name(), f.text);
+        }
+    }
+}
+
+/// `ferrobase fetch`.
+pub fn fetch(a: &FetchArgs) -> Result<()> {
+    let density = parse_density(&a.density)?;
+    let order: VisitOrder = a.order.parse().map_err(anyhow::Error::msg)?;
+    let cfg = fetch_config(density, !a.no_optimize, a.seed, order, a.looks, a.time_limit);
+    let world = World::load(&a.world)?;
+    let enc = encoder()?;
+    let k = knowledge(&enc, &a.knowledge)?;
+    let proposer = SlidingWindows::default();
+    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
+    let mut fb = print_feedback(false);
+    let ep = run_episode(world, a.seed, &a.command, &k, &matcher, &cfg, 1.0, &mut fb)?;
+    if let Some(png) = &a.png {
+        write_png(&a.world, a.seed, &ep, png)?;
+    }
+    let r = &ep.report;
+    let human = format!(
+        "{}: {}{}\nkey-points {} (before optimisation {}), visited {}, looks {}\ntarget {} (true {}), approach pose {}\npath {:.2} m (shortest {:.2} m, SPL {:.3}), {:.1} s simulated, {} collisions, {:.1} s wall",
+        if ep.success { "success" } else { "failure" },
+        r.reason,
+        ep.failure.as_ref().filter(|_| r.success).map(|f| format!(" — but {f}")).unwrap_or_default(),
+        r.keypoints.len(),
+        r.keypoints_before.len(),
+        r.visited.len(),
+        r.matches.len(),
+        xy(r.target_map_xy),
+        xy(ep.true_target_xy),
+        r.approach_pose.map(|p| format!("({:.2}, {:.2}, {:.0}°)", p[0], p[1], p[2].to_degrees())).unwrap_or_else(|| "none".into()),
+        r.path_length_m,
+        ep.optimal_length_m,
+        ep.spl,
+        r.time_s,
+        ep.collisions,
+        ep.wall_s,
+    );
+    let matches: Vec<_> = r
+        .matches
+        .iter()
+        .map(|m| json!({"keypoint": m.keypoint, "pose": m.pose, "s_max": m.s_max, "delta": m.delta, "matched": m.matched, "box": m.bbox}))
+        .collect();
+    let v = json!({
+        "success": ep.success,
+        "reason": ep.failure.clone().unwrap_or_else(|| r.reason.clone()),
+        "mission_reason": r.reason,
+        "object": r.object,
+        "room": r.room,
+        "keypoints": r.keypoints,
+        "keypoints_before": r.keypoints_before,
+        "visited": r.visited,
+        "matches": matches,
+        "target_map_xy": r.target_map_xy,
+        "true_target_xy": ep.true_target_xy,
+        "approach_pose": r.approach_pose,
+        "path_length_m": r.path_length_m,
+        "optimal_length_m": ep.optimal_length_m,
+        "spl": ep.spl,
+        "collisions": ep.collisions,
+        "time_s": r.time_s,
+        "wall_s": ep.wall_s,
+        "log": r.log,
+    });
+    if a.json {
+        println!("{v}");
+    } else {
+        println!("{human}");
+    }
+    Ok(())
+}
+
+fn xy(p: Option<[f64; 2]>) -> String {
+    p.map(|p| format!("({:.2}, {:.2})", p[0], p[1])).unwrap_or_else(|| "none".into())
+}
+
+/// Writes the episode's picture on the world's static costmap.
+pub fn write_png(world_path: &Path, seed: u64, ep: &Episode, png: &Path) -> Result<()> {
+    let world = World::load(world_path)?;
+    let nav = ferrobase::sim::NavSim::new(world, seed, &serde_yaml::Value::Null)?;
+    let c = nav.global.master();
+    let rgb = render_episode(c, ep);
+    image::save_buffer(png, &rgb, c.size_x(), c.size_y(), image::ColorType::Rgb8)
+        .with_context(|| format!("writing {}", png.display()))?;
+    Ok(())
+}
+
+/// Arguments of `ferrobase bench fetch`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchFetchArgs {
+    /// Episodes per setting (the paper: 30).
+    #[arg(long, default_value_t = 30)]
+    pub episodes: usize,
+    /// Density ranges, metres per point, comma separated.
+    #[arg(long, default_value = "8-10,6-8,4.5-6,3.5-4.5,2.5-3.5")]
+    pub densities: String,
+    /// World files, comma separated.
+    #[arg(long, default_value = "maps/office.world.yaml")]
+    pub worlds: String,
+    /// Only with optimisation (skip the unoptimised rows).
+    #[arg(long)]
+    pub optimized_only: bool,
+    /// Headings looked at per key-point.
+    #[arg(long, default_value_t = 6)]
+    pub looks: usize,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Knowledge file (default: the fetch knowledge).
+    #[arg(long)]
+    pub knowledge: Option<PathBuf>,
+    /// JSON rows on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Aggregates of a set of episodes (the paper's definitions: APL over successful episodes only).
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Score {
+    /// Episodes.
+    pub n: usize,
+    /// Success rate.
+    pub sr: f64,
+    /// Mean path length of successful episodes, metres.
+    pub apl: f64,
+    /// Mean SPL.
+    pub spl: f64,
+    /// Mean simulated mission time, seconds.
+    pub time_s: f64,
+}
+
+/// Scores episodes.
+pub fn score(eps: &[&Episode]) -> Score {
+    let n = eps.len();
+    if n == 0 {
+        return Score::default();
+    }
+    let ok: Vec<_> = eps.iter().filter(|e| e.success).collect();
+    Score {
+        n,
+        sr: ok.len() as f64 / n as f64,
+        apl: if ok.is_empty() { 0.0 } else { ok.iter().map(|e| e.report.path_length_m).sum::<f64>() / ok.len() as f64 },
+        spl: eps.iter().map(|e| e.spl).sum::<f64>() / n as f64,
+        time_s: eps.iter().map(|e| e.report.time_s).sum::<f64>() / n as f64,
+    }
+}
+
+/// A random free start pose for episode `i` (deterministic), away from every object.
+fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
+    use rand::{Rng, SeedableRng};
+    let nav = ferrobase::sim::NavSim::new(world.clone(), seed, &serde_yaml::Value::Null)?;
+    let c = nav.global.master();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_f37c);
+    for _ in 0..10_000 {
+        let (mx, my) = (rng.gen_range(0..c.size_x()), rng.gen_range(0..c.size_y()));
+        if c.cost(mx, my) != Some(0) {
+            continue;
+        }
+        let (x, y) = c.map_to_world(mx, my);
+        if world.objects.iter().all(|o| (o.position[0] - x).hypot(o.position[1] - y) > 2.0) {
+            return Ok([x, y, rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)]);
+        }
+    }
+    bail!("no free start pose found in {}", world.path.display())
+}
+
+/// `ferrobase bench fetch`: SR, APL, SPL and time per density and optimisation setting (the paper's
+/// Table 5 layout) and per object (Table 7 layout).
+pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
+    let densities: Vec<(String, (f64, f64))> =
+        a.densities.split(',').map(|d| parse_density(d).map(|r| (d.trim().to_string(), r))).collect::<Result<_>>()?;
+    let enc = encoder()?;
+    let k = knowledge(&enc, &a.knowledge)?;
+    let proposer = SlidingWindows::default();
+    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
+    let mut rows = Vec::new();
+    let mut per_object: std::collections::BTreeMap<String, Vec<Episode>> = Default::default();
+    let mut human = String::from("world            density   opt   n    SR      APL (m)  SPL     time (s)\n");
+    for wpath in a.worlds.split(',').map(|s| PathBuf::from(s.trim())) {
+        let world = World::load(&wpath)?;
+        let mut labels: Vec<String> = world.objects.iter().map(|o| o.label.clone()).collect();
+        labels.sort();
+        labels.dedup();
+        labels.retain(|l| k.lookup(l).is_ok());
+        if labels.is_empty() {
+            bail!("{}: no object of the knowledge's vocabulary in the world", wpath.display());
+        }
+        for (dname, d) in &densities {
+            for optimize in [true, false] {
+                if !optimize && a.optimized_only {
+                    continue;
+                }
+                let mut eps = Vec::new();
+                for i in 0..a.episodes {
+                    let seed = a.seed + i as u64;
+                    let label = &labels[i % labels.len()];
+                    let mut w = world.clone();
+                    w.start = start_pose(&world, seed)?;
+                    let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
+                    let text = format!("find a {label}");
+                    let mut quiet = print_feedback(true);
+                    let ep = run_episode(w, seed, &text, &k, &matcher, &cfg, 1.0, &mut quiet)?;
+                    eprintln!(
+                        "{} {dname} opt={optimize} #{i} '{text}': {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                        wpath.display(),
+                        if ep.success { "success" } else { ep.failure.as_deref().unwrap_or("failure") },
+                        ep.report.path_length_m,
+                        ep.spl,
+                        ep.report.time_s,
+                        ep.wall_s
+                    );
+                    eps.push(ep);
+                }
+                let s = score(&eps.iter().collect::<Vec<_>>());
+                human.push_str(&format!(
+                    "{:<16} {:<9} {:<5} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}\n",
+                    wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
+                    dname,
+                    if optimize { "yes" } else { "no" },
+                    s.n,
+                    s.sr * 100.0,
+                    s.apl,
+                    s.spl,
+                    s.time_s
+                ));
+                rows.push(json!({"world": wpath, "density": dname, "optimized": optimize, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s}));
+                for ep in eps {
+                    per_object.entry(ep.report.object.clone()).or_default().push(ep);
+                }
+            }
+        }
+    }
+    human.push_str("\nobject           n    SR      SPL\n");
+    let mut objects = Vec::new();
+    for (o, eps) in &per_object {
+        let s = score(&eps.iter().collect::<Vec<_>>());
+        human.push_str(&format!("{o:<16} {:<4} {:>5.1}%  {:>6.3}\n", s.n, s.sr * 100.0, s.spl));
+        objects.push(json!({"object": o, "episodes": s.n, "sr": s.sr, "spl": s.spl}));
+    }
+    if a.json {
+        eprintln!("{human}");
+        println!("{}", json!({"settings": rows, "objects": objects}));
+    } else {
+        println!("{human}");
+    }
+    Ok(())
+}
