@@ -49,13 +49,23 @@ fn md5_text(pkg: &str, text: &str, cache: &mut BTreeMap<String, String>) -> Stri
     constants.into_iter().chain(fields).collect::<Vec<_>>().join("\n")
 }
 
+/// `msg/<pkg>/<Type>.msg` for vendored ROS packages, `msg/<pkg>/msg/<Type>.msg` for ferrobase's
+/// own (laid out as ROS packages).
+fn msg_path(pkg: &str, name: &str) -> std::path::PathBuf {
+    let dir = Path::new("msg").join(pkg);
+    if dir.join("package.xml").is_file() {
+        dir.join("msg").join(format!("{name}.msg"))
+    } else {
+        dir.join(format!("{name}.msg"))
+    }
+}
+
 fn md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> String {
     let full = format!("{pkg}/{name}");
     if let Some(m) = cache.get(&full) {
         return m.clone();
     }
-    let text = std::fs::read_to_string(Path::new("msg").join(pkg).join(format!("{name}.msg")))
-        .unwrap_or_else(|e| panic!("msg/{full}.msg: {e}"));
+    let text = std::fs::read_to_string(msg_path(pkg, name)).unwrap_or_else(|e| panic!("msg/{full}.msg: {e}"));
     let hex = hex_md5(&md5_text(pkg, &text, cache));
     cache.insert(full, hex.clone());
     hex
@@ -87,6 +97,14 @@ fn vendored_messages_have_the_ros_md5sums() {
         ("actionlib_msgs", "GoalID.msg", "302881f31927c1df708a2dbab0e80ee8"),
         ("actionlib_msgs", "GoalStatus.msg", "d388f9b87b3c471f784434d671988d4a"),
         ("actionlib_msgs", "GoalStatusArray.msg", "8b2b82f13216d0a8ea88bd3af735e619"),
+        // ferrobase's own, the values genaction.py + genmsg give (tests/ros_msgs.rs runs them)
+        ("ferrobase_msgs", "FetchAction.msg", "96674eade09f0f49caf6681b159791f4"),
+        ("ferrobase_msgs", "FetchActionFeedback.msg", "975a5f41f639208fafe793a38504b104"),
+        ("ferrobase_msgs", "FetchActionGoal.msg", "6ec1d63958f9b7973a45648b6d3c587b"),
+        ("ferrobase_msgs", "FetchActionResult.msg", "9b0d2885945878dc0caec277517e1c1a"),
+        ("ferrobase_msgs", "FetchFeedback.msg", "2ee8440460cf8b67353a2bc98e5f378f"),
+        ("ferrobase_msgs", "FetchGoal.msg", "cba5e21e920a3a2b7b375cb65b64cdea"),
+        ("ferrobase_msgs", "FetchResult.msg", "1e1c0526acb00cd3e1405ebc63b9c6d1"),
         ("geometry_msgs", "Point.msg", "4a842b65f413084dc2b10fb484ea7f17"),
         ("geometry_msgs", "Point32.msg", "cc153912f1453b708d221682bc23d9ac"),
         ("geometry_msgs", "Polygon.msg", "cd60a26494a087f577976f0329fa120e"),
@@ -148,7 +166,8 @@ fn vendored_messages_have_the_ros_md5sums() {
     for pkg in std::fs::read_dir("msg").unwrap() {
         let pkg = pkg.unwrap().path();
         if pkg.is_dir() {
-            for f in std::fs::read_dir(&pkg).unwrap() {
+            let dir = if pkg.join("package.xml").is_file() { pkg.join("msg") } else { pkg.clone() };
+            for f in std::fs::read_dir(&dir).unwrap() {
                 let f = f.unwrap().path();
                 if f.extension().is_some_and(|x| x == "msg" || x == "srv") {
                     let p = pkg.file_name().unwrap().to_str().unwrap().to_string();

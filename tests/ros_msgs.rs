@@ -8,6 +8,7 @@
 
 use ferrobase::ros::message::{RosMessage, RosService};
 use ferrobase::ros::msgs::actionlib_msgs::*;
+use ferrobase::ros::msgs::ferrobase_msgs::*;
 use ferrobase::ros::msgs::geometry_msgs::*;
 use ferrobase::ros::msgs::map_msgs::*;
 use ferrobase::ros::msgs::move_base_msgs::*;
@@ -41,6 +42,11 @@ fn python(script: &str, args: &[String]) -> Value {
     let out = Command::new(PYTHON).arg("-c").arg(script).args(args).output().unwrap();
     assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Whether a type is one of ferrobase's own packages (not installed by any Debian package).
+fn own(t: &str) -> bool {
+    genmsg::OWN_PACKAGES.iter().any(|p| t.split('/').next() == Some(p))
 }
 
 /// (TYPE, md5, definition) of every Rust message type; services have no definition.
@@ -130,7 +136,9 @@ fn md5sums_and_definitions_equal_the_ros_python_classes() {
     let ours = rust_types();
     let services: BTreeSet<&str> = genmsg::service_types().iter().copied().collect();
     // every vendored definition has a Rust type and the other way round
-    let mut vendored: BTreeSet<String> = genmsg::message_types().iter().map(|t| t.to_string()).collect();
+    // (ferrobase's own packages are checked against genaction + genpy in `ferrobase_msgs_…` below)
+    let mut vendored: BTreeSet<String> =
+        genmsg::message_types().iter().filter(|t| !own(t)).map(|t| t.to_string()).collect();
     for s in &services {
         vendored.extend([s.to_string(), format!("{s}Request"), format!("{s}Response")]);
     }
@@ -163,8 +171,11 @@ fn md5sums_and_definitions_equal_the_ros_python_classes() {
 fn vendored_definitions_are_verbatim_copies_of_the_installed_ones() {
     let probe = std::path::Path::new("/usr/share/std_msgs/msg/Header.msg");
     assert!(probe.exists(), "{} missing: {SETUP}", probe.display());
-    let files =
-        genmsg::message_types().iter().map(|t| (t, "msg")).chain(genmsg::service_types().iter().map(|t| (t, "srv")));
+    let files = genmsg::message_types()
+        .iter()
+        .filter(|t| !own(t))
+        .map(|t| (t, "msg"))
+        .chain(genmsg::service_types().iter().map(|t| (t, "srv")));
     for (t, ext) in files {
         let (pkg, name) = t.split_once('/').unwrap();
         let installed = std::fs::read_to_string(format!("/usr/share/{pkg}/{ext}/{name}.{ext}")).unwrap();
@@ -586,4 +597,130 @@ fn samples_serialise_like_genpy() {
     // every python sample was checked
     let theirs: BTreeSet<&String> = py.as_object().unwrap().keys().collect();
     assert_eq!(theirs, cases.keys().collect());
+}
+
+/// Serialises ferrobase_msgs samples with the classes genpy generated (argv[1]: their directory).
+const FETCH_SAMPLES: &str = r#"
+import io, json, sys
+sys.path.insert(0, sys.argv[1])
+import genpy
+from actionlib_msgs.msg import GoalID, GoalStatus
+from ferrobase_msgs.msg import FetchActionGoal, FetchActionResult, FetchActionFeedback, FetchGoal, FetchResult, FetchFeedback
+from geometry_msgs.msg import PoseStamped
+from std_msgs.msg import Header
+
+def ps(frame, x):
+    p = PoseStamped()
+    p.header.frame_id = frame
+    p.header.stamp = genpy.Time(7, 8)
+    p.pose.position.x = x
+    p.pose.orientation.w = 1.0
+    return p
+
+status = GoalStatus(goal_id=GoalID(stamp=genpy.Time(3, 4), id='/move_base-1-3.4'), status=GoalStatus.SUCCEEDED,
+                    text='reached the orange')
+samples = {
+    'goal': FetchActionGoal(header=Header(seq=1, stamp=genpy.Time(1, 2), frame_id=''),
+                            goal_id=GoalID(stamp=genpy.Time(3, 4), id='g'), goal=FetchGoal(command='find an orange 橙子')),
+    'result': FetchActionResult(header=Header(seq=2), status=status,
+                                result=FetchResult(success=True, object_pose=ps('map', 2.5), approach_pose=ps('map', 1.5),
+                                                   reason='reached the orange at (2.50, 7.00)')),
+    'feedback': FetchActionFeedback(header=Header(seq=3), status=status,
+                                    feedback=FetchFeedback(stage='match', keypoint=-1, s_max=float('nan'), text='no')),
+}
+out = {}
+for name, msg in samples.items():
+    b = io.BytesIO()
+    msg.serialize(b)
+    out[name] = b.getvalue().hex()
+print(json.dumps(out))
+"#;
+
+#[test]
+fn ferrobase_msgs_equal_what_genaction_and_genpy_generate() {
+    // actionlib's genaction.py splits Fetch.action into the .msg files, genmsg computes their md5,
+    // genpy generates the Python classes a rospy client imports: all must agree with ours.
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(PYTHON)
+        .arg("tests/ros/gen_ferrobase_msgs.py")
+        .arg(env!("CARGO_MANIFEST_DIR"))
+        .arg(dir.path())
+        .output()
+        .unwrap_or_else(|e| panic!("{PYTHON}: {e}: {SETUP}"));
+    assert!(out.status.success(), "gen_ferrobase_msgs.py failed ({SETUP}):\n{}", String::from_utf8_lossy(&out.stderr));
+    let py: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ours = [
+        (FetchAction::TYPE, FetchAction::md5(), FetchAction::definition()),
+        (FetchActionGoal::TYPE, FetchActionGoal::md5(), FetchActionGoal::definition()),
+        (FetchActionResult::TYPE, FetchActionResult::md5(), FetchActionResult::definition()),
+        (FetchActionFeedback::TYPE, FetchActionFeedback::md5(), FetchActionFeedback::definition()),
+        (FetchGoal::TYPE, FetchGoal::md5(), FetchGoal::definition()),
+        (FetchResult::TYPE, FetchResult::md5(), FetchResult::definition()),
+        (FetchFeedback::TYPE, FetchFeedback::md5(), FetchFeedback::definition()),
+    ];
+    // genaction makes exactly the vendored files, byte for byte
+    assert_eq!(py["names"], py["vendored"]);
+    let made: BTreeSet<String> =
+        py["names"].as_array().unwrap().iter().map(|n| format!("ferrobase_msgs/{}", n.as_str().unwrap())).collect();
+    let vendored: BTreeSet<String> = genmsg::message_types().iter().filter(|t| own(t)).map(|t| t.to_string()).collect();
+    assert_eq!(made, vendored);
+    assert_eq!(made, ours.iter().map(|o| o.0.to_string()).collect::<BTreeSet<_>>());
+    for (t, md5, def) in ours {
+        let c = &py["types"][t];
+        assert_eq!(c["same_as_vendored"], true, "msg/{t}.msg differs from what genaction.py generates");
+        assert_eq!(c["type"], t);
+        assert_eq!(c["genmsg_md5"], md5, "{t}: md5 text was\n{}", genmsg::md5_text(t).unwrap());
+        assert_eq!(c["md5"], md5, "{t} (genpy)");
+        assert_eq!(c["full_text"].as_str(), Some(def), "{t}: full text");
+    }
+
+    // and the generated classes serialise exactly as ours
+    let out = Command::new(PYTHON).arg("-c").arg(FETCH_SAMPLES).arg(dir.path().join("py")).output().unwrap();
+    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let py: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ps = |frame: &str, x: f64| PoseStamped {
+        header: Header { seq: 0, stamp: Time::new(7, 8), frame_id: frame.into() },
+        pose: Pose {
+            position: Point { x, y: 0.0, z: 0.0 },
+            orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 },
+        },
+    };
+    let st = GoalStatus {
+        goal_id: GoalID { stamp: Time::new(3, 4), id: "/move_base-1-3.4".into() },
+        status: GoalStatus::SUCCEEDED,
+        text: "reached the orange".into(),
+    };
+    let h = |seq: u32, stamp: Time| Header { seq, stamp, frame_id: String::new() };
+    same(
+        &py,
+        "goal",
+        &FetchActionGoal {
+            header: h(1, Time::new(1, 2)),
+            goal_id: GoalID { stamp: Time::new(3, 4), id: "g".into() },
+            goal: FetchGoal { command: "find an orange 橙子".into() },
+        },
+    );
+    same(
+        &py,
+        "result",
+        &FetchActionResult {
+            header: h(2, Time::default()),
+            status: st.clone(),
+            result: FetchResult {
+                success: true,
+                object_pose: ps("map", 2.5),
+                approach_pose: ps("map", 1.5),
+                reason: "reached the orange at (2.50, 7.00)".into(),
+            },
+        },
+    );
+    same(
+        &py,
+        "feedback",
+        &FetchActionFeedback {
+            header: h(3, Time::default()),
+            status: st,
+            feedback: FetchFeedback { stage: "match".into(), keypoint: -1, s_max: f32::NAN, text: "no".into() },
+        },
+    );
 }

@@ -31,6 +31,19 @@ macro_rules! vendored {
     };
 }
 
+/// ferrobase's own message packages, laid out as ROS packages: `msg/<pkg>/msg/<Type>.msg`
+/// (generated from `msg/<pkg>/action/*.action` by actionlib's `genaction.py`).
+macro_rules! own {
+    ($($pkg:ident / $name:ident),* $(,)?) => {
+        &[$((
+            concat!(stringify!($pkg), "/", stringify!($name)),
+            include_str!(concat!(
+                env!("CARGO_MANIFEST_DIR"), "/msg/", stringify!($pkg), "/msg/", stringify!($name), ".msg"
+            )),
+        )),*]
+    };
+}
+
 /// Every vendored `.msg`: (`pkg/Type`, verbatim text).
 const MESSAGES: &[(&str, &str)] = vendored!("msg":
     std_msgs/Header, std_msgs/String, std_msgs/Empty,
@@ -52,6 +65,20 @@ const MESSAGES: &[(&str, &str)] = vendored!("msg":
     move_base_msgs/MoveBaseResult, move_base_msgs/MoveBaseActionResult,
     move_base_msgs/RecoveryStatus,
 );
+
+/// ferrobase's own `.msg` files (not part of any ROS distribution): (`pkg/Type`, text).
+const OWN_MESSAGES: &[(&str, &str)] = own!(
+    ferrobase_msgs / FetchAction,
+    ferrobase_msgs / FetchActionGoal,
+    ferrobase_msgs / FetchActionResult,
+    ferrobase_msgs / FetchActionFeedback,
+    ferrobase_msgs / FetchGoal,
+    ferrobase_msgs / FetchResult,
+    ferrobase_msgs / FetchFeedback,
+);
+
+/// The ROS packages of [`OWN_MESSAGES`].
+pub const OWN_PACKAGES: &[&str] = &["ferrobase_msgs"];
 
 /// Every vendored `.srv`: (`pkg/Type`, verbatim text).
 const SERVICES: &[(&str, &str)] =
@@ -242,7 +269,7 @@ fn full_text(name: &str, specs: &HashMap<String, Spec>) -> String {
 fn build() -> Result<Registry, String> {
     let mut specs = HashMap::new();
     let mut messages = Vec::new();
-    for &(name, text) in MESSAGES {
+    for &(name, text) in MESSAGES.iter().chain(OWN_MESSAGES) {
         specs.insert(name.to_string(), parse(name, text)?);
         messages.push(name);
     }
@@ -294,7 +321,7 @@ pub fn definition(type_name: &str) -> Option<&'static str> {
 
 /// The verbatim text of a vendored `.msg` or `.srv` (`pkg/Type`).
 pub fn source(type_name: &str) -> Option<&'static str> {
-    MESSAGES.iter().chain(SERVICES).find(|(n, _)| *n == type_name).map(|(_, t)| *t)
+    MESSAGES.iter().chain(OWN_MESSAGES).chain(SERVICES).find(|(n, _)| *n == type_name).map(|(_, t)| *t)
 }
 
 /// Every vendored message type (`pkg/Type`, `.msg` files only), in a fixed order.

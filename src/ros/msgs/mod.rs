@@ -416,6 +416,7 @@ macro_rules! service {
 }
 
 pub mod actionlib_msgs;
+pub mod ferrobase_msgs;
 pub mod geometry_msgs;
 pub mod map_msgs;
 pub mod move_base_msgs;

@@ -1,4 +1,5 @@
 use super::actionlib_msgs::*;
+use super::ferrobase_msgs::*;
 use super::geometry_msgs::*;
 use super::map_msgs::*;
 use super::move_base_msgs::*;
@@ -102,6 +103,26 @@ fn every_type_round_trips_and_refuses_truncations() {
     check(&header("base_link"));
     check(&std_msgs::String { data: "hello".into() });
     check(&Empty {});
+    check(&FetchActionGoal {
+        header: header(""),
+        goal_id: GoalID { stamp: Time::new(5, 6), id: "fetch-1".into() },
+        goal: FetchGoal { command: "找橙子".into() },
+    });
+    check(&FetchActionResult {
+        header: header(""),
+        status: goal_status(3),
+        result: FetchResult {
+            success: true,
+            object_pose: pose_stamped(2.0),
+            approach_pose: pose_stamped(1.0),
+            reason: "reached the orange".into(),
+        },
+    });
+    check(&FetchActionFeedback {
+        header: header(""),
+        status: goal_status(1),
+        feedback: FetchFeedback { stage: "match".into(), keypoint: -1, s_max: 0.25, text: "heading 0°".into() },
+    });
     check(&Float32MultiArray::vector("wheels", vec![1.0, -2.0, f32::INFINITY]));
     check(&Float32MultiArray {
         layout: MultiArrayLayout {
@@ -361,6 +382,11 @@ fn md5sums_and_definitions_follow_genmsg() {
     assert_eq!(GetPlanRequest::md5(), "e25a43e0752bcca599a8c2eef8282df8");
     assert_eq!(GetPlanResponse::md5(), "0002bc113c0259d71f6cf8cbc9430e18");
     assert_eq!(std_srvs::Empty::md5(), "d41d8cd98f00b204e9800998ecf8427e");
+    // ferrobase's own action, as genaction + genmsg compute it (tests/ros_msgs.rs runs them)
+    assert_eq!(FetchGoal::md5(), "cba5e21e920a3a2b7b375cb65b64cdea");
+    assert_eq!(FetchActionGoal::md5(), "6ec1d63958f9b7973a45648b6d3c587b");
+    assert_eq!(FetchActionResult::md5(), "9b0d2885945878dc0caec277517e1c1a");
+    assert_eq!(FetchActionFeedback::md5(), "975a5f41f639208fafe793a38504b104");
     assert_eq!(<GetPlan as RosService>::TYPE, "nav_msgs/GetPlan");
     // constants come first in the md5 text, without their comments
     let text = genmsg::md5_text("actionlib_msgs/GoalStatus").unwrap();
@@ -392,7 +418,7 @@ fn md5sums_and_definitions_follow_genmsg() {
     assert_eq!(Empty::definition(), "");
     assert_eq!(genmsg::definition("nav_msgs/GetPlan"), None, "services have no message_definition");
     assert_eq!(genmsg::md5sum("nav_msgs/Nope"), None);
-    assert_eq!(genmsg::message_types().len(), 44);
+    assert_eq!(genmsg::message_types().len(), 51);
     assert_eq!(
         genmsg::service_types(),
         ["nav_msgs/GetPlan", "nav_msgs/GetMap", "nav_msgs/SetMap", "nav_msgs/LoadMap", "std_srvs/Empty"]
