@@ -15,9 +15,14 @@
 //! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
 //! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
 //! - [`action`]: the actionlib server state machine.
+//! - [`fetch_server`], [`fetch_params`], [`camera`]: the fetch mission's `~fetch` action and
+//!   `~command` topic in the move_base node, its parameters, RGB-D camera input.
 
 pub mod action;
 pub mod amcl_node;
+pub mod camera;
+pub mod fetch_params;
+pub mod fetch_server;
 pub mod map_server;
 pub mod master;
 pub mod message;

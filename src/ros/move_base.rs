@@ -263,7 +263,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         }
     };
     let mut exec = Executive::new(mb.clone(), Box::new(PotentialPlanner::new(pcfg.clone())), controller, footprint);
-    let planner_for_service = Arc::new(Mutex::new(PotentialPlanner::new(pcfg)));
+    let planner_for_service = Arc::new(Mutex::new(PotentialPlanner::new(pcfg.clone())));
     let gframe = gcfg.global_frame.clone();
     let base_frame = gcfg.robot_base_frame.clone();
     let tol = gcfg.transform_tolerance;
@@ -405,6 +405,18 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             Ok(std_srvs::EmptyResponse {})
         })?;
     }
+
+    // The fetch mission (~fetch action, ~command topic) drives through this executive.
+    let fetch = super::fetch_server::start(super::fetch_server::FetchSetup {
+        node: node.clone(),
+        params: params.clone(),
+        costmap: shared_costmap.clone(),
+        tf: tf.clone(),
+        global_frame: gframe.clone(),
+        base_frame: base_frame.clone(),
+        tf_tolerance: tol,
+        planner: pcfg,
+    })?;
 
     let mut action: SimpleActionServerCore<mbm::MoveBaseGoal> = SimpleActionServerCore::new(&node.name);
     let dt = 1.0 / mb.controller_frequency.max(0.1);
@@ -594,6 +606,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                     }
                 }
                 goal_pub.publish(&pose_stamped(g, &gframe, Time::now()));
+                fetch.external_goal();
                 if let Some(prev) = exec.set_goal(g, None, now_wall) {
                     if let Some(Outcome::Aborted(t)) = prev.outcome {
                         if let Ok(s) = action.set_aborted(&t) {
@@ -604,10 +617,23 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             }
         }
 
+        // A fetch mission's goal or stop (a mission goal preempts a move_base goal).
+        fetch.set_pose(pose);
+        let link = fetch.before_tick(&mut exec, now_wall);
+        if link.started && action.is_active() {
+            if let Ok(s) = action.set_preempted("preempted by a fetch mission") {
+                result_pub.publish(&result_msg(&s, &node.name));
+            }
+        }
+        if let Some(c) = link.cmd {
+            publish_cmd(&cmd_pub, c);
+        }
+
         // One control cycle.
         let mut inputs =
             Inputs { now: now_wall, pose, pose_stamp, twist: ib.twist, global: &mut global, local: &mut local };
         let out = exec.tick(&mut inputs);
+        fetch.after_tick(&out, pose);
         if let Some(c) = out.cmd {
             publish_cmd(&cmd_pub, c);
             if let Some(wp) = &wheel_pub {
