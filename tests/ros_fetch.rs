@@ -87,8 +87,9 @@ fn robot_pose(path: &Path) -> (f64, f64) {
     (v.first().copied().unwrap_or(f64::NAN), v.get(1).copied().unwrap_or(f64::NAN))
 }
 
-#[test]
-fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
+/// A master with the shipped move_base and fetch parameters loaded (plus `overrides`, rosparam
+/// YAML values), the rospy robot, and the Python message classes; `dir` holds the scratch files.
+fn rig(dir: &Path, overrides: &[(&str, &str)]) -> (Roscore, Proc, PathBuf) {
     let core = Roscore::start();
     for (file, ns) in [
         ("launch/params/costmap_common_params.yaml", "/move_base/global_costmap"),
@@ -101,18 +102,23 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     ] {
         core.run_ok("rosparam", &["load", file, ns]);
     }
-    let dir = tempfile::tempdir().unwrap();
-    let py = generate_python_msgs(dir.path());
+    for (k, v) in overrides {
+        core.run_ok("rosparam", &["set", k, v]);
+    }
+    let py = generate_python_msgs(dir);
+    let mut robot = Command::new(ros_common::PYTHON);
+    robot.args(["tests/ros/fake_robot.py", "--pose-file"]).arg(dir.join("pose"));
+    let robot = spawn(&core, robot, "fake_robot.py");
+    (core, robot, py)
+}
+
+/// The rospy camera showing the orange photo at [`OBJECT`] (`extra`: encodings, stamp age).
+fn camera(core: &Roscore, dir: &Path, extra: &[&str]) -> Proc {
     let photos = ferrobase::vision::photos_dir();
-    let (orange, background) = (dir.path().join("orange.ppm"), dir.path().join("horses.ppm"));
+    let (orange, background) = (dir.join("orange.ppm"), dir.join("horses.ppm"));
     write_ppm(&photos.join("orange.jpg"), &orange);
     write_ppm(&photos.join("horses.jpg"), &background);
     let b = labelled_box("orange", "/m/0cyhj_");
-
-    let pose_file = dir.path().join("pose");
-    let mut robot = Command::new(ros_common::PYTHON);
-    robot.args(["tests/ros/fake_robot.py", "--pose-file"]).arg(&pose_file);
-    let _robot = spawn(&core, robot, "fake_robot.py");
     let mut camera = Command::new(ros_common::PYTHON);
     camera
         .arg("tests/ros/fake_camera.py")
@@ -122,11 +128,28 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
         .arg(&background)
         .args(["--box", &b[0].to_string(), &b[1].to_string(), &b[2].to_string(), &b[3].to_string()])
         .args(["--object", &OBJECT.0.to_string(), &OBJECT.1.to_string(), &OBJECT.2.to_string()])
-        .args(["--width", &OBJECT_WIDTH.to_string(), "--color-encoding", "bgr8", "--depth-encoding", "16UC1"]);
-    let _camera = spawn(&core, camera, "fake_camera.py");
+        .args(["--width", &OBJECT_WIDTH.to_string()])
+        .args(extra);
+    spawn(core, camera, "fake_camera.py")
+}
+
+fn move_base(core: &Roscore, args: &[&str]) -> Proc {
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
-    mb_cmd.arg("move_base");
-    let mut mb = spawn(&core, mb_cmd, "ferrobase move_base");
+    mb_cmd.arg("move_base").args(args);
+    spawn(core, mb_cmd, "ferrobase move_base")
+}
+
+fn feedback_texts(r: &serde_json::Value) -> Vec<String> {
+    r["feedback"].as_array().unwrap().iter().map(|f| f["text"].as_str().unwrap().to_string()).collect()
+}
+
+#[test]
+fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
+    let dir = tempfile::tempdir().unwrap();
+    let (core, _robot, py) = rig(dir.path(), &[]);
+    let pose_file = dir.path().join("pose");
+    let _camera = camera(&core, dir.path(), &["--color-encoding", "bgr8", "--depth-encoding", "16UC1"]);
+    let mut mb = move_base(&core, &[]);
 
     // An object the knowledge does not know: aborted (4), the reason names it.
     let r = client(&core, &py, &["action", "find a unicorn", "60"], Duration::from_secs(120));
@@ -179,4 +202,58 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     assert!(first.windows(2).all(|w| w[0] < w[1]), "stages out of order: {stages:?}");
     assert_eq!(stages.last(), Some(&"done"), "{stages:?}");
     assert!(!stages.contains(&"failed"), "{stages:?}");
+}
+
+#[test]
+fn camera_problems_are_reported_and_the_mission_ends_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let few_looks = [
+        ("/move_base/fetch/density", "6-8"),
+        ("/move_base/fetch/look_headings_deg", "[0, 120, -120]"),
+        ("/move_base/fetch/time_limit", "150"),
+    ];
+    let (core, _robot, py) = rig(dir.path(), &few_looks);
+    let mut mb = move_base(&core, &[]);
+
+    // A colour encoding ferrobase does not read: every look says so, the mission ends "not found".
+    let cam = camera(&core, dir.path(), &["--color-encoding", "yuv422"]);
+    let r = client(&core, &py, &["action", "find an orange", "200"], Duration::from_secs(260));
+    if r["state"] != 4 {
+        panic!("yuv422: {r}\nmove_base stderr:\n{}", stderr_of(&mut mb));
+    }
+    let texts = feedback_texts(&r);
+    assert!(texts.iter().any(|t| t.contains("encoding 'yuv422' is not supported")), "{texts:?}");
+    assert!(!texts.iter().any(|t| t.contains("S_max")), "matched an image it could not read: {texts:?}");
+    assert!(r["result"]["reason"].as_str().unwrap().contains("not found"), "{r}");
+    drop(cam);
+
+    // Images stamped 5 s in the past: stale, with their age and the limit.
+    let _cam = camera(&core, dir.path(), &["--stamp-age", "5"]);
+    let r = client(&core, &py, &["action", "find an orange", "200"], Duration::from_secs(260));
+    assert_eq!(r["state"], 4, "{r}");
+    let texts = feedback_texts(&r);
+    assert!(
+        texts.iter().any(|t| t.contains("camera/color/image_raw") && t.contains("s old (limit 1.00 s)")),
+        "{texts:?}"
+    );
+    assert!(mb.0.try_wait().unwrap().is_none(), "move_base exited");
+}
+
+#[test]
+fn without_knowledge_move_base_runs_and_fetch_goals_are_aborted_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let (core, _robot, py) = rig(dir.path(), &[("/move_base/fetch/knowledge", "/nonexistent/knowledge.json")]);
+    let mut mb = move_base(&core, &[]);
+    let r = client(&core, &py, &["action", "find an orange", "60"], Duration::from_secs(120));
+    if r["state"] != 4 {
+        panic!("{r}\nmove_base stderr:\n{}", stderr_of(&mut mb));
+    }
+    let reason = r["result"]["reason"].as_str().unwrap();
+    assert!(reason.contains("/nonexistent/knowledge.json") && reason.contains("fetch is unavailable"), "{r}");
+    // move_base itself is up: its action server's status and the costmap are published.
+    let out = core.run_ok("rostopic", &["echo", "-n1", "/move_base/status"]);
+    assert!(out.contains("status_list"), "{out}");
+    let out = core.run_ok("rostopic", &["echo", "-n1", "--noarr", "/move_base/global_costmap/costmap"]);
+    assert!(out.contains("resolution"), "{out}");
+    assert!(mb.0.try_wait().unwrap().is_none(), "move_base exited");
 }

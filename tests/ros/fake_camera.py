@@ -9,7 +9,9 @@ and the depth camera sees nothing in range (no readings). The robot's pose comes
 fake robot's map->odom is the identity).
 
 usage: fake_camera.py --photo P.ppm --box X0 X1 Y0 Y1 --background B.ppm --object X Y Z --width W
-       [--color-encoding rgb8|bgr8] [--depth-encoding 16UC1|32FC1]"""
+       [--color-encoding rgb8|bgr8|OTHER] [--depth-encoding 16UC1|32FC1] [--stamp-age S]
+(OTHER: rgb8 bytes under another encoding name; --stamp-age: images stamped S seconds in the past,
+as a driver with a stuck clock or a lagging pipeline would)"""
 import math
 import struct
 import sys
@@ -72,6 +74,7 @@ def main():
     obj = [float(v) for v in a[a.index("--object") + 1: a.index("--object") + 4]]
     width_m = float(arg("--width", "0.6"))
     color_enc, depth_enc = arg("--color-encoding", "rgb8"), arg("--depth-encoding", "16UC1")
+    stamp_age = rospy.Duration.from_sec(float(arg("--stamp-age", "0")))
     pw, ph, photo = read_ppm(arg("--photo"))
     bw, bh, back = read_ppm(arg("--background"))
     rospy.init_node("fake_camera")
@@ -167,7 +170,7 @@ def main():
         if p is None:
             rate.sleep()
             continue
-        stamp = p[3]
+        stamp = p[3] - stamp_age
         for key, cam, enc, bpp, render in (("color", color, color_enc, 3, render_color),
                                            ("depth", depth, depth_enc, 2 if depth_enc == "16UC1" else 4,
                                             render_depth)):
