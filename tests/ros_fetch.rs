@@ -175,6 +175,14 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     assert!(r["max_cmd_before"].as_f64().unwrap() > 0.05, "the robot was not driving before the cancel: {r}");
     assert_eq!(r["last_cmd"].as_f64(), Some(0.0), "the last command after the cancel is not zero: {r}");
 
+    // A new command preempts a running mission: the first ends PREEMPTED, the second runs.
+    let r = client(&core, &py, &["preempt", "find an orange", "120", "find a unicorn"], Duration::from_secs(200));
+    let results = r["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2, "{r}");
+    assert_eq!(results[0]["status"], 2, "the first mission is not PREEMPTED: {r}");
+    assert_eq!(results[1]["status"], 4, "{r}");
+    assert!(results[1]["reason"].as_str().unwrap().contains("unicorn"), "{r}");
+
     // The fetch: the camera shows the orange only when the robot looks at it.
     let r = client(&core, &py, &["action", "find an orange", "400"], Duration::from_secs(450));
     if r["state"] != 3 {
@@ -256,4 +264,38 @@ fn without_knowledge_move_base_runs_and_fetch_goals_are_aborted_with_the_reason(
     let out = core.run_ok("rostopic", &["echo", "-n1", "--noarr", "/move_base/global_costmap/costmap"]);
     assert!(out.contains("resolution"), "{out}");
     assert!(mb.0.try_wait().unwrap().is_none(), "move_base exited");
+}
+
+#[test]
+fn fetch_launch_loads_every_fetch_parameter_and_they_validate() {
+    // roslaunch reads launch/fetch.launch as it would start it; its ~fetch tree is what the node parses.
+    let home = tempfile::tempdir().unwrap();
+    let mut cmd = Command::new("roslaunch");
+    cmd.args(["--dump-params", "ferrobase", "fetch.launch"])
+        .env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"))
+        .env("ROS_HOME", home.path());
+    let out = ros_common::run_with_timeout(cmd, Duration::from_secs(60));
+    assert!(out.status.success(), "roslaunch --dump-params: {}", String::from_utf8_lossy(&out.stderr));
+    let dump: serde_yaml::Value = serde_yaml::from_slice(&out.stdout).unwrap();
+    let mut tree = serde_yaml::Mapping::new();
+    for (k, v) in dump.as_mapping().unwrap() {
+        if let Some(key) = k.as_str().and_then(|k| k.strip_prefix("/move_base/fetch/")) {
+            tree.insert(key.into(), v.clone());
+        }
+    }
+    assert!(tree.len() >= 20, "{tree:?}");
+    let p = ferrobase::ros::fetch_params::FetchParams::from_params(Some(&serde_yaml::Value::Mapping(tree)))
+        .unwrap_or_else(|e| panic!("launch/params/fetch_params.yaml: {e}"));
+    let d = ferrobase::ros::fetch_params::FetchParams::from_params(None).unwrap();
+    // the file documents the defaults: loading it changes nothing
+    let (pm, dm) = (&p.mission, &d.mission);
+    assert_eq!(format!("{:?}", pm.keypoints), format!("{:?}", dm.keypoints));
+    assert_eq!(format!("{:?}", pm.approach), format!("{:?}", dm.approach));
+    assert_eq!(format!("{:?}", pm.projection), format!("{:?}", dm.projection));
+    assert_eq!((pm.order, pm.time_limit_s, pm.leg_timeout_s), (dm.order, dm.time_limit_s, dm.leg_timeout_s));
+    assert_eq!(pm.look_headings.len(), dm.look_headings.len());
+    assert!(pm.look_headings.iter().zip(&dm.look_headings).all(|(a, b)| (a - b).abs() < 1e-12));
+    assert_eq!((p.color_topic, p.depth_info_topic), (d.color_topic, d.depth_info_topic));
+    // and the move_base parameters are loaded as launch/move_base.launch loads them
+    assert!(dump.get("/move_base/base_global_planner").is_some(), "{dump:?}");
 }

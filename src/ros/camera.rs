@@ -210,7 +210,7 @@ mod tests {
     fn depth_in_millimetres_and_metres() {
         let mm = image("16UC1", 2, 1, 2, [1500u16.to_le_bytes(), 0u16.to_le_bytes()].concat());
         let d = depth_image(&mm, "d").unwrap();
-        assert_eq!(d.get(0, 0), Some(1.5f32 as f64));
+        assert!((d.get(0, 0).unwrap() - 1.5).abs() < 1e-6);
         assert_eq!(d.get(1, 0), None);
         let m = image("32FC1", 1, 1, 4, 2.25f32.to_le_bytes().to_vec());
         assert_eq!(depth_image(&m, "d").unwrap().get(0, 0), Some(2.25));

@@ -6,7 +6,10 @@ generated (on PYTHONPATH). Prints one JSON line.
                                            goal, feedback (stages in order), result
   fetch_client.py command COMMAND TIMEOUT  publishes COMMAND on move_base/command (std_msgs/String),
                                            waits for the mission to travel, cancels it on
-                                           move_base/fetch/cancel, reports the result and cmd_vel"""
+                                           move_base/fetch/cancel, reports the result and cmd_vel
+  fetch_client.py preempt COMMAND TIMEOUT SECOND
+                                           as command, but instead of cancelling publishes SECOND on
+                                           move_base/command, and reports both results"""
 import json
 import sys
 import time
@@ -41,7 +44,7 @@ def main():
             out["result"] = {"success": r.success, "reason": r.reason, "object": pose(r.object_pose),
                              "approach": pose(r.approach_pose)}
         print(json.dumps(out))
-    elif mode == "command":
+    elif mode in ("command", "preempt"):
         feedback, results, cmds = [], [], []
         subs = [rospy.Subscriber("move_base/fetch/feedback", FetchActionFeedback,
                                  lambda f: feedback.append({"stage": f.feedback.stage, "text": f.feedback.text})),
@@ -64,12 +67,17 @@ def main():
             time.sleep(0.05)
         time.sleep(1.0)  # let it drive a little
         moving = max(cmds) if cmds else 0.0
-        while cancel.get_num_connections() == 0 and time.time() - t0 < timeout:
-            time.sleep(0.05)
-        cancel.publish(GoalID())  # empty id, stamp 0: cancel everything
         t1 = time.time()
-        while not results and time.time() - t1 < 30:
-            time.sleep(0.05)
+        if mode == "command":
+            while cancel.get_num_connections() == 0 and time.time() - t0 < timeout:
+                time.sleep(0.05)
+            cancel.publish(GoalID())  # empty id, stamp 0: cancel everything
+            while not results and time.time() - t1 < 30:
+                time.sleep(0.05)
+        else:
+            pub.publish(String(data=sys.argv[4]))
+            while len(results) < 2 and time.time() - t1 < 60:
+                time.sleep(0.05)
         time.sleep(0.5)
         print(json.dumps({"feedback": feedback, "results": results, "max_cmd_before": moving,
                           "last_cmd": cmds[-1] if cmds else None}))
