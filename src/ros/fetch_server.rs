@@ -81,11 +81,14 @@ impl NavLink {
         let mut s = lock(&self.state);
         let mut out = LinkTick::default();
         if std::mem::take(&mut s.stop) {
+            // Zero velocity, unless the executive is driving someone else's (a move_base) goal.
             if let Some(seq) = s.active {
                 exec.cancel();
                 Self::finish(&mut s, seq, false, "stopped by the fetch mission".into());
+                out.cmd = Some(crate::geometry::Twist2::ZERO);
+            } else if exec.goal().is_none() {
+                out.cmd = Some(crate::geometry::Twist2::ZERO);
             }
-            out.cmd = Some(crate::geometry::Twist2::ZERO);
         }
         if let Some((seq, goal, tol)) = s.request.take() {
             if let Some(prev) = s.active {
