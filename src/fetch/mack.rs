@@ -467,6 +467,65 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         self.match_views(e, img, &views)
     }
 
+    /// Matches several words against one image, encoding each view once (the full image, and the
+    /// six crop views if any of the words is matched with crop-then-match); each word's result is
+    /// what [`Matcher::match_word`] gives for it.
+    pub fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
+        if img.width() == 0 || img.height() == 0 {
+            return Err(MackError::BadImage { what: "with no pixels".into() });
+        }
+        let mut idx = Vec::with_capacity(words.len());
+        for w in words {
+            let e = self.knowledge.lookup(w)?;
+            let i = self
+                .knowledge
+                .entries
+                .iter()
+                .position(|k| k.name == e.name)
+                .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))?;
+            idx.push(i);
+        }
+        let full = [0, 0, img.width(), img.height()];
+        let any_crop = idx.iter().any(|&i| self.crops_for(&self.knowledge.entries[i]));
+        let views: Vec<[u32; 4]> = if any_crop { crop_views(img.width(), img.height()).to_vec() } else { vec![full] };
+        let mut all: Vec<Vec<Scored>> = vec![Vec::new(); idx.len()];
+        for &v in &views {
+            let crop = (v != full).then(|| image::imageops::crop_imm(img, v[0], v[1], v[2] - v[0], v[3] - v[1]).to_image());
+            let view = crop.as_ref().unwrap_or(img);
+            let feats = self.encoder.encode(view)?;
+            let props = self.proposer.propose(view.width(), view.height());
+            for (j, &i) in idx.iter().enumerate() {
+                if v != full && !self.crops_for(&self.knowledge.entries[i]) {
+                    continue;
+                }
+                let scored = score_regions(
+                    &feats,
+                    &props,
+                    &self.keys[i],
+                    &self.knowledge.center,
+                    self.cfg.max_regions,
+                    self.cfg.nms_iou,
+                )?;
+                all[j].extend(scored.into_iter().map(|s| Scored { bbox: uncrop(s.bbox, v), score: s.score }));
+            }
+        }
+        let mut out = Vec::with_capacity(idx.len());
+        for (scored, &i) in all.into_iter().zip(&idx) {
+            let e = &self.knowledge.entries[i];
+            let regions = nms(scored, self.cfg.max_regions, self.cfg.nms_iou);
+            let best = regions.first().copied().ok_or_else(|| MackError::BadImage { what: "gave no regions".into() })?;
+            out.push(MatchResult {
+                word: e.name.clone(),
+                s_max: best.score,
+                delta: e.delta,
+                matched: best.score >= e.delta,
+                best: best.bbox,
+                regions,
+            });
+        }
+        Ok(out)
+    }
+
     /// Matches an entry over the given views, keeping the best regions of all.
     pub fn match_views(&self, e: &Entry, img: &RgbImage, views: &[[u32; 4]]) -> Result<MatchResult, MackError> {
         if img.width() == 0 || img.height() == 0 {

@@ -78,11 +78,20 @@ pub trait FetchEnv {
 pub trait ObjectMatcher {
     /// The match (S_max, δ, S_M, best box).
     fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError>;
+
+    /// Several words against one image (by default one [`ObjectMatcher::match_word`] each).
+    fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
+        words.iter().map(|w| self.match_word(w, img)).collect()
+    }
 }
 
 impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
     fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
         Matcher::match_word(self, word, img)
+    }
+
+    fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
+        Matcher::match_words(self, words, img)
     }
 }
 

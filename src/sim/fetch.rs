@@ -351,17 +351,16 @@ pub enum CalibrationError {
 }
 
 /// Viewing poses of an object standing at `p`: distances 1.0, 1.5 and 2.0 m, from straight in
-/// front (`-y` side of the object) and ±30° off, with the object centred and ±12° off-centre.
+/// front (`side`) and ±30° off, the object centred or 12° left or right of the centre.
 fn viewing_poses(p: [f64; 2], side: f64) -> Vec<Pose2> {
     let mut out = Vec::new();
-    for d in [1.0, 1.5, 2.0] {
-        for off in [-30f64, 0.0, 30.0] {
+    for (i, d) in [1.0, 1.5, 2.0].into_iter().enumerate() {
+        for (j, off) in [-30f64, 0.0, 30.0].into_iter().enumerate() {
             let a = side + off.to_radians();
             let (x, y) = (p[0] + d * a.cos(), p[1] + d * a.sin());
             let facing = (p[1] - y).atan2(p[0] - x);
-            for turn in [-12f64, 0.0, 12.0] {
-                out.push(Pose2::new(x, y, crate::geometry::normalize_angle(facing + turn.to_radians())));
-            }
+            let turn = [-12f64, 0.0, 12.0][(i + j) % 3];
+            out.push(Pose2::new(x, y, crate::geometry::normalize_angle(facing + turn.to_radians())));
         }
     }
     out
@@ -429,8 +428,8 @@ pub fn calibrate_in_sim(
                 })
                 .filter_map(|q| k.lookup(&q.label).ok().map(|e| e.name.clone()))
                 .collect();
-            for w in &words {
-                let m = matcher.match_word(w, &f.color)?;
+            let names: Vec<&str> = words.iter().map(String::as_str).collect();
+            for (w, m) in words.iter().zip(matcher.match_words(&names, &f.color)?) {
                 if shown.contains(w) {
                     present.entry(w.clone()).or_default().push(m.s_max);
                 } else {
