@@ -62,7 +62,7 @@ pub enum Split {
     World,
 }
 
-/// One row of `stamps.csv`.
+/// One row of `stamps.csv` (`File` may also be a MACK box, `ImageID#DisplayName`, composited like a stamp).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StampRow {
     /// Path under the stamps directory.
@@ -183,7 +183,7 @@ impl PhotoCatalogue {
     /// The photo cut to its object: a stamp cropped to its alpha bounding box (alpha kept), or a
     /// box of a stamp / MACK photo cut as an opaque rectangle.
     pub fn cutout(&self, photo: &str) -> Result<RgbaImage, StampError> {
-        let (path, bbox) = if let Some(s) = self.stamp(photo) {
+        let (path, bbox) = if let Some(s) = self.stamp(photo).filter(|_| !photo.contains('#')) {
             (stamps_dir().join(&s.file), s.bbox)
         } else if let Some((id, b)) = self.mack_box(photo) {
             let dir = crate::vision::photos_dir();
@@ -280,8 +280,10 @@ pub fn composite(bg: &mut RgbImage, stamp: &RgbaImage, frac_h: f32, cx: f32, cy:
     ]
 }
 
-/// Placements of a stamp on each background: (height fraction, centre x, centre y).
-const PLACEMENTS: [(f32, f32, f32); 3] = [(0.45, 0.5, 0.5), (0.3, 0.3, 0.6), (0.6, 0.65, 0.45)];
+/// Placements of a stamp on each background: (height fraction, centre x, centre y). The small
+/// ones are the scales a robot sees a tabletop object at from a metre or two.
+const PLACEMENTS: [(f32, f32, f32); 5] =
+    [(0.45, 0.5, 0.5), (0.3, 0.3, 0.6), (0.6, 0.65, 0.45), (0.15, 0.7, 0.6), (0.2, 0.35, 0.4)];
 
 fn io(p: &Path) -> impl Fn(std::io::Error) -> StampError + '_ {
     move |source| StampError::Io { path: p.display().to_string(), source }
