@@ -221,7 +221,7 @@ fn bad_objects_and_cameras_are_typed_errors() {
 }
 
 #[test]
-fn mack_locates_the_cup_in_a_captured_office_frame_and_scores_it_above_a_frame_without_it() {
+fn mack_finds_the_cup_in_a_captured_office_frame_and_scores_a_frame_without_it_lower() {
     let enc = CnnEncoder::load(&ferrobase::vision::default_weights(), CnnEncoder::DEFAULT_LONG_SIDE)
         .expect("run scripts/setup.sh");
     let kp = ferrobase::fetch::stamps::default_fetch_knowledge_path();
@@ -247,11 +247,9 @@ fn mack_locates_the_cup_in_a_captured_office_frame_and_scores_it_above_a_frame_w
         r.best,
         iou(r.best, truth)
     );
-    // Measured, not asserted: with this knowledge the cup's S_max in a frame (≈ 0.40–0.46) stays
-    // below its δ (≈ 0.77, calibrated on the knowledge photos on other backgrounds, which is
-    // optimistic for a different photo) — see data/fetch/README.md. What holds is where and how
-    // much more it responds with the cup in view.
-    eprintln!("S_M = {} (δ {:.3})", r.matched, r.delta);
+    // δ is the cross-photo calibration's (the cup is in one knowledge photo only, so it gets the
+    // pooled δ of the words calibrated across photos; see data/fetch/README.md).
+    assert!(r.matched, "S_max {} < δ {}", r.s_max, r.delta);
     assert!(iou(r.best, truth) >= 0.3 || centre_inside, "box {:?} vs truth {truth:?}", r.best);
     // Turned away from the table (towards the room's west wall): no cup in view, a lower score.
     sim.teleport(Pose2::new(pose.x, pose.y, pose.yaw + std::f64::consts::PI));

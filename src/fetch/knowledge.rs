@@ -249,6 +249,10 @@ pub struct BuildStats {
     pub max_regions: usize,
     /// Min regions per word.
     pub min_regions: usize,
+    /// Per (word, image): the sum of that image's region vectors and how many (for
+    /// leave-one-out prototypes: `normalise(Σ_all − Σ_image)`).
+    #[serde(skip)]
+    pub sums: BTreeMap<(String, String), (Vec<f64>, usize)>,
 }
 
 /// Finds `ImageID` with a known extension in a directory.
@@ -337,6 +341,7 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
     let proposer = SlidingWindows::default();
     let mut center = vec![0.0f64; dim];
     let mut center_n = 0usize;
+    let mut sums: BTreeMap<(String, String), (Vec<f64>, usize)> = BTreeMap::new();
     let mut flush = |batch: &mut Vec<BoxRow>, acc: &mut BTreeMap<String, Acc>| -> Result<(), BuildError> {
         let Some(first) = batch.first() else { return Ok(()) };
         let id = first.image_id.clone();
@@ -365,15 +370,18 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
                 continue;
             }
             let key = normalise_word(d);
-            let a = acc.entry(key).or_insert_with(|| Acc {
+            let a = acc.entry(key.clone()).or_insert_with(|| Acc {
                 sum: vec![0.0; dim],
                 regions: 0,
                 images: BTreeSet::new(),
                 label: r.label.clone(),
             });
+            let per = sums.entry((key.clone(), id.clone())).or_insert_with(|| (vec![0.0; dim], 0));
             for v in box_vectors(enc, &img, &feats, bpx, cfg.crop_views)? {
                 a.sum.iter_mut().zip(&v).for_each(|(s, x)| *s += *x as f64);
                 a.regions += 1;
+                per.0.iter_mut().zip(&v).for_each(|(s, x)| *s += *x as f64);
+                per.1 += 1;
             }
             a.images.insert(id.clone());
             boxes += 1;
@@ -431,9 +439,19 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
         max_regions: counts.iter().copied().max().unwrap_or(0),
         min_regions: counts.iter().copied().min().unwrap_or(0),
         per_word,
+        sums: Default::default(),
     };
     let center = if center_n > 0 { center.iter().map(|c| (*c / center_n as f64) as f32).collect() } else { Vec::new() };
     let source = format!("boxes {}", cfg.boxes.display());
+    // Keys by the vocabulary word (as the entries are named), not the display name.
+    let mut stats = stats;
+    stats.sums = sums
+        .into_iter()
+        .map(|((display_name, id), v)| {
+            let word = cfg.vocabulary.words.get(&display_name).map(|w| w.0.clone()).unwrap_or(display_name);
+            ((word, id), v)
+        })
+        .collect();
     Ok((Knowledge { format: FORMAT.into(), encoder: enc.info(), margin: 0.1, center, source, entries }, stats))
 }
 

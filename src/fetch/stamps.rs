@@ -5,7 +5,7 @@
 //! built from every `data/mack` photo plus the knowledge-split stamps composited on a few plain
 //! and real backgrounds (the box is the stamp's alpha bounding box), with the MACK build code.
 
-use super::eval::{sample, EvalError, ShippedSet};
+use super::eval::{EvalError, ShippedSet};
 use super::knowledge::{build, calibrate, BuildConfig, BuildError, BuildStats, Knowledge, Vocabulary};
 use super::mack::{CnnEncoder, MackError, MatchConfig, Matcher, SlidingWindows};
 use super::openimages::{read_boxes, read_class_descriptions, split_record, CsvError};
@@ -312,13 +312,14 @@ pub fn fetch_fingerprint(data: &Path) -> Result<String, StampError> {
             h = (h ^ *b as u64).wrapping_mul(0x100000001b3);
         }
     }
-    Ok(format!("fetch set v1 {h:016x}"))
+    Ok(format!("fetch set v2 {h:016x}"))
 }
 
 /// Builds the fetch knowledge into `out`: every MACK photo's boxes plus the knowledge-split
-/// stamps composited on the `build` backgrounds (three placements each); δ calibrated on the
-/// same stamps composited on the `calibrate` backgrounds (δ = A@S_max − `margin`). Working files
-/// go to `work` (composites, merged CSVs).
+/// stamps composited on the `build` backgrounds (five placements each). δ = A@S_max − `margin`
+/// with A@S_max measured across photos (leave one photo out, see `cross_photo_samples`); a word
+/// seen in one photo only gets the mean δ of the others. Working files go to `work`
+/// (composites, merged CSVs).
 pub fn build_fetch_knowledge(
     enc: &CnnEncoder,
     work: &Path,
@@ -401,16 +402,89 @@ pub fn build_fetch_knowledge(
         progress_every: 0,
     };
     let (mut k, stats) = build(enc, &cfg)?;
-    let labels = read_boxes(&calib_path)?;
-    let proposer = SlidingWindows::default();
-    let s = {
-        let m = Matcher::new(enc, &proposer, &k, MatchConfig::default())?;
-        sample(&m, &images, &labels)?
-    };
-    calibrate(&mut k, margin, &s.s_max);
+    let calib_ids: Vec<String> = read_boxes(&calib_path)?.into_iter().map(|r| r.image_id).collect();
+    let samples = cross_photo_samples(enc, &k, &stats, &images, &catalogue, &calib_ids)?;
+    calibrate(&mut k, margin, &samples);
+    // Words seen in one photo only cannot be calibrated across photos: they get the mean δ of
+    // those that can.
+    let cal: Vec<f32> = k.entries.iter().filter(|e| e.calibration_images > 0).map(|e| e.delta).collect();
+    if !cal.is_empty() {
+        let pooled = cal.iter().sum::<f32>() / cal.len() as f32;
+        for e in k.entries.iter_mut().filter(|e| e.calibration_images == 0) {
+            e.delta = pooled;
+        }
+    }
     k.source = fetch_fingerprint(&data)?;
     k.save(out)?;
     Ok((k, stats))
+}
+
+/// The photo an image of the build comes from: a composite's stamp (a MACK box composited counts
+/// as its MACK photo), else the image itself.
+fn source_of(id: &str, catalogue: &PhotoCatalogue) -> String {
+    let stamp = id.strip_prefix("stamp").and_then(|r| r.get(..2)).and_then(|n| n.parse::<usize>().ok());
+    match stamp.and_then(|i| catalogue.stamps.get(i)) {
+        Some(s) => match s.file.split_once('#') {
+            Some((photo, _)) => photo.to_string(),
+            None => format!("stamp:{}", s.file),
+        },
+        None => id.to_string(),
+    }
+}
+
+/// Cross-photo S_max samples (leave one photo out): for each word seen in two or more photos,
+/// each photo's calibration images (its composites on the `calibrate` backgrounds; a MACK photo
+/// itself) are matched against the prototype built without that photo, `normalise(Σ − Σ_photo)`.
+/// This is what a robot meets: a photo of the category the knowledge never saw.
+fn cross_photo_samples(
+    enc: &CnnEncoder,
+    k: &Knowledge,
+    stats: &BuildStats,
+    images: &Path,
+    catalogue: &PhotoCatalogue,
+    calib_ids: &[String],
+) -> Result<BTreeMap<String, Vec<f32>>, StampError> {
+    let proposer = SlidingWindows::default();
+    let mut out: BTreeMap<String, Vec<f32>> = BTreeMap::new();
+    for (ei, e) in k.entries.iter().enumerate() {
+        let mut by_source: BTreeMap<String, (Vec<f64>, Vec<String>)> = BTreeMap::new();
+        for ((w, id), (sum, _)) in stats.sums.range((e.name.clone(), String::new())..) {
+            if *w != e.name {
+                break;
+            }
+            let src = by_source.entry(source_of(id, catalogue)).or_insert_with(|| (vec![0.0; sum.len()], Vec::new()));
+            src.0.iter_mut().zip(sum).for_each(|(a, b)| *a += b);
+            src.1.push(id.clone());
+        }
+        if by_source.len() < 2 {
+            continue;
+        }
+        let total: Vec<f64> = by_source.values().fold(vec![0.0; k.encoder.dim], |mut acc, (s, _)| {
+            acc.iter_mut().zip(s).for_each(|(a, b)| *a += b);
+            acc
+        });
+        for (src, (sum, ids)) in &by_source {
+            let mut proto: Vec<f32> = total.iter().zip(sum).map(|(t, s)| (t - s) as f32).collect();
+            super::mack::normalise(&mut proto)?;
+            let mut held = k.clone();
+            held.entries[ei].prototype = proto;
+            let m = Matcher::new(enc, &proposer, &held, MatchConfig::default())?;
+            // Its calibration composites, or the MACK photo itself.
+            let mut cal: Vec<String> =
+                calib_ids.iter().filter(|id| source_of(id, catalogue) == *src).cloned().collect();
+            cal.sort();
+            cal.dedup();
+            if cal.is_empty() {
+                cal = ids.iter().filter(|id| !id.starts_with("stamp")).cloned().collect();
+            }
+            for id in cal {
+                let Some(p) = super::knowledge::find_image(images, &id) else { continue };
+                let img = super::knowledge::open_rgb(&p)?;
+                out.entry(e.name.clone()).or_default().push(m.match_word(&e.name, &img)?.s_max);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Draws a cut-out over an image (alpha test at 128), for quick looks.
