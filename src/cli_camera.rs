@@ -30,6 +30,9 @@ pub enum CameraCommand {
         /// Noise seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Capture this many times and report the mean time (the last frame is written).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -47,7 +50,7 @@ fn parse_pose(s: &str) -> Result<Pose2> {
 
 pub fn run(cmd: CameraCommand) -> Result<()> {
     match cmd {
-        CameraCommand::Capture { world, pose, time, out, depth, seed, json } => {
+        CameraCommand::Capture { world, pose, time, out, depth, seed, repeat, json } => {
             let pose = parse_pose(&pose)?;
             let w = World::load(&world)?;
             let mut sim = Simulator::new(w, seed)?;
@@ -58,8 +61,11 @@ pub fn run(cmd: CameraCommand) -> Result<()> {
             }
             sim.scene()?; // load photos outside the timing
             let t = Instant::now();
-            let f = sim.capture_rgbd()?;
-            let ms = t.elapsed().as_secs_f64() * 1e3;
+            let mut f = sim.capture_rgbd()?;
+            for _ in 1..repeat {
+                f = sim.capture_rgbd()?;
+            }
+            let ms = t.elapsed().as_secs_f64() * 1e3 / repeat.max(1) as f64;
             f.color.save(&out).with_context(|| format!("writing {}", out.display()))?;
             if let Some(p) = &depth {
                 let mm: Vec<u16> = f

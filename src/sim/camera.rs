@@ -305,7 +305,14 @@ const PERSON_HEIGHT: f64 = 1.7;
 impl Scene<'_> {
     /// The nearest hit along `o + t·d` (t = optical depth for a z = 1 optical ray); `see_through`
     /// skips transparent objects.
-    fn trace(&self, o: &Vector3<f64>, d: &Vector3<f64>, see_through: bool, cands: &[Prim]) -> Option<(f64, Surface)> {
+    fn trace(
+        &self,
+        o: &Vector3<f64>,
+        d: &Vector3<f64>,
+        see_through: bool,
+        cands: &[Prim],
+        t_limit: f64,
+    ) -> Option<(f64, Surface)> {
         let wall_h = self.world.camera.wall_height;
         let mut best: Option<(f64, Surface)> = None;
         let consider = |t: f64, s: Surface, best: &mut Option<(f64, Surface)>| {
@@ -330,11 +337,11 @@ impl Scene<'_> {
                 Prim::Board(i) => self.board_hit(o, d, i, see_through, &mut best),
             }
         }
-        let t_max = best.map(|b| b.0).unwrap_or(60.0);
+        let t_max = best.map(|b| b.0).unwrap_or(t_limit).min(t_limit);
         if let Some((t, face, hh)) = self.grid.march(o, d, t_max) {
             consider(t, Surface::Wall { face, low: (hh as f64) < wall_h - 1e-6 }, &mut best);
         }
-        best
+        best.filter(|b| b.0 <= t_limit)
     }
 
     fn person_hit(&self, o: &Vector3<f64>, d: &Vector3<f64>, i: usize, best: &mut Option<(f64, Surface)>) {
@@ -621,6 +628,8 @@ pub fn render(
     let o = map_from_depth.translation.vector;
     let tiles_d = scene.bin(&map_from_depth.inverse(), &di);
     let scene = &scene;
+    // Nothing beyond the range (plus a margin far above the noise there) can give a reading.
+    let depth_limit = 1.1 * cam.max_depth;
     let (color, traced) = std::thread::scope(|sc| {
         let depth_job = sc.spawn(|| {
             // Per pixel: first hit's t (NaN: none), and for a transparent object what is behind it.
@@ -629,9 +638,10 @@ pub fn render(
                 for u in 0..di.width {
                     let d = r_d * di.back_project(u as f64, v as f64, 1.0).coords;
                     let cands = tiles_d.at(u, v);
-                    out[v * di.width + u] = match scene.trace(&o, &d, false, cands) {
+                    out[v * di.width + u] = match scene.trace(&o, &d, false, cands, depth_limit) {
                         Some((t, Surface::Object { index, .. })) if scene.boards[index].transparent => {
-                            let behind = scene.trace(&o, &d, true, cands).map(|h| h.0 as f32).unwrap_or(f32::NAN);
+                            let behind =
+                                scene.trace(&o, &d, true, cands, depth_limit).map(|h| h.0 as f32).unwrap_or(f32::NAN);
                             (t as f32, behind, true)
                         }
                         Some((t, _)) => (t as f32, f32::NAN, false),
@@ -645,7 +655,7 @@ pub fn render(
         for v in 0..ci.height {
             for u in 0..ci.width {
                 let d = r_c * ci.back_project(u as f64, v as f64, 1.0).coords;
-                let c = match scene.trace(&eye, &d, false, tiles_c.at(u, v)) {
+                let c = match scene.trace(&eye, &d, false, tiles_c.at(u, v), 60.0) {
                     Some((t, s)) => scene.shade(&eye, &d, t, s),
                     None => [0, 0, 0],
                 };
