@@ -89,9 +89,12 @@ pub fn stamps_dir() -> PathBuf {
     crate::vision::vision_dir().join("stamps")
 }
 
-/// Where the default fetch knowledge lives.
+/// Where the default fetch knowledge lives: `$FERROBASE_FETCH_KNOWLEDGE`, else
+/// `fetch-knowledge.json` in the vision cache.
 pub fn default_fetch_knowledge_path() -> PathBuf {
-    crate::vision::vision_dir().join("fetch-knowledge.json")
+    std::env::var_os("FERROBASE_FETCH_KNOWLEDGE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| crate::vision::vision_dir().join("fetch-knowledge.json"))
 }
 
 fn read_text(p: &Path) -> Result<String, CsvError> {
