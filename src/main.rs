@@ -547,7 +547,8 @@ fn run_goals(
             cfg.odom_model = ferrobase::localization::MotionModel::OmniCorrected;
         }
         if !["odom_alpha1", "odom_alpha2", "odom_alpha3", "odom_alpha4", "odom_alpha5"].iter().any(|k| has(k)) {
-            cfg.odom_alpha = [0.05; 5];
+            // the motion-model noise matched to the world's odometry noise
+            cfg.odom_alpha = ferrobase::bench::odom_alphas(&ns.sim.world.noise, cfg.update_min_d);
         }
         if !has("max_particles") {
             cfg.max_particles = 2000;

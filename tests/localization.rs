@@ -1,6 +1,6 @@
 //! AMCL: motion models against their analytic moments, the likelihood field on a hand-built map,
 //! the three laser models (beam ray casting, max-range readings, beam skipping) on hand-built maps,
-//! tracking in the simulator, initial poses, parameters.
+//! tracking in the simulator, kidnapped-robot recovery, initial poses, parameters.
 
 use ferrobase::costmap::observation::LaserScan;
 use ferrobase::geometry::{normalize_angle, Pose2};
@@ -517,4 +517,44 @@ fn the_beam_model_tracks_the_simulated_robot() {
     assert!(mean <= 0.05, "mean position error {mean}");
     assert!(worst <= 0.3, "worst position error {worst}");
     assert!(mean_yaw <= 2f64.to_radians(), "mean yaw error {mean_yaw}");
+}
+
+#[test]
+fn recovers_from_a_kidnapping_through_recovery_alpha_slow_and_fast() {
+    // amcl's recommended recovery rates; the robot is carried 12 m across the office, from the
+    // conference room's goal into office 4, while its odometry notices nothing.
+    let noise = World::load(Path::new("maps/office.world.yaml")).unwrap().noise;
+    let cfg = AmclConfig {
+        initial_pose: Pose2::new(2.0, 11.5, 0.0),
+        initial_cov: [0.04, 0.04, 0.01],
+        odom_model: MotionModel::OmniCorrected,
+        odom_alpha: ferrobase::bench::odom_alphas(&noise, 0.2),
+        max_particles: 2000,
+        recovery_alpha_slow: 0.001,
+        recovery_alpha_fast: 0.1,
+        ..Default::default()
+    };
+    let to = Pose2::new(30.0, 4.0, 0.5);
+    let (errs, _) = drive_with_amcl(
+        "maps/office.world.yaml",
+        &[Pose2::new(24.0, 15.5, 0.0), Pose2::new(20.0, 5.0, -1.57)],
+        cfg,
+        Some(to),
+    );
+    // errors at 10 Hz from the kidnapping on
+    assert!(errs.len() > 300, "{} scans after the kidnapping", errs.len());
+    assert!(errs[0] > 5.0, "the estimate starts where the robot was: {}", errs[0]);
+    let back = errs.iter().position(|&e| e < 0.1);
+    eprintln!(
+        "kidnapped: back within 0.1 m after {:?} scans; errors at 5/10/20/30 s: {:.2} {:.2} {:.2} {:.2}",
+        back, errs[50], errs[100], errs[200], errs[300]
+    );
+    let back = back.expect("the estimate came back");
+    assert!(back <= 200, "back within 0.1 m only after {back} scans");
+    // and stays: the rest of the drive is tracked within the tracking target
+    let rest = &errs[back..];
+    let mean = rest.iter().sum::<f64>() / rest.len() as f64;
+    let worst = rest.iter().cloned().fold(0.0, f64::max);
+    eprintln!("after recovery: mean {mean:.3} m, worst {worst:.3} m over {} scans", rest.len());
+    assert!(mean <= 0.05 && worst <= 0.3, "after recovery: mean {mean}, worst {worst}");
 }

@@ -8,7 +8,7 @@ use crate::costmap::observation::LaserScan;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::localization::{Amcl, AmclConfig, LikelihoodField, MotionModel};
 use crate::map::{MapInfo, OccupancyGrid};
-use crate::sim::{goal_rng, NavSim, SimError, World, WorldError};
+use crate::sim::{goal_rng, NavSim, NoiseSpec, SimError, World, WorldError};
 use std::path::Path;
 
 /// What `bench amcl` measured.
@@ -45,20 +45,34 @@ pub enum AmclBenchError {
     Run(#[from] crate::sim::RunError),
 }
 
-fn tracking_config() -> AmclConfig {
+/// amcl's settings for the world's omni robot, the motion-model noise matched to the world's
+/// odometry noise (see [`odom_alphas`]).
+fn tracking_config(noise: &NoiseSpec) -> AmclConfig {
+    let defaults = AmclConfig::default();
     AmclConfig {
         odom_model: MotionModel::OmniCorrected,
-        odom_alpha: [0.05; 5],
+        odom_alpha: odom_alphas(noise, defaults.update_min_d),
         max_particles: 2000,
         initial_cov: [0.01, 0.01, 0.005],
-        ..Default::default()
+        ..defaults
     }
+}
+
+/// `odom_alpha1..5` for odometry that drifts as a random walk of σ per √m (rad per √rad): over
+/// a filter step of `update_min_d` the drift's variance is σ²·update_min_d, the omni model's
+/// α·update_min_d², so α = σ² / update_min_d — times 4 (twice the standard deviation), the
+/// margin amcl's tuning guides recommend over the measured noise. The world files' 0.02 gives
+/// 0.008, where the earlier fixed 0.05 spread the particles ten times wider than the odometry
+/// errs.
+pub fn odom_alphas(noise: &NoiseSpec, update_min_d: f64) -> [f64; 5] {
+    let sigma = noise.odom_translation.max(noise.odom_rotation);
+    [(4.0 * sigma * sigma / update_min_d.max(1e-3)).max(1e-4); 5]
 }
 
 /// Drives `goals` random goals with AMCL alongside; returns the per-scan errors.
 fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), AmclBenchError> {
     let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
-    let mut cfg = tracking_config();
+    let mut cfg = tracking_config(&ns.sim.world.noise);
     cfg.initial_pose = ns.sim.true_pose();
     let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
     let mut rng = goal_rng(seed);
@@ -94,7 +108,7 @@ fn global_trial(world: &Path, seed: u64) -> Result<Option<f64>, AmclBenchError> 
         min_particles: 500,
         recovery_alpha_slow: 0.001,
         recovery_alpha_fast: 0.1,
-        ..tracking_config()
+        ..tracking_config(&ns.sim.world.noise)
     };
     let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
     amcl.global_localization();

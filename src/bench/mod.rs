@@ -11,7 +11,7 @@ mod plan;
 #[cfg(feature = "ros1")]
 mod ros;
 
-pub use amcl::{bench_amcl, AmclBenchError, AmclBenchReport};
+pub use amcl::{bench_amcl, odom_alphas, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, ControlBenchError, ControlBenchRow};
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
 pub use mack::{bench_mack, MackBenchReport};

@@ -318,7 +318,15 @@ pub struct Amcl {
     estimate: Option<PoseEstimate>,
     force_update: bool,
     converged: bool,
+    /// The last scan's beams for the likelihood field (range, cos and sin of the bearing), the
+    /// laser's mounting pose and range_max: what guided random particles are scored against.
+    seed_scan: (Vec<(f64, f64, f64)>, Pose2, f64),
+    /// Set by `global_localization`: the next scan seeds the particles.
+    seed_pending: bool,
 }
+
+/// Uniform candidates per guided random particle (see [`Amcl::global_localization`]).
+pub const GUIDED_CANDIDATES: usize = 64;
 
 impl Amcl {
     /// A filter on `map`, particles around the configured initial pose.
@@ -336,6 +344,8 @@ impl Amcl {
             estimate: None,
             force_update: false,
             converged: false,
+            seed_scan: (Vec::new(), Pose2::default(), 1.0),
+            seed_pending: false,
         };
         let (p, c) = (a.cfg.initial_pose, a.cfg.initial_cov);
         a.set_pose(p, c);
@@ -374,6 +384,8 @@ impl Amcl {
             .collect();
         self.estimate = Some(PoseEstimate { pose, cov });
         self.force_update = true;
+        self.seed_pending = false;
+        (self.w_slow, self.w_fast) = (0.0, 0.0);
         self.update_converged();
     }
 
@@ -415,14 +427,62 @@ impl Amcl {
         )
     }
 
-    /// `global_localization`: particles uniform over the free space.
+    /// A random particle guided by the last scan: the best-scoring of [`GUIDED_CANDIDATES`]
+    /// poses drawn uniformly over the free space, scored with the likelihood field (1 + Σ pz³)
+    /// whatever `laser_model_type`; uniform when there is no scan to score against.
+    fn guided_free_pose(&mut self) -> Pose2 {
+        let (beams, laser, range_max) = std::mem::take(&mut self.seed_scan);
+        let pose = if beams.is_empty() {
+            self.random_free_pose()
+        } else {
+            let yaw = laser.yaw.sin_cos();
+            let mut best = (f64::NEG_INFINITY, Pose2::default());
+            for _ in 0..GUIDED_CANDIDATES {
+                let p = self.random_free_pose();
+                let score = self.likelihood(Self::laser_in_map(p, laser, yaw), &beams, range_max);
+                if score > best.0 {
+                    best = (score, p);
+                }
+            }
+            best.1
+        };
+        self.seed_scan = (beams, laser, range_max);
+        pose
+    }
+
+    /// `global_localization`: particles uniform over the free space, as amcl; the next scan then
+    /// re-draws them guided by that scan.
+    ///
+    /// Deviation from amcl: every random particle — these, and those recovery injects — is the
+    /// best of [`GUIDED_CANDIDATES`] uniform candidates under the latest scan's likelihood field
+    /// (sensor-resetting localisation, Lenser and Veloso 2000), not a single uniform draw: with
+    /// `max_particles` uniform particles a 40 m × 25 m office holds only a handful near the true
+    /// pose, and in about half the trials none close enough to win.
     pub fn global_localization(&mut self) {
         let n = self.cfg.max_particles;
         let w = 1.0 / n as f64;
         self.particles = (0..n).map(|_| (self.random_free_pose(), w)).collect();
         self.estimate = None;
         self.force_update = true;
+        self.seed_pending = true;
+        (self.w_slow, self.w_fast) = (0.0, 0.0);
         self.update_converged();
+    }
+
+    /// The beams the likelihood field scores for `scan` (subsampled to `laser_max_beams` as
+    /// amcl's likelihood_field model; max-range, below-range_min and NaN readings dropped).
+    fn field_beams(&self, scan: &LaserScan) -> Vec<(f64, f64, f64)> {
+        let n = scan.ranges.len();
+        let (range_min, range_max) = (scan.range_min as f64, scan.range_max as f64);
+        let step = ((n.saturating_sub(1)) / self.cfg.laser_max_beams.saturating_sub(1).max(1)).max(1);
+        (0..n)
+            .step_by(step)
+            .filter_map(|i| {
+                let r = scan.ranges[i] as f64;
+                let b = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
+                (r > range_min && r < range_max).then(|| (r, b.cos(), b.sin()))
+            })
+            .collect()
     }
 
     /// `request_nomotion_update`: the next scan updates even without motion.
@@ -496,7 +556,7 @@ impl Amcl {
         let mut bins: HashSet<(i64, i64, i64)> = HashSet::new();
         while out.len() < self.cfg.max_particles {
             let p = if self.rng.gen::<f64>() < w_diff {
-                self.random_free_pose()
+                self.guided_free_pose()
             } else {
                 let r = self.rng.gen::<f64>() * acc;
                 let i = cumulative.partition_point(|&c| c < r).min(self.particles.len() - 1);
@@ -514,8 +574,12 @@ impl Amcl {
         }
         self.particles = out;
         if w_diff > 0.0 {
-            self.w_slow = 0.0;
-            self.w_fast = 0.0;
+            // Deviation from amcl, which resets both averages to 0 here: the next update would
+            // then restart w_slow from a population diluted by the random particles, far below
+            // the level of a tracked pose, and a filter that then locked onto a wrong pose that
+            // fits moderately would never inject again. Only w_fast restarts, from w_slow: the
+            // injection stops until fresh scans pull w_fast below the long-term level again.
+            self.w_fast = self.w_slow;
         }
         self.update_converged();
     }
@@ -676,6 +740,7 @@ impl Amcl {
             return false;
         }
         self.force_update = false;
+        self.seed_scan = (self.field_beams(scan), laser_in_base, scan.range_max as f64);
         if moved {
             let (model, a) = (self.cfg.odom_model, self.cfg.odom_alpha);
             for i in 0..self.particles.len() {
@@ -683,12 +748,25 @@ impl Amcl {
                 self.particles[i].0 = sample(model, a, p, old, odom, &mut self.rng);
             }
         }
+        if self.seed_pending {
+            // after the motion update: the seeds are drawn for this scan's pose
+            self.seed_pending = false;
+            let n = self.particles.len();
+            let w = 1.0 / n.max(1) as f64;
+            self.particles = (0..n).map(|_| (self.guided_free_pose(), w)).collect();
+            self.update_converged();
+        }
         let (total, prior, beams) = self.weigh(scan, laser_in_base);
         if total > 0.0 {
             // The weighted mean likelihood per beam (amcl divides the weight sum by the particle
             // count, so its averages jump whenever KLD-sampling changes the count and recovery
-            // triggers or not for that reason alone).
-            let w_avg = total / prior.max(f64::MIN_POSITIVE) / (beams.max(1) as f64);
+            // triggers or not for that reason alone): for the summing models (1 + Σ pz³) the
+            // mean over the beams, for the product (likelihood_field_prob) the geometric mean —
+            // amcl's averages of products fall by orders of magnitude with a few bad beams.
+            let mean = total / prior.max(f64::MIN_POSITIVE);
+            let b = beams.max(1) as f64;
+            let w_avg =
+                if self.cfg.laser_model == LaserModel::LikelihoodFieldProb { (mean.ln() / b).exp() } else { mean / b };
             for s in &mut self.particles {
                 s.1 /= total;
             }

@@ -235,14 +235,19 @@ impl Simulator {
             self.pose = next;
         }
         let measured = k.forward(&self.wheels).unwrap_or(Twist2::ZERO);
-        // Odometry drift grows with distance and rotation.
+        // Odometry drift is a random walk: its standard deviation grows with the square root of
+        // the distance (rotation) — σ·√ds per step of ds, so σ after 1 m (1 rad) whatever the
+        // step. (The drift used to be σ·ds^1.5 per step: at 20 Hz, about 1/50 of the noise the
+        // world file declares.)
         let n = self.world.noise.clone();
         let ds = measured.speed() * dt;
         let dth = measured.wz.abs() * dt;
+        let walk = |sigma: f64, d: f64| if d > 1e-12 { sigma / d.sqrt() } else { 0.0 };
+        let (kt, kr) = (walk(n.odom_translation, ds), walk(n.odom_rotation, dth));
         let drift = Twist2::new(
-            measured.vx * (1.0 + n.odom_translation * gaussian(&mut self.rng) * ds.min(1.0).sqrt()),
-            measured.vy * (1.0 + n.odom_translation * gaussian(&mut self.rng) * ds.min(1.0).sqrt()),
-            measured.wz * (1.0 + n.odom_rotation * gaussian(&mut self.rng) * dth.min(1.0).sqrt()),
+            measured.vx * (1.0 + kt * gaussian(&mut self.rng)),
+            measured.vy * (1.0 + kt * gaussian(&mut self.rng)),
+            measured.wz * (1.0 + kr * gaussian(&mut self.rng)),
         );
         self.odom = integrate_twist(self.odom, drift, dt);
         self.time += dt;

@@ -120,10 +120,11 @@ fn default_height() -> f64 {
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseSpec {
-    /// Odometry drift: standard deviation per metre travelled (fraction).
+    /// Odometry drift, a random walk: its standard deviation after 1 m travelled, metres (after
+    /// d metres, this times √d).
     #[serde(default)]
     pub odom_translation: f64,
-    /// Odometry drift per radian turned (fraction).
+    /// Heading drift, a random walk: its standard deviation after 1 rad turned, radians.
     #[serde(default)]
     pub odom_rotation: f64,
     /// Localisation noise on the reported pose, metres (standard deviation).
