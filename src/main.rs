@@ -817,16 +817,22 @@ fn main() -> Result<()> {
                     base / ms
                 ));
             }
-            for (size, ms) in &r.field_build_ms {
-                human.push_str(&format!("\nlikelihood field {size}: {ms:.0} ms"));
+            for (size, ms, base) in &r.field_build_ms {
+                human.push_str(&format!(
+                    "\nlikelihood field {size}: {ms:.0} ms (previous build {base:.0} ms, {:.1}x)",
+                    base / ms
+                ));
             }
             let update: Vec<_> = r
                 .update_ms
                 .iter()
                 .map(|(n, ms, b)| json!({"particles": n, "update_ms": ms, "baseline_ms": b}))
                 .collect();
-            let fields: Vec<_> =
-                r.field_build_ms.iter().map(|(s, ms)| json!({"size": s, "field_build_ms": ms})).collect();
+            let fields: Vec<_> = r
+                .field_build_ms
+                .iter()
+                .map(|(s, ms, b)| json!({"size": s, "field_build_ms": ms, "baseline_ms": b}))
+                .collect();
             let v = json!({
                 "mean_xy_error_m": r.mean_xy_error_m, "max_xy_error_m": r.max_xy_error_m, "mean_yaw_error_rad": r.mean_yaw_error_rad,
                 "global_success_rate": r.global_success_rate, "global_time_s": r.global_time_s,

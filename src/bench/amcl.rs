@@ -26,8 +26,9 @@ pub struct AmclBenchReport {
     pub global_time_s: f64,
     /// Sensor-update medians: (particles, ms, baseline_ms).
     pub update_ms: Vec<(usize, f64, f64)>,
-    /// Likelihood-field build medians: ("WxH", ms).
-    pub field_build_ms: Vec<(String, f64)>,
+    /// Likelihood-field build medians: ("WxH", ms, baseline_ms) — the baseline is the
+    /// previous build (lower envelope per row in f64), same run.
+    pub field_build_ms: Vec<(String, f64, f64)>,
 }
 
 /// Why the benchmark could not run.
@@ -162,6 +163,74 @@ fn baseline_weigh(particles: &mut [(Pose2, f64)], scan: &LaserScan, field: &Like
     total
 }
 
+/// The likelihood field as this crate built it before (the baseline of the field build): the
+/// same capped vertical pass, prefilled buffers, then a Felzenszwalb–Huttenlocher lower envelope
+/// in f64 along every row (`edt_1d`, one division and one square root per cell), two threads.
+fn baseline_field(map: &OccupancyGrid, max_dist: f64) -> Vec<f32> {
+    let (w, h) = (map.info.width as usize, map.info.height as usize);
+    let res = map.info.resolution as f64;
+    // Vertical pass, row-major (cache-friendly and vectorisable): distance in cells to the
+    // nearest obstacle of the same column, capped just beyond the field's cap — capping is
+    // exact, since any distance built on a capped value is beyond the cap too.
+    let cap_cells = (max_dist / res).ceil() as usize + 1;
+    let cap = cap_cells.min(u16::MAX as usize - 1) as u16;
+    let mut g = vec![cap; w * h];
+    for y in 0..h {
+        let (prev, cur) = g.split_at_mut(y * w);
+        let src = &map.data[y * w..(y + 1) * w];
+        let cur = &mut cur[..w];
+        if y == 0 {
+            for (c, &v) in cur.iter_mut().zip(src) {
+                *c = if v >= 65 { 0 } else { cap };
+            }
+        } else {
+            for ((c, &v), &p) in cur.iter_mut().zip(src).zip(&prev[(y - 1) * w..]) {
+                *c = if v >= 65 { 0 } else { (p + 1).min(cap) };
+            }
+        }
+    }
+    for y in (0..h.saturating_sub(1)).rev() {
+        let (cur, next) = g.split_at_mut((y + 1) * w);
+        for (c, &n) in cur[y * w..].iter_mut().zip(&next[..w]) {
+            *c = (*c).min(n + 1);
+        }
+    }
+    // Horizontal pass: the exact lower envelope along each row, rows split over two threads.
+    let capf = max_dist / res;
+    let mut dist = vec![max_dist as f32; w * h];
+    let threads =
+        if w * h >= 1_000_000 { std::thread::available_parallelism().map(|n| n.get().min(2)).unwrap_or(1) } else { 1 };
+    let rows_per = h.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (t, band) in dist.chunks_mut(rows_per * w).enumerate() {
+            let g = &g;
+            let mut job = move || {
+                let (mut f, mut d, mut v, mut z) = (vec![0f64; w], vec![0f64; w], vec![0usize; w], vec![0f64; w + 1]);
+                for (k, out) in band.chunks_mut(w).enumerate() {
+                    let y = t * rows_per + k;
+                    let row = &g[y * w..(y + 1) * w];
+                    if row.iter().all(|&c| c >= cap) {
+                        continue; // nothing within the cap on this row
+                    }
+                    for (o, &c) in f.iter_mut().zip(row) {
+                        *o = (c as f64) * (c as f64);
+                    }
+                    crate::localization::edt_1d(&f, &mut d, &mut v, &mut z);
+                    for (o, &dd) in out.iter_mut().zip(&d) {
+                        *o = (dd.sqrt().min(capf) * res) as f32;
+                    }
+                }
+            };
+            if threads == 1 {
+                job();
+            } else {
+                scope.spawn(job);
+            }
+        }
+    });
+    dist
+}
+
 /// Runs the benchmark; `trials` global-localisation trials, `goals` tracking goals per world.
 pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchReport, AmclBenchError> {
     let (mut xy, mut yaw) = (Vec::new(), Vec::new());
@@ -213,10 +282,14 @@ pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchR
             data: big.data[..(w * h) as usize].to_vec(),
         };
         drop(big);
-        let ms = median_ms(if w > 5000 { 1 } else { reps.min(5) }, || {
+        let n = if w > 5000 { 3 } else { reps.min(5) };
+        let ms = median_ms(n, || {
             std::hint::black_box(LikelihoodField::new(&map, 2.0));
         });
-        field_build_ms.push((format!("{w}x{h}"), ms));
+        let base = median_ms(n, || {
+            std::hint::black_box(baseline_field(&map, 2.0));
+        });
+        field_build_ms.push((format!("{w}x{h}"), ms, base));
     }
     Ok(AmclBenchReport {
         mean_xy_error_m: xy.iter().sum::<f64>() / n,

@@ -1,8 +1,7 @@
 //! AMCL's likelihood field: for every cell the distance to the nearest occupied cell of the map,
 //! capped at `laser_likelihood_max_dist`, by an exact Euclidean distance transform — a capped
-//! vertical sweep done row by row, then a lower envelope of parabolas along each row (both linear
-//! time, as in the inflation layer; the rows on integers, Meijster's form of the
-//! Felzenszwalb–Huttenlocher envelope) — instead of amcl's priority-queue expansion.
+//! vertical sweep done row by row, then a Felzenszwalb–Huttenlocher lower envelope along each row
+//! (both linear time, as in the inflation layer) — instead of amcl's priority-queue expansion.
 
 use crate::map::OccupancyGrid;
 
@@ -63,47 +62,6 @@ pub(crate) fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     }
 }
 
-/// One row of the exact squared distance transform on integers (Meijster, Roerdink and Hesselink
-/// 2000, second phase): `out[u] = min_i (u − i)² + g[i]²`. `s` and `t` hold `g.len()` scratch
-/// values each.
-fn edt_row(g: &[u16], out: &mut [u32], s: &mut [usize], t: &mut [usize]) {
-    let m = g.len();
-    if m == 0 {
-        return;
-    }
-    let gg = |i: usize| (g[i] as i64) * (g[i] as i64);
-    let f = |x: usize, i: usize| (x as i64 - i as i64).pow(2) + gg(i);
-    // the first x from which u's parabola lies below i's (i < u), floor division
-    let sep =
-        |i: usize, u: usize| ((u * u) as i64 - (i * i) as i64 + gg(u) - gg(i)).div_euclid(2 * (u as i64 - i as i64));
-    let mut q: isize = 0;
-    s[0] = 0;
-    t[0] = 0;
-    for u in 1..m {
-        while q >= 0 && f(t[q as usize], s[q as usize]) > f(t[q as usize], u) {
-            q -= 1;
-        }
-        if q < 0 {
-            q = 0;
-            s[0] = u;
-        } else {
-            let w = 1 + sep(s[q as usize], u);
-            if w < m as i64 {
-                q += 1;
-                s[q as usize] = u;
-                t[q as usize] = w as usize;
-            }
-        }
-    }
-    for u in (0..m).rev() {
-        let d = f(u, s[q as usize]);
-        out[u] = d.min(u32::MAX as i64) as u32;
-        if u == t[q as usize] {
-            q -= 1;
-        }
-    }
-}
-
 /// The vertical pass over the columns `rows[*]` hold (each a piece of one map row, top to
 /// bottom): distance in cells to the nearest obstacle of the same column, capped at `cap`.
 /// `src[y]` is the matching piece of map row `y`.
@@ -137,22 +95,31 @@ impl LikelihoodField {
     ///
     /// Every buffer is allocated zeroed (fresh pages from the system, nothing written) and each
     /// cell written once: the vertical pass (columns in two halves on two threads), then the
-    /// horizontal pass (rows in two bands), whose integer squared distances become metres through
-    /// a table — the distances are exact, as `sqrt` of the exact integer squared distance.
+    /// horizontal pass (rows in two bands, a lower envelope per row), whose integer squared
+    /// distances become metres through a table — exact within the cap, as `sqrt` of the exact
+    /// integer squared distance.
     pub fn new(map: &OccupancyGrid, max_dist: f64) -> Self {
-        let (w, h) = (map.info.width as usize, map.info.height as usize);
-        let res = map.info.resolution as f64;
-        let threads = if w * h >= 1_000_000 {
+        let cells = map.info.width as usize * map.info.height as usize;
+        let threads = if cells >= 1_000_000 {
             std::thread::available_parallelism().map(|n| n.get().min(2)).unwrap_or(1)
         } else {
             1
         };
+        Self::build(map, max_dist, threads)
+    }
+
+    /// [`new`](Self::new) on one or two threads.
+    fn build(map: &OccupancyGrid, max_dist: f64, threads: usize) -> Self {
+        let (w, h) = (map.info.width as usize, map.info.height as usize);
+        let res = map.info.resolution as f64;
+        let threads = threads.clamp(1, 2);
         // Vertical distances capped just beyond the field's cap — capping is exact, since any
         // distance built on a capped value is beyond the cap too.
         let cap_cells = (max_dist / res).ceil().max(0.0) as usize + 1;
         let cap = cap_cells.min(u16::MAX as usize - 1) as u16;
         let mut g = vec![0u16; w * h];
         let mut free = vec![false; w * h];
+        let free_count;
         {
             let split = if threads > 1 { w / 2 } else { w };
             let (mut left, mut right): (Vec<&mut [u16]>, Vec<&mut [u16]>) =
@@ -162,30 +129,34 @@ impl LikelihoodField {
             let rows_per = h.div_ceil(threads).max(1);
             let mut free_bands = free.chunks_mut((rows_per * w).max(1));
             let data = &map.data;
+            // marks a band of `free` from map cell `from` on; how many are free
             let mark = |band: &mut [bool], from: usize| {
+                let mut count = 0;
                 for (f, &v) in band.iter_mut().zip(&data[from..]) {
                     *f = v == 0;
+                    count += *f as usize;
                 }
+                count
             };
-            std::thread::scope(|scope| {
-                if threads > 1 {
+            free_count = std::thread::scope(|scope| {
+                let other = (threads > 1).then(|| {
                     let band = free_bands.next();
                     scope.spawn(move || {
                         vertical(&mut right, &sr, cap);
-                        if let Some(b) = band {
-                            mark(b, 0);
-                        }
-                    });
-                }
+                        band.map_or(0, |b| mark(b, 0))
+                    })
+                });
                 vertical(&mut left, &sl, cap);
+                let mut count = 0;
                 for (k, b) in free_bands.enumerate() {
                     let from = if threads > 1 { (k + 1) * rows_per * w } else { 0 };
-                    mark(b, from);
+                    count += mark(b, from);
                 }
+                count + other.map_or(0, |t| t.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             });
         }
-        let free_count = free.iter().filter(|&&f| f).count();
-        // Metres per integer squared distance, up to the cap.
+        // Metres per integer squared distance, up to the cap (cap² > capf², so every squared
+        // distance at or beyond the field's cap maps to it).
         let capf = max_dist / res;
         let table_len = (capf * capf).ceil().max(0.0) as usize + 1;
         let table: Vec<f32> = (0..table_len)
@@ -198,7 +169,8 @@ impl LikelihoodField {
             for (t, band) in dist.chunks_mut((rows_per * w).max(1)).enumerate() {
                 let (g, table) = (&g, &table);
                 let mut job = move || {
-                    let (mut d, mut s, mut z) = (vec![0u32; w], vec![0usize; w], vec![0usize; w]);
+                    let (mut f, mut d, mut v, mut z) =
+                        (vec![0f64; w], vec![0f64; w], vec![0usize; w], vec![0f64; w + 1]);
                     for (k, out) in band.chunks_mut(w).enumerate() {
                         let y = t * rows_per + k;
                         let row = &g[y * w..(y + 1) * w];
@@ -206,7 +178,11 @@ impl LikelihoodField {
                             out.fill(max_dist as f32); // nothing within the cap on this row
                             continue;
                         }
-                        edt_row(row, &mut d, &mut s, &mut z);
+                        for (o, &c) in f.iter_mut().zip(row) {
+                            *o = (c as f64) * (c as f64);
+                        }
+                        edt_1d(&f, &mut d, &mut v, &mut z);
+                        // d is an exact integer: metres from the table, no square root
                         for (o, &dd) in out.iter_mut().zip(&d) {
                             *o = table[(dd as usize).min(last)];
                         }
@@ -246,6 +222,55 @@ impl LikelihoodField {
             Some(self.dist[fy as usize * self.width + fx as usize] as f64)
         } else {
             None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::MapInfo;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_field_is_the_brute_force_distance_within_the_cap() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (w, h, fill, max_dist) in
+            [(61, 43, 0.02, 0.8), (40, 70, 0.1, 2.0), (33, 29, 0.002, 0.35), (17, 5, 0.0, 1.0)]
+        {
+            let data: Vec<i8> = (0..w * h).map(|_| if rng.gen::<f64>() < fill { 100 } else { 0 }).collect();
+            let info = MapInfo { width: w as u32, height: h as u32, resolution: 0.05, origin: Pose2::default() };
+            let map = OccupancyGrid { info, data };
+            let f = LikelihoodField::new(&map, max_dist);
+            let res = 0.05f32 as f64;
+            for y in 0..h {
+                for x in 0..w {
+                    let mut best = f64::INFINITY;
+                    for (i, &v) in map.data.iter().enumerate() {
+                        if v >= 65 {
+                            let (dx, dy) = ((i % w) as f64 - x as f64, (i / w) as f64 - y as f64);
+                            best = best.min((dx * dx + dy * dy).sqrt() * res);
+                        }
+                    }
+                    let want = best.min(max_dist) as f32;
+                    assert_eq!(f.dist[y * w + x], want, "{w}x{h} cell ({x}, {y})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_threads_build_the_same_field_as_one() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        for (w, h) in [(301, 199), (2, 3), (1, 1), (64, 1)] {
+            let data: Vec<i8> =
+                (0..w * h).map(|_| if rng.gen::<f64>() < 0.01 { 100 } else { rng.gen_range(-1..1) }).collect();
+            let info = MapInfo { width: w as u32, height: h as u32, resolution: 0.05, origin: Pose2::default() };
+            let map = OccupancyGrid { info, data };
+            let (one, two) = (LikelihoodField::build(&map, 1.0, 1), LikelihoodField::build(&map, 1.0, 2));
+            assert_eq!(one.dist, two.dist, "{w}x{h}");
+            assert_eq!((one.free, one.free_count), (two.free, two.free_count), "{w}x{h}");
         }
     }
 }
