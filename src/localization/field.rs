@@ -95,9 +95,8 @@ impl LikelihoodField {
     ///
     /// Every buffer is allocated zeroed (fresh pages from the system, nothing written) and each
     /// cell written once: the vertical pass (columns in two halves on two threads), then the
-    /// horizontal pass (rows in two bands, a lower envelope per row), whose integer squared
-    /// distances become metres through a table — exact within the cap, as `sqrt` of the exact
-    /// integer squared distance.
+    /// horizontal pass (rows in two bands, a lower envelope per row) — exact within the cap,
+    /// `sqrt` of the exact integer squared distance.
     pub fn new(map: &OccupancyGrid, max_dist: f64) -> Self {
         let cells = map.info.width as usize * map.info.height as usize;
         let threads = if cells >= 1_000_000 {
@@ -155,19 +154,11 @@ impl LikelihoodField {
                 count + other.map_or(0, |t| t.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             });
         }
-        // Metres per integer squared distance, up to the cap (cap² > capf², so every squared
-        // distance at or beyond the field's cap maps to it).
-        let capf = max_dist / res;
-        let table_len = (capf * capf).ceil().max(0.0) as usize + 1;
-        let table: Vec<f32> = (0..table_len)
-            .map(|k| if k as f64 >= capf * capf { max_dist as f32 } else { ((k as f64).sqrt() * res) as f32 })
-            .collect();
-        let last = table_len - 1;
         let mut dist = vec![0f32; w * h];
         let rows_per = h.div_ceil(threads).max(1);
         std::thread::scope(|scope| {
             for (t, band) in dist.chunks_mut((rows_per * w).max(1)).enumerate() {
-                let (g, table) = (&g, &table);
+                let g = &g;
                 let mut job = move || {
                     let (mut f, mut d, mut v, mut z) =
                         (vec![0f64; w], vec![0f64; w], vec![0usize; w], vec![0f64; w + 1]);
@@ -182,9 +173,9 @@ impl LikelihoodField {
                             *o = (c as f64) * (c as f64);
                         }
                         edt_1d(&f, &mut d, &mut v, &mut z);
-                        // d is an exact integer: metres from the table, no square root
+                        // (a square root per cell vectorises; a table lookup per cell does not)
                         for (o, &dd) in out.iter_mut().zip(&d) {
-                            *o = table[(dd as usize).min(last)];
+                            *o = (dd.sqrt() * res).min(max_dist) as f32;
                         }
                     }
                 };
