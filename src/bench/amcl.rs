@@ -8,7 +8,7 @@ use crate::costmap::observation::LaserScan;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::localization::{Amcl, AmclConfig, LikelihoodField, MotionModel};
 use crate::map::{MapInfo, OccupancyGrid};
-use crate::sim::{goal_rng, NavSim, SimError, World, WorldError};
+use crate::sim::{goal_rng, NavSim, NoiseSpec, SimError, World, WorldError};
 use std::path::Path;
 
 /// What `bench amcl` measured.
@@ -26,8 +26,9 @@ pub struct AmclBenchReport {
     pub global_time_s: f64,
     /// Sensor-update medians: (particles, ms, baseline_ms).
     pub update_ms: Vec<(usize, f64, f64)>,
-    /// Likelihood-field build medians: ("WxH", ms).
-    pub field_build_ms: Vec<(String, f64)>,
+    /// Likelihood-field build medians: ("WxH", ms, baseline_ms) — the baseline is the
+    /// previous build (lower envelope per row in f64), same run.
+    pub field_build_ms: Vec<(String, f64, f64)>,
 }
 
 /// Why the benchmark could not run.
@@ -45,20 +46,34 @@ pub enum AmclBenchError {
     Run(#[from] crate::sim::RunError),
 }
 
-fn tracking_config() -> AmclConfig {
+/// amcl's settings for the world's omni robot, the motion-model noise matched to the world's
+/// odometry noise (see [`odom_alphas`]).
+fn tracking_config(noise: &NoiseSpec) -> AmclConfig {
+    let defaults = AmclConfig::default();
     AmclConfig {
         odom_model: MotionModel::OmniCorrected,
-        odom_alpha: [0.05; 5],
+        odom_alpha: odom_alphas(noise, defaults.update_min_d),
         max_particles: 2000,
         initial_cov: [0.01, 0.01, 0.005],
-        ..Default::default()
+        ..defaults
     }
+}
+
+/// `odom_alpha1..5` for odometry that drifts as a random walk of σ per √m (rad per √rad): over
+/// a filter step of `update_min_d` the drift's variance is σ²·update_min_d, the omni model's
+/// α·update_min_d², so α = σ² / update_min_d — times 4 (twice the standard deviation), the
+/// margin amcl's tuning guides recommend over the measured noise. The world files' 0.02 gives
+/// 0.008, where the earlier fixed 0.05 spread the particles ten times wider than the odometry
+/// errs.
+pub fn odom_alphas(noise: &NoiseSpec, update_min_d: f64) -> [f64; 5] {
+    let sigma = noise.odom_translation.max(noise.odom_rotation);
+    [(4.0 * sigma * sigma / update_min_d.max(1e-3)).max(1e-4); 5]
 }
 
 /// Drives `goals` random goals with AMCL alongside; returns the per-scan errors.
 fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), AmclBenchError> {
     let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
-    let mut cfg = tracking_config();
+    let mut cfg = tracking_config(&ns.sim.world.noise);
     cfg.initial_pose = ns.sim.true_pose();
     let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
     let mut rng = goal_rng(seed);
@@ -94,7 +109,7 @@ fn global_trial(world: &Path, seed: u64) -> Result<Option<f64>, AmclBenchError> 
         min_particles: 500,
         recovery_alpha_slow: 0.001,
         recovery_alpha_fast: 0.1,
-        ..tracking_config()
+        ..tracking_config(&ns.sim.world.noise)
     };
     let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
     amcl.global_localization();
@@ -148,6 +163,74 @@ fn baseline_weigh(particles: &mut [(Pose2, f64)], scan: &LaserScan, field: &Like
     total
 }
 
+/// The likelihood field as this crate built it before (the baseline of the field build): the
+/// same capped vertical pass, prefilled buffers, then a Felzenszwalb–Huttenlocher lower envelope
+/// in f64 along every row (`edt_1d`, one division and one square root per cell), two threads.
+fn baseline_field(map: &OccupancyGrid, max_dist: f64) -> Vec<f32> {
+    let (w, h) = (map.info.width as usize, map.info.height as usize);
+    let res = map.info.resolution as f64;
+    // Vertical pass, row-major (cache-friendly and vectorisable): distance in cells to the
+    // nearest obstacle of the same column, capped just beyond the field's cap — capping is
+    // exact, since any distance built on a capped value is beyond the cap too.
+    let cap_cells = (max_dist / res).ceil() as usize + 1;
+    let cap = cap_cells.min(u16::MAX as usize - 1) as u16;
+    let mut g = vec![cap; w * h];
+    for y in 0..h {
+        let (prev, cur) = g.split_at_mut(y * w);
+        let src = &map.data[y * w..(y + 1) * w];
+        let cur = &mut cur[..w];
+        if y == 0 {
+            for (c, &v) in cur.iter_mut().zip(src) {
+                *c = if v >= 65 { 0 } else { cap };
+            }
+        } else {
+            for ((c, &v), &p) in cur.iter_mut().zip(src).zip(&prev[(y - 1) * w..]) {
+                *c = if v >= 65 { 0 } else { (p + 1).min(cap) };
+            }
+        }
+    }
+    for y in (0..h.saturating_sub(1)).rev() {
+        let (cur, next) = g.split_at_mut((y + 1) * w);
+        for (c, &n) in cur[y * w..].iter_mut().zip(&next[..w]) {
+            *c = (*c).min(n + 1);
+        }
+    }
+    // Horizontal pass: the exact lower envelope along each row, rows split over two threads.
+    let capf = max_dist / res;
+    let mut dist = vec![max_dist as f32; w * h];
+    let threads =
+        if w * h >= 1_000_000 { std::thread::available_parallelism().map(|n| n.get().min(2)).unwrap_or(1) } else { 1 };
+    let rows_per = h.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (t, band) in dist.chunks_mut(rows_per * w).enumerate() {
+            let g = &g;
+            let mut job = move || {
+                let (mut f, mut d, mut v, mut z) = (vec![0f64; w], vec![0f64; w], vec![0usize; w], vec![0f64; w + 1]);
+                for (k, out) in band.chunks_mut(w).enumerate() {
+                    let y = t * rows_per + k;
+                    let row = &g[y * w..(y + 1) * w];
+                    if row.iter().all(|&c| c >= cap) {
+                        continue; // nothing within the cap on this row
+                    }
+                    for (o, &c) in f.iter_mut().zip(row) {
+                        *o = (c as f64) * (c as f64);
+                    }
+                    crate::localization::edt_1d(&f, &mut d, &mut v, &mut z);
+                    for (o, &dd) in out.iter_mut().zip(&d) {
+                        *o = (dd.sqrt().min(capf) * res) as f32;
+                    }
+                }
+            };
+            if threads == 1 {
+                job();
+            } else {
+                scope.spawn(job);
+            }
+        }
+    });
+    dist
+}
+
 /// Runs the benchmark; `trials` global-localisation trials, `goals` tracking goals per world.
 pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchReport, AmclBenchError> {
     let (mut xy, mut yaw) = (Vec::new(), Vec::new());
@@ -199,10 +282,14 @@ pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchR
             data: big.data[..(w * h) as usize].to_vec(),
         };
         drop(big);
-        let ms = median_ms(if w > 5000 { 1 } else { reps.min(5) }, || {
+        let n = if w > 5000 { 3 } else { reps.min(5) };
+        let ms = median_ms(n, || {
             std::hint::black_box(LikelihoodField::new(&map, 2.0));
         });
-        field_build_ms.push((format!("{w}x{h}"), ms));
+        let base = median_ms(n, || {
+            std::hint::black_box(baseline_field(&map, 2.0));
+        });
+        field_build_ms.push((format!("{w}x{h}"), ms, base));
     }
     Ok(AmclBenchReport {
         mean_xy_error_m: xy.iter().sum::<f64>() / n,
