@@ -84,6 +84,10 @@ pub struct PlannerConfig {
     pub outline_map: bool,
     /// `smooth_path` and its settings (a ferrobase extension; off by default).
     pub smoothing: SmoothingConfig,
+    /// `bidirectional` (a ferrobase extension): grow fields from the start and the goal at once on
+    /// two threads and join them where they meet; false searches from the start alone, as navfn
+    /// and GlobalPlanner do. Only with `use_quadratic` and without `use_grid_path` (default: true).
+    pub bidirectional: bool,
 }
 
 impl PlannerConfig {
@@ -104,6 +108,7 @@ impl PlannerConfig {
             orientation_window_size: 1,
             outline_map: true,
             smoothing: SmoothingConfig::default(),
+            bidirectional: true,
         }
     }
 
@@ -193,6 +198,7 @@ impl PlannerConfig {
                     cfg.orientation_window_size = c.max(1) as usize;
                 }
                 "outline_map" => cfg.outline_map = boolean()?,
+                "bidirectional" => cfg.bidirectional = boolean()?,
                 "smooth_path" => cfg.smoothing.enabled = boolean()?,
                 "smooth_cost_bound" => {
                     let c = v.as_i64().ok_or_else(|| err("an integer"))?;

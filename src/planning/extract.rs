@@ -3,7 +3,7 @@
 //! the edge of the expanded region and on oscillation; or the grid path alone (`use_grid_path`).
 //! Points are in costmap cells (integer = cell centre).
 
-use super::potential::Workspace;
+use super::potential::FieldView as Workspace;
 
 const STEP: f64 = 0.5;
 
@@ -50,8 +50,8 @@ fn grid_step(ws: &Workspace, cost: &dyn Fn(usize) -> f32, n: usize) -> usize {
         (n + pw - 1, std::f32::consts::SQRT_2),
         (n + pw + 1, std::f32::consts::SQRT_2),
     ] {
-        let v = ws.pot[m] + len * c;
-        if ws.pot[m] < ws.pot[n] && v < best.0 {
+        let v = ws.p(m) + len * c;
+        if ws.p(m) < ws.p(n) && v < best.0 {
             best = (v, m);
         }
     }
@@ -60,24 +60,24 @@ fn grid_step(ws: &Workspace, cost: &dyn Fn(usize) -> f32, n: usize) -> usize {
 
 /// Normalised gradient of the potential at cell `n` (pointing downhill is its negative).
 fn gradient(ws: &Workspace, n: usize) -> (f64, f64) {
-    let p = &ws.pot;
+    let p = |i: usize| ws.p(i);
     let pw = ws.pw;
-    let cv = p[n] as f64;
+    let cv = p(n) as f64;
     let (mut dx, mut dy) = (0.0, 0.0);
-    if !p[n].is_finite() {
+    if !p(n).is_finite() {
         return (0.0, 0.0);
     }
-    if p[n - 1].is_finite() {
-        dx += p[n - 1] as f64 - cv;
+    if p(n - 1).is_finite() {
+        dx += p(n - 1) as f64 - cv;
     }
-    if p[n + 1].is_finite() {
-        dx += cv - p[n + 1] as f64;
+    if p(n + 1).is_finite() {
+        dx += cv - p(n + 1) as f64;
     }
-    if p[n - pw].is_finite() {
-        dy += p[n - pw] as f64 - cv;
+    if p(n - pw).is_finite() {
+        dy += p(n - pw) as f64 - cv;
     }
-    if p[n + pw].is_finite() {
-        dy += cv - p[n + pw] as f64;
+    if p(n + pw).is_finite() {
+        dy += cv - p(n + pw) as f64;
     }
     let norm = dx.hypot(dy);
     if norm > 0.0 {
@@ -116,10 +116,10 @@ pub(crate) fn gradient_path(
         let oscillating = k > 2 && out[k - 1] == out[k - 3];
         let near_edge = [n - pw - 1, n - pw, n - pw + 1, n - 1, n, n + 1, n + pw - 1, n + pw, n + pw + 1]
             .iter()
-            .any(|&m| !ws.pot[m].is_finite());
+            .any(|&m| !ws.p(m).is_finite());
         if near_edge || oscillating {
             let m = grid_step(ws, cost, n);
-            if m == n || !ws.pot[m].is_finite() {
+            if m == n || !ws.p(m).is_finite() {
                 return None;
             }
             n = m;

@@ -11,6 +11,7 @@ mod orientation;
 mod potential;
 mod request;
 mod smoothing;
+mod wavefront;
 
 pub use baseline::{baseline_dijkstra, BaselinePath};
 pub use config::{OrientationMode, PlannerConfig, PlannerKind};

@@ -8,28 +8,49 @@ use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
 use super::orientation::apply_orientation;
 use super::smoothing::smooth_path;
+use super::wavefront::{run, split, End, Field, Heuristic, Meeting, Other, Terrain};
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
 
-const CLOSED: u8 = 1;
-const ESCAPE: u8 = 2;
-
 /// The reusable search state over a padded window of the costmap: `(x, y)` of the window is
-/// index `(y + 1) · pw + x + 1`; the one-cell border is closed with infinite potential.
+/// index `(y + 1) · pw + x + 1`; the one-cell border is lethal terrain and never reached.
+/// `fields[0]` grows from the start, `fields[1]` (bidirectional) from the goal.
 #[derive(Default)]
 pub(crate) struct Workspace {
+    pw: usize,
+    ph: usize,
+    /// Window origin in costmap cells.
+    wx0: u32,
+    wy0: u32,
+    /// The window's costmap costs, padded with lethal cells (outlined if asked); an escaped
+    /// inscribed region is rewritten to `lethal_cost − 1`.
+    terrain: Vec<u8>,
+    fields: [Field; 2],
+}
+
+/// One field of the workspace, for path extraction.
+pub(crate) struct FieldView<'a> {
     pub(crate) pw: usize,
     pub(crate) ph: usize,
-    /// Window origin in costmap cells.
-    pub(crate) wx0: u32,
-    pub(crate) wy0: u32,
-    pub(crate) pot: Vec<f32>,
-    state: Vec<u8>,
-    /// The window's costmap costs, padded with lethal cells (outlined if asked).
-    terrain: Vec<u8>,
-    buckets: Vec<Vec<u32>>,
+    wx0: u32,
+    wy0: u32,
+    field: &'a Field,
+}
+
+impl FieldView<'_> {
+    /// Potential of padded cell `i` (infinite where not reached).
+    #[inline]
+    pub(crate) fn p(&self, i: usize) -> f32 {
+        self.field.get(i)
+    }
+
+    /// Costmap cell of a padded index.
+    #[inline]
+    pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
+        ((i % self.pw) as u32 - 1 + self.wx0, (i / self.pw) as u32 - 1 + self.wy0)
+    }
 }
 
 impl Workspace {
@@ -71,50 +92,30 @@ impl Workspace {
         self.ph = h + 2;
         self.wx0 = wx0;
         self.wy0 = wy0;
-        let n = self.pw * self.ph;
-        self.pot.clear();
-        self.pot.resize(n, f32::INFINITY);
-        self.state.clear();
-        self.state.resize(n, 0);
-        let (pw, ph) = (self.pw, self.ph);
-        self.state[..pw].fill(CLOSED);
-        self.state[(ph - 1) * pw..].fill(CLOSED);
-        for y in 1..ph - 1 {
-            self.state[y * pw] = CLOSED;
-            self.state[y * pw + pw - 1] = CLOSED;
-        }
+        self.fields[0].reset(self.pw * self.ph);
     }
 
     #[inline]
-    pub(crate) fn index(&self, x: u32, y: u32) -> usize {
+    fn index(&self, x: u32, y: u32) -> usize {
         (y - self.wy0 + 1) as usize * self.pw + (x - self.wx0 + 1) as usize
     }
 
-    /// Costmap cell of a workspace index.
-    #[inline]
-    pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
-        ((i % self.pw) as u32 - 1 + self.wx0, (i / self.pw) as u32 - 1 + self.wy0)
+    fn view(&self, k: usize) -> FieldView<'_> {
+        FieldView { pw: self.pw, ph: self.ph, wx0: self.wx0, wy0: self.wy0, field: &self.fields[k] }
+    }
+
+    /// Padded coordinates of an index (for heuristics).
+    fn xy(&self, i: usize) -> (f32, f32) {
+        ((i % self.pw) as f32, (i / self.pw) as f32)
     }
 }
 
-/// navfn's potential update for cell `n` of cost `h` (and `1 / h`) from its four neighbours:
-/// from the lower of (left/right) and (up/down), `lo + h` when they differ by `h` or more, else
-/// `lo + h · (−0.2301 d² + 0.5307 d + 0.7040)` with `d` their difference over `h`.
-#[inline]
-fn update(pot: &[f32], n: usize, pw: usize, h: f32, inv_h: f32, quadratic: bool) -> f32 {
-    let tc = pot[n - 1].min(pot[n + 1]);
-    let ta = pot[n - pw].min(pot[n + pw]);
-    let lo = ta.min(tc);
-    if !quadratic {
-        return lo + h;
-    }
-    let d = (ta.max(tc) - lo) * inv_h;
-    // d is infinite or NaN when a pair is unreached; the comparison then picks lo + h.
-    if d < 1.0 {
-        lo + h * (-0.2301 * d * d + 0.5307 * d + 0.7040)
-    } else {
-        lo + h
-    }
+/// How the search found its path.
+enum Found {
+    /// One field from the start reached this goal index.
+    Single(usize),
+    /// Two fields met at this index; the path runs down each to its seed.
+    Met { at: usize, goal: usize },
 }
 
 /// navfn / GlobalPlanner (Dijkstra) and A*, from one configuration.
@@ -136,7 +137,8 @@ impl PotentialPlanner {
         &self.cfg
     }
 
-    /// Potential of a costmap cell after the last plan (infinite where not reached).
+    /// Potential from the start of a costmap cell after the last plan (infinite where not
+    /// reached; a bidirectional search grows this field only about half way).
     pub fn potential(&self, x: u32, y: u32) -> f32 {
         let ws = &self.ws;
         if ws.pw == 0
@@ -147,130 +149,95 @@ impl PotentialPlanner {
         {
             return f32::INFINITY;
         }
-        ws.pot[ws.index(x, y)]
+        ws.fields[0].get(ws.index(x, y))
     }
 
-    /// Runs the wavefront from `seed` until `target` is closed or nothing is left; returns the
-    /// number of expanded cells and whether the target was reached.
-    fn propagate(
-        &mut self,
-        escape_cost: f32,
-        seed: usize,
-        target: usize,
-        cancel: &CancelToken,
-    ) -> Result<(usize, bool), PlanError> {
-        let ws = &mut self.ws;
-        let pw = ws.pw;
-        let quadratic = self.cfg.use_quadratic;
-        let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
+    fn terrain<'a>(cfg: &PlannerConfig, model: &CostModel, cells: &'a [u8], pw: usize) -> Terrain<'a> {
+        let lut: [f32; 256] = std::array::from_fn(|c| model.cost(c as u8));
         let inv_lut: [f32; 256] = std::array::from_fn(|c| 1.0 / lut[c]);
-        // Buckets a tenth of the cheapest cell wide: cells are closed in order to within that.
-        let width = (self.model.min_cost() * 0.1).max(1e-3);
-        let inv_width = 1.0 / width;
-        let inv_pw = 1.0 / pw as f64;
-        let row_of = |i: usize| -> usize {
-            let y = (i as f64 * inv_pw) as usize;
-            if (y + 1) * pw <= i {
-                y + 1
-            } else if y * pw > i {
-                y - 1
-            } else {
-                y
-            }
-        };
-        let (tx, ty) = ((target - row_of(target) * pw) as f32, row_of(target) as f32);
-        // A*: Euclidean distance at 98 % of the cheapest cell (the quadratic rule's diagonal
-        // step is 0.4 % below the exact one), so the heuristic stays admissible.
-        let hscale = if self.cfg.kind == PlannerKind::AStar { 0.995 * self.model.min_cost() } else { 0.0 };
-        let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(escape_cost, f32::max);
-        let ring = (((max_step + hscale) * inv_width).ceil() as usize + 4).next_power_of_two();
-        let mask = ring - 1;
-        if ws.buckets.len() < ring {
-            ws.buckets.resize_with(ring, Vec::new);
-        }
-        for b in &mut ws.buckets {
-            b.clear();
-        }
-        let heur = |i: usize| -> f32 {
-            let y = row_of(i);
-            let x = i - y * pw;
-            let (dx, dy) = (x as f32 - tx, y as f32 - ty);
-            hscale * (dx * dx + dy * dy).sqrt()
-        };
-
-        let (pot, state, terrain, buckets) = (&mut ws.pot, &mut ws.state, &ws.terrain, &mut ws.buckets);
-        pot[seed] = 0.0;
-        let mut cur = if hscale > 0.0 { (heur(seed) * inv_width) as usize } else { 0 };
-        buckets[cur & mask].push(seed as u32);
-        let mut queued = 1usize;
-        let mut expanded = 0usize;
-        let mut head = 0usize;
-        while queued > 0 {
-            let bucket = &mut buckets[cur & mask];
-            let Some(&n) = bucket.get(head) else {
-                bucket.clear();
-                head = 0;
-                cur += 1;
-                continue;
-            };
-            head += 1;
-            queued -= 1;
-            let n = n as usize;
-            if state[n] & CLOSED != 0 {
-                continue;
-            }
-            state[n] |= CLOSED;
-            expanded += 1;
-            if expanded % 8192 == 0 {
-                cancel.check()?;
-            }
-            if n == target {
-                return Ok((expanded, true));
-            }
-            for m in [n - 1, n + 1, n - pw, n + pw] {
-                let s = state[m];
-                if s & CLOSED != 0 {
-                    continue;
-                }
-                let (h, inv_h) = if s & ESCAPE != 0 {
-                    (escape_cost, 1.0 / escape_cost)
-                } else {
-                    let t = terrain[m] as usize;
-                    (lut[t], inv_lut[t])
-                };
-                if !h.is_finite() {
-                    // blocked, or the padding
-                    continue;
-                }
-                let p = update(pot, m, pw, h, inv_h, quadratic);
-                if p < pot[m] {
-                    pot[m] = p;
-                    let f = if hscale > 0.0 { p + heur(m) } else { p };
-                    let b = ((f * inv_width) as usize).max(cur);
-                    buckets[b & mask].push(m as u32);
-                    queued += 1;
-                }
-            }
-        }
-        Ok((expanded, false))
+        // Buckets a tenth of the cheapest cell wide: cells are expanded in order to within that.
+        let width = model.min_cost() * 0.1;
+        let width = if width.is_finite() { width.max(1e-3) } else { 1.0 };
+        let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(0.0, f32::max);
+        Terrain { cells, pw, lut, inv_lut, quadratic: cfg.use_quadratic, width, max_step }
     }
 
-    /// Marks the blocked-but-not-lethal region around a start that lies in it (the inscribed
-    /// zone, typically) as passable at the highest passable cost, so the plan can leave it.
+    /// The A* heuristic scale: the Euclidean distance in cells at 99.5 % of the cheapest cell
+    /// (navfn's quadratic rule under-estimates the exact diagonal step by at most 0.44 %), so the
+    /// heuristic stays admissible; 0 for the Dijkstra potential.
+    fn hscale(&self) -> f32 {
+        if self.cfg.kind == PlannerKind::AStar {
+            0.995 * self.model.min_cost()
+        } else {
+            0.0
+        }
+    }
+
+    /// Single-sided search from `seed` to `target` (`usize::MAX`: exhaust the component).
+    fn single(&mut self, seed: usize, target: usize, cancel: &CancelToken) -> Result<(End, usize), PlanError> {
+        let hscale = self.hscale();
+        let heur = if hscale > 0.0 && target != usize::MAX {
+            Heuristic::Toward { to: self.ws.xy(target), scale: hscale }
+        } else {
+            Heuristic::None
+        };
+        let n = self.ws.pw * self.ws.ph;
+        self.ws.fields[0].reset(n);
+        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.pw);
+        let (pot, touched, queue) = split(&mut self.ws.fields[0]);
+        run(&terrain, pot, touched, queue, seed, target, heur, None, cancel)
+    }
+
+    /// Two fields grown at once, from `seed` on this thread and from `goal` on another; returns
+    /// the best meeting cell (if any) and the expansions of both.
+    fn both(&mut self, seed: usize, goal: usize, cancel: &CancelToken) -> Result<(Option<usize>, usize), PlanError> {
+        let hscale = self.hscale();
+        let (s_xy, g_xy) = (self.ws.xy(seed), self.ws.xy(goal));
+        let (hs, hg) = if hscale > 0.0 {
+            (
+                Heuristic::Balanced { to: g_xy, from: s_xy, scale: hscale },
+                Heuristic::Balanced { to: s_xy, from: g_xy, scale: hscale },
+            )
+        } else {
+            (Heuristic::None, Heuristic::None)
+        };
+        let n = self.ws.pw * self.ws.ph;
+        self.ws.fields[0].reset(n);
+        self.ws.fields[1].reset(n);
+        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.pw);
+        let meeting = Meeting::new();
+        let [f0, f1] = &mut self.ws.fields;
+        let (p0, t0, q0) = split(f0);
+        let (p1, t1, q1) = split(f1);
+        let from_goal = Other { me: 0, pot: p1, touched: t1, seed: goal, meeting: &meeting };
+        let from_start = Other { me: 1, pot: p0, touched: t0, seed, meeting: &meeting };
+        let (r0, r1) = std::thread::scope(|s| {
+            let h = s.spawn(|| run(&terrain, p1, t1, q1, goal, usize::MAX, hg, Some(&from_start), cancel));
+            let r0 = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
+            (r0, h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+        });
+        let expanded = r0?.1 + r1?.1;
+        let (sum, at) = meeting.get();
+        Ok((sum.is_finite().then_some(at), expanded))
+    }
+
+    /// Rewrites the blocked-but-not-lethal region around a start that lies in it (the inscribed
+    /// zone, typically) to the highest passable cost, so the plan can leave it.
     fn mark_escape(&mut self, start: usize) {
+        let escape = self.cfg.lethal_cost.saturating_sub(1);
+        if !self.model.passable(escape) {
+            return;
+        }
         let mut stack = vec![start];
         let mut seen = 0;
+        let pw = self.ws.pw;
         while let Some(i) = stack.pop() {
-            if self.ws.state[i] & (CLOSED | ESCAPE) != 0 || seen > 100_000 {
-                continue;
-            }
             let c = self.ws.terrain[i];
-            if self.model.passable(c) || c == LETHAL_OBSTACLE {
+            if seen > 100_000 || self.model.passable(c) || c == LETHAL_OBSTACLE {
                 continue;
             }
-            self.ws.state[i] |= ESCAPE;
+            self.ws.terrain[i] = escape;
             seen += 1;
-            let pw = self.ws.pw;
             stack.extend([i - 1, i + 1, i - pw, i + pw]);
         }
     }
@@ -296,54 +263,76 @@ impl GlobalPlanner for PotentialPlanner {
         let w = req.window;
         self.ws.reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
         self.ws.load_terrain(costmap, self.cfg.outline_map);
-        let escape_cost = self.model.cost(self.cfg.lethal_cost.saturating_sub(1)).max(self.model.min_cost());
         let seed = self.ws.index(req.start_cell.0, req.start_cell.1);
         if req.start_in_inscribed {
             self.mark_escape(seed);
         }
         // Goal candidates nearest first; plan to the first one reached.
-        let mut expanded_total = 0;
-        let mut chosen = None;
-        for (k, &(gx, gy)) in req.goal_cells.iter().enumerate() {
-            let target = self.ws.index(gx, gy);
-            if k > 0 {
-                // The wavefront already ran to exhaustion for the first candidate: later ones are
-                // reachable only if their potential is finite.
-                if self.ws.pot[target].is_finite() {
-                    chosen = Some((gx, gy));
-                    break;
-                }
-                continue;
-            }
-            let (expanded, reached) = self.propagate(escape_cost, seed, target, cancel)?;
-            expanded_total += expanded;
-            if reached {
-                chosen = Some((gx, gy));
-                break;
-            }
+        let first = self.ws.index(req.goal_cells[0].0, req.goal_cells[0].1);
+        let mut expanded = 0;
+        let mut found = None;
+        // Only the interpolated field has a meeting line that a descent crosses cleanly: without
+        // use_quadratic the potential is a 4-connected distance (a whole rectangle of cells ties
+        // for the best meeting), and a grid path is costlier than the sum there; both search
+        // from the start alone.
+        let bidirectional = self.cfg.bidirectional && self.cfg.use_quadratic && !self.cfg.use_grid_path;
+        if bidirectional {
+            let (met, e) = self.both(seed, first, cancel)?;
+            expanded += e;
+            found = met.map(|at| Found::Met { at, goal: first });
         }
-        let Some(goal_cell) = chosen else {
+        if found.is_none() && (!bidirectional || req.goal_cells.len() > 1) {
+            let target = if bidirectional { usize::MAX } else { first };
+            let (end, e) = self.single(seed, target, cancel)?;
+            expanded += e;
+            // Exhausted without reaching the first candidate: later ones are reachable only if
+            // their potential is finite.
+            found = match end {
+                End::Reached => Some(Found::Single(first)),
+                _ => req
+                    .goal_cells
+                    .iter()
+                    .map(|&(x, y)| self.ws.index(x, y))
+                    .find(|&i| self.ws.fields[0].get(i).is_finite())
+                    .map(Found::Single),
+            };
+        }
+        let Some(found) = found else {
             return Err(req.no_path_error());
         };
-        let target = self.ws.index(goal_cell.0, goal_cell.1);
+        let goal_index = match found {
+            Found::Single(g) | Found::Met { goal: g, .. } => g,
+        };
+        let goal_cell = self.ws.view(0).cell(goal_index);
+        let goal_off = req.goal_offset_for(goal_cell);
         let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
         let ws = &self.ws;
-        let cost = |i: usize| {
-            if ws.state[i] & ESCAPE != 0 {
-                escape_cost
+        let cost = |i: usize| lut[ws.terrain[i] as usize];
+        let descend = |k: usize, from: usize, to: usize, to_off: (f64, f64), off: (f64, f64)| {
+            if self.cfg.use_grid_path {
+                grid_path(&ws.view(k), &cost, from, to)
             } else {
-                lut[ws.terrain[i] as usize]
+                gradient_path(&ws.view(k), &cost, from, to, to_off, off)
             }
         };
-        let cells_path = if self.cfg.use_grid_path {
-            grid_path(ws, &cost, target, seed)
-        } else {
-            gradient_path(ws, &cost, target, seed, req.start_offset, req.goal_offset_for(goal_cell))
+        let cells_path = match found {
+            Found::Single(g) => descend(0, g, seed, req.start_offset, goal_off).map(|mut p| {
+                p.reverse();
+                p
+            }),
+            Found::Met { at, goal } => {
+                let down_start = descend(0, at, seed, req.start_offset, (0.0, 0.0));
+                let down_goal = descend(1, at, goal, goal_off, (0.0, 0.0));
+                down_start.zip(down_goal).map(|(mut a, b)| {
+                    a.reverse();
+                    a.extend(b.into_iter().skip(1));
+                    a
+                })
+            }
         };
-        let Some(mut pts) = cells_path else {
+        let Some(pts) = cells_path else {
             return Err(req.no_path_error());
         };
-        pts.reverse();
         let res = costmap.resolution();
         let (ox, oy) = costmap.origin();
         let planned_goal = req.planned_goal(goal_cell, costmap);
@@ -363,6 +352,6 @@ impl GlobalPlanner for PotentialPlanner {
             poses = smooth_path(costmap, &poses, &self.cfg.smoothing);
         }
         apply_orientation(&mut poses, start, self.cfg.orientation_mode, self.cfg.orientation_window_size);
-        Ok(Plan { poses, goal: planned_goal, start_in_inscribed: req.start_in_inscribed, expanded: expanded_total })
+        Ok(Plan { poses, goal: planned_goal, start_in_inscribed: req.start_in_inscribed, expanded })
     }
 }

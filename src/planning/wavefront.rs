@@ -1,0 +1,478 @@
+//! The wavefront kernel: navfn's potential propagation over a padded terrain window, ordered by a
+//! ring of FIFO buckets, from one seed. It runs alone (to a target cell or to exhaustion) or as one
+//! side of a bidirectional search, where a second thread grows a field from the other end.
+//!
+//! The two sides run in lock step of [`EPOCH`] buckets: at the end of each epoch both wait for
+//! each other, then each checks the cells it expanded in that epoch against the other's (now
+//! still) field for the best meeting sum `potential + other potential`, they wait again, and both
+//! stop once the epoch's key bound reaches half the best sum (with balanced A* potentials the
+//! two keys of a cell on the optimal path add up to its cost, so both sides have then expanded
+//! it). Every decision is taken on a state that does not depend on thread timing, so the result
+//! is deterministic.
+//!
+//! Potentials are `f32` bit patterns in `AtomicU32`s so the other side may read them while this
+//! side writes (relaxed loads and stores are plain moves on x86-64 and AArch64); the sign bit
+//! marks an expanded (closed) cell. A queue entry carries the potential it was pushed with, so an
+//! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
+//! separate closed set, and no re-expansion.
+
+use super::{CancelToken, PlanError};
+use std::sync::atomic::{
+    AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering::Acquire, Ordering::Relaxed, Ordering::Release,
+};
+
+/// `f32::INFINITY`'s bits: not reached.
+pub(crate) const UNREACHED: u32 = 0x7f80_0000;
+/// The sign bit: expanded.
+const CLOSED: u32 = 0x8000_0000;
+/// Cells per "touched" flag: a run of the index, so the flag of cell `i` is `i >> TOUCH_SHIFT`.
+const TOUCH_SHIFT: usize = 8;
+
+/// One potential field over the padded window, and the queue that grows it. Buffers only grow;
+/// a reset rewrites only the index range the previous search wrote.
+#[derive(Default)]
+pub(crate) struct Field {
+    pub(crate) pot: Vec<AtomicU32>,
+    /// One flag per `1 << TOUCH_SHIFT` cells: some cell of the run has a potential.
+    touched: Vec<AtomicU8>,
+    pub(crate) queue: Queue,
+}
+
+/// The bucket ring and the written index range of a [`Field`].
+#[derive(Default)]
+pub(crate) struct Queue {
+    buckets: Vec<Vec<u64>>,
+    /// Bidirectional: cells expanded in the current epoch.
+    closed: Vec<u32>,
+    /// Written index range `[lo, hi)` since the last reset.
+    dirty: (usize, usize),
+}
+
+impl Field {
+    /// All cells unreached, for a window of `n` padded cells.
+    pub(crate) fn reset(&mut self, n: usize) {
+        let flags = (n >> TOUCH_SHIFT) + 1;
+        if self.pot.len() != n {
+            self.pot.clear();
+            self.pot.resize_with(n, || AtomicU32::new(UNREACHED));
+            self.touched.clear();
+            self.touched.resize_with(flags, || AtomicU8::new(0));
+        } else {
+            let (lo, hi) = self.queue.dirty;
+            if lo < hi {
+                self.pot[lo..hi].iter_mut().for_each(|p| *p.get_mut() = UNREACHED);
+                self.touched[lo >> TOUCH_SHIFT..=(hi - 1) >> TOUCH_SHIFT].iter_mut().for_each(|t| *t.get_mut() = 0);
+            }
+        }
+        self.queue.dirty = (usize::MAX, 0);
+    }
+
+    /// Potential of padded cell `i`.
+    #[inline]
+    pub(crate) fn get(&self, i: usize) -> f32 {
+        value(self.pot[i].load(Relaxed))
+    }
+}
+
+/// The potential a stored pattern holds.
+#[inline(always)]
+fn value(bits: u32) -> f32 {
+    f32::from_bits(bits & !CLOSED)
+}
+
+/// What the kernel searches over: the padded terrain (costmap costs, border lethal), the planner
+/// cost of each costmap value and the update rule.
+pub(crate) struct Terrain<'a> {
+    pub cells: &'a [u8],
+    pub pw: usize,
+    pub lut: [f32; 256],
+    pub inv_lut: [f32; 256],
+    pub quadratic: bool,
+    /// Bucket width, planner units.
+    pub width: f32,
+    /// Largest finite step cost (ring sizing).
+    pub max_step: f32,
+}
+
+/// The queue key's heuristic term (padded cell coordinates).
+#[derive(Clone, Copy)]
+pub(crate) enum Heuristic {
+    /// Dijkstra order.
+    None,
+    /// A*: `scale · |x − to|`.
+    Toward { to: (f32, f32), scale: f32 },
+    /// One side of balanced bidirectional A*: `scale/2 · (|x − to| − |x − from|)`, the same
+    /// consistent potential with opposite signs on the two sides.
+    Balanced { to: (f32, f32), from: (f32, f32), scale: f32 },
+}
+
+/// Buckets per lock-step epoch of a bidirectional search.
+const EPOCH: usize = 128;
+
+/// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell index,
+/// so the smallest packed value is the best sum, ties to the lower index.
+fn pack(sum: f32, cell: usize) -> u64 {
+    ((sum.to_bits() as u64) << 32) | cell as u64
+}
+
+/// What one side publishes to the other.
+#[derive(Default)]
+struct Side {
+    /// Barriers passed.
+    barrier: AtomicU64,
+    /// Best meeting this side found (packed).
+    best: AtomicU64,
+    /// The queue ran dry: this side's field covers its whole component.
+    exhausted: AtomicBool,
+    /// This side's key bound at the last epoch end (f32 bits).
+    bound: AtomicU32,
+}
+
+/// The state two sides share.
+pub(crate) struct Meeting {
+    sides: [Side; 2],
+    /// A side failed (cancelled, timed out): the other stops.
+    failed: AtomicBool,
+}
+
+impl Meeting {
+    pub(crate) fn new() -> Self {
+        let side = || Side { best: AtomicU64::new(u64::MAX), ..Side::default() };
+        Self { sides: [side(), side()], failed: AtomicBool::new(false) }
+    }
+
+    /// Best meeting sum and cell (infinite sum: none).
+    pub(crate) fn get(&self) -> (f32, usize) {
+        let b = self.sides[0].best.load(Acquire).min(self.sides[1].best.load(Acquire));
+        if b == u64::MAX {
+            return (f32::INFINITY, 0);
+        }
+        (f32::from_bits((b >> 32) as u32), (b & 0xffff_ffff) as usize)
+    }
+
+    /// Passes barrier `k` as side `me`; false when the other side failed.
+    fn barrier(&self, me: usize, k: u64) -> bool {
+        self.sides[me].barrier.store(k, Release);
+        let other = &self.sides[1 - me];
+        let mut spins = 0u32;
+        while other.barrier.load(Acquire) < k {
+            if self.failed.load(Relaxed) {
+                return false;
+            }
+            spins += 1;
+            if spins < 2000 {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        true
+    }
+}
+
+/// The other side of a bidirectional search: which side this is, the other's field (read only),
+/// its seed, and the shared state.
+pub(crate) struct Other<'a> {
+    pub me: usize,
+    pub pot: &'a [AtomicU32],
+    pub touched: &'a [AtomicU8],
+    pub seed: usize,
+    pub meeting: &'a Meeting,
+}
+
+impl Other<'_> {
+    /// The end of an epoch at key bound `bound`: wait, check this epoch's expanded cells against
+    /// the other field, wait, and decide (identically on both sides) whether to stop.
+    fn sync(&self, k: u64, pot: &[AtomicU32], closed: &mut Vec<u32>, exhausted: bool, bound: f32) -> bool {
+        let m = self.meeting;
+        let mine = &m.sides[self.me];
+        if !m.barrier(self.me, 2 * k + 1) {
+            return true;
+        }
+        // The other side waits at the next barrier: its field is still.
+        let mut best = mine.best.load(Relaxed);
+        for &x in closed.iter() {
+            let x = x as usize;
+            if self.touched[x >> TOUCH_SHIFT].load(Relaxed) != 0 {
+                let o = value(self.pot[x].load(Relaxed));
+                if o.is_finite() {
+                    best = best.min(pack(value(pot[x].load(Relaxed)) + o, x));
+                }
+            }
+        }
+        closed.clear();
+        if exhausted {
+            // The whole component is expanded: the other seed's potential is exact.
+            let at = value(pot[self.seed].load(Relaxed));
+            if at.is_finite() {
+                best = best.min(pack(at, self.seed));
+            }
+        }
+        // Written between the barriers, read after the second: the other side cannot write them
+        // again before this side has decided and reached the next epoch's first barrier.
+        mine.best.store(best, Relaxed);
+        mine.exhausted.store(exhausted, Relaxed);
+        mine.bound.store(bound.to_bits(), Relaxed);
+        if !m.barrier(self.me, 2 * k + 2) {
+            return true;
+        }
+        // The same decision on both sides.
+        let other = &m.sides[1 - self.me];
+        let bound = f32::from_bits(mine.bound.load(Relaxed)).min(f32::from_bits(other.bound.load(Relaxed)));
+        exhausted || other.exhausted.load(Relaxed) || bound >= 0.5 * m.get().0
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum End {
+    /// The target was expanded (single-sided).
+    Reached,
+    /// The queue ran dry.
+    Exhausted,
+    /// Bidirectional: the key bound passed half the best meeting sum, a side ran dry, or the
+    /// other side failed.
+    Met,
+}
+
+/// Splits a field into the shared parts and the queue, for one side of a search.
+pub(crate) fn split(f: &mut Field) -> (&[AtomicU32], &[AtomicU8], &mut Queue) {
+    (&f.pot, &f.touched, &mut f.queue)
+}
+
+/// Grows the field from `seed` (potential 0) until `target` is expanded (`usize::MAX`: none),
+/// the queue is dry, or — with `other` — the meeting rule stops it. Returns how it ended and the
+/// number of expansions.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run(
+    t: &Terrain,
+    pot: &[AtomicU32],
+    touched: &[AtomicU8],
+    q: &mut Queue,
+    seed: usize,
+    target: usize,
+    heur: Heuristic,
+    other: Option<&Other>,
+    cancel: &CancelToken,
+) -> Result<(End, usize), PlanError> {
+    let r = match (heur, other.is_some(), t.quadratic) {
+        (Heuristic::None, false, true) => {
+            kernel::<0, false, true>(t, pot, touched, q, seed, target, heur, other, cancel)
+        }
+        (Heuristic::None, false, false) => {
+            kernel::<0, false, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+        }
+        (Heuristic::None, true, true) => kernel::<0, true, true>(t, pot, touched, q, seed, target, heur, other, cancel),
+        (Heuristic::None, true, false) => {
+            kernel::<0, true, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+        }
+        (Heuristic::Toward { .. }, b, true) => {
+            if b {
+                kernel::<1, true, true>(t, pot, touched, q, seed, target, heur, other, cancel)
+            } else {
+                kernel::<1, false, true>(t, pot, touched, q, seed, target, heur, other, cancel)
+            }
+        }
+        (Heuristic::Toward { .. }, b, false) => {
+            if b {
+                kernel::<1, true, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+            } else {
+                kernel::<1, false, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+            }
+        }
+        (Heuristic::Balanced { .. }, b, true) => {
+            if b {
+                kernel::<2, true, true>(t, pot, touched, q, seed, target, heur, other, cancel)
+            } else {
+                kernel::<2, false, true>(t, pot, touched, q, seed, target, heur, other, cancel)
+            }
+        }
+        (Heuristic::Balanced { .. }, b, false) => {
+            if b {
+                kernel::<2, true, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+            } else {
+                kernel::<2, false, false>(t, pot, touched, q, seed, target, heur, other, cancel)
+            }
+        }
+    };
+    if r.is_err() {
+        if let Some(o) = other {
+            o.meeting.failed.store(true, Relaxed);
+        }
+    }
+    r
+}
+
+/// navfn's rule for a cell of cost `h` whose lower neighbour pair minimum is `tc` on one axis and
+/// `ta` on the other: `lo + h` when they differ by `h` or more, else
+/// `lo + h · (−0.2301 d² + 0.5307 d + 0.7040)` with `d` their difference over `h`.
+#[inline(always)]
+fn update<const QUAD: bool>(ta: f32, tc: f32, h: f32, inv_h: f32) -> f32 {
+    let (lo, hi) = if ta < tc { (ta, tc) } else { (tc, ta) };
+    if !QUAD {
+        return lo + h;
+    }
+    let d = (hi - lo) * inv_h;
+    // d is infinite when one pair is unreached; the comparison then picks lo + h.
+    let f = if d < 1.0 { (-0.2301 * d + 0.5307) * d + 0.7040 } else { 1.0 };
+    lo + h * f
+}
+
+/// `min` for values that are never NaN (one instruction, unlike `f32::min`).
+#[inline(always)]
+fn fmin(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn dist(x: f32, y: f32, p: (f32, f32)) -> f32 {
+    ((x - p.0) * (x - p.0) + (y - p.1) * (y - p.1)).sqrt()
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
+    t: &Terrain,
+    pot: &[AtomicU32],
+    touched: &[AtomicU8],
+    q: &mut Queue,
+    seed: usize,
+    target: usize,
+    heur: Heuristic,
+    other: Option<&Other>,
+    cancel: &CancelToken,
+) -> Result<(End, usize), PlanError> {
+    let pw = t.pw;
+    let inv_width = 1.0 / t.width;
+    let (to, from, scale) = match heur {
+        Heuristic::None => ((0.0, 0.0), (0.0, 0.0), 0.0),
+        Heuristic::Toward { to, scale } => (to, (0.0, 0.0), scale),
+        Heuristic::Balanced { to, from, scale } => (to, from, 0.5 * scale),
+    };
+    let h_of = |x: f32, y: f32| -> f32 {
+        match H {
+            1 => scale * dist(x, y, to),
+            2 => scale * (dist(x, y, to) - dist(x, y, from)),
+            _ => 0.0,
+        }
+    };
+    let inv_pw = 1.0 / pw as f64;
+    let xy = |i: usize| -> (f32, f32) {
+        let mut y = (i as f64 * inv_pw) as usize;
+        if (y + 1) * pw <= i {
+            y += 1;
+        } else if y * pw > i {
+            y -= 1;
+        }
+        ((i - y * pw) as f32, y as f32)
+    };
+    let heur_range = if H == 0 { 0.0 } else { 2.0 * scale.abs() };
+    let ring = (((t.max_step + heur_range) * inv_width).ceil() as usize + 4).next_power_of_two();
+    let mask = ring - 1;
+    if q.buckets.len() < ring {
+        q.buckets.resize_with(ring, Vec::new);
+    }
+    q.buckets.iter_mut().for_each(Vec::clear);
+    let (mut lo, mut hi) = q.dirty;
+    let (cells, lut, inv_lut) = (t.cells, &t.lut, &t.inv_lut);
+    q.closed.clear();
+    let mut epochs = 0u64;
+
+    pot[seed].store(0, Relaxed);
+    touched[seed >> TOUCH_SHIFT].store(1, Relaxed);
+    let seed_key = if H == 0 {
+        0.0
+    } else {
+        let (x, y) = xy(seed);
+        h_of(x, y)
+    };
+    let mut cur = (seed_key.max(0.0) * inv_width) as usize;
+    q.buckets[cur & mask].push(seed as u64);
+    let mut queued = 1usize;
+    let mut expanded = 0usize;
+    let mut head = 0usize;
+    let end = loop {
+        let bucket = &mut q.buckets[cur & mask];
+        let Some(&e) = bucket.get(head) else {
+            bucket.clear();
+            head = 0;
+            if queued == 0 && !BI {
+                break End::Exhausted;
+            }
+            cur += 1;
+            if let Some(o) = other.filter(|_| queued == 0 || cur % EPOCH == 0) {
+                // A dry side keeps passing the barriers until the other agrees to stop.
+                cur = cur.next_multiple_of(EPOCH);
+                epochs += 1;
+                if o.sync(epochs, pot, &mut q.closed, queued == 0, cur as f32 * t.width) {
+                    break if queued == 0 { End::Exhausted } else { End::Met };
+                }
+            }
+            continue;
+        };
+        head += 1;
+        queued -= 1;
+        let n = (e & 0xffff_ffff) as usize;
+        let pb = (e >> 32) as u32;
+        if pot[n].load(Relaxed) != pb {
+            continue; // lowered since it was pushed
+        }
+        let p = f32::from_bits(pb);
+        pot[n].store(pb | CLOSED, Relaxed);
+        expanded += 1;
+        if expanded & 8191 == 0 {
+            cancel.check()?;
+        }
+        if !BI && n == target {
+            break End::Reached;
+        }
+        if BI {
+            q.closed.push(n as u32);
+        }
+        let (x, y) = if H == 0 { (0.0, 0.0) } else { xy(n) };
+        // Every cell written below lies within a row of n.
+        lo = lo.min(n - pw);
+        hi = hi.max(n + pw + 1);
+        // Neighbour m, the far cell of its pair on n's axis, the two cells of the other axis, and
+        // m's coordinates; unrolled, with a plain (not NaN-aware) min.
+        macro_rules! relax {
+            ($m:expr, $far:expr, $a:expr, $b:expr, $mx:expr, $my:expr) => {{
+                let m = $m;
+                let c = cells[m] as usize;
+                let h = lut[c];
+                let pmb = pot[m].load(Relaxed);
+                // blocked (or the padding), or closed
+                if h != f32::INFINITY && pmb & CLOSED == 0 {
+                    let pm = f32::from_bits(pmb);
+                    let tc = fmin(p, value(pot[$far].load(Relaxed)));
+                    let ta = fmin(value(pot[$a].load(Relaxed)), value(pot[$b].load(Relaxed)));
+                    let np = update::<QUAD>(ta, tc, h, inv_lut[c]);
+                    if np < pm {
+                        let nb = np.to_bits();
+                        pot[m].store(nb, Relaxed);
+                        if BI {
+                            let flag = &touched[m >> TOUCH_SHIFT];
+                            if flag.load(Relaxed) == 0 {
+                                flag.store(1, Relaxed);
+                            }
+                        }
+                        let key = if H == 0 { np } else { np + h_of($mx, $my) };
+                        let k = ((key * inv_width) as i64).max(cur as i64) as usize;
+                        q.buckets[k & mask].push(((nb as u64) << 32) | m as u64);
+                        queued += 1;
+                    }
+                }
+            }};
+        }
+        relax!(n - 1, n - 2, n - 1 - pw, n - 1 + pw, x - 1.0, y);
+        relax!(n + 1, n + 2, n + 1 - pw, n + 1 + pw, x + 1.0, y);
+        relax!(n - pw, n - 2 * pw, n - pw - 1, n - pw + 1, x, y - 1.0);
+        relax!(n + pw, n + 2 * pw, n + pw - 1, n + pw + 1, x, y + 1.0);
+    };
+    q.dirty = (lo, hi);
+    Ok((end, expanded))
+}
