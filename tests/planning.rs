@@ -446,3 +446,131 @@ fn smoother_never_leaves_the_cost_bound_and_shortens_the_path() {
     let two = [Pose2::new(0.1, 0.1, 0.0), Pose2::new(0.2, 0.2, 0.0)];
     assert_eq!(smooth_path(lc.master(), &two, &SmoothingConfig::default()), two.to_vec());
 }
+
+/// A clock that moves one second forward each time it is read, from either thread.
+struct TickingClock(std::sync::atomic::AtomicU64);
+
+impl ferrobase::clock::Clock for TickingClock {
+    fn now(&self) -> f64 {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::SeqCst) as f64
+    }
+}
+
+#[test]
+fn bidirectional_matches_unidirectional_on_random_maps() {
+    for seed in 0..6u64 {
+        let lc = ferrobase::bench::bench_costmap_for_planning(200, 100 + seed).unwrap();
+        let c = lc.master();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for base_cfg in [PlannerConfig::navfn(), PlannerConfig::global_planner(), PlannerConfig::astar()] {
+            let model = CostModel::new(&base_cfg);
+            for _ in 0..4 {
+                let pick = |rng: &mut rand_chacha::ChaCha8Rng| loop {
+                    let (x, y) = (rng.gen_range(1..199), rng.gen_range(1..199));
+                    if c.cost(x, y) == Some(0) {
+                        return c.map_to_world(x, y);
+                    }
+                };
+                let (s, g) = (pick(&mut rng), pick(&mut rng));
+                let uni = plan(PlannerConfig { bidirectional: false, ..base_cfg.clone() }, c, s, g, None);
+                let bi = plan(PlannerConfig { bidirectional: true, ..base_cfg.clone() }, c, s, g, None);
+                match (uni, bi) {
+                    (Ok(u), Ok(b)) => {
+                        check_path(c, &base_cfg, &b);
+                        let (cu, cb) = (path_cost(c, &model, &u.poses), path_cost(c, &model, &b.poses));
+                        assert!(
+                            cb <= 1.01 * cu && cb >= 0.99 * cu,
+                            "seed {seed} {:?}: bidirectional {cb} vs unidirectional {cu}",
+                            base_cfg.kind
+                        );
+                        let (bf, uf) = (b.poses[0], u.poses[0]);
+                        let (bl, ul) = (b.poses[b.poses.len() - 1], u.poses[u.poses.len() - 1]);
+                        assert_eq!((bf.x, bf.y, bl.x, bl.y), (uf.x, uf.y, ul.x, ul.y));
+                    }
+                    (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
+                    (u, b) => panic!("seed {seed}: unidirectional {u:?}, bidirectional {b:?}"),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn bidirectional_plans_are_deterministic_and_buffers_are_reused() {
+    let lc = ferrobase::bench::bench_costmap_for_planning(300, 7).unwrap();
+    let c = lc.master();
+    let (s, g) = (Pose2::new(0.6, 0.6, 0.0), Pose2::new(14.2, 14.2, 0.0));
+    for cfg in [PlannerConfig::navfn(), PlannerConfig::astar()] {
+        let mut p = PotentialPlanner::new(cfg.clone());
+        let first = p.plan(c, s, g, Some(1.0), &CancelToken::new()).unwrap();
+        for _ in 0..5 {
+            // the same planner (buffers reused) and a fresh one give the same plan, whatever the
+            // threads' timing
+            assert_eq!(p.plan(c, s, g, Some(1.0), &CancelToken::new()).unwrap(), first);
+            assert_eq!(
+                PotentialPlanner::new(cfg.clone()).plan(c, s, g, Some(1.0), &CancelToken::new()).unwrap(),
+                first
+            );
+        }
+    }
+}
+
+#[test]
+fn bidirectional_no_path_from_either_enclosed_end() {
+    // the start (left) and the goal (right) each in a closed box
+    let rows = [
+        "##########################",
+        "#                        #",
+        "#                        #",
+        "#  #######      #######  #",
+        "#  #     #      #     #  #",
+        "#  #     #      #     #  #",
+        "#  #     #      #     #  #",
+        "#  #######      #######  #",
+        "#                        #",
+        "#                        #",
+        "##########################",
+    ];
+    let lc = costmap_from(&rows);
+    let c = lc.master();
+    // cell (12, 2) is open floor; (6, 5) and (19, 5) the middles of the boxes
+    let free = (1.25, 0.25);
+    let (sbox, gbox) = ((0.65, 0.55), (1.95, 0.55));
+    for cfg in [PlannerConfig::navfn(), PlannerConfig::astar()] {
+        for (s, g) in [(sbox, free), (free, gbox), (sbox, gbox)] {
+            let r = plan(cfg.clone(), c, s, g, None);
+            assert!(matches!(r, Err(PlanError::NoPath { .. })), "{:?} {s:?} -> {g:?}: {r:?}", cfg.kind);
+        }
+        // and the same start and goal cell plans trivially
+        let p = plan(cfg.clone(), c, free, free, None).unwrap();
+        check_path(c, &cfg, &p);
+    }
+}
+
+#[test]
+fn bidirectional_cancellation_and_deadline_stop_both_threads() {
+    let lc = ferrobase::bench::bench_costmap_for_planning(400, 5).unwrap();
+    let c = lc.master();
+    let (s, g) = (Pose2::new(0.6, 0.6, 0.0), Pose2::new(19.2, 19.2, 0.0));
+    for cfg in [PlannerConfig::global_planner(), PlannerConfig::astar()] {
+        let mut p = PotentialPlanner::new(cfg.clone());
+        let cancelled = CancelToken::new();
+        cancelled.cancel();
+        assert_eq!(p.plan(c, s, g, None, &cancelled).unwrap_err(), PlanError::Cancelled);
+        // the deadline passes on whichever thread checks it third: both stop, the call returns
+        let clock = Arc::new(TickingClock(std::sync::atomic::AtomicU64::new(0)));
+        let late = CancelToken::with_deadline(clock, 2.5);
+        let r = p.plan(c, s, g, None, &late);
+        assert!(matches!(r, Err(PlanError::Timeout { .. })), "{:?}", r.map(|p| p.expanded));
+        // a cancel from another thread while searching: the call ends (cancelled or done)
+        let token = CancelToken::new();
+        let r = std::thread::scope(|sc| {
+            sc.spawn(|| token.cancel());
+            p.plan(c, s, g, None, &token)
+        });
+        assert!(matches!(r, Ok(_) | Err(PlanError::Cancelled)), "{r:?}");
+        // and the planner works normally afterwards
+        let ok = p.plan(c, s, g, None, &CancelToken::new()).unwrap();
+        check_path(c, &cfg, &ok);
+    }
+}

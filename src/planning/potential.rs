@@ -355,3 +355,36 @@ impl GlobalPlanner for PotentialPlanner {
         Ok(Plan { poses, goal: planned_goal, start_in_inscribed: req.start_in_inscribed, expanded })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn buffers_are_allocated_once_and_reused() {
+        let lc = crate::bench::bench_costmap_for_planning(200, 3).unwrap();
+        let c = lc.master();
+        let (s, g) = (Pose2::new(0.6, 0.6, 0.0), Pose2::new(9.2, 9.2, 0.0));
+        for cfg in [
+            PlannerConfig::navfn(),
+            PlannerConfig::astar(),
+            PlannerConfig { bidirectional: false, ..PlannerConfig::navfn() },
+        ] {
+            let mut p = PotentialPlanner::new(cfg);
+            let first = p.plan(c, s, g, None, &CancelToken::new()).unwrap();
+            let ptrs = |p: &PotentialPlanner| {
+                (
+                    p.ws.terrain.as_ptr(),
+                    p.ws.fields[0].pot.as_ptr(),
+                    p.ws.fields[1].pot.as_ptr(),
+                    p.ws.fields[0].pot.capacity(),
+                )
+            };
+            let before = ptrs(&p);
+            for _ in 0..3 {
+                assert_eq!(p.plan(c, s, g, None, &CancelToken::new()).unwrap(), first);
+                assert_eq!(ptrs(&p), before, "a full-grid buffer was reallocated");
+            }
+        }
+    }
+}
