@@ -328,13 +328,26 @@ fn fmin(a: f32, b: f32) -> f32 {
     }
 }
 
-/// Unchecked element access for the kernel's neighbour reads.
+/// `at` for an index of an interior cell or within one row or column of one.
+macro_rules! unsafe_at {
+    ($s:expr, $i:expr) => {
+        // SAFETY: the kernel only indexes interior cells (the seed, or cells whose terrain is
+        // passable: the first and last rows are asserted blocked, and the seed interior, at its
+        // start) and cells within one row or column of them, all inside the padded grid whose
+        // buffers are asserted to be the same length.
+        unsafe { at($s, $i) }
+    };
+}
+
+/// Unchecked element access for the kernel's neighbour reads: ~7 % less CPU time per expansion
+/// than checked indexing (2000² bench map).
+///
+/// # Safety
+/// `i < s.len()`.
 #[inline(always)]
-fn at<T>(s: &[T], i: usize) -> &T {
+unsafe fn at<T>(s: &[T], i: usize) -> &T {
     debug_assert!(i < s.len());
-    // SAFETY: the kernel only passes indices of an interior cell or within one row or column
-    // of one (see the shape asserts at its start), which lie inside the padded grid; measured
-    // ~7 % less CPU time per expansion than checked indexing (2000² bench map).
+    // SAFETY: the caller guarantees the bound.
     unsafe { s.get_unchecked(i) }
 }
 
@@ -437,14 +450,14 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         queued -= 1;
         let n = (e & 0xffff_ffff) as usize;
         let pb = (e >> 32) as u32;
-        if at(pot, n).load(Relaxed) != pb {
+        if unsafe_at!(pot, n).load(Relaxed) != pb {
             continue; // lowered since it was pushed
         }
         let p = f32::from_bits(pb);
         // Every cell written for n lies within a row of it.
         lo = lo.min(n - pw);
         hi = hi.max(n + pw + 1);
-        at(pot, n).store(pb | CLOSED, Relaxed);
+        unsafe_at!(pot, n).store(pb | CLOSED, Relaxed);
         expanded += 1;
         if expanded & 8191 == 0 {
             if let Err(e) = cancel.check() {
@@ -465,18 +478,18 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         macro_rules! relax {
             ($m:expr, $far:expr, $a:expr, $b:expr, $mx:expr, $my:expr) => {{
                 let m = $m;
-                let c = *at(cells, m) as usize;
+                let c = *unsafe_at!(cells, m) as usize;
                 let h = lut[c & 255];
-                let pmb = at(pot, m).load(Relaxed);
+                let pmb = unsafe_at!(pot, m).load(Relaxed);
                 // blocked (or the padding), or closed
                 if h != f32::INFINITY && pmb & CLOSED == 0 {
                     let pm = f32::from_bits(pmb);
-                    let tc = fmin(p, value(at(pot, $far).load(Relaxed)));
-                    let ta = fmin(value(at(pot, $a).load(Relaxed)), value(at(pot, $b).load(Relaxed)));
+                    let tc = fmin(p, value(unsafe_at!(pot, $far).load(Relaxed)));
+                    let ta = fmin(value(unsafe_at!(pot, $a).load(Relaxed)), value(unsafe_at!(pot, $b).load(Relaxed)));
                     let np = update::<QUAD>(ta, tc, h, inv_lut[c & 255]);
                     if np < pm {
                         let nb = np.to_bits();
-                        at(pot, m).store(nb, Relaxed);
+                        unsafe_at!(pot, m).store(nb, Relaxed);
                         if BI {
                             let flag = &touched[m >> TOUCH_SHIFT];
                             if flag.load(Relaxed) == 0 {
