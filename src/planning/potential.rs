@@ -1,8 +1,10 @@
-//! The potential-field planner: a wavefront from the start over the planner costs, each cell's
-//! potential interpolated from its two lowest neighbours (navfn's quadratic rule) or taken from
-//! the lowest one, ordered by a bucket queue; with a heuristic it is A*. The path is then read
-//! off the potential from the goal down to the start (gradient descent, or the grid).
-//! Buffers are kept between calls and only grow.
+//! The potential-field planner: a wavefront over the planner costs, each cell's potential
+//! interpolated from its two lowest neighbours (navfn's quadratic rule) or taken from the lowest
+//! one, ordered by a bucket queue; with a heuristic it is A*. By default two wavefronts grow at
+//! once on two threads, from the start and from the goal, and the path runs down each from the
+//! best meeting cell (gradient descent); otherwise one grows from the start and the path is read
+//! off from the goal down (gradient descent, or the grid). Buffers are kept between calls and
+//! only grow.
 
 use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
@@ -202,8 +204,12 @@ impl PotentialPlanner {
             (Heuristic::None, Heuristic::None)
         };
         let n = self.ws.pw * self.ws.ph;
-        self.ws.fields[0].reset(n);
-        self.ws.fields[1].reset(n);
+        // Both fields are cleared at once (each rewrites the range its last search wrote).
+        let [f0, f1] = &mut self.ws.fields;
+        std::thread::scope(|s| {
+            s.spawn(|| f1.reset(n));
+            f0.reset(n);
+        });
         let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.pw);
         let meeting = Meeting::new();
         let [f0, f1] = &mut self.ws.fields;
