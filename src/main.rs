@@ -876,10 +876,12 @@ fn main() -> Result<()> {
                 bail!("--size must be at least 20");
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
-            let mut human = String::from("size  planner         ferrobase_ms  baseline_ms  ratio   cost/baseline_cost");
+            let mut human = String::from(
+                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost",
+            );
             for r in &rows {
                 human.push_str(&format!(
-                    "\n{:>5} {:<15} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",
+                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",
                     r.size,
                     r.planner,
                     r.millis,

@@ -180,7 +180,7 @@ fn plan_reports_the_path_and_failures() {
 fn bench_plan_reports_rows_for_every_planner() {
     let v = json(&ferrobase(&["bench", "plan", "--size", "120", "--reps", "1", "--json"]));
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 3);
+    assert_eq!(rows.len(), 6);
     for r in rows {
         for key in ["size", "millis", "baseline_ms", "ratio", "cost", "baseline_cost"] {
             assert!(r[key].as_f64().is_some(), "{key}: {r}");

@@ -14,7 +14,8 @@ use crate::planning::{
 pub struct PlanBenchRow {
     /// Map side, cells.
     pub size: u32,
-    /// navfn, global_planner or astar.
+    /// navfn, global_planner or astar (bidirectional, the defaults), or the same with
+    /// `_unidirectional` (from the start alone, one thread).
     pub planner: String,
     /// Median planning time, ms.
     pub millis: f64,
@@ -79,10 +80,15 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
     for &n in sizes {
         let lc = bench_costmap_for_planning(n, 11)?;
         let c = lc.master();
+        let one_thread = |cfg: PlannerConfig| PlannerConfig { bidirectional: false, ..cfg };
         for (name, cfg) in [
             ("navfn", PlannerConfig::navfn()),
             ("global_planner", PlannerConfig::global_planner()),
             ("astar", PlannerConfig::astar()),
+            // the same searches from the start alone on one thread, as navfn / GlobalPlanner do
+            ("navfn_unidirectional", one_thread(PlannerConfig::navfn())),
+            ("global_planner_unidirectional", one_thread(PlannerConfig::global_planner())),
+            ("astar_unidirectional", one_thread(PlannerConfig::astar())),
         ] {
             let model = CostModel::new(&cfg);
             let (Some(s), Some(g)) = (free_near(c, &model, 2, 2), free_near(c, &model, n - 3, n - 3)) else {
