@@ -787,7 +787,22 @@ fn main() -> Result<()> {
                 amcl: false,
                 json,
             };
-            sim(&a)
+            sim(&a)?;
+            // Then a fetch in the same world (its own simulator run).
+            let f = cli_fetch::FetchArgs {
+                command: "find an apple in the kitchen".into(),
+                world: PathBuf::from("maps/office.world.yaml"),
+                density: "3.5-4.5".into(),
+                no_optimize: false,
+                seed,
+                order: "euclidean".into(),
+                looks: 6,
+                knowledge: None,
+                time_limit: 900.0,
+                png: Some(PathBuf::from("demo-fetch.png")),
+                json,
+            };
+            cli_fetch::fetch(&f)
         }
         Command::Bench { command: BenchCommand::Mack { image, reps, json } } => {
             let enc = ferrobase::fetch::mack::CnnEncoder::load(

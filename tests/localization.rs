@@ -76,7 +76,7 @@ fn likelihood_field_on_a_hand_built_map() {
 /// Drives to the goals with AMCL alongside; `kidnap` carries the robot away after the first goal.
 fn drive_with_amcl(world: &str, goals: &[Pose2], cfg: AmclConfig, kidnap: Option<Pose2>) -> (Vec<f64>, Vec<f64>) {
     let mut ns = NavSim::new(World::load(Path::new(world)).unwrap(), 4, &serde_yaml::Value::Null).unwrap();
-    let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, 1);
+    let mut amcl = Amcl::new(cfg, &ns.stack_map, 1);
     let (mut errs, mut yaws) = (Vec::new(), Vec::new());
     for (k, &g) in goals.iter().enumerate() {
         if k == 1 {

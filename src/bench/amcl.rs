@@ -75,7 +75,7 @@ fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), 
     let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
     let mut cfg = tracking_config(&ns.sim.world.noise);
     cfg.initial_pose = ns.sim.true_pose();
-    let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
+    let mut amcl = Amcl::new(cfg, &ns.stack_map, seed);
     let mut rng = goal_rng(seed);
     let (mut xy, mut yaw) = (Vec::new(), Vec::new());
     for _ in 0..goals {
@@ -111,7 +111,7 @@ fn global_trial(world: &Path, seed: u64) -> Result<Option<f64>, AmclBenchError> 
         recovery_alpha_fast: 0.1,
         ..tracking_config(&ns.sim.world.noise)
     };
-    let mut amcl = Amcl::new(cfg, &ns.sim.map.grid, seed);
+    let mut amcl = Amcl::new(cfg, &ns.stack_map, seed);
     amcl.global_localization();
     let mut rng = goal_rng(seed + 100);
     let t0 = ns.sim.time();
@@ -263,7 +263,7 @@ pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchR
             initial_cov: [0.1, 0.1, 0.05],
             ..Default::default()
         };
-        let mut amcl = Amcl::new(cfg.clone(), &ns.sim.map.grid, 1);
+        let mut amcl = Amcl::new(cfg.clone(), &ns.stack_map, 1);
         let ours = median_ms(reps, || {
             std::hint::black_box(amcl.weigh(&scan, Pose2::default()));
         });

@@ -490,7 +490,8 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         let views: Vec<[u32; 4]> = if any_crop { crop_views(img.width(), img.height()).to_vec() } else { vec![full] };
         let mut all: Vec<Vec<Scored>> = vec![Vec::new(); idx.len()];
         for &v in &views {
-            let crop = (v != full).then(|| image::imageops::crop_imm(img, v[0], v[1], v[2] - v[0], v[3] - v[1]).to_image());
+            let crop =
+                (v != full).then(|| image::imageops::crop_imm(img, v[0], v[1], v[2] - v[0], v[3] - v[1]).to_image());
             let view = crop.as_ref().unwrap_or(img);
             let feats = self.encoder.encode(view)?;
             let props = self.proposer.propose(view.width(), view.height());
@@ -513,7 +514,8 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         for (scored, &i) in all.into_iter().zip(&idx) {
             let e = &self.knowledge.entries[i];
             let regions = nms(scored, self.cfg.max_regions, self.cfg.nms_iou);
-            let best = regions.first().copied().ok_or_else(|| MackError::BadImage { what: "gave no regions".into() })?;
+            let best =
+                regions.first().copied().ok_or_else(|| MackError::BadImage { what: "gave no regions".into() })?;
             out.push(MatchResult {
                 word: e.name.clone(),
                 s_max: best.score,

@@ -136,6 +136,15 @@ pub struct FetchConfig {
     pub leg_timeout_s: f64,
     /// Goal tolerance used when travelling to key-points, metres (they are only places to look from).
     pub keypoint_tolerance: f64,
+    /// A look whose S_max falls short of δ by at most this much is a near miss: the robot takes
+    /// one closer look per key-point, from `closer_look_distance` of where the box lies (0: never).
+    /// Not in the paper: small objects seen from a key-point several metres away score lower.
+    pub closer_look_margin: f32,
+    /// Distance of the closer look from the near miss, metres.
+    pub closer_look_distance: f64,
+    /// At the approach pose the robot looks again; if that estimate of the target is farther than
+    /// this from the first (metres), it approaches the new one (once).
+    pub relocate_threshold: f64,
 }
 
 impl Default for FetchConfig {
@@ -150,6 +159,9 @@ impl Default for FetchConfig {
             time_limit_s: 900.0,
             leg_timeout_s: 180.0,
             keypoint_tolerance: 0.3,
+            closer_look_margin: 0.1,
+            closer_look_distance: 1.2,
+            relocate_threshold: 0.15,
         }
     }
 }
@@ -203,6 +215,33 @@ pub struct Feedback {
     pub s_max: Option<f32>,
     /// A line for the log.
     pub text: String,
+}
+
+/// A fresh estimate of the target from where the robot stands (facing it), if it matches.
+fn relocate(
+    env: &mut dyn FetchEnv,
+    matcher: &dyn ObjectMatcher,
+    object: &str,
+    cfg: &FetchConfig,
+) -> Option<(f64, f64)> {
+    let cap = env.capture().ok()?;
+    let m = matcher.match_word(object, &cap.color).ok()?;
+    if !m.matched {
+        return None;
+    }
+    let pose = cap.robot_pose;
+    project_target(
+        m.best.map(f64::from),
+        &cap.depth,
+        &cap.depth_intrinsics,
+        &cap.color_intrinsics,
+        &cap.depth_to_color,
+        &cap.depth_mount,
+        (pose.x, pose.y, pose.yaw),
+        &cfg.projection,
+    )
+    .ok()
+    .map(|e| e.map_xy)
 }
 
 /// One look at a key-point.
@@ -344,7 +383,10 @@ pub fn run_fetch(
         && cfg.keypoint_tolerance.is_finite()
         && cfg.keypoint_tolerance >= 0.0
         && !cfg.look_headings.is_empty()
-        && cfg.look_headings.iter().all(|h| h.is_finite());
+        && cfg.look_headings.iter().all(|h| h.is_finite())
+        && cfg.closer_look_margin.is_finite()
+        && cfg.closer_look_margin >= 0.0
+        && positive(cfg.closer_look_distance);
     if !usable {
         return Err(FetchError::BadConfig(format!(
             "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} look_headings {:?}",
@@ -452,18 +494,35 @@ fn mission(
             run.say(Stage::Travel, Some(k), None, format!("key-point {k} not reached ({}), next", arrival.reason));
             continue;
         }
-        for (hi, &dh) in cfg.look_headings.iter().enumerate() {
+        // The looks at this key-point: turns in place, and at most one closer look at a near miss.
+        let mut views: std::collections::VecDeque<View> =
+            cfg.look_headings.iter().enumerate().map(|(i, &dh)| View::Turn(i, dh)).collect();
+        let mut closer_done = false;
+        while let Some(view) = views.pop_front() {
             check(env, run, cfg, cancel)?;
-            if hi > 0 {
-                let p = env.pose();
-                let turn = Pose2::new(p.x, p.y, normalize_angle(kp.yaw + dh));
-                let a = drive(env, run, turn, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+            let goal = match view {
+                View::Turn(0, _) => None,
+                View::Turn(_, dh) => {
+                    let p = env.pose();
+                    Some(Pose2::new(p.x, p.y, normalize_angle(kp.yaw + dh)))
+                }
+                View::Closer(p) => Some(p),
+            };
+            if let Some(goal) = goal {
+                let tol = Some(cfg.keypoint_tolerance);
+                let a = drive(env, run, goal, cfg, cancel, tol)?;
                 if !a.reached {
                     run.say(
                         Stage::Match,
                         Some(k),
                         None,
-                        format!("turn to {:.0}° failed ({})", turn.yaw.to_degrees(), a.reason),
+                        format!(
+                            "view ({:.2}, {:.2}, {:.0}°) not reached ({})",
+                            goal.x,
+                            goal.y,
+                            goal.yaw.to_degrees(),
+                            a.reason
+                        ),
                     );
                     continue;
                 }
@@ -504,6 +563,22 @@ fn mission(
                 ),
             );
             if !m.matched {
+                let near_miss = cfg.closer_look_margin > 0.0 && m.s_max >= m.delta - cfg.closer_look_margin;
+                if near_miss && !closer_done {
+                    if let Some(p) = closer_view(env, planner, &cap, m.best, cfg) {
+                        closer_done = true;
+                        run.say(
+                            Stage::Match,
+                            Some(k),
+                            Some(m.s_max),
+                            format!(
+                                "near miss (S_max within {:.2} of δ): a closer look from ({:.2}, {:.2})",
+                                cfg.closer_look_margin, p.x, p.y
+                            ),
+                        );
+                        views.push_front(View::Closer(p));
+                    }
+                }
                 continue;
             }
             // Locate.
@@ -564,9 +639,49 @@ fn mission(
                     appr.candidates.len()
                 ),
             );
-            let a = drive(env, run, appr.pose, cfg, cancel, Some(0.0))?;
+            let a = drive(env, run, appr.pose, cfg, cancel, Some(cfg.keypoint_tolerance))?;
             if a.reached {
-                return Ok(format!("reached the {object} at ({:.2}, {:.2})", est.map_xy.0, est.map_xy.1));
+                // From the approach pose the object is close and large in the image: look once more
+                // and, if the estimate moves, approach the better one (once).
+                let mut at = est.map_xy;
+                if let Some(better) = relocate(env, matcher, &object, cfg) {
+                    let moved = (better.0 - at.0).hypot(better.1 - at.1);
+                    run.say(
+                        Stage::Locate,
+                        Some(k),
+                        None,
+                        format!("second look from the approach pose: target at ({:.2}, {:.2}), {moved:.2} m from the first estimate", better.0, better.1),
+                    );
+                    if moved > cfg.relocate_threshold {
+                        if let Ok(b) = approach_poses(env.costmap(), planner, env.pose(), better, &cfg.approach) {
+                            run.report.approach_candidates = b.candidates.iter().map(candidate_row).collect();
+                            run.report.approach_pose = Some(p3(b.pose));
+                            run.say(
+                                Stage::Approach,
+                                Some(k),
+                                None,
+                                format!(
+                                    "approach pose ({:.2}, {:.2}, {:.0}°)",
+                                    b.pose.x,
+                                    b.pose.y,
+                                    b.pose.yaw.to_degrees()
+                                ),
+                            );
+                            let a2 = drive(env, run, b.pose, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+                            if !a2.reached {
+                                run.say(
+                                    Stage::Approach,
+                                    Some(k),
+                                    None,
+                                    format!("second approach failed ({}), staying", a2.reason),
+                                );
+                            }
+                        }
+                    }
+                    at = better;
+                    run.report.target_map_xy = Some([at.0, at.1]);
+                }
+                return Ok(format!("reached the {object} at ({:.2}, {:.2})", at.0, at.1));
             }
             run.say(Stage::Approach, Some(k), Some(m.s_max), format!("approach failed ({}), looking on", a.reason));
         }
@@ -576,6 +691,50 @@ fn mission(
         why.push_str(&format!(" ({projection_failures} matches could not be located from depth)"));
     }
     Err(why)
+}
+
+/// One look at a key-point.
+#[derive(Debug, Clone, Copy)]
+enum View {
+    /// The n-th look heading (relative to the key-point's heading; the first is where the robot arrived).
+    Turn(usize, f64),
+    /// A closer look from this pose.
+    Closer(Pose2),
+}
+
+/// A pose `closer_look_distance` from where a near-miss box lies (from depth), facing it, free
+/// and reachable; `None` when the box has no usable depth or no such pose exists.
+fn closer_view(
+    env: &dyn FetchEnv,
+    planner: &mut dyn GlobalPlanner,
+    cap: &Capture,
+    bbox: [f32; 4],
+    cfg: &FetchConfig,
+) -> Option<Pose2> {
+    let pose = cap.robot_pose;
+    let est = project_target(
+        bbox.map(f64::from),
+        &cap.depth,
+        &cap.depth_intrinsics,
+        &cap.color_intrinsics,
+        &cap.depth_to_color,
+        &cap.depth_mount,
+        (pose.x, pose.y, pose.yaw),
+        &cfg.projection,
+    )
+    .ok()?;
+    let here = (pose.x, pose.y);
+    let dist = (est.map_xy.0 - here.0).hypot(est.map_xy.1 - here.1);
+    if dist <= cfg.closer_look_distance + 0.3 {
+        return None; // already about that close
+    }
+    let ring = ApproachConfig {
+        radius: cfg.closer_look_distance,
+        widen_step: 0.25,
+        max_radius: cfg.closer_look_distance + 0.5,
+        ..cfg.approach
+    };
+    approach_poses(env.costmap(), planner, env.pose(), est.map_xy, &ring).ok().map(|a| a.pose)
 }
 
 fn candidate_row(c: &Candidate) -> [f64; 4] {

@@ -165,6 +165,7 @@ fn optimal_to(nav: &NavSim, target: (f64, f64), radius: f64) -> Option<f64> {
 }
 
 /// Runs `text` on a fresh simulator of `world` (seeded) and scores it.
+#[allow(clippy::too_many_arguments)] // the episode's inputs, one each
 pub fn run_episode(
     world: World,
     seed: u64,
