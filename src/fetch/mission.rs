@@ -677,9 +677,9 @@ fn mission(
                                 );
                             }
                         }
+                        at = better;
+                        run.report.target_map_xy = Some([at.0, at.1]);
                     }
-                    at = better;
-                    run.report.target_map_xy = Some([at.0, at.1]);
                 }
                 return Ok(format!("reached the {object} at ({:.2}, {:.2})", at.0, at.1));
             }
