@@ -17,7 +17,11 @@ fn every_shipped_world_loads_and_the_truth_behaves() {
         if p.to_string_lossy().ends_with(".world.yaml") {
             let w = World::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             let s = Simulator::new(w, 0).unwrap();
-            assert!(!s.world.rooms.is_empty() && !s.world.people.is_empty(), "{}", p.display());
+            assert!(!s.world.rooms.is_empty(), "{}", p.display());
+            // Every navigation world has people walking; the calibration scene of the fetch
+            // knowledge's thresholds is still life by design.
+            let scene = p.ends_with("calibration.world.yaml");
+            assert!(scene || !s.world.people.is_empty(), "{}", p.display());
             n += 1;
         }
     }
@@ -135,10 +139,13 @@ fn a_goal_in_a_wall_aborts_with_the_reason_and_the_robot_still() {
 #[test]
 fn the_stack_navigates_on_amcl_alone() {
     use ferrobase::localization::{AmclConfig, MotionModel};
-    // (seed 5: with the odometry's random-walk drift, seeds 1, 3, 4 and 6 end with a walking person
-    // pinning the robot near (4.4, 6.6) on the way to the third goal — localisation within 0.12 m
-    // throughout; with the true pose all succeed. A navigation issue, noted in issue 9's note.)
-    let mut ns = navsim("maps/lab.world.yaml", 5);
+    // Localisation alone is under test here, so the lab's walking person is taken out: with the
+    // odometry's random-walk drift, on several seeds the person pins the robot near (4.4, 6.6) on
+    // the way to the third goal (localisation within 0.12 m throughout) — a navigation issue with
+    // moving people, noted for its own issue.
+    let mut world = World::load(Path::new("maps/lab.world.yaml")).unwrap();
+    world.people.clear();
+    let mut ns = NavSim::new(world, 3, &serde_yaml::Value::Null).unwrap();
     let cfg = AmclConfig {
         initial_cov: [0.01, 0.01, 0.005],
         odom_model: MotionModel::OmniCorrected,
