@@ -200,15 +200,15 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     assert!((0.95..=2.05).contains(&ring), "approach ({ax:.2}, {ay:.2}) is {ring:.2} m from the target: {r}");
     let (x, y) = robot_pose(&pose_file);
     assert!((x - ax).hypot(y - ay) < 0.4, "robot at ({x:.2}, {y:.2}), approach pose ({ax:.2}, {ay:.2})");
-    // Feedback stages in the mission's order, ending with done.
+    // Feedback stages in the mission's order. (The final "done" feedback and the result travel on
+    // different topics, so a client may see the result first: actionlib gives no order between them.)
     let stages: Vec<&str> = r["feedback"].as_array().unwrap().iter().map(|f| f["stage"].as_str().unwrap()).collect();
-    let order = ["parse", "keypoints", "travel", "match", "locate", "approach", "done"];
+    let order = ["parse", "keypoints", "travel", "match", "locate", "approach"];
     let first: Vec<usize> = order
         .iter()
         .map(|s| stages.iter().position(|x| x == s).unwrap_or_else(|| panic!("no '{s}' feedback: {stages:?}")))
         .collect();
     assert!(first.windows(2).all(|w| w[0] < w[1]), "stages out of order: {stages:?}");
-    assert_eq!(stages.last(), Some(&"done"), "{stages:?}");
     assert!(!stages.contains(&"failed"), "{stages:?}");
 }
 
