@@ -13,7 +13,9 @@ use super::command::{parse_command, Command};
 use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
 use super::knowledge::Knowledge;
 use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer};
-use super::projection::{project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, TargetEstimate};
+use super::projection::{
+    project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
+};
 use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
@@ -37,6 +39,23 @@ pub struct Capture {
     pub depth_mount: CameraMount,
     /// The robot's (estimated) pose in the map when the images were taken.
     pub robot_pose: Pose2,
+}
+
+impl Capture {
+    /// Projects a colour-image box of this capture to the map (§3.4, [`project_target`]).
+    pub fn locate(&self, bbox: [f32; 4], cfg: &ProjectionConfig) -> Result<TargetEstimate, ProjectionError> {
+        let p = self.robot_pose;
+        project_target(
+            bbox.map(f64::from),
+            &self.depth,
+            &self.depth_intrinsics,
+            &self.color_intrinsics,
+            &self.depth_to_color,
+            &self.depth_mount,
+            (p.x, p.y, p.yaw),
+            cfg,
+        )
+    }
 }
 
 /// How a drive ended.
@@ -229,19 +248,7 @@ fn relocate(
     if !m.matched {
         return None;
     }
-    let pose = cap.robot_pose;
-    project_target(
-        m.best.map(f64::from),
-        &cap.depth,
-        &cap.depth_intrinsics,
-        &cap.color_intrinsics,
-        &cap.depth_to_color,
-        &cap.depth_mount,
-        (pose.x, pose.y, pose.yaw),
-        &cfg.projection,
-    )
-    .ok()
-    .map(|e| e.map_xy)
+    cap.locate(m.best, &cfg.projection).ok().map(|e| e.map_xy)
 }
 
 /// One look at a key-point.
@@ -582,18 +589,7 @@ fn mission(
                 continue;
             }
             // Locate.
-            let bbox = b.map(f64::from);
-            let pose = cap.robot_pose;
-            let est: TargetEstimate = match project_target(
-                bbox,
-                &cap.depth,
-                &cap.depth_intrinsics,
-                &cap.color_intrinsics,
-                &cap.depth_to_color,
-                &cap.depth_mount,
-                (pose.x, pose.y, pose.yaw),
-                &cfg.projection,
-            ) {
+            let est: TargetEstimate = match cap.locate(b, &cfg.projection) {
                 Ok(e) => e,
                 Err(e) => {
                     projection_failures += 1;
@@ -712,17 +708,7 @@ fn closer_view(
     cfg: &FetchConfig,
 ) -> Option<Pose2> {
     let pose = cap.robot_pose;
-    let est = project_target(
-        bbox.map(f64::from),
-        &cap.depth,
-        &cap.depth_intrinsics,
-        &cap.color_intrinsics,
-        &cap.depth_to_color,
-        &cap.depth_mount,
-        (pose.x, pose.y, pose.yaw),
-        &cfg.projection,
-    )
-    .ok()?;
+    let est = cap.locate(bbox, &cfg.projection).ok()?;
     let here = (pose.x, pose.y);
     let dist = (est.map_xy.0 - here.0).hypot(est.map_xy.1 - here.1);
     if dist <= cfg.closer_look_distance + 0.3 {
