@@ -8,7 +8,7 @@
 //! matched everywhere; the longest phrase wins ("coffee cup" over "cup", "office 2" over "office"),
 //! and the units it covers are not used again. The verb is looked for in what is left.
 
-use super::knowledge::Knowledge;
+use super::knowledge::{edit_distance, Knowledge};
 
 /// What the command asks the robot to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -162,19 +162,6 @@ fn occurrences(text: &[String], mask: &[bool], phrase: &[String], plurals: bool)
     (0..=text.len() - n)
         .filter(|&s| (0..n).all(|k| !mask[s + k] && unit_matches(&text[s + k], &phrase[k], plurals && k + 1 == n)))
         .collect()
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }
 
 /// Up to 5 of the names and synonyms closest to `text` in edit distance (ties by name).
