@@ -77,6 +77,10 @@ pub enum MackCommand {
         /// Draw the best box (and the next four) on the photo.
         #[arg(long)]
         png: Option<PathBuf>,
+        /// Then take a closer look at the best box (a view around it encoded alone): the refined
+        /// box, the word's score on it and the best other word's.
+        #[arg(long)]
+        zoom: bool,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -305,7 +309,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             }
             Ok(())
         }
-        MackCommand::Query { knowledge, image, word, crop, no_crop, png, json } => {
+        MackCommand::Query { knowledge, image, word, crop, no_crop, png, zoom, json } => {
             let enc = encoder()?;
             let k = load_knowledge(&enc, &knowledge)?;
             let proposer = SlidingWindows::default();
@@ -323,11 +327,12 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             if let Some(p) = &png {
                 draw_overlay(&img, &r, p)?;
             }
+            let z = if zoom { Some(m.zoom(&word, &img, r.best)?) } else { None };
             if json {
                 println!(
                     "{}",
                     json!({"word": r.word, "image": image, "s_max": r.s_max, "delta": r.delta, "matched": r.matched,
-                        "box": r.best, "cropped": m.crops_for(entry), "millis": millis})
+                        "box": r.best, "cropped": m.crops_for(entry), "millis": millis, "zoom": z})
                 );
             } else {
                 println!(
@@ -344,6 +349,20 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                     if m.crops_for(entry) { " (crop-then-match)" } else { "" },
                     millis
                 );
+                if let Some(z) = &z {
+                    let rival = z.rival.as_ref().map_or("none".to_string(), |(w, s)| format!("'{w}' {s:.3}"));
+                    println!(
+                        "closer look: box [{:.0}, {:.0}, {:.0}, {:.0}], {} {:.3} (fit {:.3}), best other word {rival} → {}",
+                        z.bbox[0],
+                        z.bbox[1],
+                        z.bbox[2],
+                        z.bbox[3],
+                        z.word,
+                        z.score,
+                        z.fit,
+                        if z.confirmed() { "confirmed" } else { "rejected" }
+                    );
+                }
             }
             Ok(())
         }

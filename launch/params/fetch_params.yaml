@@ -10,8 +10,15 @@ order: euclidean
 # Headings looked at on each key-point, degrees relative to its heading.
 look_headings_deg: [0, 60, -60, 120, -120, 180]
 keypoint_tolerance: 0.3
+# Goal tolerance of the drive to the approach pose (m): with approach_radius it bounds how far
+# from the object the robot ends (success: within 1 m).
+approach_tolerance: 0.1
+# Cut the matched object out of the depth image (points standing on the table or floor) before
+# the box median, and check each match against the whole vocabulary on a closer look.
+segment_objects: true
+reject_lookalikes: true
 # Approach ring (§3.4): radius R (arm reach), chassis disc r, candidate spacing, widening.
-approach_radius: 1.0
+approach_radius: 0.75
 chassis_radius: 0.2
 approach_step_deg: 30.0
 approach_widen_step: 0.25

@@ -12,7 +12,9 @@ use crate::planning::{CancelToken, GlobalPlanner, PlanError};
 /// Settings of the approach-pose search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ApproachConfig {
-    /// R, the arm's reach: the first circle's radius, metres (default 1.0).
+    /// R, within the arm's reach: the first circle's radius, metres (default 0.75; the paper uses
+    /// its 1.0 m reach, which is also its success radius, so the goal tolerance and the target
+    /// estimate's error leave the robot outside 1 m about half the time).
     pub radius: f64,
     /// r, the chassis radius: the disc that must be free around a candidate, metres (default 0.2).
     pub chassis_radius: f64,
@@ -26,7 +28,7 @@ pub struct ApproachConfig {
 
 impl Default for ApproachConfig {
     fn default() -> Self {
-        Self { radius: 1.0, chassis_radius: 0.2, step_deg: 30.0, widen_step: 0.25, max_radius: 2.0 }
+        Self { radius: 0.75, chassis_radius: 0.2, step_deg: 30.0, widen_step: 0.25, max_radius: 2.0 }
     }
 }
 
@@ -226,6 +228,11 @@ pub fn approach_poses(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paper's ring: R = 1.0 m.
+    fn paper() -> ApproachConfig {
+        ApproachConfig { radius: 1.0, ..ApproachConfig::default() }
+    }
     use crate::costmap::cost::LETHAL_OBSTACLE;
     use crate::costmap::GridGeometry;
     use crate::planning::{PlannerConfig, PotentialPlanner};
@@ -279,7 +286,7 @@ mod tests {
         let mut c = room();
         table(&mut c, t);
         let robot = Pose2::new(0.5, 3.0, 0.0);
-        let a = approach_poses(&c, &mut planner(), robot, t, &ApproachConfig::default()).unwrap();
+        let a = approach_poses(&c, &mut planner(), robot, t, &paper()).unwrap();
         assert_eq!(a.candidates.len(), 12);
         assert!(a.candidates.iter().all(|k| k.valid && k.reason.is_none()), "{:?}", a.candidates);
         assert_eq!(a.radius, 1.0);
@@ -303,7 +310,7 @@ mod tests {
         // Everything right of x = 3.5 is wall.
         paint(&mut c, LETHAL_OBSTACLE, |x, _| x > 3.5);
         let robot = Pose2::new(3.2, 0.5, 0.0);
-        let a = approach_poses(&c, &mut planner(), robot, t, &ApproachConfig::default()).unwrap();
+        let a = approach_poses(&c, &mut planner(), robot, t, &paper()).unwrap();
         assert_eq!(a.radius, 1.0);
         assert!(a.pose.x < 3.3, "{:?}", a.pose);
         faces(&a.pose, t);
@@ -327,7 +334,7 @@ mod tests {
         // An obstacle ring 0.8–1.25 m from the target: R = 1.0 and 1.25 are blocked, 1.5 is free.
         paint(&mut c, LETHAL_OBSTACLE, |x, y| (0.8..=1.25).contains(&(x - t.0).hypot(y - t.1)));
         let robot = Pose2::new(0.5, 0.5, 0.0);
-        let a = approach_poses(&c, &mut planner(), robot, t, &ApproachConfig::default()).unwrap();
+        let a = approach_poses(&c, &mut planner(), robot, t, &paper()).unwrap();
         assert_eq!(a.radius, 1.5);
         assert!(((a.pose.x - t.0).hypot(a.pose.y - t.1) - 1.5).abs() < 1e-9);
         faces(&a.pose, t);
@@ -352,7 +359,7 @@ mod tests {
         // A closed square wall 2.3–2.5 m (Chebyshev) from the target; the robot is outside it.
         paint(&mut c, LETHAL_OBSTACLE, |x, y| (2.3..=2.5).contains(&(x - t.0).abs().max((y - t.1).abs())));
         let robot = Pose2::new(0.2, 0.2, 0.0);
-        let err = approach_poses(&c, &mut planner(), robot, t, &ApproachConfig::default()).unwrap_err();
+        let err = approach_poses(&c, &mut planner(), robot, t, &paper()).unwrap_err();
         match &err {
             ApproachError::NoneReachable { target, max_radius, reasons } => {
                 assert_eq!(*target, t);
@@ -374,7 +381,7 @@ mod tests {
         assert!(disc_free(&c, 1.3, 3.0, 0.2).is_ok());
         assert_eq!(disc_free(&c, 5.9, 3.0, 0.2), Err(Rejection::OffMap));
         assert!(matches!(
-            approach_poses(&c, &mut planner(), Pose2::default(), (f64::NAN, 0.0), &ApproachConfig::default()),
+            approach_poses(&c, &mut planner(), Pose2::default(), (f64::NAN, 0.0), &paper()),
             Err(ApproachError::BadRequest(_))
         ));
     }

@@ -150,6 +150,22 @@ impl ImageFeatures {
         normalise(&mut acc)?;
         Ok(acc)
     }
+
+    /// The plain (not normalised) average feature over a pixel box.
+    pub fn region_mean(&self, b: BoxPx) -> Result<Vec<f32>, MackError> {
+        self.region(b)?; // the same checks of the box
+        let [x0, y0, x1, y1] = b;
+        let (fx0, fx1) = (x0.max(0.0) * self.sx, x1.min(self.width as f32) * self.sx);
+        let (fy0, fy1) = (y0.max(0.0) * self.sy, y1.min(self.height as f32) * self.sy);
+        let mut acc = vec![0.0f32; self.dim];
+        self.add_corner(&mut acc, fx1, fy1, 1.0);
+        self.add_corner(&mut acc, fx0, fy1, -1.0);
+        self.add_corner(&mut acc, fx1, fy0, -1.0);
+        self.add_corner(&mut acc, fx0, fy0, 1.0);
+        let area = ((fx1 - fx0) * (fy1 - fy0)).max(f32::MIN_POSITIVE);
+        acc.iter_mut().for_each(|v| *v /= area);
+        Ok(acc)
+    }
 }
 
 /// L2-normalises in place; an all-zero vector stays zero (it matches nothing).
@@ -176,6 +192,25 @@ pub trait RegionEncoder {
     fn info(&self) -> EncoderInfo;
     /// One backbone pass over the image.
     fn encode(&self, img: &RgbImage) -> Result<ImageFeatures, MackError>;
+    /// The backbone's class distribution (softmax of its classifier) for a region vector, if the
+    /// encoder has a classifier head; [`Matcher::zoom`] uses it to tell look-alikes apart.
+    fn class_distribution(&self, _region: &[f32]) -> Option<Vec<f32>> {
+        None
+    }
+}
+
+/// Softmax of logits.
+pub fn softmax(logits: &[f32]) -> Vec<f32> {
+    let m = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let mut p: Vec<f32> = logits.iter().map(|l| (l - m).exp()).collect();
+    let s: f32 = p.iter().sum();
+    p.iter_mut().for_each(|x| *x /= s);
+    p
+}
+
+/// Bhattacharyya coefficient of two distributions (1: identical, 0: disjoint).
+pub fn bhattacharyya(p: &[f32], q: &[f32]) -> f32 {
+    p.iter().zip(q).map(|(a, b)| (a * b).sqrt()).sum()
 }
 
 /// The default encoder: EfficientNet-Lite0's last feature map (1280 channels, stride 32) on the
@@ -228,6 +263,10 @@ impl RegionEncoder for CnnEncoder {
             return Err(MackError::NonFinite("backbone output".into()));
         }
         Ok(ImageFeatures::new(&f, img.width(), img.height()))
+    }
+
+    fn class_distribution(&self, region: &[f32]) -> Option<Vec<f32>> {
+        (region.len() == FEATURE_DIM).then(|| softmax(&self.net.logits_of_pooled(region)))
     }
 }
 
@@ -565,6 +604,115 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             regions,
         })
     }
+
+    /// A closer look at one box: a square view about three times the box's size centred on it is
+    /// encoded on its own (a small object then spans several feature cells, where in the whole
+    /// frame it may cover less than one) and the box is scored there against the word and every
+    /// other vocabulary word. An extension of crop-then-match (§3.3) to one candidate, for telling
+    /// look-alikes apart (`rival`: the word that fits the box best after the target).
+    pub fn zoom(&self, word: &str, img: &RgbImage, bbox: BoxPx) -> Result<Zoom, MackError> {
+        let e = self.knowledge.lookup(word)?;
+        let ti = self
+            .knowledge
+            .entries
+            .iter()
+            .position(|k| k.name == e.name)
+            .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))?;
+        let view = zoom_view(img.width(), img.height(), bbox)
+            .ok_or_else(|| MackError::BadImage { what: format!("has no view around the box {bbox:?}") })?;
+        let crop = image::imageops::crop_imm(img, view[0], view[1], view[2] - view[0], view[3] - view[1]).to_image();
+        let feats = self.encoder.encode(&crop)?;
+        let (ox, oy) = (view[0] as f32, view[1] as f32);
+        let local = [
+            (bbox[0] - ox).max(0.0),
+            (bbox[1] - oy).max(0.0),
+            (bbox[2] - ox).min(crop.width() as f32),
+            (bbox[3] - oy).min(crop.height() as f32),
+        ];
+        let best = Scored { bbox: local, score: 0.0 };
+        let mut f = feats.region(best.bbox)?;
+        if !self.knowledge.center.is_empty() {
+            f.iter_mut().zip(&self.knowledge.center).for_each(|(x, c)| *x -= c);
+        }
+        normalise(&mut f)?;
+        let score = cosine(&f, &self.keys[ti]);
+        // Look-alikes share most of the embedding; the classifier's distribution separates them
+        // where the encoder has one (prototypes are unit vectors: they are scaled to the region's
+        // feature norm first), the embedding's cosine otherwise.
+        let raw = feats.region_mean(best.bbox)?;
+        let norm = raw.iter().map(|x| x * x).sum::<f32>().sqrt();
+        let classes: Option<(Vec<f32>, Vec<Vec<f32>>)> = self.encoder.class_distribution(&raw).and_then(|p| {
+            let qs: Option<Vec<Vec<f32>>> = self
+                .knowledge
+                .entries
+                .iter()
+                .map(|e| {
+                    let pn = e.prototype.iter().map(|x| x * x).sum::<f32>().sqrt().max(f32::MIN_POSITIVE);
+                    self.encoder.class_distribution(&e.prototype.iter().map(|v| v * norm / pn).collect::<Vec<f32>>())
+                })
+                .collect();
+            qs.map(|qs| (p, qs))
+        });
+        let fit = |i: usize| -> f32 {
+            match &classes {
+                Some((p, qs)) => bhattacharyya(p, &qs[i]),
+                None => cosine(&f, &self.keys[i]),
+            }
+        };
+        let own = fit(ti);
+        let mut rival: Option<(String, f32)> = None;
+        for (i, entry) in self.knowledge.entries.iter().enumerate() {
+            if i == ti {
+                continue;
+            }
+            let s = fit(i);
+            if rival.as_ref().is_none_or(|r| s > r.1) {
+                rival = Some((entry.name.clone(), s));
+            }
+        }
+        Ok(Zoom { word: e.name.clone(), bbox, score, delta: e.delta, fit: own, rival })
+    }
+}
+
+/// What a closer look at one box ([`Matcher::zoom`]) found.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Zoom {
+    /// The word looked for.
+    pub word: String,
+    /// The box looked at, original image pixels.
+    pub bbox: BoxPx,
+    /// The word's similarity on it, in the closer view.
+    pub score: f32,
+    /// The word's threshold δ.
+    pub delta: f32,
+    /// How well the refined region fits the word: the Bhattacharyya coefficient of the encoder's
+    /// class distributions of region and prototype, or (no classifier) the cosine.
+    pub fit: f32,
+    /// The best other vocabulary word on the same region, and its fit.
+    pub rival: Option<(String, f32)>,
+}
+
+impl Zoom {
+    /// The refined region is the word's: no other word fits it better.
+    pub fn confirmed(&self) -> bool {
+        self.rival.as_ref().is_none_or(|r| self.fit >= r.1)
+    }
+}
+
+/// The square view of [`Matcher::zoom`]: three times the box's longer side (at least 96 pixels,
+/// at most the image's shorter side), centred on the box and shifted inside the image. `None`
+/// for a box that is not finite or has no area.
+pub fn zoom_view(w: u32, h: u32, b: BoxPx) -> Option<[u32; 4]> {
+    if !b.iter().all(|v| v.is_finite()) || b[2] <= b[0] || b[3] <= b[1] || w == 0 || h == 0 {
+        return None;
+    }
+    let short = w.min(h) as f32;
+    let side = (3.0 * (b[2] - b[0]).max(b[3] - b[1])).clamp(96.0f32.min(short), short);
+    let (cx, cy) = (0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]));
+    let x0 = (cx - 0.5 * side).clamp(0.0, w as f32 - side).round() as u32;
+    let y0 = (cy - 0.5 * side).clamp(0.0, h as f32 - side).round() as u32;
+    let s = side.round() as u32;
+    Some([x0, y0, (x0 + s).min(w), (y0 + s).min(h)])
 }
 
 #[cfg(test)]

@@ -12,7 +12,8 @@ use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
 use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
 use super::knowledge::Knowledge;
-use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer};
+use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
+use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use super::projection::{
     project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
 };
@@ -53,6 +54,27 @@ impl Capture {
             &self.depth_to_color,
             &self.depth_mount,
             (p.x, p.y, p.yaw),
+            cfg,
+        )
+    }
+
+    /// Cuts out the object a colour-image box points at ([`segment_object`]).
+    pub fn segment(
+        &self,
+        bbox: [f32; 4],
+        proj: &ProjectionConfig,
+        cfg: &SegmentConfig,
+    ) -> Result<ObjectSegment, SegmentError> {
+        let p = self.robot_pose;
+        segment_object(
+            bbox.map(f64::from),
+            &self.depth,
+            &self.depth_intrinsics,
+            &self.color_intrinsics,
+            &self.depth_to_color,
+            &self.depth_mount,
+            (p.x, p.y, p.yaw),
+            proj,
             cfg,
         )
     }
@@ -102,6 +124,12 @@ pub trait ObjectMatcher {
     fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
         words.iter().map(|w| self.match_word(w, img)).collect()
     }
+
+    /// A closer look at one box against the whole vocabulary ([`Matcher::zoom`]); `None` when
+    /// the matcher has no such check (the box is then taken as the word's).
+    fn zoom(&self, _word: &str, _img: &RgbImage, _bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
+        Ok(None)
+    }
 }
 
 impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
@@ -111,6 +139,10 @@ impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
 
     fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
         Matcher::match_words(self, words, img)
+    }
+
+    fn zoom(&self, word: &str, img: &RgbImage, bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
+        Matcher::zoom(self, word, img, bbox).map(Some)
     }
 }
 
@@ -155,6 +187,9 @@ pub struct FetchConfig {
     pub leg_timeout_s: f64,
     /// Goal tolerance used when travelling to key-points, metres (they are only places to look from).
     pub keypoint_tolerance: f64,
+    /// Goal tolerance of the drive to the approach pose, metres: with the ring radius it bounds how
+    /// far from the object the robot ends.
+    pub approach_tolerance: f64,
     /// A look whose S_max falls short of δ by at most this much is a near miss: the robot takes
     /// one closer look per key-point, from `closer_look_distance` of where the box lies (0: never).
     /// Not in the paper: small objects seen from a key-point several metres away score lower.
@@ -164,6 +199,18 @@ pub struct FetchConfig {
     /// At the approach pose the robot looks again; if that estimate of the target is farther than
     /// this from the first (metres), it approaches the new one (once).
     pub relocate_threshold: f64,
+    /// ... but only an estimate within this distance of the first (metres): a farther one is
+    /// another object.
+    pub relocate_gate: f64,
+    /// Cutting the object out of the depth image around a match (tabletop segmentation) before
+    /// falling back to the paper's median of the box. Not in the paper.
+    pub segment: Option<SegmentConfig>,
+    /// Matched regions tried per look, best first (each is segmented and checked).
+    pub regions_per_look: usize,
+    /// A closer look at each matched region against the whole vocabulary: a region another word
+    /// fits better is not the target ([`ObjectMatcher::zoom`]). Not in the paper: MACK's S_max
+    /// alone confuses look-alikes (an apple and an orange on one table).
+    pub reject_lookalikes: bool,
 }
 
 impl Default for FetchConfig {
@@ -178,9 +225,14 @@ impl Default for FetchConfig {
             time_limit_s: 900.0,
             leg_timeout_s: 180.0,
             keypoint_tolerance: 0.3,
+            approach_tolerance: 0.1,
             closer_look_margin: 0.1,
             closer_look_distance: 1.2,
             relocate_threshold: 0.15,
+            relocate_gate: 0.6,
+            segment: Some(SegmentConfig::default()),
+            regions_per_look: 3,
+            reject_lookalikes: true,
         }
     }
 }
@@ -236,19 +288,117 @@ pub struct Feedback {
     pub text: String,
 }
 
-/// A fresh estimate of the target from where the robot stands (facing it), if it matches.
+/// The target found in one capture.
+#[derive(Debug, Clone)]
+struct Located {
+    /// Map position and height.
+    map_xy: (f64, f64),
+    z: f64,
+    depth_m: f64,
+    /// Depth points used.
+    points: usize,
+    /// "segmented" or "box median".
+    how: &'static str,
+    /// The region's S_max.
+    score: f32,
+}
+
+/// What the matched regions of one capture gave: the objects found (best region first), and
+/// one line per region that was not taken.
+fn locate_matches(
+    cap: &Capture,
+    matcher: &dyn ObjectMatcher,
+    object: &str,
+    m: &MatchResult,
+    cfg: &FetchConfig,
+) -> (Vec<Located>, Vec<String>) {
+    let mut found: Vec<Located> = Vec::new();
+    let mut notes = Vec::new();
+    let regions: Vec<([f32; 4], f32)> = if m.regions.is_empty() {
+        vec![(m.best, m.s_max)]
+    } else {
+        m.regions.iter().filter(|r| r.score >= m.delta).take(cfg.regions_per_look.max(1)).map(|r| (r.bbox, r.score)).collect()
+    };
+    for (bbox, score) in regions {
+        let seg = cfg.segment.as_ref().map(|sc| cap.segment(bbox, &cfg.projection, sc));
+        let (loc, look_box) = match seg {
+            Some(Ok(sg)) => (
+                Located {
+                    map_xy: sg.map_xy,
+                    z: sg.z,
+                    depth_m: sg.depth_m,
+                    points: sg.points,
+                    how: "segmented",
+                    score,
+                },
+                sg.color_box.map(|v| v as f32),
+            ),
+            other => {
+                if let Some(Err(e)) = other {
+                    notes.push(format!("region S {score:.3}: no object cut out ({e}), using the box median"));
+                }
+                match cap.locate(bbox, &cfg.projection) {
+                    Ok(e) => (
+                        Located {
+                            map_xy: e.map_xy,
+                            z: e.z,
+                            depth_m: e.depth_m,
+                            points: e.valid_pixels,
+                            how: "box median",
+                            score,
+                        },
+                        bbox,
+                    ),
+                    Err(e) => {
+                        notes.push(format!("region S {score:.3}: cannot locate it: {e}"));
+                        continue;
+                    }
+                }
+            }
+        };
+        if found.iter().any(|f| (f.map_xy.0 - loc.map_xy.0).hypot(f.map_xy.1 - loc.map_xy.1) < 0.1) {
+            continue; // the same object through another region
+        }
+        if cfg.reject_lookalikes {
+            match matcher.zoom(object, &cap.color, look_box) {
+                Ok(Some(z)) if !z.confirmed() => {
+                    notes.push(lookalike_note(&z, loc.map_xy));
+                    continue;
+                }
+                Ok(_) => {}
+                Err(e) => notes.push(format!("region S {score:.3}: no closer look ({e})")),
+            }
+        }
+        found.push(loc);
+    }
+    (found, notes)
+}
+
+fn lookalike_note(z: &Zoom, at: (f64, f64)) -> String {
+    let (w, f) = z.rival.clone().unwrap_or_default();
+    format!(
+        "the object at ({:.2}, {:.2}) fits '{w}' better than '{}' on a closer look ({f:.2} vs {:.2}); not it",
+        at.0, at.1, z.word, z.fit
+    )
+}
+
+/// A fresh estimate of the target from where the robot stands (facing it): the confirmed match
+/// nearest the previous estimate, if within `relocate_gate` of it.
 fn relocate(
     env: &mut dyn FetchEnv,
     matcher: &dyn ObjectMatcher,
     object: &str,
+    prior: (f64, f64),
     cfg: &FetchConfig,
-) -> Option<(f64, f64)> {
+) -> Option<Located> {
     let cap = env.capture().ok()?;
     let m = matcher.match_word(object, &cap.color).ok()?;
     if !m.matched {
         return None;
     }
-    cap.locate(m.best, &cfg.projection).ok().map(|e| e.map_xy)
+    let (found, _) = locate_matches(&cap, matcher, object, &m, cfg);
+    let d = |l: &Located| (l.map_xy.0 - prior.0).hypot(l.map_xy.1 - prior.1);
+    found.into_iter().filter(|l| d(l) <= cfg.relocate_gate).min_by(|a, b| d(a).total_cmp(&d(b)))
 }
 
 /// One look at a key-point.
@@ -387,8 +537,10 @@ pub fn run_fetch(
     let positive = |v: f64| v.is_finite() && v > 0.0;
     let usable = positive(cfg.time_limit_s)
         && positive(cfg.leg_timeout_s)
-        && cfg.keypoint_tolerance.is_finite()
-        && cfg.keypoint_tolerance >= 0.0
+        // Goal tolerances are the controller's xy tolerance: 0 is a goal never reached.
+        && positive(cfg.keypoint_tolerance)
+        && positive(cfg.approach_tolerance)
+        && positive(cfg.relocate_gate)
         && !cfg.look_headings.is_empty()
         && cfg.look_headings.iter().all(|h| h.is_finite())
         && cfg.closer_look_margin.is_finite()
@@ -396,8 +548,14 @@ pub fn run_fetch(
         && positive(cfg.closer_look_distance);
     if !usable {
         return Err(FetchError::BadConfig(format!(
-            "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} look_headings {:?}",
-            cfg.time_limit_s, cfg.leg_timeout_s, cfg.keypoint_tolerance, cfg.look_headings
+            "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} approach_tolerance {} relocate_gate {} \
+             look_headings {:?} (times, tolerances and the gate must be > 0)",
+            cfg.time_limit_s,
+            cfg.leg_timeout_s,
+            cfg.keypoint_tolerance,
+            cfg.approach_tolerance,
+            cfg.relocate_gate,
+            cfg.look_headings
         )));
     }
     let t0 = env.time();
@@ -588,23 +746,25 @@ fn mission(
                 }
                 continue;
             }
-            // Locate.
-            let est: TargetEstimate = match cap.locate(b, &cfg.projection) {
-                Ok(e) => e,
-                Err(e) => {
-                    projection_failures += 1;
-                    run.say(Stage::Locate, Some(k), Some(m.s_max), format!("cannot locate the match: {e}; moving on"));
-                    continue;
-                }
+            // Locate: cut the object out around each matched region (or the box median), and
+            // take a closer look at it against the whole vocabulary.
+            let (found, notes) = locate_matches(&cap, matcher, &object, &m, cfg);
+            for n in notes {
+                run.say(Stage::Locate, Some(k), Some(m.s_max), n);
+            }
+            let Some(est) = found.into_iter().next() else {
+                projection_failures += 1;
+                run.say(Stage::Locate, Some(k), Some(m.s_max), "no matched region is the target; moving on".into());
+                continue;
             };
             run.report.target_map_xy = Some([est.map_xy.0, est.map_xy.1]);
             run.say(
                 Stage::Locate,
                 Some(k),
-                Some(m.s_max),
+                Some(est.score),
                 format!(
-                    "target at ({:.2}, {:.2}), z {:.2} m, depth {:.2} m from {} pixels",
-                    est.map_xy.0, est.map_xy.1, est.z, est.depth_m, est.valid_pixels
+                    "target at ({:.2}, {:.2}), z {:.2} m, depth {:.2} m from {} pixels ({})",
+                    est.map_xy.0, est.map_xy.1, est.z, est.depth_m, est.points, est.how
                 ),
             );
             // Approach.
@@ -635,12 +795,13 @@ fn mission(
                     appr.candidates.len()
                 ),
             );
-            let a = drive(env, run, appr.pose, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+            let a = drive(env, run, appr.pose, cfg, cancel, Some(cfg.approach_tolerance))?;
             if a.reached {
                 // From the approach pose the object is close and large in the image: look once more
                 // and, if the estimate moves, approach the better one (once).
                 let mut at = est.map_xy;
-                if let Some(better) = relocate(env, matcher, &object, cfg) {
+                if let Some(better) = relocate(env, matcher, &object, at, cfg) {
+                    let better = better.map_xy;
                     let moved = (better.0 - at.0).hypot(better.1 - at.1);
                     run.say(
                         Stage::Locate,
@@ -663,7 +824,7 @@ fn mission(
                                     b.pose.yaw.to_degrees()
                                 ),
                             );
-                            let a2 = drive(env, run, b.pose, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+                            let a2 = drive(env, run, b.pose, cfg, cancel, Some(cfg.approach_tolerance))?;
                             if !a2.reached {
                                 run.say(
                                     Stage::Approach,
@@ -684,7 +845,7 @@ fn mission(
     }
     let mut why = format!("'{object}' not found at {} key-points", kps.after.len());
     if projection_failures > 0 {
-        why.push_str(&format!(" ({projection_failures} matches could not be located from depth)"));
+        why.push_str(&format!(" ({projection_failures} matches could not be located from depth or were another object)"));
     }
     Err(why)
 }

@@ -11,4 +11,5 @@ pub mod mack;
 pub mod mission;
 pub mod openimages;
 pub mod projection;
+pub mod segment;
 pub mod stamps;

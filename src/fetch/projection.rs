@@ -295,6 +295,15 @@ impl DepthToColor {
     /// pixels). No z-buffering: a background pixel hidden from the colour camera can still land
     /// in the box; the caller's range filter and median deal with such stragglers.
     pub fn samples_in_box(&self, depth: &DepthImage, bbox: [f64; 4]) -> Result<Vec<DepthSample>, ProjectionError> {
+        Ok(self.registered_in_box(depth, bbox)?.into_iter().map(|(s, _)| s).collect())
+    }
+
+    /// [`DepthToColor::samples_in_box`] with each sample's colour-image position.
+    pub fn registered_in_box(
+        &self,
+        depth: &DepthImage,
+        bbox: [f64; 4],
+    ) -> Result<Vec<(DepthSample, (f64, f64))>, ProjectionError> {
         self.depth.check("depth")?;
         self.color.check("colour")?;
         check_depth_size(depth, &self.depth)?;
@@ -308,7 +317,7 @@ impl DepthToColor {
                 let p_c = self.color_from_depth * p_d;
                 if let Some((x, y)) = self.color.project(&p_c) {
                     if x >= bbox[0] && x < bbox[2] && y >= bbox[1] && y < bbox[3] {
-                        out.push(DepthSample { u, v, depth: d });
+                        out.push((DepthSample { u, v, depth: d }, (x, y)));
                     }
                 }
             }
@@ -446,7 +455,7 @@ fn median(xs: &mut [f64]) -> f64 {
     }
 }
 
-fn check_config(cfg: &ProjectionConfig) -> Result<(), ProjectionError> {
+pub(crate) fn check_config(cfg: &ProjectionConfig) -> Result<(), ProjectionError> {
     if !(cfg.min_depth.is_finite() && cfg.max_depth.is_finite()) {
         return Err(ProjectionError::NonFinite { what: "depth range" });
     }

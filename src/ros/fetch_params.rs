@@ -131,6 +131,15 @@ impl FetchParams {
         m.time_limit_s = f("time_limit", m.time_limit_s)?;
         m.leg_timeout_s = f("leg_timeout", m.leg_timeout_s)?;
         m.keypoint_tolerance = f("keypoint_tolerance", m.keypoint_tolerance)?;
+        m.approach_tolerance = f("approach_tolerance", m.approach_tolerance)?;
+        if let Some(v) = get("reject_lookalikes") {
+            m.reject_lookalikes = v.as_bool().ok_or("~fetch/reject_lookalikes must be true or false")?;
+        }
+        if let Some(v) = get("segment_objects") {
+            if !v.as_bool().ok_or("~fetch/segment_objects must be true or false")? {
+                m.segment = None;
+            }
+        }
         let a = m.approach;
         let positive = |x: f64| x.is_finite() && x > 0.0;
         if !(positive(a.radius) && positive(a.chassis_radius) && positive(a.step_deg) && a.max_radius >= a.radius) {
