@@ -360,7 +360,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                         z.word,
                         z.score,
                         z.fit,
-                        if z.confirmed() { "confirmed" } else { "rejected" }
+                        if z.confirmed(ferrobase::fetch::mission::FetchConfig::default().lookalike_ratio) { "confirmed" } else { "rejected" }
                     );
                 }
             }

@@ -17,11 +17,13 @@ approach_tolerance: 0.1
 # the box median, and check each match against the whole vocabulary on a closer look.
 segment_objects: true
 reject_lookalikes: true
+# ... rejecting a match when another word fits it more than 1/lookalike_ratio times better.
+lookalike_ratio: 0.5
 # Approach ring (§3.4): radius R (arm reach), chassis disc r, candidate spacing, widening.
 approach_radius: 0.75
 chassis_radius: 0.2
 approach_step_deg: 30.0
-approach_widen_step: 0.25
+approach_widen_step: 0.1
 approach_max_radius: 2.0
 # Depth range used for the target (Kinect v2: 0.5-4.5 m).
 min_depth: 0.5

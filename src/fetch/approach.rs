@@ -20,7 +20,7 @@ pub struct ApproachConfig {
     pub chassis_radius: f64,
     /// Angle between candidates on the circle, degrees (default 30).
     pub step_deg: f64,
-    /// How much the circle widens when no candidate is valid, metres (default 0.25).
+    /// How much the circle widens when no candidate is valid, metres (default 0.1).
     pub widen_step: f64,
     /// The widest circle tried, metres (default 2.0).
     pub max_radius: f64,
@@ -28,7 +28,7 @@ pub struct ApproachConfig {
 
 impl Default for ApproachConfig {
     fn default() -> Self {
-        Self { radius: 0.75, chassis_radius: 0.2, step_deg: 30.0, widen_step: 0.25, max_radius: 2.0 }
+        Self { radius: 0.75, chassis_radius: 0.2, step_deg: 30.0, widen_step: 0.1, max_radius: 2.0 }
     }
 }
 
@@ -229,9 +229,9 @@ pub fn approach_poses(
 mod tests {
     use super::*;
 
-    /// The paper's ring: R = 1.0 m.
+    /// The paper's ring (R = 1.0 m), widened in 0.25 m steps.
     fn paper() -> ApproachConfig {
-        ApproachConfig { radius: 1.0, ..ApproachConfig::default() }
+        ApproachConfig { radius: 1.0, widen_step: 0.25, ..ApproachConfig::default() }
     }
     use crate::costmap::cost::LETHAL_OBSTACLE;
     use crate::costmap::GridGeometry;

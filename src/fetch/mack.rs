@@ -660,6 +660,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             }
         };
         let own = fit(ti);
+        let rank = 1 + (0..self.knowledge.entries.len()).filter(|&i| i != ti && fit(i) > own).count();
         let mut rival: Option<(String, f32)> = None;
         for (i, entry) in self.knowledge.entries.iter().enumerate() {
             if i == ti {
@@ -670,7 +671,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
                 rival = Some((entry.name.clone(), s));
             }
         }
-        Ok(Zoom { word: e.name.clone(), bbox, score, delta: e.delta, fit: own, rival })
+        Ok(Zoom { word: e.name.clone(), bbox, score, delta: e.delta, fit: own, rank, rival })
     }
 }
 
@@ -688,14 +689,17 @@ pub struct Zoom {
     /// How well the refined region fits the word: the Bhattacharyya coefficient of the encoder's
     /// class distributions of region and prototype, or (no classifier) the cosine.
     pub fit: f32,
+    /// The word's place among all vocabulary words by fit (1: it fits best).
+    pub rank: usize,
     /// The best other vocabulary word on the same region, and its fit.
     pub rival: Option<(String, f32)>,
 }
 
 impl Zoom {
-    /// The refined region is the word's: no other word fits it better.
-    pub fn confirmed(&self) -> bool {
-        self.rival.as_ref().is_none_or(|r| self.fit >= r.1)
+    /// The region may be the word's: no other word fits it more than `1/ratio` times better
+    /// (`ratio` 1: the word must fit best; smaller values only reject clear look-alikes).
+    pub fn confirmed(&self, ratio: f32) -> bool {
+        self.rival.as_ref().is_none_or(|r| self.fit >= ratio * r.1)
     }
 }
 

@@ -202,8 +202,9 @@ pub struct FetchConfig {
     /// ... but only an estimate within this distance of the first (metres): a farther one is
     /// another object.
     pub relocate_gate: f64,
-    /// Cutting the object out of the depth image around a match (tabletop segmentation) before
-    /// falling back to the paper's median of the box. Not in the paper.
+    /// Cutting the object out of the depth image around a match (tabletop segmentation): its
+    /// centroid is the target, and a region where nothing stands on a surface is not the target.
+    /// `None`: the paper's median depth of the box. Not in the paper.
     pub segment: Option<SegmentConfig>,
     /// Matched regions tried per look, best first (each is segmented and checked).
     pub regions_per_look: usize,
@@ -211,6 +212,10 @@ pub struct FetchConfig {
     /// fits better is not the target ([`ObjectMatcher::zoom`]). Not in the paper: MACK's S_max
     /// alone confuses look-alikes (an apple and an orange on one table).
     pub reject_lookalikes: bool,
+    /// ... when another word fits the region more than `1/lookalike_ratio` times better (the
+    /// classifier's distributions of a small object seen on a table are broad: an orange may fit
+    /// 'ball' better than 'orange', but 'apple' far worse).
+    pub lookalike_ratio: f32,
 }
 
 impl Default for FetchConfig {
@@ -233,6 +238,7 @@ impl Default for FetchConfig {
             segment: Some(SegmentConfig::default()),
             regions_per_look: 3,
             reject_lookalikes: true,
+            lookalike_ratio: 0.5,
         }
     }
 }
@@ -333,35 +339,36 @@ fn locate_matches(
                 },
                 sg.color_box.map(|v| v as f32),
             ),
-            other => {
-                if let Some(Err(e)) = other {
-                    notes.push(format!("region S {score:.3}: no object cut out ({e}), using the box median"));
-                }
-                match cap.locate(bbox, &cfg.projection) {
-                    Ok(e) => (
-                        Located {
-                            map_xy: e.map_xy,
-                            z: e.z,
-                            depth_m: e.depth_m,
-                            points: e.valid_pixels,
-                            how: "box median",
-                            score,
-                        },
-                        bbox,
-                    ),
-                    Err(e) => {
-                        notes.push(format!("region S {score:.3}: cannot locate it: {e}"));
-                        continue;
-                    }
-                }
+            Some(Err(e)) => {
+                // Objects to fetch stand on something: a region with nothing standing there (a
+                // wall, a chair's back) or without depth (glass) is not the target.
+                notes.push(format!("region S {score:.3}: no object there ({e})"));
+                continue;
             }
+            None => match cap.locate(bbox, &cfg.projection) {
+                Ok(e) => (
+                    Located {
+                        map_xy: e.map_xy,
+                        z: e.z,
+                        depth_m: e.depth_m,
+                        points: e.valid_pixels,
+                        how: "box median",
+                        score,
+                    },
+                    bbox,
+                ),
+                Err(e) => {
+                    notes.push(format!("region S {score:.3}: cannot locate it: {e}"));
+                    continue;
+                }
+            },
         };
         if found.iter().any(|f| (f.map_xy.0 - loc.map_xy.0).hypot(f.map_xy.1 - loc.map_xy.1) < 0.1) {
             continue; // the same object through another region
         }
         if cfg.reject_lookalikes {
             match matcher.zoom(object, &cap.color, look_box) {
-                Ok(Some(z)) if !z.confirmed() => {
+                Ok(Some(z)) if !z.confirmed(cfg.lookalike_ratio) => {
                     notes.push(lookalike_note(&z, loc.map_xy));
                     continue;
                 }
@@ -377,8 +384,8 @@ fn locate_matches(
 fn lookalike_note(z: &Zoom, at: (f64, f64)) -> String {
     let (w, f) = z.rival.clone().unwrap_or_default();
     format!(
-        "the object at ({:.2}, {:.2}) fits '{w}' better than '{}' on a closer look ({f:.2} vs {:.2}); not it",
-        at.0, at.1, z.word, z.fit
+        "the object at ({:.2}, {:.2}) fits '{w}' far better than '{}' on a closer look ({f:.2} vs {:.2}, rank {}); not it",
+        at.0, at.1, z.word, z.fit, z.rank
     )
 }
 
@@ -541,6 +548,7 @@ pub fn run_fetch(
         && positive(cfg.keypoint_tolerance)
         && positive(cfg.approach_tolerance)
         && positive(cfg.relocate_gate)
+        && (0.0..=1.0).contains(&cfg.lookalike_ratio)
         && !cfg.look_headings.is_empty()
         && cfg.look_headings.iter().all(|h| h.is_finite())
         && cfg.closer_look_margin.is_finite()

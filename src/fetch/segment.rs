@@ -19,6 +19,29 @@ use super::projection::{
 use nalgebra::{Isometry3, Point3};
 use std::collections::HashMap;
 
+/// Smallest spread (standard deviation across its main direction) of a support surface's points, metres.
+const MIN_SUPPORT_SPREAD_M: f64 = 0.02;
+/// An object's lowest point lies at most this far above `support + min_height`, metres.
+const TOUCH_M: f64 = 0.03;
+
+/// Standard deviation of points across their main direction (the smaller principal axis).
+fn minor_sd(p: &[(f64, f64)]) -> f64 {
+    if p.len() < 2 {
+        return 0.0;
+    }
+    let n = p.len() as f64;
+    let (mx, my) = p.iter().fold((0.0, 0.0), |a, q| (a.0 + q.0 / n, a.1 + q.1 / n));
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for &(x, y) in p {
+        sxx += (x - mx) * (x - mx) / n;
+        syy += (y - my) * (y - my) / n;
+        sxy += (x - mx) * (y - my) / n;
+    }
+    let tr = 0.5 * (sxx + syy);
+    let det = sxx * syy - sxy * sxy;
+    (tr - (tr * tr - det).max(0.0).sqrt()).max(0.0).sqrt()
+}
+
 /// Settings of [`segment_object`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentConfig {
@@ -140,6 +163,10 @@ pub fn segment_object(
     let (hw, hh) = (0.5 * (x1 - x0) * cfg.search_scale, 0.5 * (y1 - y0) * cfg.search_scale);
     let grown = [cx - hw, cy - hh, cx + hw, cy + hh];
 
+    // The window searched, clipped to the image, and about one depth pixel in colour pixels.
+    let (w, h) = (color_intr.width as f64, color_intr.height as f64);
+    let win = [grown[0].max(0.0), grown[1].max(0.0), grown[2].min(w), grown[3].min(h)];
+    let pad = (color_intr.fx / depth_intr.fx).max(1.0);
     let reg = DepthToColor::new(*depth_intr, *color_intr, *depth_to_color);
     let to_map = map_from_base(robot_pose_in_map) * depth_mount.base_from_optical();
     struct Pt {
@@ -173,11 +200,18 @@ pub fn segment_object(
     zs.sort_by(f64::total_cmp);
     let support_z = zs[zs.len() / 2];
     let (mut sx0, mut sy0, mut sx1, mut sy1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for q in pts.iter().filter(|q| (q.p.z - support_z).abs() <= cfg.bin) {
-        sx0 = sx0.min(q.p.x);
-        sy0 = sy0.min(q.p.y);
-        sx1 = sx1.max(q.p.x);
-        sy1 = sy1.max(q.p.y);
+    let support: Vec<(f64, f64)> =
+        pts.iter().filter(|q| (q.p.z - support_z).abs() <= cfg.bin).map(|q| (q.p.x, q.p.y)).collect();
+    for &(x, y) in &support {
+        sx0 = sx0.min(x);
+        sy0 = sy0.min(y);
+        sx1 = sx1.max(x);
+        sy1 = sy1.max(y);
+    }
+    // A surface, not a line: the points of one height on a wall lie along it.
+    let spread = minor_sd(&support);
+    if spread < MIN_SUPPORT_SPREAD_M {
+        return Err(SegmentError::NoSupport { points: pts.len(), mode });
     }
     // Over the support (with one cell of slack for the object's front at the occlusion edge):
     // the wall behind a table and the floor beside it are not on it.
@@ -234,6 +268,25 @@ pub fn segment_object(
         if ext(&|q| q.p.x) > cfg.max_size || ext(&|q| q.p.y) > cfg.max_size {
             continue;
         }
+        // It stands on the support ...
+        let lowest = members.iter().map(|&i| pts[i].p.z).fold(f64::INFINITY, f64::min);
+        if lowest > support_z + cfg.min_height + TOUCH_M {
+            continue;
+        }
+        // ... below the height limit (one cut by it is the side of something taller) ...
+        let highest = members.iter().map(|&i| pts[i].p.z).fold(f64::NEG_INFINITY, f64::max);
+        if highest > support_z + cfg.max_height - TOUCH_M {
+            continue;
+        }
+        // ... and lies wholly inside the window searched: a cluster cut by its edge is part of
+        // something larger (the side of a table, a chair) or only partly in view.
+        let edge = members.iter().any(|&i| {
+            let (u, v) = pts[i].uv;
+            u <= win[0] + pad || u >= win[2] - pad || v <= win[1] + pad || v >= win[3] - pad
+        });
+        if edge {
+            continue;
+        }
         // The cluster the match box covers most; ties (and no cover) to the one nearest its centre.
         let inside = members
             .iter()
@@ -269,8 +322,6 @@ pub fn segment_object(
         by1 = by1.max(v);
     }
     // Depth pixels are sparser than colour pixels: pad the box by about one depth pixel.
-    let pad = (color_intr.fx / depth_intr.fx).max(1.0);
-    let (w, h) = (color_intr.width as f64, color_intr.height as f64);
     let color_box = [(bx0 - pad).max(0.0), (by0 - pad).max(0.0), (bx1 + pad).min(w), (by1 + pad).min(h)];
     Ok(ObjectSegment {
         map_xy: (c.x, c.y),

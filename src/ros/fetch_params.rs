@@ -135,6 +135,10 @@ impl FetchParams {
         if let Some(v) = get("reject_lookalikes") {
             m.reject_lookalikes = v.as_bool().ok_or("~fetch/reject_lookalikes must be true or false")?;
         }
+        m.lookalike_ratio = f("lookalike_ratio", m.lookalike_ratio as f64)? as f32;
+        if !(0.0..=1.0).contains(&m.lookalike_ratio) {
+            return Err(format!("~fetch/lookalike_ratio {} must lie in [0, 1]", m.lookalike_ratio));
+        }
         if let Some(v) = get("segment_objects") {
             if !v.as_bool().ok_or("~fetch/segment_objects must be true or false")? {
                 m.segment = None;
