@@ -914,17 +914,19 @@ fn main() -> Result<()> {
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
             let mut human = String::from(
-                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost",
+                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  cpu_ns/cell",
             );
             for r in &rows {
                 human.push_str(&format!(
-                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:.4}",
+                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12.1}",
                     r.size,
                     r.planner,
                     r.millis,
                     r.baseline_ms,
                     r.ratio,
-                    r.cost / r.baseline_cost
+                    r.cost / r.baseline_cost,
+                    r.expanded,
+                    r.cpu_ns_per_expanded
                 ));
             }
             emit(json, serde_json::json!({ "rows": rows }), human);

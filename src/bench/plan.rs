@@ -1,7 +1,7 @@
 //! `ferrobase bench plan`: each planner against a plain binary-heap Dijkstra (8-connected, the
 //! same cell costs) on generated maps with start and goal in opposite corners.
 
-use super::{median_ms, random_rectangles_map};
+use super::{median_ms, median_wall_cpu_ms, random_rectangles_map};
 use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, CostmapError, LayeredCostmap};
 use crate::geometry::Pose2;
@@ -19,6 +19,10 @@ pub struct PlanBenchRow {
     pub planner: String,
     /// Median planning time, ms.
     pub millis: f64,
+    /// Median process CPU time of a plan (both threads of a bidirectional search), ms.
+    pub cpu_ms: f64,
+    /// `cpu_ms` per expanded cell, ns.
+    pub cpu_ns_per_expanded: f64,
     /// Median time of the binary-heap Dijkstra on the same cost model, ms.
     pub baseline_ms: f64,
     /// baseline_ms / millis.
@@ -100,7 +104,7 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
             let mut planner = PotentialPlanner::new(cfg);
             let cancel = CancelToken::new();
             let mut result = Err(PlanError::Cancelled);
-            let millis = median_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
+            let (millis, cpu_ms) = median_wall_cpu_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
             let plan = result?;
             let mut base = None;
             let baseline_ms = median_ms(reps, || base = baseline_dijkstra(c, &model, s, g));
@@ -117,6 +121,8 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
                 size: n,
                 planner: name.into(),
                 millis,
+                cpu_ms,
+                cpu_ns_per_expanded: cpu_ms * 1e6 / plan.expanded as f64,
                 baseline_ms,
                 ratio: baseline_ms / millis,
                 cost: path_cost(c, &model, &plan.poses),

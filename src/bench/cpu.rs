@@ -1,0 +1,53 @@
+//! Process CPU time, for benchmarks on shared machines: wall time there measures the load as much
+//! as the code, CPU time (summed over threads) much less so.
+
+/// CPU time the process (all its threads) has used, milliseconds; NaN where not available.
+pub fn process_cpu_ms() -> f64 {
+    #[cfg(all(target_os = "linux", target_pointer_width = "64"))]
+    {
+        #[repr(C)]
+        struct Timespec {
+            sec: i64,
+            nsec: i64,
+        }
+        extern "C" {
+            fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+        }
+        const CLOCK_PROCESS_CPUTIME_ID: i32 = 2;
+        let mut ts = Timespec { sec: 0, nsec: 0 };
+        // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux) to a valid
+        // pointer and reads nothing else.
+        if unsafe { clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0 {
+            return ts.sec as f64 * 1e3 + ts.nsec as f64 * 1e-6;
+        }
+    }
+    f64::NAN
+}
+
+/// Medians of the wall and the process CPU time of `reps` runs of `f`, milliseconds.
+pub fn median_wall_cpu_ms(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..reps.max(1))
+        .map(|_| {
+            let (s, c) = (std::time::Instant::now(), process_cpu_ms());
+            f();
+            (s.elapsed().as_secs_f64() * 1e3, process_cpu_ms() - c)
+        })
+        .unzip();
+    wall.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    (wall[wall.len() / 2], cpu[cpu.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn cpu_time_advances_with_work() {
+        let (_, cpu) = super::median_wall_cpu_ms(1, || {
+            let mut x = 0u64;
+            for i in 0..20_000_000u64 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(i));
+            }
+        });
+        assert!(cpu.is_nan() || cpu > 0.0, "{cpu}");
+    }
+}
