@@ -9,6 +9,7 @@ mod cost;
 mod extract;
 mod orientation;
 mod potential;
+mod relax;
 mod request;
 mod smoothing;
 mod wavefront;

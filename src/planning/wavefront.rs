@@ -16,6 +16,7 @@
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
 //! separate closed set, and no re-expansion.
 
+use super::relax::{relax4, value, Stencil, CLOSED};
 use super::{CancelToken, PlanError};
 use std::sync::atomic::{
     AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering::Acquire, Ordering::Relaxed, Ordering::Release,
@@ -23,8 +24,6 @@ use std::sync::atomic::{
 
 /// `f32::INFINITY`'s bits: not reached.
 pub(crate) const UNREACHED: u32 = 0x7f80_0000;
-/// The sign bit: expanded.
-const CLOSED: u32 = 0x8000_0000;
 /// Cells per "touched" flag: a run of the index, so the flag of cell `i` is `i >> TOUCH_SHIFT`.
 const TOUCH_SHIFT: usize = 8;
 
@@ -72,12 +71,6 @@ impl Field {
     pub(crate) fn get(&self, i: usize) -> f32 {
         value(self.pot[i].load(Relaxed))
     }
-}
-
-/// The potential a stored pattern holds.
-#[inline(always)]
-fn value(bits: u32) -> f32 {
-    f32::from_bits(bits & !CLOSED)
 }
 
 /// What the kernel searches over: the padded terrain (costmap costs, border lethal), the planner
@@ -303,37 +296,14 @@ pub(crate) fn run(
     r
 }
 
-/// navfn's rule for a cell of cost `h` whose lower neighbour pair minimum is `tc` on one axis and
-/// `ta` on the other: `lo + h` when they differ by `h` or more, else
-/// `lo + h · (−0.2301 d² + 0.5307 d + 0.7040)` with `d` their difference over `h`.
-#[inline(always)]
-fn update<const QUAD: bool>(ta: f32, tc: f32, h: f32, inv_h: f32) -> f32 {
-    let (lo, hi) = if ta < tc { (ta, tc) } else { (tc, ta) };
-    if !QUAD {
-        return lo + h;
-    }
-    let d = (hi - lo) * inv_h;
-    // d is infinite when one pair is unreached; the comparison then picks lo + h.
-    let f = if d < 1.0 { (-0.2301 * d + 0.5307) * d + 0.7040 } else { 1.0 };
-    lo + h * f
-}
-
-/// `min` for values that are never NaN (one instruction, unlike `f32::min`).
-#[inline(always)]
-fn fmin(a: f32, b: f32) -> f32 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// `at` for an index of an interior cell or within one row or column of one.
+/// `at` for an index of an interior cell, within one row or column of one, or two cells from one
+/// along its row.
 macro_rules! unsafe_at {
     ($s:expr, $i:expr) => {
         // SAFETY: the kernel only indexes interior cells (the seed, or cells whose terrain is
         // passable: the first and last rows are asserted blocked, and the seed interior, at its
-        // start) and cells within one row or column of them, all inside the padded grid whose
+        // start), cells within one row or column of them and two cells from them along their row
+        // (reads two rows away are clamped into the grid), all inside the padded grid whose
         // buffers are asserted to be the same length.
         unsafe { at($s, $i) }
     };
@@ -350,6 +320,10 @@ unsafe fn at<T>(s: &[T], i: usize) -> &T {
     // SAFETY: the caller guarantees the bound.
     unsafe { s.get_unchecked(i) }
 }
+
+/// Neighbour offsets in x and y, in the order of [`Stencil`].
+const DX: [f32; 4] = [-1.0, 1.0, 0.0, 0.0];
+const DY: [f32; 4] = [0.0, 0.0, -1.0, 1.0];
 
 #[inline(always)]
 fn dist(x: f32, y: f32, p: (f32, f32)) -> f32 {
@@ -383,14 +357,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             _ => 0.0,
         }
     };
-    let inv_pw = 1.0 / pw as f64;
+    // Row of index i as the high half of i · ⌈2⁶⁴ / pw⌉: exact for i and pw below 2³² (the
+    // error i · (⌈2⁶⁴ / pw⌉ · pw − 2⁶⁴) / 2⁶⁴ stays under one pw-th), and one multiplication.
+    let row_magic = (u64::MAX / pw as u64).wrapping_add(1);
     let xy = |i: usize| -> (f32, f32) {
-        let mut y = (i as f64 * inv_pw) as usize;
-        if (y + 1) * pw <= i {
-            y += 1;
-        } else if y * pw > i {
-            y -= 1;
-        }
+        let y = ((i as u128 * row_magic as u128) >> 64) as usize;
         ((i - y * pw) as f32, y as f32)
     };
     let heur_range = if H == 0 { 0.0 } else { 2.0 * scale.abs() };
@@ -401,12 +372,16 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     }
     q.buckets.iter_mut().for_each(Vec::clear);
     let (mut lo, mut hi) = q.dirty;
-    let (cells, lut, inv_lut) = (t.cells, &t.lut, &t.inv_lut);
+    let cells = t.cells;
+    // (cost, 1 / cost) of each terrain value: one load per neighbour.
+    let costs: [[f32; 2]; 256] = std::array::from_fn(|c| [t.lut[c], t.inv_lut[c]]);
+    let lut = &t.lut;
     q.closed.clear();
     let mut epochs = 0u64;
 
     // Every index the loop touches is within a row of an interior cell (the seed, or one whose
     // terrain is passable: the border is lethal), so within the padded grid.
+    assert!(cells.len() <= u32::MAX as usize, "queue entries and xy hold 32-bit cell indices");
     let (x0, y0) = xy(seed);
     assert!(
         cells.len() == pot.len() && cells.len() == pw * (cells.len() / pw) && x0 >= 1.0 && y0 >= 1.0,
@@ -473,41 +448,42 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             q.closed.push(n as u32);
         }
         let (x, y) = if H == 0 { (0.0, 0.0) } else { xy(n) };
-        // Neighbour m, the far cell of its pair on n's axis, the two cells of the other axis, and
-        // m's coordinates; unrolled, with a plain (not NaN-aware) min.
-        macro_rules! relax {
-            ($m:expr, $far:expr, $a:expr, $b:expr, $mx:expr, $my:expr) => {{
-                let m = $m;
-                let c = *unsafe_at!(cells, m) as usize;
-                let h = lut[c & 255];
-                let pmb = unsafe_at!(pot, m).load(Relaxed);
-                // blocked (or the padding), or closed
-                if h != f32::INFINITY && pmb & CLOSED == 0 {
-                    let pm = f32::from_bits(pmb);
-                    let tc = fmin(p, value(unsafe_at!(pot, $far).load(Relaxed)));
-                    let ta = fmin(value(unsafe_at!(pot, $a).load(Relaxed)), value(unsafe_at!(pot, $b).load(Relaxed)));
-                    let np = update::<QUAD>(ta, tc, h, inv_lut[c & 255]);
-                    if np < pm {
-                        let nb = np.to_bits();
-                        unsafe_at!(pot, m).store(nb, Relaxed);
-                        if BI {
-                            let flag = &touched[m >> TOUCH_SHIFT];
-                            if flag.load(Relaxed) == 0 {
-                                flag.store(1, Relaxed);
-                            }
-                        }
-                        let key = if H == 0 { np } else { np + h_of($mx, $my) };
-                        let k = ((key * inv_width) as i64).max(cur as i64) as usize;
-                        q.buckets[k & mask].push(((nb as u64) << 32) | m as u64);
-                        queued += 1;
-                    }
-                }
-            }};
+        // The neighbours (west, east, north, south), the far cell of each one's pair on n's axis
+        // (the vertical ones clamped into the grid: they are read only for a neighbour on the
+        // padding, whose candidate is infinite whatever they hold) and the diagonals.
+        let ms = [n - 1, n + 1, n - pw, n + pw];
+        let far = [n - 2, n + 2, n.saturating_sub(2 * pw), (n + 2 * pw).min(cells.len() - 1)];
+        let diag = [n - pw - 1, n - pw + 1, n + pw - 1, n + pw + 1];
+        let ld = |i: usize| unsafe_at!(pot, i).load(Relaxed);
+        let hs = ms.map(|m| costs[*unsafe_at!(cells, m) as usize]);
+        let r = relax4::<QUAD>(&Stencil {
+            p,
+            pm: ms.map(ld),
+            far: far.map(ld),
+            diag: diag.map(ld),
+            h: hs.map(|c| c[0]),
+            inv_h: hs.map(|c| c[1]),
+        });
+        // Unchanged where not lowered (closed, blocked, or not better): no branch per neighbour.
+        for (&m, &b) in ms.iter().zip(&r.store) {
+            unsafe_at!(pot, m).store(b, Relaxed);
         }
-        relax!(n - 1, n - 2, n - 1 - pw, n - 1 + pw, x - 1.0, y);
-        relax!(n + 1, n + 2, n + 1 - pw, n + 1 + pw, x + 1.0, y);
-        relax!(n - pw, n - 2 * pw, n - pw - 1, n - pw + 1, x, y - 1.0);
-        relax!(n + pw, n + 2 * pw, n + pw - 1, n + pw + 1, x, y + 1.0);
+        let mut lowered = r.lowered;
+        while lowered != 0 {
+            let j = lowered.trailing_zeros() as usize;
+            lowered &= lowered - 1;
+            let (m, np) = (ms[j], r.np[j]);
+            if BI {
+                let flag = &touched[m >> TOUCH_SHIFT];
+                if flag.load(Relaxed) == 0 {
+                    flag.store(1, Relaxed);
+                }
+            }
+            let key = if H == 0 { np } else { np + h_of(x + DX[j], y + DY[j]) };
+            let k = ((key * inv_width) as i64).max(cur as i64) as usize;
+            q.buckets[k & mask].push(((np.to_bits() as u64) << 32) | m as u64);
+            queued += 1;
+        }
     };
     q.dirty = (lo, hi);
     Ok((end, expanded))
