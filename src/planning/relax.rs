@@ -12,15 +12,14 @@ pub(crate) const CLOSED: u32 = 0x8000_0000;
 
 /// What one expansion reads: its potential `p`; for its neighbours west, east, north (`−pw`) and
 /// south, in that order, the stored patterns `pm`, the far cell of each one's pair on the
-/// expansion's axis `far`, and their planner costs and inverses `h`, `inv_h`; and the four
+/// expansion's axis `far`, and their planner costs and the costs' inverses `h`; and the four
 /// diagonal cells `[nw, ne, sw, se]`.
 pub(crate) struct Stencil {
     pub p: f32,
     pub pm: [u32; 4],
     pub far: [u32; 4],
     pub diag: [u32; 4],
-    pub h: [f32; 4],
-    pub inv_h: [f32; 4],
+    pub h: [[f32; 2]; 4],
 }
 
 /// The candidates of a [`Stencil`], which of them lower their neighbour (bit `j` for lane `j`),
@@ -79,7 +78,7 @@ fn relax4_scalar<const QUAD: bool>(s: &Stencil) -> Relaxed {
     for j in 0..4 {
         let tc = fmin(s.p, value(s.far[j]));
         let ta = fmin(a[j], b[j]);
-        let np = update::<QUAD>(ta, tc, s.h[j], s.inv_h[j]);
+        let np = update::<QUAD>(ta, tc, s.h[j][0], s.h[j][1]);
         r.np[j] = np;
         if np < f32::from_bits(s.pm[j]) {
             r.lowered |= 1 << j;
@@ -117,13 +116,16 @@ unsafe fn relax4_sse2<const QUAD: bool>(s: &Stencil) -> Relaxed {
     // a = [nw, ne, nw, sw], b = [sw, se, ne, se]
     let a = _mm_shuffle_ps::<0b10_00_01_00>(diag, diag);
     let b = _mm_shuffle_ps::<0b11_01_11_10>(diag, diag);
-    let h = _mm_loadu_ps(s.h.as_ptr());
+    // (h, 1/h) pairs: [h0 h1 i0 i1] and [h2 h3 i2 i3], then h and 1/h.
+    let pair = |j: usize| _mm_castpd_ps(_mm_load_sd(s.h[j].as_ptr().cast()));
+    let (h01, h23) = (_mm_unpacklo_ps(pair(0), pair(1)), _mm_unpacklo_ps(pair(2), pair(3)));
+    let h = _mm_movelh_ps(h01, h23);
     let tc = _mm_min_ps(_mm_set1_ps(s.p), far);
     let ta = _mm_min_ps(a, b);
     let lo = _mm_min_ps(ta, tc);
     let np = if QUAD {
         let hi = _mm_max_ps(tc, ta);
-        let d = _mm_mul_ps(_mm_sub_ps(hi, lo), _mm_loadu_ps(s.inv_h.as_ptr()));
+        let d = _mm_mul_ps(_mm_sub_ps(hi, lo), _mm_movehl_ps(h23, h01));
         let poly = _mm_add_ps(
             _mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(-0.2301), d), _mm_set1_ps(0.5307)), d),
             _mm_set1_ps(0.7040),
@@ -169,14 +171,16 @@ mod tests {
         for _ in 0..20_000 {
             let p = (next(r) % 100_000) as f32 * 0.25;
             let costs = [50.0, 53.0, 806.0, 0.5, f32::INFINITY];
-            let h: [f32; 4] = std::array::from_fn(|_| costs[(next(r) % 5) as usize]);
+            let h: [[f32; 2]; 4] = std::array::from_fn(|_| {
+                let c = costs[(next(r) % 5) as usize];
+                [c, 1.0 / c]
+            });
             let s = Stencil {
                 p,
                 pm: std::array::from_fn(|_| pattern(r, p + 60.0)),
                 far: std::array::from_fn(|_| pattern(r, p)),
                 diag: std::array::from_fn(|_| pattern(r, p)),
                 h,
-                inv_h: h.map(|c| 1.0 / c),
             };
             for quad in [true, false] {
                 let (a, b) = if quad {

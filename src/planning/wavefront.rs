@@ -321,6 +321,12 @@ unsafe fn at<T>(s: &[T], i: usize) -> &T {
     unsafe { s.get_unchecked(i) }
 }
 
+/// `a.map(f)`, unrolled (`array::map` leaves a loop here).
+#[inline(always)]
+fn map4<T: Copy, U>(a: [T; 4], f: impl Fn(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+}
+
 /// Neighbour offsets in x and y, in the order of [`Stencil`].
 const DX: [f32; 4] = [-1.0, 1.0, 0.0, 0.0];
 const DY: [f32; 4] = [0.0, 0.0, -1.0, 1.0];
@@ -455,14 +461,12 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         let far = [n - 2, n + 2, n.saturating_sub(2 * pw), (n + 2 * pw).min(cells.len() - 1)];
         let diag = [n - pw - 1, n - pw + 1, n + pw - 1, n + pw + 1];
         let ld = |i: usize| unsafe_at!(pot, i).load(Relaxed);
-        let hs = ms.map(|m| costs[*unsafe_at!(cells, m) as usize]);
         let r = relax4::<QUAD>(&Stencil {
             p,
-            pm: ms.map(ld),
-            far: far.map(ld),
-            diag: diag.map(ld),
-            h: hs.map(|c| c[0]),
-            inv_h: hs.map(|c| c[1]),
+            pm: map4(ms, ld),
+            far: map4(far, ld),
+            diag: map4(diag, ld),
+            h: map4(ms, |m| costs[*unsafe_at!(cells, m) as usize]),
         });
         // Unchanged where not lowered (closed, blocked, or not better): no branch per neighbour.
         for (&m, &b) in ms.iter().zip(&r.store) {
