@@ -145,9 +145,56 @@ unsafe fn relax4_sse2<const QUAD: bool>(s: &Stencil) -> Relaxed {
     r
 }
 
+/// Neighbour offsets in x and y, in the order of [`Stencil`].
+pub(crate) const DX: [f32; 4] = [-1.0, 1.0, 0.0, 0.0];
+pub(crate) const DY: [f32; 4] = [0.0, 0.0, -1.0, 1.0];
+
+/// Euclidean distances from the four neighbours of `(x, y)` to `p`, in the order of [`Stencil`]
+/// (for A* keys: computed alongside the update, the square roots stay off the path to the push).
+#[inline(always)]
+pub(crate) fn dist4(x: f32, y: f32, p: (f32, f32)) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { dist4_sse2(x, y, p) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        dist4_scalar(x, y, p)
+    }
+}
+
+#[cfg(any(test, not(target_arch = "x86_64")))]
+#[inline(always)]
+fn dist4_scalar(x: f32, y: f32, p: (f32, f32)) -> [f32; 4] {
+    std::array::from_fn(|j| {
+        let (dx, dy) = (x + DX[j] - p.0, y + DY[j] - p.1);
+        (dx * dx + dy * dy).sqrt()
+    })
+}
+
+/// [`dist4_scalar`] in four SSE2 lanes (`sqrtps` rounds as `f32::sqrt` does).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn dist4_sse2(x: f32, y: f32, p: (f32, f32)) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let dx = _mm_sub_ps(_mm_add_ps(_mm_set1_ps(x), _mm_loadu_ps(DX.as_ptr())), _mm_set1_ps(p.0));
+    let dy = _mm_sub_ps(_mm_add_ps(_mm_set1_ps(y), _mm_loadu_ps(DY.as_ptr())), _mm_set1_ps(p.1));
+    let mut d = [0.0; 4];
+    _mm_storeu_ps(d.as_mut_ptr(), _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy))));
+    d
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dist4_matches_the_scalar_distances() {
+        for (x, y, p) in [(5.0, 7.0, (1999.0, 3.0)), (1.0, 1.0, (1.0, 2.0)), (1234.0, 17.0, (0.5, 4000.25))] {
+            assert_eq!(dist4(x, y, p).map(f32::to_bits), dist4_scalar(x, y, p).map(f32::to_bits));
+        }
+    }
 
     /// The SIMD update agrees bit for bit with the scalar one, on unreached, closed and blocked
     /// neighbours, equal pairs and pairs an `h` or more apart.

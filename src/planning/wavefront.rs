@@ -16,7 +16,7 @@
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
 //! separate closed set, and no re-expansion.
 
-use super::relax::{relax4, value, Stencil, CLOSED};
+use super::relax::{dist4, relax4, value, Stencil, CLOSED};
 use super::{CancelToken, PlanError};
 use std::sync::atomic::{
     AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering::Acquire, Ordering::Relaxed, Ordering::Release,
@@ -327,10 +327,6 @@ fn map4<T: Copy, U>(a: [T; 4], f: impl Fn(T) -> U) -> [U; 4] {
     [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
 }
 
-/// Neighbour offsets in x and y, in the order of [`Stencil`].
-const DX: [f32; 4] = [-1.0, 1.0, 0.0, 0.0];
-const DY: [f32; 4] = [0.0, 0.0, -1.0, 1.0];
-
 #[inline(always)]
 fn dist(x: f32, y: f32, p: (f32, f32)) -> f32 {
     ((x - p.0) * (x - p.0) + (y - p.1) * (y - p.1)).sqrt()
@@ -472,6 +468,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         for (&m, &b) in ms.iter().zip(&r.store) {
             unsafe_at!(pot, m).store(b, Relaxed);
         }
+        let (d_to, d_from) = match H {
+            0 => ([0.0; 4], [0.0; 4]),
+            1 => (dist4(x, y, to), [0.0; 4]),
+            _ => (dist4(x, y, to), dist4(x, y, from)),
+        };
         let mut lowered = r.lowered;
         while lowered != 0 {
             let j = lowered.trailing_zeros() as usize;
@@ -483,7 +484,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
                     flag.store(1, Relaxed);
                 }
             }
-            let key = if H == 0 { np } else { np + h_of(x + DX[j], y + DY[j]) };
+            let key = match H {
+                0 => np,
+                1 => np + scale * d_to[j],
+                _ => np + scale * (d_to[j] - d_from[j]),
+            };
             let k = ((key * inv_width) as i64).max(cur as i64) as usize;
             q.buckets[k & mask].push(((np.to_bits() as u64) << 32) | m as u64);
             queued += 1;
