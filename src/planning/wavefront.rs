@@ -14,7 +14,8 @@
 //! side writes (relaxed loads and stores are plain moves on x86-64 and AArch64); the sign bit
 //! marks an expanded (closed) cell. A queue entry carries the potential it was pushed with, so an
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
-//! separate closed set, and no re-expansion.
+//! separate closed set, and no re-expansion. An expansion updates its four neighbours at once
+//! ([`relax4`]: no branch per neighbour) and pushes only those it lowered.
 
 use super::relax::{dist4, relax4, value, Stencil, CLOSED};
 use super::{CancelToken, PlanError};
