@@ -204,7 +204,7 @@ impl PotentialPlanner {
             (Heuristic::None, Heuristic::None)
         };
         let n = self.ws.pw * self.ws.ph;
-        // Both fields are cleared at once (each rewrites the range its last search wrote).
+        // Both fields are cleared at once (each rewrites the runs its last search touched).
         let [f0, f1] = &mut self.ws.fields;
         std::thread::scope(|s| {
             s.spawn(|| f1.reset(n));

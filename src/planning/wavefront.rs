@@ -29,23 +29,22 @@ pub(crate) const UNREACHED: u32 = 0x7f80_0000;
 const TOUCH_SHIFT: usize = 8;
 
 /// One potential field over the padded window, and the queue that grows it. Buffers only grow;
-/// a reset rewrites only the index range the previous search wrote.
+/// a reset rewrites only the runs of cells the previous search flagged as touched.
 #[derive(Default)]
 pub(crate) struct Field {
     pub(crate) pot: Vec<AtomicU32>,
-    /// One flag per `1 << TOUCH_SHIFT` cells: some cell of the run has a potential.
+    /// One flag per `1 << TOUCH_SHIFT` cells: some cell of the run has a potential (set by every
+    /// search, also one cancelled half way).
     touched: Vec<AtomicU8>,
     pub(crate) queue: Queue,
 }
 
-/// The bucket ring and the written index range of a [`Field`].
+/// The bucket ring of a [`Field`].
 #[derive(Default)]
 pub(crate) struct Queue {
     buckets: Vec<Vec<u64>>,
     /// Bidirectional: cells expanded in the current epoch.
     closed: Vec<u32>,
-    /// Written index range `[lo, hi)` since the last reset.
-    dirty: (usize, usize),
 }
 
 impl Field {
@@ -58,13 +57,12 @@ impl Field {
             self.touched.clear();
             self.touched.resize_with(flags, || AtomicU8::new(0));
         } else {
-            let (lo, hi) = self.queue.dirty;
-            if lo < hi {
-                self.pot[lo..hi].iter_mut().for_each(|p| *p.get_mut() = UNREACHED);
-                self.touched[lo >> TOUCH_SHIFT..=(hi - 1) >> TOUCH_SHIFT].iter_mut().for_each(|t| *t.get_mut() = 0);
+            for (run, flag) in self.pot.chunks_mut(1 << TOUCH_SHIFT).zip(&mut self.touched) {
+                if std::mem::take(flag.get_mut()) != 0 {
+                    run.iter_mut().for_each(|p| *p.get_mut() = UNREACHED);
+                }
             }
         }
-        self.queue.dirty = (usize::MAX, 0);
     }
 
     /// Potential of padded cell `i`.
@@ -374,7 +372,6 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         q.buckets.resize_with(ring, Vec::new);
     }
     q.buckets.iter_mut().for_each(Vec::clear);
-    let (mut lo, mut hi) = q.dirty;
     let cells = t.cells;
     // (cost, 1 / cost) of each terrain value: one load per neighbour.
     let costs: [[f32; 2]; 256] = std::array::from_fn(|c| [t.lut[c], t.inv_lut[c]]);
@@ -432,17 +429,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             continue; // lowered since it was pushed
         }
         let p = f32::from_bits(pb);
-        // Every cell written for n lies within a row of it.
-        lo = lo.min(n - pw);
-        hi = hi.max(n + pw + 1);
         unsafe_at!(pot, n).store(pb | CLOSED, Relaxed);
         expanded += 1;
         if expanded & 8191 == 0 {
-            if let Err(e) = cancel.check() {
-                // The next reset must still clear what this run wrote.
-                q.dirty = (lo, hi);
-                return Err(e);
-            }
+            // The touched flags already say what the next reset must clear.
+            cancel.check()?;
         }
         if !BI && n == target {
             break End::Reached;
@@ -479,12 +470,9 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             let j = lowered.trailing_zeros() as usize;
             lowered &= lowered - 1;
             let (m, np) = (ms[j], r.np[j]);
-            if BI {
-                let flag = &touched[m >> TOUCH_SHIFT];
-                if flag.load(Relaxed) == 0 {
-                    flag.store(1, Relaxed);
-                }
-            }
+            // Every search flags what it lowers: the next reset clears those runs only. (Neighbours
+            // not lowered were written back unchanged.)
+            touched[m >> TOUCH_SHIFT].store(1, Relaxed);
             let key = match H {
                 0 => np,
                 1 => np + scale * d_to[j],
@@ -495,6 +483,5 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             queued += 1;
         }
     };
-    q.dirty = (lo, hi);
     Ok((end, expanded))
 }
