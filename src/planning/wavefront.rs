@@ -14,8 +14,10 @@
 //! side writes (relaxed loads and stores are plain moves on x86-64 and AArch64); the sign bit
 //! marks an expanded (closed) cell. A queue entry carries the potential it was pushed with, so an
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
-//! separate closed set, and no re-expansion.
+//! separate closed set, and no re-expansion. An expansion updates its four neighbours at once
+//! ([`relax4`]: no branch per neighbour) and pushes only those it lowered.
 
+use super::relax::{dist4, relax4, value, Stencil, CLOSED};
 use super::{CancelToken, PlanError};
 use std::sync::atomic::{
     AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering::Acquire, Ordering::Relaxed, Ordering::Release,
@@ -23,29 +25,26 @@ use std::sync::atomic::{
 
 /// `f32::INFINITY`'s bits: not reached.
 pub(crate) const UNREACHED: u32 = 0x7f80_0000;
-/// The sign bit: expanded.
-const CLOSED: u32 = 0x8000_0000;
 /// Cells per "touched" flag: a run of the index, so the flag of cell `i` is `i >> TOUCH_SHIFT`.
 const TOUCH_SHIFT: usize = 8;
 
 /// One potential field over the padded window, and the queue that grows it. Buffers only grow;
-/// a reset rewrites only the index range the previous search wrote.
+/// a reset rewrites only the runs of cells the previous search flagged as touched.
 #[derive(Default)]
 pub(crate) struct Field {
     pub(crate) pot: Vec<AtomicU32>,
-    /// One flag per `1 << TOUCH_SHIFT` cells: some cell of the run has a potential.
+    /// One flag per `1 << TOUCH_SHIFT` cells: some cell of the run has a potential (set by every
+    /// search, also one cancelled half way).
     touched: Vec<AtomicU8>,
     pub(crate) queue: Queue,
 }
 
-/// The bucket ring and the written index range of a [`Field`].
+/// The bucket ring of a [`Field`].
 #[derive(Default)]
 pub(crate) struct Queue {
     buckets: Vec<Vec<u64>>,
     /// Bidirectional: cells expanded in the current epoch.
     closed: Vec<u32>,
-    /// Written index range `[lo, hi)` since the last reset.
-    dirty: (usize, usize),
 }
 
 impl Field {
@@ -58,13 +57,12 @@ impl Field {
             self.touched.clear();
             self.touched.resize_with(flags, || AtomicU8::new(0));
         } else {
-            let (lo, hi) = self.queue.dirty;
-            if lo < hi {
-                self.pot[lo..hi].iter_mut().for_each(|p| *p.get_mut() = UNREACHED);
-                self.touched[lo >> TOUCH_SHIFT..=(hi - 1) >> TOUCH_SHIFT].iter_mut().for_each(|t| *t.get_mut() = 0);
+            for (run, flag) in self.pot.chunks_mut(1 << TOUCH_SHIFT).zip(&mut self.touched) {
+                if std::mem::take(flag.get_mut()) != 0 {
+                    run.iter_mut().for_each(|p| *p.get_mut() = UNREACHED);
+                }
             }
         }
-        self.queue.dirty = (usize::MAX, 0);
     }
 
     /// Potential of padded cell `i`.
@@ -72,12 +70,6 @@ impl Field {
     pub(crate) fn get(&self, i: usize) -> f32 {
         value(self.pot[i].load(Relaxed))
     }
-}
-
-/// The potential a stored pattern holds.
-#[inline(always)]
-fn value(bits: u32) -> f32 {
-    f32::from_bits(bits & !CLOSED)
 }
 
 /// What the kernel searches over: the padded terrain (costmap costs, border lethal), the planner
@@ -303,37 +295,14 @@ pub(crate) fn run(
     r
 }
 
-/// navfn's rule for a cell of cost `h` whose lower neighbour pair minimum is `tc` on one axis and
-/// `ta` on the other: `lo + h` when they differ by `h` or more, else
-/// `lo + h · (−0.2301 d² + 0.5307 d + 0.7040)` with `d` their difference over `h`.
-#[inline(always)]
-fn update<const QUAD: bool>(ta: f32, tc: f32, h: f32, inv_h: f32) -> f32 {
-    let (lo, hi) = if ta < tc { (ta, tc) } else { (tc, ta) };
-    if !QUAD {
-        return lo + h;
-    }
-    let d = (hi - lo) * inv_h;
-    // d is infinite when one pair is unreached; the comparison then picks lo + h.
-    let f = if d < 1.0 { (-0.2301 * d + 0.5307) * d + 0.7040 } else { 1.0 };
-    lo + h * f
-}
-
-/// `min` for values that are never NaN (one instruction, unlike `f32::min`).
-#[inline(always)]
-fn fmin(a: f32, b: f32) -> f32 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// `at` for an index of an interior cell or within one row or column of one.
+/// `at` for an index of an interior cell, within one row or column of one, or two cells from one
+/// along its row.
 macro_rules! unsafe_at {
     ($s:expr, $i:expr) => {
         // SAFETY: the kernel only indexes interior cells (the seed, or cells whose terrain is
         // passable: the first and last rows are asserted blocked, and the seed interior, at its
-        // start) and cells within one row or column of them, all inside the padded grid whose
+        // start), cells within one row or column of them and two cells from them along their row
+        // (reads two rows away are clamped into the grid), all inside the padded grid whose
         // buffers are asserted to be the same length.
         unsafe { at($s, $i) }
     };
@@ -349,6 +318,12 @@ unsafe fn at<T>(s: &[T], i: usize) -> &T {
     debug_assert!(i < s.len());
     // SAFETY: the caller guarantees the bound.
     unsafe { s.get_unchecked(i) }
+}
+
+/// `a.map(f)`, unrolled (`array::map` leaves a loop here).
+#[inline(always)]
+fn map4<T: Copy, U>(a: [T; 4], f: impl Fn(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
 }
 
 #[inline(always)]
@@ -383,14 +358,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             _ => 0.0,
         }
     };
-    let inv_pw = 1.0 / pw as f64;
+    // Row of index i as the high half of i · ⌈2⁶⁴ / pw⌉: exact for i and pw below 2³² (the
+    // error i · (⌈2⁶⁴ / pw⌉ · pw − 2⁶⁴) / 2⁶⁴ stays under one pw-th), and one multiplication.
+    let row_magic = (u64::MAX / pw as u64).wrapping_add(1);
     let xy = |i: usize| -> (f32, f32) {
-        let mut y = (i as f64 * inv_pw) as usize;
-        if (y + 1) * pw <= i {
-            y += 1;
-        } else if y * pw > i {
-            y -= 1;
-        }
+        let y = ((i as u128 * row_magic as u128) >> 64) as usize;
         ((i - y * pw) as f32, y as f32)
     };
     let heur_range = if H == 0 { 0.0 } else { 2.0 * scale.abs() };
@@ -400,13 +372,16 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         q.buckets.resize_with(ring, Vec::new);
     }
     q.buckets.iter_mut().for_each(Vec::clear);
-    let (mut lo, mut hi) = q.dirty;
-    let (cells, lut, inv_lut) = (t.cells, &t.lut, &t.inv_lut);
+    let cells = t.cells;
+    // (cost, 1 / cost) of each terrain value: one load per neighbour.
+    let costs: [[f32; 2]; 256] = std::array::from_fn(|c| [t.lut[c], t.inv_lut[c]]);
+    let lut = &t.lut;
     q.closed.clear();
     let mut epochs = 0u64;
 
     // Every index the loop touches is within a row of an interior cell (the seed, or one whose
     // terrain is passable: the border is lethal), so within the padded grid.
+    assert!(cells.len() <= u32::MAX as usize, "queue entries and xy hold 32-bit cell indices");
     let (x0, y0) = xy(seed);
     assert!(
         cells.len() == pot.len() && cells.len() == pw * (cells.len() / pw) && x0 >= 1.0 && y0 >= 1.0,
@@ -454,17 +429,11 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             continue; // lowered since it was pushed
         }
         let p = f32::from_bits(pb);
-        // Every cell written for n lies within a row of it.
-        lo = lo.min(n - pw);
-        hi = hi.max(n + pw + 1);
         unsafe_at!(pot, n).store(pb | CLOSED, Relaxed);
         expanded += 1;
         if expanded & 8191 == 0 {
-            if let Err(e) = cancel.check() {
-                // The next reset must still clear what this run wrote.
-                q.dirty = (lo, hi);
-                return Err(e);
-            }
+            // The touched flags already say what the next reset must clear.
+            cancel.check()?;
         }
         if !BI && n == target {
             break End::Reached;
@@ -473,42 +442,46 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             q.closed.push(n as u32);
         }
         let (x, y) = if H == 0 { (0.0, 0.0) } else { xy(n) };
-        // Neighbour m, the far cell of its pair on n's axis, the two cells of the other axis, and
-        // m's coordinates; unrolled, with a plain (not NaN-aware) min.
-        macro_rules! relax {
-            ($m:expr, $far:expr, $a:expr, $b:expr, $mx:expr, $my:expr) => {{
-                let m = $m;
-                let c = *unsafe_at!(cells, m) as usize;
-                let h = lut[c & 255];
-                let pmb = unsafe_at!(pot, m).load(Relaxed);
-                // blocked (or the padding), or closed
-                if h != f32::INFINITY && pmb & CLOSED == 0 {
-                    let pm = f32::from_bits(pmb);
-                    let tc = fmin(p, value(unsafe_at!(pot, $far).load(Relaxed)));
-                    let ta = fmin(value(unsafe_at!(pot, $a).load(Relaxed)), value(unsafe_at!(pot, $b).load(Relaxed)));
-                    let np = update::<QUAD>(ta, tc, h, inv_lut[c & 255]);
-                    if np < pm {
-                        let nb = np.to_bits();
-                        unsafe_at!(pot, m).store(nb, Relaxed);
-                        if BI {
-                            let flag = &touched[m >> TOUCH_SHIFT];
-                            if flag.load(Relaxed) == 0 {
-                                flag.store(1, Relaxed);
-                            }
-                        }
-                        let key = if H == 0 { np } else { np + h_of($mx, $my) };
-                        let k = ((key * inv_width) as i64).max(cur as i64) as usize;
-                        q.buckets[k & mask].push(((nb as u64) << 32) | m as u64);
-                        queued += 1;
-                    }
-                }
-            }};
+        // The neighbours (west, east, north, south), the far cell of each one's pair on n's axis
+        // (the vertical ones clamped into the grid: they are read only for a neighbour on the
+        // padding, whose candidate is infinite whatever they hold) and the diagonals.
+        let ms = [n - 1, n + 1, n - pw, n + pw];
+        let far = [n - 2, n + 2, n.saturating_sub(2 * pw), (n + 2 * pw).min(cells.len() - 1)];
+        let diag = [n - pw - 1, n - pw + 1, n + pw - 1, n + pw + 1];
+        let ld = |i: usize| unsafe_at!(pot, i).load(Relaxed);
+        let r = relax4::<QUAD>(&Stencil {
+            p,
+            pm: map4(ms, ld),
+            far: map4(far, ld),
+            diag: map4(diag, ld),
+            h: map4(ms, |m| costs[*unsafe_at!(cells, m) as usize]),
+        });
+        // Unchanged where not lowered (closed, blocked, or not better): no branch per neighbour.
+        for (&m, &b) in ms.iter().zip(&r.store) {
+            unsafe_at!(pot, m).store(b, Relaxed);
         }
-        relax!(n - 1, n - 2, n - 1 - pw, n - 1 + pw, x - 1.0, y);
-        relax!(n + 1, n + 2, n + 1 - pw, n + 1 + pw, x + 1.0, y);
-        relax!(n - pw, n - 2 * pw, n - pw - 1, n - pw + 1, x, y - 1.0);
-        relax!(n + pw, n + 2 * pw, n + pw - 1, n + pw + 1, x, y + 1.0);
+        let (d_to, d_from) = match H {
+            0 => ([0.0; 4], [0.0; 4]),
+            1 => (dist4(x, y, to), [0.0; 4]),
+            _ => (dist4(x, y, to), dist4(x, y, from)),
+        };
+        let mut lowered = r.lowered;
+        while lowered != 0 {
+            let j = lowered.trailing_zeros() as usize;
+            lowered &= lowered - 1;
+            let (m, np) = (ms[j], r.np[j]);
+            // Every search flags what it lowers: the next reset clears those runs only. (Neighbours
+            // not lowered were written back unchanged.)
+            touched[m >> TOUCH_SHIFT].store(1, Relaxed);
+            let key = match H {
+                0 => np,
+                1 => np + scale * d_to[j],
+                _ => np + scale * (d_to[j] - d_from[j]),
+            };
+            let k = ((key * inv_width) as i64).max(cur as i64) as usize;
+            q.buckets[k & mask].push(((np.to_bits() as u64) << 32) | m as u64);
+            queued += 1;
+        }
     };
-    q.dirty = (lo, hi);
     Ok((end, expanded))
 }
