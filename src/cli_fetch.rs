@@ -179,6 +179,8 @@ pub fn fetch(a: &FetchArgs) -> Result<()> {
         "path_length_m": r.path_length_m,
         "optimal_length_m": ep.optimal_length_m,
         "spl": ep.spl,
+        "final_pose": ep.final_pose,
+        "final_distance_m": ep.final_distance_m,
         "collisions": ep.collisions,
         "time_s": r.time_s,
         "wall_s": ep.wall_s,

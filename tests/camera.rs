@@ -6,6 +6,7 @@
 
 use ferrobase::fetch::mack::{iou, CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::fetch::projection::{project_target, ProjectionConfig};
+use ferrobase::fetch::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use ferrobase::geometry::Pose2;
 use ferrobase::sim::{object_box, RgbdFrame, Simulator, World, WorldError};
 use std::path::{Path, PathBuf};
@@ -74,6 +75,100 @@ fn a_captured_object_projects_to_its_map_position() {
         assert!(b[0] >= 0.0 && b[2] < f.color.width() as f64 && b[3] < f.color.height() as f64, "in view: {b:?}");
         assert!(err < 0.04, "{label}: error {err} m");
     }
+}
+
+fn segment(f: &RgbdFrame, b: [f64; 4], cfg: &SegmentConfig) -> Result<ObjectSegment, SegmentError> {
+    let p = f.robot_pose;
+    segment_object(
+        b,
+        &f.depth,
+        &f.depth_intrinsics,
+        &f.color_intrinsics,
+        &f.depth_to_color,
+        &f.depth_mount,
+        (p.x, p.y, p.yaw),
+        &ProjectionConfig::default(),
+        cfg,
+    )
+}
+
+/// A box like MACK's for a small object (e.g. [109, 240, 211, 291] for an apple at x 97–135):
+/// twice the object's width with the object at one end, and twice its height, reaching down
+/// onto the table.
+fn loose_box(b: [f64; 4], side: f64) -> [f64; 4] {
+    let (w, h) = (b[2] - b[0], b[3] - b[1]);
+    if side < 0.0 {
+        [b[0] - 0.9 * w, b[1], b[2] + 0.1 * w, b[3] + h]
+    } else {
+        [b[0] - 0.1 * w, b[1], b[2] + 0.9 * w, b[3] + h]
+    }
+}
+
+#[test]
+fn segmentation_finds_the_object_in_a_loose_box_closer_than_the_box_median() {
+    let mut sim = office();
+    // Object, where, seen from, the height of the table it stands on.
+    for (label, near, from, table) in [
+        ("apple", [33.0, 16.85], (33.3, 15.6), 0.75),
+        ("cup", [31.5, 22.05], (31.0, 20.6), 0.9),
+        ("orange", [33.6, 17.35], (33.2, 18.6), 0.75),
+        ("bottle", [26.3, 17.5], (27.6, 17.4), 0.75),
+    ] {
+        let i = index_of(&sim, label, near);
+        let target = sim.world.objects()[i].position;
+        let (f, b, _, _) = locate(&mut sim, i, facing(from, target));
+        for side in [-1.0, 1.0] {
+            let lb = loose_box(b, side);
+            let seg = segment(&f, lb, &SegmentConfig::default()).unwrap_or_else(|e| panic!("{label}: {e}"));
+            let err = (seg.map_xy.0 - target[0]).hypot(seg.map_xy.1 - target[1]);
+            let median = project_target(
+                lb,
+                &f.depth,
+                &f.depth_intrinsics,
+                &f.color_intrinsics,
+                &f.depth_to_color,
+                &f.depth_mount,
+                (f.robot_pose.x, f.robot_pose.y, f.robot_pose.yaw),
+                &ProjectionConfig::default(),
+            )
+            .map(|e| (e.map_xy.0 - target[0]).hypot(e.map_xy.1 - target[1]))
+            .unwrap_or(f64::INFINITY);
+            eprintln!(
+                "{label} box {lb:.0?}: segmented {err:.3} m off (support z {:.2}, {} points, box {:.0?}), box median {median:.3} m off",
+                seg.support_z, seg.points, seg.color_box
+            );
+            assert!(err < 0.03, "{label}: segmented {err} m off");
+            assert!(err <= median, "{label}: segmented {err} m off, the box median {median} m");
+            assert!((seg.support_z - table).abs() < 0.02, "{label}: the table top at {table}, not {}", seg.support_z);
+            // The tight box overlaps the object's true box well.
+            assert!(iou(seg.color_box.map(|v| v as f32), b.map(|v| v as f32)) > 0.4, "{label}: {:?} vs {b:?}", seg.color_box);
+        }
+    }
+}
+
+#[test]
+fn segmentation_finds_nothing_on_a_bare_table_a_wall_or_a_table_side() {
+    let mut sim = office();
+    let cfg = SegmentConfig::default();
+    // Looking north in the kitchen: the counter against the far wall, the kitchen table on the right.
+    sim.teleport(Pose2::new(32.0, 15.4, 1.5708));
+    let f = sim.capture_rgbd().unwrap();
+    for (what, b) in [
+        ("wall", [20.0, 60.0, 100.0, 140.0]),
+        ("bare table top", [450.0, 210.0, 560.0, 250.0]),
+        ("table side", [430.0, 300.0, 510.0, 380.0]),
+        ("bare floor", [100.0, 380.0, 200.0, 460.0]),
+    ] {
+        let r = segment(&f, b, &cfg);
+        eprintln!("{what}: {r:?}");
+        assert!(
+            matches!(r, Err(SegmentError::NoSupport { .. }) | Err(SegmentError::NoObject { .. })),
+            "{what}: {r:?}"
+        );
+    }
+    let bad = SegmentConfig { search_scale: 0.5, ..cfg };
+    assert!(matches!(segment(&f, [0.0, 0.0, 10.0, 10.0], &bad), Err(SegmentError::InvalidConfig(_))));
+    assert!(matches!(segment(&f, [f64::NAN, 0.0, 10.0, 10.0], &cfg), Err(SegmentError::Projection(_))));
 }
 
 #[test]

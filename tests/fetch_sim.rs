@@ -1,6 +1,6 @@
 //! The fetch mission end to end on the embedded simulator, through the `ferrobase fetch` command:
-//! the parts every run must get right whatever MACK decides (key-points in the named room, no
-//! collision, a reported and stopped end, the JSON interface), and clear refusals.
+//! a kitchen fetch that succeeds as the paper defines it (the robot ends within 1 m of the true
+//! apple, no collision), the JSON interface, and clear refusals.
 
 use std::process::Command;
 
@@ -26,7 +26,7 @@ fn inside(p: &[f64], poly: &[[f64; 2]]) -> bool {
 }
 
 #[test]
-fn a_kitchen_fetch_runs_end_to_end_and_reports_every_field() {
+fn a_kitchen_fetch_finds_the_apple_and_ends_within_a_metre_of_it() {
     let out = fetch(&["find an apple in the kitchen", "--json", "--seed", "3"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
@@ -79,6 +79,17 @@ fn a_kitchen_fetch_runs_end_to_end_and_reports_every_field() {
     let log = v["log"].as_array().unwrap();
     let last = log.last().unwrap().as_str().unwrap();
     assert!(last.starts_with("[done]") || last.starts_with("[failed]"), "{last}");
+    // Success as the paper defines it: the mission reached the object, and the robot's true pose
+    // ends within 1 m of the true apple, with no collision on the way.
+    assert_eq!(v["success"], true, "{}: {}", v["reason"], log.iter().map(|l| l.as_str().unwrap()).collect::<Vec<_>>().join("\n"));
+    assert!(last.starts_with("[done]"), "{last}");
+    let end = v["final_distance_m"].as_f64().expect("a final distance");
+    assert!(end <= 1.0, "ended {end} m from the apple");
+    // The apple was located, not stumbled upon: the estimate is within 10 cm of it.
+    let t: Vec<f64> = v["target_map_xy"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let err = (t[0] - truth[0]).hypot(t[1] - truth[1]);
+    assert!(err < 0.1, "target estimate {t:?} is {err} m from the apple at {truth:?}");
+    assert!(v["spl"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

@@ -146,7 +146,12 @@ fn feedback_texts(r: &serde_json::Value) -> Vec<String> {
 #[test]
 fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     let dir = tempfile::tempdir().unwrap();
-    let (core, _robot, py) = rig(dir.path(), &[]);
+    // The test camera shows the orange as a billboard floating in an empty scene: nothing it
+    // stands on to cut it out from, and a photo the closer look has not been tuned on. Those two
+    // steps are tested on the simulator's camera (tests/camera.rs, tests/fetch_sim.rs); here the
+    // paper's box median locates it.
+    let paper = [("/move_base/fetch/segment_objects", "false"), ("/move_base/fetch/reject_lookalikes", "false")];
+    let (core, _robot, py) = rig(dir.path(), &paper);
     let pose_file = dir.path().join("pose");
     let _camera = camera(&core, dir.path(), &["--color-encoding", "bgr8", "--depth-encoding", "16UC1"]);
     let mut mb = move_base(&core, &[]);
@@ -293,6 +298,9 @@ fn fetch_launch_loads_every_fetch_parameter_and_they_validate() {
     assert_eq!(format!("{:?}", pm.approach), format!("{:?}", dm.approach));
     assert_eq!(format!("{:?}", pm.projection), format!("{:?}", dm.projection));
     assert_eq!((pm.order, pm.time_limit_s, pm.leg_timeout_s), (dm.order, dm.time_limit_s, dm.leg_timeout_s));
+    assert_eq!((pm.keypoint_tolerance, pm.approach_tolerance), (dm.keypoint_tolerance, dm.approach_tolerance));
+    assert_eq!((pm.reject_lookalikes, pm.lookalike_ratio), (dm.reject_lookalikes, dm.lookalike_ratio));
+    assert_eq!(format!("{:?}", pm.segment), format!("{:?}", dm.segment));
     assert_eq!(pm.look_headings.len(), dm.look_headings.len());
     assert!(pm.look_headings.iter().zip(&dm.look_headings).all(|(a, b)| (a - b).abs() < 1e-12));
     assert_eq!((p.color_topic, p.depth_info_topic), (d.color_topic, d.depth_info_topic));

@@ -1113,8 +1113,61 @@ mod tests {
         cancel: &CancelToken,
         fb: &mut dyn FnMut(&Feedback),
     ) -> FetchReport {
+        go_with(text, env, &Red, cfg, cancel, fb)
+    }
+
+    fn go_with(
+        text: &str,
+        env: &mut Scripted,
+        matcher: &dyn ObjectMatcher,
+        cfg: &FetchConfig,
+        cancel: &CancelToken,
+        fb: &mut dyn FnMut(&Feedback),
+    ) -> FetchReport {
         let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
-        run_fetch(text, env, &knowledge(), &Red, &mut planner, &rooms(), cfg, cancel, fb).unwrap()
+        // The scripted scene is a column of depth with nothing for it to stand on: these tests
+        // locate by the box median (the paper's rule); tests/camera.rs covers segmentation.
+        let cfg = FetchConfig { segment: None, ..cfg.clone() };
+        run_fetch(text, env, &knowledge(), matcher, &mut planner, &rooms(), &cfg, cancel, fb).unwrap()
+    }
+
+    /// [`Red`], whose closer look finds another word fitting `factor` times better.
+    struct Lookalike(f32);
+    impl ObjectMatcher for Lookalike {
+        fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
+            Red.match_word(word, img)
+        }
+        fn zoom(&self, word: &str, _img: &RgbImage, bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
+            Ok(Some(Zoom {
+                word: word.into(),
+                bbox,
+                score: 0.9,
+                delta: 0.5,
+                fit: 0.1,
+                rank: 2,
+                rival: Some(("orange".into(), 0.1 * self.0)),
+            }))
+        }
+    }
+
+    #[test]
+    fn a_clear_lookalike_is_not_the_target_and_a_close_one_is() {
+        let mut e = env(true);
+        let cfg = FetchConfig::default();
+        let r = go_with("find a cup in the kitchen", &mut e, &Lookalike(5.0), &cfg, &CancelToken::new(), &mut |_| {});
+        assert!(!r.success, "{}", r.reason);
+        assert!(r.target_map_xy.is_none());
+        assert!(r.log.iter().any(|l| l.contains("fits 'orange' far better than 'cup'")), "{:?}", r.log);
+        assert!(e.stopped >= 1);
+        // Fitting 'orange' only 1.5 times better (within 1/0.5) keeps the match.
+        let mut e = env(true);
+        let r = go_with("find a cup in the kitchen", &mut e, &Lookalike(1.5), &cfg, &CancelToken::new(), &mut |_| {});
+        assert!(r.success, "{}", r.reason);
+        // Without the check the clear look-alike is taken.
+        let mut e = env(true);
+        let off = FetchConfig { reject_lookalikes: false, ..cfg };
+        let r = go_with("find a cup in the kitchen", &mut e, &Lookalike(5.0), &off, &CancelToken::new(), &mut |_| {});
+        assert!(r.success, "{}", r.reason);
     }
 
     #[test]
@@ -1131,7 +1184,8 @@ mod tests {
         let t = r.target_map_xy.unwrap();
         assert!((t[0] - 7.3).hypot(t[1] - 6.1) < 0.05, "target {t:?}");
         let a = r.approach_pose.unwrap();
-        assert!(((a[0] - t[0]).hypot(a[1] - t[1]) - 1.0).abs() < 1e-6, "approach {a:?} not on R = 1 m");
+        let r_ring = FetchConfig::default().approach.radius;
+        assert!(((a[0] - t[0]).hypot(a[1] - t[1]) - r_ring).abs() < 1e-6, "approach {a:?} not on R = {r_ring} m");
         // Facing the target (eq. 13).
         let facing = (t[1] - a[1]).atan2(t[0] - a[0]);
         assert!(normalize_angle(facing - a[2]).abs() < 1e-6);
