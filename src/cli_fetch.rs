@@ -281,8 +281,19 @@ fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
             continue;
         }
         let (x, y) = c.map_to_world(mx, my);
-        if world.objects.iter().all(|o| (o.position[0] - x).hypot(o.position[1] - y) > 2.0) {
-            return Ok([x, y, rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)]);
+        let in_room = world.rooms.is_empty()
+            || world.rooms.iter().any(|r| {
+                let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
+                ferrobase::fetch::keypoints::point_in_polygon(&poly, x, y)
+            });
+        if in_room && world.objects.iter().all(|o| (o.position[0] - x).hypot(o.position[1] - y) > 2.0) {
+            let start = [x, y, rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)];
+            // Free in the costmap is not always free in the world (furniture the map lacks).
+            let mut w = world.clone();
+            w.start = start;
+            if ferrobase::sim::Simulator::new(w, seed).is_ok() {
+                return Ok(start);
+            }
         }
     }
     bail!("no free start pose found in {}", world.path.display())
@@ -302,12 +313,24 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
     let mut human = String::from("world            density   opt   n    SR      APL (m)  SPL     time (s)\n");
     for wpath in a.worlds.split(',').map(|s| PathBuf::from(s.trim())) {
         let world = World::load(&wpath)?;
-        let mut labels: Vec<String> = world.objects.iter().map(|o| o.label.clone()).collect();
-        labels.sort();
-        labels.dedup();
-        labels.retain(|l| k.lookup(l).is_ok());
-        if labels.is_empty() {
-            bail!("{}: no object of the knowledge's vocabulary in the world", wpath.display());
+        // Every object of the knowledge's vocabulary, with the room it is in: an episode asks for
+        // one of them in its room ("find a cup in the kitchen"), as the paper's commands do.
+        let mut targets: Vec<(String, String)> = world
+            .objects
+            .iter()
+            .filter(|o| k.lookup(&o.label).is_ok())
+            .filter_map(|o| {
+                let room = world.rooms.iter().find(|r| {
+                    let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
+                    ferrobase::fetch::keypoints::point_in_polygon(&poly, o.position[0], o.position[1])
+                })?;
+                Some((o.label.clone(), room.name.clone()))
+            })
+            .collect();
+        targets.sort();
+        targets.dedup();
+        if targets.is_empty() {
+            bail!("{}: no object of the knowledge's vocabulary in a room of the world", wpath.display());
         }
         for (dname, d) in &densities {
             for optimize in [true, false] {
@@ -317,11 +340,12 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
                 let mut eps = Vec::new();
                 for i in 0..a.episodes {
                     let seed = a.seed + i as u64;
-                    let label = &labels[i % labels.len()];
+                    let (label, room) = &targets[i % targets.len()];
                     let mut w = world.clone();
                     w.start = start_pose(&world, seed)?;
                     let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
-                    let text = format!("find a {label}");
+                    let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+                    let text = format!("find {article} {label} in the {room}");
                     let mut quiet = print_feedback(true);
                     let ep = run_episode(w, seed, &text, &k, &matcher, &cfg, 1.0, &mut quiet)?;
                     eprintln!(

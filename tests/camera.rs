@@ -141,7 +141,11 @@ fn segmentation_finds_the_object_in_a_loose_box_closer_than_the_box_median() {
             assert!(err <= median, "{label}: segmented {err} m off, the box median {median} m");
             assert!((seg.support_z - table).abs() < 0.02, "{label}: the table top at {table}, not {}", seg.support_z);
             // The tight box overlaps the object's true box well.
-            assert!(iou(seg.color_box.map(|v| v as f32), b.map(|v| v as f32)) > 0.4, "{label}: {:?} vs {b:?}", seg.color_box);
+            assert!(
+                iou(seg.color_box.map(|v| v as f32), b.map(|v| v as f32)) > 0.4,
+                "{label}: {:?} vs {b:?}",
+                seg.color_box
+            );
         }
     }
 }
@@ -151,7 +155,7 @@ fn segmentation_finds_nothing_on_a_bare_table_a_wall_or_a_table_side() {
     let mut sim = office();
     let cfg = SegmentConfig::default();
     // Looking north in the kitchen: the counter against the far wall, the kitchen table on the right.
-    sim.teleport(Pose2::new(32.0, 15.4, 1.5708));
+    sim.teleport(Pose2::new(32.0, 15.4, std::f64::consts::FRAC_PI_2));
     let f = sim.capture_rgbd().unwrap();
     for (what, b) in [
         ("wall", [20.0, 60.0, 100.0, 140.0]),
@@ -161,10 +165,7 @@ fn segmentation_finds_nothing_on_a_bare_table_a_wall_or_a_table_side() {
     ] {
         let r = segment(&f, b, &cfg);
         eprintln!("{what}: {r:?}");
-        assert!(
-            matches!(r, Err(SegmentError::NoSupport { .. }) | Err(SegmentError::NoObject { .. })),
-            "{what}: {r:?}"
-        );
+        assert!(matches!(r, Err(SegmentError::NoSupport { .. }) | Err(SegmentError::NoObject { .. })), "{what}: {r:?}");
     }
     let bad = SegmentConfig { search_scale: 0.5, ..cfg };
     assert!(matches!(segment(&f, [0.0, 0.0, 10.0, 10.0], &bad), Err(SegmentError::InvalidConfig(_))));

@@ -81,7 +81,13 @@ fn a_kitchen_fetch_finds_the_apple_and_ends_within_a_metre_of_it() {
     assert!(last.starts_with("[done]") || last.starts_with("[failed]"), "{last}");
     // Success as the paper defines it: the mission reached the object, and the robot's true pose
     // ends within 1 m of the true apple, with no collision on the way.
-    assert_eq!(v["success"], true, "{}: {}", v["reason"], log.iter().map(|l| l.as_str().unwrap()).collect::<Vec<_>>().join("\n"));
+    assert_eq!(
+        v["success"],
+        true,
+        "{}: {}",
+        v["reason"],
+        log.iter().map(|l| l.as_str().unwrap()).collect::<Vec<_>>().join("\n")
+    );
     assert!(last.starts_with("[done]"), "{last}");
     let end = v["final_distance_m"].as_f64().expect("a final distance");
     assert!(end <= 1.0, "ended {end} m from the apple");

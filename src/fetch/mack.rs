@@ -667,7 +667,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
                 continue;
             }
             let s = fit(i);
-            if rival.as_ref().is_none_or(|r| s > r.1) {
+            if rival.as_ref().map_or(true, |r| s > r.1) {
                 rival = Some((entry.name.clone(), s));
             }
         }
@@ -699,7 +699,7 @@ impl Zoom {
     /// The region may be the word's: no other word fits it more than `1/ratio` times better
     /// (`ratio` 1: the word must fit best; smaller values only reject clear look-alikes).
     pub fn confirmed(&self, ratio: f32) -> bool {
-        self.rival.as_ref().is_none_or(|r| self.fit >= ratio * r.1)
+        self.rival.as_ref().map_or(true, |r| self.fit >= ratio * r.1)
     }
 }
 

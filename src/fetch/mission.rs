@@ -13,10 +13,10 @@ use super::command::{parse_command, Command};
 use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
 use super::knowledge::Knowledge;
 use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
-use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use super::projection::{
     project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
 };
+use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
@@ -323,20 +323,18 @@ fn locate_matches(
     let regions: Vec<([f32; 4], f32)> = if m.regions.is_empty() {
         vec![(m.best, m.s_max)]
     } else {
-        m.regions.iter().filter(|r| r.score >= m.delta).take(cfg.regions_per_look.max(1)).map(|r| (r.bbox, r.score)).collect()
+        m.regions
+            .iter()
+            .filter(|r| r.score >= m.delta)
+            .take(cfg.regions_per_look.max(1))
+            .map(|r| (r.bbox, r.score))
+            .collect()
     };
     for (bbox, score) in regions {
         let seg = cfg.segment.as_ref().map(|sc| cap.segment(bbox, &cfg.projection, sc));
         let (loc, look_box) = match seg {
             Some(Ok(sg)) => (
-                Located {
-                    map_xy: sg.map_xy,
-                    z: sg.z,
-                    depth_m: sg.depth_m,
-                    points: sg.points,
-                    how: "segmented",
-                    score,
-                },
+                Located { map_xy: sg.map_xy, z: sg.z, depth_m: sg.depth_m, points: sg.points, how: "segmented", score },
                 sg.color_box.map(|v| v as f32),
             ),
             Some(Err(e)) => {
@@ -853,7 +851,9 @@ fn mission(
     }
     let mut why = format!("'{object}' not found at {} key-points", kps.after.len());
     if projection_failures > 0 {
-        why.push_str(&format!(" ({projection_failures} matches could not be located from depth or were another object)"));
+        why.push_str(&format!(
+            " ({projection_failures} matches could not be located from depth or were another object)"
+        ));
     }
     Err(why)
 }

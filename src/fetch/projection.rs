@@ -273,6 +273,9 @@ pub struct DepthSample {
     pub depth: f64,
 }
 
+/// A depth sample and where it lands in the colour image (pixels).
+pub type RegisteredSample = (DepthSample, (f64, f64));
+
 /// Registration of a separate depth camera to a colour camera (Kinect v2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthToColor {
@@ -303,7 +306,7 @@ impl DepthToColor {
         &self,
         depth: &DepthImage,
         bbox: [f64; 4],
-    ) -> Result<Vec<(DepthSample, (f64, f64))>, ProjectionError> {
+    ) -> Result<Vec<RegisteredSample>, ProjectionError> {
         self.depth.check("depth")?;
         self.color.check("colour")?;
         check_depth_size(depth, &self.depth)?;

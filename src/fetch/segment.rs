@@ -63,7 +63,15 @@ pub struct SegmentConfig {
 
 impl Default for SegmentConfig {
     fn default() -> Self {
-        Self { search_scale: 2.0, bin: 0.01, min_height: 0.015, max_height: 0.5, cell: 0.02, min_points: 12, max_size: 0.5 }
+        Self {
+            search_scale: 2.0,
+            bin: 0.01,
+            min_height: 0.015,
+            max_height: 0.5,
+            cell: 0.02,
+            min_points: 12,
+            max_size: 0.5,
+        }
     }
 }
 
@@ -120,7 +128,10 @@ fn check(cfg: &SegmentConfig) -> Result<(), SegmentError> {
     if !(pos(cfg.bin) && pos(cfg.cell) && pos(cfg.max_size)) {
         return Err(SegmentError::InvalidConfig("bin, cell and max_size must be positive"));
     }
-    if !(cfg.min_height.is_finite() && cfg.min_height >= 0.0 && cfg.max_height.is_finite() && cfg.max_height > cfg.min_height)
+    if !(cfg.min_height.is_finite()
+        && cfg.min_height >= 0.0
+        && cfg.max_height.is_finite()
+        && cfg.max_height > cfg.min_height)
     {
         return Err(SegmentError::InvalidConfig("heights must satisfy 0 <= min_height < max_height"));
     }
@@ -146,9 +157,19 @@ pub fn segment_object(
     check_config(proj)?;
     check(cfg)?;
     let (px, py, pyaw) = robot_pose_in_map;
-    if ![px, py, pyaw, depth_mount.x, depth_mount.y, depth_mount.z, depth_mount.yaw, depth_mount.pitch, depth_mount.roll]
-        .iter()
-        .all(|v| v.is_finite())
+    if ![
+        px,
+        py,
+        pyaw,
+        depth_mount.x,
+        depth_mount.y,
+        depth_mount.z,
+        depth_mount.yaw,
+        depth_mount.pitch,
+        depth_mount.roll,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
     {
         return Err(ProjectionError::NonFinite { what: "robot pose or depth camera mount" }.into());
     }
@@ -261,8 +282,9 @@ pub fn segment_object(
             continue;
         }
         let ext = |f: &dyn Fn(&Pt) -> f64| {
-            let (lo, hi) =
-                members.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(f(&pts[i])), hi.max(f(&pts[i]))));
+            let (lo, hi) = members
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(f(&pts[i])), hi.max(f(&pts[i]))));
             hi - lo
         };
         if ext(&|q| q.p.x) > cfg.max_size || ext(&|q| q.p.y) > cfg.max_size {
