@@ -199,10 +199,10 @@ fn fetch_action_and_command_topic_with_a_rospy_camera_and_action_client() {
     let (ox, oy) = (res["object"]["x"].as_f64().unwrap(), res["object"]["y"].as_f64().unwrap());
     let err = (ox - OBJECT.0).hypot(oy - OBJECT.1);
     assert!(err < OBJECT_WIDTH / 2.0 + 0.05, "object at ({ox:.2}, {oy:.2}), {err:.2} m from {OBJECT:?}: {r}");
-    // The approach pose is on the ring (R = 1 m, widened up to 2 m) and the robot ended there.
+    // The approach pose is on the ring (R = 0.75 m, widened up to 2 m) and the robot ended there.
     let (ax, ay) = (res["approach"]["x"].as_f64().unwrap(), res["approach"]["y"].as_f64().unwrap());
     let ring = (ax - ox).hypot(ay - oy);
-    assert!((0.95..=2.05).contains(&ring), "approach ({ax:.2}, {ay:.2}) is {ring:.2} m from the target: {r}");
+    assert!((0.70..=2.05).contains(&ring), "approach ({ax:.2}, {ay:.2}) is {ring:.2} m from the target: {r}");
     let (x, y) = robot_pose(&pose_file);
     assert!((x - ax).hypot(y - ay) < 0.4, "robot at ({x:.2}, {y:.2}), approach pose ({ax:.2}, {ay:.2})");
     // Feedback stages in the mission's order. (The final "done" feedback and the result travel on
