@@ -108,10 +108,12 @@ pub struct Episode {
     pub final_pose: [f64; 3],
     /// Distance from the final true position to that instance, metres.
     pub final_distance_m: Option<f64>,
-    /// Collisions during the mission.
+    /// Collisions during the mission (any contact, people included: the paper's "no collision").
     pub collisions: usize,
-    /// Shortest path on the static map from the start to the nearest free approach pose of a true
-    /// instance, metres (0 when none is reachable).
+    /// Of those, with walls, furniture and obstacles.
+    pub static_collisions: usize,
+    /// Shortest path on the static map from the start into the success disc of a true instance
+    /// (to the nearest free pose on its edge), metres (0 when none is reachable).
     pub optimal_length_m: f64,
     /// Success weighted by path length.
     pub spl: f64,
@@ -180,7 +182,7 @@ pub fn run_episode(
     let rooms = world_rooms(&world);
     let nav = NavSim::new(world, seed, &serde_yaml::Value::Null)?;
     let mut env = SimFetchEnv::new(nav);
-    let c0 = env.nav.sim.collisions();
+    let (c0, s0) = (env.nav.sim.collisions(), env.nav.sim.static_collisions());
     let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
     let cancel = CancelToken::new();
 
@@ -209,18 +211,27 @@ pub fn run_episode(
     };
     let optimal = instances
         .iter()
-        .filter_map(|p| optimal_to(&env.nav, (p[0], p[1]), cfg.approach.radius.min(success_radius)))
+        // The shortest path into the success disc: to its edge (12 poses on it), or where the
+        // edge is all blocked, to the mission's own approach ring.
+        .filter_map(|p| {
+            optimal_to(&env.nav, (p[0], p[1]), success_radius)
+                .or_else(|| optimal_to(&env.nav, (p[0], p[1]), cfg.approach.radius.min(success_radius)))
+        })
         .fold(f64::INFINITY, f64::min);
     let optimal = if optimal.is_finite() { optimal } else { 0.0 };
 
     let report = run_fetch(text, &mut env, knowledge, matcher, &mut planner, &rooms, cfg, &cancel, feedback)?;
     let fin = env.nav.sim.true_pose();
     let collisions = env.nav.sim.collisions() - c0;
+    let static_collisions = env.nav.sim.static_collisions() - s0;
     let nearest = instances.iter().map(|p| (*p, (p[0] - fin.x).hypot(p[1] - fin.y))).min_by(|a, b| a.1.total_cmp(&b.1));
     let failure = if !report.success {
         Some(report.reason.clone())
     } else if collisions > 0 {
-        Some(format!("{collisions} collisions"))
+        Some(format!(
+            "{collisions} collisions ({static_collisions} with walls or furniture, {} with people)",
+            collisions - static_collisions
+        ))
     } else {
         match nearest {
             None => Some(format!(
@@ -251,6 +262,7 @@ pub fn run_episode(
         final_pose: [fin.x, fin.y, fin.yaw],
         final_distance_m: nearest.map(|(_, d)| d),
         collisions,
+        static_collisions,
         optimal_length_m: optimal,
         spl,
         captures: env.captures,
