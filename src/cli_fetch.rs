@@ -40,6 +40,10 @@ pub struct FetchArgs {
     /// Mission time limit, simulated seconds.
     #[arg(long, default_value_t = 900.0)]
     pub time_limit: f64,
+    /// Start pose x,y,yaw (metres, radians) instead of the world's; `bench fetch` prints each
+    /// episode's, so an episode can be re-run alone.
+    #[arg(long)]
+    pub start: Option<String>,
     /// Picture of the map, key-points, path, target and approach ring.
     #[arg(long)]
     pub png: Option<PathBuf>,
@@ -128,7 +132,18 @@ pub fn fetch(a: &FetchArgs) -> Result<()> {
     let density = parse_density(&a.density)?;
     let order: VisitOrder = a.order.parse().map_err(anyhow::Error::msg)?;
     let cfg = fetch_config(density, !a.no_optimize, a.seed, order, a.looks, a.time_limit);
-    let world = World::load(&a.world)?;
+    let mut world = World::load(&a.world)?;
+    if let Some(s) = &a.start {
+        let v: Vec<f64> = s
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| anyhow::anyhow!("--start {s}: {e} (expected x,y,yaw)"))?;
+        match v[..] {
+            [x, y, yaw] if v.iter().all(|t| t.is_finite()) => world.start = [x, y, yaw],
+            _ => bail!("--start {s}: expected three finite numbers x,y,yaw"),
+        }
+    }
     let enc = encoder()?;
     let k = knowledge(&enc, &a.knowledge)?;
     let proposer = SlidingWindows::default();
@@ -347,10 +362,14 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
                     let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
                     let text = format!("find {article} {label} in the {room}");
                     let mut quiet = print_feedback(true);
+                    let start = w.start;
                     let ep = run_episode(w, seed, &text, &k, &matcher, &cfg, 1.0, &mut quiet)?;
                     eprintln!(
-                        "{} {dname} opt={optimize} #{i} '{text}': {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                        "{} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
                         wpath.display(),
+                        start[0],
+                        start[1],
+                        start[2],
                         if ep.success { "success" } else { ep.failure.as_deref().unwrap_or("failure") },
                         ep.report.path_length_m,
                         ep.spl,

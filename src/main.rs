@@ -799,6 +799,7 @@ fn main() -> Result<()> {
                 looks: 6,
                 knowledge: None,
                 time_limit: 900.0,
+                start: None,
                 png: Some(PathBuf::from("demo-fetch.png")),
                 json,
             };
