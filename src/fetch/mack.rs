@@ -127,8 +127,9 @@ impl ImageFeatures {
         }
     }
 
-    /// The L2-normalised average feature over a pixel box.
-    pub fn region(&self, b: BoxPx) -> Result<Vec<f32>, MackError> {
+    /// The feature summed over a pixel box (bilinear at its edges) and the box's area in feature
+    /// cells; an error for a box that is not finite, empty or off the image.
+    fn region_sum(&self, b: BoxPx) -> Result<(Vec<f32>, f32), MackError> {
         let [x0, y0, x1, y1] = b;
         if !b.iter().all(|v| v.is_finite())
             || x1 <= x0
@@ -147,22 +148,20 @@ impl ImageFeatures {
         self.add_corner(&mut acc, fx0, fy1, -1.0);
         self.add_corner(&mut acc, fx1, fy0, -1.0);
         self.add_corner(&mut acc, fx0, fy0, 1.0);
+        Ok((acc, (fx1 - fx0) * (fy1 - fy0)))
+    }
+
+    /// The L2-normalised average feature over a pixel box.
+    pub fn region(&self, b: BoxPx) -> Result<Vec<f32>, MackError> {
+        let (mut acc, _) = self.region_sum(b)?;
         normalise(&mut acc)?;
         Ok(acc)
     }
 
     /// The plain (not normalised) average feature over a pixel box.
     pub fn region_mean(&self, b: BoxPx) -> Result<Vec<f32>, MackError> {
-        self.region(b)?; // the same checks of the box
-        let [x0, y0, x1, y1] = b;
-        let (fx0, fx1) = (x0.max(0.0) * self.sx, x1.min(self.width as f32) * self.sx);
-        let (fy0, fy1) = (y0.max(0.0) * self.sy, y1.min(self.height as f32) * self.sy);
-        let mut acc = vec![0.0f32; self.dim];
-        self.add_corner(&mut acc, fx1, fy1, 1.0);
-        self.add_corner(&mut acc, fx0, fy1, -1.0);
-        self.add_corner(&mut acc, fx1, fy0, -1.0);
-        self.add_corner(&mut acc, fx0, fy0, 1.0);
-        let area = ((fx1 - fx0) * (fy1 - fy0)).max(f32::MIN_POSITIVE);
+        let (mut acc, area) = self.region_sum(b)?;
+        let area = area.max(f32::MIN_POSITIVE);
         acc.iter_mut().for_each(|v| *v /= area);
         Ok(acc)
     }

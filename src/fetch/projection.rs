@@ -213,7 +213,7 @@ impl CameraMount {
         Isometry3::from_parts(Translation3::new(self.x, self.y, self.z), UnitQuaternion::from_rotation_matrix(&rot))
     }
 
-    fn is_finite(&self) -> bool {
+    pub(crate) fn is_finite(&self) -> bool {
         [self.x, self.y, self.z, self.yaw, self.pitch, self.roll].iter().all(|v| v.is_finite())
     }
 }

@@ -157,20 +157,7 @@ pub fn segment_object(
     check_config(proj)?;
     check(cfg)?;
     let (px, py, pyaw) = robot_pose_in_map;
-    if ![
-        px,
-        py,
-        pyaw,
-        depth_mount.x,
-        depth_mount.y,
-        depth_mount.z,
-        depth_mount.yaw,
-        depth_mount.pitch,
-        depth_mount.roll,
-    ]
-    .iter()
-    .all(|v| v.is_finite())
-    {
+    if !(depth_mount.is_finite() && px.is_finite() && py.is_finite() && pyaw.is_finite()) {
         return Err(ProjectionError::NonFinite { what: "robot pose or depth camera mount" }.into());
     }
     if color_box.iter().any(|v| !v.is_finite()) {
