@@ -489,6 +489,15 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         Ok(Self { encoder, proposer, knowledge, cfg, keys })
     }
 
+    /// Index of an entry (by name) in this matcher's knowledge and keys.
+    fn entry_index(&self, e: &Entry) -> Result<usize, MackError> {
+        self.knowledge
+            .entries
+            .iter()
+            .position(|k| k.name == e.name)
+            .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))
+    }
+
     /// Whether a word is matched with crop-then-match under these settings.
     pub fn crops_for(&self, e: &Entry) -> bool {
         !self.cfg.no_crop && (self.cfg.crop_all || e.small)
@@ -514,14 +523,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         }
         let mut idx = Vec::with_capacity(words.len());
         for w in words {
-            let e = self.knowledge.lookup(w)?;
-            let i = self
-                .knowledge
-                .entries
-                .iter()
-                .position(|k| k.name == e.name)
-                .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))?;
-            idx.push(i);
+            idx.push(self.entry_index(self.knowledge.lookup(w)?)?);
         }
         let full = [0, 0, img.width(), img.height()];
         let any_crop = idx.iter().any(|&i| self.crops_for(&self.knowledge.entries[i]));
@@ -581,13 +583,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             let view = crop.as_ref().unwrap_or(img);
             let feats = self.encoder.encode(view)?;
             let props = self.proposer.propose(view.width(), view.height());
-            let key = self
-                .knowledge
-                .entries
-                .iter()
-                .position(|k| k.name == e.name)
-                .map(|i| self.keys[i].as_slice())
-                .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))?;
+            let key = self.keys[self.entry_index(e)?].as_slice();
             let scored =
                 score_regions(&feats, &props, key, &self.knowledge.center, self.cfg.max_regions, self.cfg.nms_iou)?;
             all.extend(scored.into_iter().map(|s| Scored { bbox: uncrop(s.bbox, v), score: s.score }));
@@ -611,12 +607,7 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
     /// look-alikes apart (`rival`: the word that fits the box best after the target).
     pub fn zoom(&self, word: &str, img: &RgbImage, bbox: BoxPx) -> Result<Zoom, MackError> {
         let e = self.knowledge.lookup(word)?;
-        let ti = self
-            .knowledge
-            .entries
-            .iter()
-            .position(|k| k.name == e.name)
-            .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))?;
+        let ti = self.entry_index(e)?;
         let view = zoom_view(img.width(), img.height(), bbox)
             .ok_or_else(|| MackError::BadImage { what: format!("has no view around the box {bbox:?}") })?;
         let crop = image::imageops::crop_imm(img, view[0], view[1], view[2] - view[0], view[3] - view[1]).to_image();

@@ -12,6 +12,7 @@ use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
 use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
 use super::knowledge::Knowledge;
+use super::locate::{locate_matches, relocate};
 use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
 use super::projection::{
     project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
@@ -292,118 +293,6 @@ pub struct Feedback {
     pub s_max: Option<f32>,
     /// A line for the log.
     pub text: String,
-}
-
-/// The target found in one capture.
-#[derive(Debug, Clone)]
-struct Located {
-    /// Map position and height.
-    map_xy: (f64, f64),
-    z: f64,
-    depth_m: f64,
-    /// Depth points used.
-    points: usize,
-    /// "segmented" or "box median".
-    how: &'static str,
-    /// The region's S_max.
-    score: f32,
-}
-
-/// What the matched regions of one capture gave: the objects found (best region first), and
-/// one line per region that was not taken.
-fn locate_matches(
-    cap: &Capture,
-    matcher: &dyn ObjectMatcher,
-    object: &str,
-    m: &MatchResult,
-    cfg: &FetchConfig,
-) -> (Vec<Located>, Vec<String>) {
-    let mut found: Vec<Located> = Vec::new();
-    let mut notes = Vec::new();
-    let regions: Vec<([f32; 4], f32)> = if m.regions.is_empty() {
-        vec![(m.best, m.s_max)]
-    } else {
-        m.regions
-            .iter()
-            .filter(|r| r.score >= m.delta)
-            .take(cfg.regions_per_look.max(1))
-            .map(|r| (r.bbox, r.score))
-            .collect()
-    };
-    for (bbox, score) in regions {
-        let seg = cfg.segment.as_ref().map(|sc| cap.segment(bbox, &cfg.projection, sc));
-        let (loc, look_box) = match seg {
-            Some(Ok(sg)) => (
-                Located { map_xy: sg.map_xy, z: sg.z, depth_m: sg.depth_m, points: sg.points, how: "segmented", score },
-                sg.color_box.map(|v| v as f32),
-            ),
-            Some(Err(e)) => {
-                // Objects to fetch stand on something: a region with nothing standing there (a
-                // wall, a chair's back) or without depth (glass) is not the target.
-                notes.push(format!("region S {score:.3}: no object there ({e})"));
-                continue;
-            }
-            None => match cap.locate(bbox, &cfg.projection) {
-                Ok(e) => (
-                    Located {
-                        map_xy: e.map_xy,
-                        z: e.z,
-                        depth_m: e.depth_m,
-                        points: e.valid_pixels,
-                        how: "box median",
-                        score,
-                    },
-                    bbox,
-                ),
-                Err(e) => {
-                    notes.push(format!("region S {score:.3}: cannot locate it: {e}"));
-                    continue;
-                }
-            },
-        };
-        if found.iter().any(|f| (f.map_xy.0 - loc.map_xy.0).hypot(f.map_xy.1 - loc.map_xy.1) < 0.1) {
-            continue; // the same object through another region
-        }
-        if cfg.reject_lookalikes {
-            match matcher.zoom(object, &cap.color, look_box) {
-                Ok(Some(z)) if !z.confirmed(cfg.lookalike_ratio) => {
-                    notes.push(lookalike_note(&z, loc.map_xy));
-                    continue;
-                }
-                Ok(_) => {}
-                Err(e) => notes.push(format!("region S {score:.3}: no closer look ({e})")),
-            }
-        }
-        found.push(loc);
-    }
-    (found, notes)
-}
-
-fn lookalike_note(z: &Zoom, at: (f64, f64)) -> String {
-    let (w, f) = z.rival.clone().unwrap_or_default();
-    format!(
-        "the object at ({:.2}, {:.2}) fits '{w}' far better than '{}' on a closer look ({f:.2} vs {:.2}, rank {}); not it",
-        at.0, at.1, z.word, z.fit, z.rank
-    )
-}
-
-/// A fresh estimate of the target from where the robot stands (facing it): the confirmed match
-/// nearest the previous estimate, if within `relocate_gate` of it.
-fn relocate(
-    env: &mut dyn FetchEnv,
-    matcher: &dyn ObjectMatcher,
-    object: &str,
-    prior: (f64, f64),
-    cfg: &FetchConfig,
-) -> Option<Located> {
-    let cap = env.capture().ok()?;
-    let m = matcher.match_word(object, &cap.color).ok()?;
-    if !m.matched {
-        return None;
-    }
-    let (found, _) = locate_matches(&cap, matcher, object, &m, cfg);
-    let d = |l: &Located| (l.map_xy.0 - prior.0).hypot(l.map_xy.1 - prior.1);
-    found.into_iter().filter(|l| d(l) <= cfg.relocate_gate).min_by(|a, b| d(a).total_cmp(&d(b)))
 }
 
 /// One look at a key-point.

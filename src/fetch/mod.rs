@@ -7,6 +7,7 @@ pub mod command;
 pub mod eval;
 pub mod keypoints;
 pub mod knowledge;
+pub mod locate;
 pub mod mack;
 pub mod mission;
 pub mod openimages;

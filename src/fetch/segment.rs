@@ -198,8 +198,8 @@ pub fn segment_object(
     for q in &pts {
         *bins.entry((q.p.z / cfg.bin).floor() as i64).or_default() += 1;
     }
-    let (&mode_bin, &mode) =
-        bins.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0))).expect("at least min_points points");
+    let (mode_bin, mode) =
+        bins.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0))).map(|(&b, &n)| (b, n)).unwrap_or((0, 0));
     if mode < cfg.min_points {
         return Err(SegmentError::NoSupport { points: pts.len(), mode });
     }
