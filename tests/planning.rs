@@ -474,13 +474,34 @@ fn bidirectional_matches_unidirectional_on_random_maps() {
                 let (s, g) = (pick(&mut rng), pick(&mut rng));
                 let uni = plan(PlannerConfig { bidirectional: false, ..base_cfg.clone() }, c, s, g, None);
                 let bi = plan(PlannerConfig { bidirectional: true, ..base_cfg.clone() }, c, s, g, None);
+                let cell = |p: (f64, f64)| c.world_to_map(p.0, p.1).unwrap();
+                let base = baseline_dijkstra(c, &model, cell(s), cell(g));
                 match (uni, bi) {
                     (Ok(u), Ok(b)) => {
                         check_path(c, &base_cfg, &b);
                         let (cu, cb) = (path_cost(c, &model, &u.poses), path_cost(c, &model, &b.poses));
+                        // No costlier than the single-sided search (it may be cheaper: a
+                        // single-sided A* expands many cells before their diagonal neighbours
+                        // are final, so its potential runs above the Dijkstra one and its descent
+                        // can take a slightly longer way), and within 1 % of the optimum.
                         assert!(
-                            cb <= 1.01 * cu && cb >= 0.99 * cu,
+                            cb <= 1.01 * cu,
                             "seed {seed} {:?}: bidirectional {cb} vs unidirectional {cu}",
+                            base_cfg.kind
+                        );
+                        let base = base.expect("the planners found a path the baseline did not");
+                        let poses: Vec<Pose2> = base
+                            .cells
+                            .iter()
+                            .map(|&(x, y)| {
+                                let (a, b) = c.map_to_world(x, y);
+                                Pose2::new(a, b, 0.0)
+                            })
+                            .collect();
+                        let optimum = path_cost(c, &model, &poses);
+                        assert!(
+                            cb <= 1.01 * optimum,
+                            "seed {seed} {:?}: bidirectional {cb} vs baseline {optimum}",
                             base_cfg.kind
                         );
                         let (bf, uf) = (b.poses[0], u.poses[0]);

@@ -2,13 +2,16 @@
 //! ring of FIFO buckets, from one seed. It runs alone (to a target cell or to exhaustion) or as one
 //! side of a bidirectional search, where a second thread grows a field from the other end.
 //!
-//! The two sides run in lock step of [`EPOCH`] buckets: at the end of each epoch both wait for
-//! each other, then each checks the cells it expanded in that epoch against the other's (now
-//! still) field for the best meeting sum `potential + other potential`, they wait again, and both
-//! stop once the epoch's key bound reaches half the best sum (with balanced A* potentials the
-//! two keys of a cell on the optimal path add up to its cost, so both sides have then expanded
-//! it). Every decision is taken on a state that does not depend on thread timing, so the result
-//! is deterministic.
+//! The two sides run in lock step of epochs of equal work: each expands [`QUANTUM`] cells (then
+//! finishes its bucket), both wait for each other, then each checks the cells it expanded in that
+//! epoch against the other's (now still) field for the best meeting sum `potential + other
+//! potential`, they wait again, and both stop once their key bounds add up to the best sum (with
+//! balanced A* potentials the two keys of a cell add up to its meeting sum, so a cheaper meeting
+//! lies below one side's bound: that side has expanded it). Equal work per epoch keeps the sides
+//! from waiting for each other where one front is longer than the other (a fixed key range per
+//! epoch left the faster side spinning: ~30 % of the wall time on the 2000² bench map). Every
+//! decision is taken on a state that does not depend on thread timing (counts of expansions, not
+//! clocks), so the result is deterministic.
 //!
 //! Potentials are `f32` bit patterns in `AtomicU32`s so the other side may read them while this
 //! side writes (relaxed loads and stores are plain moves on x86-64 and AArch64); the sign bit
@@ -98,8 +101,8 @@ pub(crate) enum Heuristic {
     Balanced { to: (f32, f32), from: (f32, f32), scale: f32 },
 }
 
-/// Buckets per lock-step epoch of a bidirectional search.
-const EPOCH: usize = 128;
+/// Expansions per side and lock-step epoch of a bidirectional search.
+const QUANTUM: usize = 8192;
 
 /// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell index,
 /// so the smallest packed value is the best sum, ties to the lower index.
@@ -210,8 +213,8 @@ impl Other<'_> {
         }
         // The same decision on both sides.
         let other = &m.sides[1 - self.me];
-        let bound = f32::from_bits(mine.bound.load(Relaxed)).min(f32::from_bits(other.bound.load(Relaxed)));
-        exhausted || other.exhausted.load(Relaxed) || bound >= 0.5 * m.get().0
+        let bounds = f32::from_bits(mine.bound.load(Relaxed)) + f32::from_bits(other.bound.load(Relaxed));
+        exhausted || other.exhausted.load(Relaxed) || bounds >= m.get().0
     }
 }
 
@@ -222,7 +225,7 @@ pub(crate) enum End {
     Reached,
     /// The queue ran dry.
     Exhausted,
-    /// Bidirectional: the key bound passed half the best meeting sum, a side ran dry, or the
+    /// Bidirectional: the two key bounds add up to the best meeting sum, a side ran dry, or the
     /// other side failed.
     Met,
 }
@@ -401,6 +404,8 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     q.buckets[cur & mask].push(seed as u64);
     let mut queued = 1usize;
     let mut expanded = 0usize;
+    // Expansions since the last epoch end.
+    let mut since = 0usize;
     let mut head = 0usize;
     let end = loop {
         let bucket = &mut q.buckets[cur & mask];
@@ -411,9 +416,10 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
                 break End::Exhausted;
             }
             cur += 1;
-            if let Some(o) = other.filter(|_| queued == 0 || cur % EPOCH == 0) {
-                // A dry side keeps passing the barriers until the other agrees to stop.
-                cur = cur.next_multiple_of(EPOCH);
+            if let Some(o) = other.filter(|_| queued == 0 || since >= QUANTUM) {
+                // A dry side keeps passing the barriers until the other agrees to stop. Every
+                // bucket below `cur` is expanded: keys below `cur · width` are final.
+                since = 0;
                 epochs += 1;
                 if o.sync(epochs, pot, &mut q.closed, queued == 0, cur as f32 * t.width) {
                     break if queued == 0 { End::Exhausted } else { End::Met };
@@ -431,6 +437,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         let p = f32::from_bits(pb);
         unsafe_at!(pot, n).store(pb | CLOSED, Relaxed);
         expanded += 1;
+        since += 1;
         if expanded & 8191 == 0 {
             // The touched flags already say what the next reset must clear.
             cancel.check()?;
