@@ -10,42 +10,56 @@ use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
 use super::orientation::apply_orientation;
 use super::smoothing::smooth_path;
-use super::wavefront::{run, split, End, Field, Heuristic, Meeting, Other, Terrain};
+use super::wavefront::{run, split, End, Field, Heuristic, Layout, Meeting, Other, Terrain};
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
 
 /// The reusable search state over a padded window of the costmap: `(x, y)` of the window is
-/// index `(y + 1) · pw + x + 1`; the one-cell border is lethal terrain and never reached.
+/// padded cell `(x + 1, y + 1)`; the one-cell border is lethal terrain and never reached. The
+/// buffers hold cells in [`Layout`] order ("kernel indices"); path extraction speaks of
+/// row-major indices `y · pw + x` of padded cells, which [`FieldView`] translates.
 /// `fields[0]` grows from the start, `fields[1]` (bidirectional) from the goal.
 #[derive(Default)]
 pub(crate) struct Workspace {
     pw: usize,
     ph: usize,
+    layout: Layout,
+    /// ⌈2⁶⁴ / pw⌉: the row of a row-major index by one multiplication.
+    row_magic: u64,
     /// Window origin in costmap cells.
     wx0: u32,
     wy0: u32,
-    /// The window's costmap costs, padded with lethal cells (outlined if asked); an escaped
-    /// inscribed region is rewritten to `lethal_cost − 1`.
+    /// The window's costmap costs in layout order, padded with lethal cells (outlined if asked);
+    /// an escaped inscribed region is rewritten to `lethal_cost − 1`.
     terrain: Vec<u8>,
     fields: [Field; 2],
 }
 
-/// One field of the workspace, for path extraction.
+/// One field of the workspace, for path extraction, by row-major padded index.
 pub(crate) struct FieldView<'a> {
     pub(crate) pw: usize,
     pub(crate) ph: usize,
     wx0: u32,
     wy0: u32,
+    layout: Layout,
+    row_magic: u64,
     field: &'a Field,
 }
 
+/// The kernel index of row-major padded index `i`.
+#[inline]
+fn kernel_index(layout: &Layout, row_magic: u64, i: usize) -> usize {
+    let y = ((i as u128 * row_magic as u128) >> 64) as usize;
+    layout.index(i - y * layout.pw, y)
+}
+
 impl FieldView<'_> {
-    /// Potential of padded cell `i` (infinite where not reached).
+    /// Potential of padded cell `i` (row-major; infinite where not reached).
     #[inline]
     pub(crate) fn p(&self, i: usize) -> f32 {
-        self.field.get(i)
+        self.field.get(kernel_index(&self.layout, self.row_magic, i))
     }
 
     /// Costmap cell of a padded index.
@@ -58,14 +72,22 @@ impl FieldView<'_> {
 impl Workspace {
     /// Copies the window of the costmap into the padded terrain buffer.
     fn load_terrain(&mut self, c: &Costmap, outline: bool) {
-        let (pw, ph) = (self.pw, self.ph);
+        let (pw, ph, lay) = (self.pw, self.ph, self.layout);
         let sx = c.size_x() as usize;
         self.terrain.clear();
-        self.terrain.resize(pw * ph, LETHAL_OBSTACLE);
+        self.terrain.resize(lay.len, LETHAL_OBSTACLE);
         let data = c.data();
         for y in 1..ph - 1 {
             let src = (y - 1 + self.wy0 as usize) * sx + self.wx0 as usize;
-            self.terrain[y * pw + 1..y * pw + pw - 1].copy_from_slice(&data[src..src + pw - 2]);
+            let row = &data[src..src + pw - 2];
+            // Padded x runs from 1; strip k holds padded x 8k .. 8k + 8.
+            let mut x = 1;
+            while x < pw - 1 {
+                let end = ((x & !7) + 8).min(pw - 1);
+                let at = lay.index(x, y);
+                self.terrain[at..at + end - x].copy_from_slice(&row[x - 1..end - 1]);
+                x = end;
+            }
         }
         if outline {
             // GlobalPlanner's outline_map: the costmap's own border is lethal.
@@ -74,7 +96,7 @@ impl Workspace {
                 for x in [1, pw - 2] {
                     let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
                     if cx == 0 || cx == last_x || cy == 0 || cy == last_y {
-                        self.terrain[y * pw + x] = LETHAL_OBSTACLE;
+                        self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
                     }
                 }
             }
@@ -82,7 +104,7 @@ impl Workspace {
                 for y in [1, ph - 2] {
                     let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
                     if cx == 0 || cx == last_x || cy == 0 || cy == last_y || sy == 1 {
-                        self.terrain[y * pw + x] = LETHAL_OBSTACLE;
+                        self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
                     }
                 }
             }
@@ -92,23 +114,48 @@ impl Workspace {
     fn reset(&mut self, w: usize, h: usize, wx0: u32, wy0: u32) {
         self.pw = w + 2;
         self.ph = h + 2;
+        self.layout = Layout::new(self.pw, self.ph);
+        self.row_magic = (u64::MAX / self.pw as u64).wrapping_add(1);
         self.wx0 = wx0;
         self.wy0 = wy0;
-        self.fields[0].reset(self.pw * self.ph);
+        self.fields[0].reset(self.layout.len);
     }
 
+    /// Kernel index of costmap cell `(x, y)` (inside the window).
     #[inline]
     fn index(&self, x: u32, y: u32) -> usize {
-        (y - self.wy0 + 1) as usize * self.pw + (x - self.wx0 + 1) as usize
+        self.layout.index((x - self.wx0 + 1) as usize, (y - self.wy0 + 1) as usize)
+    }
+
+    /// Row-major padded index of a kernel index (for path extraction).
+    #[inline]
+    fn row_major(&self, i: usize) -> usize {
+        let (x, y) = self.layout.xy(i);
+        y * self.pw + x
+    }
+
+    /// Cost of a row-major padded index.
+    #[inline]
+    fn terrain_at(&self, i: usize) -> u8 {
+        self.terrain[kernel_index(&self.layout, self.row_magic, i)]
     }
 
     fn view(&self, k: usize) -> FieldView<'_> {
-        FieldView { pw: self.pw, ph: self.ph, wx0: self.wx0, wy0: self.wy0, field: &self.fields[k] }
+        FieldView {
+            pw: self.pw,
+            ph: self.ph,
+            wx0: self.wx0,
+            wy0: self.wy0,
+            layout: self.layout,
+            row_magic: self.row_magic,
+            field: &self.fields[k],
+        }
     }
 
-    /// Padded coordinates of an index (for heuristics).
+    /// Padded coordinates of a kernel index (for heuristics).
     fn xy(&self, i: usize) -> (f32, f32) {
-        ((i % self.pw) as f32, (i / self.pw) as f32)
+        let (x, y) = self.layout.xy(i);
+        (x as f32, y as f32)
     }
 }
 
@@ -154,14 +201,14 @@ impl PotentialPlanner {
         ws.fields[0].get(ws.index(x, y))
     }
 
-    fn terrain<'a>(cfg: &PlannerConfig, model: &CostModel, cells: &'a [u8], pw: usize) -> Terrain<'a> {
+    fn terrain<'a>(cfg: &PlannerConfig, model: &CostModel, cells: &'a [u8], layout: Layout) -> Terrain<'a> {
         let lut: [f32; 256] = std::array::from_fn(|c| model.cost(c as u8));
         let inv_lut: [f32; 256] = std::array::from_fn(|c| 1.0 / lut[c]);
         // Buckets a tenth of the cheapest cell wide: cells are expanded in order to within that.
         let width = model.min_cost() * 0.1;
         let width = if width.is_finite() { width.max(1e-3) } else { 1.0 };
         let max_step = lut.iter().copied().filter(|c| c.is_finite()).fold(0.0, f32::max);
-        Terrain { cells, pw, lut, inv_lut, quadratic: cfg.use_quadratic, width, max_step }
+        Terrain { cells, layout, lut, inv_lut, quadratic: cfg.use_quadratic, width, max_step }
     }
 
     /// The A* heuristic scale: the Euclidean distance in cells at 99.5 % of the cheapest cell
@@ -183,9 +230,9 @@ impl PotentialPlanner {
         } else {
             Heuristic::None
         };
-        let n = self.ws.pw * self.ws.ph;
+        let n = self.ws.layout.len;
         self.ws.fields[0].reset(n);
-        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.pw);
+        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.layout);
         let (pot, touched, queue) = split(&mut self.ws.fields[0]);
         run(&terrain, pot, touched, queue, seed, target, heur, None, cancel)
     }
@@ -203,14 +250,14 @@ impl PotentialPlanner {
         } else {
             (Heuristic::None, Heuristic::None)
         };
-        let n = self.ws.pw * self.ws.ph;
+        let n = self.ws.layout.len;
         // Both fields are cleared at once (each rewrites the runs its last search touched).
         let [f0, f1] = &mut self.ws.fields;
         std::thread::scope(|s| {
             s.spawn(|| f1.reset(n));
             f0.reset(n);
         });
-        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.pw);
+        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.layout);
         let meeting = Meeting::new();
         let [f0, f1] = &mut self.ws.fields;
         let (p0, t0, q0) = split(f0);
@@ -234,17 +281,19 @@ impl PotentialPlanner {
         if !self.model.passable(escape) {
             return;
         }
-        let mut stack = vec![start];
+        let lay = self.ws.layout;
+        let mut stack = vec![lay.xy(start)];
         let mut seen = 0;
-        let pw = self.ws.pw;
-        while let Some(i) = stack.pop() {
+        while let Some((x, y)) = stack.pop() {
+            let i = lay.index(x, y);
             let c = self.ws.terrain[i];
             if seen > 100_000 || self.model.passable(c) || c == LETHAL_OBSTACLE {
                 continue;
             }
             self.ws.terrain[i] = escape;
             seen += 1;
-            stack.extend([i - 1, i + 1, i - pw, i + pw]);
+            // Not lethal, so not on the (lethal) border: the neighbours are in the window.
+            stack.extend([(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)]);
         }
     }
 }
@@ -309,11 +358,12 @@ impl GlobalPlanner for PotentialPlanner {
         let goal_index = match found {
             Found::Single(g) | Found::Met { goal: g, .. } => g,
         };
-        let goal_cell = self.ws.view(0).cell(goal_index);
+        let goal_cell = self.ws.view(0).cell(self.ws.row_major(goal_index));
         let goal_off = req.goal_offset_for(goal_cell);
         let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
         let ws = &self.ws;
-        let cost = |i: usize| lut[ws.terrain[i] as usize];
+        let cost = |i: usize| lut[ws.terrain_at(i) as usize];
+        let rm = |i: usize| ws.row_major(i);
         let descend = |k: usize, from: usize, to: usize, to_off: (f64, f64), off: (f64, f64)| {
             if self.cfg.use_grid_path {
                 grid_path(&ws.view(k), &cost, from, to)
@@ -322,13 +372,13 @@ impl GlobalPlanner for PotentialPlanner {
             }
         };
         let cells_path = match found {
-            Found::Single(g) => descend(0, g, seed, req.start_offset, goal_off).map(|mut p| {
+            Found::Single(g) => descend(0, rm(g), rm(seed), req.start_offset, goal_off).map(|mut p| {
                 p.reverse();
                 p
             }),
             Found::Met { at, goal } => {
-                let down_start = descend(0, at, seed, req.start_offset, (0.0, 0.0));
-                let down_goal = descend(1, at, goal, goal_off, (0.0, 0.0));
+                let down_start = descend(0, rm(at), rm(seed), req.start_offset, (0.0, 0.0));
+                let down_goal = descend(1, rm(at), rm(goal), goal_off, (0.0, 0.0));
                 down_start.zip(down_goal).map(|(mut a, b)| {
                     a.reverse();
                     a.extend(b.into_iter().skip(1));

@@ -31,6 +31,44 @@ pub(crate) const UNREACHED: u32 = 0x7f80_0000;
 /// Cells per "touched" flag: a run of the index, so the flag of cell `i` is `i >> TOUCH_SHIFT`.
 const TOUCH_SHIFT: usize = 8;
 
+/// Where the kernel keeps cell `(x, y)` of the padded window: in 8-wide column strips, each
+/// strip's rows one after another, so index `(x / 8) · stride + 8 · y + x % 8` with `stride =
+/// 8 · ph`. An expansion's 3 × 3 neighbourhood then lies in 96 consecutive bytes of potentials
+/// (not three rows a window's width apart): on the 2000² bench map ~25 % less CPU time per
+/// expanded cell than row-major order (the same expansions; smaller windows gain less).
+/// Neighbours along a strip are `± 8`; across the strip edge `± (stride − 7)`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Layout {
+    /// Padded window size (the window plus a lethal border cell on each side).
+    pub pw: usize,
+    pub ph: usize,
+    /// Cells per strip, `8 · ph`.
+    pub stride: usize,
+    /// Cells in all, `stride` times the strips; the strips cover two columns beyond `pw` (never
+    /// expanded: they only give the far reads of the border's neighbours somewhere to land).
+    pub len: usize,
+}
+
+impl Layout {
+    pub(crate) fn new(pw: usize, ph: usize) -> Self {
+        let stride = 8 * ph;
+        Self { pw, ph, stride, len: (pw + 2).div_ceil(8) * stride }
+    }
+
+    /// Index of padded cell `(x, y)`.
+    #[inline]
+    pub(crate) fn index(&self, x: usize, y: usize) -> usize {
+        (x >> 3) * self.stride + (y << 3) + (x & 7)
+    }
+
+    /// Padded cell of an index.
+    #[inline]
+    pub(crate) fn xy(&self, i: usize) -> (usize, usize) {
+        let strip = i / self.stride;
+        (strip * 8 + (i & 7), (i - strip * self.stride) >> 3)
+    }
+}
+
 /// One potential field over the padded window, and the queue that grows it. Buffers only grow;
 /// a reset rewrites only the runs of cells the previous search flagged as touched.
 #[derive(Default)]
@@ -78,8 +116,9 @@ impl Field {
 /// What the kernel searches over: the padded terrain (costmap costs, border lethal), the planner
 /// cost of each costmap value and the update rule.
 pub(crate) struct Terrain<'a> {
+    /// Costmap costs in [`Layout`] order.
     pub cells: &'a [u8],
-    pub pw: usize,
+    pub layout: Layout,
     pub lut: [f32; 256],
     pub inv_lut: [f32; 256],
     pub quadratic: bool,
@@ -298,15 +337,13 @@ pub(crate) fn run(
     r
 }
 
-/// `at` for an index of an interior cell, within one row or column of one, or two cells from one
-/// along its row.
+/// `at` for an index of an interior cell or of a cell next to one.
 macro_rules! unsafe_at {
     ($s:expr, $i:expr) => {
         // SAFETY: the kernel only indexes interior cells (the seed, or cells whose terrain is
-        // passable: the first and last rows are asserted blocked, and the seed interior, at its
-        // start), cells within one row or column of them and two cells from them along their row
-        // (reads two rows away are clamped into the grid), all inside the padded grid whose
-        // buffers are asserted to be the same length.
+        // passable: the padded border is asserted blocked, and the seed interior, at its start)
+        // and the cells around them (reads two cells away are clamped into the buffers), all
+        // inside the padded grid whose buffers are asserted to be the layout's length.
         unsafe { at($s, $i) }
     };
 }
@@ -347,7 +384,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     other: Option<&Other>,
     cancel: &CancelToken,
 ) -> Result<(End, usize), PlanError> {
-    let pw = t.pw;
+    let lay = t.layout;
     let inv_width = 1.0 / t.width;
     let (to, from, scale) = match heur {
         Heuristic::None => ((0.0, 0.0), (0.0, 0.0), 0.0),
@@ -361,13 +398,17 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             _ => 0.0,
         }
     };
-    // Row of index i as the high half of i · ⌈2⁶⁴ / pw⌉: exact for i and pw below 2³² (the
-    // error i · (⌈2⁶⁴ / pw⌉ · pw − 2⁶⁴) / 2⁶⁴ stays under one pw-th), and one multiplication.
-    let row_magic = (u64::MAX / pw as u64).wrapping_add(1);
+    // Strip of index i as the high half of i · ⌈2⁶⁴ / stride⌉: exact for i and stride below 2³²
+    // (the error i · (⌈2⁶⁴ / stride⌉ · stride − 2⁶⁴) / 2⁶⁴ stays under one stride-th), and one
+    // multiplication.
+    let stride = lay.stride;
+    let strip_magic = (u64::MAX / stride as u64).wrapping_add(1);
     let xy = |i: usize| -> (f32, f32) {
-        let y = ((i as u128 * row_magic as u128) >> 64) as usize;
-        ((i - y * pw) as f32, y as f32)
+        let strip = ((i as u128 * strip_magic as u128) >> 64) as usize;
+        ((strip * 8 + (i & 7)) as f32, ((i - strip * stride) >> 3) as f32)
     };
+    // Crossing a strip edge sideways: the same row of the next strip is `stride − 7` on.
+    let jump = stride - 8;
     let heur_range = if H == 0 { 0.0 } else { 2.0 * scale.abs() };
     let ring = (((t.max_step + heur_range) * inv_width).ceil() as usize + 4).next_power_of_two();
     let mask = ring - 1;
@@ -382,16 +423,19 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     q.closed.clear();
     let mut epochs = 0u64;
 
-    // Every index the loop touches is within a row of an interior cell (the seed, or one whose
-    // terrain is passable: the border is lethal), so within the padded grid.
+    // Every index the loop touches is within a cell of an interior cell (the seed, or one whose
+    // terrain is passable: the border is lethal), so within the padded grid; the far cells two
+    // away are clamped into the buffers.
     assert!(cells.len() <= u32::MAX as usize, "queue entries and xy hold 32-bit cell indices");
-    let (x0, y0) = xy(seed);
+    let (pw, ph) = (lay.pw, lay.ph);
+    let (x0, y0) = lay.xy(seed);
+    assert!(cells.len() == lay.len && pot.len() == lay.len && pw >= 3 && ph >= 3, "wavefront buffers out of shape");
+    assert!(x0 >= 1 && y0 >= 1 && x0 < pw - 1 && y0 < ph - 1, "seed on the padding");
+    let blocked = |x: usize, y: usize| lut[cells[lay.index(x, y)] as usize] == f32::INFINITY;
     assert!(
-        cells.len() == pot.len() && cells.len() == pw * (cells.len() / pw) && x0 >= 1.0 && y0 >= 1.0,
-        "wavefront buffers and seed out of shape"
+        (0..pw).all(|x| blocked(x, 0) && blocked(x, ph - 1)) && (0..ph).all(|y| blocked(0, y) && blocked(pw - 1, y)),
+        "the padded border must be impassable"
     );
-    assert!((x0 as usize) < pw - 1 && (y0 as usize) < cells.len() / pw - 1, "seed on the padding");
-    assert!(cells[..pw].iter().chain(&cells[cells.len() - pw..]).all(|&c| lut[c as usize] == f32::INFINITY));
     pot[seed].store(0, Relaxed);
     touched[seed >> TOUCH_SHIFT].store(1, Relaxed);
     let seed_key = if H == 0 {
@@ -449,17 +493,33 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             q.closed.push(n as u32);
         }
         let (x, y) = if H == 0 { (0.0, 0.0) } else { xy(n) };
-        // The neighbours (west, east, north, south), the far cell of each one's pair on n's axis
-        // (the vertical ones clamped into the grid: they are read only for a neighbour on the
-        // padding, whose candidate is infinite whatever they hold) and the diagonals.
-        let ms = [n - 1, n + 1, n - pw, n + pw];
-        let far = [n - 2, n + 2, n.saturating_sub(2 * pw), (n + 2 * pw).min(cells.len() - 1)];
-        let diag = [n - pw - 1, n - pw + 1, n + pw - 1, n + pw + 1];
+        // The neighbours (west, east, north, south) and the diagonals ([`Layout`]: across a strip
+        // edge sideways the step is `jump + 1`).
+        let lx = n & 7;
+        let edge = |at: bool| (at as usize).wrapping_neg() & jump;
+        let (w, e) = (1 + edge(lx == 0), 1 + edge(lx == 7));
+        let ms = [n - w, n + e, n - 8, n + 8];
+        let diag = [n - 8 - w, n - 8 + e, n + 8 - w, n + 8 + e];
         let ld = |i: usize| unsafe_at!(pot, i).load(Relaxed);
+        // The far cell of each neighbour's pair on n's axis. In Dijkstra order (no heuristic)
+        // it is not needed: a far cell below n was expanded before n and updated the neighbour
+        // with the pair's minimum then, the perpendicular pair being final by the time the later
+        // of the two axes' minima is expanded; so n's own potential stands in (navfn's update of
+        // a cell from the last of its lower neighbours; ~13 % less CPU time per expansion, the
+        // potentials equal up to the rounding of the polynomial's step at d = 1). With a
+        // heuristic, cells are expanded out of potential order and the pair's minimum is read
+        // (clamped into the buffers: a far cell off the grid is read only for a neighbour on the
+        // padding, whose candidate is infinite whatever it holds).
+        let far = if H == 0 {
+            [pb; 4]
+        } else {
+            let (w2, e2) = (2 + edge(lx < 2), 2 + edge(lx > 5));
+            map4([n.saturating_sub(w2), (n + e2).min(lay.len - 1), n.saturating_sub(16), (n + 16).min(lay.len - 1)], ld)
+        };
         let r = relax4::<QUAD>(&Stencil {
             p,
             pm: map4(ms, ld),
-            far: map4(far, ld),
+            far,
             diag: map4(diag, ld),
             h: map4(ms, |m| costs[*unsafe_at!(cells, m) as usize]),
         });
