@@ -161,9 +161,10 @@ impl Workspace {
 
 /// How the search found its path.
 enum Found {
-    /// One field from the start reached this goal index.
+    /// One field from the start reached this goal (kernel index).
     Single(usize),
-    /// Two fields met at this index; the path runs down each to its seed.
+    /// Two fields met at this row-major padded index (`goal`: a kernel index); the path runs
+    /// down each to its seed.
     Met { at: usize, goal: usize },
 }
 
@@ -238,7 +239,7 @@ impl PotentialPlanner {
     }
 
     /// Two fields grown at once, from `seed` on this thread and from `goal` on another; returns
-    /// the best meeting cell (if any) and the expansions of both.
+    /// the best meeting cell (if any, a row-major padded index) and the expansions of both.
     fn both(&mut self, seed: usize, goal: usize, cancel: &CancelToken) -> Result<(Option<usize>, usize), PlanError> {
         let hscale = self.hscale();
         let (s_xy, g_xy) = (self.ws.xy(seed), self.ws.xy(goal));
@@ -377,8 +378,8 @@ impl GlobalPlanner for PotentialPlanner {
                 p
             }),
             Found::Met { at, goal } => {
-                let down_start = descend(0, rm(at), rm(seed), req.start_offset, (0.0, 0.0));
-                let down_goal = descend(1, rm(at), rm(goal), goal_off, (0.0, 0.0));
+                let down_start = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
+                let down_goal = descend(1, at, rm(goal), goal_off, (0.0, 0.0));
                 down_start.zip(down_goal).map(|(mut a, b)| {
                     a.reverse();
                     a.extend(b.into_iter().skip(1));

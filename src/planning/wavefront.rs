@@ -67,6 +67,13 @@ impl Layout {
         let strip = i / self.stride;
         (strip * 8 + (i & 7), (i - strip * self.stride) >> 3)
     }
+
+    /// Row-major padded index `y · pw + x` of an index.
+    #[inline]
+    pub(crate) fn row_major(&self, i: usize) -> usize {
+        let (x, y) = self.xy(i);
+        y * self.pw + x
+    }
 }
 
 /// One potential field over the padded window, and the queue that grows it. Buffers only grow;
@@ -143,8 +150,9 @@ pub(crate) enum Heuristic {
 /// Expansions per side and lock-step epoch of a bidirectional search.
 const QUANTUM: usize = 8192;
 
-/// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell index,
-/// so the smallest packed value is the best sum, ties to the lower index.
+/// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell's
+/// row-major index, so the smallest packed value is the best sum, ties to the lower row-major
+/// index (whatever order the kernel keeps cells in).
 fn pack(sum: f32, cell: usize) -> u64 {
     ((sum.to_bits() as u64) << 32) | cell as u64
 }
@@ -175,7 +183,7 @@ impl Meeting {
         Self { sides: [side(), side()], failed: AtomicBool::new(false) }
     }
 
-    /// Best meeting sum and cell (infinite sum: none).
+    /// Best meeting sum and cell, a row-major padded index (infinite sum: none).
     pub(crate) fn get(&self) -> (f32, usize) {
         let b = self.sides[0].best.load(Acquire).min(self.sides[1].best.load(Acquire));
         if b == u64::MAX {
@@ -217,7 +225,16 @@ pub(crate) struct Other<'a> {
 impl Other<'_> {
     /// The end of an epoch at key bound `bound`: wait, check this epoch's expanded cells against
     /// the other field, wait, and decide (identically on both sides) whether to stop.
-    fn sync(&self, k: u64, pot: &[AtomicU32], closed: &mut Vec<u32>, exhausted: bool, bound: f32) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn sync(
+        &self,
+        k: u64,
+        lay: &Layout,
+        pot: &[AtomicU32],
+        closed: &mut Vec<u32>,
+        exhausted: bool,
+        bound: f32,
+    ) -> bool {
         let m = self.meeting;
         let mine = &m.sides[self.me];
         if !m.barrier(self.me, 2 * k + 1) {
@@ -230,7 +247,7 @@ impl Other<'_> {
             if self.touched[x >> TOUCH_SHIFT].load(Relaxed) != 0 {
                 let o = value(self.pot[x].load(Relaxed));
                 if o.is_finite() {
-                    best = best.min(pack(value(pot[x].load(Relaxed)) + o, x));
+                    best = best.min(pack(value(pot[x].load(Relaxed)) + o, lay.row_major(x)));
                 }
             }
         }
@@ -239,7 +256,7 @@ impl Other<'_> {
             // The whole component is expanded: the other seed's potential is exact.
             let at = value(pot[self.seed].load(Relaxed));
             if at.is_finite() {
-                best = best.min(pack(at, self.seed));
+                best = best.min(pack(at, lay.row_major(self.seed)));
             }
         }
         // Written between the barriers, read after the second: the other side cannot write them
@@ -465,7 +482,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
                 // bucket below `cur` is expanded: keys below `cur · width` are final.
                 since = 0;
                 epochs += 1;
-                if o.sync(epochs, pot, &mut q.closed, queued == 0, cur as f32 * t.width) {
+                if o.sync(epochs, &lay, pot, &mut q.closed, queued == 0, cur as f32 * t.width) {
                     break if queued == 0 { End::Exhausted } else { End::Met };
                 }
             }
