@@ -448,6 +448,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     let (x0, y0) = lay.xy(seed);
     assert!(cells.len() == lay.len && pot.len() == lay.len && pw >= 3 && ph >= 3, "wavefront buffers out of shape");
     assert!(x0 >= 1 && y0 >= 1 && x0 < pw - 1 && y0 < ph - 1, "seed on the padding");
+    assert!(touched.len() > (lay.len - 1) >> TOUCH_SHIFT, "touched flags short of the grid");
     let blocked = |x: usize, y: usize| lut[cells[lay.index(x, y)] as usize] == f32::INFINITY;
     assert!(
         (0..pw).all(|x| blocked(x, 0) && blocked(x, ph - 1)) && (0..ph).all(|y| blocked(0, y) && blocked(pw - 1, y)),
@@ -551,19 +552,25 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         };
         let mut lowered = r.lowered;
         while lowered != 0 {
-            let j = lowered.trailing_zeros() as usize;
+            // (A lane of four: `& 3` lets the lane reads go unchecked.)
+            let j = lowered.trailing_zeros() as usize & 3;
             lowered &= lowered - 1;
             let (m, np) = (ms[j], r.np[j]);
             // Every search flags what it lowers: the next reset clears those runs only. (Neighbours
             // not lowered were written back unchanged.)
-            touched[m >> TOUCH_SHIFT].store(1, Relaxed);
+            // SAFETY: m is a cell of the grid, and the flags cover every cell's run (asserted).
+            unsafe { touched.get_unchecked(m >> TOUCH_SHIFT) }.store(1, Relaxed);
             let key = match H {
                 0 => np,
                 1 => np + scale * d_to[j],
                 _ => np + scale * (d_to[j] - d_from[j]),
             };
-            let k = ((key * inv_width) as i64).max(cur as i64) as usize;
-            q.buckets[k & mask].push(((np.to_bits() as u64) << 32) | m as u64);
+            // A lowered candidate is finite, and potentials stay far below 2⁶³ bucket widths.
+            let k = (key * inv_width).clamp(-1e18, 1e18);
+            // SAFETY: k is finite and within i64 (clamped above).
+            let k = (unsafe { k.to_int_unchecked::<i64>() }).max(cur as i64) as usize;
+            // SAFETY: the ring has `mask + 1` buckets (resized above).
+            unsafe { q.buckets.get_unchecked_mut(k & mask) }.push(((np.to_bits() as u64) << 32) | m as u64);
             queued += 1;
         }
     };
