@@ -2,8 +2,8 @@
 //! ring of FIFO buckets, from one seed. It runs alone (to a target cell or to exhaustion) or as one
 //! side of a bidirectional search, where a second thread grows a field from the other end.
 //!
-//! The two sides run in lock step of epochs of equal work: each takes [`QUANTUM`] entries off its
-//! queue (then finishes its bucket), both wait for each other, then each checks the cells it expanded in that
+//! The two sides run in lock step of epochs of equal work: each expands [`QUANTUM`] cells (then
+//! finishes its bucket), both wait for each other, then each checks the cells it expanded in that
 //! epoch against the other's (now still) field for the best meeting sum `potential + other
 //! potential`, they wait again, and both stop once their key bounds add up to the best sum (with
 //! balanced A* potentials the two keys of a cell add up to its meeting sum, so a cheaper meeting
@@ -147,7 +147,7 @@ pub(crate) enum Heuristic {
     Balanced { to: (f32, f32), from: (f32, f32), scale: f32 },
 }
 
-/// Queue entries taken per side and lock-step epoch of a bidirectional search.
+/// Expansions per side and lock-step epoch of a bidirectional search.
 const QUANTUM: usize = 8192;
 
 /// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell's
@@ -491,9 +491,6 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         };
         head += 1;
         queued -= 1;
-        // Work is counted in queue entries taken, stale ones included: a side whose cells are
-        // lowered more often per expansion would otherwise keep the other waiting.
-        since += 1;
         let n = (e & 0xffff_ffff) as usize;
         let pb = (e >> 32) as u32;
         if unsafe_at!(pot, n).load(Relaxed) != pb {
@@ -502,6 +499,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
         let p = f32::from_bits(pb);
         unsafe_at!(pot, n).store(pb | CLOSED, Relaxed);
         expanded += 1;
+        since += 1;
         if expanded & 8191 == 0 {
             // The touched flags already say what the next reset must clear.
             cancel.check()?;
