@@ -319,15 +319,7 @@ fn random_maps_paths_are_valid_and_near_optimal() {
                 match plan(cfg.clone(), c, sw, gw, None) {
                     Ok(p) => {
                         check_path(c, &cfg, &p);
-                        let base = base.expect("the planner found a path the baseline did not");
-                        let poses: Vec<Pose2> = base
-                            .cells
-                            .iter()
-                            .map(|&(x, y)| {
-                                let (a, b) = c.map_to_world(x, y);
-                                Pose2::new(a, b, 0.0)
-                            })
-                            .collect();
+                        let poses = base.expect("the planner found a path the baseline did not").poses(c);
                         let (ours, theirs) = (path_cost(c, &model, &p.poses), path_cost(c, &model, &poses));
                         assert!(
                             ours <= 1.01 * theirs,
@@ -489,15 +481,7 @@ fn bidirectional_matches_unidirectional_on_random_maps() {
                             "seed {seed} {:?}: bidirectional {cb} vs unidirectional {cu}",
                             base_cfg.kind
                         );
-                        let base = base.expect("the planners found a path the baseline did not");
-                        let poses: Vec<Pose2> = base
-                            .cells
-                            .iter()
-                            .map(|&(x, y)| {
-                                let (a, b) = c.map_to_world(x, y);
-                                Pose2::new(a, b, 0.0)
-                            })
-                            .collect();
+                        let poses = base.expect("the planners found a path the baseline did not").poses(c);
                         let optimum = path_cost(c, &model, &poses);
                         assert!(
                             cb <= 1.01 * optimum,

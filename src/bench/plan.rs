@@ -109,14 +109,7 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
             let mut base = None;
             let baseline_ms = median_ms(reps, || base = baseline_dijkstra(c, &model, s, g));
             let base = base.ok_or(PlanBenchError::NoBaselinePath(n))?;
-            let base_poses: Vec<Pose2> = base
-                .cells
-                .iter()
-                .map(|&(x, y)| {
-                    let (wx, wy) = c.map_to_world(x, y);
-                    Pose2::new(wx, wy, 0.0)
-                })
-                .collect();
+            let base_poses = base.poses(c);
             rows.push(PlanBenchRow {
                 size: n,
                 planner: name.into(),

@@ -3,6 +3,7 @@
 
 use super::cost::CostModel;
 use crate::costmap::Costmap;
+use crate::geometry::Pose2;
 use crate::total_order::TotalF64 as Key;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -14,6 +15,19 @@ pub struct BaselinePath {
     pub cells: Vec<(u32, u32)>,
     /// Sum of edge costs.
     pub cost: f64,
+}
+
+impl BaselinePath {
+    /// The path as poses at the cells' centres (yaw 0), for [`super::path_cost`].
+    pub fn poses(&self, c: &Costmap) -> Vec<Pose2> {
+        self.cells
+            .iter()
+            .map(|&(x, y)| {
+                let (wx, wy) = c.map_to_world(x, y);
+                Pose2::new(wx, wy, 0.0)
+            })
+            .collect()
+    }
 }
 
 /// Dijkstra from `start` to `goal` (cells); `None` if unreachable or either end is blocked.
