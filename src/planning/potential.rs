@@ -127,13 +127,6 @@ impl Workspace {
         self.layout.index((x - self.wx0 + 1) as usize, (y - self.wy0 + 1) as usize)
     }
 
-    /// Row-major padded index of a kernel index (for path extraction).
-    #[inline]
-    fn row_major(&self, i: usize) -> usize {
-        let (x, y) = self.layout.xy(i);
-        y * self.pw + x
-    }
-
     /// Cost of a row-major padded index.
     #[inline]
     fn terrain_at(&self, i: usize) -> u8 {
@@ -359,12 +352,12 @@ impl GlobalPlanner for PotentialPlanner {
         let goal_index = match found {
             Found::Single(g) | Found::Met { goal: g, .. } => g,
         };
-        let goal_cell = self.ws.view(0).cell(self.ws.row_major(goal_index));
+        let goal_cell = self.ws.view(0).cell(self.ws.layout.row_major(goal_index));
         let goal_off = req.goal_offset_for(goal_cell);
         let lut: [f32; 256] = std::array::from_fn(|c| self.model.cost(c as u8));
         let ws = &self.ws;
         let cost = |i: usize| lut[ws.terrain_at(i) as usize];
-        let rm = |i: usize| ws.row_major(i);
+        let rm = |i: usize| ws.layout.row_major(i);
         let descend = |k: usize, from: usize, to: usize, to_off: (f64, f64), off: (f64, f64)| {
             if self.cfg.use_grid_path {
                 grid_path(&ws.view(k), &cost, from, to)
