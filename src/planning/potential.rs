@@ -13,7 +13,7 @@ use super::smoothing::smooth_path;
 use super::wavefront::{run, split, End, Field, Heuristic, Layout, Meeting, Other, Terrain};
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
-use crate::costmap::Costmap;
+use crate::costmap::{Costmap, Window};
 use crate::geometry::Pose2;
 
 /// The reusable search state over a padded window of the costmap: `(x, y)` of the window is
@@ -69,56 +69,108 @@ impl FieldView<'_> {
     }
 }
 
-impl Workspace {
-    /// Copies the window of the costmap into the padded terrain buffer.
-    fn load_terrain(&mut self, c: &Costmap, outline: bool) {
-        let (pw, ph, lay) = (self.pw, self.ph, self.layout);
-        let sx = c.size_x() as usize;
-        self.terrain.clear();
-        self.terrain.resize(lay.len, LETHAL_OBSTACLE);
-        let data = c.data();
-        for y in 1..ph - 1 {
-            let src = (y - 1 + self.wy0 as usize) * sx + self.wx0 as usize;
-            let row = &data[src..src + pw - 2];
-            // Padded x runs from 1; strip k holds padded x 8k .. 8k + 8.
-            let mut x = 1;
-            while x < pw - 1 {
-                let end = ((x & !7) + 8).min(pw - 1);
-                let at = lay.index(x, y);
-                self.terrain[at..at + end - x].copy_from_slice(&row[x - 1..end - 1]);
-                x = end;
-            }
+/// Windows of at least this many padded cells are prepared on two threads.
+const PARALLEL_PREPARE: usize = 1 << 18;
+
+/// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):
+/// the window's costmap costs, lethal on the padding. Every byte is written, so a reused buffer
+/// needs no clearing; an interior strip's row is one 8-byte copy.
+fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usize, wy0: usize) {
+    let (pw, ph) = (lay.pw, lay.ph);
+    let sx = c.size_x() as usize;
+    let data = c.data();
+    for (k, strip) in out.chunks_exact_mut(lay.stride).enumerate() {
+        let x0 = 8 * (first + k);
+        // Padded columns x0 + lo .. x0 + hi of this strip lie in the window (padded 1 ..= pw − 2).
+        let lo = 1usize.saturating_sub(x0).min(8);
+        let hi = (pw - 1).saturating_sub(x0).min(8);
+        let (top, rest) = strip.split_at_mut(8);
+        top.fill(LETHAL_OBSTACLE);
+        let (rows, bottom) = rest.split_at_mut(8 * (ph - 2));
+        bottom.fill(LETHAL_OBSTACLE);
+        if lo >= hi {
+            rows.fill(LETHAL_OBSTACLE);
+            continue;
         }
-        if outline {
-            // GlobalPlanner's outline_map: the costmap's own border is lethal.
-            let (sy, last_x, last_y) = (c.size_y() as usize, sx - 1, c.size_y() as usize - 1);
-            for y in 1..ph - 1 {
-                for x in [1, pw - 2] {
-                    let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
-                    if cx == 0 || cx == last_x || cy == 0 || cy == last_y {
-                        self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
-                    }
-                }
-            }
-            for x in 1..pw - 1 {
-                for y in [1, ph - 2] {
-                    let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
-                    if cx == 0 || cx == last_x || cy == 0 || cy == last_y || sy == 1 {
-                        self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
-                    }
-                }
+        // Costmap column of the strip's lane `lo`.
+        let cx = wx0 + x0 + lo - 1;
+        for (y, row) in rows.chunks_exact_mut(8).enumerate() {
+            let src = (y + wy0) * sx + cx;
+            if lo == 0 && hi == 8 {
+                row.copy_from_slice(&data[src..src + 8]);
+            } else {
+                row.fill(LETHAL_OBSTACLE);
+                row[lo..hi].copy_from_slice(&data[src..src + hi - lo]);
             }
         }
     }
+}
 
-    fn reset(&mut self, w: usize, h: usize, wx0: u32, wy0: u32) {
-        self.pw = w + 2;
-        self.ph = h + 2;
+impl Workspace {
+    /// Sets the window and readies the buffers for a search over it: the terrain loaded (and
+    /// outlined if asked), field 0 cleared, and field 1 too for a bidirectional search. A large
+    /// window is done on two threads (half the terrain and one field each).
+    fn prepare(&mut self, c: &Costmap, w: Window, outline: bool, both: bool) {
+        self.pw = (w.xn - w.x0) as usize + 2;
+        self.ph = (w.yn - w.y0) as usize + 2;
         self.layout = Layout::new(self.pw, self.ph);
         self.row_magic = (u64::MAX / self.pw as u64).wrapping_add(1);
-        self.wx0 = wx0;
-        self.wy0 = wy0;
-        self.fields[0].reset(self.layout.len);
+        self.wx0 = w.x0;
+        self.wy0 = w.y0;
+        let lay = self.layout;
+        let (wx0, wy0) = (w.x0 as usize, w.y0 as usize);
+        // Every byte is written below: only a change of size needs the buffer redone.
+        if self.terrain.len() != lay.len {
+            self.terrain.clear();
+            self.terrain.resize(lay.len, LETHAL_OBSTACLE);
+        }
+        let [f0, f1] = &mut self.fields;
+        if lay.len >= PARALLEL_PREPARE {
+            let half = lay.len / lay.stride / 2;
+            let (a, b) = self.terrain.split_at_mut(half * lay.stride);
+            std::thread::scope(|s| {
+                s.spawn(|| {
+                    load_strips(b, half, &lay, c, wx0, wy0);
+                    if both {
+                        f1.reset(lay.len);
+                    }
+                });
+                load_strips(a, 0, &lay, c, wx0, wy0);
+                f0.reset(lay.len);
+            });
+        } else {
+            load_strips(&mut self.terrain, 0, &lay, c, wx0, wy0);
+            f0.reset(lay.len);
+            if both {
+                f1.reset(lay.len);
+            }
+        }
+        if outline {
+            self.outline(c);
+        }
+    }
+
+    /// GlobalPlanner's outline_map: the costmap's own border is lethal.
+    fn outline(&mut self, c: &Costmap) {
+        let (pw, ph, lay) = (self.pw, self.ph, self.layout);
+        let (sx, sy) = (c.size_x() as usize, c.size_y() as usize);
+        let (last_x, last_y) = (sx - 1, sy - 1);
+        for y in 1..ph - 1 {
+            for x in [1, pw - 2] {
+                let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
+                if cx == 0 || cx == last_x || cy == 0 || cy == last_y {
+                    self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
+                }
+            }
+        }
+        for x in 1..pw - 1 {
+            for y in [1, ph - 2] {
+                let (cx, cy) = (x - 1 + self.wx0 as usize, y - 1 + self.wy0 as usize);
+                if cx == 0 || cx == last_x || cy == 0 || cy == last_y || sy == 1 {
+                    self.terrain[lay.index(x, y)] = LETHAL_OBSTACLE;
+                }
+            }
+        }
     }
 
     /// Kernel index of costmap cell `(x, y)` (inside the window).
@@ -245,12 +297,10 @@ impl PotentialPlanner {
             (Heuristic::None, Heuristic::None)
         };
         let n = self.ws.layout.len;
-        // Both fields are cleared at once (each rewrites the runs its last search touched).
+        // Cleared by `prepare` (so these find nothing left to clear).
         let [f0, f1] = &mut self.ws.fields;
-        std::thread::scope(|s| {
-            s.spawn(|| f1.reset(n));
-            f0.reset(n);
-        });
+        f0.reset(n);
+        f1.reset(n);
         let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.layout);
         let meeting = Meeting::new();
         let [f0, f1] = &mut self.ws.fields;
@@ -309,9 +359,12 @@ impl GlobalPlanner for PotentialPlanner {
             goal,
             tolerance.unwrap_or(self.cfg.default_tolerance),
         )?;
-        let w = req.window;
-        self.ws.reset((w.xn - w.x0) as usize, (w.yn - w.y0) as usize, w.x0, w.y0);
-        self.ws.load_terrain(costmap, self.cfg.outline_map);
+        // Only the interpolated field has a meeting line that a descent crosses cleanly: without
+        // use_quadratic the potential is a 4-connected distance (a whole rectangle of cells ties
+        // for the best meeting), and a grid path is costlier than the sum there; both search
+        // from the start alone.
+        let bidirectional = self.cfg.bidirectional && self.cfg.use_quadratic && !self.cfg.use_grid_path;
+        self.ws.prepare(costmap, req.window, self.cfg.outline_map, bidirectional);
         let seed = self.ws.index(req.start_cell.0, req.start_cell.1);
         if req.start_in_inscribed {
             self.mark_escape(seed);
@@ -320,11 +373,6 @@ impl GlobalPlanner for PotentialPlanner {
         let first = self.ws.index(req.goal_cells[0].0, req.goal_cells[0].1);
         let mut expanded = 0;
         let mut found = None;
-        // Only the interpolated field has a meeting line that a descent crosses cleanly: without
-        // use_quadratic the potential is a 4-connected distance (a whole rectangle of cells ties
-        // for the best meeting), and a grid path is costlier than the sum there; both search
-        // from the start alone.
-        let bidirectional = self.cfg.bidirectional && self.cfg.use_quadratic && !self.cfg.use_grid_path;
         if bidirectional {
             let (met, e) = self.both(seed, first, cancel)?;
             expanded += e;
@@ -409,6 +457,42 @@ impl GlobalPlanner for PotentialPlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::costmap::GridGeometry;
+
+    /// The terrain in layout order holds the window's costs at padded `(x + 1, y + 1)` and
+    /// lethal everywhere else, for windows below and above the two-thread size, at offsets that
+    /// cut strips on both sides, and when a buffer of the same size is reused for another window.
+    #[test]
+    fn terrain_holds_the_window_and_a_lethal_border() {
+        for (sx, sy, w) in [
+            (37, 23, Window { x0: 3, y0: 2, xn: 30, yn: 21 }),
+            (37, 23, Window { x0: 0, y0: 0, xn: 37, yn: 23 }),
+            (37, 23, Window { x0: 5, y0: 1, xn: 32, yn: 20 }),
+            (700, 650, Window { x0: 9, y0: 4, xn: 690, yn: 641 }),
+            (700, 650, Window { x0: 1, y0: 0, xn: 700, yn: 650 }),
+        ] {
+            let geo = GridGeometry { size_x: sx, size_y: sy, resolution: 0.05, origin_x: 0.0, origin_y: 0.0 };
+            let mut c = Costmap::new(geo, 0).unwrap();
+            for y in 0..sy {
+                for x in 0..sx {
+                    c.set_cost(x, y, ((x * 7 + y * 13) % 251) as u8);
+                }
+            }
+            let mut ws = Workspace::default();
+            // A previous window of a different size and content, then this one.
+            ws.prepare(&c, Window { x0: 0, y0: 0, xn: sx / 2, yn: sy }, false, true);
+            ws.prepare(&c, w, false, true);
+            let lay = ws.layout;
+            assert_eq!(ws.terrain.len(), lay.len);
+            for i in 0..lay.len {
+                let (x, y) = lay.xy(i);
+                let inside = x >= 1 && y >= 1 && x + 1 < lay.pw && y + 1 < lay.ph;
+                let want =
+                    if inside { c.cost(w.x0 + x as u32 - 1, w.y0 + y as u32 - 1).unwrap() } else { LETHAL_OBSTACLE };
+                assert_eq!(ws.terrain[i], want, "padded cell ({x}, {y}) of window {w:?}");
+            }
+        }
+    }
 
     #[test]
     fn buffers_are_allocated_once_and_reused() {
