@@ -74,33 +74,43 @@ const PARALLEL_PREPARE: usize = 1 << 18;
 
 /// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):
 /// the window's costmap costs, lethal on the padding. Every byte is written, so a reused buffer
-/// needs no clearing; an interior strip's row is one 8-byte copy.
+/// needs no clearing. Row by row of the costmap (read in order), an interior strip's part of a
+/// row being one 8-byte copy (strip by strip, reading 8 bytes a costmap row apart, took twice
+/// as long at 2000²).
 fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usize, wy0: usize) {
-    let (pw, ph) = (lay.pw, lay.ph);
+    let (pw, ph, stride) = (lay.pw, lay.ph, lay.stride);
     let sx = c.size_x() as usize;
     let data = c.data();
-    for (k, strip) in out.chunks_exact_mut(lay.stride).enumerate() {
+    let strips = out.len() / stride;
+    // Padded columns lo .. hi of strip k lie in the window (padded 1 ..= pw − 2).
+    let span = |k: usize| {
         let x0 = 8 * (first + k);
-        // Padded columns x0 + lo .. x0 + hi of this strip lie in the window (padded 1 ..= pw − 2).
-        let lo = 1usize.saturating_sub(x0).min(8);
-        let hi = (pw - 1).saturating_sub(x0).min(8);
-        let (top, rest) = strip.split_at_mut(8);
-        top.fill(LETHAL_OBSTACLE);
-        let (rows, bottom) = rest.split_at_mut(8 * (ph - 2));
-        bottom.fill(LETHAL_OBSTACLE);
-        if lo >= hi {
-            rows.fill(LETHAL_OBSTACLE);
-            continue;
+        (1usize.saturating_sub(x0).min(8), (pw - 1).saturating_sub(x0).min(8))
+    };
+    for k in 0..strips {
+        let strip = &mut out[k * stride..(k + 1) * stride];
+        strip[..8].fill(LETHAL_OBSTACLE);
+        strip[8 * (ph - 1)..].fill(LETHAL_OBSTACLE);
+        let (lo, hi) = span(k);
+        if lo != 0 || hi != 8 {
+            // An edge strip: lethal where off the window (overwritten below where on it).
+            strip[8..8 * (ph - 1)].fill(LETHAL_OBSTACLE);
         }
-        // Costmap column of the strip's lane `lo`.
-        let cx = wx0 + x0 + lo - 1;
-        for (y, row) in rows.chunks_exact_mut(8).enumerate() {
-            let src = (y + wy0) * sx + cx;
+    }
+    for y in 1..ph - 1 {
+        let row = &data[(y - 1 + wy0) * sx..(y + wy0) * sx];
+        for k in 0..strips {
+            let (lo, hi) = span(k);
+            if lo >= hi {
+                continue;
+            }
+            // Costmap column of the strip's lane lo.
+            let cx = wx0 + 8 * (first + k) + lo - 1;
+            let at = k * stride + 8 * y;
             if lo == 0 && hi == 8 {
-                row.copy_from_slice(&data[src..src + 8]);
+                out[at..at + 8].copy_from_slice(&row[cx..cx + 8]);
             } else {
-                row.fill(LETHAL_OBSTACLE);
-                row[lo..hi].copy_from_slice(&data[src..src + hi - lo]);
+                out[at + lo..at + hi].copy_from_slice(&row[cx..cx + hi - lo]);
             }
         }
     }
@@ -419,8 +429,17 @@ impl GlobalPlanner for PotentialPlanner {
                 p
             }),
             Found::Met { at, goal } => {
-                let down_start = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
-                let down_goal = descend(1, at, rm(goal), goal_off, (0.0, 0.0));
+                let down_goal = || descend(1, at, rm(goal), goal_off, (0.0, 0.0));
+                // The two descents at once on a large window (~0.3 ms each at 2000²).
+                let (down_start, down_goal) = if ws.layout.len >= PARALLEL_PREPARE {
+                    std::thread::scope(|s| {
+                        let g = s.spawn(down_goal);
+                        let a = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
+                        (a, g.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    })
+                } else {
+                    (descend(0, at, rm(seed), req.start_offset, (0.0, 0.0)), down_goal())
+                };
                 down_start.zip(down_goal).map(|(mut a, b)| {
                     a.reverse();
                     a.extend(b.into_iter().skip(1));
