@@ -5,7 +5,9 @@
 //!
 //! Closed and blocked neighbours need no test: a closed cell's stored pattern has the sign bit set,
 //! so it reads as a negative potential that no candidate undercuts, and a blocked cell costs
-//! `f32::INFINITY`, so its candidate is infinite and undercuts nothing.
+//! `f32::INFINITY`, so its candidate is infinite and undercuts nothing. With `REOPEN` (A*), a
+//! closed neighbour is compared with its potential less `tol` times its cost instead, and a
+//! candidate below that is stored without the sign bit: the cell is open again.
 
 /// The sign bit of a stored potential: expanded.
 pub(crate) const CLOSED: u32 = 0x8000_0000;
@@ -20,6 +22,9 @@ pub(crate) struct Stencil {
     pub far: [u32; 4],
     pub diag: [u32; 4],
     pub h: [[f32; 2]; 4],
+    /// With `REOPEN`: a closed neighbour is lowered (and reopened) by a candidate below its
+    /// potential less `tol` times its cost.
+    pub tol: f32,
 }
 
 /// The candidates of a [`Stencil`], which of them lower their neighbour (bit `j` for lane `j`),
@@ -68,7 +73,7 @@ pub(crate) fn value(bits: u32) -> f32 {
 /// The four neighbours' updates, lane by lane (the reference for the SIMD version).
 #[cfg(any(test, not(target_arch = "x86_64")))]
 #[inline(always)]
-fn relax4_scalar<const QUAD: bool>(s: &Stencil) -> Relaxed {
+fn relax4_scalar<const QUAD: bool, const REOPEN: bool>(s: &Stencil) -> Relaxed {
     let [nw, ne, sw, se] = s.diag.map(value);
     // The other axis's pair of each neighbour: west (nw, sw), east (ne, se), north (nw, ne),
     // south (sw, se).
@@ -80,7 +85,9 @@ fn relax4_scalar<const QUAD: bool>(s: &Stencil) -> Relaxed {
         let ta = fmin(a[j], b[j]);
         let np = update::<QUAD>(ta, tc, s.h[j][0], s.h[j][1]);
         r.np[j] = np;
-        if np < f32::from_bits(s.pm[j]) {
+        let closed = s.pm[j] & CLOSED != 0;
+        let thr = if REOPEN && closed { value(s.pm[j]) - s.tol * s.h[j][0] } else { f32::from_bits(s.pm[j]) };
+        if np < thr {
             r.lowered |= 1 << j;
             r.store[j] = np.to_bits();
         }
@@ -90,15 +97,15 @@ fn relax4_scalar<const QUAD: bool>(s: &Stencil) -> Relaxed {
 
 /// The four neighbours' updates.
 #[inline(always)]
-pub(crate) fn relax4<const QUAD: bool>(s: &Stencil) -> Relaxed {
+pub(crate) fn relax4<const QUAD: bool, const REOPEN: bool>(s: &Stencil) -> Relaxed {
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: SSE2 is part of the x86-64 baseline.
-        unsafe { relax4_sse2::<QUAD>(s) }
+        unsafe { relax4_sse2::<QUAD, REOPEN>(s) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        relax4_scalar::<QUAD>(s)
+        relax4_scalar::<QUAD, REOPEN>(s)
     }
 }
 
@@ -106,7 +113,7 @@ pub(crate) fn relax4<const QUAD: bool>(s: &Stencil) -> Relaxed {
 /// `maxps` pick as the scalar comparisons do, and nothing is fused).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn relax4_sse2<const QUAD: bool>(s: &Stencil) -> Relaxed {
+unsafe fn relax4_sse2<const QUAD: bool, const REOPEN: bool>(s: &Stencil) -> Relaxed {
     use std::arch::x86_64::*;
     let ld = |v: &[u32; 4]| _mm_loadu_si128(v.as_ptr().cast());
     let abs = _mm_set1_epi32(!CLOSED as i32);
@@ -137,7 +144,15 @@ unsafe fn relax4_sse2<const QUAD: bool>(s: &Stencil) -> Relaxed {
     } else {
         _mm_add_ps(lo, h)
     };
-    let low = _mm_cmplt_ps(np, pm);
+    let low = if REOPEN {
+        // Closed lanes (sign set): compare with |pm| − tol · h.
+        let closed = _mm_castsi128_ps(_mm_srai_epi32::<31>(ld(&s.pm)));
+        let pm_abs = _mm_castsi128_ps(_mm_and_si128(ld(&s.pm), abs));
+        let thr = _mm_sub_ps(pm_abs, _mm_and_ps(closed, _mm_mul_ps(h, _mm_set1_ps(s.tol))));
+        _mm_cmplt_ps(np, thr)
+    } else {
+        _mm_cmplt_ps(np, pm)
+    };
     let store = _mm_or_ps(_mm_and_ps(low, np), _mm_andnot_ps(low, pm));
     let mut r = Relaxed { np: [0.0; 4], lowered: _mm_movemask_ps(low) as u32, store: [0; 4] };
     _mm_storeu_ps(r.np.as_mut_ptr(), np);
@@ -223,18 +238,20 @@ mod tests {
                 [c, 1.0 / c]
             });
             let s = Stencil {
+                tol: 0.02,
                 p,
                 pm: std::array::from_fn(|_| pattern(r, p + 60.0)),
                 far: std::array::from_fn(|_| pattern(r, p)),
                 diag: std::array::from_fn(|_| pattern(r, p)),
                 h,
             };
-            for quad in [true, false] {
-                let (a, b) = if quad {
-                    (relax4::<true>(&s), relax4_scalar::<true>(&s))
-                } else {
-                    (relax4::<false>(&s), relax4_scalar::<false>(&s))
-                };
+            let pairs = [
+                (relax4::<true, false>(&s), relax4_scalar::<true, false>(&s)),
+                (relax4::<false, false>(&s), relax4_scalar::<false, false>(&s)),
+                (relax4::<true, true>(&s), relax4_scalar::<true, true>(&s)),
+                (relax4::<false, true>(&s), relax4_scalar::<false, true>(&s)),
+            ];
+            for (a, b) in pairs {
                 assert_eq!(a.np.map(f32::to_bits), b.np.map(f32::to_bits));
                 assert_eq!((a.lowered, a.store), (b.lowered, b.store));
             }

@@ -18,8 +18,10 @@
 //! side writes (relaxed loads and stores are plain moves on x86-64 and AArch64); the sign bit
 //! marks an expanded (closed) cell. A queue entry carries the potential it was pushed with, so an
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
-//! separate closed set, and no re-expansion. An expansion updates its four neighbours at once
-//! ([`relax4`]: no branch per neighbour) and pushes only those it lowered.
+//! separate closed set. In Dijkstra order a cell is expanded once; A* reopens a cell that a later
+//! candidate undercuts by a tenth of its cost or more ([`REOPEN_TOL`]) and expands it again. An
+//! expansion updates its four neighbours at once ([`relax4`]: no branch per neighbour) and pushes
+//! only those it lowered.
 
 use super::relax::{dist4, relax4, value, Stencil, CLOSED};
 use super::{CancelToken, PlanError};
@@ -147,6 +149,19 @@ pub(crate) enum Heuristic {
     /// consistent potential with opposite signs on the two sides.
     Balanced { to: (f32, f32), from: (f32, f32), scale: f32 },
 }
+
+/// A* reopens an expanded cell when a candidate undercuts its potential by more than this
+/// fraction of its cost, and expands it again. Out of potential order a cell is often expanded
+/// before its lower neighbour on one axis is final; its potential (and all downstream of it)
+/// then comes from one axis alone, up to ~30 % of a step too high, and on the 2000² bench map
+/// the goal's A* potential ended ~8 % above the Dijkstra potential, which widened the band of
+/// cells below the goal's key. Reopening the large errors only (small ones would cascade
+/// through everything downstream), on bench maps of five seeds at 1000² and 2000²: 13–38 %
+/// fewer expansions bidirectionally (re-expansions counted; 1.37 M → 0.98 M on the 2000² bench
+/// map), −34 … +6 % one-sided, and path costs within 0.1 % of before or cheaper (0.9685 →
+/// 0.9667 of the baseline on the 2000² bench map). 0.05–0.15 all gained there, 0.1 the most.
+/// Dijkstra order needs none: its cells are final when expanded.
+const REOPEN_TOL: f32 = 0.1;
 
 /// Expansions per side and lock-step epoch of a bidirectional search.
 const QUANTUM: usize = 8192;
@@ -535,14 +550,17 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
             let (w2, e2) = (2 + edge(lx < 2), 2 + edge(lx > 5));
             map4([n.saturating_sub(w2), (n + e2).min(lay.len - 1), n.saturating_sub(16), (n + 16).min(lay.len - 1)], ld)
         };
-        let r = relax4::<QUAD>(&Stencil {
+        let st = &Stencil {
+            tol: REOPEN_TOL,
             p,
             pm: map4(ms, ld),
             far,
             diag: map4(diag, ld),
             h: map4(ms, |m| costs[*unsafe_at!(cells, m) as usize]),
-        });
-        // Unchanged where not lowered (closed, blocked, or not better): no branch per neighbour.
+        };
+        let r = if H == 0 { relax4::<QUAD, false>(st) } else { relax4::<QUAD, true>(st) };
+        // Unchanged where not lowered (closed — in A*, not by REOPEN_TOL —, blocked, or not
+        // better): no branch per neighbour. A lowered closed cell is stored open: reopened.
         for (&m, &b) in ms.iter().zip(&r.store) {
             unsafe_at!(pot, m).store(b, Relaxed);
         }
