@@ -104,6 +104,9 @@ pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanB
             let mut planner = PotentialPlanner::new(cfg);
             let cancel = CancelToken::new();
             let mut result = Err(PlanError::Cancelled);
+            // One untimed plan first: buffers are allocated by the first call and reused after
+            // (the steady state of replanning).
+            planner.plan(c, start, goal, None, &cancel)?;
             let (millis, cpu_ms) = median_wall_cpu_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
             let plan = result?;
             let mut base = None;

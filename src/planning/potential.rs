@@ -9,12 +9,14 @@
 use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
 use super::orientation::apply_orientation;
+use super::relax::value;
 use super::smoothing::smooth_path;
 use super::wavefront::{run, split, End, Field, Heuristic, Layout, Meeting, Other, Terrain};
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
 use crate::costmap::{Costmap, Window};
 use crate::geometry::Pose2;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// The reusable search state over a padded window of the costmap: `(x, y)` of the window is
 /// padded cell `(x + 1, y + 1)`; the one-cell border is lethal terrain and never reached. The
@@ -45,7 +47,7 @@ pub(crate) struct FieldView<'a> {
     wy0: u32,
     layout: Layout,
     row_magic: u64,
-    field: &'a Field,
+    pot: &'a [AtomicU32],
 }
 
 /// The kernel index of row-major padded index `i`.
@@ -59,7 +61,7 @@ impl FieldView<'_> {
     /// Potential of padded cell `i` (row-major; infinite where not reached).
     #[inline]
     pub(crate) fn p(&self, i: usize) -> f32 {
-        self.field.get(kernel_index(&self.layout, self.row_magic, i))
+        value(self.pot[kernel_index(&self.layout, self.row_magic, i)].load(Relaxed))
     }
 
     /// Costmap cell of a padded index.
@@ -196,6 +198,11 @@ impl Workspace {
     }
 
     fn view(&self, k: usize) -> FieldView<'_> {
+        self.view_of(&self.fields[k].pot)
+    }
+
+    /// A view of potentials `pot` laid out as this workspace's fields are.
+    fn view_of<'a>(&self, pot: &'a [AtomicU32]) -> FieldView<'a> {
         FieldView {
             pw: self.pw,
             ph: self.ph,
@@ -203,7 +210,7 @@ impl Workspace {
             wy0: self.wy0,
             layout: self.layout,
             row_magic: self.row_magic,
-            field: &self.fields[k],
+            pot,
         }
     }
 
@@ -214,13 +221,17 @@ impl Workspace {
     }
 }
 
+/// A path in padded cell coordinates, as the descents give it.
+type Points = Vec<(f64, f64)>;
+
 /// How the search found its path.
 enum Found {
     /// One field from the start reached this goal (kernel index).
     Single(usize),
     /// Two fields met at this row-major padded index (`goal`: a kernel index); the path runs
-    /// down each to its seed.
-    Met { at: usize, goal: usize },
+    /// down each to its seed (`down_goal`: the descent to the goal, done already; `None` if it
+    /// failed).
+    Met { at: usize, goal: usize, down_goal: Option<Points> },
 }
 
 /// navfn / GlobalPlanner (Dijkstra) and A*, from one configuration.
@@ -294,8 +305,16 @@ impl PotentialPlanner {
     }
 
     /// Two fields grown at once, from `seed` on this thread and from `goal` on another; returns
-    /// the best meeting cell (if any, a row-major padded index) and the expansions of both.
-    fn both(&mut self, seed: usize, goal: usize, cancel: &CancelToken) -> Result<(Option<usize>, usize), PlanError> {
+    /// the best meeting (if any) with the gradient descent from it down to the goal (ending
+    /// `goal_off` off the goal cell; descended on the goal's thread as soon as the search ends),
+    /// and the expansions of both.
+    fn both(
+        &mut self,
+        seed: usize,
+        goal: usize,
+        goal_off: (f64, f64),
+        cancel: &CancelToken,
+    ) -> Result<(Option<Found>, usize), PlanError> {
         let hscale = self.hscale();
         let (s_xy, g_xy) = (self.ws.xy(seed), self.ws.xy(goal));
         let (hs, hg) = if hscale > 0.0 {
@@ -311,21 +330,39 @@ impl PotentialPlanner {
         let [f0, f1] = &mut self.ws.fields;
         f0.reset(n);
         f1.reset(n);
-        let terrain = Self::terrain(&self.cfg, &self.model, &self.ws.terrain, self.ws.layout);
+        let ws = &mut self.ws;
+        let terrain = Self::terrain(&self.cfg, &self.model, &ws.terrain, ws.layout);
+        let lut = terrain.lut;
+        let (layout, row_magic) = (ws.layout, ws.row_magic);
         let meeting = Meeting::new();
-        let [f0, f1] = &mut self.ws.fields;
+        // The goal side's view (the geometry here, its field below) and costs for its descent
+        // (the terrain is shared, read only).
+        let geometry = ws.view_of(&[]);
+        let cells = &ws.terrain;
+        let cost = |i: usize| lut[cells[kernel_index(&layout, row_magic, i)] as usize];
+        let [f0, f1] = &mut ws.fields;
         let (p0, t0, q0) = split(f0);
         let (p1, t1, q1) = split(f1);
         let from_goal = Other { me: 0, pot: p1, touched: t1, seed: goal, meeting: &meeting };
         let from_start = Other { me: 1, pot: p0, touched: t0, seed, meeting: &meeting };
-        let (r0, r1) = std::thread::scope(|s| {
-            let h = s.spawn(|| run(&terrain, p1, t1, q1, goal, usize::MAX, hg, Some(&from_start), cancel));
+        let goal_rm = layout.row_major(goal);
+        let (r0, (r1, down_goal)) = std::thread::scope(|s| {
+            let h = s.spawn(|| {
+                let r = run(&terrain, p1, t1, q1, goal, usize::MAX, hg, Some(&from_start), cancel);
+                // Both sides stopped on the same decision: the best meeting is final (or the
+                // search failed, and the descent is not used).
+                let (sum, at) = meeting.get();
+                let down = (r.is_ok() && sum.is_finite()).then(|| {
+                    gradient_path(&FieldView { pot: p1, ..geometry }, &cost, at, goal_rm, goal_off, (0.0, 0.0))
+                });
+                (r, down)
+            });
             let r0 = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
             (r0, h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
         });
         let expanded = r0?.1 + r1?.1;
         let (sum, at) = meeting.get();
-        Ok((sum.is_finite().then_some(at), expanded))
+        Ok((sum.is_finite().then(|| Found::Met { at, goal, down_goal: down_goal.flatten() }), expanded))
     }
 
     /// Rewrites the blocked-but-not-lethal region around a start that lies in it (the inscribed
@@ -384,9 +421,10 @@ impl GlobalPlanner for PotentialPlanner {
         let mut expanded = 0;
         let mut found = None;
         if bidirectional {
-            let (met, e) = self.both(seed, first, cancel)?;
+            let first_cell = self.ws.view(0).cell(self.ws.layout.row_major(first));
+            let (met, e) = self.both(seed, first, req.goal_offset_for(first_cell), cancel)?;
             expanded += e;
-            found = met.map(|at| Found::Met { at, goal: first });
+            found = met;
         }
         if found.is_none() && (!bidirectional || req.goal_cells.len() > 1) {
             let target = if bidirectional { usize::MAX } else { first };
@@ -407,8 +445,8 @@ impl GlobalPlanner for PotentialPlanner {
         let Some(found) = found else {
             return Err(req.no_path_error());
         };
-        let goal_index = match found {
-            Found::Single(g) | Found::Met { goal: g, .. } => g,
+        let goal_index = match &found {
+            Found::Single(g) | Found::Met { goal: g, .. } => *g,
         };
         let goal_cell = self.ws.view(0).cell(self.ws.layout.row_major(goal_index));
         let goal_off = req.goal_offset_for(goal_cell);
@@ -428,18 +466,8 @@ impl GlobalPlanner for PotentialPlanner {
                 p.reverse();
                 p
             }),
-            Found::Met { at, goal } => {
-                let down_goal = || descend(1, at, rm(goal), goal_off, (0.0, 0.0));
-                // The two descents at once on a large window (~0.3 ms each at 2000²).
-                let (down_start, down_goal) = if ws.layout.len >= PARALLEL_PREPARE {
-                    std::thread::scope(|s| {
-                        let g = s.spawn(down_goal);
-                        let a = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
-                        (a, g.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                    })
-                } else {
-                    (descend(0, at, rm(seed), req.start_offset, (0.0, 0.0)), down_goal())
-                };
+            Found::Met { at, down_goal, .. } => {
+                let down_start = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
                 down_start.zip(down_goal).map(|(mut a, b)| {
                     a.reverse();
                     a.extend(b.into_iter().skip(1));
