@@ -76,9 +76,9 @@ const PARALLEL_PREPARE: usize = 1 << 18;
 
 /// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):
 /// the window's costmap costs, lethal on the padding. Every byte is written, so a reused buffer
-/// needs no clearing. Row by row of the costmap (read in order), an interior strip's part of a
-/// row being one 8-byte copy (strip by strip, reading 8 bytes a costmap row apart, took twice
-/// as long at 2000²).
+/// needs no clearing. Eight costmap rows at a time: each interior strip then receives one whole
+/// 64-byte line (eight 8-byte rows) from a block of rows that stays in L1 (a strip at a time
+/// took ~3× as long at 2000², a row at a time ~1.5×).
 fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usize, wy0: usize) {
     let (pw, ph, stride) = (lay.pw, lay.ph, lay.stride);
     let sx = c.size_x() as usize;
@@ -89,32 +89,44 @@ fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usi
         let x0 = 8 * (first + k);
         (1usize.saturating_sub(x0).min(8), (pw - 1).saturating_sub(x0).min(8))
     };
+    // The strips wholly inside the window, k_lo .. k_hi.
+    let k_lo = (0..strips).find(|&k| span(k) == (0, 8)).unwrap_or(strips);
+    let k_hi = (k_lo..strips).find(|&k| span(k) != (0, 8)).unwrap_or(strips);
     for k in 0..strips {
         let strip = &mut out[k * stride..(k + 1) * stride];
         strip[..8].fill(LETHAL_OBSTACLE);
         strip[8 * (ph - 1)..].fill(LETHAL_OBSTACLE);
-        let (lo, hi) = span(k);
-        if lo != 0 || hi != 8 {
-            // An edge strip: lethal where off the window (overwritten below where on it).
+        if !(k_lo..k_hi).contains(&k) {
+            // An edge strip: lethal where off the window, then its part of each row.
             strip[8..8 * (ph - 1)].fill(LETHAL_OBSTACLE);
+            let (lo, hi) = span(k);
+            if lo < hi {
+                let cx = wx0 + 8 * (first + k) + lo - 1;
+                for y in 1..ph - 1 {
+                    let src = (y - 1 + wy0) * sx + cx;
+                    strip[8 * y + lo..8 * y + hi].copy_from_slice(&data[src..src + hi - lo]);
+                }
+            }
         }
     }
-    for y in 1..ph - 1 {
-        let row = &data[(y - 1 + wy0) * sx..(y + wy0) * sx];
-        for k in 0..strips {
-            let (lo, hi) = span(k);
-            if lo >= hi {
-                continue;
-            }
-            // Costmap column of the strip's lane lo.
-            let cx = wx0 + 8 * (first + k) + lo - 1;
+    if k_lo >= k_hi {
+        return;
+    }
+    // Costmap column of lane 0 of strip k_lo.
+    let cx0 = wx0 + 8 * (first + k_lo) - 1;
+    let mut y = 1;
+    while y < ph - 1 {
+        let rows = (ph - 1 - y).min(8);
+        for k in k_lo..k_hi {
             let at = k * stride + 8 * y;
-            if lo == 0 && hi == 8 {
-                out[at..at + 8].copy_from_slice(&row[cx..cx + 8]);
-            } else {
-                out[at + lo..at + hi].copy_from_slice(&row[cx..cx + hi - lo]);
+            let dst = &mut out[at..at + 8 * rows];
+            let col = cx0 + 8 * (k - k_lo);
+            for (r, d) in dst.chunks_exact_mut(8).enumerate() {
+                let src = (y - 1 + r + wy0) * sx + col;
+                d.copy_from_slice(&data[src..src + 8]);
             }
         }
+        y += rows;
     }
 }
 
