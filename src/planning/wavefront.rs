@@ -160,7 +160,9 @@ pub(crate) enum Heuristic {
 /// fewer expansions bidirectionally (re-expansions counted; 1.37 M → 0.98 M on the 2000² bench
 /// map), −34 … +6 % one-sided, and path costs within 0.1 % of before or cheaper (0.9685 →
 /// 0.9667 of the baseline on the 2000² bench map). 0.05–0.15 all gained there, 0.1 the most.
-/// Dijkstra order needs none: its cells are final when expanded.
+/// Small windows gain little or lose: 400² bench map 49.5 k → 53.4 k expansions bidirectionally
+/// (62.6 k → 56.6 k one-sided), 300² test maps +3 … +14 % one-sided. Dijkstra order needs none:
+/// its cells are final when expanded.
 const REOPEN_TOL: f32 = 0.1;
 
 /// Expansions per side and lock-step epoch of a bidirectional search.
