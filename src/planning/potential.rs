@@ -71,7 +71,11 @@ impl FieldView<'_> {
     }
 }
 
-/// Windows of at least this many padded cells are prepared on two threads.
+/// Windows of at least this many padded cells are prepared on two threads; for a bidirectional
+/// search, windows of any size are: the preparation's second thread also wakes the core the
+/// search's second side will run on (with one thread per plan, that side started on a core that
+/// had gone idle since the last plan, and the bidirectional navfn row of `bench plan` at 400²
+/// took 2.0 ms instead of 1.1 in most runs).
 const PARALLEL_PREPARE: usize = 1 << 18;
 
 /// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):
@@ -149,7 +153,7 @@ impl Workspace {
             self.terrain.resize(lay.len, LETHAL_OBSTACLE);
         }
         let [f0, f1] = &mut self.fields;
-        if lay.len >= PARALLEL_PREPARE {
+        if lay.len >= PARALLEL_PREPARE || both {
             let half = lay.len / lay.stride / 2;
             let (a, b) = self.terrain.split_at_mut(half * lay.stride);
             std::thread::scope(|s| {
