@@ -244,10 +244,10 @@ type Points = Vec<(f64, f64)>;
 enum Found {
     /// One field from the start reached this goal (kernel index).
     Single(usize),
-    /// Two fields met at this row-major padded index (`goal`: a kernel index); the path runs
-    /// down each to its seed (`down_goal`: the descent to the goal, done already; `None` if it
-    /// failed).
-    Met { at: usize, goal: usize, down_goal: Option<Points> },
+    /// Two fields met (`goal`: a kernel index); the path runs down each from the best meeting
+    /// cell to its seed (`down`: the descents to the start and to the goal, done already; `None`
+    /// where one failed).
+    Met { goal: usize, down: [Option<Points>; 2] },
 }
 
 /// navfn / GlobalPlanner (Dijkstra) and A*, from one configuration.
@@ -321,13 +321,14 @@ impl PotentialPlanner {
     }
 
     /// Two fields grown at once, from `seed` on this thread and from `goal` on another; returns
-    /// the best meeting (if any) with the gradient descent from it down to the goal (ending
-    /// `goal_off` off the goal cell; descended on the goal's thread as soon as the search ends),
-    /// and the expansions of both.
+    /// the best meeting (if any) with the gradient descents from it down to the start and the
+    /// goal (ending `start_off` / `goal_off` off their cells; each side descends its own field on
+    /// its own thread as soon as the search ends), and the expansions of both.
     fn both(
         &mut self,
         seed: usize,
         goal: usize,
+        start_off: (f64, f64),
         goal_off: (f64, f64),
         cancel: &CancelToken,
     ) -> Result<(Option<Found>, usize), PlanError> {
@@ -361,24 +362,28 @@ impl PotentialPlanner {
         let (p1, t1, q1) = split(f1);
         let from_goal = Other { me: 0, pot: p1, touched: t1, seed: goal, meeting: &meeting };
         let from_start = Other { me: 1, pot: p0, touched: t0, seed, meeting: &meeting };
-        let goal_rm = layout.row_major(goal);
-        let (r0, (r1, down_goal)) = std::thread::scope(|s| {
+        let (seed_rm, goal_rm) = (layout.row_major(seed), layout.row_major(goal));
+        // Each side descends its own field from the meeting as soon as the search ends: both
+        // sides stopped on the same decision, so the best meeting is final (or the search failed,
+        // and the descents are not used).
+        let descend = |r: &Result<(End, usize), PlanError>, pot, to, to_off| {
+            let (sum, at) = meeting.get();
+            (r.is_ok() && sum.is_finite())
+                .then(|| gradient_path(&FieldView { pot, ..geometry }, &cost, at, to, to_off, (0.0, 0.0)))
+        };
+        let ((r0, down0), (r1, down1)) = std::thread::scope(|s| {
             let h = s.spawn(|| {
                 let r = run(&terrain, p1, t1, q1, goal, usize::MAX, hg, Some(&from_start), cancel);
-                // Both sides stopped on the same decision: the best meeting is final (or the
-                // search failed, and the descent is not used).
-                let (sum, at) = meeting.get();
-                let down = (r.is_ok() && sum.is_finite()).then(|| {
-                    gradient_path(&FieldView { pot: p1, ..geometry }, &cost, at, goal_rm, goal_off, (0.0, 0.0))
-                });
+                let down = descend(&r, p1, goal_rm, goal_off);
                 (r, down)
             });
-            let r0 = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
-            (r0, h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            let r = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
+            let down = descend(&r, p0, seed_rm, start_off);
+            ((r, down), h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
         });
         let expanded = r0?.1 + r1?.1;
-        let (sum, at) = meeting.get();
-        Ok((sum.is_finite().then(|| Found::Met { at, goal, down_goal: down_goal.flatten() }), expanded))
+        let (sum, _) = meeting.get();
+        Ok((sum.is_finite().then(|| Found::Met { goal, down: [down0.flatten(), down1.flatten()] }), expanded))
     }
 
     /// Rewrites the blocked-but-not-lethal region around a start that lies in it (the inscribed
@@ -438,7 +443,7 @@ impl GlobalPlanner for PotentialPlanner {
         let mut found = None;
         if bidirectional {
             let first_cell = self.ws.view(0).cell(self.ws.layout.row_major(first));
-            let (met, e) = self.both(seed, first, req.goal_offset_for(first_cell), cancel)?;
+            let (met, e) = self.both(seed, first, req.start_offset, req.goal_offset_for(first_cell), cancel)?;
             expanded += e;
             found = met;
         }
@@ -482,14 +487,11 @@ impl GlobalPlanner for PotentialPlanner {
                 p.reverse();
                 p
             }),
-            Found::Met { at, down_goal, .. } => {
-                let down_start = descend(0, at, rm(seed), req.start_offset, (0.0, 0.0));
-                down_start.zip(down_goal).map(|(mut a, b)| {
-                    a.reverse();
-                    a.extend(b.into_iter().skip(1));
-                    a
-                })
-            }
+            Found::Met { down: [down_start, down_goal], .. } => down_start.zip(down_goal).map(|(mut a, b)| {
+                a.reverse();
+                a.extend(b.into_iter().skip(1));
+                a
+            }),
         };
         let Some(pts) = cells_path else {
             return Err(req.no_path_error());
