@@ -36,6 +36,16 @@ fn costmap_from(rows: &[&str]) -> LayeredCostmap {
     lc
 }
 
+/// The first free cell (cost 0) on the diagonal from `(x, y)` up and to the right.
+fn free_diagonally_from(c: &Costmap, x: u32, y: u32) -> (u32, u32) {
+    let (mut x, mut y) = (x, y);
+    while c.cost(x, y) != Some(0) {
+        x += 1;
+        y += 1;
+    }
+    (x, y)
+}
+
 fn plan(cfg: PlannerConfig, c: &Costmap, s: (f64, f64), g: (f64, f64), tol: Option<f64>) -> Result<Plan, PlanError> {
     PotentialPlanner::new(cfg).plan(c, Pose2::new(s.0, s.1, 0.0), Pose2::new(g.0, g.1, 0.0), tol, &CancelToken::new())
 }
@@ -346,12 +356,8 @@ fn astar_matches_the_dijkstra_potential_cost() {
         let lc = ferrobase::bench::bench_costmap_for_planning(200, 20 + seed).unwrap();
         let c = lc.master();
         let model = CostModel::new(&PlannerConfig::global_planner());
-        let free = |x: u32, y: u32| -> (f64, f64) {
-            let (mut x, mut y) = (x, y);
-            while c.cost(x, y) != Some(0) {
-                x += 1;
-                y += 1;
-            }
+        let free = |x: u32, y: u32| {
+            let (x, y) = free_diagonally_from(c, x, y);
             c.map_to_world(x, y)
         };
         let (s, g) = (free(3, 3), free(150, 150));
@@ -374,14 +380,7 @@ fn astar_potential_stays_near_the_dijkstra_potential() {
     for seed in [0, 1, 2, 5u64] {
         let lc = ferrobase::bench::bench_costmap_for_planning(300, 40 + seed).unwrap();
         let c = lc.master();
-        let free = |x: u32, y: u32| -> (u32, u32) {
-            let (mut x, mut y) = (x, y);
-            while c.cost(x, y) != Some(0) {
-                x += 1;
-                y += 1;
-            }
-            (x, y)
-        };
+        let free = |x: u32, y: u32| free_diagonally_from(c, x, y);
         let (s, g) = (free(3, 3), free(250, 260));
         let (sw, gw) = (c.map_to_world(s.0, s.1), c.map_to_world(g.0, g.1));
         let at_goal = |cfg: PlannerConfig| {
@@ -431,12 +430,8 @@ fn smoother_never_leaves_the_cost_bound_and_shortens_the_path() {
     for seed in 0..5u64 {
         let lc = ferrobase::bench::bench_costmap_for_planning(160, 40 + seed).unwrap();
         let c = lc.master();
-        let free = |x: u32, y: u32| -> (f64, f64) {
-            let (mut x, mut y) = (x, y);
-            while c.cost(x, y) != Some(0) {
-                x += 1;
-                y += 1;
-            }
+        let free = |x: u32, y: u32| {
+            let (x, y) = free_diagonally_from(c, x, y);
             c.map_to_world(x, y)
         };
         let (s, g) = (free(3, 3), free(120, 130));
