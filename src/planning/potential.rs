@@ -137,7 +137,8 @@ fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usi
 impl Workspace {
     /// Sets the window and readies the buffers for a search over it: the terrain loaded (and
     /// outlined if asked), field 0 cleared, and field 1 too for a bidirectional search. A large
-    /// window is done on two threads (half the terrain and one field each).
+    /// window, or any for a bidirectional search, is done on two threads (half the terrain and
+    /// one field each; see [`PARALLEL_PREPARE`]).
     fn prepare(&mut self, c: &Costmap, w: Window, outline: bool, both: bool) {
         self.pw = (w.xn - w.x0) as usize + 2;
         self.ph = (w.yn - w.y0) as usize + 2;
@@ -169,9 +170,6 @@ impl Workspace {
         } else {
             load_strips(&mut self.terrain, 0, &lay, c, wx0, wy0);
             f0.reset(lay.len);
-            if both {
-                f1.reset(lay.len);
-            }
         }
         if outline {
             self.outline(c);
@@ -352,8 +350,8 @@ impl PotentialPlanner {
         let lut = terrain.lut;
         let (layout, row_magic) = (ws.layout, ws.row_magic);
         let meeting = Meeting::new();
-        // The goal side's view (the geometry here, its field below) and costs for its descent
-        // (the terrain is shared, read only).
+        // The sides' views (the geometry here, the field each side's) and costs for their
+        // descents (the terrain is shared, read only).
         let geometry = ws.view_of(&[]);
         let cells = &ws.terrain;
         let cost = |i: usize| lut[cells[kernel_index(&layout, row_magic, i)] as usize];

@@ -19,7 +19,7 @@
 //! marks an expanded (closed) cell. A queue entry carries the potential it was pushed with, so an
 //! entry whose cell has since been lowered or expanded no longer matches and is skipped: no
 //! separate closed set. In Dijkstra order a cell is expanded once; A* reopens a cell that a later
-//! candidate undercuts by a tenth of its cost or more ([`REOPEN_TOL`]) and expands it again. An
+//! candidate undercuts by more than a tenth of its cost ([`REOPEN_TOL`]) and expands it again. An
 //! expansion updates its four neighbours at once ([`relax4`]: no branch per neighbour) and pushes
 //! only those it lowered.
 
