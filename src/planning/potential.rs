@@ -340,11 +340,7 @@ impl PotentialPlanner {
         } else {
             (Heuristic::None, Heuristic::None)
         };
-        let n = self.ws.layout.len;
-        // Cleared by `prepare` (so these find nothing left to clear).
-        let [f0, f1] = &mut self.ws.fields;
-        f0.reset(n);
-        f1.reset(n);
+        // Both fields were cleared by `prepare` (called with `both`), on two threads.
         let ws = &mut self.ws;
         let terrain = Self::terrain(&self.cfg, &self.model, &ws.terrain, ws.layout);
         let lut = terrain.lut;
