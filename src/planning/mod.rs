@@ -7,6 +7,7 @@ mod baseline;
 mod config;
 mod cost;
 mod extract;
+mod helper;
 mod orientation;
 mod potential;
 mod relax;

@@ -8,6 +8,7 @@
 
 use super::cost::CostModel;
 use super::extract::{gradient_path, grid_path};
+use super::helper::Helper;
 use super::orientation::apply_orientation;
 use super::relax::value;
 use super::smoothing::smooth_path;
@@ -37,6 +38,8 @@ pub(crate) struct Workspace {
     /// an escaped inscribed region is rewritten to `lethal_cost − 1`.
     terrain: Vec<u8>,
     fields: [Field; 2],
+    /// The second thread of the two-thread steps.
+    helper: Helper,
 }
 
 /// One field of the workspace, for path extraction, by row-major padded index.
@@ -157,16 +160,18 @@ impl Workspace {
         if lay.len >= PARALLEL_PREPARE || both {
             let half = lay.len / lay.stride / 2;
             let (a, b) = self.terrain.split_at_mut(half * lay.stride);
-            std::thread::scope(|s| {
-                s.spawn(|| {
+            self.helper.join(
+                || {
+                    load_strips(a, 0, &lay, c, wx0, wy0);
+                    f0.reset(lay.len);
+                },
+                || {
                     load_strips(b, half, &lay, c, wx0, wy0);
                     if both {
                         f1.reset(lay.len);
                     }
-                });
-                load_strips(a, 0, &lay, c, wx0, wy0);
-                f0.reset(lay.len);
-            });
+                },
+            );
         } else {
             load_strips(&mut self.terrain, 0, &lay, c, wx0, wy0);
             f0.reset(lay.len);
@@ -365,16 +370,18 @@ impl PotentialPlanner {
             (r.is_ok() && sum.is_finite())
                 .then(|| gradient_path(&FieldView { pot, ..geometry }, &cost, at, to, to_off, (0.0, 0.0)))
         };
-        let ((r0, down0), (r1, down1)) = std::thread::scope(|s| {
-            let h = s.spawn(|| {
+        let ((r0, down0), (r1, down1)) = ws.helper.join(
+            || {
+                let r = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
+                let down = descend(&r, p0, seed_rm, start_off);
+                (r, down)
+            },
+            || {
                 let r = run(&terrain, p1, t1, q1, goal, usize::MAX, hg, Some(&from_start), cancel);
                 let down = descend(&r, p1, goal_rm, goal_off);
                 (r, down)
-            });
-            let r = run(&terrain, p0, t0, q0, seed, usize::MAX, hs, Some(&from_goal), cancel);
-            let down = descend(&r, p0, seed_rm, start_off);
-            ((r, down), h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-        });
+            },
+        );
         let expanded = r0?.1 + r1?.1;
         let (sum, _) = meeting.get();
         Ok((sum.is_finite().then(|| Found::Met { goal, down: [down0.flatten(), down1.flatten()] }), expanded))
