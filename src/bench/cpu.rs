@@ -24,18 +24,25 @@ pub fn process_cpu_ms() -> f64 {
     f64::NAN
 }
 
-/// Medians of the wall and the process CPU time of `reps` runs of `f`, milliseconds.
+/// The median wall time of `reps` runs of `f` and their mean process CPU time, milliseconds.
+/// The CPU time is the process's total over all runs, read after a pause of a few ms: a thread
+/// that keeps running between calls (a planner's kept second thread) has its CPU time accounted
+/// only when it stops or at a scheduler tick, so a reading right after one run misses most of it.
 pub fn median_wall_cpu_ms(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
-    let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..reps.max(1))
+    let reps = reps.max(1);
+    let c0 = process_cpu_ms();
+    let mut wall: Vec<f64> = (0..reps)
         .map(|_| {
-            let (s, c) = (std::time::Instant::now(), process_cpu_ms());
+            let s = std::time::Instant::now();
             f();
-            (s.elapsed().as_secs_f64() * 1e3, process_cpu_ms() - c)
+            s.elapsed().as_secs_f64() * 1e3
         })
-        .unzip();
+        .collect();
+    // Long enough for the planner's kept thread to park (it spins 200 µs after a job).
+    std::thread::sleep(std::time::Duration::from_millis(5));
+    let cpu = (process_cpu_ms() - c0) / reps as f64;
     wall.sort_by(f64::total_cmp);
-    cpu.sort_by(f64::total_cmp);
-    (wall[wall.len() / 2], cpu[cpu.len() / 2])
+    (wall[wall.len() / 2], cpu)
 }
 
 #[cfg(test)]

@@ -19,7 +19,8 @@ pub struct PlanBenchRow {
     pub planner: String,
     /// Median planning time, ms.
     pub millis: f64,
-    /// Median process CPU time of a plan (both threads of a bidirectional search), ms.
+    /// Mean process CPU time of a plan (both threads of a bidirectional search, with the second
+    /// thread's spin after its jobs), ms.
     pub cpu_ms: f64,
     /// `cpu_ms` per expanded cell, ns.
     pub cpu_ns_per_expanded: f64,

@@ -2,7 +2,7 @@
 //! ring of FIFO buckets, from one seed. It runs alone (to a target cell or to exhaustion) or as one
 //! side of a bidirectional search, where a second thread grows a field from the other end.
 //!
-//! The two sides run in lock step of epochs of equal work: each expands [`QUANTUM`] cells (then
+//! The two sides run in lock step of epochs of equal work: each expands the same number of cells ([`QUANTUM`]; then
 //! finishes its bucket), both wait for each other, then each checks the cells it expanded in that
 //! epoch against the other's (now still) field for the best meeting sum `potential + other
 //! potential`, they wait again, and both stop once their key bounds add up to the best sum (with
@@ -165,8 +165,13 @@ pub(crate) enum Heuristic {
 /// its cells are final when expanded.
 const REOPEN_TOL: f32 = 0.1;
 
-/// Expansions per side and lock-step epoch of a bidirectional search.
+/// Expansions per side and lock-step epoch of a bidirectional search: a 64th of the window's
+/// cells, within `QUANTUM_MIN ..= QUANTUM`. The stop rule is checked at epoch ends, so a side
+/// overshoots by half an epoch on average; at 2000² epochs below 8192 cost more in barriers than
+/// they save. At 400² (2563 per epoch instead of 8192), over the bench maps of seeds 1–8:
+/// bidirectional navfn 4.7 % and A* 11 % fewer expansions; at 1000² and above it is 8192.
 const QUANTUM: usize = 8192;
+const QUANTUM_MIN: usize = 1024;
 
 /// Packs a meeting: sum bits (non-negative floats order like their bits) over the cell's
 /// row-major index, so the smallest packed value is the best sum, ties to the lower row-major
@@ -456,6 +461,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
     let costs: [[f32; 2]; 256] = std::array::from_fn(|c| [t.lut[c], t.inv_lut[c]]);
     let lut = &t.lut;
     q.closed.clear();
+    let quantum = (lay.len / 64).clamp(QUANTUM_MIN, QUANTUM);
     let mut epochs = 0u64;
 
     // Every index the loop touches is within a cell of an interior cell (the seed, or one whose
@@ -496,7 +502,7 @@ fn kernel<const H: u8, const BI: bool, const QUAD: bool>(
                 break End::Exhausted;
             }
             cur += 1;
-            if let Some(o) = other.filter(|_| queued == 0 || since >= QUANTUM) {
+            if let Some(o) = other.filter(|_| queued == 0 || since >= quantum) {
                 // A dry side keeps passing the barriers until the other agrees to stop. Every
                 // bucket below `cur` is expanded: keys below `cur · width` are final.
                 since = 0;
