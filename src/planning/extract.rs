@@ -58,28 +58,30 @@ fn grid_step(ws: &Workspace, cost: &dyn Fn(usize) -> f32, n: usize) -> usize {
     best.1
 }
 
-/// Normalised gradient of the potential at cell `n` (pointing downhill is its negative).
-fn gradient(ws: &Workspace, n: usize) -> (f64, f64) {
-    let p = |i: usize| ws.p(i);
-    let pw = ws.pw;
-    let cv = p(n) as f64;
-    let (mut dx, mut dy) = (0.0, 0.0);
-    if !p(n).is_finite() {
+/// Normalised gradient of the potential at cell `(r, c)` of a 4 × 4 block of potentials (`r`,
+/// `c` in 1..=2; pointing downhill is its negative).
+fn gradient(b: &[[f32; 4]; 4], r: usize, c: usize) -> (f64, f64) {
+    let at = b[r][c];
+    if !at.is_finite() {
         return (0.0, 0.0);
     }
-    if p(n - 1).is_finite() {
-        dx += p(n - 1) as f64 - cv;
+    let cv = at as f64;
+    let (mut dx, mut dy) = (0.0, 0.0);
+    if b[r][c - 1].is_finite() {
+        dx += b[r][c - 1] as f64 - cv;
     }
-    if p(n + 1).is_finite() {
-        dx += cv - p(n + 1) as f64;
+    if b[r][c + 1].is_finite() {
+        dx += cv - b[r][c + 1] as f64;
     }
-    if p(n - pw).is_finite() {
-        dy += p(n - pw) as f64 - cv;
+    if b[r - 1][c].is_finite() {
+        dy += b[r - 1][c] as f64 - cv;
     }
-    if p(n + pw).is_finite() {
-        dy += cv - p(n + pw) as f64;
+    if b[r + 1][c].is_finite() {
+        dy += cv - b[r + 1][c] as f64;
     }
-    let norm = dx.hypot(dy);
+    // (Not `hypot`: its overflow care costs more than the rest of the step, and these squares
+    // stay far inside f64.)
+    let norm = (dx * dx + dy * dy).sqrt();
     if norm > 0.0 {
         (dx / norm, dy / norm)
     } else {
@@ -114,9 +116,22 @@ pub(crate) fn gradient_path(
         out.push((px, py));
         let k = out.len();
         let oscillating = k > 2 && out[k - 1] == out[k - 3];
-        let near_edge = [n - pw - 1, n - pw, n - pw + 1, n - 1, n, n + 1, n + pw - 1, n + pw, n + pw + 1]
-            .iter()
-            .any(|&m| !ws.p(m).is_finite());
+        // The 4 × 4 block of potentials around the position: rows and columns −1 ..= 2 of
+        // `base`, the lower left of the four cells the gradient is interpolated from. `n` is
+        // block cell (nr, nc), and its 3 × 3 neighbourhood is read first: when all of it is
+        // reached, none of it is padding, so the rest of the block lies in the window.
+        let (ix, iy) = (if dx < 0.0 { -1 } else { 0 }, if dy < 0.0 { -1isize } else { 0 });
+        let base = (n as isize + iy * pw as isize + ix) as usize;
+        let (nr, nc) = ((1 - iy) as usize, (1 - ix) as usize);
+        let at = |r: usize, c: usize| ws.p(base + r * pw + c - pw - 1);
+        let mut block = [[f32::INFINITY; 4]; 4];
+        let mut near_edge = false;
+        for (r, row) in block.iter_mut().enumerate().skip(nr - 1).take(3) {
+            for (c, v) in row.iter_mut().enumerate().skip(nc - 1).take(3) {
+                *v = at(r, c);
+                near_edge |= !v.is_finite();
+            }
+        }
         if near_edge || oscillating {
             let m = grid_step(ws, cost, n);
             if m == n || !ws.p(m).is_finite() {
@@ -127,17 +142,22 @@ pub(crate) fn gradient_path(
             dy = 0.0;
             continue;
         }
+        for (r, row) in block.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                if r.abs_diff(nr) > 1 || c.abs_diff(nc) > 1 {
+                    *v = at(r, c);
+                }
+            }
+        }
         // Bilinear interpolation of the gradient from the four cells around the position.
-        let (ix, iy) = (if dx < 0.0 { -1 } else { 0 }, if dy < 0.0 { -1isize } else { 0 });
-        let base = (n as isize + iy * pw as isize + ix) as usize;
         let (fx, fy) = (dx - ix as f64, dy - iy as f64);
-        let g00 = gradient(ws, base);
-        let g10 = gradient(ws, base + 1);
-        let g01 = gradient(ws, base + pw);
-        let g11 = gradient(ws, base + pw + 1);
+        let g00 = gradient(&block, 1, 1);
+        let g10 = gradient(&block, 1, 2);
+        let g01 = gradient(&block, 2, 1);
+        let g11 = gradient(&block, 2, 2);
         let gx = (1.0 - fy) * ((1.0 - fx) * g00.0 + fx * g10.0) + fy * ((1.0 - fx) * g01.0 + fx * g11.0);
         let gy = (1.0 - fy) * ((1.0 - fx) * g00.1 + fx * g10.1) + fy * ((1.0 - fx) * g01.1 + fx * g11.1);
-        let norm = gx.hypot(gy);
+        let norm = (gx * gx + gy * gy).sqrt();
         if norm == 0.0 {
             let m = grid_step(ws, cost, n);
             if m == n {

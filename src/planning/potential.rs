@@ -70,7 +70,10 @@ impl FieldView<'_> {
     /// Costmap cell of a padded index.
     #[inline]
     pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
-        ((i % self.pw) as u32 - 1 + self.wx0, (i / self.pw) as u32 - 1 + self.wy0)
+        // The row by one multiplication (`row_magic`), not a division: path extraction asks
+        // this for every step.
+        let y = ((i as u128 * self.row_magic as u128) >> 64) as usize;
+        ((i - y * self.pw) as u32 - 1 + self.wx0, y as u32 - 1 + self.wy0)
     }
 }
 
