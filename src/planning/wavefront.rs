@@ -329,6 +329,17 @@ pub(crate) fn run(
     other: Option<&Other>,
     cancel: &CancelToken,
 ) -> Result<(End, usize), PlanError> {
+    /// Marks the search failed if this side panics, so the other side leaves its barrier (and
+    /// the panic reaches the caller) instead of waiting for this side for ever.
+    struct FailOnPanic<'a>(Option<&'a Meeting>);
+    impl Drop for FailOnPanic<'_> {
+        fn drop(&mut self) {
+            if let Some(m) = self.0.filter(|_| std::thread::panicking()) {
+                m.failed.store(true, Relaxed);
+            }
+        }
+    }
+    let _guard = FailOnPanic(other.map(|o| o.meeting));
     let r = match (heur, other.is_some(), t.quadratic) {
         (Heuristic::None, false, true) => {
             kernel::<0, false, true>(t, pot, touched, q, seed, target, heur, other, cancel)
