@@ -32,7 +32,9 @@ pub fn apply_orientation(poses: &mut [Pose2], start: Pose2, mode: OrientationMod
         return;
     }
     let window = window.max(1);
-    let forward: Vec<f64> = (0..n - 1).map(|i| along(poses, i, window)).collect();
+    // The heading along the path at each pose but the last (an atan2 each: only the modes that
+    // use it compute it).
+    let forward = |poses: &[Pose2]| -> Vec<f64> { (0..n - 1).map(|i| along(poses, i, window)).collect() };
     match mode {
         OrientationMode::None => {
             for p in &mut poses[..n - 1] {
@@ -49,6 +51,7 @@ pub fn apply_orientation(poses: &mut [Pose2], start: Pose2, mode: OrientationMod
                 OrientationMode::Rightward => std::f64::consts::FRAC_PI_2,
                 _ => 0.0,
             };
+            let forward = forward(poses);
             for (p, &a) in poses[..n - 1].iter_mut().zip(&forward) {
                 p.yaw = normalize_angle(a + turn);
             }
@@ -58,6 +61,7 @@ pub fn apply_orientation(poses: &mut [Pose2], start: Pose2, mode: OrientationMod
             interpolate(poses, 0, n - 1);
         }
         OrientationMode::ForwardThenInterpolate => {
+            let forward = forward(poses);
             for (p, &a) in poses[..n - 1].iter_mut().zip(&forward) {
                 p.yaw = a;
             }
