@@ -280,6 +280,10 @@ enum BenchCommand {
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 5)]
         reps: usize,
+        /// Only these rows (repeatable): navfn, global_planner, astar, or one of them with
+        /// `_unidirectional`; default all six.
+        #[arg(long)]
+        planner: Vec<String>,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -908,12 +912,12 @@ fn main() -> Result<()> {
             emit(json, serde_json::json!({ "rows": rows }), human);
             Ok(())
         }
-        Command::Bench { command: BenchCommand::Plan { size, reps, json } } => {
+        Command::Bench { command: BenchCommand::Plan { size, reps, planner, json } } => {
             let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
             if sizes.iter().any(|&n| n < 20) {
                 bail!("--size must be at least 20");
             }
-            let rows = ferrobase::bench::bench_plan(&sizes, reps)?;
+            let rows = ferrobase::bench::bench_plan(&sizes, reps, &planner)?;
             let mut human = String::from(
                 "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  cpu_ns/cell",
             );

@@ -191,6 +191,29 @@ fn bench_plan_reports_rows_for_every_planner() {
 }
 
 #[test]
+fn bench_plan_runs_only_the_planners_asked_for_and_names_an_unknown_one() {
+    let v = json(&ferrobase(&[
+        "bench",
+        "plan",
+        "--size",
+        "120",
+        "--reps",
+        "1",
+        "--planner",
+        "astar",
+        "--planner",
+        "navfn_unidirectional",
+        "--json",
+    ]));
+    let names: Vec<&str> = v["rows"].as_array().unwrap().iter().map(|r| r["planner"].as_str().unwrap()).collect();
+    assert_eq!(names, ["astar", "navfn_unidirectional"], "rows in the benchmark's order, not the asking order");
+    let out = ferrobase(&["bench", "plan", "--size", "60", "--reps", "1", "--planner", "dstar"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("\"dstar\"") && err.contains("global_planner_unidirectional"), "{err}");
+}
+
+#[test]
 fn kinematics_both_ways_with_saturation() {
     let v = json(&ferrobase(&[
         "kinematics",

@@ -49,6 +49,9 @@ pub enum PlanBenchError {
     /// The baseline found no path.
     #[error("the baseline found no path on the {0}x{0} map")]
     NoBaselinePath(u32),
+    /// `--planner` named no planner of the benchmark.
+    #[error("no planner {0:?} in the benchmark (planners: {1})")]
+    UnknownPlanner(String, String),
 }
 
 /// The free cell nearest to `(x, y)`.
@@ -79,22 +82,36 @@ pub fn bench_costmap_for_planning(n: u32, seed: u64) -> Result<LayeredCostmap, C
     Ok(lc)
 }
 
-/// Runs every planner on each size.
-pub fn bench_plan(sizes: &[u32], reps: usize) -> Result<Vec<PlanBenchRow>, PlanBenchError> {
+/// The benchmark's planners, by row name: the defaults (bidirectional), then the same searches
+/// from the start alone on one thread, as navfn / GlobalPlanner do.
+pub fn plan_bench_planners() -> Vec<(&'static str, PlannerConfig)> {
+    let one_thread = |cfg: PlannerConfig| PlannerConfig { bidirectional: false, ..cfg };
+    vec![
+        ("navfn", PlannerConfig::navfn()),
+        ("global_planner", PlannerConfig::global_planner()),
+        ("astar", PlannerConfig::astar()),
+        ("navfn_unidirectional", one_thread(PlannerConfig::navfn())),
+        ("global_planner_unidirectional", one_thread(PlannerConfig::global_planner())),
+        ("astar_unidirectional", one_thread(PlannerConfig::astar())),
+    ]
+}
+
+/// Runs the planners named in `only` (all of them when it is empty; see [`plan_bench_planners`])
+/// on each size.
+pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<PlanBenchRow>, PlanBenchError> {
+    let planners = plan_bench_planners();
+    if let Some(bad) = only.iter().find(|o| !planners.iter().any(|(name, _)| name == o)) {
+        return Err(PlanBenchError::UnknownPlanner(
+            bad.clone(),
+            planners.iter().map(|(name, _)| *name).collect::<Vec<_>>().join(", "),
+        ));
+    }
     let mut rows = Vec::new();
     for &n in sizes {
         let lc = bench_costmap_for_planning(n, 11)?;
         let c = lc.master();
-        let one_thread = |cfg: PlannerConfig| PlannerConfig { bidirectional: false, ..cfg };
-        for (name, cfg) in [
-            ("navfn", PlannerConfig::navfn()),
-            ("global_planner", PlannerConfig::global_planner()),
-            ("astar", PlannerConfig::astar()),
-            // the same searches from the start alone on one thread, as navfn / GlobalPlanner do
-            ("navfn_unidirectional", one_thread(PlannerConfig::navfn())),
-            ("global_planner_unidirectional", one_thread(PlannerConfig::global_planner())),
-            ("astar_unidirectional", one_thread(PlannerConfig::astar())),
-        ] {
+        for (name, cfg) in planners.iter().filter(|(name, _)| only.is_empty() || only.iter().any(|o| o == name)) {
+            let (name, cfg) = (*name, cfg.clone());
             let model = CostModel::new(&cfg);
             let (Some(s), Some(g)) = (free_near(c, &model, 2, 2), free_near(c, &model, n - 3, n - 3)) else {
                 return Err(PlanBenchError::NoBaselinePath(n));
