@@ -19,7 +19,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// How long the kept thread stays awake after a job before it parks.
+/// How long the kept thread stays awake after a job before it parks. (Wall time, read from
+/// `Instant`, not an injected clock: it decides only when the thread sleeps, never what a plan
+/// computes — plans do not depend on thread timing.)
 const SPIN: Duration = Duration::from_micros(200);
 
 /// A job as the kept thread sees it: a borrowed closure whose lifetime [`Helper::join`] erased
