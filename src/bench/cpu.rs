@@ -28,7 +28,7 @@ pub fn process_cpu_ms() -> f64 {
 /// The CPU time is the process's total over all runs, read after a pause of a few ms: a thread
 /// that keeps running between calls (a planner's kept second thread) has its CPU time accounted
 /// only when it stops or at a scheduler tick, so a reading right after one run misses most of it.
-pub fn median_wall_cpu_ms(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
+pub fn median_wall_mean_cpu_ms(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
     let reps = reps.max(1);
     let c0 = process_cpu_ms();
     let mut wall: Vec<f64> = (0..reps)
@@ -49,7 +49,7 @@ pub fn median_wall_cpu_ms(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
 mod tests {
     #[test]
     fn cpu_time_advances_with_work() {
-        let (_, cpu) = super::median_wall_cpu_ms(1, || {
+        let (_, cpu) = super::median_wall_mean_cpu_ms(1, || {
             let mut x = 0u64;
             for i in 0..20_000_000u64 {
                 x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(i));

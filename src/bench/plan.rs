@@ -1,7 +1,7 @@
 //! `ferrobase bench plan`: each planner against a plain binary-heap Dijkstra (8-connected, the
 //! same cell costs) on generated maps with start and goal in opposite corners.
 
-use super::{median_ms, median_wall_cpu_ms, random_rectangles_map};
+use super::{median_ms, median_wall_mean_cpu_ms, random_rectangles_map};
 use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, CostmapError, LayeredCostmap};
 use crate::geometry::Pose2;
@@ -111,21 +111,21 @@ pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<Pla
         let lc = bench_costmap_for_planning(n, 11)?;
         let c = lc.master();
         for (name, cfg) in planners.iter().filter(|(name, _)| only.is_empty() || only.iter().any(|o| o == name)) {
-            let (name, cfg) = (*name, cfg.clone());
-            let model = CostModel::new(&cfg);
+            let model = CostModel::new(cfg);
             let (Some(s), Some(g)) = (free_near(c, &model, 2, 2), free_near(c, &model, n - 3, n - 3)) else {
                 return Err(PlanBenchError::NoBaselinePath(n));
             };
             let (sx, sy) = c.map_to_world(s.0, s.1);
             let (gx, gy) = c.map_to_world(g.0, g.1);
             let (start, goal) = (Pose2::new(sx, sy, 0.0), Pose2::new(gx, gy, 0.0));
-            let mut planner = PotentialPlanner::new(cfg);
+            let mut planner = PotentialPlanner::new(cfg.clone());
             let cancel = CancelToken::new();
             let mut result = Err(PlanError::Cancelled);
             // One untimed plan first: buffers are allocated by the first call and reused after
             // (the steady state of replanning).
             planner.plan(c, start, goal, None, &cancel)?;
-            let (millis, cpu_ms) = median_wall_cpu_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
+            let (millis, cpu_ms) =
+                median_wall_mean_cpu_ms(reps, || result = planner.plan(c, start, goal, None, &cancel));
             let plan = result?;
             let mut base = None;
             let baseline_ms = median_ms(reps, || base = baseline_dijkstra(c, &model, s, g));
@@ -133,7 +133,7 @@ pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<Pla
             let base_poses = base.poses(c);
             rows.push(PlanBenchRow {
                 size: n,
-                planner: name.into(),
+                planner: name.to_string(),
                 millis,
                 cpu_ms,
                 cpu_ns_per_expanded: cpu_ms * 1e6 / plan.expanded as f64,
