@@ -78,10 +78,10 @@ impl FieldView<'_> {
 }
 
 /// Windows of at least this many padded cells are prepared on two threads; for a bidirectional
-/// search, windows of any size are: the preparation's second thread also wakes the core the
-/// search's second side will run on (with one thread per plan, that side started on a core that
-/// had gone idle since the last plan, and the bidirectional navfn row of `bench plan` at 400²
-/// took 2.0 ms instead of 1.1 in most runs).
+/// search, windows of any size are: the preparation's job also wakes the kept thread (and its
+/// core) that the search's second side then runs on (a side started on a core that had gone
+/// idle since the last plan made the bidirectional navfn row of `bench plan` at 400² take
+/// 2.0 ms instead of 1.1 in most runs).
 const PARALLEL_PREPARE: usize = 1 << 18;
 
 /// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):

@@ -2,10 +2,10 @@
 //! ring of FIFO buckets, from one seed. It runs alone (to a target cell or to exhaustion) or as one
 //! side of a bidirectional search, where a second thread grows a field from the other end.
 //!
-//! The two sides run in lock step of epochs of equal work: each expands the same number of cells ([`QUANTUM`]; then
-//! finishes its bucket), both wait for each other, then each checks the cells it expanded in that
-//! epoch against the other's (now still) field for the best meeting sum `potential + other
-//! potential`, they wait again, and both stop once their key bounds add up to the best sum (with
+//! The two sides run in lock step of epochs of equal work: each expands the same number of
+//! cells ([`QUANTUM`]; then finishes its bucket), both wait for each other, then each checks the
+//! cells it expanded in that epoch against the other's (now still) field for the best meeting
+//! sum `potential + other potential`, they wait again, and both stop once their key bounds add up to the best sum (with
 //! balanced A* potentials the two keys of a cell add up to its meeting sum, so a cheaper meeting
 //! lies below one side's bound: that side has expanded it). Equal work per epoch keeps the sides
 //! from waiting for each other where one front is longer than the other (with a fixed key range
@@ -160,9 +160,10 @@ pub(crate) enum Heuristic {
 /// fewer expansions bidirectionally (re-expansions counted; 1.37 M → 0.98 M on the 2000² bench
 /// map), −34 … +6 % one-sided, and path costs within 0.1 % of before or cheaper (0.9685 →
 /// 0.9667 of the baseline on the 2000² bench map). 0.05–0.15 all gained there, 0.1 the most.
-/// Small windows gain little or lose: 400² bench map 49.5 k → 53.4 k expansions bidirectionally
-/// (62.6 k → 56.6 k one-sided), 300² test maps +3 … +14 % one-sided. Dijkstra order needs none:
-/// its cells are final when expanded.
+/// Small windows gain less: 400² bench map 47.7 k → 45.0 k expansions bidirectionally (with
+/// epochs sized to the window; 49.5 k → 53.4 k with the 8192-cell epochs before), 62.6 k →
+/// 56.6 k one-sided, 300² test maps +3 … +14 % one-sided. Dijkstra order needs none: its cells
+/// are final when expanded.
 const REOPEN_TOL: f32 = 0.1;
 
 /// Expansions per side and lock-step epoch of a bidirectional search: a 64th of the window's
