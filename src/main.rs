@@ -919,11 +919,11 @@ fn main() -> Result<()> {
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps, &planner)?;
             let mut human = String::from(
-                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  cpu_ns/cell",
+                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  must_expand  per_side  cpu_ns/cell",
             );
             for r in &rows {
                 human.push_str(&format!(
-                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12.1}",
+                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12} {:>9} {:>12.1}",
                     r.size,
                     r.planner,
                     r.millis,
@@ -931,6 +931,8 @@ fn main() -> Result<()> {
                     r.ratio,
                     r.cost / r.baseline_cost,
                     r.expanded,
+                    r.must_expand,
+                    r.must_expand_per_side,
                     r.cpu_ns_per_expanded
                 ));
             }

@@ -187,6 +187,8 @@ fn bench_plan_reports_rows_for_every_planner() {
         }
         let (cost, base) = (r["cost"].as_f64().unwrap(), r["baseline_cost"].as_f64().unwrap());
         assert!(cost <= 1.01 * base, "{r}");
+        let (bound, per_side) = (r["must_expand"].as_u64().unwrap(), r["must_expand_per_side"].as_u64().unwrap());
+        assert!(bound > 0 && per_side <= bound, "{r}");
     }
 }
 

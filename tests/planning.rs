@@ -396,6 +396,58 @@ fn astar_potential_stays_near_the_dijkstra_potential() {
     }
 }
 
+/// `bench plan`'s expansion bounds against searches that are exact: a one-sided Dijkstra
+/// search expands the cells below the optimum, its bound (give or take the optimum's bucket); a
+/// bidirectional one cannot do with fewer than the bidirectional bound; A*'s heuristic only
+/// lowers the bounds of the same cost model; the busier side's share lies between half the total
+/// and the total, and on a room symmetric about the start-goal line the two sides share evenly.
+#[test]
+fn expansion_bounds_hold_for_the_exact_searches() {
+    use ferrobase::bench::{expansion_bound, ExpansionBound};
+    let bound = |c: &Costmap, cfg: &PlannerConfig, s: (f64, f64), g: (f64, f64)| {
+        let two = cfg.bidirectional;
+        expansion_bound(c, cfg, Pose2::new(s.0, s.1, 0.0), Pose2::new(g.0, g.1, 0.0), two).unwrap()
+    };
+    let one_sided = |cfg: PlannerConfig| PlannerConfig { bidirectional: false, ..cfg };
+    for seed in [3, 7u64] {
+        let lc = ferrobase::bench::bench_costmap_for_planning(300, seed).unwrap();
+        let c = lc.master();
+        let (s, g) = (free_diagonally_from(c, 3, 3), free_diagonally_from(c, 250, 260));
+        let (s, g) = (c.map_to_world(s.0, s.1), c.map_to_world(g.0, g.1));
+        for cfg in [PlannerConfig::navfn(), PlannerConfig::global_planner()] {
+            let b1 = bound(c, &one_sided(cfg.clone()), s, g);
+            let e1 = plan(one_sided(cfg.clone()), c, s, g, None).unwrap().expanded;
+            assert_eq!(b1.per_side, b1.total);
+            // (The optimum's bucket: its cells after the goal are not expanded.)
+            assert!(e1.abs_diff(b1.total) <= b1.total / 200, "seed {seed}: one-sided {e1} vs {b1:?}");
+            let b2 = bound(c, &cfg, s, g);
+            let e2 = plan(cfg.clone(), c, s, g, None).unwrap().expanded;
+            assert!(e2 >= b2.total, "seed {seed}: bidirectional {e2} below the bound {b2:?}");
+            assert!(b2.total < b1.total, "seed {seed}: two sides need fewer cells: {b2:?} vs {b1:?}");
+            assert!(b2.per_side <= b2.total && 2 * b2.per_side >= b2.total, "seed {seed}: {b2:?}");
+        }
+        let (d1, a1) = (
+            bound(c, &one_sided(PlannerConfig::global_planner()), s, g),
+            bound(c, &one_sided(PlannerConfig::astar()), s, g),
+        );
+        let (d2, a2) = (bound(c, &PlannerConfig::global_planner(), s, g), bound(c, &PlannerConfig::astar(), s, g));
+        assert!(
+            a1.total < d1.total / 2 && a2.total < d2.total && a2.per_side < d2.per_side,
+            "seed {seed}: {a1:?} {d1:?} {a2:?} {d2:?}"
+        );
+        assert!(a2.total <= a1.total, "seed {seed}: {a2:?} vs {a1:?}");
+    }
+    // An empty room, start and goal on its diagonal: the two sides' halves are mirror images.
+    let rows: Vec<String> = (0..61)
+        .map(|j| (0..61).map(|i| if i == 0 || j == 0 || i == 60 || j == 60 { '#' } else { '.' }).collect())
+        .collect();
+    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+    let lc = costmap_from(&rows);
+    let c = lc.master();
+    let ExpansionBound { total, per_side } = bound(c, &PlannerConfig::navfn(), (0.55, 0.55), (5.55, 5.55));
+    assert!(total.abs_diff(2 * per_side) <= total / 50, "symmetric room: {total} vs 2 x {per_side}");
+}
+
 #[test]
 fn planner_window_and_parameters() {
     let lc = costmap_from(MAZE);

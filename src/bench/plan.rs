@@ -34,6 +34,12 @@ pub struct PlanBenchRow {
     pub baseline_cost: f64,
     /// Cells the planner expanded.
     pub expanded: usize,
+    /// The fewest expansions a front-to-end search guided by this row's heuristic must make on
+    /// the map ([`expansion_bound`]): one-sided, or bidirectional for the bidirectional rows.
+    pub must_expand: usize,
+    /// The same for the busier side of two running at once: below it no bidirectional search on
+    /// two threads can go (the one-sided rows: `must_expand`).
+    pub must_expand_per_side: usize,
 }
 
 /// Why the benchmark could not run.
@@ -52,6 +58,95 @@ pub enum PlanBenchError {
     /// `--planner` named no planner of the benchmark.
     #[error("no planner {0:?} in the benchmark (planners: {1})")]
     UnknownPlanner(String, String),
+}
+
+/// The fewest cells a front-to-end search must expand to prove a path optimal ([`expansion_bound`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct ExpansionBound {
+    /// Expansions in all.
+    pub total: usize,
+    /// Expansions of the busier side when the two sides run at once (a bidirectional search on
+    /// two threads cannot take less time than this many expansions); `total` for a one-sided
+    /// search.
+    pub per_side: usize,
+}
+
+/// The fewest cells a search from `start` to `goal` must expand to prove its path optimal, when
+/// it knows of the map beyond the cells it expanded only the heuristic of `cfg`'s planner (the
+/// Euclidean distance to the end it searches toward at [`PotentialPlanner::heuristic_scale`];
+/// none for the Dijkstra kinds). From the exact potentials `g_s` from the start and `g_t` from
+/// the goal (two exhaustive Dijkstra searches) and the optimum `C* = g_s(goal)`:
+/// - one-sided: every cell with `g_s(u) + h_t(u) < C*` (a cheaper path through it cannot be
+///   ruled out before it is expanded);
+/// - bidirectional, where a cell counts on the side that expands it: for every pair of cells
+///   `u`, `v` with `g_s(u) + h_t(u) < C*`, `g_t(v) + h_s(v) < C*` and `g_s(u) + ε + g_t(v) < C*`,
+///   the start side must expand `u` or the goal side `v`, else a link from `u` to `v` would be a
+///   cheaper path that went unseen (Eckerle et al., "Sufficient conditions for node expansion in
+///   bidirectional heuristic search", ICAPS 2017; `ε` is the least potential step between two
+///   cells, 0.704 of the cheapest cell with `use_quadratic`, a whole cell without). A minimum
+///   vertex cover of these pairs is the fewest expansions. The pairs' neighbourhoods nest by
+///   potential, so some minimum cover takes the `k` start-side cells of lowest `g_s` and the
+///   goal-side cells with `g_t < C* − ε − g_s` of the `k + 1`-th: the bound is the least total
+///   over `k`, and [`ExpansionBound::per_side`] the least larger side over `k`.
+///
+/// Cells in the same bucket as the optimum let a real search differ from it by a few cells.
+pub fn expansion_bound(
+    c: &Costmap,
+    cfg: &PlannerConfig,
+    start: Pose2,
+    goal: Pose2,
+    bidirectional: bool,
+) -> Result<ExpansionBound, PlanError> {
+    let cancel = CancelToken::new();
+    let mut planner = PotentialPlanner::new(cfg.clone());
+    let h = planner.heuristic_scale() as f64;
+    let eps = CostModel::new(cfg).min_cost() as f64 * if cfg.use_quadratic { 0.704 } else { 1.0 };
+    let gs = planner.dijkstra_field(c, start, goal, &cancel)?;
+    let gt = planner.dijkstra_field(c, goal, start, &cancel)?;
+    let none = ExpansionBound { total: 0, per_side: 0 };
+    let cell = |p: Pose2| c.world_to_map(p.x, p.y).map(|(x, y)| (y * c.size_x() + x) as usize);
+    let (Some(si), Some(gi)) = (cell(start), cell(goal)) else {
+        return Ok(none);
+    };
+    let c_star = gs[gi] as f64;
+    if !c_star.is_finite() {
+        return Ok(none);
+    }
+    let w = c.size_x() as usize;
+    let dist = |i: usize, j: usize| {
+        let (dx, dy) = ((i % w) as f64 - (j % w) as f64, (i / w) as f64 - (j / w) as f64);
+        (dx * dx + dy * dy).sqrt()
+    };
+    // The cells each side may have to expand, by potential from its own end, ascending.
+    let side = |g: &[f32], to: usize| -> Vec<f64> {
+        let mut v: Vec<f64> =
+            (0..g.len()).filter(|&i| (g[i] as f64) + h * dist(i, to) < c_star).map(|i| g[i] as f64).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let u = side(&gs, gi);
+    if !bidirectional {
+        return Ok(ExpansionBound { total: u.len(), per_side: u.len() });
+    }
+    let v = side(&gt, si);
+    // Cover the k lowest start-side cells; the (k + 1)-th, uncovered, needs every goal-side cell
+    // with g_t < C* − ε − g_s of it covered. As k grows that threshold falls: one pass.
+    let mut bound = ExpansionBound { total: usize::MAX, per_side: usize::MAX };
+    let mut j = v.len();
+    for k in 0..=u.len() {
+        let need = match u.get(k) {
+            Some(&gu) => {
+                while j > 0 && v[j - 1] >= c_star - eps - gu {
+                    j -= 1;
+                }
+                j
+            }
+            None => 0,
+        };
+        bound.total = bound.total.min(k + need);
+        bound.per_side = bound.per_side.min(k.max(need));
+    }
+    Ok(bound)
 }
 
 /// The free cell nearest to `(x, y)`.
@@ -131,6 +226,8 @@ pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<Pla
             let baseline_ms = median_ms(reps, || base = baseline_dijkstra(c, &model, s, g));
             let base = base.ok_or(PlanBenchError::NoBaselinePath(n))?;
             let base_poses = base.poses(c);
+            let two_sided = cfg.bidirectional && cfg.use_quadratic && !cfg.use_grid_path;
+            let must_expand = expansion_bound(c, cfg, start, goal, two_sided)?;
             rows.push(PlanBenchRow {
                 size: n,
                 planner: name.to_string(),
@@ -142,6 +239,8 @@ pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<Pla
                 cost: path_cost(c, &model, &plan.poses),
                 baseline_cost: path_cost(c, &model, &base_poses),
                 expanded: plan.expanded,
+                must_expand: must_expand.total,
+                must_expand_per_side: must_expand.per_side,
             });
         }
     }

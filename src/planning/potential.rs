@@ -302,7 +302,35 @@ impl PotentialPlanner {
 
     /// The A* heuristic scale: the Euclidean distance in cells at 99.5 % of the cheapest cell
     /// (navfn's quadratic rule under-estimates the exact diagonal step by at most 0.44 %), so the
-    /// heuristic stays admissible; 0 for the Dijkstra potential.
+    /// heuristic stays admissible; 0 for the Dijkstra potential. The A* key of a cell is its
+    /// potential plus this scale times its distance to the goal in cells.
+    pub fn heuristic_scale(&self) -> f32 {
+        self.hscale()
+    }
+
+    /// The exact potential from `from` (Dijkstra order, this planner's cost model and window for
+    /// a plan from `from` to `to`) of every costmap cell, row-major, infinite where the search
+    /// does not reach: the whole component is expanded. For measurements (`bench plan`'s
+    /// expansion bounds); a plan needs only a part of it.
+    pub fn dijkstra_field(
+        &mut self,
+        costmap: &Costmap,
+        from: Pose2,
+        to: Pose2,
+        cancel: &CancelToken,
+    ) -> Result<Vec<f32>, PlanError> {
+        let req = super::request::Request::new(&self.cfg, &self.model, costmap, from, to, 0.0)?;
+        self.ws.prepare(costmap, req.window, self.cfg.outline_map, false);
+        let seed = self.ws.index(req.start_cell.0, req.start_cell.1);
+        if req.start_in_inscribed {
+            self.mark_escape(seed);
+        }
+        // Without a target the search has no heuristic.
+        self.single(seed, usize::MAX, cancel)?;
+        let (sx, sy) = (costmap.size_x(), costmap.size_y());
+        Ok((0..sy).flat_map(|y| (0..sx).map(move |x| (x, y))).map(|(x, y)| self.potential(x, y)).collect())
+    }
+
     fn hscale(&self) -> f32 {
         if self.cfg.kind == PlannerKind::AStar {
             0.995 * self.model.min_cost()
