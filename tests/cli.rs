@@ -310,3 +310,126 @@ fn sim_reports_goals_summary_picture_and_log() {
     let out = ferrobase(&["sim", "--world", "maps/nothere.world.yaml", "--goals", "1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("nothere"));
 }
+
+/// A Gmapping-style map: unknown everywhere but two explored rooms and the corridor joining them
+/// along the bottom; the space between the rooms was never seen.
+fn explored_rooms_map() -> ferrobase::map::OccupancyGrid {
+    let (w, h) = (240u32, 160u32);
+    let mut data = vec![-1i8; (w * h) as usize];
+    let mut fill = |x0: u32, y0: u32, x1: u32, y1: u32, v: i8| {
+        for y in y0..y1 {
+            for x in x0..x1 {
+                data[(y * w + x) as usize] = v;
+            }
+        }
+    };
+    fill(8, 3, 232, 152, 100); // the walls the robot saw
+    fill(10, 5, 230, 15, 0); // the corridor
+    fill(10, 20, 80, 150, 0); // the left room, open towards the unexplored middle
+    fill(160, 20, 230, 150, 0); // the right room
+    fill(10, 15, 20, 20, 0); // doors from the corridor into the rooms
+    fill(220, 15, 230, 20, 0);
+    fill(80, 20, 160, 150, -1); // never seen
+    fill(40, 60, 44, 64, 100); // furniture
+    fill(190, 100, 196, 104, 100);
+    ferrobase::map::OccupancyGrid {
+        info: ferrobase::map::MapInfo {
+            width: w,
+            height: h,
+            resolution: 0.05,
+            origin: ferrobase::geometry::Pose2::new(0.0, 0.0, 0.0),
+        },
+        data,
+    }
+}
+
+#[test]
+fn regression_costmap_level_track_unknown_space_reaches_the_static_layer() {
+    // The plugin-style global costmap of a new user's robot: `track_unknown_space: false` at the
+    // costmap level is copied into the static layer (whose own default is true), so unknown cells
+    // are free space, as in costmap_2d's master costmap.
+    use ferrobase::costmap::cost::{FREE_SPACE, LETHAL_OBSTACLE};
+    use ferrobase::costmap::{Costmap, GridGeometry, WavefrontInflation};
+    let d = tempfile::tempdir().unwrap();
+    let grid = explored_rooms_map();
+    let (_, yaml) =
+        ferrobase::map::save_map(&grid, &d.path().join("rooms"), ferrobase::map::SaveThresholds::default()).unwrap();
+    let params = d.path().join("global_costmap.yaml");
+    std::fs::write(
+        &params,
+        "global_frame: map\nrobot_base_frame: base_link\ntrack_unknown_space: false\nrobot_radius: 0.2\nplugins:\n  - {name: static_layer, type: \"costmap_2d::StaticLayer\"}\n  - {name: inflation_layer, type: \"costmap_2d::InflationLayer\"}\nstatic_layer: {trinary_costmap: true}\ninflation_layer: {inflation_radius: 0.55, cost_scaling_factor: 10.0}\n",
+    )
+    .unwrap();
+    let dump = d.path().join("cost.u8");
+    let (map_arg, params_arg) = (yaml.to_str().unwrap(), params.to_str().unwrap());
+    let v = json(&ferrobase(&[
+        "costmap",
+        "--map",
+        map_arg,
+        "--params",
+        params_arg,
+        "--dump",
+        dump.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(v["unknown"], 0, "{v}");
+    let ours = std::fs::read(&dump).unwrap();
+
+    // costmap_2d's master: StaticLayer::interpretValue with track_unknown_space false (unknown →
+    // free, 100 → lethal), then its wavefront inflation.
+    let loaded = ferrobase::map::load_map(&yaml).unwrap().grid;
+    assert!(loaded.data.iter().filter(|&&c| c == -1).count() > 10_000, "the map has unknown areas");
+    let geo = GridGeometry { size_x: 240, size_y: 160, resolution: 0.05f32 as f64, origin_x: 0.0, origin_y: 0.0 };
+    let mut reference = Costmap::new(geo, FREE_SPACE).unwrap();
+    for (c, &o) in reference.data_mut().iter_mut().zip(&loaded.data) {
+        *c = if o >= 100 { LETHAL_OBSTACLE } else { FREE_SPACE };
+    }
+    let inscribed = v["inscribed_radius"].as_f64().unwrap();
+    let window = reference.full_window();
+    WavefrontInflation::new(geo.resolution, 0.55, inscribed, 10.0, false).inflate(&mut reference, window);
+    assert_eq!(ours.len(), reference.data().len());
+    let mut differing = 0;
+    for (i, (&a, &b)) in ours.iter().zip(reference.data()).enumerate() {
+        assert!(a >= b, "cell {i}: ferrobase {a} is below costmap_2d's {b}");
+        if a - b > 1 {
+            // where the wavefront hands a cell the farther source (see ARCHITECTURE.md)
+            assert!(a - b <= 12, "cell {i}: ferrobase {a}, costmap_2d {b}");
+            differing += 1;
+        }
+    }
+    assert!(differing <= 10, "{differing} cells differ by more than 1");
+
+    // The plan crosses the unexplored middle as navfn does on costmap_2d's costmap.
+    use ferrobase::planning::{CancelToken, GlobalPlanner, PlannerConfig, PotentialPlanner};
+    let (start, goal) =
+        (ferrobase::geometry::Pose2::new(2.0, 4.0, 0.0), ferrobase::geometry::Pose2::new(10.0, 4.0, 0.0));
+    let navfn =
+        PotentialPlanner::new(PlannerConfig::navfn()).plan(&reference, start, goal, None, &CancelToken::new()).unwrap();
+    let length = |p: &[[f64; 2]]| p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum::<f64>();
+    let navfn_xy: Vec<[f64; 2]> = navfn.poses.iter().map(|p| [p.x, p.y]).collect();
+    let v = json(&ferrobase(&[
+        "plan",
+        "--map",
+        map_arg,
+        "--params",
+        params_arg,
+        "--start",
+        "2,4",
+        "--goal",
+        "10,4",
+        "--planner",
+        "navfn",
+        "--json",
+    ]));
+    assert_eq!(v["success"], true, "{v}");
+    let ours_xy: Vec<[f64; 2]> =
+        v["poses"].as_array().unwrap().iter().map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]).collect();
+    let (a, b) = (length(&ours_xy), length(&navfn_xy));
+    assert!(b < 8.6, "navfn crosses the unexplored middle: {b} m");
+    assert!((a - b).abs() < 0.02 * b, "ferrobase {a} m, navfn on costmap_2d's costmap {b} m");
+    let farthest = ours_xy
+        .iter()
+        .map(|p| navfn_xy.iter().map(|q| (p[0] - q[0]).hypot(p[1] - q[1])).fold(f64::MAX, f64::min))
+        .fold(0.0, f64::max);
+    assert!(farthest < 0.25, "the paths part by {farthest} m");
+}

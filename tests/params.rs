@@ -178,3 +178,124 @@ fn search_param_finds_ranges_at_every_level() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The value one key takes in the layer that reads it, for a YAML text.
+fn layer_value(cfg: &CostmapConfig, key: &str) -> String {
+    let mut out = Vec::new();
+    for p in &cfg.plugins {
+        match p {
+            PluginConfig::Static(_, s) => match key {
+                "map_topic" => out.push(s.map_topic.clone()),
+                "unknown_cost_value" => out.push(s.unknown_cost_value.to_string()),
+                "lethal_cost_threshold" => out.push(s.lethal_cost_threshold.to_string()),
+                "track_unknown_space" => out.push(s.track_unknown_space.to_string()),
+                _ => {}
+            },
+            PluginConfig::Obstacle(_, o) => match key {
+                "max_obstacle_height" | "origin_z" => out.push(o.max_obstacle_height.to_string()),
+                "obstacle_range" => out.push(o.sources[0].obstacle_range.to_string()),
+                "raytrace_range" => out.push(o.sources[0].raytrace_range.to_string()),
+                "track_unknown_space" => out.push(o.track_unknown_space.to_string()),
+                _ => {}
+            },
+            PluginConfig::Inflation(_, i) => match key {
+                "inflation_radius" => out.push(i.inflation_radius.to_string()),
+                "cost_scaling_factor" => out.push(i.cost_scaling_factor.to_string()),
+                _ => {}
+            },
+        }
+    }
+    assert_eq!(out.len(), 1, "{key}: {out:?}");
+    out.remove(0)
+}
+
+#[test]
+fn costmap_level_keys_reach_the_plugin_layers_and_win() {
+    // (layer type, key, costmap-level value, layer value, default as read back, value as read back
+    // for each of: the costmap level, the layer) — copyParentParameters' lists.
+    let cases: &[(&str, &str, &str, &str, &str, &str, &str)] = &[
+        ("costmap_2d::StaticLayer", "map_topic", "map_a", "map_b", "map", "map_a", "map_b"),
+        ("costmap_2d::StaticLayer", "unknown_cost_value", "255", "0", "-1", "255", "0"),
+        ("costmap_2d::StaticLayer", "lethal_cost_threshold", "60", "90", "100", "60", "90"),
+        ("costmap_2d::StaticLayer", "track_unknown_space", "false", "true", "true", "false", "true"),
+        ("costmap_2d::ObstacleLayer", "max_obstacle_height", "0.6", "1.2", "2", "0.6", "1.2"),
+        ("costmap_2d::ObstacleLayer", "obstacle_range", "4.5", "1.5", "2.5", "4.5", "1.5"),
+        ("costmap_2d::ObstacleLayer", "raytrace_range", "5.5", "2.5", "3", "5.5", "2.5"),
+        ("costmap_2d::ObstacleLayer", "track_unknown_space", "true", "false", "false", "true", "false"),
+        // VoxelLayer: the column top origin_z + 0.2 · 10 caps max_obstacle_height (2.0)
+        ("costmap_2d::VoxelLayer", "origin_z", "-1.5", "-1.0", "2", "0.5", "1"),
+        ("costmap_2d::InflationLayer", "inflation_radius", "0.3", "0.9", "0.55", "0.3", "0.9"),
+        ("costmap_2d::InflationLayer", "cost_scaling_factor", "3.0", "7.0", "10", "3", "7"),
+    ];
+    for &(ty, key, top, own, default, top_read, own_read) in cases {
+        let source = if ty.contains("Obstacle") || ty.contains("Voxel") {
+            "  observation_sources: s\n  s: {data_type: LaserScan}\n"
+        } else {
+            ""
+        };
+        let head = format!("plugins:\n  - {{name: layer, type: '{ty}'}}\n");
+        let neither = format!("{head}layer:\n  enabled: true\n{source}");
+        let only_top = format!("{head}{key}: {top}\nlayer:\n  enabled: true\n{source}");
+        let only_own = format!("{head}layer:\n  {key}: {own}\n{source}");
+        let both = format!("{head}{key}: {top}\nlayer:\n  {key}: {own}\n{source}");
+        let read = |text: &str| layer_value(&from_text(text).unwrap(), key);
+        assert_eq!(read(&neither), default, "{ty} {key}: neither level");
+        assert_eq!(read(&only_top), top_read, "{ty} {key}: costmap level only");
+        assert_eq!(read(&only_own), own_read, "{ty} {key}: layer only");
+        assert_eq!(read(&both), top_read, "{ty} {key}: both levels, the costmap level wins");
+        let cfg = from_text(&both).unwrap();
+        assert!(
+            cfg.warnings.iter().any(|w| w.contains(&format!("global_costmap/layer/{key}: overridden"))),
+            "{ty} {key}: {:?}",
+            cfg.warnings
+        );
+        assert!(!cfg.warnings.iter().any(|w| w.contains("not read")), "{ty} {key}: {:?}", cfg.warnings);
+    }
+}
+
+#[test]
+fn a_voxel_layer_is_handed_only_the_voxel_keys_in_the_plugin_style() {
+    // copyParentParameters gives a VoxelLayer origin_z … publish_voxel_map, not the obstacle keys;
+    // the ranges still reach it through searchParam from the source upward.
+    let text = "plugins:\n  - {name: vox, type: 'costmap_2d::VoxelLayer'}\nmax_obstacle_height: 0.3\ntrack_unknown_space: true\nobstacle_range: 4.0\nvox:\n  obstacle_range: 1.0\n  observation_sources: s\n  s: {data_type: LaserScan}\n";
+    let cfg = from_text(text).unwrap();
+    match &cfg.plugins[0] {
+        PluginConfig::Obstacle(_, o) => {
+            assert_eq!(o.max_obstacle_height, 2.0, "the layer's own default, capped by the voxel column (2.0)");
+            assert!(o.track_unknown_space, "the costmap's track_unknown_space is the layer's default");
+            assert_eq!(o.sources[0].obstacle_range, 1.0, "the layer's own value comes before the costmap's");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        cfg.warnings.iter().any(|w| w.contains("global_costmap/max_obstacle_height: not read")),
+        "{:?}",
+        cfg.warnings
+    );
+    // The same keys in the pre-Hydro style are moved into the voxel layer.
+    let old = "map_type: voxel\nmax_obstacle_height: 0.3\nobstacle_range: 4.0\nobstacle_layer:\n  obstacle_range: 1.0\nobservation_sources: s\ns: {data_type: LaserScan}\n";
+    let cfg = from_text(old).unwrap();
+    match &cfg.plugins[0] {
+        PluginConfig::Obstacle(_, o) => {
+            assert_eq!(o.max_obstacle_height, 0.3);
+            assert_eq!(o.sources[0].obstacle_range, 4.0, "moved over the layer's own value");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn pre_hydro_and_plugin_styles_read_the_same_costmap_level_keys_alike() {
+    let common = "track_unknown_space: false\nunknown_cost_value: -1\nlethal_cost_threshold: 70\ninflation_radius: 0.4\ncost_scaling_factor: 4.0\nobstacle_range: 3.5\nraytrace_range: 4.5\nmax_obstacle_height: 0.8\nobservation_sources: s\ns: {data_type: LaserScan}\n";
+    let old = from_text(&format!("static_map: true\n{common}")).unwrap();
+    let plugins = from_text(&format!(
+        "plugins:\n  - {{name: static_layer, type: 'costmap_2d::StaticLayer'}}\n  - {{name: obstacle_layer, type: 'costmap_2d::ObstacleLayer'}}\n  - {{name: inflation_layer, type: 'costmap_2d::InflationLayer'}}\nobstacle_layer:\n  observation_sources: s\n  s: {{data_type: LaserScan}}\n{}",
+        common.replace("observation_sources: s\ns: {data_type: LaserScan}\n", "")
+    ))
+    .unwrap();
+    assert_eq!(old.plugins, plugins.plugins);
+    match &plugins.plugins[0] {
+        PluginConfig::Static(_, s) => assert!(!s.track_unknown_space && s.lethal_cost_threshold == 70),
+        other => panic!("{other:?}"),
+    }
+}

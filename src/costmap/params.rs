@@ -1,8 +1,10 @@
 //! Reading costmap_2d YAML as users write it: the plugin style (`plugins: [{name, type}]` with a
 //! namespace per layer) and the pre-Hydro style (`static_map`, `map_type`, layer keys at the top,
-//! moved into layer namespaces as costmap_2d's `loadOldParameters` does). Keys are looked up the
-//! way rosparam's `searchParam` finds them (source → layer → costmap), unknown keys become
-//! warnings and wrong types errors naming the full key.
+//! moved into layer namespaces as costmap_2d's `loadOldParameters` does). In both styles the keys
+//! costmap_2d copies from the costmap namespace into each layer's (`copyParentParameters`) are
+//! taken from the costmap level when set there; observation ranges are looked up the way
+//! rosparam's `searchParam` finds them (source → layer → costmap); unknown keys become warnings
+//! and wrong types errors naming the full key.
 
 use super::config::*;
 use crate::geometry::Footprint;
@@ -75,6 +77,7 @@ struct Params<'a> {
     root: &'a Value,
     prefix: String,
     used: RefCell<BTreeSet<String>>,
+    warnings: RefCell<Vec<String>>,
 }
 
 type Path_<'p> = Vec<&'p str>;
@@ -189,7 +192,12 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
     }
     let empty = Value::Mapping(Default::default());
     let root = if tree.is_null() { &empty } else { tree };
-    let p = Params { root, prefix: ns.to_string(), used: RefCell::new(BTreeSet::new()) };
+    let p = Params {
+        root,
+        prefix: ns.to_string(),
+        used: RefCell::new(BTreeSet::new()),
+        warnings: RefCell::new(Vec::new()),
+    };
     let d = CostmapConfig::default();
     let mut warnings = Vec::new();
 
@@ -263,7 +271,7 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
                 };
                 let (name, ty) = (field("name")?, field("type")?);
                 let plugin = match ty.as_str() {
-                    "costmap_2d::StaticLayer" => PluginConfig::Static(name.clone(), static_layer(&p, &name, false, &cfg)?),
+                    "costmap_2d::StaticLayer" => PluginConfig::Static(name.clone(), static_layer(&p, &name, false)?),
                     "costmap_2d::ObstacleLayer" => {
                         PluginConfig::Obstacle(name.clone(), obstacle_layer(&p, &name, false, false, &cfg)?)
                     }
@@ -290,8 +298,7 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         None => {
             // Pre-Hydro: the layers loadOldParameters creates.
             if p.bool(&[vec!["static_map"]], false)? {
-                cfg.plugins
-                    .push(PluginConfig::Static("static_layer".into(), static_layer(&p, "static_layer", true, &cfg)?));
+                cfg.plugins.push(PluginConfig::Static("static_layer".into(), static_layer(&p, "static_layer", true)?));
             }
             let voxel = p.string(&[vec!["map_type"]], "costmap")? == "voxel";
             cfg.plugins.push(PluginConfig::Obstacle(
@@ -303,6 +310,7 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         }
     }
 
+    warnings.extend(p.warnings.take());
     for u in p.unused() {
         warnings.push(format!("{u}: not read by the costmap or any of its layers, ignored"));
     }
@@ -310,43 +318,83 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
     Ok(cfg)
 }
 
-/// Candidate paths for a layer key: in the pre-Hydro style a top-level key is moved into the
-/// layer's namespace (and wins), otherwise only the layer's namespace counts.
-fn layer_key<'p>(layer: &'p str, key: &'p str, moved: bool) -> Vec<Path_<'p>> {
-    if moved {
-        vec![vec![key], vec![layer, key]]
-    } else {
-        vec![vec![layer, key]]
+/// The kinds of layer `copyParentParameters` tells apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LayerKind {
+    Static,
+    Obstacle,
+    Voxel,
+    Inflation,
+}
+
+const STATIC_COPIED: &[&str] = &["map_topic", "unknown_cost_value", "lethal_cost_threshold", "track_unknown_space"];
+const OBSTACLE_COPIED: &[&str] = &["max_obstacle_height", "raytrace_range", "obstacle_range", "track_unknown_space"];
+const VOXEL_COPIED: &[&str] =
+    &["origin_z", "z_resolution", "z_voxels", "mark_threshold", "unknown_threshold", "publish_voxel_map"];
+const INFLATION_COPIED: &[&str] = &["cost_scaling_factor", "inflation_radius"];
+
+/// Whether Costmap2DROS puts the costmap-level `key` into a layer's namespace before the layer
+/// reads it, overwriting the layer's own value. In the plugin style that is
+/// `copyParentParameters` (a fixed list per layer type; a VoxelLayer gets only the voxel keys);
+/// in the pre-Hydro style `loadOldParameters` also moves the obstacle keys into a voxel layer.
+fn copied_from_costmap(kind: LayerKind, pre_hydro: bool, key: &str) -> bool {
+    let lists: &[&[&str]] = match (kind, pre_hydro) {
+        (LayerKind::Static, _) => &[STATIC_COPIED],
+        (LayerKind::Obstacle, _) => &[OBSTACLE_COPIED],
+        (LayerKind::Voxel, false) => &[VOXEL_COPIED],
+        (LayerKind::Voxel, true) => &[VOXEL_COPIED, OBSTACLE_COPIED],
+        (LayerKind::Inflation, _) => &[INFLATION_COPIED],
+    };
+    lists.iter().any(|l| l.contains(&key))
+}
+
+/// Reads one layer's keys as costmap_2d resolves them: a key the costmap level hands down
+/// ([`copied_from_costmap`]) is taken from there when set (the layer's own value is then
+/// overwritten, and a differing one is reported), otherwise from the layer's namespace.
+struct LayerKeys<'p, 'a> {
+    p: &'p Params<'a>,
+    name: &'p str,
+    kind: LayerKind,
+    pre_hydro: bool,
+}
+
+impl<'p, 'a> LayerKeys<'p, 'a> {
+    fn new(p: &'p Params<'a>, name: &'p str, kind: LayerKind, pre_hydro: bool) -> Self {
+        Self { p, name, kind, pre_hydro }
+    }
+
+    /// Candidate paths for `key`, the one that wins first.
+    fn paths(&self, key: &'p str) -> Vec<Path_<'p>> {
+        if copied_from_costmap(self.kind, self.pre_hydro, key) {
+            if let (Some(top), Some(own)) = (self.p.lookup(&[key]), self.p.lookup(&[self.name, key])) {
+                let own_name = self.p.full(&[self.name, key]);
+                if self.p.used.borrow_mut().insert(own_name.clone()) && top != own {
+                    self.p.warnings.borrow_mut().push(format!(
+                        "{own_name}: overridden by {} (costmap_2d copies the costmap-level value into each layer)",
+                        self.p.full(&[key])
+                    ));
+                }
+            }
+            vec![vec![key], vec![self.name, key]]
+        } else {
+            vec![vec![self.name, key]]
+        }
     }
 }
 
-fn static_layer(
-    p: &Params<'_>,
-    name: &str,
-    pre_hydro: bool,
-    _cm: &CostmapConfig,
-) -> Result<StaticLayerConfig, ParamError> {
+fn static_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<StaticLayerConfig, ParamError> {
     let d = StaticLayerConfig::default();
-    let k = |key| layer_key(name, key, false);
-    let moved = |key| layer_key(name, key, pre_hydro);
-    // track_unknown_space is copied (not moved) from the costmap level in the pre-Hydro style.
-    let track = if pre_hydro {
-        match p.lookup(&["track_unknown_space"]) {
-            Some(_) => p.bool(&[vec!["track_unknown_space"]], d.track_unknown_space)?,
-            None => p.bool(&k("track_unknown_space"), d.track_unknown_space)?,
-        }
-    } else {
-        p.bool(&k("track_unknown_space"), d.track_unknown_space)?
-    };
+    let keys = LayerKeys::new(p, name, LayerKind::Static, pre_hydro);
+    let k = |key| keys.paths(key);
     let cfg = StaticLayerConfig {
         enabled: p.bool(&k("enabled"), d.enabled)?,
-        map_topic: p.string(&moved("map_topic"), &d.map_topic)?,
+        map_topic: p.string(&k("map_topic"), &d.map_topic)?,
         first_map_only: p.bool(&k("first_map_only"), d.first_map_only)?,
         subscribe_to_updates: p.bool(&k("subscribe_to_updates"), d.subscribe_to_updates)?,
-        track_unknown_space: track,
+        track_unknown_space: p.bool(&k("track_unknown_space"), d.track_unknown_space)?,
         use_maximum: p.bool(&k("use_maximum"), d.use_maximum)?,
-        lethal_cost_threshold: p.i64(&moved("lethal_cost_threshold"), d.lethal_cost_threshold)?.clamp(0, 100),
-        unknown_cost_value: p.i64(&moved("unknown_cost_value"), d.unknown_cost_value)?,
+        lethal_cost_threshold: p.i64(&k("lethal_cost_threshold"), d.lethal_cost_threshold)?.clamp(0, 100),
+        unknown_cost_value: p.i64(&k("unknown_cost_value"), d.unknown_cost_value)?,
         trinary_costmap: p.bool(&k("trinary_costmap"), d.trinary_costmap)?,
     };
     Ok(cfg)
@@ -354,12 +402,12 @@ fn static_layer(
 
 fn inflation_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<InflationLayerConfig, ParamError> {
     let d = InflationLayerConfig::default();
-    let k = |key| layer_key(name, key, false);
-    let moved = |key| layer_key(name, key, pre_hydro);
+    let keys = LayerKeys::new(p, name, LayerKind::Inflation, pre_hydro);
+    let k = |key| keys.paths(key);
     let cfg = InflationLayerConfig {
         enabled: p.bool(&k("enabled"), d.enabled)?,
-        inflation_radius: p.f64(&moved("inflation_radius"), d.inflation_radius)?,
-        cost_scaling_factor: p.f64(&moved("cost_scaling_factor"), d.cost_scaling_factor)?,
+        inflation_radius: p.f64(&k("inflation_radius"), d.inflation_radius)?,
+        cost_scaling_factor: p.f64(&k("cost_scaling_factor"), d.cost_scaling_factor)?,
         inflate_unknown: p.bool(&k("inflate_unknown"), d.inflate_unknown)?,
     };
     if cfg.inflation_radius < 0.0 {
@@ -379,18 +427,21 @@ fn obstacle_layer(
     cm: &CostmapConfig,
 ) -> Result<ObstacleLayerConfig, ParamError> {
     let d = ObstacleLayerConfig::default();
-    let k = |key| layer_key(name, key, false);
-    let moved = |key| layer_key(name, key, pre_hydro);
-    let mut max_h = p.f64(&moved("max_obstacle_height"), d.max_obstacle_height)?;
+    let kind = if voxel { LayerKind::Voxel } else { LayerKind::Obstacle };
+    let keys = LayerKeys::new(p, name, kind, pre_hydro);
+    let k = |key| keys.paths(key);
+    // The pre-Hydro style moves the source list and each source's namespace under the layer.
+    let moved = |key: &'static str| if pre_hydro { vec![vec![key], vec![name, key]] } else { vec![vec![name, key]] };
+    let mut max_h = p.f64(&k("max_obstacle_height"), d.max_obstacle_height)?;
     if voxel {
         // The voxel grid's column ends at origin_z + z_resolution * z_voxels.
-        let origin_z = p.f64(&moved("origin_z"), 0.0)?;
-        let z_res = p.f64(&moved("z_resolution"), 0.2)?;
-        let z_voxels = p.i64(&moved("z_voxels"), 10)?;
+        let origin_z = p.f64(&k("origin_z"), 0.0)?;
+        let z_res = p.f64(&k("z_resolution"), 0.2)?;
+        let z_voxels = p.i64(&k("z_voxels"), 10)?;
         for key in ["mark_threshold", "unknown_threshold"] {
-            p.i64(&moved(key), 0)?;
+            p.i64(&k(key), 0)?;
         }
-        p.bool(&moved("publish_voxel_map"), false)?;
+        p.bool(&k("publish_voxel_map"), false)?;
         max_h = max_h.min(origin_z + z_res * z_voxels as f64);
     }
     let method = match p.i64(&k("combination_method"), 1)? {
@@ -401,61 +452,8 @@ fn obstacle_layer(
     let list = p.string(&moved("observation_sources"), "")?;
     let mut sources = Vec::new();
     for src in list.split_whitespace() {
-        // A pre-Hydro source namespace sits at the top level and is moved under the layer.
         let base: Vec<&str> = if pre_hydro && p.lookup(&[src]).is_some() { vec![src] } else { vec![name, src] };
-        let at = |key: &'static str| -> Vec<Path_<'_>> {
-            let mut v = base.clone();
-            v.push(key);
-            vec![v]
-        };
-        if let Some(v) = p.lookup(&base) {
-            if !v.is_mapping() {
-                return Err(Params::err(p.full(&base), "a mapping of source parameters", v));
-            }
-        }
-        let dsrc = ObservationSourceConfig::new(src);
-        let data_type_key = p.full(&[&base[..], &["data_type"]].concat());
-        let data_type = match p.string(&at("data_type"), "PointCloud")?.as_str() {
-            "LaserScan" => DataType::LaserScan,
-            "PointCloud" => DataType::PointCloud,
-            "PointCloud2" => DataType::PointCloud2,
-            other => {
-                return Err(ParamError {
-                    key: data_type_key,
-                    reason: format!("{other:?} is not LaserScan, PointCloud or PointCloud2"),
-                })
-            }
-        };
-        // obstacle_range / raytrace_range: searchParam from the source upward.
-        let search = |key: &'static str| -> Vec<Path_<'_>> {
-            let mut own = base.clone();
-            own.push(key);
-            let mut v = vec![own];
-            if pre_hydro {
-                v.push(vec![key]);
-                v.push(vec![name, key]);
-            } else {
-                v.push(vec![name, key]);
-                v.push(vec![key]);
-            }
-            v
-        };
-        let s = ObservationSourceConfig {
-            name: src.to_string(),
-            topic: p.string(&at("topic"), &dsrc.topic)?,
-            sensor_frame: p.string(&at("sensor_frame"), "")?.trim_start_matches('/').to_string(),
-            observation_persistence: p.f64(&at("observation_persistence"), 0.0)?,
-            expected_update_rate: p.f64(&at("expected_update_rate"), 0.0)?,
-            data_type,
-            min_obstacle_height: p.f64(&at("min_obstacle_height"), dsrc.min_obstacle_height)?,
-            max_obstacle_height: p.f64(&at("max_obstacle_height"), dsrc.max_obstacle_height)?,
-            inf_is_valid: p.bool(&at("inf_is_valid"), false)?,
-            clearing: p.bool(&at("clearing"), false)?,
-            marking: p.bool(&at("marking"), true)?,
-            obstacle_range: p.f64(&search("obstacle_range"), 2.5)?,
-            raytrace_range: p.f64(&search("raytrace_range"), 3.0)?,
-        };
-        sources.push(s);
+        sources.push(observation_source(p, &keys, src, &base)?);
     }
     // Keys at the costmap level that searchParam may reach even when no source uses them.
     for key in ["obstacle_range", "raytrace_range"] {
@@ -463,13 +461,67 @@ fn obstacle_layer(
             p.used.borrow_mut().insert(p.full(&[key]));
         }
     }
-    let track_default = cm.track_unknown_space;
     Ok(ObstacleLayerConfig {
         enabled: p.bool(&k("enabled"), d.enabled)?,
         max_obstacle_height: max_h,
-        track_unknown_space: p.bool(&moved("track_unknown_space"), track_default)?,
+        track_unknown_space: p.bool(&k("track_unknown_space"), cm.track_unknown_space)?,
         footprint_clearing_enabled: p.bool(&k("footprint_clearing_enabled"), true)?,
         combination_method: method,
         sources,
+    })
+}
+
+/// One observation source of an obstacle layer; `base` is the source's namespace.
+fn observation_source<'p>(
+    p: &'p Params<'_>,
+    layer: &LayerKeys<'p, '_>,
+    src: &'p str,
+    base: &[&'p str],
+) -> Result<ObservationSourceConfig, ParamError> {
+    let at = |key: &'static str| -> Vec<Path_<'p>> {
+        let mut v = base.to_vec();
+        v.push(key);
+        vec![v]
+    };
+    if let Some(v) = p.lookup(base) {
+        if !v.is_mapping() {
+            return Err(Params::err(p.full(base), "a mapping of source parameters", v));
+        }
+    }
+    let dsrc = ObservationSourceConfig::new(src);
+    let data_type_key = p.full(&[base, &["data_type"]].concat());
+    let data_type = match p.string(&at("data_type"), "PointCloud")?.as_str() {
+        "LaserScan" => DataType::LaserScan,
+        "PointCloud" => DataType::PointCloud,
+        "PointCloud2" => DataType::PointCloud2,
+        other => {
+            return Err(ParamError {
+                key: data_type_key,
+                reason: format!("{other:?} is not LaserScan, PointCloud or PointCloud2"),
+            })
+        }
+    };
+    // obstacle_range / raytrace_range: searchParam from the source's namespace upward — the
+    // source, the layer (holding the costmap-level value where it was copied there), the costmap.
+    let search = |key: &'static str| -> Vec<Path_<'p>> {
+        let mut v = at(key);
+        v.extend(layer.paths(key));
+        v.push(vec![key]);
+        v
+    };
+    Ok(ObservationSourceConfig {
+        name: src.to_string(),
+        topic: p.string(&at("topic"), &dsrc.topic)?,
+        sensor_frame: p.string(&at("sensor_frame"), "")?.trim_start_matches('/').to_string(),
+        observation_persistence: p.f64(&at("observation_persistence"), 0.0)?,
+        expected_update_rate: p.f64(&at("expected_update_rate"), 0.0)?,
+        data_type,
+        min_obstacle_height: p.f64(&at("min_obstacle_height"), dsrc.min_obstacle_height)?,
+        max_obstacle_height: p.f64(&at("max_obstacle_height"), dsrc.max_obstacle_height)?,
+        inf_is_valid: p.bool(&at("inf_is_valid"), false)?,
+        clearing: p.bool(&at("clearing"), false)?,
+        marking: p.bool(&at("marking"), true)?,
+        obstacle_range: p.f64(&search("obstacle_range"), 2.5)?,
+        raytrace_range: p.f64(&search("raytrace_range"), 3.0)?,
     })
 }
