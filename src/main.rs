@@ -126,9 +126,10 @@ struct PlanArgs {
     /// Goal x,y[,yaw].
     #[arg(long, allow_hyphen_values = true)]
     goal: String,
-    /// navfn, global_planner or astar.
-    #[arg(long, default_value = "global_planner")]
-    planner: String,
+    /// navfn, global_planner or astar (default: the planner the parameter files name in
+    /// `base_global_planner`, as move_base reads it; global_planner when they name none).
+    #[arg(long)]
+    planner: Option<String>,
     /// Goal tolerance in metres (default: the planner's default_tolerance).
     #[arg(long)]
     tolerance: Option<f64>,
@@ -450,12 +451,6 @@ fn plan(a: &PlanArgs) -> Result<()> {
     use ferrobase::planning::{
         path_cost, CancelToken, CostModel, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner,
     };
-    let kind = match a.planner.as_str() {
-        "navfn" => PlannerKind::Navfn,
-        "global_planner" => PlannerKind::GlobalPlanner,
-        "astar" => PlannerKind::AStar,
-        other => bail!("--planner {other:?}: expected navfn, global_planner or astar"),
-    };
     let start = parse_pose(&a.start)?;
     let goal = parse_pose(&a.goal)?;
     let (lc, _, _) = build_costmap(&a.map, &a.params, "global_costmap", Some(&a.start))?;
@@ -466,6 +461,25 @@ fn plan(a: &PlanArgs) -> Result<()> {
             ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
         ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
     }
+    let kind = match a.planner.as_deref() {
+        Some("navfn") => PlannerKind::Navfn,
+        Some("global_planner") => PlannerKind::GlobalPlanner,
+        Some("astar") => PlannerKind::AStar,
+        Some(other) => bail!("--planner {other:?}: expected navfn, global_planner or astar"),
+        None => match tree.get("base_global_planner") {
+            Some(v) => {
+                let name = v.as_str().with_context(|| "base_global_planner: expected a plugin name")?;
+                ferrobase::navigation::global_planner_kind(name)?
+            }
+            None => PlannerKind::GlobalPlanner,
+        },
+    };
+    let planner_name = match kind {
+        PlannerKind::Navfn => "navfn",
+        PlannerKind::GlobalPlanner => "global_planner",
+        PlannerKind::AStar => "astar",
+    };
+    // Only the planner's own namespace: the costmap files' keys are not the planner's.
     let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
     let planner_tree = tree.get(ns).cloned().unwrap_or(serde_yaml::Value::Mapping(Default::default()));
     let (cfg, warnings) = PlannerConfig::from_params(
@@ -495,12 +509,12 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 json!({"success": true, "poses": poses, "length_m": length, "cost_sum": cost_sum,
                        "cost": path_cost(costmap, &model, &p.poses), "millis": millis, "expanded": p.expanded,
                        "goal": [p.goal.x, p.goal.y, p.goal.yaw], "start_in_inscribed": p.start_in_inscribed}),
-                format!("{}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms", a.planner, poses.len()),
+                format!("{planner_name}: {} poses, {length:.2} m, cost sum {cost_sum}, {millis:.2} ms", poses.len()),
             )
         }
         Err(e) => (
             json!({"success": false, "error": e.to_string(), "millis": millis}),
-            format!("{}: no plan: {e}", a.planner),
+            format!("{planner_name}: no plan: {e}"),
         ),
     };
     if let Some(png) = &a.png {

@@ -212,3 +212,92 @@ fn without_a_master_the_node_waits_and_says_so() {
     assert!(exited, "SIGINT did not end the waiting node");
     assert!(err.contains("waiting for the ROS master"), "{err}");
 }
+
+const TWO_MAPS_PARAMS: &str = "global_costmap:
+  global_frame: map
+  robot_base_frame: base_link
+  update_frequency: 5.0
+  publish_frequency: 5.0
+  always_send_full_costmap: true
+  robot_radius: 0.2
+  plugins:
+    - {name: static_layer, type: 'costmap_2d::StaticLayer'}
+    - {name: keepout_layer, type: 'costmap_2d::StaticLayer'}
+    - {name: inflation_layer, type: 'costmap_2d::InflationLayer'}
+  keepout_layer: {map_topic: keepout, subscribe_to_updates: true, use_maximum: true, trinary_costmap: false}
+  inflation_layer: {inflation_radius: 0.3, cost_scaling_factor: 10.0}
+local_costmap:
+  global_frame: map
+  robot_base_frame: base_link
+  rolling_window: true
+  width: 2.0
+  height: 2.0
+  robot_radius: 0.2
+  plugins:
+    - {name: inflation_layer, type: 'costmap_2d::InflationLayer'}
+";
+
+#[test]
+fn each_static_layer_reads_its_own_map_topic_and_updates() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("two_maps.yaml");
+    std::fs::write(&params, TWO_MAPS_PARAMS).unwrap();
+    let (ok, _, err) = run(&core, "rosparam", &["load", params.to_str().unwrap(), "/move_base"]);
+    assert!(ok, "rosparam load: {err}");
+    let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+    mb_cmd.arg("move_base");
+    let mut mb = spawn(&core, mb_cmd, "ferrobase move_base");
+    let (ok, out, err) = run(&core, "/usr/bin/python3", &["tests/ros/two_maps.py"]);
+    let line = out.lines().last().unwrap_or_default().to_string();
+    let log = stderr_of(&mut mb);
+    assert!(ok, "two_maps.py failed: {err}\nmove_base stderr:\n{log}");
+    let v: serde_json::Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}\n{log}"));
+    assert_eq!(v["both_maps"], true, "the costmap never showed both maps: {}\n{log}", &line[..line.len().min(300)]);
+    assert_eq!(v["wall"], 100, "the building map's wall is lethal");
+    // trinary_costmap false: 50 → ⌊254 · 50/100⌋ = 127 → published as 1 + 97·126/251 = 49
+    assert_eq!(v["soft"], 49, "the mask's scaled cost, taken with use_maximum");
+    assert_eq!(v["before_update"], 0);
+    assert_eq!(v["update_shown"], true, "the mask's OccupancyGridUpdate never showed\n{log}");
+    assert_eq!(v["late_update_shown"], true, "after a refused update the node stopped applying updates\n{log}");
+    assert_eq!(v["edge_after_refused"], 0, "a refused update changed the grid");
+    assert!(
+        log.contains("keepout_layer: refusing a map update on /keepout_updates") && log.contains("does not fit"),
+        "no error logged for the update outside the grid:\n{log}"
+    );
+    assert!(log.contains("/keepout → global_costmap/keepout_layer"), "{log}");
+
+    // The library, built from the same parameters through the same stack builder, gives the same costmap.
+    use ferrobase::costmap::MapUpdate;
+    use ferrobase::navigation::{StackConfig, StackDefaults};
+    let tree = ferrobase::costmap::rosyaml::parse_ros_yaml(TWO_MAPS_PARAMS).unwrap().value;
+    let cfg = StackConfig::from_params(&tree, &StackDefaults::move_base()).unwrap();
+    let kin = std::sync::Arc::new(ferrobase::kinematics::DiffDrive::new(0.3, 0.05).unwrap());
+    let mut stack = cfg.build(kin, ferrobase::kinematics::WheelLimits { max_speed: 1.0, max_accel: 1.0 }).unwrap();
+    let grid = |f: &dyn Fn(u32, u32) -> i8| ferrobase::map::OccupancyGrid {
+        info: ferrobase::map::MapInfo {
+            width: 100,
+            height: 80,
+            resolution: 0.05,
+            origin: ferrobase::geometry::Pose2::new(0.0, 0.0, 0.0),
+        },
+        data: (0..80).flat_map(|y| (0..100).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect(),
+    };
+    let building = grid(&|x, y| if x == 60 && (10..70).contains(&y) { 100 } else { 0 });
+    let mask = grid(&|x, y| if (20..25).contains(&x) && (50..55).contains(&y) { 50 } else { 0 });
+    stack.global.set_layer_map("static_layer", &building).unwrap();
+    stack.global.set_layer_map("keepout_layer", &mask).unwrap();
+    for (x, y, w) in [(10, 10, 5), (30, 30, 2)] {
+        let u = MapUpdate { x, y, width: w, height: w, data: vec![100; (w * w) as usize] };
+        stack.global.apply_layer_map_update("keepout_layer", &u).unwrap();
+    }
+    let outside = MapUpdate { x: 98, y: 0, width: 5, height: 1, data: vec![100; 5] };
+    assert!(stack.global.apply_layer_map_update("keepout_layer", &outside).is_err());
+    stack.global.update_map(ferrobase::geometry::Pose2::new(1.0, 1.0, 0.0), 0.0).unwrap();
+    let expected: Vec<i64> =
+        stack.global.master().data().iter().map(|&c| ferrobase::ros::move_base::cost_translation(c) as i64).collect();
+    let published: Vec<i64> = v["data"].as_array().unwrap().iter().map(|c| c.as_i64().unwrap()).collect();
+    assert_eq!(published.len(), expected.len());
+    let differing = published.iter().zip(&expected).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "the node's costmap differs from the library's in {differing} cells");
+}

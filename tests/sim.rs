@@ -163,3 +163,51 @@ fn the_stack_navigates_on_amcl_alone() {
     }
     assert_eq!(ns.sim.static_collisions(), 0);
 }
+
+/// The tree `rosparam load` makes of the tutorial's files for a move_base node.
+fn tutorial_move_base_tree() -> serde_yaml::Value {
+    use ferrobase::costmap::params::merge_yaml;
+    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    for (file, ns) in [
+        ("launch/params/costmap_common_params.yaml", Some("global_costmap")),
+        ("launch/params/costmap_common_params.yaml", Some("local_costmap")),
+        ("launch/params/global_costmap_params.yaml", None),
+        ("launch/params/local_costmap_params.yaml", None),
+        ("launch/params/move_base_params.yaml", None),
+        ("launch/params/dwa_local_planner_params.yaml", None),
+    ] {
+        let text = std::fs::read_to_string(file).unwrap();
+        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text).unwrap().value;
+        let doc = match ns {
+            Some(ns) => serde_yaml::Value::Mapping([(ns.into(), doc)].into_iter().collect()),
+            None => doc,
+        };
+        merge_yaml(&mut tree, doc);
+    }
+    tree
+}
+
+#[test]
+fn the_simulator_and_the_node_build_the_same_stack_from_the_same_yaml() {
+    use ferrobase::navigation::{LocalPlanner, StackConfig, StackDefaults};
+    use ferrobase::planning::PlannerKind;
+    let world = World::load(Path::new("maps/office.world.yaml")).unwrap();
+    let mut tree = tutorial_move_base_tree();
+    let sim = stack_config(&world, &tree).unwrap();
+    let node = StackConfig::from_params(&tree, &StackDefaults::move_base()).unwrap();
+    assert_eq!(sim, node);
+    assert_eq!(sim.planner_kind, PlannerKind::Navfn);
+    assert!(matches!(sim.controller, LocalPlanner::Dwa(_)));
+    // Plugin names the simulator once ignored mean the same there as in move_base.
+    let m = tree.as_mapping_mut().unwrap();
+    m.insert("base_global_planner".into(), "ferrobase/AStar".into());
+    m.insert("base_local_planner".into(), "ferrobase/MpcController".into());
+    let sim = stack_config(&world, &tree).unwrap();
+    assert_eq!(sim, StackConfig::from_params(&tree, &StackDefaults::move_base()).unwrap());
+    assert_eq!(sim.planner_kind, PlannerKind::AStar);
+    assert!(matches!(sim.controller, LocalPlanner::Mpc(_)));
+    assert!(NavSim::new(world.clone(), 1, &tree).is_ok());
+    tree.as_mapping_mut().unwrap().insert("base_global_planner".into(), "carrot_planner/CarrotPlanner".into());
+    let e = NavSim::new(world, 1, &tree).err().expect("an unknown planner is an error");
+    assert!(e.to_string().contains("carrot_planner/CarrotPlanner"), "{e}");
+}

@@ -1,7 +1,7 @@
 //! `LayeredCostmap`: the master grid, the ordered layers, the footprint, and the update cycle
 //! (rolling move → every layer's bounds → reset the window → every layer's costs).
 
-use super::config::{CostmapConfig, PluginConfig};
+use super::config::{CostmapConfig, PluginConfig, StaticLayerConfig};
 use super::cost::{FREE_SPACE, NO_INFORMATION};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
@@ -116,6 +116,46 @@ impl LayeredCostmap {
     /// Hands a map to every static layer; a non-rolling master takes the map's geometry, as
     /// costmap_2d's static layer resizes the layered costmap.
     pub fn set_map(&mut self, map: &OccupancyGrid) -> Result<MapReception, CostmapError> {
+        let names: Vec<String> = self.static_layers().into_iter().map(|(n, _)| n).collect();
+        if names.is_empty() {
+            return Err(CostmapError::BadMap("the costmap has no static layer to take a map".into()));
+        }
+        let mut reception = MapReception::IgnoredFirstMapOnly;
+        for n in names {
+            reception = self.set_layer_map(&n, map)?;
+        }
+        Ok(reception)
+    }
+
+    /// The static layers' names and settings, in `plugins` order (each takes the map of its own
+    /// `map_topic`).
+    pub fn static_layers(&mut self) -> Vec<(String, StaticLayerConfig)> {
+        self.layers
+            .iter_mut()
+            .filter_map(|l| {
+                let name = l.name().to_string();
+                l.as_any_mut().downcast_mut::<StaticLayer>().map(|s| (name, s.config().clone()))
+            })
+            .collect()
+    }
+
+    /// Whether every static layer has received a map (costmap_2d's static layers wait for theirs
+    /// before the costmap starts); true without static layers.
+    pub fn has_all_maps(&mut self) -> bool {
+        self.layers
+            .iter_mut()
+            .all(|l| l.as_any_mut().downcast_mut::<StaticLayer>().map_or(true, |s| s.grid().is_some()))
+    }
+
+    fn static_layer_mut(&mut self, name: &str) -> Result<&mut StaticLayer, CostmapError> {
+        self.layer_mut::<StaticLayer>(name)
+            .ok_or_else(|| CostmapError::BadMap(format!("the costmap has no static layer named {name:?}")))
+    }
+
+    /// Hands a map to the static layer `name` (costmap_2d's `StaticLayer::incomingMap`): when the
+    /// layer takes it, a non-rolling master takes the map's geometry.
+    pub fn set_layer_map(&mut self, name: &str, map: &OccupancyGrid) -> Result<MapReception, CostmapError> {
+        let reception = self.static_layer_mut(name)?.set_map(map)?;
         let geo = GridGeometry {
             size_x: map.info.width,
             size_y: map.info.height,
@@ -123,17 +163,6 @@ impl LayeredCostmap {
             origin_x: map.info.origin.x,
             origin_y: map.info.origin.y,
         };
-        let mut reception = MapReception::IgnoredFirstMapOnly;
-        let mut any = false;
-        for l in &mut self.layers {
-            if let Some(s) = l.as_any_mut().downcast_mut::<StaticLayer>() {
-                reception = s.set_map(map)?;
-                any = true;
-            }
-        }
-        if !any {
-            return Err(CostmapError::BadMap("the costmap has no static layer to take a map".into()));
-        }
         if reception == MapReception::Applied && !self.rolling_window && self.master.geometry() != geo {
             self.resize(geo)?;
         }
@@ -142,12 +171,16 @@ impl LayeredCostmap {
 
     /// Applies a partial map update to every static layer.
     pub fn apply_map_update(&mut self, update: &MapUpdate) -> Result<(), CostmapError> {
-        for l in &mut self.layers {
-            if let Some(s) = l.as_any_mut().downcast_mut::<StaticLayer>() {
-                s.apply_update(update)?;
-            }
+        for (n, _) in self.static_layers() {
+            self.apply_layer_map_update(&n, update)?;
         }
         Ok(())
+    }
+
+    /// Applies a partial map update to the static layer `name` (`StaticLayer::incomingUpdate`);
+    /// an update that does not fit its map is refused and changes nothing.
+    pub fn apply_layer_map_update(&mut self, name: &str, update: &MapUpdate) -> Result<(), CostmapError> {
+        self.static_layer_mut(name)?.apply_update(update)
     }
 
     /// The configuration of the observation source `source`, if an obstacle layer has it.

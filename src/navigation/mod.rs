@@ -2,10 +2,15 @@
 //! in succeeded, aborted or preempted) driving a global planner and a local controller over two
 //! layered costmaps, with move_base's patience timers, oscillation detection and recovery
 //! behaviours. Time comes from the caller (`now` in every call), so a simulated run is
-//! deterministic.
+//! deterministic. `stack` reads what a move_base parameter tree means (planners, controller,
+//! costmaps) for every caller.
 
 mod config;
 mod executive;
+mod stack;
 
 pub use config::{AffectedMaps, MoveBaseConfig, Recovery};
 pub use executive::{Executive, Inputs, NavState, Outcome, Output, Trigger};
+pub use stack::{
+    global_planner_kind, LocalPlanner, Stack, StackConfig, StackDefaults, StackError, GLOBAL_PLANNERS, LOCAL_PLANNERS,
+};

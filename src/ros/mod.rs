@@ -30,6 +30,7 @@ pub mod move_base;
 pub mod msgs;
 pub mod node;
 pub mod slave;
+pub mod static_maps;
 pub mod tcpros;
 pub mod tf;
 pub mod wire;

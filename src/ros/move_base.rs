@@ -7,18 +7,16 @@ use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base
 use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs};
 use super::msgs::{Duration as RosDuration, Time};
 use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
+use super::static_maps::StaticMaps;
 use super::tcpros::Publisher;
 use super::tf::TfBuffer;
-use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
 use crate::costmap::config::{CostmapConfig, DataType, PluginConfig};
 use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
-use crate::costmap::params::costmap_config_from_yaml;
-use crate::costmap::{LayeredCostmap, MapUpdate};
+use crate::costmap::LayeredCostmap;
 use crate::geometry::{Pose2, Twist2};
 use crate::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
-use crate::map::{MapInfo, OccupancyGrid};
-use crate::navigation::{Executive, Inputs, MoveBaseConfig, Outcome};
-use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+use crate::navigation::{Inputs, Outcome, Stack, StackConfig, StackDefaults};
+use crate::planning::{CancelToken, GlobalPlanner, PlannerKind, PotentialPlanner};
 use serde_yaml::Value;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -36,37 +34,12 @@ pub enum MoveBaseError {
     /// A parameter is wrong (the message names it).
     #[error("parameter: {0}")]
     Param(String),
-    /// A plugin name ferrobase does not implement.
-    #[error("unknown {kind} '{name}'; ferrobase provides {known}")]
-    UnknownPlugin {
-        /// `base_global_planner` or `base_local_planner`.
-        kind: &'static str,
-        /// The configured name.
-        name: String,
-        /// What is available.
-        known: &'static str,
-    },
+    /// The parameters do not describe a stack (unknown plugin names, wrong values).
+    #[error(transparent)]
+    Stack(#[from] crate::navigation::StackError),
     /// A costmap failed.
     #[error("costmap: {0}")]
     Costmap(String),
-}
-
-/// The global planners by move_base plugin name.
-pub const GLOBAL_PLANNERS: &str = "navfn/NavfnROS, global_planner/GlobalPlanner, ferrobase/AStar";
-/// The local planners by move_base plugin name.
-pub const LOCAL_PLANNERS: &str =
-    "dwa_local_planner/DWAPlannerROS, base_local_planner/TrajectoryPlannerROS, ferrobase/MpcController";
-
-/// The planner kind a `base_global_planner` names.
-pub fn global_planner_kind(name: &str) -> Result<PlannerKind, MoveBaseError> {
-    match name {
-        "navfn/NavfnROS" => Ok(PlannerKind::Navfn),
-        "global_planner/GlobalPlanner" => Ok(PlannerKind::GlobalPlanner),
-        "ferrobase/AStar" => Ok(PlannerKind::AStar),
-        _ => {
-            Err(MoveBaseError::UnknownPlugin { kind: "base_global_planner", name: name.into(), known: GLOBAL_PLANNERS })
-        }
-    }
 }
 
 /// The topic the global plan goes to for rviz configs of that planner.
@@ -134,19 +107,6 @@ fn path_msg(poses: &[Pose2], frame: &str, stamp: Time) -> nm::Path {
     nm::Path { header: header(frame, stamp), poses: poses.iter().map(|p| pose_stamped(*p, frame, stamp)).collect() }
 }
 
-fn to_grid(m: &nm::OccupancyGrid) -> OccupancyGrid {
-    let o = &m.info.origin;
-    OccupancyGrid {
-        info: MapInfo {
-            width: m.info.width,
-            height: m.info.height,
-            resolution: m.info.resolution,
-            origin: Pose2::new(o.position.x, o.position.y, o.orientation.yaw()),
-        },
-        data: m.data.clone(),
-    }
-}
-
 fn costmap_msg(c: &LayeredCostmap, frame: &str, stamp: Time) -> nm::OccupancyGrid {
     let m = c.master();
     let (ox, oy) = m.origin();
@@ -188,8 +148,6 @@ fn footprint_msg(c: &LayeredCostmap, pose: Pose2, frame: &str, stamp: Time) -> g
 /// What the subscriptions hand to the control loop.
 #[derive(Default)]
 struct Inbox {
-    map: Option<nm::OccupancyGrid>,
-    map_updates: Vec<map_msgs::OccupancyGridUpdate>,
     scans: Vec<(String, sm::LaserScan)>,
     clouds: Vec<(String, sm::PointCloud2)>,
     twist: Twist2,
@@ -226,43 +184,15 @@ pub fn run(args: &[String]) -> Result<(), MoveBaseError> {
 
 fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let params = node.param("~").unwrap_or(Value::Mapping(Default::default()));
-    let gname = params.get("base_global_planner").and_then(Value::as_str).unwrap_or("navfn/NavfnROS").to_string();
-    let lname = params
-        .get("base_local_planner")
-        .and_then(Value::as_str)
-        .unwrap_or("base_local_planner/TrajectoryPlannerROS")
-        .to_string();
-    let kind = global_planner_kind(&gname)?;
-    let (mb, warns) = MoveBaseConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
-    for w in warns {
+    let stack = StackConfig::from_params(&params, &StackDefaults::move_base())?;
+    for w in &stack.warnings {
         eprintln!("ferrobase move_base: {w}");
     }
-    let (pcfg, _) = PlannerConfig::from_params(&params, kind).map_err(|e| MoveBaseError::Param(e.to_string()))?;
-    let gtree = params.get("global_costmap").cloned().unwrap_or(Value::Mapping(Default::default()));
-    let ltree = params.get("local_costmap").cloned().unwrap_or(Value::Mapping(Default::default()));
-    let gcfg = costmap_config_from_yaml(&gtree, "global_costmap").map_err(|e| MoveBaseError::Param(e.to_string()))?;
-    let lcfg = costmap_config_from_yaml(&ltree, "local_costmap").map_err(|e| MoveBaseError::Param(e.to_string()))?;
-    let mut global = LayeredCostmap::from_config(&gcfg).map_err(|e| MoveBaseError::Costmap(e.to_string()))?;
-    let mut local = LayeredCostmap::from_config(&lcfg).map_err(|e| MoveBaseError::Costmap(e.to_string()))?;
+    let (gname, lname, kind) = (stack.global_planner.clone(), stack.local_planner.clone(), stack.planner_kind);
+    let (mb, pcfg) = (stack.move_base.clone(), stack.planner.clone());
+    let (gcfg, lcfg) = (stack.global_costmap.clone(), stack.local_costmap.clone());
     let (kin, limits, has_kinematics) = kinematics(&params)?;
-    let footprint = global.footprint().clone();
-    let controller: Box<dyn Controller + Send> = match lname.as_str() {
-        "dwa_local_planner/DWAPlannerROS" | "base_local_planner/TrajectoryPlannerROS" => {
-            let (mut dcfg, _) = DwaConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
-            dcfg.base.controller_frequency = mb.controller_frequency;
-            let mut d = Dwa::new(dcfg, kin.clone(), limits, footprint.clone());
-            d.set_footprint_check_threshold(local.footprint_check_threshold());
-            Box::new(d)
-        }
-        "ferrobase/MpcController" => {
-            let (m, _) = MpcConfig::from_params(&params).map_err(|e| MoveBaseError::Param(e.to_string()))?;
-            Box::new(Mpc::new(m, kin.clone(), limits, footprint.clone()))
-        }
-        _ => {
-            return Err(MoveBaseError::UnknownPlugin { kind: "base_local_planner", name: lname, known: LOCAL_PLANNERS })
-        }
-    };
-    let mut exec = Executive::new(mb.clone(), Box::new(PotentialPlanner::new(pcfg.clone())), controller, footprint);
+    let Stack { mut global, mut local, executive: mut exec } = stack.build(kin.clone(), limits)?;
     let planner_for_service = Arc::new(Mutex::new(PotentialPlanner::new(pcfg.clone())));
     let gframe = gcfg.global_frame.clone();
     let base_frame = gcfg.robot_base_frame.clone();
@@ -272,15 +202,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
     listen_tf(node, &tf)?;
+    let static_maps = StaticMaps::subscribe(node, &mut global, &mut local)?;
+    eprintln!("ferrobase move_base: static layers read {}", static_maps.describe());
     {
-        let ib = inbox.clone();
-        node.subscribe::<nm::OccupancyGrid>("map", move |m| {
-            ib.lock().unwrap_or_else(|e| e.into_inner()).map = Some(m)
-        })?;
-        let ib = inbox.clone();
-        node.subscribe::<map_msgs::OccupancyGridUpdate>("map_updates", move |m| {
-            ib.lock().unwrap_or_else(|e| e.into_inner()).map_updates.push(m)
-        })?;
         let ib = inbox.clone();
         node.subscribe::<nm::Odometry>("odom", move |m| {
             let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
@@ -425,7 +349,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let mut last_global = -1.0f64;
     let (mut last_gpub, mut last_lpub) = (-1.0f64, -1.0f64);
     let mut last_plan_sig: PlanSignature = (0, None, None);
-    let mut map_received = false;
+    // costmap_2d starts a costmap once each of its static layers has its first map.
+    let mut map_received = global.has_all_maps();
     eprintln!("ferrobase move_base: {} up ({gname}, {lname}), waiting for the map and tf", node.name);
     let mut next_tick = Instant::now();
     while !node.is_shutdown() {
@@ -443,30 +368,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             i.twist = ib.twist;
             i.odom_stamp = ib.odom_stamp;
         }
-        if let Some(m) = ib.map.take() {
-            let g = to_grid(&m);
-            match global.set_map(&g) {
-                Ok(_) => {
-                    map_received = true;
-                    if lcfg.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
-                        let _ = local.set_map(&g);
-                    }
-                    eprintln!("ferrobase move_base: map {}x{} at {} m", g.info.width, g.info.height, g.info.resolution);
-                }
-                Err(e) => eprintln!("ferrobase move_base: refusing the map: {e}"),
-            }
-        }
-        for u in ib.map_updates.drain(..) {
-            let mu = MapUpdate {
-                x: u.x.max(0) as u32,
-                y: u.y.max(0) as u32,
-                width: u.width,
-                height: u.height,
-                data: u.data,
-            };
-            if let Err(e) = global.apply_map_update(&mu) {
-                eprintln!("ferrobase move_base: refusing a map update: {e}");
-            }
+        if static_maps.apply(&mut global, &mut local) {
+            map_received = global.has_all_maps();
         }
         // Robot pose from tf.
         let pose = {
@@ -871,13 +774,5 @@ mod tests {
         c.width = 3;
         c.fields.pop();
         assert!(cloud_points(&c).unwrap_err().contains("no z"));
-    }
-
-    #[test]
-    fn plugin_names_select_implementations_and_unknown_ones_are_errors() {
-        assert_eq!(global_planner_kind("navfn/NavfnROS").unwrap(), PlannerKind::Navfn);
-        assert_eq!(global_planner_kind("global_planner/GlobalPlanner").unwrap(), PlannerKind::GlobalPlanner);
-        let e = global_planner_kind("carrot_planner/CarrotPlanner").unwrap_err().to_string();
-        assert!(e.contains("carrot_planner/CarrotPlanner") && e.contains("navfn/NavfnROS"), "{e}");
     }
 }

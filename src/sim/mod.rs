@@ -14,7 +14,7 @@ mod world;
 
 pub use camera::{camera_geometry, object_box, RgbdFrame, SceneGrid, Texture};
 pub use picture::render_run;
-pub use run::{goal_rng, GoalReport, NavSim, RunError, TickRecord};
+pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};
 pub use world::{
     point_in_polygon, BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec,

@@ -4,7 +4,7 @@
 //! the simulator's localisation estimate (as if from a localizer).
 
 use super::{SensorFrame, SimError, Simulator, World};
-use crate::control::{Dwa, DwaConfig};
+use crate::control::DwaConfig;
 use crate::costmap::config::{
     CostmapConfig, DataType, FootprintSpec, InflationLayerConfig, ObservationSourceConfig, ObstacleLayerConfig,
     PluginConfig, StaticLayerConfig,
@@ -13,8 +13,8 @@ use crate::costmap::observation::{Observation, SensorPose};
 use crate::costmap::params::ParamError;
 use crate::costmap::{CostmapError, LayeredCostmap};
 use crate::geometry::{Pose2, Twist2};
-use crate::navigation::{Executive, Inputs, MoveBaseConfig, NavState, Outcome};
-use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
+use crate::navigation::{Executive, Inputs, NavState, Outcome, Stack, StackConfig, StackDefaults, StackError};
+use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PotentialPlanner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_yaml::Value;
@@ -32,6 +32,9 @@ pub enum RunError {
     /// A parameter.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// The parameters do not describe a stack.
+    #[error(transparent)]
+    Stack(#[from] StackError),
 }
 
 /// One tick of a recorded run.
@@ -149,8 +152,10 @@ fn laser_source() -> ObservationSourceConfig {
     }
 }
 
-/// The costmaps a params file describes, or the defaults built for the world's robot.
-fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConfig), RunError> {
+/// The simulated robot's stack where a parameter tree is silent: GlobalPlanner and DWA, a
+/// static + obstacle + inflation global costmap and a rolling 6 × 6 m local one for the world's
+/// footprint.
+fn sim_defaults(world: &World) -> StackDefaults {
     let radius = world.robot.radius.unwrap_or(0.2);
     let footprint = match &world.robot.footprint {
         Some(p) => FootprintSpec::Polygon(p.iter().map(|q| crate::geometry::Point2::new(q[0], q[1])).collect()),
@@ -172,7 +177,7 @@ fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConf
     // One cell of padding: costs are computed between cell centres, so without it the controller
     // may put the true footprint up to a cell diagonal closer to an obstacle than the costmap says.
     let padding = 0.05;
-    let mut global = CostmapConfig {
+    let global = CostmapConfig {
         footprint_padding: padding,
         footprint: footprint.clone(),
         plugins: vec![
@@ -184,7 +189,7 @@ fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConf
     };
     // The local costmap carries the static map too: the laser sees 270°, so walls behind the
     // robot would otherwise vanish from it with the next scan.
-    let mut local = CostmapConfig {
+    let local = CostmapConfig {
         footprint_padding: padding,
         footprint,
         rolling_window: true,
@@ -193,13 +198,28 @@ fn costmaps(world: &World, params: &Value) -> Result<(CostmapConfig, CostmapConf
         plugins: vec![PluginConfig::Static("static_layer".into(), StaticLayerConfig::default()), obstacle, inflation],
         ..Default::default()
     };
-    if let Some(g) = params.get("global_costmap") {
-        global = crate::costmap::params::costmap_config_from_yaml(g, "global_costmap")?;
+    // The omni base strafes: give DWA a y window, and a slightly looser goal.
+    fn omni_dwa(d: &mut DwaConfig) {
+        d.base.max_vel_y = 0.3;
+        d.base.min_vel_y = -0.3;
+        d.vy_samples = 7;
+        d.vx_samples = 6;
+        d.base.xy_goal_tolerance = 0.15;
+        d.base.yaw_goal_tolerance = 0.15;
     }
-    if let Some(l) = params.get("local_costmap") {
-        local = crate::costmap::params::costmap_config_from_yaml(l, "local_costmap")?;
+    StackDefaults {
+        global_planner: "global_planner/GlobalPlanner",
+        local_planner: "dwa_local_planner/DWAPlannerROS",
+        global_costmap: Some(global),
+        local_costmap: Some(local),
+        dwa: Some(omni_dwa),
     }
-    Ok((global, local))
+}
+
+/// What the simulator builds from a parameter tree: [`StackConfig::from_params`] with the
+/// simulated robot's defaults.
+pub fn stack_config(world: &World, params: &Value) -> Result<StackConfig, RunError> {
+    Ok(StackConfig::from_params(params, &sim_defaults(world))?)
 }
 
 impl NavSim {
@@ -208,37 +228,13 @@ impl NavSim {
     pub fn new(world: World, seed: u64, params: &Value) -> Result<Self, RunError> {
         let sim = Simulator::new(world, seed)?;
         let stack_map = furnished_map(&sim.map.grid, &sim.world);
-        let (gcfg, lcfg) = costmaps(&sim.world, params)?;
-        let mut global = LayeredCostmap::from_config(&gcfg)?;
+        let cfg = stack_config(&sim.world, params)?;
+        let Stack { mut global, mut local, executive: exec } = cfg.build(sim.kinematics.clone(), sim.limits)?;
         global.set_map(&stack_map)?;
-        let mut local = LayeredCostmap::from_config(&lcfg)?;
-        if lcfg.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
+        if cfg.local_costmap.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
             local.set_map(&stack_map)?;
         }
-        let (mb, _) = MoveBaseConfig::from_params(params)?;
-        let planner_kind = match params.get("base_global_planner").and_then(Value::as_str) {
-            Some("navfn/NavfnROS") => PlannerKind::Navfn,
-            _ => PlannerKind::GlobalPlanner,
-        };
-        let (pcfg, _) = PlannerConfig::from_params(params, planner_kind)?;
-        let (mut dcfg, _) = DwaConfig::from_params(params)?;
-        if params.get("DWAPlannerROS").is_none() && params.get("TrajectoryPlannerROS").is_none() {
-            // The omni base strafes: give DWA a y window, and a slightly looser goal.
-            dcfg.base.max_vel_y = 0.3;
-            dcfg.base.min_vel_y = -0.3;
-            dcfg.vy_samples = 7;
-            dcfg.vx_samples = 6;
-            dcfg.base.xy_goal_tolerance = 0.15;
-            dcfg.base.yaw_goal_tolerance = 0.15;
-        }
-        dcfg.base.controller_frequency = mb.controller_frequency;
-        let footprint = global.footprint().clone();
-        let mut controller = Dwa::new(dcfg, sim.kinematics.clone(), sim.limits, footprint.clone());
-        let mut local_probe = LayeredCostmap::from_config(&lcfg)?;
-        controller.set_footprint_check_threshold(local_probe.footprint_check_threshold());
-        let planner = PotentialPlanner::new(pcfg);
-        let dt = 1.0 / mb.controller_frequency;
-        let exec = Executive::new(mb, Box::new(planner), Box::new(controller), footprint);
+        let dt = 1.0 / cfg.move_base.controller_frequency;
         let start = sim.true_pose();
         let frame = SensorFrame { time: 0.0, scan: None, odom: start, twist: Twist2::ZERO, pose: start };
         let mut ns = Self {
