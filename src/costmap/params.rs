@@ -73,8 +73,13 @@ pub fn load_param_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>
     Ok((tree, warnings))
 }
 
+/// A candidate path's first element naming the namespace that encloses the costmap's (move_base's
+/// own), which rosparam's `searchParam` reaches after the costmap's.
+const PARENT: &str = "..";
+
 struct Params<'a> {
     root: &'a Value,
+    parent: Option<&'a Value>,
     prefix: String,
     used: RefCell<BTreeSet<String>>,
     warnings: RefCell<Vec<String>>,
@@ -84,7 +89,10 @@ type Path_<'p> = Vec<&'p str>;
 
 impl<'a> Params<'a> {
     fn full(&self, path: &[&str]) -> String {
-        let mut s = self.prefix.clone();
+        let (mut s, path) = match path.split_first() {
+            Some((&PARENT, rest)) => (String::new(), rest),
+            _ => (self.prefix.clone(), path),
+        };
         for p in path {
             if !s.is_empty() {
                 s.push('/');
@@ -95,7 +103,10 @@ impl<'a> Params<'a> {
     }
 
     fn lookup(&self, path: &[&str]) -> Option<&'a Value> {
-        let mut v = self.root;
+        let (mut v, path) = match path.split_first() {
+            Some((&PARENT, rest)) => (self.parent?, rest),
+            _ => (self.root, path),
+        };
         for p in path {
             v = v.as_mapping()?.get(*p)?;
         }
@@ -187,6 +198,14 @@ impl<'a> Params<'a> {
 
 /// Builds a costmap configuration from its parameter namespace (`ns` names it in messages).
 pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig, ParamError> {
+    costmap_config_in(tree, ns, None)
+}
+
+/// [`costmap_config_from_yaml`] for a costmap whose namespace sits inside `parent` (move_base's
+/// namespace): the keys costmap_2d finds with `searchParam` (`footprint`, `robot_radius`, each
+/// source's `obstacle_range` / `raytrace_range`) are also found there when the costmap's own
+/// namespace lacks them.
+pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Result<CostmapConfig, ParamError> {
     if !(tree.is_mapping() || tree.is_null()) {
         return Err(ParamError { key: ns.into(), reason: "the costmap namespace must be a mapping".into() });
     }
@@ -194,6 +213,7 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
     let root = if tree.is_null() { &empty } else { tree };
     let p = Params {
         root,
+        parent,
         prefix: ns.to_string(),
         used: RefCell::new(BTreeSet::new()),
         warnings: RefCell::new(Vec::new()),
@@ -229,9 +249,10 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
         }
     }
 
-    // Footprint: a polygon (string or list) wins over robot_radius, as in makeFootprintFromParams.
+    // Footprint: a polygon (string or list) wins over robot_radius, as in makeFootprintFromParams
+    // (both found by searchParam; an empty footprint leaves the costmap's own robot_radius).
     let fp_err = |k: String, e: crate::geometry::FootprintError| ParamError { key: k, reason: e.to_string() };
-    match p.find(&[vec!["footprint"]]) {
+    match p.find(&[vec!["footprint"], vec![PARENT, "footprint"]]) {
         Some((k, Value::String(s))) if !s.trim().is_empty() && s.trim() != "[]" => {
             let pts = Footprint::parse_points(s).map_err(|e| fp_err(k.clone(), e))?;
             cfg.footprint = FootprintSpec::Polygon(pts);
@@ -245,7 +266,10 @@ pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig,
             cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?);
         }
         Some((k, v)) => return Err(Params::err(k, "a list of [x, y] points or its string form", v)),
-        None => cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?),
+        None => {
+            let radius = p.f64(&[vec!["robot_radius"], vec![PARENT, "robot_radius"]], 0.46)?;
+            cfg.footprint = FootprintSpec::Radius(radius);
+        }
     }
     if let FootprintSpec::Polygon(_) = cfg.footprint {
         if p.lookup(&["robot_radius"]).is_some() {
@@ -507,6 +531,7 @@ fn observation_source<'p>(
         let mut v = at(key);
         v.extend(layer.paths(key));
         v.push(vec![key]);
+        v.push(vec![PARENT, key]);
         v
     };
     Ok(ObservationSourceConfig {

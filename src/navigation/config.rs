@@ -189,6 +189,8 @@ impl MoveBaseConfig {
                 | "make_plan_clear_costmap"
                 | "make_plan_add_unreachable_goal"
                 | "restore_defaults" => {}
+                // read by the costmaps, which find them with searchParam from their own namespace up
+                "footprint" | "robot_radius" | "obstacle_range" | "raytrace_range" => {}
                 _ if v.is_mapping() => {} // a recovery's own namespace, read below
                 _ => warnings.push(format!("{key}: not a move_base parameter, ignored")),
             }

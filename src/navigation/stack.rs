@@ -9,7 +9,7 @@
 use super::{Executive, MoveBaseConfig};
 use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
 use crate::costmap::config::CostmapConfig;
-use crate::costmap::params::{costmap_config_from_yaml, ParamError};
+use crate::costmap::params::{costmap_config_in, ParamError};
 use crate::costmap::{CostmapError, LayeredCostmap};
 use crate::kinematics::{Kinematics, WheelLimits};
 use crate::planning::{PlannerConfig, PlannerKind, PotentialPlanner};
@@ -126,6 +126,21 @@ pub struct Stack {
     pub executive: Executive,
 }
 
+/// The parameter namespace a planner kind reads.
+fn planner_namespace(kind: PlannerKind) -> &'static str {
+    match kind {
+        PlannerKind::Navfn => "NavfnROS",
+        PlannerKind::GlobalPlanner | PlannerKind::AStar => "GlobalPlanner",
+    }
+}
+
+/// A tree holding only `params`' namespace `ns` (empty when it has none), for the readers that
+/// take a tree without their namespace as the namespace itself.
+fn only(params: &Value, ns: &str) -> Value {
+    let own = params.get(ns).cloned().unwrap_or(Value::Mapping(Default::default()));
+    Value::Mapping([(ns.into(), own)].into_iter().collect())
+}
+
 fn name_of(params: &Value, key: &str, default: &'static str, kind: &'static str) -> Result<String, StackError> {
     match params.get(key) {
         None => Ok(default.to_string()),
@@ -148,18 +163,27 @@ impl StackConfig {
         let local_planner = name_of(params, "base_local_planner", defaults.local_planner, "local planner")?;
         let (move_base, w) = MoveBaseConfig::from_params(params)?;
         warnings.extend(w);
-        let (planner, w) = PlannerConfig::from_params(params, planner_kind)?;
+        // The planner reads its own namespace only (`~NavfnROS`; `~GlobalPlanner` for
+        // global_planner and for ferrobase's A*, which takes GlobalPlanner's parameters).
+        let (planner, w) = PlannerConfig::from_params(&only(params, planner_namespace(planner_kind)), planner_kind)?;
         warnings.extend(w);
         let controller = match local_planner.as_str() {
             "dwa_local_planner/DWAPlannerROS" | "base_local_planner/TrajectoryPlannerROS" => {
-                let (mut d, w) = DwaConfig::from_params(params)?;
+                // Each planner reads its own namespace (`~DWAPlannerROS` or `~TrajectoryPlannerROS`).
+                let ns = local_planner.rsplit('/').next().unwrap_or_default();
+                let own = params.get(ns);
+                let (mut d, w) = DwaConfig::from_params(&only(params, ns))?;
                 warnings.extend(w);
                 if let Some(f) = defaults.dwa {
                     if params.get("DWAPlannerROS").is_none() && params.get("TrajectoryPlannerROS").is_none() {
                         f(&mut d);
                     }
                 }
-                d.base.controller_frequency = move_base.controller_frequency;
+                // Its simulation period is 1 / controller_frequency, found by searchParam from
+                // its namespace up: its own value, else move_base's.
+                if own.and_then(|n| n.get("controller_frequency")).is_none() {
+                    d.base.controller_frequency = move_base.controller_frequency;
+                }
                 LocalPlanner::Dwa(d)
             }
             "ferrobase/MpcController" => {
@@ -180,7 +204,7 @@ impl StackConfig {
                 (None, Some(d)) => Ok(d.clone()),
                 (tree, _) => {
                     let empty = Value::Mapping(Default::default());
-                    Ok(costmap_config_from_yaml(tree.unwrap_or(&empty), ns)?)
+                    Ok(costmap_config_in(tree.unwrap_or(&empty), ns, Some(params))?)
                 }
             }
         };
@@ -286,5 +310,42 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn keys_found_by_search_param_reach_the_costmaps_from_move_base_level() {
+        let d = StackDefaults::move_base();
+        let t = tree(
+            "robot_radius: 0.31\nobstacle_range: 4.0\nglobal_costmap:\n  raytrace_range: 5.0\n  plugins: [{name: obs, type: 'costmap_2d::ObstacleLayer'}]\n  obs: {observation_sources: s, s: {data_type: LaserScan}}\nlocal_costmap:\n  footprint: [[0.2, 0.2], [0.2, -0.2], [-0.2, -0.2], [-0.2, 0.2]]\n",
+        );
+        let s = StackConfig::from_params(&t, &d).unwrap();
+        assert_eq!(s.global_costmap.footprint, crate::costmap::config::FootprintSpec::Radius(0.31));
+        assert!(matches!(s.local_costmap.footprint, crate::costmap::config::FootprintSpec::Polygon(_)));
+        match &s.global_costmap.plugins[0] {
+            PluginConfig::Obstacle(_, o) => {
+                assert_eq!((o.sources[0].obstacle_range, o.sources[0].raytrace_range), (4.0, 5.0))
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(
+            !s.warnings.iter().any(|w| w.contains("robot_radius") || w.contains("obstacle_range")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn each_local_planner_reads_its_own_namespace_and_controller_frequency_by_search() {
+        let d = StackDefaults::move_base();
+        let both = "controller_frequency: 5.0\nDWAPlannerROS: {max_vel_x: 0.4}\nTrajectoryPlannerROS: {max_vel_x: 0.7, controller_frequency: 8.0}\n";
+        let read = |local: &str| {
+            let s = StackConfig::from_params(&tree(&format!("base_local_planner: {local}\n{both}")), &d).unwrap();
+            match s.controller {
+                LocalPlanner::Dwa(c) => (c.base.max_vel_x, c.base.controller_frequency),
+                other => panic!("{other:?}"),
+            }
+        };
+        assert_eq!(read("dwa_local_planner/DWAPlannerROS"), (0.4, 5.0));
+        assert_eq!(read("base_local_planner/TrajectoryPlannerROS"), (0.7, 8.0));
     }
 }
