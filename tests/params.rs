@@ -179,10 +179,10 @@ fn search_param_finds_ranges_at_every_level() {
     }
 }
 
-/// The value one key takes in the layer that reads it, for a YAML text.
-fn layer_value(cfg: &CostmapConfig, key: &str) -> String {
+/// The value one key takes in the layer `layer`.
+fn layer_value(cfg: &CostmapConfig, layer: &str, key: &str) -> String {
     let mut out = Vec::new();
-    for p in &cfg.plugins {
+    for p in cfg.plugins.iter().filter(|p| p.name() == layer) {
         match p {
             PluginConfig::Static(_, s) => match key {
                 "map_topic" => out.push(s.map_topic.clone()),
@@ -210,7 +210,7 @@ fn layer_value(cfg: &CostmapConfig, key: &str) -> String {
 }
 
 #[test]
-fn costmap_level_keys_reach_the_plugin_layers_and_win() {
+fn costmap_level_keys_reach_the_layers_and_win_in_both_styles() {
     // (layer type, key, costmap-level value, layer value, default as read back, value as read back
     // for each of: the costmap level, the layer) — copyParentParameters' lists.
     let cases: &[(&str, &str, &str, &str, &str, &str, &str)] = &[
@@ -228,28 +228,45 @@ fn costmap_level_keys_reach_the_plugin_layers_and_win() {
         ("costmap_2d::InflationLayer", "cost_scaling_factor", "3.0", "7.0", "10", "3", "7"),
     ];
     for &(ty, key, top, own, default, top_read, own_read) in cases {
-        let source = if ty.contains("Obstacle") || ty.contains("Voxel") {
-            "  observation_sources: s\n  s: {data_type: LaserScan}\n"
-        } else {
-            ""
-        };
-        let head = format!("plugins:\n  - {{name: layer, type: '{ty}'}}\n");
-        let neither = format!("{head}layer:\n  enabled: true\n{source}");
-        let only_top = format!("{head}{key}: {top}\nlayer:\n  enabled: true\n{source}");
-        let only_own = format!("{head}layer:\n  {key}: {own}\n{source}");
-        let both = format!("{head}{key}: {top}\nlayer:\n  {key}: {own}\n{source}");
-        let read = |text: &str| layer_value(&from_text(text).unwrap(), key);
-        assert_eq!(read(&neither), default, "{ty} {key}: neither level");
-        assert_eq!(read(&only_top), top_read, "{ty} {key}: costmap level only");
-        assert_eq!(read(&only_own), own_read, "{ty} {key}: layer only");
-        assert_eq!(read(&both), top_read, "{ty} {key}: both levels, the costmap level wins");
-        let cfg = from_text(&both).unwrap();
-        assert!(
-            cfg.warnings.iter().any(|w| w.contains(&format!("global_costmap/layer/{key}: overridden"))),
-            "{ty} {key}: {:?}",
-            cfg.warnings
-        );
-        assert!(!cfg.warnings.iter().any(|w| w.contains("not read")), "{ty} {key}: {:?}", cfg.warnings);
+        for pre_hydro in [false, true] {
+            let sensing = ty.contains("Obstacle") || ty.contains("Voxel");
+            let (layer, head, source) = if pre_hydro {
+                // loadOldParameters' layers, named as it names them; sources at the top level
+                let layer = match ty {
+                    "costmap_2d::StaticLayer" => "static_layer",
+                    "costmap_2d::InflationLayer" => "inflation_layer",
+                    _ => "obstacle_layer",
+                };
+                let head = match ty {
+                    "costmap_2d::StaticLayer" => "static_map: true\n",
+                    "costmap_2d::VoxelLayer" => "map_type: voxel\n",
+                    _ => "",
+                };
+                (
+                    layer,
+                    head.to_string(),
+                    if sensing { "observation_sources: s\ns: {data_type: LaserScan}\n" } else { "" },
+                )
+            } else {
+                let head = format!("plugins:\n  - {{name: layer, type: '{ty}'}}\n");
+                ("layer", head, if sensing { "  observation_sources: s\n  s: {data_type: LaserScan}\n" } else { "" })
+            };
+            let (top_src, own_src) = if pre_hydro { (source, "") } else { ("", source) };
+            let neither = format!("{head}{top_src}{layer}:\n  enabled: true\n{own_src}");
+            let only_top = format!("{head}{top_src}{key}: {top}\n{layer}:\n  enabled: true\n{own_src}");
+            let only_own = format!("{head}{top_src}{layer}:\n  {key}: {own}\n{own_src}");
+            let both = format!("{head}{top_src}{key}: {top}\n{layer}:\n  {key}: {own}\n{own_src}");
+            let style = if pre_hydro { "pre-Hydro" } else { "plugins" };
+            let read = |text: &str| layer_value(&from_text(text).unwrap(), layer, key);
+            assert_eq!(read(&neither), default, "{style} {ty} {key}: neither level");
+            assert_eq!(read(&only_top), top_read, "{style} {ty} {key}: costmap level only");
+            assert_eq!(read(&only_own), own_read, "{style} {ty} {key}: layer only");
+            assert_eq!(read(&both), top_read, "{style} {ty} {key}: both levels, the costmap level wins");
+            let cfg = from_text(&both).unwrap();
+            let overridden = format!("global_costmap/{layer}/{key}: overridden");
+            assert!(cfg.warnings.iter().any(|w| w.contains(&overridden)), "{style} {ty} {key}: {:?}", cfg.warnings);
+            assert!(!cfg.warnings.iter().any(|w| w.contains("not read")), "{style} {ty} {key}: {:?}", cfg.warnings);
+        }
     }
 }
 
