@@ -3,9 +3,9 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use ferrobase::fetch::keypoints::KeypointConfig;
-use ferrobase::fetch::knowledge::Knowledge;
-use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::fetch::mission::{Feedback, FetchConfig, VisitOrder};
+use ferrobase::mack::Knowledge;
+use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::sim::fetch::{render_episode, run_episode, Episode};
 use ferrobase::sim::World;
 use serde_json::json;

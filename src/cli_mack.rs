@@ -2,11 +2,11 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use ferrobase::fetch::eval::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
-use ferrobase::fetch::knowledge::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
-use ferrobase::fetch::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
-use ferrobase::fetch::openimages::read_boxes;
-use ferrobase::fetch::stamps::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
+use ferrobase::mack::read_boxes;
+use ferrobase::mack::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
+use ferrobase::mack::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
+use ferrobase::mack::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
+use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::vision::default_weights;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -128,13 +128,12 @@ fn default_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
 
 /// Whether a default knowledge file matches this encoder and the shipped annotations.
 fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
-    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc)
-        && k.source == ShippedSet::locate()?.fingerprint()?)
+    Ok(k.encoder == ferrobase::mack::RegionEncoder::info(enc) && k.source == ShippedSet::locate()?.fingerprint()?)
 }
 
 /// Whether a fetch knowledge file matches this encoder and the shipped CSVs.
 pub fn is_current_fetch(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
-    Ok(k.encoder == ferrobase::fetch::mack::RegionEncoder::info(enc) && k.source == fetch_source()?)
+    Ok(k.encoder == ferrobase::mack::RegionEncoder::info(enc) && k.source == fetch_source()?)
 }
 
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
@@ -154,7 +153,7 @@ fn fetch_source() -> Result<String> {
     let world =
         std::fs::read(calibration_world()).with_context(|| format!("reading {}", calibration_world().display()))?;
     let h = world.iter().fold(0xcbf29ce484222325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100000001b3));
-    Ok(format!("{} + sim calibration {h:016x}", fetch_fingerprint(&ferrobase::fetch::stamps::data_dir())?))
+    Ok(format!("{} + sim calibration {h:016x}", fetch_fingerprint(&ferrobase::mack::data_dir())?))
 }
 
 /// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator.
@@ -395,7 +394,7 @@ fn default_photo(label: &str) -> Result<PathBuf> {
     let Some(r) = labels.iter().find(|r| r.label == label) else {
         bail!("no evaluation photo is labelled with {label}; give --image");
     };
-    ferrobase::fetch::knowledge::find_image(&set.photos, &r.image_id)
+    ferrobase::mack::find_image(&set.photos, &r.image_id)
         .with_context(|| format!("photo {} missing from {}", r.image_id, set.photos.display()))
 }
 
@@ -437,7 +436,7 @@ fn print_table(rows: &[EvalRow], crop: bool, json: bool, secs: f64) {
     );
 }
 
-fn draw_overlay(img: &image::RgbImage, r: &ferrobase::fetch::mack::MatchResult, path: &Path) -> Result<()> {
+fn draw_overlay(img: &image::RgbImage, r: &ferrobase::mack::MatchResult, path: &Path) -> Result<()> {
     let mut out = img.clone();
     for (i, s) in r.regions.iter().take(5).enumerate().rev() {
         let color = if i == 0 { [255, 40, 40] } else { [255, 210, 0] };

@@ -18,6 +18,7 @@ pub mod fetch;
 pub mod geometry;
 pub mod kinematics;
 pub mod localization;
+pub mod mack;
 pub mod map;
 pub mod navigation;
 pub mod planning;

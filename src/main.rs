@@ -824,13 +824,13 @@ fn main() -> Result<()> {
             cli_fetch::fetch(&f)
         }
         Command::Bench { command: BenchCommand::Mack { image, reps, json } } => {
-            let enc = ferrobase::fetch::mack::CnnEncoder::load(
+            let enc = ferrobase::mack::CnnEncoder::load(
                 &ferrobase::vision::default_weights(),
-                ferrobase::fetch::mack::CnnEncoder::DEFAULT_LONG_SIDE,
+                ferrobase::mack::CnnEncoder::DEFAULT_LONG_SIDE,
             )
             .context("loading the EfficientNet-Lite0 weights (run scripts/setup.sh)")?;
             let path = image.unwrap_or_else(|| ferrobase::vision::photos_dir().join("coffee.png"));
-            let img = ferrobase::fetch::knowledge::open_rgb(&path)?;
+            let img = ferrobase::mack::open_rgb(&path)?;
             let r = ferrobase::bench::bench_mack(&enc, &img, reps.max(1))?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);

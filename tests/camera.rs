@@ -4,10 +4,10 @@
 //! captured frame with the fetch knowledge. Needs the vision cache (`scripts/setup.sh`) and, for
 //! the MACK test, the fetch knowledge (`ferrobase mack build --set fetch`, run by scripts/test.sh).
 
-use ferrobase::fetch::mack::{iou, CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::fetch::projection::{project_target, ProjectionConfig};
 use ferrobase::fetch::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use ferrobase::geometry::Pose2;
+use ferrobase::mack::{iou, CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::sim::{object_box, RgbdFrame, Simulator, World, WorldError};
 use std::path::{Path, PathBuf};
 
@@ -189,7 +189,7 @@ fn projection_holds_with_a_steeper_tilt_and_a_rolled_camera() {
 
 #[test]
 fn the_office_world_shows_only_world_split_photos() {
-    use ferrobase::fetch::stamps::{PhotoCatalogue, Split};
+    use ferrobase::mack::{PhotoCatalogue, Split};
     let c = PhotoCatalogue::shipped().unwrap();
     let sim = office();
     for o in sim.world.objects() {
@@ -320,8 +320,8 @@ fn bad_objects_and_cameras_are_typed_errors() {
 fn mack_finds_the_cup_in_a_captured_office_frame_and_scores_a_frame_without_it_lower() {
     let enc = CnnEncoder::load(&ferrobase::vision::default_weights(), CnnEncoder::DEFAULT_LONG_SIDE)
         .expect("run scripts/setup.sh");
-    let kp = ferrobase::fetch::stamps::default_fetch_knowledge_path();
-    let k = ferrobase::fetch::knowledge::Knowledge::load(&kp)
+    let kp = ferrobase::mack::default_fetch_knowledge_path();
+    let k = ferrobase::mack::Knowledge::load(&kp)
         .unwrap_or_else(|e| panic!("{e}: build it with `ferrobase mack build --set fetch`"));
     let proposer = SlidingWindows::default();
     let m = Matcher::new(&enc, &proposer, &k, MatchConfig::default()).unwrap();

@@ -2,8 +2,8 @@
 //! building from Open Images-format CSVs, the encoder check, typed errors, and `mack eval` on the
 //! shipped evaluation set. Needs the vision cache (`scripts/setup.sh` fetches it).
 
-use ferrobase::fetch::knowledge::{build, open_rgb, BuildConfig, Knowledge, Vocabulary};
-use ferrobase::fetch::mack::{normalise, CnnEncoder, MackError, MatchConfig, Matcher, RegionEncoder, SlidingWindows};
+use ferrobase::mack::{build, open_rgb, BuildConfig, Knowledge, Vocabulary};
+use ferrobase::mack::{normalise, CnnEncoder, MackError, MatchConfig, Matcher, RegionEncoder, SlidingWindows};
 use ferrobase::vision::{default_weights, photos_dir};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -187,14 +187,14 @@ fn mack_query_finds_a_horse() {
     assert_eq!(v["matched"].as_bool().unwrap(), v["s_max"].as_f64().unwrap() >= v["delta"].as_f64().unwrap());
     let b: Vec<f32> = v["box"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
     // The best box overlaps one of the hand-labelled horses in horses.jpg.
-    let labels = ferrobase::fetch::openimages::read_boxes(std::path::Path::new("data/mack/boxes.csv")).unwrap();
+    let labels = ferrobase::mack::read_boxes(std::path::Path::new("data/mack/boxes.csv")).unwrap();
     let img = open_rgb(&photos_dir().join("horses.jpg")).unwrap();
     let best = labels
         .iter()
         .filter(|r| r.image_id == "horses" && r.label == "/m/03k3r")
         .map(|r| {
-            ferrobase::fetch::mack::iou(
-                ferrobase::fetch::knowledge::to_pixels(r.bbox, img.width(), img.height()),
+            ferrobase::mack::iou(
+                ferrobase::mack::to_pixels(r.bbox, img.width(), img.height()),
                 [b[0], b[1], b[2], b[3]],
             )
         })

@@ -3,11 +3,11 @@
 //! loop over the covered cells, one dot product per pair); and a full six-view crop-then-match.
 
 use super::median_ms;
-use crate::fetch::knowledge::{Entry, Knowledge, FORMAT};
-use crate::fetch::mack::{
+use crate::mack::{
     region_matrix, similarity_matrix, CnnEncoder, ImageFeatures, MackError, MatchConfig, Matcher, RegionEncoder,
     RegionProposer, SlidingWindows,
 };
+use crate::mack::{Entry, Knowledge, FORMAT};
 use crate::vision::efficientnet::{preprocess, FEATURE_DIM};
 use crate::vision::ops::FeatureMap;
 use rand::{Rng, SeedableRng};
@@ -121,7 +121,7 @@ pub fn bench_mack(enc: &CnnEncoder, img: &image::RgbImage, reps: usize) -> Resul
     let three = region_matrix(&feats, &boxes[..3])?;
     let mut p: Vec<f32> =
         (0..FEATURE_DIM).map(|d| (three[d] + three[FEATURE_DIM + d] + three[2 * FEATURE_DIM + d]) / 3.0).collect();
-    crate::fetch::mack::normalise(&mut p)?;
+    crate::mack::normalise(&mut p)?;
     let k = Knowledge {
         format: FORMAT.into(),
         encoder: enc.info(),

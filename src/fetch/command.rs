@@ -8,7 +8,7 @@
 //! matched everywhere; the longest phrase wins ("coffee cup" over "cup", "office 2" over "office"),
 //! and the units it covers are not used again. The verb is looked for in what is left.
 
-use super::knowledge::{edit_distance, Knowledge};
+use crate::mack::{edit_distance, Knowledge};
 
 /// What the command asks the robot to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -11,15 +11,15 @@
 use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
 use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
-use super::knowledge::Knowledge;
 use super::locate::{locate_matches, relocate};
-use super::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
 use super::projection::{
     project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
 };
 use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
+use crate::mack::Knowledge;
+use crate::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
 use image::RgbImage;
 use nalgebra::Isometry3;
@@ -858,8 +858,8 @@ mod tests {
     //! target as a red column at its true bearing with its true depth, and the matcher finds red.
     use super::*;
     use crate::costmap::GridGeometry;
-    use crate::fetch::knowledge::Entry;
-    use crate::fetch::mack::EncoderInfo;
+    use crate::mack::EncoderInfo;
+    use crate::mack::Entry;
     use crate::planning::{PlannerConfig, PotentialPlanner};
 
     struct Scripted {

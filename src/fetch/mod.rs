@@ -4,13 +4,8 @@
 
 pub mod approach;
 pub mod command;
-pub mod eval;
 pub mod keypoints;
-pub mod knowledge;
 pub mod locate;
-pub mod mack;
 pub mod mission;
-pub mod openimages;
 pub mod projection;
 pub mod segment;
-pub mod stamps;

@@ -7,12 +7,12 @@ use super::{NavSim, RunError, World};
 use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, LayeredCostmap};
 use crate::fetch::approach::{approach_poses, ApproachConfig};
-use crate::fetch::knowledge::{normalise_word, Knowledge};
 use crate::fetch::mission::{
     default_room_synonyms, run_fetch, Arrival, Capture, Feedback, FetchConfig, FetchEnv, FetchError, FetchReport,
     ObjectMatcher, RoomSpec,
 };
 use crate::geometry::Pose2;
+use crate::mack::{normalise_word, Knowledge};
 use crate::planning::{CancelToken, PlannerConfig, PotentialPlanner};
 
 /// The simulator as a fetch robot.
@@ -357,7 +357,7 @@ pub enum CalibrationError {
     Sim(#[from] super::SimError),
     /// Matching.
     #[error(transparent)]
-    Mack(#[from] crate::fetch::mack::MackError),
+    Mack(#[from] crate::mack::MackError),
     /// No object of the world is a word of the knowledge.
     #[error("{0}: no object of the calibration world is in the knowledge's vocabulary")]
     NoWords(String),

@@ -59,7 +59,7 @@ pub enum SimError {
     Footprint(#[from] crate::geometry::FootprintError),
     /// An object's photo could not be loaded (run scripts/fetch_vision.sh).
     #[error(transparent)]
-    Photo(#[from] crate::fetch::stamps::StampError),
+    Photo(#[from] crate::mack::StampError),
     /// The start pose is inside an obstacle.
     #[error("the start pose ({x:.2}, {y:.2}) collides with the world")]
     StartInCollision {
@@ -208,8 +208,7 @@ impl Simulator {
             return Ok(s.clone());
         }
         let grid = SceneGrid::new(&self.world, &self.map.grid);
-        let catalogue =
-            crate::fetch::stamps::PhotoCatalogue::shipped().map_err(crate::fetch::stamps::StampError::from)?;
+        let catalogue = crate::mack::PhotoCatalogue::shipped().map_err(crate::mack::StampError::from)?;
         let textures = self
             .world
             .objects

@@ -434,11 +434,8 @@ impl World {
             }
         }
         check_camera(&raw.camera).map_err(|(k, r)| bad(format!("camera.{k}"), r))?;
-        let photos = if raw.objects.is_empty() {
-            Err(None)
-        } else {
-            crate::fetch::stamps::PhotoCatalogue::shipped().map_err(Some)
-        };
+        let photos =
+            if raw.objects.is_empty() { Err(None) } else { crate::mack::PhotoCatalogue::shipped().map_err(Some) };
         let mut objects = Vec::with_capacity(raw.objects.len());
         for (i, o) in raw.objects.into_iter().enumerate() {
             let finite = o.position.iter().chain([&o.height]).chain(o.z.iter()).all(|v| v.is_finite());

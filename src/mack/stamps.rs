@@ -5,11 +5,14 @@
 //! built from every `data/mack` photo plus the knowledge-split stamps composited on a few plain
 //! and real backgrounds (the box is the stamp's alpha bounding box), with the MACK build code.
 
+use super::build::{build, BuildConfig, BuildError, BuildStats};
+use super::encoder::{CnnEncoder, MackError};
 use super::eval::{EvalError, ShippedSet};
-use super::knowledge::{build, calibrate, BuildConfig, BuildError, BuildStats, Knowledge, Vocabulary};
-use super::mack::{CnnEncoder, MackError, MatchConfig, Matcher, SlidingWindows};
+use super::knowledge::{calibrate, Knowledge, Vocabulary};
+use super::matcher::{MatchConfig, Matcher};
 use super::openimages::{read_boxes, read_class_descriptions, split_record, CsvError};
-use image::{Rgb, RgbImage, Rgba, RgbaImage};
+use super::proposals::SlidingWindows;
+use image::{Rgb, RgbImage, RgbaImage};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -190,7 +193,7 @@ impl PhotoCatalogue {
             (stamps_dir().join(&s.file), s.bbox)
         } else if let Some((id, b)) = self.mack_box(photo) {
             let dir = crate::vision::photos_dir();
-            let p = super::knowledge::find_image(&dir, id).ok_or_else(|| StampError::Image {
+            let p = super::build::find_image(&dir, id).ok_or_else(|| StampError::Image {
                 path: dir.join(id).display().to_string(),
                 reason: "missing".into(),
             })?;
@@ -468,7 +471,7 @@ fn cross_photo_samples(
         });
         for (src, (sum, ids)) in &by_source {
             let mut proto: Vec<f32> = total.iter().zip(sum).map(|(t, s)| (t - s) as f32).collect();
-            super::mack::normalise(&mut proto)?;
+            super::encoder::normalise(&mut proto)?;
             let mut held = k.clone();
             held.entries[ei].prototype = proto;
             let m = Matcher::new(enc, &proposer, &held, MatchConfig::default())?;
@@ -481,8 +484,8 @@ fn cross_photo_samples(
                 cal = ids.iter().filter(|id| !id.starts_with("stamp")).cloned().collect();
             }
             for id in cal {
-                let Some(p) = super::knowledge::find_image(images, &id) else { continue };
-                let img = super::knowledge::open_rgb(&p)?;
+                let Some(p) = super::build::find_image(images, &id) else { continue };
+                let img = super::build::open_rgb(&p)?;
                 out.entry(e.name.clone()).or_default().push(m.match_word(&e.name, &img)?.s_max);
             }
         }
@@ -490,19 +493,10 @@ fn cross_photo_samples(
     Ok(out)
 }
 
-/// Draws a cut-out over an image (alpha test at 128), for quick looks.
-pub fn paste_alpha(dst: &mut RgbImage, src: &RgbaImage, x0: u32, y0: u32) {
-    for (x, y, p) in src.enumerate_pixels() {
-        let Rgba([r, g, b, a]) = *p;
-        if a >= 128 && x0 + x < dst.width() && y0 + y < dst.height() {
-            dst.put_pixel(x0 + x, y0 + y, Rgb([r, g, b]));
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use image::Rgba;
 
     #[test]
     fn the_shipped_catalogue_splits_each_photo_once_and_knows_mack_boxes() {

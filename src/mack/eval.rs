@@ -2,11 +2,12 @@
 //! (the target's true box among the top-k scored regions at IoU ≥ 0.5) and A@S_max (mean best
 //! similarity), with the category's δ; and the shipped evaluation set with its default knowledge.
 
-use super::knowledge::{
-    build, calibrate, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats, Knowledge, Vocabulary,
-};
-use super::mack::{iou, CnnEncoder, MackError, MatchConfig, Matcher, RegionEncoder, RegionProposer};
+use super::build::{build, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats};
+use super::encoder::{CnnEncoder, MackError, RegionEncoder};
+use super::knowledge::{calibrate, Knowledge, Vocabulary};
+use super::matcher::{MatchConfig, Matcher};
 use super::openimages::{read_boxes, BoxRow, CsvError};
+use super::proposals::{iou, RegionProposer};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 

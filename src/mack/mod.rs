@@ -1,0 +1,36 @@
+//! MACK cross-modal retrieval after Yuan et al., "Multimodal Pretrained Knowledge for Real-world
+//! Object Navigation": region features of a camera image (`encoder`: one CNN pass, RoI average
+//! pooling), region proposals (`proposals`), knowledge of word prototypes with their calibration
+//! (`knowledge`, built from Open Images-format boxes by `build`), cosine matching with `S_max` and
+//! δ and crop-then-match (`matcher`), the Table 3/4-style evaluation on the shipped photos
+//! (`eval`), and the photo stamps the fetch knowledge and the simulator's worlds share (`stamps`).
+//! Nothing here knows about robots: `fetch` uses it to find an object.
+
+mod build;
+mod encoder;
+mod eval;
+mod knowledge;
+mod matcher;
+mod openimages;
+mod proposals;
+mod stamps;
+
+pub use build::{build, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats};
+pub use encoder::{
+    bhattacharyya, cosine, normalise, region_matrix, similarity_matrix, softmax, BoxPx, CnnEncoder, EncoderInfo,
+    ImageFeatures, MackError, RegionEncoder,
+};
+pub use eval::{
+    build_default, default_knowledge_path, group_by_image, rows, sample, EvalError, EvalRow, Samples, ShippedSet,
+};
+pub(crate) use knowledge::edit_distance;
+pub use knowledge::{
+    calibrate, normalise_word, prototype, rank_words, Entry, Knowledge, Vocabulary, DEFAULT_DELTA, FORMAT,
+};
+pub use matcher::{MatchConfig, MatchResult, Matcher, Scored, Zoom};
+pub use openimages::{read_boxes, read_class_descriptions, BoxReader, BoxRow, CsvError};
+pub use proposals::{iou, RegionProposer, SlidingWindows};
+pub use stamps::{
+    build_fetch_knowledge, data_dir, default_fetch_knowledge_path, fetch_fingerprint, read_stamps, stamps_dir,
+    PhotoCatalogue, Split, StampError, StampRow,
+};
