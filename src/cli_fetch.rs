@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use ferrobase::fetch::keypoints::KeypointConfig;
-use ferrobase::fetch::mission::{Feedback, FetchConfig, VisitOrder};
+use ferrobase::fetch::{Feedback, FetchConfig, VisitOrder};
 use ferrobase::mack::Knowledge;
 use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use ferrobase::sim::fetch::{render_episode, run_episode, Episode};

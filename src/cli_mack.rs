@@ -359,7 +359,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                         z.word,
                         z.score,
                         z.fit,
-                        if z.confirmed(ferrobase::fetch::mission::FetchConfig::default().lookalike_ratio) { "confirmed" } else { "rejected" }
+                        if z.confirmed(ferrobase::fetch::FetchConfig::default().lookalike_ratio) { "confirmed" } else { "rejected" }
                     );
                 }
             }

@@ -2,7 +2,8 @@
 //! ([`super::segment`]) or, with segmentation off, projected by the box median (the paper's
 //! rule), then checked against look-alikes on a closer look ([`ObjectMatcher::zoom`]).
 
-use super::mission::{Capture, FetchConfig, FetchEnv, ObjectMatcher};
+use super::config::FetchConfig;
+use super::env::{Capture, FetchEnv, ObjectMatcher};
 use crate::mack::{MatchResult, Zoom};
 
 /// The target found in one capture.

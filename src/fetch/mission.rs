@@ -10,340 +10,15 @@
 
 use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
-use super::keypoints::{screen_keypoints, KeypointConfig, Keypoints};
+use super::config::{FetchConfig, FetchConfigError, RoomSpec, VisitOrder};
+use super::env::{Arrival, Capture, FetchEnv, ObjectMatcher};
+use super::keypoints::{screen_keypoints, Keypoints};
 use super::locate::{locate_matches, relocate};
-use super::projection::{
-    project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
-};
-use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
+use super::report::{Feedback, FetchReport, MatchRecord, Stage};
 use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::mack::Knowledge;
-use crate::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
-use image::RgbImage;
-use nalgebra::Isometry3;
-
-/// One RGB-D capture with everything [`project_target`] needs.
-#[derive(Debug, Clone)]
-pub struct Capture {
-    /// The colour image.
-    pub color: RgbImage,
-    /// Its intrinsics.
-    pub color_intrinsics: CameraIntrinsics,
-    /// The depth image (metres).
-    pub depth: DepthImage,
-    /// Its intrinsics.
-    pub depth_intrinsics: CameraIntrinsics,
-    /// Depth optical frame → colour optical frame.
-    pub depth_to_color: Isometry3<f64>,
-    /// The depth camera on the base.
-    pub depth_mount: CameraMount,
-    /// The robot's (estimated) pose in the map when the images were taken.
-    pub robot_pose: Pose2,
-}
-
-impl Capture {
-    /// Projects a colour-image box of this capture to the map (§3.4, [`project_target`]).
-    pub fn locate(&self, bbox: [f32; 4], cfg: &ProjectionConfig) -> Result<TargetEstimate, ProjectionError> {
-        let p = self.robot_pose;
-        project_target(
-            bbox.map(f64::from),
-            &self.depth,
-            &self.depth_intrinsics,
-            &self.color_intrinsics,
-            &self.depth_to_color,
-            &self.depth_mount,
-            (p.x, p.y, p.yaw),
-            cfg,
-        )
-    }
-
-    /// Cuts out the object a colour-image box points at ([`segment_object`]).
-    pub fn segment(
-        &self,
-        bbox: [f32; 4],
-        proj: &ProjectionConfig,
-        cfg: &SegmentConfig,
-    ) -> Result<ObjectSegment, SegmentError> {
-        let p = self.robot_pose;
-        segment_object(
-            bbox.map(f64::from),
-            &self.depth,
-            &self.depth_intrinsics,
-            &self.color_intrinsics,
-            &self.depth_to_color,
-            &self.depth_mount,
-            (p.x, p.y, p.yaw),
-            proj,
-            cfg,
-        )
-    }
-}
-
-/// How a drive ended.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Arrival {
-    /// The navigation stack reports the goal reached.
-    pub reached: bool,
-    /// Its words.
-    pub reason: String,
-    /// Metres driven on the way.
-    pub driven_m: f64,
-}
-
-/// What the mission needs from a robot.
-pub trait FetchEnv {
-    /// The global costmap, map frame.
-    fn costmap(&self) -> &Costmap;
-    /// The robot's localised pose in the map.
-    fn pose(&self) -> Pose2;
-    /// Seconds (simulated or wall), for the mission's time bound.
-    fn time(&self) -> f64;
-    /// Drives to `goal` (blocking) for at most `timeout_s`; `tolerance` is the planner's goal
-    /// tolerance (move_base's `make_plan` tolerance; `None`: the configured default). `Err` when the
-    /// drive could not even start.
-    fn navigate(
-        &mut self,
-        goal: Pose2,
-        tolerance: Option<f64>,
-        timeout_s: f64,
-        cancel: &CancelToken,
-    ) -> Result<Arrival, String>;
-    /// An RGB-D capture from where the robot stands.
-    fn capture(&mut self) -> Result<Capture, String>;
-    /// Zero velocity, now.
-    fn stop(&mut self);
-}
-
-/// Matches a vocabulary word against an image (MACK, §3.3).
-pub trait ObjectMatcher {
-    /// The match (S_max, δ, S_M, best box).
-    fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError>;
-
-    /// Several words against one image (by default one [`ObjectMatcher::match_word`] each).
-    fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
-        words.iter().map(|w| self.match_word(w, img)).collect()
-    }
-
-    /// A closer look at one box against the whole vocabulary ([`Matcher::zoom`]); `None` when
-    /// the matcher has no such check (the box is then taken as the word's).
-    fn zoom(&self, _word: &str, _img: &RgbImage, _bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
-        Ok(None)
-    }
-}
-
-impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
-    fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
-        Matcher::match_word(self, word, img)
-    }
-
-    fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
-        Matcher::match_words(self, words, img)
-    }
-
-    fn zoom(&self, word: &str, img: &RgbImage, bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
-        Matcher::zoom(self, word, img, bbox).map(Some)
-    }
-}
-
-/// In which order key-points are visited.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum VisitOrder {
-    /// The nearest unvisited key-point in straight-line distance (the paper).
-    Euclidean,
-    /// The unvisited key-point with the shortest planned path.
-    PathLength,
-}
-
-impl std::str::FromStr for VisitOrder {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "euclidean" => Ok(Self::Euclidean),
-            "path" | "path_length" => Ok(Self::PathLength),
-            _ => Err(format!("unknown visit order '{s}' (euclidean, path)")),
-        }
-    }
-}
-
-/// Settings of a fetch.
-#[derive(Debug, Clone)]
-pub struct FetchConfig {
-    /// Key-point screening (density range, optimisation, seed).
-    pub keypoints: KeypointConfig,
-    /// Visit order.
-    pub order: VisitOrder,
-    /// Headings looked at on each key-point, radians relative to the key-point's heading
-    /// (`[0.0]`: look once; more turns in place before each look).
-    pub look_headings: Vec<f64>,
-    /// Approach ring (R, r, step, widening).
-    pub approach: ApproachConfig,
-    /// Depth statistics and range.
-    pub projection: ProjectionConfig,
-    /// The whole mission's time bound, seconds.
-    pub time_limit_s: f64,
-    /// One drive's time bound, seconds.
-    pub leg_timeout_s: f64,
-    /// Goal tolerance used when travelling to key-points, metres (they are only places to look from).
-    pub keypoint_tolerance: f64,
-    /// Goal tolerance of the drive to the approach pose, metres: with the ring radius it bounds how
-    /// far from the object the robot ends.
-    pub approach_tolerance: f64,
-    /// A look whose S_max falls short of δ by at most this much is a near miss: the robot takes
-    /// one closer look per key-point, from `closer_look_distance` of where the box lies (0: never).
-    /// Not in the paper: small objects seen from a key-point several metres away score lower.
-    pub closer_look_margin: f32,
-    /// Distance of the closer look from the near miss, metres.
-    pub closer_look_distance: f64,
-    /// At the approach pose the robot looks again; if that estimate of the target is farther than
-    /// this from the first (metres), it approaches the new one (once).
-    pub relocate_threshold: f64,
-    /// ... but only an estimate within this distance of the first (metres): a farther one is
-    /// another object.
-    pub relocate_gate: f64,
-    /// Cutting the object out of the depth image around a match (tabletop segmentation): its
-    /// centroid is the target, and a region where nothing stands on a surface is not the target.
-    /// `None`: the paper's median depth of the box. Not in the paper.
-    pub segment: Option<SegmentConfig>,
-    /// Matched regions tried per look, best first (each is segmented and checked).
-    pub regions_per_look: usize,
-    /// A closer look at each matched region against the whole vocabulary: a region another word
-    /// fits better is not the target ([`ObjectMatcher::zoom`]). Not in the paper: MACK's S_max
-    /// alone confuses look-alikes (an apple and an orange on one table).
-    pub reject_lookalikes: bool,
-    /// ... when another word fits the region more than `1/lookalike_ratio` times better (the
-    /// classifier's distributions of a small object seen on a table are broad: an orange may fit
-    /// 'ball' better than 'orange', but 'apple' far worse).
-    pub lookalike_ratio: f32,
-}
-
-impl Default for FetchConfig {
-    fn default() -> Self {
-        let d = 60f64.to_radians();
-        Self {
-            keypoints: KeypointConfig::default(),
-            order: VisitOrder::Euclidean,
-            look_headings: vec![0.0, d, -d, 2.0 * d, -2.0 * d, 3.0 * d],
-            approach: ApproachConfig::default(),
-            projection: ProjectionConfig::default(),
-            time_limit_s: 900.0,
-            leg_timeout_s: 180.0,
-            keypoint_tolerance: 0.3,
-            approach_tolerance: 0.1,
-            closer_look_margin: 0.1,
-            closer_look_distance: 1.2,
-            relocate_threshold: 0.15,
-            relocate_gate: 0.6,
-            segment: Some(SegmentConfig::default()),
-            regions_per_look: 3,
-            reject_lookalikes: true,
-            lookalike_ratio: 0.5,
-        }
-    }
-}
-
-/// Where a mission is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Stage {
-    /// Understanding the command.
-    Parse,
-    /// Screening key-points.
-    Keypoints,
-    /// Driving to a key-point.
-    Travel,
-    /// Looking for the object.
-    Match,
-    /// Projecting the match into the map.
-    Locate,
-    /// Driving to the approach pose.
-    Approach,
-    /// Ended, at the object.
-    Done,
-    /// Ended without it.
-    Failed,
-}
-
-impl Stage {
-    /// Its name, as the ROS feedback carries it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Parse => "parse",
-            Stage::Keypoints => "keypoints",
-            Stage::Travel => "travel",
-            Stage::Match => "match",
-            Stage::Locate => "locate",
-            Stage::Approach => "approach",
-            Stage::Done => "done",
-            Stage::Failed => "failed",
-        }
-    }
-}
-
-/// Progress of a mission.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Feedback {
-    /// The stage.
-    pub stage: Stage,
-    /// The key-point being visited (index into [`FetchReport::keypoints`]).
-    pub keypoint: Option<usize>,
-    /// The last S_max.
-    pub s_max: Option<f32>,
-    /// A line for the log.
-    pub text: String,
-}
-
-/// One look at a key-point.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct MatchRecord {
-    /// Key-point index.
-    pub keypoint: usize,
-    /// The robot's pose at the capture [x, y, yaw].
-    pub pose: [f64; 3],
-    /// S_max (eq. 3).
-    pub s_max: f32,
-    /// δ of the word.
-    pub delta: f32,
-    /// S_M (eq. 4).
-    pub matched: bool,
-    /// Best box [x0, y0, x1, y1] in colour pixels.
-    pub bbox: [f32; 4],
-}
-
-/// The result of a mission.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct FetchReport {
-    /// Ended at the object (for the mission: the approach pose was reached).
-    pub success: bool,
-    /// Why it ended.
-    pub reason: String,
-    /// The object asked for (vocabulary name), empty if the command was not understood.
-    pub object: String,
-    /// The room named, if any.
-    pub room: Option<String>,
-    /// Key-points after optimisation, in the order screened [[x, y, yaw], ...].
-    pub keypoints: Vec<[f64; 3]>,
-    /// Key-points before optimisation (the navigable random waypoints).
-    pub keypoints_before: Vec<[f64; 3]>,
-    /// Key-point indices in the order visited.
-    pub visited: Vec<usize>,
-    /// Every look.
-    pub matches: Vec<MatchRecord>,
-    /// The projected target, map frame.
-    pub target_map_xy: Option<[f64; 2]>,
-    /// The chosen approach pose [x, y, yaw].
-    pub approach_pose: Option<[f64; 3]>,
-    /// Every approach candidate examined [x, y, yaw, valid (1/0)].
-    pub approach_candidates: Vec<[f64; 4]>,
-    /// Metres driven.
-    pub path_length_m: f64,
-    /// Seconds from start to end.
-    pub time_s: f64,
-    /// The step-by-step log.
-    pub log: Vec<String>,
-}
 
 /// Why a mission could not start at all.
 #[derive(Debug, thiserror::Error)]
@@ -351,52 +26,11 @@ pub struct FetchReport {
 pub enum FetchError {
     /// A setting is unusable.
     #[error("bad fetch config: {0}")]
-    BadConfig(String),
+    BadConfig(#[from] FetchConfigError),
 }
 
 fn p3(p: Pose2) -> [f64; 3] {
     [p.x, p.y, p.yaw]
-}
-
-/// A named room for command parsing and key-point restriction.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RoomSpec {
-    /// Its name.
-    pub name: String,
-    /// Other names (any language).
-    pub synonyms: Vec<String>,
-    /// Outline, map frame, metres.
-    pub polygon: Vec<(f64, f64)>,
-}
-
-/// Chinese names of the usual room words, so "去厨房拿杯子" finds the kitchen.
-pub fn default_room_synonyms(name: &str) -> Vec<String> {
-    let n = name.to_lowercase();
-    let mut out = Vec::new();
-    let table: &[(&str, &[&str])] = &[
-        ("kitchen", &["厨房"]),
-        ("conference room", &["会议室", "meeting room"]),
-        ("corridor", &["走廊", "hallway", "hall"]),
-        ("reception", &["前台", "接待处", "lobby"]),
-        ("open office", &["开放办公区"]),
-        ("office", &["办公室"]),
-        ("lab", &["实验室", "laboratory"]),
-    ];
-    for (word, syns) in table {
-        if n == *word {
-            out.extend(syns.iter().map(|s| s.to_string()));
-        } else if let Some(rest) = n.strip_prefix(word) {
-            // "office 2" → "办公室2", "2号办公室".
-            let num = rest.trim();
-            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) {
-                for s in syns.iter().filter(|s| !s.is_ascii()) {
-                    out.push(format!("{s}{num}"));
-                    out.push(format!("{num}号{s}"));
-                }
-            }
-        }
-    }
-    out
 }
 
 struct Run<'a> {
@@ -428,31 +62,7 @@ pub fn run_fetch(
     cancel: &CancelToken,
     feedback: &mut dyn FnMut(&Feedback),
 ) -> Result<FetchReport, FetchError> {
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    let usable = positive(cfg.time_limit_s)
-        && positive(cfg.leg_timeout_s)
-        // Goal tolerances are the controller's xy tolerance: 0 is a goal never reached.
-        && positive(cfg.keypoint_tolerance)
-        && positive(cfg.approach_tolerance)
-        && positive(cfg.relocate_gate)
-        && (0.0..=1.0).contains(&cfg.lookalike_ratio)
-        && !cfg.look_headings.is_empty()
-        && cfg.look_headings.iter().all(|h| h.is_finite())
-        && cfg.closer_look_margin.is_finite()
-        && cfg.closer_look_margin >= 0.0
-        && positive(cfg.closer_look_distance);
-    if !usable {
-        return Err(FetchError::BadConfig(format!(
-            "time_limit_s {} leg_timeout_s {} keypoint_tolerance {} approach_tolerance {} relocate_gate {} \
-             look_headings {:?} (times, tolerances and the gate must be > 0)",
-            cfg.time_limit_s,
-            cfg.leg_timeout_s,
-            cfg.keypoint_tolerance,
-            cfg.approach_tolerance,
-            cfg.relocate_gate,
-            cfg.look_headings
-        )));
-    }
+    cfg.validate()?;
     let t0 = env.time();
     let mut run = Run {
         report: FetchReport {
@@ -858,9 +468,14 @@ mod tests {
     //! target as a red column at its true bearing with its true depth, and the matcher finds red.
     use super::*;
     use crate::costmap::GridGeometry;
+    use crate::fetch::default_room_synonyms;
+    use crate::fetch::projection::{CameraIntrinsics, CameraMount, DepthImage};
     use crate::mack::EncoderInfo;
     use crate::mack::Entry;
+    use crate::mack::{MackError, MatchResult, Zoom};
     use crate::planning::{PlannerConfig, PotentialPlanner};
+    use image::RgbImage;
+    use nalgebra::Isometry3;
 
     struct Scripted {
         costmap: Costmap,

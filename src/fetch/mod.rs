@@ -1,11 +1,20 @@
 //! Object fetch after Yuan et al., "Multimodal Pretrained Knowledge for Real-world Object
-//! Navigation": MACK cross-modal retrieval (knowledge of word prototypes, region matching,
-//! crop-then-match) and its evaluation on Open Images-format annotations.
+//! Navigation", on the robot's side: command parsing, key-point screening, depth-to-map
+//! projection, segmentation, locating a match, ring-sampled approach poses, and the mission that
+//! runs them ([`run_fetch`]). MACK retrieval itself lives in [`crate::mack`].
 
 pub mod approach;
 pub mod command;
+mod config;
+mod env;
 pub mod keypoints;
 pub mod locate;
-pub mod mission;
+mod mission;
 pub mod projection;
+mod report;
 pub mod segment;
+
+pub use config::{default_room_synonyms, FetchConfig, FetchConfigError, RoomSpec, VisitOrder};
+pub use env::{Arrival, Capture, FetchEnv, ObjectMatcher};
+pub use mission::{run_fetch, FetchError};
+pub use report::{Feedback, FetchReport, MatchRecord, Stage};

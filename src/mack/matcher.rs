@@ -4,17 +4,8 @@
 
 use super::encoder::{bhattacharyya, cosine, normalise, BoxPx, ImageFeatures, MackError, RegionEncoder};
 use super::knowledge::{Entry, Knowledge};
-use super::proposals::{crop_views, nms, uncrop, zoom_view, RegionProposer};
+use super::proposals::{crop_views, nms, uncrop, zoom_view, RegionProposer, Scored};
 use image::RgbImage;
-
-/// A scored region.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Scored {
-    /// Box in the original image's pixels.
-    pub bbox: BoxPx,
-    /// Cosine similarity to the prototype.
-    pub score: f32,
-}
 
 /// The result of matching a word against an image.
 #[derive(Debug, Clone, serde::Serialize)]

@@ -27,9 +27,9 @@ pub(crate) use knowledge::edit_distance;
 pub use knowledge::{
     calibrate, normalise_word, prototype, rank_words, Entry, Knowledge, Vocabulary, DEFAULT_DELTA, FORMAT,
 };
-pub use matcher::{MatchConfig, MatchResult, Matcher, Scored, Zoom};
+pub use matcher::{MatchConfig, MatchResult, Matcher, Zoom};
 pub use openimages::{read_boxes, read_class_descriptions, BoxReader, BoxRow, CsvError};
-pub use proposals::{iou, RegionProposer, SlidingWindows};
+pub use proposals::{iou, RegionProposer, Scored, SlidingWindows};
 pub use stamps::{
     build_fetch_knowledge, data_dir, default_fetch_knowledge_path, fetch_fingerprint, read_stamps, stamps_dir,
     PhotoCatalogue, Split, StampError, StampRow,

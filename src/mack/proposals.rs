@@ -2,7 +2,15 @@
 //! several scales, non-maximum suppression, and the crop views of crop-then-match.
 
 use super::encoder::BoxPx;
-use super::matcher::Scored;
+
+/// A scored region.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Scored {
+    /// Box in the original image's pixels.
+    pub bbox: BoxPx,
+    /// Cosine similarity to the prototype.
+    pub score: f32,
+}
 
 /// Region proposals for an image.
 pub trait RegionProposer {

@@ -3,7 +3,47 @@
 //! the edge of the expanded region and on oscillation; or the grid path alone (`use_grid_path`).
 //! Points are in costmap cells (integer = cell centre).
 
-use super::potential::FieldView as Workspace;
+use super::relax::value;
+use super::wavefront::Layout;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
+/// The search state path extraction reads.
+type Workspace<'a> = FieldView<'a>;
+
+/// One field of the workspace, for path extraction, by row-major padded index.
+pub(crate) struct FieldView<'a> {
+    pub(crate) pw: usize,
+    pub(crate) ph: usize,
+    pub(crate) wx0: u32,
+    pub(crate) wy0: u32,
+    pub(crate) layout: Layout,
+    pub(crate) row_magic: u64,
+    pub(crate) pot: &'a [AtomicU32],
+}
+
+/// The kernel index of row-major padded index `i`.
+#[inline]
+pub(crate) fn kernel_index(layout: &Layout, row_magic: u64, i: usize) -> usize {
+    let y = ((i as u128 * row_magic as u128) >> 64) as usize;
+    layout.index(i - y * layout.pw, y)
+}
+
+impl FieldView<'_> {
+    /// Potential of padded cell `i` (row-major; infinite where not reached).
+    #[inline]
+    pub(crate) fn p(&self, i: usize) -> f32 {
+        value(self.pot[kernel_index(&self.layout, self.row_magic, i)].load(Relaxed))
+    }
+
+    /// Costmap cell of a padded index.
+    #[inline]
+    pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
+        // The row by one multiplication (`row_magic`), not a division: path extraction asks
+        // this for every step.
+        let y = ((i as u128 * self.row_magic as u128) >> 64) as usize;
+        ((i - y * self.pw) as u32 - 1 + self.wx0, y as u32 - 1 + self.wy0)
+    }
+}
 
 const STEP: f64 = 0.5;
 

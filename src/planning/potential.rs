@@ -7,17 +7,16 @@
 //! only grow.
 
 use super::cost::CostModel;
-use super::extract::{gradient_path, grid_path};
+use super::extract::{gradient_path, grid_path, kernel_index, FieldView};
 use super::helper::Helper;
 use super::orientation::apply_orientation;
-use super::relax::value;
 use super::smoothing::smooth_path;
 use super::wavefront::{run, split, End, Field, Heuristic, Layout, Meeting, Other, Terrain};
 use super::{CancelToken, GlobalPlanner, Plan, PlanError, PlannerConfig, PlannerKind};
 use crate::costmap::cost::LETHAL_OBSTACLE;
 use crate::costmap::{Costmap, Window};
 use crate::geometry::Pose2;
-use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use std::sync::atomic::AtomicU32;
 
 /// The reusable search state over a padded window of the costmap: `(x, y)` of the window is
 /// padded cell `(x + 1, y + 1)`; the one-cell border is lethal terrain and never reached. The
@@ -40,41 +39,6 @@ pub(crate) struct Workspace {
     fields: [Field; 2],
     /// The second thread of the two-thread steps.
     helper: Helper,
-}
-
-/// One field of the workspace, for path extraction, by row-major padded index.
-pub(crate) struct FieldView<'a> {
-    pub(crate) pw: usize,
-    pub(crate) ph: usize,
-    wx0: u32,
-    wy0: u32,
-    layout: Layout,
-    row_magic: u64,
-    pot: &'a [AtomicU32],
-}
-
-/// The kernel index of row-major padded index `i`.
-#[inline]
-fn kernel_index(layout: &Layout, row_magic: u64, i: usize) -> usize {
-    let y = ((i as u128 * row_magic as u128) >> 64) as usize;
-    layout.index(i - y * layout.pw, y)
-}
-
-impl FieldView<'_> {
-    /// Potential of padded cell `i` (row-major; infinite where not reached).
-    #[inline]
-    pub(crate) fn p(&self, i: usize) -> f32 {
-        value(self.pot[kernel_index(&self.layout, self.row_magic, i)].load(Relaxed))
-    }
-
-    /// Costmap cell of a padded index.
-    #[inline]
-    pub(crate) fn cell(&self, i: usize) -> (u32, u32) {
-        // The row by one multiplication (`row_magic`), not a division: path extraction asks
-        // this for every step.
-        let y = ((i as u128 * self.row_magic as u128) >> 64) as usize;
-        ((i - y * self.pw) as u32 - 1 + self.wx0, y as u32 - 1 + self.wy0)
-    }
 }
 
 /// Windows of at least this many padded cells are prepared on two threads; for a bidirectional

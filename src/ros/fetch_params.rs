@@ -2,7 +2,7 @@
 //! camera topics, the knowledge file and the named rooms. Parsed once; a bad value is an error
 //! naming the key (the node then runs move_base and refuses fetch goals with that reason).
 
-use crate::fetch::mission::{default_room_synonyms, FetchConfig, RoomSpec, VisitOrder};
+use crate::fetch::{default_room_synonyms, FetchConfig, RoomSpec, VisitOrder};
 use serde_yaml::Value;
 use std::path::PathBuf;
 

@@ -18,7 +18,7 @@ use super::node::{Node, NodeError};
 use super::tcpros::Publisher;
 use super::tf::TfBuffer;
 use crate::costmap::Costmap;
-use crate::fetch::mission::{run_fetch, Arrival, Capture, Feedback, FetchEnv, FetchReport};
+use crate::fetch::{run_fetch, Arrival, Capture, Feedback, FetchEnv, FetchReport};
 use crate::geometry::Pose2;
 use crate::mack::default_knowledge_path;
 use crate::mack::Knowledge;

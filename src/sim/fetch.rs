@@ -7,7 +7,7 @@ use super::{NavSim, RunError, World};
 use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, LayeredCostmap};
 use crate::fetch::approach::{approach_poses, ApproachConfig};
-use crate::fetch::mission::{
+use crate::fetch::{
     default_room_synonyms, run_fetch, Arrival, Capture, Feedback, FetchConfig, FetchEnv, FetchError, FetchReport,
     ObjectMatcher, RoomSpec,
 };
