@@ -299,7 +299,7 @@ fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
         let in_room = world.rooms.is_empty()
             || world.rooms.iter().any(|r| {
                 let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
-                ferrobase::fetch::keypoints::point_in_polygon(&poly, x, y)
+                ferrobase::geometry::point_in_polygon(&poly, x, y)
             });
         if in_room && world.objects.iter().all(|o| (o.position[0] - x).hypot(o.position[1] - y) > 2.0) {
             let start = [x, y, rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)];
@@ -337,7 +337,7 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
             .filter_map(|o| {
                 let room = world.rooms.iter().find(|r| {
                     let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
-                    ferrobase::fetch::keypoints::point_in_polygon(&poly, o.position[0], o.position[1])
+                    ferrobase::geometry::point_in_polygon(&poly, o.position[0], o.position[1])
                 })?;
                 Some((o.label.clone(), room.name.clone()))
             })

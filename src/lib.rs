@@ -1,13 +1,20 @@
 //! ferrobase: a Rust drop-in for the ROS 1 navigation stack (`map_server`, `costmap_2d`,
-//! `move_base`, `amcl`), wire-compatible with ROS 1, plus object fetch and learned costmap layers.
+//! `move_base`, `amcl`), wire-compatible with ROS 1, plus object fetch from a spoken or typed
+//! command.
 //!
-//! Modules, from the bottom up (dependencies point one way, downward):
-//! - [`geometry`]: poses, points, footprints.
-//! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format.
-//! - [`costmap`]: the layered costmap (static, obstacle, inflation layers), costmap_2d-compatible.
-//! - [`planning`]: global planners (navfn / GlobalPlanner potential field, A*) on a costmap.
-//! - [`clock`]: injected time; [`total_order`]: ordered floats for queues.
-//! - [`bench`]: the benchmarks the `ferrobase bench` subcommands run, with their in-repo baselines.
+//! Modules, from the bottom up (dependencies point one way, downward; ARCHITECTURE.md has the map):
+//! - [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
+//!   [`clock`]: injected time; [`total_order`]: ordered floats for queues; [`sampling`]: seeded
+//!   normal samples.
+//! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
+//!   differential bases, wheel limits; [`vision`]: the CNN backbone.
+//! - [`costmap`]: the layered costmap (static, obstacle, voxel, inflation layers), costmap_2d-compatible;
+//!   [`planning`]: global planners (navfn / GlobalPlanner potential field, A*); [`control`]: DWA and
+//!   MPC local controllers; [`localization`]: amcl; [`mack`]: MACK cross-modal retrieval.
+//! - [`navigation`]: the move_base executive and the stack built from its parameters; [`fetch`]:
+//!   the object-fetch mission; [`sim`]: the embedded simulator.
+//! - [`ros`]: the ROS 1 bridge and its nodes (feature `ros1`); [`bench`]: the `ferrobase bench`
+//!   measurements with their in-repo baselines.
 #![warn(missing_docs)]
 
 pub mod bench;
@@ -24,6 +31,7 @@ pub mod navigation;
 pub mod planning;
 #[cfg(feature = "ros1")]
 pub mod ros;
+pub mod sampling;
 pub mod sim;
 pub mod total_order;
 pub mod vision;

@@ -4,7 +4,7 @@
 //! build times.
 
 use super::median_ms;
-use crate::costmap::observation::LaserScan;
+use crate::geometry::LaserScan;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::localization::{Amcl, AmclConfig, LikelihoodField, MotionModel};
 use crate::map::{MapInfo, OccupancyGrid};
@@ -215,7 +215,7 @@ fn baseline_field(map: &OccupancyGrid, max_dist: f64) -> Vec<f32> {
                     for (o, &c) in f.iter_mut().zip(row) {
                         *o = (c as f64) * (c as f64);
                     }
-                    crate::localization::edt_1d(&f, &mut d, &mut v, &mut z);
+                    crate::geometry::edt_1d(&f, &mut d, &mut v, &mut z);
                     for (o, &dd) in out.iter_mut().zip(&d) {
                         *o = (dd.sqrt().min(capf) * res) as f32;
                     }

@@ -3,6 +3,7 @@
 //! directly, and the per-source buffer that keeps them for `observation_persistence`.
 
 use super::config::ObservationSourceConfig;
+pub use crate::geometry::LaserScan;
 
 /// A sensor origin or point, metres, in the costmap's global frame.
 pub type Point3 = [f64; 3];
@@ -18,21 +19,6 @@ pub struct SensorPose {
     pub z: f64,
     /// Heading, radians.
     pub yaw: f64,
-}
-
-/// A planar laser scan (`sensor_msgs/LaserScan` fields).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LaserScan {
-    /// Angle of the first beam, radians.
-    pub angle_min: f32,
-    /// Angle between beams, radians.
-    pub angle_increment: f32,
-    /// Shortest valid range, metres.
-    pub range_min: f32,
-    /// Longest valid range, metres; readings at or beyond it are not returns.
-    pub range_max: f32,
-    /// One range per beam, metres (NaN and ±inf allowed).
-    pub ranges: Vec<f32>,
 }
 
 /// Points seen by one sensor at one time, in the costmap's global frame.

@@ -8,6 +8,7 @@
 
 use crate::costmap::cost::{INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION};
 use crate::costmap::Costmap;
+use crate::geometry::point_in_polygon;
 use crate::geometry::Pose2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -118,22 +119,6 @@ fn navigable_cost(c: u8) -> bool {
 /// Whether a world point lies on a navigable cell.
 pub fn is_navigable(costmap: &Costmap, x: f64, y: f64) -> bool {
     costmap.world_to_map(x, y).and_then(|(mx, my)| costmap.cost(mx, my)).is_some_and(navigable_cost)
-}
-
-/// Even–odd point-in-polygon test.
-pub fn point_in_polygon(poly: &[(f64, f64)], x: f64, y: f64) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    let mut j = n.wrapping_sub(1);
-    for i in 0..n {
-        let (xi, yi) = poly[i];
-        let (xj, yj) = poly[j];
-        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
-            inside = !inside;
-        }
-        j = i;
-    }
-    inside
 }
 
 fn polygon_centroid(poly: &[(f64, f64)]) -> (f64, f64) {
@@ -350,14 +335,14 @@ fn clearance(nav: &[bool], w: usize, h: usize) -> Vec<f64> {
         for y in 0..ph {
             f[y] = g[y * pw + x];
         }
-        crate::localization::edt_1d(&f[..ph], &mut out[..ph], &mut v, &mut z);
+        crate::geometry::edt_1d(&f[..ph], &mut out[..ph], &mut v, &mut z);
         for y in 0..ph {
             g[y * pw + x] = out[y];
         }
     }
     for y in 0..ph {
         f[..pw].copy_from_slice(&g[y * pw..(y + 1) * pw]);
-        crate::localization::edt_1d(&f[..pw], &mut out[..pw], &mut v, &mut z);
+        crate::geometry::edt_1d(&f[..pw], &mut out[..pw], &mut v, &mut z);
         g[y * pw..(y + 1) * pw].copy_from_slice(&out[..pw]);
     }
     let mut d = vec![0.0; w * h];

@@ -1,5 +1,5 @@
-//! Plane geometry shared by every module: poses, points, yaw/quaternion conversion and robot
-//! footprints (REP 103 conventions: x forward, y left, yaw counter-clockwise, SI units).
+//! Plane geometry shared by every module: poses, points, yaw/quaternion conversion, robot
+//! footprints, polygons, the planar laser scan and the 1-D distance transform (REP 103 conventions: x forward, y left, yaw counter-clockwise, SI units).
 
 mod footprint;
 
@@ -7,6 +7,15 @@ pub use footprint::{Footprint, FootprintError};
 
 mod se2;
 pub use se2::integrate_twist;
+
+mod edt;
+pub use edt::edt_1d;
+
+mod polygon;
+pub use polygon::point_in_polygon;
+
+mod scan;
+pub use scan::LaserScan;
 
 /// A point in the plane, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

@@ -3,11 +3,11 @@
 use super::beam::{self, BeamParams};
 use super::field::LikelihoodField;
 use super::motion::{sample, MotionModel};
-use crate::costmap::observation::LaserScan;
 use crate::costmap::params::ParamError;
+use crate::geometry::LaserScan;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::map::OccupancyGrid;
-use crate::sim::gaussian;
+use crate::sampling::gaussian;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_yaml::Value;

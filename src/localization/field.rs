@@ -3,6 +3,7 @@
 //! vertical sweep done row by row, then a Felzenszwalb–Huttenlocher lower envelope along each row
 //! (both linear time, as in the inflation layer) — instead of amcl's priority-queue expansion.
 
+use crate::geometry::edt_1d;
 use crate::map::OccupancyGrid;
 
 /// Distances to obstacles over a map.
@@ -26,40 +27,6 @@ pub struct LikelihoodField {
     pub free: Vec<bool>,
     /// How many cells are free.
     pub free_count: usize,
-}
-
-/// 1-D squared distance transform of `f` (lower envelope of parabolas) into `d`; `v` holds
-/// `f.len()` and `z` `f.len() + 1` scratch values.
-pub(crate) fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
-    let n = f.len();
-    if n == 0 {
-        return;
-    }
-    let inter =
-        |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
-    let mut k = 0usize;
-    v[0] = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    for q in 1..n {
-        let mut s = inter(q, v[k]);
-        while s <= z[k] {
-            k -= 1;
-            s = inter(q, v[k]);
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for (q, out) in d.iter_mut().enumerate().take(n) {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let dq = q as f64 - v[k] as f64;
-        *out = dq * dq + f[v[k]];
-    }
 }
 
 /// The vertical pass over the columns `rows[*]` hold (each a piece of one map row, top to

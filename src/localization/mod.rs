@@ -10,6 +10,5 @@ mod motion;
 
 pub use amcl::{hypotheses, Amcl, AmclConfig, Hypothesis, LaserModel, PoseEstimate};
 pub use beam::map_range;
-pub(crate) use field::edt_1d;
 pub use field::LikelihoodField;
 pub use motion::{sample as sample_motion, MotionModel};

@@ -7,7 +7,7 @@
 //! translation, alpha4 translation from rotation, alpha5 strafe from translation.
 
 use crate::geometry::{normalize_angle, Pose2};
-use crate::sim::gaussian;
+use crate::sampling::gaussian;
 use rand_chacha::ChaCha8Rng;
 
 /// `odom_model_type`.

@@ -6,7 +6,7 @@ use super::build::{build, find_image, open_rgb, to_pixels, BuildConfig, BuildErr
 use super::encoder::{CnnEncoder, MackError, RegionEncoder};
 use super::knowledge::{calibrate, Knowledge, Vocabulary};
 use super::matcher::{MatchConfig, Matcher};
-use super::openimages::{read_boxes, BoxRow, CsvError};
+use super::openimages::{file_records, read_boxes, BoxRow, CsvError};
 use super::proposals::{iou, RegionProposer};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -170,27 +170,21 @@ impl ShippedSet {
 
     /// Image ids of a split (`train` or `eval`).
     pub fn split(&self, which: &str) -> Result<BTreeSet<String>, EvalError> {
-        let p = self.data.join("split.csv");
-        let text =
-            std::fs::read_to_string(&p).map_err(|source| CsvError::Io { path: p.display().to_string(), source })?;
+        let mut recs = file_records(&self.data.join("split.csv"))?;
         let mut out = BTreeSet::new();
-        for (i, l) in text.lines().enumerate().skip(1) {
-            let f: Vec<&str> = l.split(',').map(|s| s.trim()).collect();
-            match f.as_slice() {
+        let mut header = true;
+        while let Some(r) = recs.next() {
+            let (line, f) = r?;
+            if std::mem::take(&mut header) {
+                continue;
+            }
+            match f.iter().map(|s| s.trim()).collect::<Vec<_>>().as_slice() {
                 [id, s] if *s == "train" || *s == "eval" => {
                     if *s == which {
                         out.insert(id.to_string());
                     }
                 }
-                [""] => {}
-                _ => {
-                    return Err(CsvError::Row {
-                        path: p.display().to_string(),
-                        line: i + 1,
-                        what: "expected ImageID,train|eval".into(),
-                    }
-                    .into())
-                }
+                _ => return Err(recs.error(line, "expected ImageID,train|eval").into()),
             }
         }
         Ok(out)

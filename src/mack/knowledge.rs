@@ -176,26 +176,21 @@ pub struct Vocabulary {
 impl Vocabulary {
     /// Reads a synonyms CSV.
     pub fn load(path: &Path) -> Result<Self, CsvError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| CsvError::Io { path: p.clone(), source })?;
+        let mut recs = super::openimages::file_records(path)?;
         let mut words = BTreeMap::new();
-        for (i, l) in text.lines().enumerate().skip(1) {
-            if l.trim().is_empty() {
+        let mut header = true;
+        while let Some(r) = recs.next() {
+            let (line, f) = r?;
+            if std::mem::take(&mut header) {
                 continue;
             }
-            let f = super::openimages::split_record(l.trim_end_matches('\r')).filter(|f| f.len() == 3).ok_or_else(
-                || CsvError::Row { path: p.clone(), line: i + 1, what: "expected DisplayName,Synonyms,Small".into() },
-            )?;
+            if f.len() != 3 {
+                return Err(recs.width_error(line, &f, "DisplayName,Synonyms,Small expected"));
+            }
             let small = match f[2].trim() {
                 "1" => true,
                 "0" | "" => false,
-                other => {
-                    return Err(CsvError::Row {
-                        path: p.clone(),
-                        line: i + 1,
-                        what: format!("Small '{other}' is not 0 or 1"),
-                    })
-                }
+                other => return Err(recs.error(line, format!("Small '{other}' is not 0 or 1"))),
             };
             let syn: Vec<String> = f[1].split(';').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
             let display = normalise_word(&f[0]);

@@ -1,10 +1,12 @@
 //! Open Images V7 annotation files, read as Open Images publishes them: the box CSV
 //! (`ImageID,Source,LabelName,Confidence,XMin,XMax,YMin,YMax,IsOccluded,IsTruncated,IsGroupOf,
 //! IsDepiction,IsInside`, coordinates normalised to [0, 1]) and the class-description CSV
-//! (`LabelName,DisplayName`, with or without a header). RFC 4180 quoting (quoted fields, doubled
-//! quotes, commas inside quotes). Rows stream from a reader; bad rows are errors with line numbers.
+//! (`LabelName,DisplayName`, with or without a header). Records are split by the `csv` crate
+//! (RFC 4180: quoted fields, doubled quotes, commas and line breaks inside quotes); rows stream from
+//! a reader, and a bad row is an error naming its file and line. The other CSVs of the MACK data
+//! (stamps, synonyms) are read through [`records`] too.
 
-use std::io::BufRead;
+use std::io::Read;
 use std::path::Path;
 
 /// Why an annotation file could not be read.
@@ -31,41 +33,74 @@ pub enum CsvError {
     },
 }
 
-/// Splits one CSV record (RFC 4180). Returns `None` when a quoted field is left open.
-pub fn split_record(line: &str) -> Option<Vec<String>> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    let mut at_start = true;
-    while let Some(ch) = chars.next() {
-        if quoted {
-            if ch == '"' {
-                if chars.peek() == Some(&'"') {
-                    cur.push('"');
-                    chars.next();
-                } else {
-                    quoted = false;
+/// The records of a CSV source, each with the 1-based line it starts on. Blank lines are skipped;
+/// a leading UTF-8 byte-order mark is dropped; fields are not trimmed; a field with a line break
+/// is refused (no field of the MACK data spans lines, so it is an unterminated quote).
+pub(crate) struct Records<R: Read> {
+    path: String,
+    inner: csv::StringRecordsIntoIter<R>,
+    first: bool,
+}
+
+/// The records of `r`; `path` names the source in errors.
+pub(crate) fn records<R: Read>(r: R, path: &str) -> Records<R> {
+    let inner = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(r).into_records();
+    Records { path: path.into(), inner, first: true }
+}
+
+/// The records of the file at `path`.
+pub(crate) fn file_records(path: &Path) -> Result<Records<std::fs::File>, CsvError> {
+    let p = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|source| CsvError::Io { path: p.clone(), source })?;
+    Ok(records(f, &p))
+}
+
+impl<R: Read> Records<R> {
+    /// An error at `line` of this source.
+    pub(crate) fn error(&self, line: usize, what: impl Into<String>) -> CsvError {
+        CsvError::Row { path: self.path.clone(), line, what: what.into() }
+    }
+
+    /// A record of the wrong width: `want` describes the expected fields.
+    pub(crate) fn width_error(&self, line: usize, rec: &[String], want: &str) -> CsvError {
+        self.error(line, format!("{} fields, {want}", rec.len()))
+    }
+}
+
+impl<R: Read> Iterator for Records<R> {
+    type Item = Result<(usize, Vec<String>), CsvError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            let rec = match self.inner.next()? {
+                Ok(r) => r,
+                Err(e) => {
+                    let line = e.position().map_or(0, |p| p.line() as usize);
+                    return Some(Err(match e.into_kind() {
+                        csv::ErrorKind::Io(source) => CsvError::Io { path: self.path.clone(), source },
+                        csv::ErrorKind::Utf8 { .. } => self.error(line, "not UTF-8"),
+                        other => self.error(line, format!("{other:?}")),
+                    }));
                 }
-            } else {
-                cur.push(ch);
+            };
+            let line = rec.position().map_or(0, |p| p.line() as usize);
+            let mut f: Vec<String> = rec.iter().map(str::to_string).collect();
+            if std::mem::take(&mut self.first) {
+                if let Some(s) = f.first_mut() {
+                    *s = s.trim_start_matches('\u{feff}').to_string();
+                }
             }
-        } else if ch == '"' && at_start {
-            quoted = true;
-            at_start = false;
-        } else if ch == ',' {
-            out.push(std::mem::take(&mut cur));
-            at_start = true;
-        } else {
-            cur.push(ch);
-            at_start = false;
+            if f.iter().all(|s| s.trim().is_empty()) {
+                continue;
+            }
+            if f.iter().any(|s| s.contains(['\n', '\r'])) {
+                // No field of these files spans lines: such a field is an unterminated quote that
+                // the reader ran on to the end of the file (or to the next quote).
+                return Some(Err(self.error(line, "unterminated quoted field (a line break inside quotes)")));
+            }
+            return Some(Ok((line, f)));
         }
     }
-    if quoted {
-        return None;
-    }
-    out.push(cur);
-    Some(out)
 }
 
 /// One box annotation.
@@ -84,137 +119,101 @@ pub struct BoxRow {
 }
 
 /// Streams the rows of a box CSV; the header names the columns (any order, extra columns allowed).
-pub struct BoxReader<R: BufRead> {
-    path: String,
-    lines: std::io::Lines<R>,
-    line: usize,
+pub struct BoxReader<R: Read> {
+    records: Records<R>,
     cols: [usize; 7],
     width: usize,
 }
 
-impl BoxReader<std::io::BufReader<std::fs::File>> {
+impl BoxReader<std::fs::File> {
     /// Opens a box CSV file.
     pub fn open(path: &Path) -> Result<Self, CsvError> {
-        let f =
-            std::fs::File::open(path).map_err(|source| CsvError::Io { path: path.display().to_string(), source })?;
-        Self::new(std::io::BufReader::new(f), &path.display().to_string())
+        Self::from_records(file_records(path)?)
     }
 }
 
-impl<R: BufRead> BoxReader<R> {
+impl<R: Read> BoxReader<R> {
     /// Reads the header from `r`; `path` names the source in errors.
     pub fn new(r: R, path: &str) -> Result<Self, CsvError> {
-        let mut lines = r.lines();
-        let header = match lines.next() {
-            Some(Ok(h)) => h,
-            Some(Err(source)) => return Err(CsvError::Io { path: path.into(), source }),
-            None => return Err(CsvError::Row { path: path.into(), line: 1, what: "empty file, no header".into() }),
+        Self::from_records(records(r, path))
+    }
+
+    fn from_records(mut records: Records<R>) -> Result<Self, CsvError> {
+        let names = match records.next() {
+            Some(h) => h?.1,
+            None => return Err(records.error(1, "empty file, no header")),
         };
-        let names = split_record(header.trim_start_matches('\u{feff}').trim_end_matches('\r'))
-            .ok_or_else(|| CsvError::Row { path: path.into(), line: 1, what: "unterminated quote in header".into() })?;
+        if names.iter().any(|f| f.contains('\n')) {
+            return Err(records.error(1, "unterminated quote in header"));
+        }
         let need = ["ImageID", "LabelName", "XMin", "XMax", "YMin", "YMax", "IsGroupOf"];
         let mut cols = [0; 7];
         for (k, n) in need.iter().enumerate() {
-            cols[k] = names.iter().position(|h| h.trim() == *n).ok_or_else(|| CsvError::Row {
-                path: path.into(),
-                line: 1,
-                what: format!("header has no {n} column (Open Images box layout expected)"),
+            cols[k] = names.iter().position(|h| h.trim() == *n).ok_or_else(|| {
+                records.error(1, format!("header has no {n} column (Open Images box layout expected)"))
             })?;
         }
-        Ok(Self { path: path.into(), lines, line: 1, cols, width: names.len() })
+        Ok(Self { records, cols, width: names.len() })
     }
 
-    fn row_err(&self, what: String) -> CsvError {
-        CsvError::Row { path: self.path.clone(), line: self.line, what }
-    }
-
-    fn parse(&self, text: &str) -> Result<BoxRow, CsvError> {
-        let f = split_record(text).ok_or_else(|| self.row_err("unterminated quoted field".into()))?;
+    fn parse(&self, line: usize, f: &[String]) -> Result<BoxRow, CsvError> {
+        let err = |what: String| self.records.error(line, what);
         if f.len() != self.width {
-            return Err(self.row_err(format!("{} fields, the header has {}", f.len(), self.width)));
+            return Err(self.records.width_error(line, f, &format!("the header has {}", self.width)));
         }
         let num = |k: usize, name: &str| -> Result<f32, CsvError> {
             let s = f[self.cols[k]].trim();
-            let v: f32 = s.parse().map_err(|_| self.row_err(format!("{name} '{s}' is not a number")))?;
+            let v: f32 = s.parse().map_err(|_| err(format!("{name} '{s}' is not a number")))?;
             if !(0.0..=1.0).contains(&v) {
-                return Err(self.row_err(format!("{name} {v} is outside [0, 1]")));
+                return Err(err(format!("{name} {v} is outside [0, 1]")));
             }
             Ok(v)
         };
         let (x0, x1, y0, y1) = (num(2, "XMin")?, num(3, "XMax")?, num(4, "YMin")?, num(5, "YMax")?);
         if x1 <= x0 || y1 <= y0 {
-            return Err(self.row_err(format!("empty box: x {x0}..{x1}, y {y0}..{y1}")));
+            return Err(err(format!("empty box: x {x0}..{x1}, y {y0}..{y1}")));
         }
         let image_id = f[self.cols[0]].trim().to_string();
         let label = f[self.cols[1]].trim().to_string();
         if image_id.is_empty() || label.is_empty() {
-            return Err(self.row_err("empty ImageID or LabelName".into()));
+            return Err(err("empty ImageID or LabelName".into()));
         }
-        let group = f[self.cols[6]].trim();
-        let group_of = match group {
+        let group_of = match f[self.cols[6]].trim() {
             "1" => true,
             "0" | "-1" | "" => false,
-            other => return Err(self.row_err(format!("IsGroupOf '{other}' is not 0, 1 or -1"))),
+            other => return Err(err(format!("IsGroupOf '{other}' is not 0, 1 or -1"))),
         };
-        Ok(BoxRow { image_id, label, bbox: [x0, y0, x1, y1], group_of, line: self.line })
+        Ok(BoxRow { image_id, label, bbox: [x0, y0, x1, y1], group_of, line })
     }
 }
 
-impl<R: BufRead> Iterator for BoxReader<R> {
+impl<R: Read> Iterator for BoxReader<R> {
     type Item = Result<BoxRow, CsvError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        loop {
-            let l = match self.lines.next()? {
-                Ok(l) => l,
-                Err(source) => return Some(Err(CsvError::Io { path: self.path.clone(), source })),
-            };
-            self.line += 1;
-            let t = l.trim_end_matches('\r');
-            if t.trim().is_empty() {
-                continue;
-            }
-            return Some(self.parse(t));
-        }
+        Some(self.records.next()?.and_then(|(line, f)| self.parse(line, &f)))
     }
 }
 
-/// Reads a class-description CSV into `(LabelName, DisplayName)` pairs.
+/// Reads a class-description CSV into `(LabelName, DisplayName)` pairs; a first row
+/// `LabelName,DisplayName` is a header and skipped.
 pub fn read_class_descriptions(path: &Path) -> Result<Vec<(String, String)>, CsvError> {
-    let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CsvError::Io { path: p.clone(), source })?;
-    parse_class_descriptions(&text, &p)
+    class_descriptions(file_records(path)?)
 }
 
-/// Parses class descriptions; a first row `LabelName,DisplayName` is a header and skipped.
-pub fn parse_class_descriptions(text: &str, path: &str) -> Result<Vec<(String, String)>, CsvError> {
+fn class_descriptions<R: Read>(mut recs: Records<R>) -> Result<Vec<(String, String)>, CsvError> {
     let mut out = Vec::new();
-    for (i, l) in text.lines().enumerate() {
-        let l = l.trim_start_matches('\u{feff}').trim_end_matches('\r');
-        if l.trim().is_empty() {
-            continue;
-        }
-        let f = split_record(l).ok_or_else(|| CsvError::Row {
-            path: path.into(),
-            line: i + 1,
-            what: "unterminated quoted field".into(),
-        })?;
+    let mut first = true;
+    while let Some(r) = recs.next() {
+        let (line, f) = r?;
         if f.len() != 2 {
-            return Err(CsvError::Row {
-                path: path.into(),
-                line: i + 1,
-                what: format!("{} fields, LabelName,DisplayName expected", f.len()),
-            });
+            return Err(recs.width_error(line, &f, "LabelName,DisplayName expected"));
         }
-        if i == 0 && f[0] == "LabelName" {
+        if std::mem::take(&mut first) && f[0] == "LabelName" {
             continue;
         }
         if f[0].trim().is_empty() || f[1].trim().is_empty() {
-            return Err(CsvError::Row {
-                path: path.into(),
-                line: i + 1,
-                what: "empty LabelName or DisplayName".into(),
-            });
+            return Err(recs.error(line, "empty LabelName or DisplayName"));
         }
         out.push((f[0].trim().to_string(), f[1].trim().to_string()));
     }
@@ -229,6 +228,10 @@ pub fn read_boxes(path: &Path) -> Result<Vec<BoxRow>, CsvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn parse_class_descriptions(text: &str, path: &str) -> Result<Vec<(String, String)>, CsvError> {
+        class_descriptions(records(text.as_bytes(), path))
+    }
 
     const HEADER: &str =
         "ImageID,Source,LabelName,Confidence,XMin,XMax,YMin,YMax,IsOccluded,IsTruncated,IsGroupOf,IsDepiction,IsInside";
@@ -276,6 +279,11 @@ mod tests {
         assert_eq!(v, vec![("/m/011k07".into(), "Tortoise".into()), ("/m/0cmf2".into(), "Airplane, jet".into())]);
         assert_eq!(parse_class_descriptions("/m/01,Cup\n", "c").unwrap().len(), 1);
         assert!(parse_class_descriptions("/m/01,Cup,extra\n", "c").unwrap_err().to_string().contains("c:1"));
-        assert_eq!(split_record("a,\"b \"\"q\"\"\",c").unwrap(), vec!["a", "b \"q\"", "c"]);
+        let quoted = parse_class_descriptions("/m/02,\"a \"\"b\"\", c\"\n", "c").unwrap();
+        assert_eq!(quoted, vec![("/m/02".into(), "a \"b\", c".into())]);
+        let bom = parse_class_descriptions("\u{feff}LabelName,DisplayName\n\n/m/04,Cup\n", "c").unwrap();
+        assert_eq!(bom, vec![("/m/04".into(), "Cup".into())]);
+        let e = parse_class_descriptions("/m/01,Cup\n/m/02,\"open\n/m/03,Mug\n", "c").unwrap_err().to_string();
+        assert!(e.starts_with("c:2:") && e.contains("unterminated"), "{e}");
     }
 }

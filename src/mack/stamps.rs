@@ -10,7 +10,7 @@ use super::encoder::{CnnEncoder, MackError};
 use super::eval::{EvalError, ShippedSet};
 use super::knowledge::{calibrate, Knowledge, Vocabulary};
 use super::matcher::{MatchConfig, Matcher};
-use super::openimages::{read_boxes, read_class_descriptions, split_record, CsvError};
+use super::openimages::{file_records, read_boxes, read_class_descriptions, CsvError};
 use super::proposals::SlidingWindows;
 use image::{Rgb, RgbImage, RgbaImage};
 use std::collections::BTreeMap;
@@ -106,16 +106,18 @@ fn read_text(p: &Path) -> Result<String, CsvError> {
 
 /// Reads `stamps.csv` (`File,LabelName,DisplayName,Split,Box,Sha256`; Box `x0;y0;x1;y1` or empty).
 pub fn read_stamps(path: &Path) -> Result<Vec<StampRow>, CsvError> {
-    let p = path.display().to_string();
+    let mut recs = file_records(path)?;
     let mut out = Vec::new();
-    for (i, l) in read_text(path)?.lines().enumerate().skip(1) {
-        if l.trim().is_empty() {
+    let mut header = true;
+    while let Some(r) = recs.next() {
+        let (line, f) = r?;
+        if std::mem::take(&mut header) {
             continue;
         }
-        let row = |what: &str| CsvError::Row { path: p.clone(), line: i + 1, what: what.into() };
-        let f = split_record(l.trim_end_matches('\r'))
-            .filter(|f| f.len() == 6)
-            .ok_or_else(|| row("expected File,LabelName,DisplayName,Split,Box,Sha256"))?;
+        let row = |what: &str| recs.error(line, what);
+        if f.len() != 6 {
+            return Err(recs.width_error(line, &f, "File,LabelName,DisplayName,Split,Box,Sha256 expected"));
+        }
         let split = match f[3].trim() {
             "knowledge" => Split::Knowledge,
             "world" => Split::World,
@@ -352,15 +354,19 @@ pub fn build_fetch_knowledge(
     let mut calib = String::from(
         "ImageID,Source,LabelName,Confidence,XMin,XMax,YMin,YMax,IsOccluded,IsTruncated,IsGroupOf,IsDepiction,IsInside\n",
     );
-    let bg_rows = read_text(&data.join("fetch/backgrounds.csv"))?;
-    let bgs: Vec<(String, String)> = bg_rows
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f.len() >= 2).then(|| (f[0].trim().to_string(), f[1].trim().to_string()))
-        })
-        .collect();
+    let mut bg_recs = file_records(&data.join("fetch/backgrounds.csv"))?;
+    let mut bgs: Vec<(String, String)> = Vec::new();
+    let mut header = true;
+    while let Some(r) = bg_recs.next() {
+        let (line, f) = r?;
+        if std::mem::take(&mut header) {
+            continue;
+        }
+        if f.len() != 3 {
+            return Err(bg_recs.width_error(line, &f, "File,Use,Sha256 expected").into());
+        }
+        bgs.push((f[0].trim().to_string(), f[1].trim().to_string()));
+    }
     for (si, s) in catalogue.stamps.iter().enumerate().filter(|(_, s)| s.split == Split::Knowledge) {
         let cut = catalogue.cutout(&s.file)?;
         for (bi, (bg, usage)) in bgs.iter().enumerate() {

@@ -9,6 +9,7 @@
 
 use super::world::{CameraSpec, World};
 use crate::fetch::projection::{map_from_base, CameraIntrinsics, CameraMount, DepthImage};
+use crate::geometry::point_in_polygon;
 use crate::geometry::{Point2, Pose2};
 use image::{Rgb, RgbImage, RgbaImage};
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -86,7 +87,12 @@ impl SceneGrid {
             .iter()
             .enumerate()
             .map(|(i, &v)| {
-                if v >= 65 && !world.tables.iter().any(|t| super::point_in_polygon(centre(i), &t.polygon)) {
+                if v >= 65
+                    && !world.tables.iter().any(|t| {
+                        let c = centre(i);
+                        point_in_polygon(&t.polygon, c.x, c.y)
+                    })
+                {
                     wall
                 } else {
                     0.0
@@ -95,7 +101,10 @@ impl SceneGrid {
             .collect();
         for o in &world.obstacles {
             for (i, hh) in height.iter_mut().enumerate() {
-                if *hh == 0.0 && super::point_in_polygon(centre(i), &o.polygon) {
+                if *hh == 0.0 && {
+                    let c = centre(i);
+                    point_in_polygon(&o.polygon, c.x, c.y)
+                } {
                     *hh = 1.0f32.min(wall);
                 }
             }
@@ -558,7 +567,7 @@ fn prism_hit(o: &Vector3<f64>, d: &Vector3<f64>, poly: &[[f64; 2]], height: f64)
     if d.z < 0.0 && o.z > height {
         let t = (height - o.z) / d.z;
         let p = Point2::new(o.x + d.x * t, o.y + d.y * t);
-        if super::point_in_polygon(p, poly) {
+        if point_in_polygon(poly, p.x, p.y) {
             best = Some((t, true));
         }
     }
@@ -585,7 +594,7 @@ fn prism_hit(o: &Vector3<f64>, d: &Vector3<f64>, poly: &[[f64; 2]], height: f64)
 
 /// Standard normal sample (Box–Muller).
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
-    super::gaussian(rng)
+    crate::sampling::gaussian(rng)
 }
 
 /// Renders an RGB-D frame of `world` for a robot at `pose` at time `t`.

@@ -200,9 +200,7 @@ pub fn run_episode(
                 .iter()
                 .filter(|o| names(knowledge, &cmd.object, &o.label))
                 .filter(|o| {
-                    region.map_or(true, |r| {
-                        crate::fetch::keypoints::point_in_polygon(&r.polygon, o.position[0], o.position[1])
-                    })
+                    region.map_or(true, |r| crate::geometry::point_in_polygon(&r.polygon, o.position[0], o.position[1]))
                 })
                 .map(|o| o.position)
                 .collect()

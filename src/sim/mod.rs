@@ -17,15 +17,16 @@ pub use picture::render_run;
 pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};
 pub use world::{
-    point_in_polygon, BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec,
-    RobotSpec, Room, TableSpec, World, WorldError,
+    BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec, RobotSpec, Room,
+    TableSpec, World, WorldError,
 };
 
-use crate::costmap::observation::LaserScan;
+use crate::geometry::LaserScan;
 use crate::geometry::{integrate_twist, normalize_angle, Footprint, Point2, Pose2, Twist2};
 use crate::kinematics::{DiffDrive, Kinematics, KinematicsError, Omni, WheelLimits};
 use crate::map::{load_map, LoadedMap};
-use rand::{Rng, SeedableRng};
+use crate::sampling::gaussian;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
@@ -68,13 +69,6 @@ pub enum SimError {
         /// y.
         y: f64,
     },
-}
-
-/// A standard normal sample (Box–Muller).
-pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = rng.gen::<f64>().max(1e-300);
-    let u2: f64 = rng.gen();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// The simulator.

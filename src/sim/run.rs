@@ -128,7 +128,7 @@ pub fn furnished_map(grid: &crate::map::OccupancyGrid, world: &World) -> crate::
             for mx in clamp(x0.floor(), w)..clamp(x1.ceil() + 1.0, w) {
                 let (lx, ly) = ((mx as f64 + 0.5) * res, (my as f64 + 0.5) * res);
                 let p = crate::geometry::Point2::new(o.x + c * lx - s * ly, o.y + s * lx + c * ly);
-                if super::world::point_in_polygon(p, &t.polygon) {
+                if crate::geometry::point_in_polygon(&t.polygon, p.x, p.y) {
                     out.data[my * w + mx] = 100;
                 }
             }

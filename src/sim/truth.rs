@@ -2,7 +2,8 @@
 //! obstacles and the tables, and the people where they are at a given time. Laser rays are cast against it and
 //! footprints collide with it; the navigation stack never sees it directly.
 
-use super::world::{point_in_polygon, PersonSpec, World};
+use super::world::{PersonSpec, World};
+use crate::geometry::point_in_polygon;
 use crate::geometry::{Point2, Pose2};
 use crate::map::OccupancyGrid;
 
@@ -59,7 +60,7 @@ impl Truth {
             for j in cy(y0)..=cy(y1) {
                 for i in cx(x0)..=cx(x1) {
                     let c = Point2::new(ox + (i as f64 + 0.5) * res, oy + (j as f64 + 0.5) * res);
-                    if point_in_polygon(c, polygon) {
+                    if point_in_polygon(polygon, c.x, c.y) {
                         solid[j * w + i] = true;
                     }
                 }
@@ -75,7 +76,7 @@ impl Truth {
         for j in 0..h {
             for i in 0..w {
                 let c = Point2::new(ox + (i as f64 + 0.5) * res, oy + (j as f64 + 0.5) * res);
-                if point_in_polygon(c, polygon) {
+                if point_in_polygon(polygon, c.x, c.y) {
                     self.solid[j * w + i] = true;
                 }
             }
@@ -169,8 +170,8 @@ impl Truth {
         }
         let poly: Vec<[f64; 2]> = pts.iter().map(|p| [p.x, p.y]).collect();
         probes.iter().any(|p| self.solid_at(p.x, p.y))
-            || people
-                .iter()
-                .any(|&(c, r)| point_in_polygon(c, &poly) || probes.iter().any(|p| (p.x - c.x).hypot(p.y - c.y) < r))
+            || people.iter().any(|&(c, r)| {
+                point_in_polygon(&poly, c.x, c.y) || probes.iter().any(|p| (p.x - c.x).hypot(p.y - c.y) < r)
+            })
     }
 }

@@ -3,6 +3,7 @@
 //! (solid boxes the laser sees; furniture the map may or may not show), objects standing on the
 //! tables (photographs, see `data/fetch/stamps.csv`) and the RGB-D camera.
 
+use crate::geometry::point_in_polygon;
 use crate::geometry::Point2;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -459,7 +460,7 @@ impl World {
                 .tables
                 .iter()
                 .enumerate()
-                .filter(|(_, t)| point_in_polygon(p, &t.polygon))
+                .filter(|(_, t)| point_in_polygon(&t.polygon, p.x, p.y))
                 .max_by(|a, b| a.1.height.total_cmp(&b.1.height));
             let not_on = |below| WorldError::NotOnTable {
                 path: path.to_path_buf(),
@@ -507,7 +508,7 @@ impl World {
 
     /// The room containing a point, by name.
     pub fn room_at(&self, p: Point2) -> Option<&str> {
-        self.rooms.iter().find(|r| point_in_polygon(p, &r.polygon)).map(|r| r.name.as_str())
+        self.rooms.iter().find(|r| point_in_polygon(&r.polygon, p.x, p.y)).map(|r| r.name.as_str())
     }
 }
 
@@ -549,17 +550,4 @@ fn check_camera(c: &CameraSpec) -> Result<(), (&'static str, &'static str)> {
         return Err(("depth_offset", "must be finite"));
     }
     Ok(())
-}
-
-/// Even-odd point-in-polygon test.
-pub fn point_in_polygon(p: Point2, poly: &[[f64; 2]]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + n - 1) % n]);
-        if (a[1] > p.y) != (b[1] > p.y) && p.x < (b[0] - a[0]) * (p.y - a[1]) / (b[1] - a[1]) + a[0] {
-            inside = !inside;
-        }
-    }
-    inside
 }
