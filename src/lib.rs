@@ -13,7 +13,7 @@
 //!   MPC local controllers; [`localization`]: amcl; [`mack`]: MACK cross-modal retrieval.
 //! - [`navigation`]: the move_base executive and the stack built from its parameters; [`fetch`]:
 //!   the object-fetch mission; [`sim`]: the embedded simulator.
-//! - [`ros`]: the ROS 1 bridge and its nodes (feature `ros1`); [`bench`]: the `ferrobase bench`
+//! - [`ros`]: the ROS 1 bridge and its nodes (feature `ros1`); [`mod@bench`]: the `ferrobase bench`
 //!   measurements with their in-repo baselines.
 #![warn(missing_docs)]
 

@@ -69,7 +69,7 @@ pub struct FetchConfig {
     /// Matched regions tried per look, best first (each is segmented and checked).
     pub regions_per_look: usize,
     /// A closer look at each matched region against the whole vocabulary: a region another word
-    /// fits better is not the target ([`ObjectMatcher::zoom`]). Not in the paper: MACK's S_max
+    /// fits better is not the target ([`super::ObjectMatcher::zoom`]). Not in the paper: MACK's S_max
     /// alone confuses look-alikes (an apple and an orange on one table).
     pub reject_lookalikes: bool,
     /// ... when another word fits the region more than `1/lookalike_ratio` times better (the

@@ -454,7 +454,7 @@ impl Amcl {
     /// re-draws them guided by that scan.
     ///
     /// Deviation from amcl: every random particle — these, and those recovery injects — is the
-    /// best of [`GUIDED_CANDIDATES`] uniform candidates under the latest scan's likelihood field
+    /// best of `GUIDED_CANDIDATES` uniform candidates under the latest scan's likelihood field
     /// (sensor-resetting localisation, Lenser and Veloso 2000), not a single uniform draw: with
     /// `max_particles` uniform particles a 40 m × 25 m office holds only a handful near the true
     /// pose, and in about half the trials none close enough to win.

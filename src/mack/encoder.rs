@@ -188,7 +188,7 @@ pub trait RegionEncoder {
     /// One backbone pass over the image.
     fn encode(&self, img: &RgbImage) -> Result<ImageFeatures, MackError>;
     /// The backbone's class distribution (softmax of its classifier) for a region vector, if the
-    /// encoder has a classifier head; [`Matcher::zoom`] uses it to tell look-alikes apart.
+    /// encoder has a classifier head; [`super::Matcher::zoom`] uses it to tell look-alikes apart.
     fn class_distribution(&self, _region: &[f32]) -> Option<Vec<f32>> {
         None
     }

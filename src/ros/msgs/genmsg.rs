@@ -77,7 +77,7 @@ const OWN_MESSAGES: &[(&str, &str)] = own!(
     ferrobase_msgs / FetchFeedback,
 );
 
-/// The ROS packages of [`OWN_MESSAGES`].
+/// The ROS packages of `OWN_MESSAGES`.
 pub const OWN_PACKAGES: &[&str] = &["ferrobase_msgs"];
 
 /// Every vendored `.srv`: (`pkg/Type`, verbatim text).
