@@ -13,11 +13,12 @@ use super::command::{parse_command, Command};
 use super::config::{FetchConfig, FetchConfigError, RoomSpec, VisitOrder};
 use super::env::{Arrival, Capture, FetchEnv, ObjectMatcher};
 use super::keypoints::{screen_keypoints, Keypoints};
-use super::locate::{locate_matches, relocate};
+use super::locate::{locate_matches, relocate, Located};
 use super::report::{Feedback, FetchReport, MatchRecord, Stage};
 use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::mack::Knowledge;
+use crate::mack::MatchResult;
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
 
 /// Why a mission could not start at all.
@@ -111,25 +112,52 @@ fn mission(
     cancel: &CancelToken,
     run: &mut Run<'_>,
 ) -> Result<String, String> {
-    // Parse.
+    let Command { object, room, .. } = parse(text, knowledge, rooms, run)?;
+    let kps = keypoints(env.costmap(), room.as_deref(), rooms, cfg, run)?;
+    let mut m = Mission { env, matcher, planner, cfg, cancel, run, object, projection_failures: 0 };
+    let mut unvisited: Vec<usize> = (0..kps.after.len()).collect();
+    while !unvisited.is_empty() {
+        m.check()?;
+        let here = m.env.pose();
+        let pick = next_keypoint(m.env.costmap(), m.planner, here, &kps.after, &unvisited, cfg.order);
+        let k = unvisited.remove(pick);
+        if let Some(done) = m.visit(k, kps.after[k])? {
+            return Ok(done);
+        }
+    }
+    let mut why = format!("'{}' not found at {} key-points", m.object, kps.after.len());
+    if m.projection_failures > 0 {
+        why.push_str(&format!(
+            " ({} matches could not be located from depth or were another object)",
+            m.projection_failures
+        ));
+    }
+    Err(why)
+}
+
+/// Stage parse: the object and the room of the command.
+fn parse(text: &str, knowledge: &Knowledge, rooms: &[RoomSpec], run: &mut Run<'_>) -> Result<Command, String> {
     let vocab = super::command::vocabulary_of(knowledge);
     let room_words: Vec<(String, Vec<String>)> = rooms.iter().map(|r| (r.name.clone(), r.synonyms.clone())).collect();
-    let Command { object, room, verb } =
-        parse_command(text, &vocab, &room_words).map_err(|e| format!("command not understood: {e}"))?;
-    run.report.object = object.clone();
-    run.report.room = room.clone();
-    run.say(
-        Stage::Parse,
-        None,
-        None,
-        format!("'{text}' → {verb:?} '{object}'{}", room.as_ref().map(|r| format!(" in the {r}")).unwrap_or_default()),
-    );
+    let c = parse_command(text, &vocab, &room_words).map_err(|e| format!("command not understood: {e}"))?;
+    run.report.object = c.object.clone();
+    run.report.room = c.room.clone();
+    let in_room = c.room.as_ref().map(|r| format!(" in the {r}")).unwrap_or_default();
+    run.say(Stage::Parse, None, None, format!("'{text}' → {:?} '{}'{in_room}", c.verb, c.object));
+    Ok(c)
+}
 
-    // Key-points.
-    let region: Option<Vec<(f64, f64)>> =
-        room.as_ref().and_then(|r| rooms.iter().find(|s| &s.name == r)).map(|s| s.polygon.clone());
-    let kps: Keypoints = screen_keypoints(env.costmap(), region.as_deref(), &cfg.keypoints)
-        .map_err(|e| format!("no key-points: {e}"))?;
+/// Stage key-points: screened on the costmap, inside the named room if any; at least one.
+fn keypoints(
+    costmap: &Costmap,
+    room: Option<&str>,
+    rooms: &[RoomSpec],
+    cfg: &FetchConfig,
+    run: &mut Run<'_>,
+) -> Result<Keypoints, String> {
+    let region: Option<&[(f64, f64)]> =
+        room.and_then(|r| rooms.iter().find(|s| s.name == r)).map(|s| s.polygon.as_slice());
+    let kps = screen_keypoints(costmap, region, &cfg.keypoints).map_err(|e| format!("no key-points: {e}"))?;
     run.report.keypoints = kps.after.iter().copied().map(p3).collect();
     run.report.keypoints_before = kps.before.iter().copied().map(p3).collect();
     run.say(
@@ -148,213 +176,270 @@ fn mission(
     if kps.after.is_empty() {
         return Err("no key-points to visit".into());
     }
+    Ok(kps)
+}
 
-    let mut unvisited: Vec<usize> = (0..kps.after.len()).collect();
-    let mut projection_failures = 0usize;
-    while !unvisited.is_empty() {
-        check(env, run, cfg, cancel)?;
-        let here = env.pose();
-        let pick = next_keypoint(env.costmap(), planner, here, &kps.after, &unvisited, cfg.order);
-        let k = unvisited.remove(pick);
-        run.report.visited.push(k);
-        let kp = kps.after[k];
-        run.say(Stage::Travel, Some(k), None, format!("key-point {k} at ({:.2}, {:.2})", kp.x, kp.y));
-        let arrival = drive(env, run, kp, cfg, cancel, Some(cfg.keypoint_tolerance))?;
+/// The stages after the key-points, with what they share: the robot, the matcher, the planner,
+/// the settings and the report. `Err` ends the mission (cancelled, out of time); `Ok(None)` from a
+/// stage means "look on".
+struct Mission<'a, 'r> {
+    env: &'a mut dyn FetchEnv,
+    matcher: &'a dyn ObjectMatcher,
+    planner: &'a mut dyn GlobalPlanner,
+    cfg: &'a FetchConfig,
+    cancel: &'a CancelToken,
+    run: &'a mut Run<'r>,
+    object: String,
+    /// Matches that could not be located or were another object.
+    projection_failures: usize,
+}
+
+impl Mission<'_, '_> {
+    fn check(&mut self) -> Result<(), String> {
+        check(self.env, self.run, self.cfg, self.cancel)
+    }
+
+    fn drive(&mut self, goal: Pose2, tolerance: f64) -> Result<Arrival, String> {
+        drive(self.env, self.run, goal, self.cfg, self.cancel, Some(tolerance))
+    }
+
+    /// Stage travel, then the looks at key-point `k`: turns in place, and at most one closer look
+    /// at a near miss. `Some` when the object was reached.
+    fn visit(&mut self, k: usize, kp: Pose2) -> Result<Option<String>, String> {
+        self.run.report.visited.push(k);
+        self.run.say(Stage::Travel, Some(k), None, format!("key-point {k} at ({:.2}, {:.2})", kp.x, kp.y));
+        let arrival = self.drive(kp, self.cfg.keypoint_tolerance)?;
         if !arrival.reached {
-            run.say(Stage::Travel, Some(k), None, format!("key-point {k} not reached ({}), next", arrival.reason));
-            continue;
+            self.run.say(Stage::Travel, Some(k), None, format!("key-point {k} not reached ({}), next", arrival.reason));
+            return Ok(None);
         }
-        // The looks at this key-point: turns in place, and at most one closer look at a near miss.
         let mut views: std::collections::VecDeque<View> =
-            cfg.look_headings.iter().enumerate().map(|(i, &dh)| View::Turn(i, dh)).collect();
+            self.cfg.look_headings.iter().enumerate().map(|(i, &dh)| View::Turn(i, dh)).collect();
         let mut closer_done = false;
         while let Some(view) = views.pop_front() {
-            check(env, run, cfg, cancel)?;
-            let goal = match view {
-                View::Turn(0, _) => None,
-                View::Turn(_, dh) => {
-                    let p = env.pose();
-                    Some(Pose2::new(p.x, p.y, normalize_angle(kp.yaw + dh)))
-                }
-                View::Closer(p) => Some(p),
+            self.check()?;
+            let Some((cap, m)) = self.look(k, kp, view)? else {
+                continue;
             };
-            if let Some(goal) = goal {
-                let tol = Some(cfg.keypoint_tolerance);
-                let a = drive(env, run, goal, cfg, cancel, tol)?;
-                if !a.reached {
-                    run.say(
-                        Stage::Match,
-                        Some(k),
-                        None,
-                        format!(
-                            "view ({:.2}, {:.2}, {:.0}°) not reached ({})",
-                            goal.x,
-                            goal.y,
-                            goal.yaw.to_degrees(),
-                            a.reason
-                        ),
-                    );
-                    continue;
-                }
-            }
-            let cap = match env.capture() {
-                Ok(c) => c,
-                Err(e) => {
-                    run.say(Stage::Match, Some(k), None, format!("no camera image: {e}"));
-                    continue;
-                }
-            };
-            let m = match matcher.match_word(&object, &cap.color) {
-                Ok(m) => m,
-                Err(e) => {
-                    run.say(Stage::Match, Some(k), None, format!("matching failed: {e}"));
-                    continue;
-                }
-            };
-            let b = m.best;
-            run.report.matches.push(MatchRecord {
-                keypoint: k,
-                pose: p3(cap.robot_pose),
-                s_max: m.s_max,
-                delta: m.delta,
-                matched: m.matched,
-                bbox: b,
-            });
-            run.say(
-                Stage::Match,
-                Some(k),
-                Some(m.s_max),
-                format!(
-                    "heading {:.0}°: S_max {:.3} vs δ {:.3} → {}",
-                    cap.robot_pose.yaw.to_degrees(),
-                    m.s_max,
-                    m.delta,
-                    if m.matched { "matched" } else { "no" }
-                ),
-            );
             if !m.matched {
-                let near_miss = cfg.closer_look_margin > 0.0 && m.s_max >= m.delta - cfg.closer_look_margin;
-                if near_miss && !closer_done {
-                    if let Some(p) = closer_view(env, planner, &cap, m.best, cfg) {
+                if !closer_done {
+                    if let Some(p) = self.closer(k, &cap, &m) {
                         closer_done = true;
-                        run.say(
-                            Stage::Match,
-                            Some(k),
-                            Some(m.s_max),
-                            format!(
-                                "near miss (S_max within {:.2} of δ): a closer look from ({:.2}, {:.2})",
-                                cfg.closer_look_margin, p.x, p.y
-                            ),
-                        );
                         views.push_front(View::Closer(p));
                     }
                 }
                 continue;
             }
-            // Locate: cut the object out around each matched region (or the box median), and
-            // take a closer look at it against the whole vocabulary.
-            let (found, notes) = locate_matches(&cap, matcher, &object, &m, cfg);
-            for n in notes {
-                run.say(Stage::Locate, Some(k), Some(m.s_max), n);
-            }
-            let Some(est) = found.into_iter().next() else {
-                projection_failures += 1;
-                run.say(Stage::Locate, Some(k), Some(m.s_max), "no matched region is the target; moving on".into());
+            let Some(est) = self.locate(k, &cap, &m) else {
                 continue;
             };
-            run.report.target_map_xy = Some([est.map_xy.0, est.map_xy.1]);
-            run.say(
-                Stage::Locate,
-                Some(k),
-                Some(est.score),
-                format!(
-                    "target at ({:.2}, {:.2}), z {:.2} m, depth {:.2} m from {} pixels ({})",
-                    est.map_xy.0, est.map_xy.1, est.z, est.depth_m, est.points, est.how
-                ),
-            );
-            // Approach.
-            let here = env.pose();
-            let appr = approach_poses(env.costmap(), planner, here, est.map_xy, &cfg.approach);
-            let appr = match appr {
-                Ok(a) => a,
-                Err(e) => {
-                    run.report.approach_candidates = Vec::new();
-                    run.say(Stage::Approach, Some(k), Some(m.s_max), format!("{e}; moving on"));
-                    continue;
-                }
-            };
-            run.report.approach_candidates = appr.candidates.iter().map(candidate_row).collect();
-            run.report.approach_pose = Some(p3(appr.pose));
-            run.say(
+            if let Some(done) = self.approach(k, &m, est)? {
+                return Ok(Some(done));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Stage match: one view (turned to, or driven to for a closer look), captured and matched
+    /// against the object; `None` when the view, the camera or the matcher failed (said why).
+    fn look(&mut self, k: usize, kp: Pose2, view: View) -> Result<Option<(Capture, MatchResult)>, String> {
+        let goal = match view {
+            View::Turn(0, _) => None,
+            View::Turn(_, dh) => {
+                let p = self.env.pose();
+                Some(Pose2::new(p.x, p.y, normalize_angle(kp.yaw + dh)))
+            }
+            View::Closer(p) => Some(p),
+        };
+        if let Some(goal) = goal {
+            let a = self.drive(goal, self.cfg.keypoint_tolerance)?;
+            if !a.reached {
+                self.run.say(
+                    Stage::Match,
+                    Some(k),
+                    None,
+                    format!(
+                        "view ({:.2}, {:.2}, {:.0}°) not reached ({})",
+                        goal.x,
+                        goal.y,
+                        goal.yaw.to_degrees(),
+                        a.reason
+                    ),
+                );
+                return Ok(None);
+            }
+        }
+        let cap = match self.env.capture() {
+            Ok(c) => c,
+            Err(e) => {
+                self.run.say(Stage::Match, Some(k), None, format!("no camera image: {e}"));
+                return Ok(None);
+            }
+        };
+        let m = match self.matcher.match_word(&self.object, &cap.color) {
+            Ok(m) => m,
+            Err(e) => {
+                self.run.say(Stage::Match, Some(k), None, format!("matching failed: {e}"));
+                return Ok(None);
+            }
+        };
+        self.run.report.matches.push(MatchRecord {
+            keypoint: k,
+            pose: p3(cap.robot_pose),
+            s_max: m.s_max,
+            delta: m.delta,
+            matched: m.matched,
+            bbox: m.best,
+        });
+        self.run.say(
+            Stage::Match,
+            Some(k),
+            Some(m.s_max),
+            format!(
+                "heading {:.0}°: S_max {:.3} vs δ {:.3} → {}",
+                cap.robot_pose.yaw.to_degrees(),
+                m.s_max,
+                m.delta,
+                if m.matched { "matched" } else { "no" }
+            ),
+        );
+        Ok(Some((cap, m)))
+    }
+
+    /// A near miss (S_max within `closer_look_margin` of δ) gets a closer look: the pose to take
+    /// it from, if there is one.
+    fn closer(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Pose2> {
+        let cfg = self.cfg;
+        let near_miss = cfg.closer_look_margin > 0.0 && m.s_max >= m.delta - cfg.closer_look_margin;
+        if !near_miss {
+            return None;
+        }
+        let p = closer_view(self.env, self.planner, cap, m.best, cfg)?;
+        self.run.say(
+            Stage::Match,
+            Some(k),
+            Some(m.s_max),
+            format!(
+                "near miss (S_max within {:.2} of δ): a closer look from ({:.2}, {:.2})",
+                cfg.closer_look_margin, p.x, p.y
+            ),
+        );
+        Some(p)
+    }
+
+    /// Stage locate: the object cut out around each matched region (or the box median), checked
+    /// against the whole vocabulary; the best one found, if any.
+    fn locate(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Located> {
+        let (found, notes) = locate_matches(cap, self.matcher, &self.object, m, self.cfg);
+        for n in notes {
+            self.run.say(Stage::Locate, Some(k), Some(m.s_max), n);
+        }
+        let Some(est) = found.into_iter().next() else {
+            self.projection_failures += 1;
+            self.run.say(Stage::Locate, Some(k), Some(m.s_max), "no matched region is the target; moving on".into());
+            return None;
+        };
+        self.run.report.target_map_xy = Some([est.map_xy.0, est.map_xy.1]);
+        self.run.say(
+            Stage::Locate,
+            Some(k),
+            Some(est.score),
+            format!(
+                "target at ({:.2}, {:.2}), z {:.2} m, depth {:.2} m from {} pixels ({})",
+                est.map_xy.0, est.map_xy.1, est.z, est.depth_m, est.points, est.how
+            ),
+        );
+        Some(est)
+    }
+
+    /// Stage approach: the pose on the ring around the target, driven to; from there a second
+    /// look, and if the estimate moved, the better one approached (once). `Some` when reached.
+    fn approach(&mut self, k: usize, m: &MatchResult, est: Located) -> Result<Option<String>, String> {
+        let cfg = self.cfg;
+        let here = self.env.pose();
+        let appr = match approach_poses(self.env.costmap(), self.planner, here, est.map_xy, &cfg.approach) {
+            Ok(a) => a,
+            Err(e) => {
+                self.run.report.approach_candidates = Vec::new();
+                self.run.say(Stage::Approach, Some(k), Some(m.s_max), format!("{e}; moving on"));
+                return Ok(None);
+            }
+        };
+        self.run.report.approach_candidates = appr.candidates.iter().map(candidate_row).collect();
+        self.run.report.approach_pose = Some(p3(appr.pose));
+        self.run.say(
+            Stage::Approach,
+            Some(k),
+            Some(m.s_max),
+            format!(
+                "approach pose ({:.2}, {:.2}, {:.0}°) on R = {:.2} m, path {:.2} m ({} of {} candidates valid)",
+                appr.pose.x,
+                appr.pose.y,
+                appr.pose.yaw.to_degrees(),
+                appr.radius,
+                appr.path_length,
+                appr.candidates.iter().filter(|c| c.valid).count(),
+                appr.candidates.len()
+            ),
+        );
+        let a = self.drive(appr.pose, cfg.approach_tolerance)?;
+        if !a.reached {
+            self.run.say(
                 Stage::Approach,
                 Some(k),
                 Some(m.s_max),
-                format!(
-                    "approach pose ({:.2}, {:.2}, {:.0}°) on R = {:.2} m, path {:.2} m ({} of {} candidates valid)",
-                    appr.pose.x,
-                    appr.pose.y,
-                    appr.pose.yaw.to_degrees(),
-                    appr.radius,
-                    appr.path_length,
-                    appr.candidates.iter().filter(|c| c.valid).count(),
-                    appr.candidates.len()
-                ),
+                format!("approach failed ({}), looking on", a.reason),
             );
-            let a = drive(env, run, appr.pose, cfg, cancel, Some(cfg.approach_tolerance))?;
-            if a.reached {
-                // From the approach pose the object is close and large in the image: look once more
-                // and, if the estimate moves, approach the better one (once).
-                let mut at = est.map_xy;
-                if let Some(better) = relocate(env, matcher, &object, at, cfg) {
-                    let better = better.map_xy;
-                    let moved = (better.0 - at.0).hypot(better.1 - at.1);
-                    run.say(
-                        Stage::Locate,
-                        Some(k),
-                        None,
-                        format!("second look from the approach pose: target at ({:.2}, {:.2}), {moved:.2} m from the first estimate", better.0, better.1),
-                    );
-                    if moved > cfg.relocate_threshold {
-                        if let Ok(b) = approach_poses(env.costmap(), planner, env.pose(), better, &cfg.approach) {
-                            run.report.approach_candidates = b.candidates.iter().map(candidate_row).collect();
-                            run.report.approach_pose = Some(p3(b.pose));
-                            run.say(
-                                Stage::Approach,
-                                Some(k),
-                                None,
-                                format!(
-                                    "approach pose ({:.2}, {:.2}, {:.0}°)",
-                                    b.pose.x,
-                                    b.pose.y,
-                                    b.pose.yaw.to_degrees()
-                                ),
-                            );
-                            let a2 = drive(env, run, b.pose, cfg, cancel, Some(cfg.approach_tolerance))?;
-                            if !a2.reached {
-                                run.say(
-                                    Stage::Approach,
-                                    Some(k),
-                                    None,
-                                    format!("second approach failed ({}), staying", a2.reason),
-                                );
-                            }
-                        }
-                        at = better;
-                        run.report.target_map_xy = Some([at.0, at.1]);
-                    }
-                }
-                return Ok(format!("reached the {object} at ({:.2}, {:.2})", at.0, at.1));
-            }
-            run.say(Stage::Approach, Some(k), Some(m.s_max), format!("approach failed ({}), looking on", a.reason));
+            return Ok(None);
         }
+        let at = self.second_look(k, est.map_xy)?;
+        Ok(Some(format!("reached the {} at ({:.2}, {:.2})", self.object, at.0, at.1)))
     }
-    let mut why = format!("'{object}' not found at {} key-points", kps.after.len());
-    if projection_failures > 0 {
-        why.push_str(&format!(
-            " ({projection_failures} matches could not be located from depth or were another object)"
-        ));
+
+    /// From the approach pose the object is close and large in the image: look once more and, if
+    /// the estimate moved more than `relocate_threshold`, approach the better one (once). The
+    /// target's final estimate.
+    fn second_look(&mut self, k: usize, first: (f64, f64)) -> Result<(f64, f64), String> {
+        let cfg = self.cfg;
+        let Some(better) = relocate(self.env, self.matcher, &self.object, first, cfg) else {
+            return Ok(first);
+        };
+        let better = better.map_xy;
+        let moved = (better.0 - first.0).hypot(better.1 - first.1);
+        self.run.say(
+            Stage::Locate,
+            Some(k),
+            None,
+            format!(
+                "second look from the approach pose: target at ({:.2}, {:.2}), {moved:.2} m from the first estimate",
+                better.0, better.1
+            ),
+        );
+        if moved <= cfg.relocate_threshold {
+            return Ok(first);
+        }
+        if let Ok(b) = approach_poses(self.env.costmap(), self.planner, self.env.pose(), better, &cfg.approach) {
+            self.run.report.approach_candidates = b.candidates.iter().map(candidate_row).collect();
+            self.run.report.approach_pose = Some(p3(b.pose));
+            self.run.say(
+                Stage::Approach,
+                Some(k),
+                None,
+                format!("approach pose ({:.2}, {:.2}, {:.0}°)", b.pose.x, b.pose.y, b.pose.yaw.to_degrees()),
+            );
+            let a2 = self.drive(b.pose, cfg.approach_tolerance)?;
+            if !a2.reached {
+                self.run.say(
+                    Stage::Approach,
+                    Some(k),
+                    None,
+                    format!("second approach failed ({}), staying", a2.reason),
+                );
+            }
+        }
+        self.run.report.target_map_xy = Some([better.0, better.1]);
+        Ok(better)
     }
-    Err(why)
 }
 
 /// One look at a key-point.
