@@ -433,3 +433,36 @@ fn regression_costmap_level_track_unknown_space_reaches_the_static_layer() {
         .fold(0.0, f64::max);
     assert!(farthest < 0.25, "the paths part by {farthest} m");
 }
+
+#[test]
+fn the_help_lists_every_subcommand_including_the_ros_nodes() {
+    let out = ferrobase(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let listed: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    let mut want = vec!["map", "costmap", "plan", "sim", "demo", "fetch", "kinematics", "mack", "camera", "bench"];
+    if cfg!(feature = "ros1") {
+        want.extend(["move_base", "amcl", "map_server"]);
+    }
+    for w in want {
+        assert!(listed.contains(&w), "{w} missing from --help: {listed:?}");
+    }
+    // A node's ROS arguments pass clap untouched, flags included: the node itself reports what is
+    // missing (here the master), not clap.
+    if cfg!(feature = "ros1") {
+        let out = Command::new(env!("CARGO_BIN_EXE_ferrobase"))
+            .args(["map", "save", "-f", "/nonexistent/m", "--occ", "65", "__name:=saver"])
+            .env_remove("ROS_MASTER_URI")
+            .env("RUST_BACKTRACE", "0")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("ROS_MASTER_URI"), "{err}");
+    }
+}

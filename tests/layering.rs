@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Layer of each top-level module of the library, bottom = 0. Within a layer no module names
-/// another; `bench` and the command line (`main.rs`, `cli_*.rs`, a binary of its own) sit on top.
+/// another; `bench` and the command line (`main.rs`, `cli/`, the binary) sit on top.
 const LAYERS: &[(&str, u8)] = &[
     ("geometry", 0),
     ("clock", 0),
@@ -125,7 +125,7 @@ fn every_module_names_only_modules_below_it() {
         let rel = f.strip_prefix(&src).unwrap();
         let first = rel.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
         let module = first.trim_end_matches(".rs").to_string();
-        if module == "lib" || module == "main" || module.starts_with("cli_") {
+        if module == "lib" || module == "main" || module == "cli" {
             continue;
         }
         let Some(&mine) = layer.get(module.as_str()) else {

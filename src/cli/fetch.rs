@@ -115,7 +115,7 @@ pub fn encoder() -> Result<CnnEncoder> {
 pub fn knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
     match path {
         Some(p) => Ok(Knowledge::load(p)?),
-        None => crate::cli_mack::fetch_knowledge(enc),
+        None => super::mack::fetch_knowledge(enc),
     }
 }
 

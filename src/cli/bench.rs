@@ -1,0 +1,275 @@
+//! `ferrobase bench …`: each benchmark against its in-repo baseline, measured in the same run.
+
+use super::emit;
+use super::sim::run_goals;
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+#[derive(Subcommand)]
+pub(crate) enum BenchCommand {
+    /// Object fetch: SR, APL, SPL per key-point density, with and without optimisation (Table 5),
+    /// and per object (Table 7).
+    Fetch(super::fetch::BenchFetchArgs),
+    /// MACK: backbone per image, pooling + matching of 100 regions × 100 words, crop-then-match.
+    Mack {
+        /// The photo (default: the shipped coffee.png).
+        #[arg(long)]
+        image: Option<PathBuf>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Full static + inflation update against costmap_2d's wavefront; map loading against map_server's loop.
+    Costmap {
+        /// Map side in cells.
+        #[arg(long, default_value_t = 2000)]
+        size: u32,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 15)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// AMCL: tracking error, global localisation, update time against a per-beam baseline, field builds.
+    Amcl {
+        /// Tracking goals per world.
+        #[arg(long, default_value_t = 10)]
+        goals: usize,
+        /// Global-localisation trials.
+        #[arg(long, default_value_t = 10)]
+        trials: usize,
+        /// Repetitions of each timing (the median is reported).
+        #[arg(long, default_value_t = 11)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Random reachable goals on each shipped world: success, collisions, SPL, recoveries, speed.
+    Sim {
+        /// Goals per world.
+        #[arg(long, default_value_t = 200)]
+        goals: usize,
+        /// Random seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One control cycle of DWA (20x20x20) and MPC (20 steps) against a no-reuse DWA baseline.
+    Control {
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 21)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Each planner against a plain binary-heap Dijkstra on generated maps.
+    Plan {
+        /// Map sides in cells (repeatable; default 400, 1000 and 2000).
+        #[arg(long)]
+        size: Vec<u32>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Only these rows (repeatable): navfn, global_planner, astar, or one of them with
+        /// `_unidirectional`; default all six.
+        #[arg(long)]
+        planner: Vec<String>,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// ROS 1 transport against rospy: 4 MB grid latency and throughput, 40 Hz scans, cmd_vel jitter.
+    /// Uses ROS_MASTER_URI, or starts /usr/bin/rosmaster on a free port (and stops it) if none answers.
+    #[cfg(feature = "ros1")]
+    Ros {
+        /// Fewer messages (a CI smoke run of about half a minute).
+        #[arg(long)]
+        quick: bool,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs one benchmark.
+pub(crate) fn run(command: BenchCommand) -> Result<()> {
+    match command {
+        BenchCommand::Fetch(a) => super::fetch::bench_fetch(&a),
+        BenchCommand::Mack { image, reps, json } => {
+            let enc = ferrobase::mack::CnnEncoder::load(
+                &ferrobase::vision::default_weights(),
+                ferrobase::mack::CnnEncoder::DEFAULT_LONG_SIDE,
+            )
+            .context("loading the EfficientNet-Lite0 weights (run scripts/setup.sh)")?;
+            let path = image.unwrap_or_else(|| ferrobase::vision::photos_dir().join("coffee.png"));
+            let img = ferrobase::mack::open_rgb(&path)?;
+            let r = ferrobase::bench::bench_mack(&enc, &img, reps.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "backbone (EfficientNet-Lite0, {}x{} input): {:.1} ms/image; at 224x224: {:.1} ms",
+                    r.input.0, r.input.1, r.backbone_ms, r.backbone_224_ms
+                );
+                println!(
+                    "pooling + matching, 100 regions x 100 words x 1280: {:.3} ms vs direct baseline {:.3} ms ({:.1}x; max |diff| {:.1e})",
+                    r.matching_ms, r.matching_baseline_ms, r.matching_ratio, r.matching_max_diff
+                );
+                println!(
+                    "crop-then-match (6 views, {} proposals each, NMS): {:.0} ms = {:.2}x one full-image match",
+                    r.proposals_per_view, r.crop_then_match_ms, r.crop_then_match_vs_single
+                );
+            }
+            Ok(())
+        }
+        BenchCommand::Amcl { goals, trials, reps, json } => {
+            let r = ferrobase::bench::bench_amcl(goals, trials, reps)?;
+            let mut human = format!(
+                "tracking: mean {:.3} m, max {:.3} m, mean yaw {:.4} rad; global localisation {:.0} % in {:.1} s mean",
+                r.mean_xy_error_m,
+                r.max_xy_error_m,
+                r.mean_yaw_error_rad,
+                r.global_success_rate * 100.0,
+                r.global_time_s
+            );
+            for (n, ms, base) in &r.update_ms {
+                human.push_str(&format!(
+                    "\nupdate {n} particles: {ms:.2} ms (per-beam baseline {base:.2} ms, {:.1}x)",
+                    base / ms
+                ));
+            }
+            for (size, ms, base) in &r.field_build_ms {
+                human.push_str(&format!(
+                    "\nlikelihood field {size}: {ms:.0} ms (previous build {base:.0} ms, {:.1}x)",
+                    base / ms
+                ));
+            }
+            let update: Vec<_> = r
+                .update_ms
+                .iter()
+                .map(|(n, ms, b)| json!({"particles": n, "update_ms": ms, "baseline_ms": b}))
+                .collect();
+            let fields: Vec<_> = r
+                .field_build_ms
+                .iter()
+                .map(|(s, ms, b)| json!({"size": s, "field_build_ms": ms, "baseline_ms": b}))
+                .collect();
+            let v = json!({
+                "mean_xy_error_m": r.mean_xy_error_m, "max_xy_error_m": r.max_xy_error_m, "mean_yaw_error_rad": r.mean_yaw_error_rad,
+                "global_success_rate": r.global_success_rate, "global_time_s": r.global_time_s,
+                "update_ms": update, "field_build_ms": fields,
+            });
+            emit(json, v, human);
+            Ok(())
+        }
+        BenchCommand::Sim { goals, seed, json } => {
+            let mut rows = Vec::new();
+            let mut human = String::new();
+            for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
+                let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, false)?;
+                human.push_str(&format!(
+                    "{w}: success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
+                    summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
+                    summary["collisions"],
+                    summary["static_collisions"],
+                    summary["robot_into_people_collisions"],
+                    summary["spl"].as_f64().unwrap_or(0.0),
+                    summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
+                    summary["sim_speedup"].as_f64().unwrap_or(0.0)
+                ));
+                rows.push(json!({"world": w, "summary": summary}));
+            }
+            emit(json, json!({ "worlds": rows }), human.trim_end().to_string());
+            Ok(())
+        }
+        BenchCommand::Control { reps, json } => {
+            let rows = ferrobase::bench::bench_control(reps)?;
+            let mut human = String::from("controller  samples/horizon  median_ms  baseline_ms  ratio");
+            for r in &rows {
+                human.push_str(&format!(
+                    "\n{:<10} {:>16} {:>10.3} {:>12.3} {:>6.1}x",
+                    r.controller,
+                    r.samples.or(r.horizon).unwrap_or(0),
+                    r.median_ms,
+                    r.baseline_ms,
+                    r.ratio
+                ));
+            }
+            emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
+        BenchCommand::Plan { size, reps, planner, json } => {
+            let sizes = if size.is_empty() { vec![400, 1000, 2000] } else { size };
+            if sizes.iter().any(|&n| n < 20) {
+                bail!("--size must be at least 20");
+            }
+            let rows = ferrobase::bench::bench_plan(&sizes, reps, &planner)?;
+            let mut human = String::from(
+                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  must_expand  per_side  cpu_ns/cell",
+            );
+            for r in &rows {
+                human.push_str(&format!(
+                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12} {:>9} {:>12.1}",
+                    r.size,
+                    r.planner,
+                    r.millis,
+                    r.baseline_ms,
+                    r.ratio,
+                    r.cost / r.baseline_cost,
+                    r.expanded,
+                    r.must_expand,
+                    r.must_expand_per_side,
+                    r.cpu_ns_per_expanded
+                ));
+            }
+            emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
+        BenchCommand::Costmap { size, reps, json } => {
+            if size < 50 {
+                bail!("--size must be at least 50");
+            }
+            let r = ferrobase::bench::bench_costmap(size, reps)?;
+            let human = format!(
+                "costmap {n}x{n}: full update ferrobase {:.2} ms, costmap_2d wavefront baseline {:.2} ms, ratio {:.1}x \
+                 (one thread: {:.2} ms, {:.1}x); \
+                 {} differing cells ({} lower in ferrobase, max difference {}); map load {:.2} ms vs map_server-style {:.2} ms, ratio {:.1}x",
+                r.ferrobase_ms,
+                r.baseline_ms,
+                r.ratio,
+                r.ferrobase_single_thread_ms,
+                r.single_thread_ratio,
+                r.differing_cells,
+                r.ferrobase_lower_cells,
+                r.max_cost_difference,
+                r.load_ms,
+                r.load_baseline_ms,
+                r.load_ratio,
+                n = r.size
+            );
+            emit(json, serde_json::to_value(&r)?, human);
+            Ok(())
+        }
+        #[cfg(feature = "ros1")]
+        BenchCommand::Ros { quick, json } => {
+            let cfg = if quick {
+                ferrobase::bench::RosBenchConfig::quick()
+            } else {
+                ferrobase::bench::RosBenchConfig::full()
+            };
+            let r = ferrobase::bench::bench_ros(&cfg, &mut |m| eprintln!("bench ros: {m}"))?;
+            emit(json, serde_json::to_value(&r)?, r.table());
+            Ok(())
+        }
+    }
+}

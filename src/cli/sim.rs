@@ -1,0 +1,239 @@
+//! `ferrobase sim` and `ferrobase demo`: the navigation stack on the embedded simulator.
+
+use super::{emit, parse_pose};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use ferrobase::geometry::Pose2;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args)]
+pub(crate) struct SimArgs {
+    /// The world file.
+    #[arg(long)]
+    pub(crate) world: PathBuf,
+    /// This many random reachable goals.
+    #[arg(long)]
+    pub(crate) goals: Option<usize>,
+    /// A goal x,y,yaw (repeatable).
+    #[arg(long = "goal", allow_hyphen_values = true)]
+    pub(crate) goal: Vec<String>,
+    /// Random seed (noise, people, goals).
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// move_base parameter files (move_base keys, global_costmap, local_costmap, planner and controller namespaces).
+    #[arg(long)]
+    pub(crate) params: Vec<PathBuf>,
+    /// Give up on a goal after this many simulated seconds.
+    #[arg(long, default_value_t = 180.0)]
+    pub(crate) timeout: f64,
+    /// Write a picture of the run.
+    #[arg(long)]
+    pub(crate) png: Option<PathBuf>,
+    /// Write every tick as JSON lines.
+    #[arg(long)]
+    pub(crate) record: Option<PathBuf>,
+    /// Localise with AMCL instead of the simulator's noisy true pose (parameters from an `amcl:`
+    /// namespace in --params; unless given there: omni-corrected for omni bases, alphas 0.05,
+    /// 2000 particles, started at the known start pose).
+    #[arg(long)]
+    pub(crate) amcl: bool,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// Runs goals (given, or `n` random ones) on a world, on the true pose or on AMCL; returns the
+/// summary, the per-goal rows and the simulation as it ended.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_goals(
+    world: &Path,
+    n: usize,
+    given: &[Pose2],
+    seed: u64,
+    params: &[PathBuf],
+    timeout: f64,
+    progress: bool,
+    record: bool,
+    amcl: bool,
+) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
+    use ferrobase::sim::{goal_rng, NavSim, World};
+    let w = World::load(world)?;
+    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    for f in params {
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let doc =
+            ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
+    }
+    let mut ns = NavSim::new(w, seed, &tree)?;
+    if amcl {
+        let given = tree.get("amcl").cloned().unwrap_or(serde_yaml::Value::Null);
+        let (mut cfg, warnings) = ferrobase::localization::AmclConfig::from_params(&given)?;
+        for w in warnings {
+            eprintln!("warning: amcl/{w}");
+        }
+        let has = |k: &str| given.get(k).is_some();
+        if !has("odom_model_type") && ns.sim.kinematics.holonomic() {
+            cfg.odom_model = ferrobase::localization::MotionModel::OmniCorrected;
+        }
+        if !["odom_alpha1", "odom_alpha2", "odom_alpha3", "odom_alpha4", "odom_alpha5"].iter().any(|k| has(k)) {
+            // the motion-model noise matched to the world's odometry noise
+            cfg.odom_alpha = ferrobase::bench::odom_alphas(&ns.sim.world.noise, cfg.update_min_d);
+        }
+        if !has("max_particles") {
+            cfg.max_particles = 2000;
+        }
+        if !has("initial_cov_xx") {
+            cfg.initial_cov = [0.01, 0.01, 0.005];
+        }
+        ns.enable_amcl(cfg, seed);
+    }
+    if record {
+        ns.record = Some(Vec::new());
+    }
+    let mut rng = goal_rng(seed);
+    let total = if given.is_empty() { n } else { given.len() };
+    let wall = Instant::now();
+    let t0 = ns.sim.time();
+    let static_before = 0usize;
+    let mut reports = Vec::new();
+    for k in 0..total {
+        let goal = if given.is_empty() {
+            match ns.random_goal(&mut rng) {
+                Some(g) => g,
+                None => bail!("no reachable goal found on {}", world.display()),
+            }
+        } else {
+            given[k]
+        };
+        let r = ns.run_goal(goal, None, timeout);
+        if progress {
+            let bar = if total > 1 {
+                let done = (k + 1) * 20 / total;
+                format!("[{}{}] ", "#".repeat(done), ".".repeat(20 - done))
+            } else {
+                String::new()
+            };
+            let room =
+                ns.sim.world.room_at(ferrobase::geometry::Point2::new(goal.x, goal.y)).unwrap_or("-").to_string();
+            eprintln!(
+                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries",
+                k + 1,
+                goal.x,
+                goal.y,
+                if r.success { "reached".to_string() } else { format!("failed: {}", r.reason) },
+                r.time_s,
+                r.path_length_m,
+                r.optimal_length_m,
+                r.spl,
+                r.collisions,
+                r.recoveries
+            );
+        }
+        reports.push(r);
+    }
+    let _ = static_before;
+    let sim_s = ns.sim.time() - t0;
+    let n = reports.len().max(1) as f64;
+    let summary = json!({
+        "goals": reports.len(),
+        "success_rate": reports.iter().filter(|r| r.success).count() as f64 / n,
+        "collisions": reports.iter().map(|r| r.collisions).sum::<usize>(),
+        "static_collisions": ns.sim.static_collisions(),
+        "robot_into_people_collisions": ns.sim.moving_people_collisions(),
+        "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
+        "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
+        "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
+        "mean_cycle_ms": reports.iter().map(|r| r.mean_cycle_ms).sum::<f64>() / n,
+    });
+    Ok((summary, reports, ns))
+}
+
+pub(crate) fn sim(a: &SimArgs) -> Result<()> {
+    let given: Vec<Pose2> = a.goal.iter().map(|g| parse_pose(g)).collect::<Result<_>>()?;
+    if given.is_empty() && a.goals.is_none() {
+        bail!("give --goals N or at least one --goal x,y,yaw");
+    }
+    let (summary, reports, ns) = run_goals(
+        &a.world,
+        a.goals.unwrap_or(0),
+        &given,
+        a.seed,
+        &a.params,
+        a.timeout,
+        true,
+        a.record.is_some(),
+        a.amcl,
+    )?;
+    if let Some(p) = &a.png {
+        let c = ns.global.master();
+        let people = ns.sim.truth.people_at(ns.sim.time());
+        let img = ferrobase::sim::render_run(
+            c,
+            ns.exec.plan(),
+            &ns.driven,
+            &people,
+            ns.sim.true_pose(),
+            ns.sim.footprint.circumscribed_radius(),
+        );
+        image::RgbImage::from_raw(c.size_x(), c.size_y(), img)
+            .context("image size")?
+            .save_with_format(p, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let (Some(path), Some(rec)) = (&a.record, &ns.record) {
+        let mut out = String::new();
+        for r in rec {
+            out.push_str(&serde_json::to_string(r)?);
+            out.push('\n');
+        }
+        std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
+    }
+    let human = format!(
+        "{} goals: success {:.0} %, {} collisions, SPL {:.3}, {:.2} recoveries per goal, {:.0}x real time, controller cycle {:.2} ms",
+        reports.len(),
+        summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
+        summary["collisions"],
+        summary["spl"].as_f64().unwrap_or(0.0),
+        summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
+        summary["sim_speedup"].as_f64().unwrap_or(0.0),
+        summary["mean_cycle_ms"].as_f64().unwrap_or(0.0)
+    );
+    emit(a.json, json!({"goals": reports, "summary": summary}), human);
+    Ok(())
+}
+
+/// `ferrobase demo`: the main job — three goals on the shipped office world, then a fetch.
+pub(crate) fn demo(seed: u64, png: PathBuf, json: bool) -> Result<()> {
+    let a = SimArgs {
+        world: PathBuf::from("maps/office.world.yaml"),
+        goals: None,
+        goal: vec!["24,15.5,0".into(), "33,16,1.57".into(), "20,5,-1.57".into()],
+        seed,
+        params: Vec::new(),
+        timeout: 180.0,
+        png: Some(png),
+        record: None,
+        amcl: false,
+        json,
+    };
+    sim(&a)?;
+    // Then a fetch in the same world (its own simulator run).
+    let f = super::fetch::FetchArgs {
+        command: "find an apple in the kitchen".into(),
+        world: PathBuf::from("maps/office.world.yaml"),
+        density: "3.5-4.5".into(),
+        no_optimize: false,
+        seed,
+        order: "euclidean".into(),
+        looks: 6,
+        knowledge: None,
+        time_limit: 900.0,
+        start: None,
+        png: Some(PathBuf::from("demo-fetch.png")),
+        json,
+    };
+    super::fetch::fetch(&f)
+}
