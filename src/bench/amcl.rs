@@ -31,6 +31,34 @@ pub struct AmclBenchReport {
     pub field_build_ms: Vec<(String, f64, f64)>,
 }
 
+impl AmclBenchReport {
+    /// The human-readable report.
+    pub fn table(&self) -> String {
+        let r = self;
+        let mut human = format!(
+            "tracking: mean {:.3} m, max {:.3} m, mean yaw {:.4} rad; global localisation {:.0} % in {:.1} s mean",
+            r.mean_xy_error_m,
+            r.max_xy_error_m,
+            r.mean_yaw_error_rad,
+            r.global_success_rate * 100.0,
+            r.global_time_s
+        );
+        for (n, ms, base) in &r.update_ms {
+            human.push_str(&format!(
+                "\nupdate {n} particles: {ms:.2} ms (per-beam baseline {base:.2} ms, {:.1}x)",
+                base / ms
+            ));
+        }
+        for (size, ms, base) in &r.field_build_ms {
+            human.push_str(&format!(
+                "\nlikelihood field {size}: {ms:.0} ms (previous build {base:.0} ms, {:.1}x)",
+                base / ms
+            ));
+        }
+        human
+    }
+}
+
 /// Why the benchmark could not run.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -206,3 +206,19 @@ pub fn bench_control(reps: usize) -> Result<Vec<ControlBenchRow>, ControlBenchEr
     });
     Ok(rows)
 }
+
+/// The human-readable table of `bench control`'s rows.
+pub fn control_table(rows: &[ControlBenchRow]) -> String {
+    let mut human = String::from("controller  samples/horizon  median_ms  baseline_ms  ratio");
+    for r in rows {
+        human.push_str(&format!(
+            "\n{:<10} {:>16} {:>10.3} {:>12.3} {:>6.1}x",
+            r.controller,
+            r.samples.or(r.horizon).unwrap_or(0),
+            r.median_ms,
+            r.baseline_ms,
+            r.ratio
+        ));
+    }
+    human
+}

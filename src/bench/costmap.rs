@@ -38,6 +38,30 @@ pub struct CostmapBenchReport {
     pub load_ratio: f64,
 }
 
+impl CostmapBenchReport {
+    /// The human-readable report.
+    pub fn table(&self) -> String {
+        let r = self;
+        format!(
+            "costmap {n}x{n}: full update ferrobase {:.2} ms, costmap_2d wavefront baseline {:.2} ms, ratio {:.1}x \
+             (one thread: {:.2} ms, {:.1}x); \
+             {} differing cells ({} lower in ferrobase, max difference {}); map load {:.2} ms vs map_server-style {:.2} ms, ratio {:.1}x",
+            r.ferrobase_ms,
+            r.baseline_ms,
+            r.ratio,
+            r.ferrobase_single_thread_ms,
+            r.single_thread_ratio,
+            r.differing_cells,
+            r.ferrobase_lower_cells,
+            r.max_cost_difference,
+            r.load_ms,
+            r.load_baseline_ms,
+            r.load_ratio,
+            n = r.size
+        )
+    }
+}
+
 /// Errors of the benchmark.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

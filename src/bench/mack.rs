@@ -166,3 +166,26 @@ pub fn bench_mack(enc: &CnnEncoder, img: &image::RgbImage, reps: usize) -> Resul
         proposals_per_view: proposer.propose(img.width(), img.height()).len(),
     })
 }
+
+impl MackBenchReport {
+    /// The human-readable report.
+    pub fn table(&self) -> String {
+        let r = self;
+        format!(
+            "backbone (EfficientNet-Lite0, {}x{} input): {:.1} ms/image; at 224x224: {:.1} ms\n\
+             pooling + matching, 100 regions x 100 words x 1280: {:.3} ms vs direct baseline {:.3} ms ({:.1}x; max |diff| {:.1e})\n\
+             crop-then-match (6 views, {} proposals each, NMS): {:.0} ms = {:.2}x one full-image match",
+            r.input.0,
+            r.input.1,
+            r.backbone_ms,
+            r.backbone_224_ms,
+            r.matching_ms,
+            r.matching_baseline_ms,
+            r.matching_ratio,
+            r.matching_max_diff,
+            r.proposals_per_view,
+            r.crop_then_match_ms,
+            r.crop_then_match_vs_single
+        )
+    }
+}

@@ -13,14 +13,14 @@ mod plan;
 mod ros;
 
 pub use amcl::{bench_amcl, odom_alphas, AmclBenchError, AmclBenchReport};
-pub use control::{bench_control, control_scenario, ControlBenchError, ControlBenchRow};
+pub use control::{bench_control, control_scenario, control_table, ControlBenchError, ControlBenchRow};
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
 pub use cpu::{median_wall_mean_cpu_ms, process_cpu_ms};
 pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
 pub use plan::{
-    bench_costmap_for_planning, bench_plan, expansion_bound, plan_bench_planners, ExpansionBound, PlanBenchError,
-    PlanBenchRow,
+    bench_costmap_for_planning, bench_plan, expansion_bound, plan_bench_planners, plan_table, ExpansionBound,
+    PlanBenchError, PlanBenchRow,
 };
 #[cfg(feature = "ros1")]
 pub use ros::{

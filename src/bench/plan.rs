@@ -246,3 +246,26 @@ pub fn bench_plan(sizes: &[u32], reps: usize, only: &[String]) -> Result<Vec<Pla
     }
     Ok(rows)
 }
+
+/// The human-readable table of `bench plan`'s rows.
+pub fn plan_table(rows: &[PlanBenchRow]) -> String {
+    let mut human = String::from(
+        "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  must_expand  per_side  cpu_ns/cell",
+    );
+    for r in rows {
+        human.push_str(&format!(
+            "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12} {:>9} {:>12.1}",
+            r.size,
+            r.planner,
+            r.millis,
+            r.baseline_ms,
+            r.ratio,
+            r.cost / r.baseline_cost,
+            r.expanded,
+            r.must_expand,
+            r.must_expand_per_side,
+            r.cpu_ns_per_expanded
+        ));
+    }
+    human
+}

@@ -114,46 +114,12 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             let path = image.unwrap_or_else(|| ferrobase::vision::photos_dir().join("coffee.png"));
             let img = ferrobase::mack::open_rgb(&path)?;
             let r = ferrobase::bench::bench_mack(&enc, &img, reps.max(1))?;
-            if json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                println!(
-                    "backbone (EfficientNet-Lite0, {}x{} input): {:.1} ms/image; at 224x224: {:.1} ms",
-                    r.input.0, r.input.1, r.backbone_ms, r.backbone_224_ms
-                );
-                println!(
-                    "pooling + matching, 100 regions x 100 words x 1280: {:.3} ms vs direct baseline {:.3} ms ({:.1}x; max |diff| {:.1e})",
-                    r.matching_ms, r.matching_baseline_ms, r.matching_ratio, r.matching_max_diff
-                );
-                println!(
-                    "crop-then-match (6 views, {} proposals each, NMS): {:.0} ms = {:.2}x one full-image match",
-                    r.proposals_per_view, r.crop_then_match_ms, r.crop_then_match_vs_single
-                );
-            }
+            emit(json, serde_json::to_value(&r)?, r.table());
             Ok(())
         }
         BenchCommand::Amcl { goals, trials, reps, json } => {
             let r = ferrobase::bench::bench_amcl(goals, trials, reps)?;
-            let mut human = format!(
-                "tracking: mean {:.3} m, max {:.3} m, mean yaw {:.4} rad; global localisation {:.0} % in {:.1} s mean",
-                r.mean_xy_error_m,
-                r.max_xy_error_m,
-                r.mean_yaw_error_rad,
-                r.global_success_rate * 100.0,
-                r.global_time_s
-            );
-            for (n, ms, base) in &r.update_ms {
-                human.push_str(&format!(
-                    "\nupdate {n} particles: {ms:.2} ms (per-beam baseline {base:.2} ms, {:.1}x)",
-                    base / ms
-                ));
-            }
-            for (size, ms, base) in &r.field_build_ms {
-                human.push_str(&format!(
-                    "\nlikelihood field {size}: {ms:.0} ms (previous build {base:.0} ms, {:.1}x)",
-                    base / ms
-                ));
-            }
+            let human = r.table();
             let update: Vec<_> = r
                 .update_ms
                 .iter()
@@ -194,17 +160,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
         }
         BenchCommand::Control { reps, json } => {
             let rows = ferrobase::bench::bench_control(reps)?;
-            let mut human = String::from("controller  samples/horizon  median_ms  baseline_ms  ratio");
-            for r in &rows {
-                human.push_str(&format!(
-                    "\n{:<10} {:>16} {:>10.3} {:>12.3} {:>6.1}x",
-                    r.controller,
-                    r.samples.or(r.horizon).unwrap_or(0),
-                    r.median_ms,
-                    r.baseline_ms,
-                    r.ratio
-                ));
-            }
+            let human = ferrobase::bench::control_table(&rows);
             emit(json, serde_json::json!({ "rows": rows }), human);
             Ok(())
         }
@@ -214,24 +170,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
                 bail!("--size must be at least 20");
             }
             let rows = ferrobase::bench::bench_plan(&sizes, reps, &planner)?;
-            let mut human = String::from(
-                "size  planner                        ferrobase_ms  baseline_ms  ratio   cost/baseline_cost  expanded  must_expand  per_side  cpu_ns/cell",
-            );
-            for r in &rows {
-                human.push_str(&format!(
-                    "\n{:>5} {:<30} {:>12.2} {:>12.2} {:>6.1}x  {:<18.4} {:>9} {:>12} {:>9} {:>12.1}",
-                    r.size,
-                    r.planner,
-                    r.millis,
-                    r.baseline_ms,
-                    r.ratio,
-                    r.cost / r.baseline_cost,
-                    r.expanded,
-                    r.must_expand,
-                    r.must_expand_per_side,
-                    r.cpu_ns_per_expanded
-                ));
-            }
+            let human = ferrobase::bench::plan_table(&rows);
             emit(json, serde_json::json!({ "rows": rows }), human);
             Ok(())
         }
@@ -240,24 +179,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
                 bail!("--size must be at least 50");
             }
             let r = ferrobase::bench::bench_costmap(size, reps)?;
-            let human = format!(
-                "costmap {n}x{n}: full update ferrobase {:.2} ms, costmap_2d wavefront baseline {:.2} ms, ratio {:.1}x \
-                 (one thread: {:.2} ms, {:.1}x); \
-                 {} differing cells ({} lower in ferrobase, max difference {}); map load {:.2} ms vs map_server-style {:.2} ms, ratio {:.1}x",
-                r.ferrobase_ms,
-                r.baseline_ms,
-                r.ratio,
-                r.ferrobase_single_thread_ms,
-                r.single_thread_ratio,
-                r.differing_cells,
-                r.ferrobase_lower_cells,
-                r.max_cost_difference,
-                r.load_ms,
-                r.load_baseline_ms,
-                r.load_ratio,
-                n = r.size
-            );
-            emit(json, serde_json::to_value(&r)?, human);
+            emit(json, serde_json::to_value(&r)?, r.table());
             Ok(())
         }
         #[cfg(feature = "ros1")]
