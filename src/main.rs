@@ -252,11 +252,15 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Random reachable goals on each shipped world: success, collisions, SPL, recoveries, speed.
+    /// Random reachable goals on each shipped world, on the simulator's pose and with AMCL in the
+    /// loop (the same goals, side by side): success, collisions, SPL, recoveries, stuck episodes.
     Sim {
         /// Goals per world.
         #[arg(long, default_value_t = 200)]
         goals: usize,
+        /// A short run: 10 goals per world (overrides --goals).
+        #[arg(long)]
+        quick: bool,
         /// Random seed.
         #[arg(long, default_value_t = 7)]
         seed: u64,
@@ -643,6 +647,8 @@ fn run_goals(
         "robot_into_people_collisions": ns.sim.moving_people_collisions(),
         "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
         "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
+        "stuck_episodes": reports.iter().map(|r| r.stuck_episodes).sum::<usize>(),
+        "failed_after_0_m": reports.iter().filter(|r| !r.success && r.path_length_m < 0.05).count(),
         "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
         "mean_cycle_ms": reports.iter().map(|r| r.mean_cycle_ms).sum::<f64>() / n,
     });
@@ -700,6 +706,35 @@ fn sim(a: &SimArgs) -> Result<()> {
         summary["mean_cycle_ms"].as_f64().unwrap_or(0.0)
     );
     emit(a.json, json!({"goals": reports, "summary": summary}), human);
+    Ok(())
+}
+
+/// `bench sim`: each world's goals on the simulator's pose, then the same goals with AMCL.
+fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
+    let mut rows = Vec::new();
+    let mut human = String::new();
+    for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
+        for amcl in [false, true] {
+            let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, amcl)?;
+            let f = |k: &str| summary[k].as_f64().unwrap_or(0.0);
+            human.push_str(&format!(
+                "{w} ({}): success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, \
+                 recoveries/goal {:.2}, stuck episodes {}, failed after 0 m {}, {:.0}x real time\n",
+                if amcl { "amcl" } else { "truth" },
+                f("success_rate") * 100.0,
+                summary["collisions"],
+                summary["static_collisions"],
+                summary["robot_into_people_collisions"],
+                f("spl"),
+                f("recoveries_per_goal"),
+                summary["stuck_episodes"],
+                summary["failed_after_0_m"],
+                f("sim_speedup")
+            ));
+            rows.push(json!({"world": w, "localization": if amcl { "amcl" } else { "truth" }, "summary": summary}));
+        }
+    }
+    emit(json, json!({ "worlds": rows }), human.trim_end().to_string());
     Ok(())
 }
 
@@ -890,25 +925,8 @@ fn main() -> Result<()> {
             emit(json, v, human);
             Ok(())
         }
-        Command::Bench { command: BenchCommand::Sim { goals, seed, json } } => {
-            let mut rows = Vec::new();
-            let mut human = String::new();
-            for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
-                let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, false)?;
-                human.push_str(&format!(
-                    "{w}: success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, recoveries/goal {:.2}, {:.0}x real time\n",
-                    summary["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
-                    summary["collisions"],
-                    summary["static_collisions"],
-                    summary["robot_into_people_collisions"],
-                    summary["spl"].as_f64().unwrap_or(0.0),
-                    summary["recoveries_per_goal"].as_f64().unwrap_or(0.0),
-                    summary["sim_speedup"].as_f64().unwrap_or(0.0)
-                ));
-                rows.push(json!({"world": w, "summary": summary}));
-            }
-            emit(json, json!({ "worlds": rows }), human.trim_end().to_string());
-            Ok(())
+        Command::Bench { command: BenchCommand::Sim { goals, quick, seed, json } } => {
+            bench_sim(if quick { 10 } else { goals }, seed, json)
         }
         Command::Bench { command: BenchCommand::Control { reps, json } } => {
             let rows = ferrobase::bench::bench_control(reps)?;

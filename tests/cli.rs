@@ -260,6 +260,30 @@ fn bench_control_reports_both_controllers() {
 }
 
 #[test]
+fn bench_sim_puts_amcl_rows_beside_the_truth_rows() {
+    let v = json(&ferrobase(&["bench", "sim", "--goals", "1", "--json"]));
+    let rows = v["worlds"].as_array().unwrap();
+    let keys: Vec<(&str, &str)> =
+        rows.iter().map(|r| (r["world"].as_str().unwrap(), r["localization"].as_str().unwrap())).collect();
+    assert_eq!(
+        keys,
+        [
+            ("maps/office.world.yaml", "truth"),
+            ("maps/office.world.yaml", "amcl"),
+            ("maps/lab.world.yaml", "truth"),
+            ("maps/lab.world.yaml", "amcl")
+        ]
+    );
+    for r in rows {
+        let s = &r["summary"];
+        assert_eq!(s["goals"], 1, "{r}");
+        for key in ["success_rate", "spl", "recoveries_per_goal", "stuck_episodes", "failed_after_0_m"] {
+            assert!(s[key].is_number(), "{key}: {r}");
+        }
+    }
+}
+
+#[test]
 fn sim_reports_goals_summary_picture_and_log() {
     let d = tempfile::tempdir().unwrap();
     let (png, log) = (d.path().join("run.png"), d.path().join("run.jsonl"));

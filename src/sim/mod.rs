@@ -7,12 +7,14 @@
 
 mod camera;
 pub mod fetch;
+mod metrics;
 mod picture;
 mod run;
 mod truth;
 mod world;
 
 pub use camera::{camera_geometry, object_box, RgbdFrame, SceneGrid, Texture};
+pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
 pub use picture::render_run;
 pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
 pub use truth::{person_at, Truth};

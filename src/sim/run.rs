@@ -79,6 +79,8 @@ pub struct GoalReport {
     pub collisions: usize,
     /// Recovery behaviours run.
     pub recoveries: usize,
+    /// Stretches of at least `STUCK_MIN_S` without moving (`sim::stuck_episodes`).
+    pub stuck_episodes: usize,
     /// Mean executive cycle (costmap updates excluded), ms of wall time.
     pub mean_cycle_ms: f64,
 }
@@ -418,6 +420,7 @@ impl NavSim {
             spl,
             collisions: self.sim.collisions() - c0,
             recoveries: self.exec.recoveries_run,
+            stuck_episodes: super::stuck_episodes(&self.driven, self.dt),
             mean_cycle_ms: if cycles > 0 { wall * 1e3 / cycles as f64 } else { 0.0 },
         }
     }
