@@ -731,6 +731,7 @@ fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
                 summary["failed_after_0_m"],
                 f("sim_speedup")
             ));
+            eprint!("{}", human.lines().last().map(|l| format!("{l}\n")).unwrap_or_default());
             rows.push(json!({"world": w, "localization": if amcl { "amcl" } else { "truth" }, "summary": summary}));
         }
     }

@@ -349,19 +349,23 @@ impl NavSim {
         self.cmd = Twist2::ZERO;
     }
 
-    /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
-    pub fn optimal_length(&self, goal: Pose2) -> f64 {
-        let mut statics = match LayeredCostmap::from_config(&CostmapConfig {
+    /// The stack's map with inflation only, for the robot's inscribed radius: what "reachable"
+    /// and "optimal" are measured on (what the sensors add is the stack's business).
+    fn static_costmap(&self) -> Option<LayeredCostmap> {
+        let mut statics = LayeredCostmap::from_config(&CostmapConfig {
             footprint: FootprintSpec::Radius(self.global.footprint().inscribed_radius()),
             footprint_padding: 0.0,
             ..Default::default()
-        }) {
-            Ok(c) => c,
-            Err(_) => return 0.0,
-        };
-        if statics.set_map(&self.stack_map).is_err() || statics.update_map(self.sim.true_pose(), 0.0).is_err() {
-            return 0.0;
-        }
+        })
+        .ok()?;
+        statics.set_map(&self.stack_map).ok()?;
+        statics.update_map(self.sim.true_pose(), 0.0).ok()?;
+        Some(statics)
+    }
+
+    /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
+    pub fn optimal_length(&self, goal: Pose2) -> f64 {
+        let Some(statics) = self.static_costmap() else { return 0.0 };
         let mut p = PotentialPlanner::new(PlannerConfig::global_planner());
         match p.plan(statics.master(), self.sim.true_pose(), goal, None, &CancelToken::new()) {
             Ok(plan) => plan.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum(),
@@ -425,9 +429,11 @@ impl NavSim {
         }
     }
 
-    /// A random free, reachable goal (deterministic for the RNG).
+    /// A random goal, free in the global costmap and reachable on the static map from the true
+    /// pose (deterministic for the RNG; what the sensors left around the robot does not matter).
     pub fn random_goal(&self, rng: &mut ChaCha8Rng) -> Option<Pose2> {
         let c = self.global.master();
+        let statics = self.static_costmap()?;
         let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
         for _ in 0..500 {
             let (x, y) = (rng.gen_range(0..c.size_x()), rng.gen_range(0..c.size_y()));
@@ -438,7 +444,7 @@ impl NavSim {
             let yaw = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
             let goal = Pose2::new(wx, wy, yaw);
             let far = (wx - self.sim.true_pose().x).hypot(wy - self.sim.true_pose().y) > 2.0;
-            if far && planner.plan(c, self.sim.true_pose(), goal, None, &CancelToken::new()).is_ok() {
+            if far && planner.plan(statics.master(), self.sim.true_pose(), goal, None, &CancelToken::new()).is_ok() {
                 return Some(goal);
             }
         }
