@@ -56,6 +56,9 @@ impl Controller for Puppet {
         self.reached
     }
     fn set_tolerance(&mut self, _xy: Option<f64>, _yaw: Option<f64>) {}
+    fn escape(&self) -> Option<&ferrobase::control::EscapeStep> {
+        None
+    }
 }
 
 struct Rig {

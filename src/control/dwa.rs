@@ -8,6 +8,7 @@
 //! final approach is not penalised for the overshoot of a constant-velocity simulation. Sign flips of any axis are locked out until the robot has moved
 //! `oscillation_reset_dist` or turned `oscillation_reset_angle`.
 
+use super::escape::{escape_command, trapped, turn_allowed, EscapeStep};
 use super::plan::{LocalPlan, UNREACHABLE};
 use super::{ControlError, Controller, DwaConfig, GoalChecker, GoalStatus, RobotState, VelocitySmoother};
 use crate::costmap::cost::{FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION};
@@ -95,6 +96,7 @@ pub struct Dwa {
     clearance: Vec<u16>,
     smoother: VelocitySmoother,
     skip_below: u8,
+    escape: Option<EscapeStep>,
     /// Samples scored in the last cycle.
     pub last_samples: usize,
 }
@@ -129,6 +131,7 @@ impl Dwa {
             clearance: Vec::new(),
             smoother,
             skip_below: 1,
+            escape: None,
             last_samples: 0,
         }
     }
@@ -177,7 +180,7 @@ impl Dwa {
         w = w.signum() * w.abs().min((2.0 * b.acc_lim_theta * diff.abs()).sqrt());
         let t = Twist2::new(0.0, 0.0, w);
         let next = integrate_twist(state.pose, t, dt);
-        if footprint_cost(costmap, &self.footprint, next, &mut self.cells, self.skip_below).is_none() {
+        if !turn_allowed(costmap, &self.footprint, state.pose, next, &mut self.cells) {
             return Err(ControlError::NoValidTrajectory {
                 candidates: 1,
                 reason: "rotating to the goal heading would collide".into(),
@@ -266,9 +269,14 @@ impl Controller for Dwa {
         self.checker.set_tolerances(xy, yaw, &self.cfg.base);
     }
 
+    fn escape(&self) -> Option<&EscapeStep> {
+        self.escape.as_ref()
+    }
+
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
         let p = state.pose;
         let goal = self.plan.check_inputs(state, costmap)?;
+        self.escape = None;
         match self.checker.check(p, goal) {
             GoalStatus::Reached => {
                 self.reached = true;
@@ -284,6 +292,14 @@ impl Controller for Dwa {
             GoalStatus::Approaching => {}
         }
         self.plan.prune(p, self.cfg.base.prune_plan, self.cfg.base.max_off_plan_distance)?;
+        if trapped(costmap, &self.footprint, p, &mut self.cells) {
+            // Every sample would start in collision: escape slowly instead (escape.rs).
+            let (t, step) = escape_command(costmap, &self.footprint, p, &*self.kin, &self.limits, self.plan.poses())?;
+            self.escape = Some(step);
+            let t = self.finish(state, t);
+            self.last = t;
+            return Ok(t);
+        }
         self.plan.update_maps(costmap, p)?;
         self.update_clearance(costmap);
 

@@ -5,14 +5,18 @@
 
 mod config;
 mod dwa;
+mod escape;
 mod goal;
 mod mpc;
 mod plan;
 mod smoother;
 
 pub use config::{ControllerConfig, DwaConfig, MpcConfig};
-pub(crate) use dwa::footprint_cost;
 pub use dwa::Dwa;
+pub use escape::{
+    best_escape, blocked_under, blocking_cells, describe_cells, escape_command, escape_cost, escape_radius,
+    escape_twists, plan_ahead, step_allowed, trapped, turn_allowed, BlockingCell, EscapeStep, ESCAPE_SPEED, MIN_GAIN_M,
+};
 pub use goal::{GoalChecker, GoalStatus};
 pub use mpc::Mpc;
 pub use plan::LocalPlan;
@@ -75,6 +79,22 @@ pub enum ControlError {
         /// y.
         y: f64,
     },
+    /// The footprint at the believed pose is in collision or in the inscribed zone, and no slow
+    /// motion that the escape rule admits gets it out.
+    #[error(
+        "the footprint at ({x:.2}, {y:.2}) is in collision or in the inscribed zone and {why}; blocking cells: {}",
+        describe_cells(.cells)
+    )]
+    Trapped {
+        /// x, metres.
+        x: f64,
+        /// y, metres.
+        y: f64,
+        /// Why it stays trapped.
+        why: String,
+        /// The cells that trap it.
+        cells: Vec<BlockingCell>,
+    },
     /// The state or the plan has NaN or infinite values.
     #[error("{0} is not finite")]
     NotFinite(&'static str),
@@ -90,4 +110,7 @@ pub trait Controller {
     fn goal_reached(&self) -> bool;
     /// Overrides the goal tolerances for the current goal (`None` keeps the configured one).
     fn set_tolerance(&mut self, xy: Option<f64>, yaw: Option<f64>);
+    /// What the last `compute` did to escape, if the robot was trapped there (`escape.rs`); `None`
+    /// when it followed the plan as usual.
+    fn escape(&self) -> Option<&EscapeStep>;
 }

@@ -7,6 +7,7 @@
 //! the fastest deceleration the wheel limits allow.
 
 use super::dwa::footprint_cost;
+use super::escape::{escape_command, trapped, EscapeStep};
 use super::plan::LocalPlan;
 use super::{ControlError, Controller, GoalChecker, GoalStatus, MpcConfig, RobotState, VelocitySmoother};
 use crate::costmap::Costmap;
@@ -33,6 +34,7 @@ pub struct Mpc {
     pub time_budget: f64,
     /// Why the last cycle fell back to a safe stop, if it did.
     pub last_fallback: Option<String>,
+    escape: Option<EscapeStep>,
 }
 
 /// Reference poses along the plan from the pose nearest the robot, `step` metres apart (the
@@ -107,12 +109,21 @@ impl Mpc {
             smoother,
             time_budget: 0.02,
             last_fallback: None,
+            escape: None,
         }
     }
 
     /// The settings.
     pub fn config(&self) -> &MpcConfig {
         &self.cfg
+    }
+
+    /// The shared last stage: the velocity smoother at the controller rate, then the wheel limits.
+    fn smooth(&mut self, state: &RobotState, t: Twist2) -> Twist2 {
+        let dt = 1.0 / self.cfg.base.controller_frequency;
+        self.smoother.set_current(state.twist);
+        let smooth = self.smoother.smooth(t);
+        self.limits.apply(&*self.kin, smooth, state.twist, dt).twist
     }
 
     fn safe_stop(&mut self, current: Twist2, why: String) -> Twist2 {
@@ -289,10 +300,15 @@ impl Controller for Mpc {
         self.checker.set_tolerances(xy, yaw, &self.cfg.base);
     }
 
+    fn escape(&self) -> Option<&EscapeStep> {
+        self.escape.as_ref()
+    }
+
     fn compute(&mut self, state: &RobotState, costmap: &Costmap) -> Result<Twist2, ControlError> {
         let p = state.pose;
         let goal = self.plan.check_inputs(state, costmap)?;
         self.last_fallback = None;
+        self.escape = None;
         let status = self.checker.check(p, goal);
         if status == GoalStatus::Reached {
             self.reached = true;
@@ -300,6 +316,13 @@ impl Controller for Mpc {
             return Ok(Twist2::ZERO);
         }
         self.plan.prune(p, self.cfg.base.prune_plan, self.cfg.base.max_off_plan_distance)?;
+        if trapped(costmap, &self.footprint, p, &mut self.cells) {
+            // Every prediction would start in collision: escape slowly instead (escape.rs).
+            let (t, step) = escape_command(costmap, &self.footprint, p, &*self.kin, &self.limits, self.plan.poses())?;
+            self.escape = Some(step);
+            self.warm.clear();
+            return Ok(self.smooth(state, t));
+        }
         self.plan.update_maps(costmap, p)?;
         let n = self.cfg.horizon;
         let speed = self.cfg.reference_speed.unwrap_or(0.8 * self.cfg.base.max_vel_trans);
@@ -322,11 +345,7 @@ impl Controller for Mpc {
                 return Ok(self.safe_stop(state.twist, format!("predicted collision at step {k}")));
             }
         }
-        let dt = 1.0 / self.cfg.base.controller_frequency;
-        // The shared last stage: the velocity smoother at the controller rate, then the wheel limits.
-        self.smoother.set_current(state.twist);
-        let smooth = self.smoother.smooth(twists[0]);
-        let cmd = self.limits.apply(&*self.kin, smooth, state.twist, dt).twist;
+        let cmd = self.smooth(state, twists[0]);
         self.warm = twists[1..].to_vec();
         self.warm.push(*twists.last().unwrap_or(&Twist2::ZERO));
         Ok(cmd)

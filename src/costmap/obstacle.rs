@@ -192,6 +192,21 @@ pub fn line_cells(x0: u32, y0: u32, x1: u32, y1: u32, max_length: u32, out: &mut
 /// Sets every cell of a convex polygon (outline by Bresenham, then filled column by column, as
 /// costmap_2d's `convexFillCells`). Returns false, changing nothing, if a vertex is off the grid.
 pub fn fill_convex_polygon(grid: &mut Costmap, polygon: &[Point2], value: u8) -> bool {
+    let mut cells = Vec::new();
+    if !convex_polygon_cells(grid, polygon, &mut cells) {
+        return false;
+    }
+    for (x, y) in cells {
+        grid.set_cost(x, y, value);
+    }
+    true
+}
+
+/// The cells of a convex polygon, as costmap_2d's `convexFillCells` finds them (outline by
+/// Bresenham, then filled column by column), into `out` (cleared first). Returns false, with `out`
+/// empty, if a vertex is off the grid or the polygon has fewer than three vertices.
+pub fn convex_polygon_cells(grid: &Costmap, polygon: &[Point2], out: &mut Vec<(u32, u32)>) -> bool {
+    out.clear();
     let mut verts = Vec::with_capacity(polygon.len());
     for p in polygon {
         match grid.world_to_map(p.x, p.y) {
@@ -218,9 +233,7 @@ pub fn fill_convex_polygon(grid: &mut Costmap, polygon: &[Point2], value: u8) ->
         hi[i] = hi[i].max(y);
     }
     for (i, (&l, &h)) in lo.iter().zip(&hi).enumerate() {
-        for y in l..=h {
-            grid.set_cost(min_x + i as u32, y, value);
-        }
+        out.extend((l..=h).map(|y| (min_x + i as u32, y)));
     }
     true
 }

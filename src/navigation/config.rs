@@ -24,6 +24,19 @@ pub enum Recovery {
         /// The entry's name.
         name: String,
     },
+    /// `ferrobase/EscapeRecovery`: when the footprint at the believed pose is in collision or in
+    /// the inscribed zone, back out slowly along the path driven while free, every step checked
+    /// by the escape rule on both costmaps (`control::escape`); skipped when the robot is free.
+    Escape {
+        /// The entry's name.
+        name: String,
+        /// `max_distance`: how far it may move, m (default: 0.5).
+        max_distance: f64,
+        /// `max_time`: how long it may run, s (default: 10).
+        max_time: f64,
+        /// `speed`, m/s (default: 0.05).
+        speed: f64,
+    },
     /// `move_slow_and_clear/MoveSlowAndClear`.
     MoveSlowAndClear {
         /// The entry's name.
@@ -45,6 +58,7 @@ impl Recovery {
         match self {
             Recovery::ClearCostmap { name, .. }
             | Recovery::Rotate { name }
+            | Recovery::Escape { name, .. }
             | Recovery::MoveSlowAndClear { name, .. } => name,
         }
     }
@@ -94,6 +108,11 @@ pub struct MoveBaseConfig {
     pub sensor_timeout: f64,
     /// A pose older than this stops the robot, s (ferrobase; default: 0.5).
     pub pose_timeout: f64,
+    /// `escape_max_distance`: how far the controller's escape from a believed collision may move
+    /// the robot before the executive stops accepting it, m (ferrobase; default: 0.5).
+    pub escape_max_distance: f64,
+    /// `escape_max_time`: how long that escape may run, s (ferrobase; default: 10).
+    pub escape_max_time: f64,
 }
 
 impl Default for MoveBaseConfig {
@@ -114,6 +133,8 @@ impl Default for MoveBaseConfig {
             recovery_behaviors: Vec::new(),
             sensor_timeout: 1.0,
             pose_timeout: 0.5,
+            escape_max_distance: 0.5,
+            escape_max_time: 10.0,
         }
     }
 }
@@ -175,6 +196,8 @@ impl MoveBaseConfig {
                 "shutdown_costmaps" => c.shutdown_costmaps = boolean(key, v)?,
                 "sensor_timeout" => c.sensor_timeout = num(key, v)?,
                 "pose_timeout" => c.pose_timeout = num(key, v)?,
+                "escape_max_distance" => c.escape_max_distance = num(key, v)?,
+                "escape_max_time" => c.escape_max_time = num(key, v)?,
                 "recovery_behaviors" => recovery_list = Some(v),
                 // namespaces and the plugin choices belong to the other components
                 "base_global_planner"
@@ -244,6 +267,12 @@ impl MoveBaseConfig {
                         name,
                     },
                     "rotate_recovery/RotateRecovery" => Recovery::Rotate { name },
+                    "ferrobase/EscapeRecovery" => Recovery::Escape {
+                        max_distance: f("max_distance", 0.5)?,
+                        max_time: f("max_time", 10.0)?,
+                        speed: f("speed", 0.05)?,
+                        name,
+                    },
                     "move_slow_and_clear/MoveSlowAndClear" => Recovery::MoveSlowAndClear {
                         clearing_distance: f("clearing_distance", 0.5)?,
                         limited_distance: f("limited_distance", 0.3)?,

@@ -3,7 +3,10 @@
 //! replaced; control fails; data goes stale).
 
 use super::config::{AffectedMaps, MoveBaseConfig, Recovery};
-use crate::control::{footprint_cost, ControlError, Controller, RobotState};
+use super::escape::{self, DrivenPath, Episode};
+use crate::control::{
+    blocking_cells, escape_cost, trapped, turn_allowed, ControlError, Controller, EscapeStep, RobotState,
+};
 use crate::costmap::LayeredCostmap;
 use crate::geometry::{normalize_angle, Footprint, Pose2, Twist2};
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
@@ -72,6 +75,16 @@ pub struct Output {
     pub status: String,
 }
 
+/// One cycle of `ferrobase/EscapeRecovery`.
+enum EscapeTick {
+    /// The robot was not trapped when it began: nothing to do.
+    Skipped,
+    /// Still backing out.
+    Moving(Twist2),
+    /// Free, or given up (the reason is in the last error).
+    Done,
+}
+
 struct Rotation {
     last_yaw: f64,
     turned: f64,
@@ -132,6 +145,11 @@ pub struct Executive {
     stale_since: Option<f64>,
     last_error: String,
     cells: Vec<(u32, u32)>,
+    /// The controller's escape, while it lasts.
+    escape: Option<Episode>,
+    /// `ferrobase/EscapeRecovery`'s escape, while it runs.
+    recovery_escape: Option<Episode>,
+    driven: DrivenPath,
     /// Recoveries run for the current goal.
     pub recoveries_run: usize,
     cancel: CancelToken,
@@ -169,6 +187,9 @@ impl Executive {
             stale_since: None,
             last_error: String::new(),
             cells: Vec::new(),
+            escape: None,
+            recovery_escape: None,
+            driven: DrivenPath::default(),
             recoveries_run: 0,
             cancel: CancelToken::new(),
         }
@@ -248,6 +269,8 @@ impl Executive {
         self.rotation = None;
         self.slow = None;
         self.stale_since = None;
+        self.escape = None;
+        self.recovery_escape = None;
         self.last_error.clear();
         self.plan.clear();
         previous
@@ -384,15 +407,43 @@ impl Executive {
         match self.controller.compute(&state, inp.local.master()) {
             Ok(_) if self.controller.goal_reached() => self.finish(Outcome::Succeeded),
             Ok(cmd) => {
+                let status = match self.controller.escape().cloned() {
+                    Some(step) => match self.track_escape(p, now, &step) {
+                        Ok(s) => s,
+                        Err(e) => return self.control_failed(e, now),
+                    },
+                    None => {
+                        self.escape = None;
+                        self.driven.push(p);
+                        "following the plan".to_string()
+                    }
+                };
                 self.last_valid_control = now;
                 if self.trigger == Trigger::Controlling {
                     self.recovery_index = 0;
                 }
                 let cmd = self.limit_speed(p, cmd);
                 self.moving = cmd != Twist2::ZERO;
-                self.out(Some(cmd), None, "following the plan")
+                self.out(Some(cmd), None, status)
             }
             Err(e) => self.control_failed(e, now),
+        }
+    }
+
+    /// The controller is escaping a believed collision: fine while the episode gains and stays in
+    /// bounds (progress resets the oscillation timer), a control failure naming the cells once not.
+    fn track_escape(&mut self, p: Pose2, now: f64, step: &EscapeStep) -> Result<String, ControlError> {
+        let (max_m, max_s) = (self.cfg.escape_max_distance, self.cfg.escape_max_time);
+        let episode = self.escape.get_or_insert_with(|| Episode::new(p, now, step.cost_before));
+        match episode.track(p, now, step.cost_before, max_m, max_s) {
+            Ok(gained) => {
+                if gained {
+                    self.last_oscillation_reset = now;
+                    self.oscillation_pose = p;
+                }
+                Ok(escape::status(step))
+            }
+            Err(why) => Err(escape::trapped_error(p, why, step.cells.clone())),
         }
     }
 
@@ -420,6 +471,35 @@ impl Executive {
         let s = cmd.speed();
         let f = if s > z.trans { z.trans / s } else { 1.0 };
         Twist2::new(cmd.vx * f, cmd.vy * f, cmd.wz.clamp(-z.rot, z.rot))
+    }
+
+    /// `ferrobase/EscapeRecovery`: while the footprint at the believed pose is trapped, back out
+    /// along the path driven while free, slowly, each step checked by the escape rule on both
+    /// costmaps; bounded by `limits` (distance m, time s; speed m/s).
+    fn escape_recovery(&mut self, inp: &Inputs<'_>, limits: (f64, f64, f64)) -> EscapeTick {
+        let (p, now, local) = (inp.pose, inp.now, inp.local.master());
+        let (max_m, max_s, speed) = limits;
+        if !trapped(local, &self.footprint, p, &mut self.cells) {
+            return if self.recovery_escape.take().is_some() { EscapeTick::Done } else { EscapeTick::Skipped };
+        }
+        let cost = escape_cost(local, &self.footprint, p).unwrap_or(0.0);
+        let episode = self.recovery_escape.get_or_insert_with(|| Episode::new(p, now, cost));
+        let bounded = episode.track(p, now, cost, max_m, max_s).err();
+        let horizon = 2.0 / self.cfg.controller_frequency;
+        let cmd = match bounded {
+            Some(_) => None,
+            None => self.driven.target(p, 0.03).and_then(|t| {
+                escape::back_out_command(&[local, inp.global.master()], &self.footprint, p, t, speed, horizon)
+            }),
+        };
+        if let Some(c) = cmd {
+            return EscapeTick::Moving(c);
+        }
+        let why = bounded.unwrap_or_else(|| "backing out along the driven path is blocked or there is none".into());
+        let e = escape::trapped_error(p, why, blocking_cells(local, &self.footprint, p));
+        self.last_error = format!("escape recovery: {e}");
+        self.recovery_escape = None;
+        EscapeTick::Done
     }
 
     fn clear(&mut self, inp: &mut Inputs<'_>) -> Output {
@@ -460,6 +540,20 @@ impl Executive {
                 });
                 None
             }
+            Recovery::Escape { max_distance, max_time, speed, .. } => {
+                match self.escape_recovery(inp, (*max_distance, *max_time, *speed)) {
+                    EscapeTick::Moving(cmd) => {
+                        self.moving = true;
+                        return self.out(Some(cmd), None, format!("{status}: backing out along the driven path"));
+                    }
+                    EscapeTick::Skipped => {
+                        // Not trapped: nothing to escape from; on to the next recovery at once.
+                        self.recovery_index += 1;
+                        return self.clear(inp);
+                    }
+                    EscapeTick::Done => None,
+                }
+            }
             Recovery::Rotate { .. } => {
                 let r = self.rotation.get_or_insert(Rotation { last_yaw: p.yaw, turned: 0.0, speed: 0.0 });
                 r.turned += normalize_angle(p.yaw - r.last_yaw).abs();
@@ -470,7 +564,7 @@ impl Executive {
                     r.speed = (r.speed + 2.0 * dt).min(1.0).min((2.0 * 2.0 * left).sqrt()).max(0.2);
                     let w = r.speed;
                     let next = crate::geometry::integrate_twist(p, Twist2::new(0.0, 0.0, w), dt * 2.0);
-                    if footprint_cost(inp.local.master(), &self.footprint, next, &mut self.cells, 1).is_some() {
+                    if turn_allowed(inp.local.master(), &self.footprint, p, next, &mut self.cells) {
                         self.moving = true;
                         return self.out(Some(Twist2::new(0.0, 0.0, w)), None, status);
                     }

@@ -6,10 +6,12 @@
 //! costmaps) for every caller.
 
 mod config;
+mod escape;
 mod executive;
 mod stack;
 
 pub use config::{AffectedMaps, MoveBaseConfig, Recovery};
+pub use escape::ESCAPE_STALL_S;
 pub use executive::{Executive, Inputs, NavState, Outcome, Output, Trigger};
 pub use stack::{
     global_planner_kind, LocalPlanner, Stack, StackConfig, StackDefaults, StackError, GLOBAL_PLANNERS, LOCAL_PLANNERS,

@@ -171,7 +171,7 @@ fn sim_defaults(world: &World) -> StackDefaults {
         ObstacleLayerConfig {
             sources: vec![laser_source()],
             track_unknown_space: false,
-            footprint_clearing_enabled: false,
+            footprint_clearing_enabled: true,
             ..Default::default()
         },
     );
