@@ -211,3 +211,82 @@ fn the_simulator_and_the_node_build_the_same_stack_from_the_same_yaml() {
     let e = NavSim::new(world, 1, &tree).err().expect("an unknown planner is an error");
     assert!(e.to_string().contains("carrot_planner/CarrotPlanner"), "{e}");
 }
+
+/// Drives the current goal to its end (at most `timeout` simulated seconds), returning the outcome
+/// and every status text on the way.
+fn drive(ns: &mut NavSim, goal: Pose2, timeout: f64) -> (Option<Outcome>, Vec<String>) {
+    ns.exec.set_goal(goal, None, ns.sim.time());
+    let mut statuses = Vec::new();
+    for _ in 0..(timeout / ns.dt()) as usize {
+        let out = ns.tick();
+        if statuses.last() != Some(&out.status) {
+            statuses.push(out.status.clone());
+        }
+        if out.outcome.is_some() {
+            return (out.outcome, statuses);
+        }
+    }
+    (None, statuses)
+}
+
+/// Marks as a person leaves them when it walks through a stopped robot: lethal points behind the
+/// robot (in the laser's 90° blind sector, where no ray clears them), given to both costmaps.
+fn leave_marks_behind(ns: &mut NavSim, points: &[(f64, f64)]) {
+    use ferrobase::costmap::observation::Observation;
+    let p = ns.last_frame().pose;
+    let (s, c) = p.yaw.sin_cos();
+    let pts = points.iter().map(|&(bx, by)| [p.x + c * bx - s * by, p.y + s * bx + c * by, 0.3]).collect();
+    let obs = Observation { origin: [p.x, p.y, 0.3], points: pts, obstacle_range: 2.5, raytrace_range: 3.0 };
+    let t = ns.last_frame().time;
+    ns.local.add_observation("scan", t, obs.clone()).unwrap();
+    ns.global.add_observation("scan", t, obs).unwrap();
+    ns.local.update_map(p, t).unwrap();
+    ns.global.update_map(p, t).unwrap();
+}
+
+/// Issue 28 (the README's `sim --goals 10 --seed 3 --amcl` reaching 1 goal of 10): a person
+/// walked through the stopped robot and left marks under its footprint, behind it, where the
+/// laser cannot see; every trajectory "collided", the recoveries (which clear only distant cells
+/// or spin, and refuse to spin in collision) could not help, and every later goal failed after
+/// 0 m. The obstacle layer now clears the footprint, as costmap_2d's does by default.
+#[test]
+fn regression_issue28_marks_a_person_left_under_the_footprint_do_not_wedge_the_robot() {
+    let mut ns = navsim("maps/lab.world.yaml", 3);
+    ns.sim.teleport(Pose2::new(2.0, 1.6, 0.0));
+    for _ in 0..4 {
+        ns.tick();
+    }
+    // under the footprint (0.1–0.2 m behind the centre) and just beside it
+    leave_marks_behind(&mut ns, &[(-0.1, 0.0), (-0.15, 0.03), (-0.2, -0.05), (-0.27, 0.0)]);
+    let (outcome, statuses) = drive(&mut ns, Pose2::new(4.0, 1.6, 0.0), 60.0);
+    assert_eq!(outcome, Some(Outcome::Succeeded), "{statuses:#?}");
+    assert_eq!(ns.exec.recoveries_run, 0, "{statuses:#?}");
+    assert_eq!(ns.sim.static_collisions(), 0);
+}
+
+/// Issue 28: a believed pose a centimetre or two inside the inscribed zone beside a wall (what a
+/// few centimetres of localisation error give): every ordinary trajectory starts in "collision".
+/// The controller escapes slowly, says so in its status, and then reaches the goal.
+#[test]
+fn regression_issue28_a_robot_inside_the_inscribed_zone_beside_a_wall_gets_out_and_reaches_the_goal() {
+    let mut ns = navsim("maps/lab.world.yaml", 3);
+    // The bottom wall's surface is y = 0.1; the robot (radius 0.2) is 4 cm from it, but the stack
+    // believes it 5 cm closer: its centre cell is then in the inscribed zone (radius 0.25 with
+    // the padding, 0.245 for the 16-gon). No localisation noise blurs those centimetres.
+    ns.sim.world.noise.pose_xy = 0.0;
+    ns.sim.world.noise.pose_yaw = 0.0;
+    ns.sim.estimate_offset = [0.0, -0.05];
+    ns.sim.teleport(Pose2::new(1.5, 0.34, std::f64::consts::FRAC_PI_2));
+    for _ in 0..4 {
+        ns.tick();
+    }
+    let p = ns.last_frame().pose;
+    let c = ns.local.master();
+    let (mx, my) = c.world_to_map(p.x, p.y).unwrap();
+    assert!(c.cost(mx, my).unwrap() >= 253, "the believed pose {p:?} is inscribed");
+    let goal = Pose2::new(2.5, 2.0, 0.0);
+    let (outcome, statuses) = drive(&mut ns, goal, 60.0);
+    assert_eq!(outcome, Some(Outcome::Succeeded), "{statuses:#?}");
+    assert!(statuses.iter().any(|s| s.starts_with("escaping")), "{statuses:#?}");
+    assert_eq!(ns.sim.static_collisions(), 0);
+}

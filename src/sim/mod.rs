@@ -106,6 +106,9 @@ pub struct Simulator {
     travelled: f64,
     camera_rng: ChaCha8Rng,
     scene: Option<Arc<(SceneGrid, Vec<Texture>)>>,
+    /// A fixed error [x, y] of the localisation estimate, metres in the map frame, added to its
+    /// noise (default: none): a believed pose off the truth, for what localisation error does.
+    pub estimate_offset: [f64; 2],
 }
 
 impl Simulator {
@@ -153,6 +156,7 @@ impl Simulator {
             travelled: 0.0,
             camera_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6361_6d65_7261),
             scene: None,
+            estimate_offset: [0.0; 2],
         })
     }
 
@@ -298,8 +302,8 @@ impl Simulator {
             None
         };
         let pose = Pose2::new(
-            self.pose.x + n.pose_xy * gaussian(&mut self.rng),
-            self.pose.y + n.pose_xy * gaussian(&mut self.rng),
+            self.pose.x + self.estimate_offset[0] + n.pose_xy * gaussian(&mut self.rng),
+            self.pose.y + self.estimate_offset[1] + n.pose_xy * gaussian(&mut self.rng),
             normalize_angle(self.pose.yaw + n.pose_yaw * gaussian(&mut self.rng)),
         );
         SensorFrame { time: self.time, scan, odom: self.odom, twist: measured, pose }
