@@ -18,7 +18,7 @@
 use super::dwa::footprint_cost;
 use super::ControlError;
 use crate::costmap::cost::{LETHAL_OBSTACLE, NO_INFORMATION};
-use crate::costmap::{convex_polygon_cells, Costmap};
+use crate::costmap::Costmap;
 use crate::geometry::{integrate_twist, Footprint, Pose2, Twist2};
 use crate::kinematics::{Kinematics, WheelLimits};
 
@@ -121,22 +121,67 @@ pub fn escape_cost(c: &Costmap, fp: &Footprint, pose: Pose2) -> Option<f64> {
     Some(near.iter().map(|&(d, _, _)| r - d).fold(0.0, f64::max))
 }
 
-/// The blocked cells under the footprint at `pose` (costmap_2d's convex fill), sorted; `None` if
-/// the footprint leaves the costmap.
+/// The blocked cells under the footprint at `pose`, sorted: those whose square overlaps the
+/// footprint polygon (exactly, by separating axes; costmap_2d's convex fill can miss a cell that a
+/// polygon edge clips at a corner); `None` if the footprint leaves the costmap. `scratch` holds the
+/// placed polygon.
 pub fn blocked_under(
     c: &Costmap,
     fp: &Footprint,
     pose: Pose2,
     scratch: &mut Vec<(u32, u32)>,
 ) -> Option<Vec<(u32, u32)>> {
-    if !convex_polygon_cells(c, &fp.transformed(&pose), scratch) {
+    let poly = fp.transformed(&pose);
+    if poly.iter().any(|q| c.world_to_map(q.x, q.y).is_none()) {
         return None;
     }
-    let mut out: Vec<(u32, u32)> =
-        scratch.iter().copied().filter(|&(x, y)| c.cost(x, y).is_some_and(blocked)).collect();
+    let res = c.resolution();
+    let (ox, oy) = c.origin();
+    scratch.clear();
+    let near = blocked_near(c, pose, fp.circumscribed_radius() + res)?;
+    let mut out: Vec<(u32, u32)> = near
+        .into_iter()
+        .filter(|&(_, x, y)| {
+            let (x0, y0) = (ox + x as f64 * res, oy + y as f64 * res);
+            overlaps_square(&poly, x0, y0, x0 + res, y0 + res)
+        })
+        .map(|(_, x, y)| (x, y))
+        .collect();
     out.sort_unstable();
-    out.dedup();
     Some(out)
+}
+
+/// Whether a convex polygon and the square [x0, x1] × [y0, y1] overlap by more than a touch.
+fn overlaps_square(poly: &[crate::geometry::Point2], x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
+    const EPS: f64 = 1e-9;
+    let (mut px0, mut px1, mut py0, mut py1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for q in poly {
+        (px0, px1, py0, py1) = (px0.min(q.x), px1.max(q.x), py0.min(q.y), py1.max(q.y));
+    }
+    if px1 <= x0 + EPS || px0 >= x1 - EPS || py1 <= y0 + EPS || py0 >= y1 - EPS {
+        return false;
+    }
+    let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+    for (i, a) in poly.iter().enumerate() {
+        let b = poly[(i + 1) % poly.len()];
+        let (nx, ny) = (b.y - a.y, a.x - b.x);
+        let proj = |x: f64, y: f64| nx * x + ny * y;
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for q in poly {
+            let v = proj(q.x, q.y);
+            (lo, hi) = (lo.min(v), hi.max(v));
+        }
+        let (mut slo, mut shi) = (f64::MAX, f64::MIN);
+        for &(x, y) in &corners {
+            let v = proj(x, y);
+            (slo, shi) = (slo.min(v), shi.max(v));
+        }
+        let scale = nx.hypot(ny).max(1e-12) * EPS;
+        if shi <= lo + scale || slo >= hi - scale {
+            return false;
+        }
+    }
+    true
 }
 
 /// The cells that trap the robot at `pose`: the blocked cells under its footprint, or, when there
@@ -280,4 +325,147 @@ pub fn plan_ahead(plan: &[Pose2], robot: Pose2, distance: f64) -> Option<Pose2> 
         }
     }
     plan.last().copied()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costmap::config::{CostmapConfig, FootprintSpec};
+    use crate::costmap::LayeredCostmap;
+    use crate::map::{MapInfo, OccupancyGrid};
+
+    /// A `w × h`-cell map at 0.05 m, walls where `wall(x, y)`, inflated for a radius-0.2 robot.
+    fn costmap(w: u32, h: u32, wall: impl Fn(u32, u32) -> bool) -> LayeredCostmap {
+        let data = (0..w * h).map(|i| if wall(i % w, i / w) { 100 } else { 0 }).collect();
+        let info = MapInfo { width: w, height: h, resolution: 0.05, origin: Pose2::default() };
+        let cfg = CostmapConfig { footprint: FootprintSpec::Radius(0.2), ..Default::default() };
+        let mut lc = LayeredCostmap::from_config(&cfg).unwrap();
+        lc.set_map(&OccupancyGrid { info, data }).unwrap();
+        lc.update_map(Pose2::default(), 0.0).unwrap();
+        lc
+    }
+
+    /// A 3 × 3 m room inside 0.5 m walls, with a 0.3 m pillar in the middle.
+    fn room() -> LayeredCostmap {
+        let wall = |v: u32| !(10..70).contains(&v);
+        costmap(80, 80, move |x, y| wall(x) || wall(y) || ((37..43).contains(&x) && (37..43).contains(&y)))
+    }
+
+    /// The blocked cells whose square comes within `r` of the pose's centre.
+    fn within(c: &Costmap, p: Pose2, r: f64) -> Vec<(u32, u32)> {
+        blocked_near(c, p, r).unwrap().into_iter().map(|(_, x, y)| (x, y)).collect()
+    }
+
+    /// Every trapped pose on a grid of positions (0.1 m apart) and two headings whose centre is not
+    /// in a wall (there the cost cannot fall before the centre is out).
+    fn trapped_poses(c: &Costmap, fp: &Footprint) -> Vec<Pose2> {
+        let mut scratch = Vec::new();
+        let mut out = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                for yaw in [1.0, -2.0] {
+                    let p = Pose2::new(0.013 + i as f64 * 0.1, 0.021 + j as f64 * 0.1, yaw);
+                    let centre = c.world_to_map(p.x, p.y).and_then(|(x, y)| c.cost(x, y));
+                    if trapped(c, fp, p, &mut scratch) && centre.is_some_and(|v| v < LETHAL_OBSTACLE) {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn an_escape_never_raises_the_cost_never_covers_a_new_lethal_cell_and_ends_lower() {
+        let lc = room();
+        let (c, fp) = (lc.master(), lc.footprint().clone());
+        let poses = trapped_poses(c, &fp);
+        assert!(poses.len() > 100, "{} trapped poses", poses.len());
+        let mut escaped = [0, 0];
+        let mut scratch = Vec::new();
+        for (b, holonomic) in [true, false].into_iter().enumerate() {
+            let candidates = escape_twists(holonomic);
+            for &p in &poses {
+                let Ok((t, step)) = best_escape(c, &fp, p, None, &candidates) else { continue };
+                escaped[b] += 1;
+                assert!(t.speed() <= ESCAPE_SPEED + 1e-12, "{t:?} is slow");
+                let under0 = blocked_under(c, &fp, p, &mut scratch).unwrap();
+                let mut last = escape_cost(c, &fp, p).unwrap();
+                assert!((last - step.cost_before).abs() < 1e-12);
+                // The rule's own steps: no blocked cell under the footprint that was not there,
+                // and the cost never rises.
+                let n =
+                    ((t.speed() + t.wz.abs() * fp.circumscribed_radius()) * ESCAPE_HORIZON_S / ESCAPE_STEP_M).ceil();
+                let n = n.max(1.0) as usize;
+                let mut cost = last;
+                for k in 1..=n {
+                    let q = integrate_twist(p, t, ESCAPE_HORIZON_S * k as f64 / n as f64);
+                    let under = blocked_under(c, &fp, q, &mut scratch).unwrap();
+                    assert!(under.iter().all(|x| under0.contains(x)), "{p:?} {t:?}: a new lethal cell at step {k}");
+                    let e = escape_cost(c, &fp, q).unwrap();
+                    assert!(e <= cost + 1e-9, "{p:?} {t:?}: cost {cost} → {e} at step {k}");
+                    cost = e;
+                }
+                // Ten times finer: the cost rises by no more than a millimetre between those
+                // steps, and no blocked cell that the footprint did not cover at the start comes
+                // within the inscribed radius of the centre (where the footprint surely covers
+                // it): it never drives into a lethal cell.
+                for k in 1..=10 * n {
+                    let q = integrate_twist(p, t, ESCAPE_HORIZON_S * k as f64 / (10 * n) as f64);
+                    let inside = within(c, q, fp.inscribed_radius() - 1e-4);
+                    assert!(inside.iter().all(|x| under0.contains(x)), "{p:?} {t:?}: into a lethal cell at {q:?}");
+                    let e = escape_cost(c, &fp, q).unwrap();
+                    assert!(e <= last + 1e-3, "{p:?} {t:?}: cost {last} → {e} at {q:?}");
+                    last = last.min(e);
+                }
+                assert!(step.cost_after < step.cost_before - MIN_GAIN_M, "{step:?}");
+                assert!(!step.cells.is_empty(), "names what traps it");
+            }
+        }
+        assert!(escaped[0] * 100 >= poses.len() * 95, "holonomic: {escaped:?} of {}", poses.len());
+        assert!(escaped[1] * 100 >= poses.len() * 75, "differential: {escaped:?} of {}", poses.len());
+    }
+
+    #[test]
+    fn the_cost_is_zero_exactly_where_the_robot_is_free_of_every_blocked_cell() {
+        let lc = room();
+        let (c, fp) = (lc.master(), lc.footprint().clone());
+        let mut scratch = Vec::new();
+        // the middle of the free space between the wall and the pillar
+        let free = Pose2::new(1.2, 1.2, 0.0);
+        assert!(!trapped(c, &fp, free, &mut scratch));
+        assert_eq!(escape_cost(c, &fp, free), Some(0.0));
+        for p in trapped_poses(c, &fp) {
+            assert!(escape_cost(c, &fp, p).unwrap() > 0.0, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn a_robot_with_no_way_that_lowers_the_cost_gets_the_cells_that_trap_it() {
+        // a corridor 0.35 m wide along x: anywhere in it both walls are inside the inscribed zone;
+        // along it the cost stays, across it it rises
+        let lc = costmap(80, 30, |_, y| !(10..=16).contains(&y));
+        let (c, fp) = (lc.master(), lc.footprint().clone());
+        let p = Pose2::new(2.0, 0.675, 0.3);
+        assert!(trapped(c, &fp, p, &mut Vec::new()));
+        let cells = best_escape(c, &fp, p, None, &escape_twists(true)).unwrap_err();
+        assert!(!cells.is_empty());
+        assert!(cells.iter().all(|b| b.cost == LETHAL_OBSTACLE && (b.y < 0.5 || b.y > 0.85)), "{cells:?}");
+        let err = ControlError::Trapped { x: p.x, y: p.y, why: "no slow motion lowers its cost".into(), cells };
+        assert!(err.to_string().contains("blocking cells: ("), "{err}");
+    }
+
+    #[test]
+    fn a_trapped_robot_may_turn_in_place_only_without_adding_a_blocked_cell() {
+        let lc = room();
+        let (c, fp) = (lc.master(), lc.footprint().clone());
+        let mut scratch = Vec::new();
+        let p = Pose2::new(0.68, 2.0, 0.0);
+        assert!(trapped(c, &fp, p, &mut scratch));
+        // a 16-gon turned by a sixteenth of a turn covers the same cells and keeps its cost
+        let turn = std::f64::consts::TAU / 16.0;
+        assert!(turn_allowed(c, &fp, p, Pose2 { yaw: turn, ..p }, &mut scratch));
+        // a step towards the wall is not a turn it may make
+        assert!(!turn_allowed(c, &fp, p, Pose2 { x: 0.66, ..p }, &mut scratch));
+    }
 }

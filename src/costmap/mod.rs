@@ -23,7 +23,7 @@ pub use grid::{Costmap, GridGeometry, MAX_COSTMAP_CELLS};
 pub use inflation::{compute_cost, InflationLayer, WINDOW_PASS_MAX_CELLS};
 pub use layer::{Layer, UpdateContext};
 pub use layered::LayeredCostmap;
-pub use obstacle::{convex_polygon_cells, fill_convex_polygon, line_cells, raytrace_line, ObstacleLayer};
+pub use obstacle::{fill_convex_polygon, line_cells, raytrace_line, ObstacleLayer};
 pub use render::{render_png, render_rgb};
 pub use static_layer::{MapReception, MapUpdate, StaticLayer};
 pub use wavefront::WavefrontInflation;

@@ -205,7 +205,7 @@ pub fn fill_convex_polygon(grid: &mut Costmap, polygon: &[Point2], value: u8) ->
 /// The cells of a convex polygon, as costmap_2d's `convexFillCells` finds them (outline by
 /// Bresenham, then filled column by column), into `out` (cleared first). Returns false, with `out`
 /// empty, if a vertex is off the grid or the polygon has fewer than three vertices.
-pub fn convex_polygon_cells(grid: &Costmap, polygon: &[Point2], out: &mut Vec<(u32, u32)>) -> bool {
+fn convex_polygon_cells(grid: &Costmap, polygon: &[Point2], out: &mut Vec<(u32, u32)>) -> bool {
     out.clear();
     let mut verts = Vec::with_capacity(polygon.len());
     for p in polygon {

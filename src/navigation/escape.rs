@@ -120,3 +120,45 @@ pub(crate) fn back_out_command(
     }
     Some(t)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_episode_ends_at_its_distance_time_and_stall_bounds() {
+        let start = Pose2::new(1.0, 1.0, 0.0);
+        let at = |x: f64| Pose2::new(1.0 + x, 1.0, 0.0);
+        // gaining 1 cm per second: fine until it has gone 0.055 m
+        let mut e = Episode::new(start, 0.0, 0.2);
+        for k in 1..=5 {
+            assert_eq!(e.track(at(0.01 * k as f64), k as f64, 0.2 - 0.01 * k as f64, 0.055, 100.0), Ok(true));
+        }
+        let err = e.track(at(0.06), 6.0, 0.14, 0.055, 100.0).unwrap_err();
+        assert!(err.contains("moved 0.06 m (limit 0.06 m)"), "{err}");
+        // ... until 4 s have passed
+        let mut e = Episode::new(start, 0.0, 0.2);
+        for k in 1..=4 {
+            assert!(e.track(at(0.001 * k as f64), k as f64, 0.2 - 0.01 * k as f64, 1.0, 4.0).is_ok());
+        }
+        let err = e.track(at(0.005), 4.5, 0.14, 1.0, 4.0).unwrap_err();
+        assert!(err.contains("ran 4.5 s (limit 4.0 s)"), "{err}");
+        // ... while it gains: no gain for ESCAPE_STALL_S ends it however slow the clock
+        let mut e = Episode::new(start, 0.0, 0.2);
+        assert_eq!(e.track(at(0.0), ESCAPE_STALL_S, 0.2, 1.0, 100.0), Ok(false));
+        let err = e.track(at(0.0), ESCAPE_STALL_S + 0.1, 0.2 - MIN_GAIN_M / 2.0, 1.0, 100.0).unwrap_err();
+        assert!(err.contains("no progress"), "{err}");
+    }
+
+    #[test]
+    fn backing_out_follows_the_driven_path_newest_first() {
+        let mut d = DrivenPath::default();
+        for k in 0..9 {
+            d.push(Pose2::new(0.0125 * k as f64, 0.0, 0.0));
+        }
+        // poses at least 2 cm apart are kept: 0, 0.025, 0.05, 0.075, 0.1
+        assert_eq!(d.target(Pose2::new(0.11, 0.0, 0.0), 0.03).map(|p| p.x), Some(0.0125 * 6.0));
+        assert_eq!(d.target(Pose2::new(0.06, 0.0, 0.0), 0.03).map(|p| p.x), Some(0.0125 * 2.0));
+        assert_eq!(d.target(Pose2::new(0.0, 0.0, 0.0), 0.03), None);
+    }
+}
