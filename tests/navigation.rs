@@ -320,6 +320,21 @@ fn recovery_and_move_base_parameters() {
         }
         other => panic!("{other:?}"),
     }
+    // ferrobase's escape: the recovery with its own namespace, the controller's bounds at the top
+    let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
+        "escape_max_distance: 0.3\nescape_max_time: 6\nrecovery_behaviors:\n  - {name: out, type: ferrobase/EscapeRecovery}\n  - {name: spin, type: rotate_recovery/RotateRecovery}\nout: {max_distance: 0.4, speed: 0.03}\n",
+    )
+    .unwrap()
+    .value;
+    let (c, w) = MoveBaseConfig::from_params(&yaml).unwrap();
+    assert!(w.is_empty(), "{w:?}");
+    assert_eq!((c.escape_max_distance, c.escape_max_time), (0.3, 6.0));
+    match &c.recovery_behaviors[..] {
+        [Recovery::Escape { name, max_distance, max_time, speed }, Recovery::Rotate { .. }] => {
+            assert_eq!((name.as_str(), *max_distance, *max_time, *speed), ("out", 0.4, 10.0, 0.03));
+        }
+        other => panic!("{other:?}"),
+    }
     let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("recovery_behaviors:\n  - {name: x, type: 'nope/Nope'}\n")
         .unwrap()
         .value;

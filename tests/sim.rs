@@ -290,3 +290,43 @@ fn regression_issue28_a_robot_inside_the_inscribed_zone_beside_a_wall_gets_out_a
     assert!(statuses.iter().any(|s| s.starts_with("escaping")), "{statuses:#?}");
     assert_eq!(ns.sim.static_collisions(), 0);
 }
+
+/// Issue 28: `ferrobase/EscapeRecovery` backs out along the path driven while free. The
+/// controller's own escape is given no time (`escape_max_time: 0`), so the control failure leads to
+/// the recovery; the believed pose jumps into the inscribed zone beside a wall mid-drive.
+#[test]
+fn regression_issue28_the_escape_recovery_backs_out_along_the_driven_path() {
+    let params: serde_yaml::Value = serde_yaml::from_str(
+        "recovery_behaviors: [{name: out, type: ferrobase/EscapeRecovery}]\nescape_max_time: 0\ncontroller_patience: 1\n",
+    )
+    .unwrap();
+    let mut ns = NavSim::new(World::load(Path::new("maps/lab.world.yaml")).unwrap(), 3, &params).unwrap();
+    ns.sim.world.noise.pose_xy = 0.0;
+    ns.sim.world.noise.pose_yaw = 0.0;
+    ns.sim.teleport(Pose2::new(2.5, 0.45, std::f64::consts::PI));
+    for _ in 0..4 {
+        ns.tick();
+    }
+    let goal = Pose2::new(1.0, 0.9, std::f64::consts::PI);
+    ns.exec.set_goal(goal, None, ns.sim.time());
+    for _ in 0..10 {
+        ns.tick();
+    }
+    // the estimate jumps to y = 0.28 (the wall's surface is y = 0.1): its cell is inscribed
+    ns.sim.estimate_offset = [0.0, 0.28 - ns.sim.true_pose().y];
+    let mut statuses = Vec::new();
+    let mut outcome = None;
+    for _ in 0..(60.0 / ns.dt()) as usize {
+        let out = ns.tick();
+        if statuses.last() != Some(&out.status) {
+            statuses.push(out.status.clone());
+        }
+        if out.outcome.is_some() {
+            outcome = out.outcome;
+            break;
+        }
+    }
+    assert!(statuses.iter().any(|s| s.contains("(out): backing out along the driven path")), "{statuses:#?}");
+    assert_eq!(outcome, Some(Outcome::Succeeded), "{statuses:#?}");
+    assert_eq!(ns.sim.static_collisions(), 0);
+}

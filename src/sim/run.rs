@@ -165,9 +165,9 @@ fn sim_defaults(world: &World) -> StackDefaults {
     };
     let obstacle = PluginConfig::Obstacle(
         "obstacle_layer".into(),
-        // No footprint clearing: the simulated laser never sees the robot itself, and clearing the
-        // padded footprint would erase an obstacle the robot has come close to (costmap_2d does
-        // that too), letting the controller close in further.
+        // Footprint clearing, as costmap_2d's default: a person who walks through the stopped
+        // robot leaves marks under it, and those behind it lie in the laser's 90° blind sector,
+        // where no ray clears them (issue 28: the robot believed itself in collision for good).
         ObstacleLayerConfig {
             sources: vec![laser_source()],
             track_unknown_space: false,
