@@ -330,3 +330,28 @@ fn regression_issue28_the_escape_recovery_backs_out_along_the_driven_path() {
     assert_eq!(outcome, Some(Outcome::Succeeded), "{statuses:#?}");
     assert_eq!(ns.sim.static_collisions(), 0);
 }
+
+/// Issue 28: a trap that nothing resolves is not silent. The believed pose is inside the bottom
+/// wall (a localisation error of 0.45 m): the planner refuses the start, the recoveries cannot
+/// help, and the goal ends with a reason that names the blocking cell, the robot where it was
+/// (never driven further into the wall it believes in). (A controller trap with no escape ends
+/// with `ControlError::Trapped`'s cells: `control::escape`'s unit tests.)
+#[test]
+fn regression_issue28_a_trap_nothing_resolves_ends_the_goal_naming_the_cells() {
+    let mut ns = navsim("maps/lab.world.yaml", 3);
+    ns.sim.world.noise.pose_xy = 0.0;
+    ns.sim.world.noise.pose_yaw = 0.0;
+    ns.sim.estimate_offset = [0.0, -0.45];
+    let start = Pose2::new(1.5, 0.5, 0.0);
+    ns.sim.teleport(start);
+    for _ in 0..4 {
+        ns.tick();
+    }
+    let (outcome, statuses) = drive(&mut ns, Pose2::new(2.5, 2.0, 0.0), 120.0);
+    match outcome {
+        Some(Outcome::Aborted(reason)) => assert!(reason.contains("(cell (39, 10), cost 254)"), "{reason}"),
+        other => panic!("{other:?} {statuses:#?}"),
+    }
+    let p = ns.sim.true_pose();
+    assert!((p.x - start.x).hypot(p.y - start.y) < 0.05, "stayed put: {p:?}");
+}
