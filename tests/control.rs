@@ -293,3 +293,42 @@ fn controller_parameters_from_move_base_yaml() {
     assert_eq!((m.horizon, m.dt, m.base.max_vel_theta), (12, 0.05, 1.5));
     assert_eq!(MpcConfig::from_params(&yaml("MpcController:\n  dt: 0\n")).unwrap_err().key, "MpcController/dt");
 }
+
+/// Issue 28: a robot that starts with its centre in the inscribed zone beside a wall (every
+/// ordinary trajectory "collides") escapes slowly, each cycle lowering the escape cost and saying
+/// so through `Controller::escape`, then drives to the goal as usual. Both controllers.
+#[test]
+fn dwa_and_mpc_escape_from_the_inscribed_zone_then_reach_the_goal() {
+    let lc = costmap(&room(140, 40, &[]));
+    let c = lc.master();
+    let fp = lc.footprint().clone();
+    let (start, goal) = (Pose2::new(1.0, 0.22, 0.0), Pose2::new(6.2, 1.0, 0.0));
+    let (x, y) = c.world_to_map(start.x, start.y).unwrap();
+    assert!(c.cost(x, y).unwrap() >= INSCRIBED_INFLATED_OBSTACLE);
+    let controllers: [(&str, Box<dyn Controller>); 2] = [("dwa", Box::new(dwa())), ("mpc", Box::new(mpc()))];
+    for (name, mut ctrl) in controllers {
+        let plan = PotentialPlanner::new(PlannerConfig::global_planner())
+            .plan(c, start, goal, None, &CancelToken::new())
+            .unwrap();
+        ctrl.set_plan(&plan.poses).unwrap();
+        let mut state = RobotState { pose: start, twist: Twist2::ZERO };
+        let mut last = f64::INFINITY;
+        let mut cycles = 0;
+        while trapped(c, &fp, state.pose, &mut Vec::new()) {
+            let cmd = ctrl.compute(&state, c).unwrap_or_else(|e| panic!("{name} at {:?}: {e}", state.pose));
+            let step = ctrl.escape().unwrap_or_else(|| panic!("{name}: trapped but not escaping")).clone();
+            assert!(step.cost_before <= last + 1e-9, "{name}: escape cost rose to {}", step.cost_before);
+            assert!(step.cost_after < step.cost_before, "{name}: {step:?}");
+            assert!(cmd.speed() <= ESCAPE_SPEED + 1e-9, "{name}: {cmd:?} is not slow");
+            last = step.cost_before;
+            state.pose = integrate_twist(state.pose, cmd, 0.05);
+            state.twist = cmd;
+            cycles += 1;
+            assert!(cycles < 100, "{name}: still trapped at {:?} after 5 s", state.pose);
+        }
+        assert!(cycles > 0 && state.pose.y > start.y, "{name}: moved away from the wall");
+        let run = drive(&mut *ctrl, c, state.pose, goal, 40.0);
+        assert!(ctrl.escape().is_none(), "{name}");
+        assert_at_goal(&run, goal, 0.15, 0.15);
+    }
+}
