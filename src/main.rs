@@ -253,7 +253,8 @@ enum BenchCommand {
         json: bool,
     },
     /// Random reachable goals on each shipped world, on the simulator's pose and with AMCL in the
-    /// loop (the same goals, side by side): success, collisions, SPL, recoveries, stuck episodes.
+    /// loop (the same goals, side by side): success, collisions, SPL, recoveries, escapes, stuck
+    /// episodes.
     Sim {
         /// Goals per world.
         #[arg(long, default_value_t = 200)]
@@ -621,7 +622,7 @@ fn run_goals(
             let room =
                 ns.sim.world.room_at(ferrobase::geometry::Point2::new(goal.x, goal.y)).unwrap_or("-").to_string();
             eprintln!(
-                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries",
+                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries, {} escapes",
                 k + 1,
                 goal.x,
                 goal.y,
@@ -631,7 +632,8 @@ fn run_goals(
                 r.optimal_length_m,
                 r.spl,
                 r.collisions,
-                r.recoveries
+                r.recoveries,
+                r.escapes
             );
         }
         reports.push(r);
@@ -647,6 +649,7 @@ fn run_goals(
         "robot_into_people_collisions": ns.sim.moving_people_collisions(),
         "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
         "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
+        "escapes": reports.iter().map(|r| r.escapes).sum::<usize>(),
         "stuck_episodes": reports.iter().map(|r| r.stuck_episodes).sum::<usize>(),
         "failed_after_0_m": reports.iter().filter(|r| !r.success && r.path_length_m < 0.05).count(),
         "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
@@ -719,7 +722,7 @@ fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
             let f = |k: &str| summary[k].as_f64().unwrap_or(0.0);
             human.push_str(&format!(
                 "{w} ({}): success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, \
-                 recoveries/goal {:.2}, stuck episodes {}, failed after 0 m {}, {:.0}x real time\n",
+                 recoveries/goal {:.2}, escapes {}, stuck episodes {}, failed after 0 m {}, {:.0}x real time\n",
                 if amcl { "amcl" } else { "truth" },
                 f("success_rate") * 100.0,
                 summary["collisions"],
@@ -727,6 +730,7 @@ fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
                 summary["robot_into_people_collisions"],
                 f("spl"),
                 f("recoveries_per_goal"),
+                summary["escapes"],
                 summary["stuck_episodes"],
                 summary["failed_after_0_m"],
                 f("sim_speedup")

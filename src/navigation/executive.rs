@@ -152,6 +152,8 @@ pub struct Executive {
     driven: DrivenPath,
     /// Recoveries run for the current goal.
     pub recoveries_run: usize,
+    /// Escape episodes (the controller's and `ferrobase/EscapeRecovery`'s) begun for the current goal.
+    pub escapes_run: usize,
     cancel: CancelToken,
 }
 
@@ -191,6 +193,7 @@ impl Executive {
             recovery_escape: None,
             driven: DrivenPath::default(),
             recoveries_run: 0,
+            escapes_run: 0,
             cancel: CancelToken::new(),
         }
     }
@@ -261,6 +264,7 @@ impl Executive {
         self.state = NavState::Planning;
         self.recovery_index = 0;
         self.recoveries_run = 0;
+        self.escapes_run = 0;
         self.trigger = Trigger::Planning;
         self.last_valid_plan = now;
         self.last_valid_control = now;
@@ -434,6 +438,9 @@ impl Executive {
     /// bounds (progress resets the oscillation timer), a control failure naming the cells once not.
     fn track_escape(&mut self, p: Pose2, now: f64, step: &EscapeStep) -> Result<String, ControlError> {
         let (max_m, max_s) = (self.cfg.escape_max_distance, self.cfg.escape_max_time);
+        if self.escape.is_none() {
+            self.escapes_run += 1;
+        }
         let episode = self.escape.get_or_insert_with(|| Episode::new(p, now, step.cost_before));
         match episode.track(p, now, step.cost_before, max_m, max_s) {
             Ok(gained) => {
@@ -483,6 +490,9 @@ impl Executive {
             return if self.recovery_escape.take().is_some() { EscapeTick::Done } else { EscapeTick::Skipped };
         }
         let cost = escape_cost(local, &self.footprint, p).unwrap_or(0.0);
+        if self.recovery_escape.is_none() {
+            self.escapes_run += 1;
+        }
         let episode = self.recovery_escape.get_or_insert_with(|| Episode::new(p, now, cost));
         let bounded = episode.track(p, now, cost, max_m, max_s).err();
         let horizon = 2.0 / self.cfg.controller_frequency;

@@ -79,6 +79,8 @@ pub struct GoalReport {
     pub collisions: usize,
     /// Recovery behaviours run.
     pub recoveries: usize,
+    /// Escapes from a believed collision begun (`Executive::escapes_run`).
+    pub escapes: usize,
     /// Stretches of at least `STUCK_MIN_S` without moving (`sim::stuck_episodes`).
     pub stuck_episodes: usize,
     /// Mean executive cycle (costmap updates excluded), ms of wall time.
@@ -424,6 +426,7 @@ impl NavSim {
             spl,
             collisions: self.sim.collisions() - c0,
             recoveries: self.exec.recoveries_run,
+            escapes: self.exec.escapes_run,
             stuck_episodes: super::stuck_episodes(&self.driven, self.dt),
             mean_cycle_ms: if cycles > 0 { wall * 1e3 / cycles as f64 } else { 0.0 },
         }
