@@ -119,7 +119,7 @@ pub(crate) fn run_goals(
             let room =
                 ns.sim.world.room_at(ferrobase::geometry::Point2::new(goal.x, goal.y)).unwrap_or("-").to_string();
             eprintln!(
-                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries",
+                "{bar}goal {}/{total} ({:.2}, {:.2}) in {room}: {} in {:.1} s, {:.1} m (optimal {:.1}, SPL {:.2}), {} collisions, {} recoveries, {} escapes",
                 k + 1,
                 goal.x,
                 goal.y,
@@ -129,7 +129,8 @@ pub(crate) fn run_goals(
                 r.optimal_length_m,
                 r.spl,
                 r.collisions,
-                r.recoveries
+                r.recoveries,
+                r.escapes
             );
         }
         reports.push(r);
@@ -145,6 +146,9 @@ pub(crate) fn run_goals(
         "robot_into_people_collisions": ns.sim.moving_people_collisions(),
         "spl": reports.iter().map(|r| r.spl).sum::<f64>() / n,
         "recoveries_per_goal": reports.iter().map(|r| r.recoveries).sum::<usize>() as f64 / n,
+        "escapes": reports.iter().map(|r| r.escapes).sum::<usize>(),
+        "stuck_episodes": reports.iter().map(|r| r.stuck_episodes).sum::<usize>(),
+        "failed_after_0_m": reports.iter().filter(|r| !r.success && r.path_length_m < 0.05).count(),
         "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
         "mean_cycle_ms": reports.iter().map(|r| r.mean_cycle_ms).sum::<f64>() / n,
     });

@@ -79,6 +79,10 @@ pub struct GoalReport {
     pub collisions: usize,
     /// Recovery behaviours run.
     pub recoveries: usize,
+    /// Escapes from a believed collision begun (`Executive::escapes_run`).
+    pub escapes: usize,
+    /// Stretches of at least `STUCK_MIN_S` without moving (`sim::stuck_episodes`).
+    pub stuck_episodes: usize,
     /// Mean executive cycle (costmap updates excluded), ms of wall time.
     pub mean_cycle_ms: f64,
 }
@@ -163,13 +167,13 @@ fn sim_defaults(world: &World) -> StackDefaults {
     };
     let obstacle = PluginConfig::Obstacle(
         "obstacle_layer".into(),
-        // No footprint clearing: the simulated laser never sees the robot itself, and clearing the
-        // padded footprint would erase an obstacle the robot has come close to (costmap_2d does
-        // that too), letting the controller close in further.
+        // Footprint clearing, as costmap_2d's default: a person who walks through the stopped
+        // robot leaves marks under it, and those behind it lie in the laser's 90° blind sector,
+        // where no ray clears them (issue 28: the robot believed itself in collision for good).
         ObstacleLayerConfig {
             sources: vec![laser_source()],
             track_unknown_space: false,
-            footprint_clearing_enabled: false,
+            footprint_clearing_enabled: true,
             ..Default::default()
         },
     );
@@ -347,19 +351,23 @@ impl NavSim {
         self.cmd = Twist2::ZERO;
     }
 
-    /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
-    pub fn optimal_length(&self, goal: Pose2) -> f64 {
-        let mut statics = match LayeredCostmap::from_config(&CostmapConfig {
+    /// The stack's map with inflation only, for the robot's inscribed radius: what "reachable"
+    /// and "optimal" are measured on (what the sensors add is the stack's business).
+    fn static_costmap(&self) -> Option<LayeredCostmap> {
+        let mut statics = LayeredCostmap::from_config(&CostmapConfig {
             footprint: FootprintSpec::Radius(self.global.footprint().inscribed_radius()),
             footprint_padding: 0.0,
             ..Default::default()
-        }) {
-            Ok(c) => c,
-            Err(_) => return 0.0,
-        };
-        if statics.set_map(&self.stack_map).is_err() || statics.update_map(self.sim.true_pose(), 0.0).is_err() {
-            return 0.0;
-        }
+        })
+        .ok()?;
+        statics.set_map(&self.stack_map).ok()?;
+        statics.update_map(self.sim.true_pose(), 0.0).ok()?;
+        Some(statics)
+    }
+
+    /// Length of a plan on the static map from the robot to `goal` (the "optimal" path), 0 if none.
+    pub fn optimal_length(&self, goal: Pose2) -> f64 {
+        let Some(statics) = self.static_costmap() else { return 0.0 };
         let mut p = PotentialPlanner::new(PlannerConfig::global_planner());
         match p.plan(statics.master(), self.sim.true_pose(), goal, None, &CancelToken::new()) {
             Ok(plan) => plan.poses.windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y)).sum(),
@@ -418,13 +426,17 @@ impl NavSim {
             spl,
             collisions: self.sim.collisions() - c0,
             recoveries: self.exec.recoveries_run,
+            escapes: self.exec.escapes_run,
+            stuck_episodes: super::stuck_episodes(&self.driven, self.dt),
             mean_cycle_ms: if cycles > 0 { wall * 1e3 / cycles as f64 } else { 0.0 },
         }
     }
 
-    /// A random free, reachable goal (deterministic for the RNG).
+    /// A random goal, free in the global costmap and reachable on the static map from the true
+    /// pose (deterministic for the RNG; what the sensors left around the robot does not matter).
     pub fn random_goal(&self, rng: &mut ChaCha8Rng) -> Option<Pose2> {
         let c = self.global.master();
+        let statics = self.static_costmap()?;
         let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
         for _ in 0..500 {
             let (x, y) = (rng.gen_range(0..c.size_x()), rng.gen_range(0..c.size_y()));
@@ -435,7 +447,7 @@ impl NavSim {
             let yaw = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
             let goal = Pose2::new(wx, wy, yaw);
             let far = (wx - self.sim.true_pose().x).hypot(wy - self.sim.true_pose().y) > 2.0;
-            if far && planner.plan(c, self.sim.true_pose(), goal, None, &CancelToken::new()).is_ok() {
+            if far && planner.plan(statics.master(), self.sim.true_pose(), goal, None, &CancelToken::new()).is_ok() {
                 return Some(goal);
             }
         }
