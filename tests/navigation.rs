@@ -250,12 +250,12 @@ fn goal_reached_stale_pose_and_bad_goals() {
     let mut r = Rig::new(MoveBaseConfig::default());
     r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), None, r.now);
     assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0));
-    // the pose goes stale: stop once, say why, keep quiet
+    // the pose goes stale: stop, say why, and keep sending zero (as move_base does)
     r.stamp_lag = 1.0;
     let o = r.tick();
     assert_eq!(o.cmd, Some(Twist2::ZERO));
     assert!(o.status.contains("pose"), "{}", o.status);
-    assert_eq!(r.tick().cmd, None);
+    assert_eq!(r.tick().cmd, Some(Twist2::ZERO), "the zero is sent again every cycle");
     r.stamp_lag = 0.0;
     assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0), "resumes on fresh data");
     *r.mode.lock().unwrap() = Mode::Reach;
@@ -355,11 +355,11 @@ fn stale_sensor_data_stops_the_robot_and_says_why() {
     r.local.add_observation("scan", 0.0, Observation::from_cloud([2.5, 2.5, 0.3], &[[3.5, 2.5, 0.3]], &src)).unwrap();
     r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), Some(0.2), r.now);
     assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0));
-    // no scan for 0.6 s: stop once, say why
+    // no scan for 0.6 s: stop, say why, every cycle from the first stale one on
     let outs = r.run(0.6);
-    let zeros: Vec<&Output> = outs.iter().filter(|o| o.cmd == Some(Twist2::ZERO)).collect();
-    assert_eq!(zeros.len(), 1);
-    assert!(zeros[0].status.contains("sensor data"), "{}", zeros[0].status);
+    let first = outs.iter().position(|o| o.cmd == Some(Twist2::ZERO)).expect("a zero");
+    assert!(outs[first..].iter().all(|o| o.cmd == Some(Twist2::ZERO) && o.status.contains("sensor data")), "{outs:?}");
+    assert!(outs.len() - first > 1, "{outs:?}");
     r.local.add_observation("scan", r.now, Observation::from_cloud([2.5, 2.5, 0.3], &[[3.5, 2.5, 0.3]], &src)).unwrap();
     assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0), "moves again with fresh data");
 }

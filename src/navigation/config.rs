@@ -90,10 +90,17 @@ pub struct MoveBaseConfig {
     pub shutdown_costmaps: bool,
     /// `recovery_behaviors`; empty means move_base's default sequence.
     pub recovery_behaviors: Vec<Recovery>,
-    /// Sensor data older than this stops the robot, s (ferrobase; default: 1.0).
+    /// No usable message from an observation source (one without its own
+    /// `expected_update_rate`), no odometry or no new robot transform for this long, by arrival
+    /// time, stops the robot until fresh data comes, s; 0 turns these checks off (ferrobase;
+    /// default: 1.0).
     pub sensor_timeout: f64,
     /// A pose older than this stops the robot, s (ferrobase; default: 0.5).
     pub pose_timeout: f64,
+    /// A control cycle still running this many controller periods after it began is stopped by
+    /// a separate thread (zero velocity, every period until a cycle begins again); at least 1
+    /// (ferrobase; default: 3).
+    pub watchdog_periods: f64,
 }
 
 impl Default for MoveBaseConfig {
@@ -114,6 +121,7 @@ impl Default for MoveBaseConfig {
             recovery_behaviors: Vec::new(),
             sensor_timeout: 1.0,
             pose_timeout: 0.5,
+            watchdog_periods: 3.0,
         }
     }
 }
@@ -175,6 +183,7 @@ impl MoveBaseConfig {
                 "shutdown_costmaps" => c.shutdown_costmaps = boolean(key, v)?,
                 "sensor_timeout" => c.sensor_timeout = num(key, v)?,
                 "pose_timeout" => c.pose_timeout = num(key, v)?,
+                "watchdog_periods" => c.watchdog_periods = num(key, v)?,
                 "recovery_behaviors" => recovery_list = Some(v),
                 // namespaces and the plugin choices belong to the other components
                 "base_global_planner"
@@ -197,6 +206,12 @@ impl MoveBaseConfig {
         }
         if c.controller_frequency <= 0.0 {
             return Err(ParamError { key: "controller_frequency".into(), reason: "must be > 0".into() });
+        }
+        if c.sensor_timeout < 0.0 {
+            return Err(ParamError { key: "sensor_timeout".into(), reason: "must be ≥ 0 (0 turns it off)".into() });
+        }
+        if c.watchdog_periods < 1.0 {
+            return Err(ParamError { key: "watchdog_periods".into(), reason: "must be ≥ 1".into() });
         }
         if let Some(list) = recovery_list {
             let seq = list.as_sequence().ok_or_else(|| err("recovery_behaviors", "a list of {name, type}", list))?;

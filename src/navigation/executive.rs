@@ -1,6 +1,8 @@
 //! The state machine. Commands: `Some(twist)` is to be sent; `None` sends nothing (no zero
 //! floods); a zero is sent once when the robot must stop (a goal ends, fails, is cancelled or
-//! replaced; control fails; data goes stale).
+//! replaced; control fails), and every cycle while a goal is held by stale or missing data (as
+//! move_base does while its sensor data is out of date), so one lost message cannot leave the
+//! base driving.
 
 use super::config::{AffectedMaps, MoveBaseConfig, Recovery};
 use crate::control::{footprint_cost, ControlError, Controller, RobotState};
@@ -288,6 +290,23 @@ impl Executive {
         Ok(())
     }
 
+    /// A cycle that cannot run because the caller's data is stale or missing (`why` says which:
+    /// a sensor, odometry, the robot's transform): with a goal, zero velocity every cycle and the
+    /// reason as status; aborts once it has lasted longer than `controller_patience`. Without a
+    /// goal, a zero only if the robot was still being driven.
+    pub fn hold(&mut self, now: f64, why: &str) -> Output {
+        if self.goal.is_none() {
+            let cmd = self.zero_once();
+            return self.out(cmd, None, format!("idle: {why}"));
+        }
+        let since = *self.stale_since.get_or_insert(now);
+        if now - since > self.cfg.controller_patience {
+            return self.finish(Outcome::Aborted(format!("Aborting: {why} for {:.1} s", now - since)));
+        }
+        self.moving = false;
+        self.out(Some(Twist2::ZERO), None, format!("stopped: {why}"))
+    }
+
     /// One control cycle.
     pub fn tick(&mut self, inp: &mut Inputs<'_>) -> Output {
         let Some((goal, tol)) = self.goal else {
@@ -304,12 +323,7 @@ impl Executive {
             None
         };
         if let Some(why) = stale {
-            let since = *self.stale_since.get_or_insert(now);
-            if now - since > self.cfg.controller_patience {
-                return self.finish(Outcome::Aborted(format!("Aborting: {why} for {:.1} s", now - since)));
-            }
-            let cmd = self.zero_once();
-            return self.out(cmd, None, format!("stopped: {why}"));
+            return self.hold(now, &why);
         }
         self.stale_since = None;
 

@@ -94,7 +94,11 @@ impl NavLink {
             if let Some(prev) = s.active {
                 Self::finish(&mut s, prev, false, "replaced by the next mission goal".into());
             }
-            exec.set_goal(goal, tol, now);
+            // The zero of a goal this one replaces (or of this one, refused), unless the cycle
+            // commands the new goal.
+            if let Some(prev) = exec.set_goal(goal, tol, now) {
+                out.cmd = out.cmd.or(prev.cmd);
+            }
             s.driven = 0.0;
             s.last_pose = s.pose;
             if exec.goal().is_none() {

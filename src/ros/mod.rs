@@ -15,14 +15,18 @@
 //! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
 //! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
 //! - [`action`]: the actionlib server state machine.
+//! - [`cmd_vel`]: the velocity output (watchdog, zero on drop and flushed); [`freshness`]:
+//!   arrival-time staleness of sensors, odometry and tf.
 //! - [`fetch_server`], [`fetch_params`], [`camera`]: the fetch mission's `~fetch` action and
 //!   `~command` topic in the move_base node, its parameters, RGB-D camera input.
 
 pub mod action;
 pub mod amcl_node;
 pub mod camera;
+pub mod cmd_vel;
 pub mod fetch_params;
 pub mod fetch_server;
+pub mod freshness;
 pub mod map_server;
 pub mod master;
 pub mod message;

@@ -3,6 +3,8 @@
 //! controllers.
 
 use super::action::{ActionEvent, GoalId, SimpleActionServerCore};
+use super::cmd_vel::CmdVel;
+use super::freshness::Freshness;
 use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base_msgs as mbm, nav_msgs as nm};
 use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs};
 use super::msgs::{Duration as RosDuration, Time};
@@ -40,6 +42,9 @@ pub enum MoveBaseError {
     /// A costmap failed.
     #[error("costmap: {0}")]
     Costmap(String),
+    /// The control loop panicked (the robot was sent zero velocity as the loop unwound).
+    #[error("the control loop panicked: {0}")]
+    Panic(String),
 }
 
 /// The topic the global plan goes to for rviz configs of that planner.
@@ -148,23 +153,24 @@ fn footprint_msg(c: &LayeredCostmap, pose: Pose2, frame: &str, stamp: Time) -> g
 /// What the subscriptions hand to the control loop.
 #[derive(Default)]
 struct Inbox {
-    scans: Vec<(String, sm::LaserScan)>,
-    clouds: Vec<(String, sm::PointCloud2)>,
+    scans: Vec<(String, sm::LaserScan, Instant)>,
+    clouds: Vec<(String, sm::PointCloud2, Instant)>,
     twist: Twist2,
     odom_stamp: f64,
+    odom_arrival: Option<Instant>,
     clear: bool,
     goals: Vec<mbm::MoveBaseActionGoal>,
     cancels: Vec<am::GoalID>,
 }
 
-/// The observation sources of a costmap config: (layer, source name, topic, frame, type).
+/// The observation sources of a costmap config: (source name, topic, type, expected_update_rate).
 fn sources(cfg: &CostmapConfig) -> Vec<(String, String, DataType, f64)> {
     let mut out = Vec::new();
     for p in &cfg.plugins {
         if let PluginConfig::Obstacle(_, o) = p {
             for s in &o.sources {
                 let topic = if s.topic.is_empty() { s.name.clone() } else { s.topic.clone() };
-                out.push((s.name.clone(), topic, s.data_type, 0.0));
+                out.push((s.name.clone(), topic, s.data_type, s.expected_update_rate));
             }
         }
     }
@@ -177,9 +183,16 @@ pub fn run(args: &[String]) -> Result<(), MoveBaseError> {
     let node = Node::init("move_base", &ros)?;
     // After init: until then the default handlers end the process (nothing is registered yet).
     install_signal_handlers();
-    let result = run_node(&node);
+    // A panic in the loop unwinds through its `CmdVel`, which sends zero velocity and flushes it;
+    // the node then unregisters and the error says what happened.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_node(&node)))
+        .unwrap_or_else(|p| Err(MoveBaseError::Panic(panic_text(&*p))));
     node.shutdown();
     result
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default()
 }
 
 fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
@@ -211,6 +224,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             let t = &m.twist.twist;
             i.twist = Twist2 { vx: t.linear.x, vy: t.linear.y, wz: t.angular.z };
             i.odom_stamp = m.header.stamp.to_secs_f64();
+            i.odom_arrival = Some(Instant::now());
         })?;
     }
     let mut all_sources = sources(&gcfg);
@@ -225,26 +239,30 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             DataType::LaserScan => {
                 node.subscribe::<sm::LaserScan>(topic, move |m| {
                     let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
-                    if i.scans.len() < 64 {
-                        i.scans.push((name.clone(), m));
+                    if i.scans.len() >= 64 {
+                        i.scans.remove(0); // the oldest goes, as a full ROS queue drops it
                     }
+                    i.scans.push((name.clone(), m, Instant::now()));
                 })?;
             }
             DataType::PointCloud2 | DataType::PointCloud => {
                 node.subscribe::<sm::PointCloud2>(topic, move |m| {
                     let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
-                    if i.clouds.len() < 16 {
-                        i.clouds.push((name.clone(), m));
+                    if i.clouds.len() >= 16 {
+                        i.clouds.remove(0);
                     }
+                    i.clouds.push((name.clone(), m, Instant::now()));
                 })?;
             }
         }
     }
 
-    // Outputs.
+    // Outputs. `cmd` stops the robot when a cycle overruns and when this function ends (returns,
+    // fails or unwinds).
+    let dt = 1.0 / mb.controller_frequency.max(0.1);
     let cmd_pub: Publisher<gm::Twist> = node.advertise("cmd_vel", 1, false)?;
-    let wheel_pub: Option<Publisher<std_msgs::Float32MultiArray>> =
-        if has_kinematics { Some(node.advertise("wheel_speeds", 1, false)?) } else { None };
+    let wheel_pub = if has_kinematics { Some((node.advertise("wheel_speeds", 1, false)?, kin.clone())) } else { None };
+    let cmd = CmdVel::new(cmd_pub, wheel_pub, Duration::from_secs_f64(dt), mb.watchdog_periods);
     let goal_pub: Publisher<gm::PoseStamped> = node.advertise("~current_goal", 1, false)?;
     let gcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~global_costmap/costmap", 1, true)?;
     let lcost_pub: Publisher<nm::OccupancyGrid> = node.advertise("~local_costmap/costmap", 1, true)?;
@@ -343,8 +361,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     })?;
 
     let mut action: SimpleActionServerCore<mbm::MoveBaseGoal> = SimpleActionServerCore::new(&node.name);
-    let dt = 1.0 / mb.controller_frequency.max(0.1);
     let start = Instant::now();
+    let freshness_sources: Vec<(String, f64)> = all_sources.iter().map(|s| (s.0.clone(), s.3)).collect();
+    let mut fresh = Freshness::new(mb.sensor_timeout, &freshness_sources);
+    let mut held: Option<String> = None;
     let mut last_status = 0.0f64;
     let mut last_global = -1.0f64;
     let (mut last_gpub, mut last_lpub) = (-1.0f64, -1.0f64);
@@ -360,6 +380,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         if next_tick + Duration::from_secs_f64(dt) < now_i {
             next_tick = now_i; // more than a cycle behind: start over rather than burst
         }
+        cmd.begin_cycle(exec.goal().is_some());
         let now_wall = Time::now().to_secs_f64();
         let elapsed = start.elapsed().as_secs_f64();
         let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
@@ -367,22 +388,30 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             let mut i = inbox.lock().unwrap_or_else(|e| e.into_inner());
             i.twist = ib.twist;
             i.odom_stamp = ib.odom_stamp;
+            i.odom_arrival = ib.odom_arrival;
         }
+        if let Some(t) = ib.odom_arrival {
+            fresh.odom_arrived(t);
+        }
+        // A command owed to the base this cycle (the zero of a goal that ended outside `tick`),
+        // sent unless the cycle commands something newer.
+        let mut owed: Option<Twist2> = None;
         if static_maps.apply(&mut global, &mut local) {
             map_received = global.has_all_maps();
         }
-        // Robot pose from tf.
+        // Robot pose from tf (and when its transform last changed, for staleness).
         let pose = {
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            b.lookup_with_tolerance(&gframe, &base_frame, None, tol).ok().map(|iso| {
+            b.lookup_with_tolerance(&gframe, &base_frame, None, tol).map(|iso| {
                 let t = iso.translation.vector;
                 let (_, _, yaw) = iso.rotation.euler_angles();
-                let stamp = b.latest_common_time(&gframe, &base_frame).ok().flatten().unwrap_or(now_wall);
-                (Pose2::new(t.x, t.y, yaw), stamp)
+                let latest = b.latest_common_time(&gframe, &base_frame).ok().flatten();
+                fresh.pose_seen(latest, Instant::now());
+                (Pose2::new(t.x, t.y, yaw), latest.unwrap_or(now_wall))
             })
         };
         // Observations into the costmaps.
-        for (source, scan) in ib.scans.drain(..) {
+        for (source, scan, arrival) in ib.scans.drain(..) {
             let frame = sensor_frame(&mut global, &mut local, &source, &scan.header.frame_id);
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
             let stamp = scan.header.stamp.to_secs_f64();
@@ -400,11 +429,13 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             for cm in [&mut global, &mut local] {
                 if let Some(cfg) = cm.source_config(&source) {
                     let obs = Observation::from_scan(&cs, sp, &cfg);
-                    let _ = cm.add_observation(&source, stamp, obs);
+                    if cm.add_observation(&source, stamp, obs).is_ok() {
+                        fresh.source_used(&source, arrival);
+                    }
                 }
             }
         }
-        for (source, cloud) in ib.clouds.drain(..) {
+        for (source, cloud, arrival) in ib.clouds.drain(..) {
             let frame = sensor_frame(&mut global, &mut local, &source, &cloud.header.frame_id);
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
             let stamp = cloud.header.stamp.to_secs_f64();
@@ -432,7 +463,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                         obstacle_range: cfg.obstacle_range,
                         raytrace_range: cfg.raytrace_range,
                     };
-                    let _ = cm.add_observation(&source, stamp, obs);
+                    if cm.add_observation(&source, stamp, obs).is_ok() {
+                        fresh.source_used(&source, arrival);
+                    }
                 }
             }
         }
@@ -440,19 +473,13 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             global.reset_layers();
             local.reset_layers();
         }
-        let Some((pose, pose_stamp)) = pose else {
-            if elapsed - last_status > 5.0 && map_received {
-                eprintln!("ferrobase move_base: no transform {gframe} → {base_frame} yet");
-                last_status = elapsed;
+        if let Ok((pose, _)) = pose {
+            let _ = local.update_map(pose, now_wall);
+            if map_received && (elapsed - last_global >= 1.0 / gcfg.update_frequency.max(0.1) || last_global < 0.0) {
+                let _ = global.update_map(pose, now_wall);
+                last_global = elapsed;
+                *shared_costmap.lock().unwrap_or_else(|e| e.into_inner()) = Some(global.master().clone());
             }
-            sleep_until(next_tick);
-            continue;
-        };
-        let _ = local.update_map(pose, now_wall);
-        if map_received && (elapsed - last_global >= 1.0 / gcfg.update_frequency.max(0.1) || last_global < 0.0) {
-            let _ = global.update_map(pose, now_wall);
-            last_global = elapsed;
-            *shared_costmap.lock().unwrap_or_else(|e| e.into_inner()) = Some(global.master().clone());
         }
 
         // Goals and cancels.
@@ -472,7 +499,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         }
         if action.is_preempt_requested() && !action.is_new_goal_available() {
             if let Some(out) = exec.cancel() {
-                publish_cmd(&cmd_pub, out.cmd.unwrap_or(Twist2::ZERO));
+                owed = out.cmd.or(Some(Twist2::ZERO));
             }
             if let Ok(s) = action.set_preempted("preempted") {
                 result_pub.publish(&result_msg(&s, &node.name));
@@ -483,42 +510,79 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 publish_results(acc.events);
                 let goal = acc.goal;
                 let tp = &goal.target_pose;
-                let mut g = Pose2::new(tp.pose.position.x, tp.pose.position.y, tp.pose.orientation.yaw());
+                let g = Pose2::new(tp.pose.position.x, tp.pose.position.y, tp.pose.orientation.yaw());
                 let frame = if tp.header.frame_id.is_empty() {
                     gframe.clone()
                 } else {
                     tp.header.frame_id.trim_start_matches('/').to_string()
                 };
-                if frame != gframe {
+                let g = if frame != gframe {
                     let b = tf.lock().unwrap_or_else(|e| e.into_inner());
                     match b.lookup_with_tolerance(&gframe, &frame, None, tol) {
                         Ok(iso) => {
                             let p = iso * nalgebra::Point3::new(g.x, g.y, 0.0);
                             let (_, _, yaw) = iso.rotation.euler_angles();
-                            g = Pose2::new(p.x, p.y, g.yaw + yaw);
+                            Some(Pose2::new(p.x, p.y, g.yaw + yaw))
                         }
                         Err(e) => {
                             drop(b);
-                            if let Ok(s) = action.set_aborted(&format!(
-                                "Failed to transform the goal pose from {frame} into the {gframe} frame: {e}"
-                            )) {
+                            // The previous goal was preempted by this one (actionlib says so):
+                            // stop driving to it. (move_base would drive to the untransformed
+                            // pose, taken as if it were in its global frame.)
+                            fetch.external_goal();
+                            if let Some(prev) = exec.cancel() {
+                                owed = prev.cmd.or(Some(Twist2::ZERO));
+                            }
+                            let text =
+                                format!("Failed to transform the goal pose from {frame} into the {gframe} frame: {e}");
+                            eprintln!("ferrobase move_base: {text}");
+                            if let Ok(s) = action.set_aborted(&text) {
                                 result_pub.publish(&result_msg(&s, &node.name));
                             }
-                            continue;
+                            None
                         }
                     }
-                }
-                goal_pub.publish(&pose_stamped(g, &gframe, Time::now()));
-                fetch.external_goal();
-                if let Some(prev) = exec.set_goal(g, None, now_wall) {
-                    if let Some(Outcome::Aborted(t)) = prev.outcome {
-                        if let Ok(s) = action.set_aborted(&t) {
-                            result_pub.publish(&result_msg(&s, &node.name));
+                } else {
+                    Some(g)
+                };
+                if let Some(g) = g {
+                    goal_pub.publish(&pose_stamped(g, &gframe, Time::now()));
+                    fetch.external_goal();
+                    if let Some(prev) = exec.set_goal(g, None, now_wall) {
+                        // The replaced goal's zero, unless this cycle commands the new goal.
+                        owed = prev.cmd.or(owed);
+                        if let Some(Outcome::Aborted(t)) = prev.outcome {
+                            if let Ok(s) = action.set_aborted(&t) {
+                                result_pub.publish(&result_msg(&s, &node.name));
+                            }
                         }
                     }
                 }
             }
         }
+
+        // Without the robot's pose no cycle can run: hold (zero every cycle while a goal is on).
+        let (pose, pose_stamp) = match pose {
+            Ok(p) => p,
+            Err(e) => {
+                let out = exec.hold(now_wall, &format!("no transform {gframe} → {base_frame}: {e}"));
+                report_hold(&node.name, &mut held, &out);
+                if let Some(Outcome::Aborted(text)) = &out.outcome {
+                    if let Ok(s) = action.set_aborted(text) {
+                        result_pub.publish(&result_msg(&s, &node.name));
+                    }
+                }
+                if let Some(c) = out.cmd.or(owed) {
+                    cmd.send(c);
+                }
+                if elapsed - last_status >= 0.2 {
+                    publish_status(&status_pub, &action, now_wall);
+                    last_status = elapsed;
+                }
+                sleep_until(next_tick);
+                continue;
+            }
+        };
 
         // A fetch mission's goal or stop (a mission goal preempts a move_base goal).
         fetch.set_pose(pose);
@@ -528,24 +592,22 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 result_pub.publish(&result_msg(&s, &node.name));
             }
         }
-        if let Some(c) = link.cmd {
-            publish_cmd(&cmd_pub, c);
-        }
+        owed = link.cmd.or(owed);
 
-        // One control cycle.
-        let mut inputs =
-            Inputs { now: now_wall, pose, pose_stamp, twist: ib.twist, global: &mut global, local: &mut local };
-        let out = exec.tick(&mut inputs);
-        fetch.after_tick(&out, pose);
-        if let Some(c) = out.cmd {
-            publish_cmd(&cmd_pub, c);
-            if let Some(wp) = &wheel_pub {
-                let w = kin.inverse(c);
-                wp.publish(&std_msgs::Float32MultiArray {
-                    layout: std_msgs::MultiArrayLayout { dim: vec![], data_offset: 0 },
-                    data: w.iter().map(|v| *v as f32).collect(),
-                });
+        // One control cycle on fresh data; on stale data (by arrival time) a hold: zero every
+        // cycle while a goal is on, and the reason as status.
+        let out = match fresh.stale(Instant::now()) {
+            None => {
+                let mut inputs =
+                    Inputs { now: now_wall, pose, pose_stamp, twist: ib.twist, global: &mut global, local: &mut local };
+                exec.tick(&mut inputs)
             }
+            Some(why) => exec.hold(now_wall, &why),
+        };
+        report_hold(&node.name, &mut held, &out);
+        fetch.after_tick(&out, pose);
+        if let Some(c) = out.cmd.or(owed) {
+            cmd.send(c);
         }
         let stamp = Time::now();
         if action.is_active() {
@@ -570,18 +632,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             Some(Outcome::Preempted) | None => {}
         }
         if elapsed - last_status >= 0.2 {
-            status_pub.publish(&am::GoalStatusArray {
-                header: header("", stamp),
-                status_list: action
-                    .status_list(now_wall)
-                    .into_iter()
-                    .map(|e| am::GoalStatus {
-                        goal_id: am::GoalID { stamp: Time::from_secs_f64(e.goal_id.stamp), id: e.goal_id.id },
-                        status: e.status,
-                        text: e.text,
-                    })
-                    .collect(),
-            });
+            publish_status(&status_pub, &action, now_wall);
             last_status = elapsed;
         }
         // Costmaps as costmap_2d publishes them: every 1/publish_frequency (latched, so a new
@@ -639,8 +690,35 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         }
         sleep_until(next_tick);
     }
-    publish_cmd(&cmd_pub, Twist2::ZERO);
+    // Dropping `cmd` sends the last zero and waits for it to be written.
+    drop(cmd);
     Ok(())
+}
+
+/// Says when the robot is stopped for stale or missing data, and when it is released.
+fn report_hold(node: &str, held: &mut Option<String>, out: &crate::navigation::Output) {
+    let now_held = out.status.strip_prefix("stopped: ").map(str::to_string);
+    match (held.is_some(), &now_held) {
+        (false, Some(why)) => eprintln!("ferrobase {node}: stopping the robot: {why}"),
+        (true, None) => eprintln!("ferrobase {node}: inputs are fresh again"),
+        _ => {}
+    }
+    *held = now_held;
+}
+
+fn publish_status(p: &Publisher<am::GoalStatusArray>, action: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) {
+    p.publish(&am::GoalStatusArray {
+        header: header("", Time::now()),
+        status_list: action
+            .status_list(now)
+            .into_iter()
+            .map(|e| am::GoalStatus {
+                goal_id: am::GoalID { stamp: Time::from_secs_f64(e.goal_id.stamp), id: e.goal_id.id },
+                status: e.status,
+                text: e.text,
+            })
+            .collect(),
+    });
 }
 
 /// The frame an observation source's readings are in: its `sensor_frame` if set (costmap_2d's
@@ -694,13 +772,6 @@ fn sleep_until(t: Instant) {
     if t > now {
         std::thread::sleep(t - now);
     }
-}
-
-fn publish_cmd(p: &Publisher<gm::Twist>, c: Twist2) {
-    p.publish(&gm::Twist {
-        linear: gm::Vector3 { x: c.vx, y: c.vy, z: 0.0 },
-        angular: gm::Vector3 { x: 0.0, y: 0.0, z: c.wz },
-    });
 }
 
 fn status_of(a: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) -> am::GoalStatus {

@@ -4,19 +4,19 @@
 //! accepted connection does its handshake in its own thread with a read timeout, so an idle
 //! connection never blocks the next subscriber; every subscriber of a topic has its own bounded
 //! queue and writer thread, so one stalled subscriber drops its own messages and never stalls the
-//! topic; service connections serve calls until the client closes them (persistent or not);
+//! topic (a full queue drops its oldest message, as roscpp does, so the newest command is the
+//! one delivered); service connections serve calls until the client closes them (persistent or not);
 //! frame and header lengths are bounded; malformed messages are counted and reported, not
 //! dropped silently.
 
 use super::message::{RosMessage, RosService};
 use super::wire::WireError;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
 /// Largest connection header accepted.
 pub const MAX_HEADER: usize = 1 << 20;
@@ -287,8 +287,91 @@ impl Drop for Listener {
 struct SubConn {
     id: u64,
     caller_id: String,
-    tx: SyncSender<Arc<Vec<u8>>>,
+    queue: Arc<SubQueue>,
     alive: Arc<AtomicBool>,
+}
+
+/// One subscriber's outgoing messages: at most `cap`, the oldest dropped when full (roscpp's
+/// `Publication` queue), and whether the writer is in the middle of a write (for [`Publisher::flush`]).
+struct SubQueue {
+    state: Mutex<QueueState>,
+    cv: Condvar,
+    cap: usize,
+}
+
+#[derive(Default)]
+struct QueueState {
+    msgs: VecDeque<Arc<Vec<u8>>>,
+    writing: bool,
+    closed: bool,
+}
+
+impl SubQueue {
+    fn new(cap: usize) -> Self {
+        Self { state: Mutex::new(QueueState::default()), cv: Condvar::new(), cap: cap.max(1) }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, QueueState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Queues `m`; returns how many older messages were dropped to make room (0 or 1), or
+    /// `None` if the writer has gone.
+    fn push(&self, m: Arc<Vec<u8>>) -> Option<usize> {
+        let mut s = self.lock();
+        if s.closed {
+            return None;
+        }
+        let mut dropped = 0;
+        while s.msgs.len() >= self.cap {
+            s.msgs.pop_front();
+            dropped += 1;
+        }
+        s.msgs.push_back(m);
+        drop(s);
+        self.cv.notify_all();
+        Some(dropped)
+    }
+
+    /// The next message for the writer (marking a write in progress); `None` once closed.
+    fn pop(&self) -> Option<Arc<Vec<u8>>> {
+        let mut s = self.lock();
+        s.writing = false;
+        self.cv.notify_all();
+        loop {
+            if s.closed {
+                return None;
+            }
+            if let Some(m) = s.msgs.pop_front() {
+                s.writing = true;
+                return Some(m);
+            }
+            s = self.cv.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn close(&self) {
+        let mut s = self.lock();
+        s.closed = true;
+        s.msgs.clear();
+        s.writing = false;
+        drop(s);
+        self.cv.notify_all();
+    }
+
+    /// Waits until everything queued has been written (or the writer gave up), at most until
+    /// `deadline`; true if drained.
+    fn drain(&self, deadline: Instant) -> bool {
+        let mut s = self.lock();
+        while !s.closed && (s.writing || !s.msgs.is_empty()) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            s = self.cv.wait_timeout(s, left).unwrap_or_else(|e| e.into_inner()).0;
+        }
+        true
+    }
 }
 
 /// Shared state of one advertised topic.
@@ -305,6 +388,14 @@ pub struct PublisherShared {
     /// Messages dropped for full subscriber queues, over the topic's life (subscribers cut off
     /// for stalling are forgotten; their drops are not).
     dropped: AtomicU64,
+}
+
+impl Drop for PublisherShared {
+    fn drop(&mut self) {
+        for s in self.subs.get_mut().unwrap_or_else(|e| e.into_inner()).iter() {
+            s.queue.close();
+        }
+    }
 }
 
 impl PublisherShared {
@@ -332,31 +423,32 @@ impl PublisherShared {
         if s.write_all(&reply.encode()).is_err() {
             return;
         }
-        let (tx, rx) = sync_channel::<Arc<Vec<u8>>>(self.queue.max(1));
+        let queue = Arc::new(SubQueue::new(self.queue));
         let alive = Arc::new(AtomicBool::new(true));
         if self.latch {
             if let Some(m) = self.last.lock().unwrap_or_else(|e| e.into_inner()).clone() {
-                let _ = tx.try_send(m);
+                let _ = queue.push(m);
             }
         }
         let caller = h.get("callerid").unwrap_or("unknown").to_string();
         self.subs.lock().unwrap_or_else(|e| e.into_inner()).push(SubConn {
             id: d.next_id(),
             caller_id: caller,
-            tx,
+            queue: queue.clone(),
             alive: alive.clone(),
         });
-        writer_loop(s, rx, alive);
+        writer_loop(s, &queue, alive);
     }
 }
 
 /// Writes queued messages to one subscriber until it fails or the publisher goes away.
-fn writer_loop(mut s: TcpStream, rx: Receiver<Arc<Vec<u8>>>, alive: Arc<AtomicBool>) {
-    while let Ok(m) = rx.recv() {
+fn writer_loop(mut s: TcpStream, queue: &SubQueue, alive: Arc<AtomicBool>) {
+    while let Some(m) = queue.pop() {
         if write_frame(&mut s, &m, "writing to a subscriber").is_err() {
             break;
         }
     }
+    queue.close();
     alive.store(false, Ordering::Relaxed);
     let _ = s.shutdown(Shutdown::Both);
 }
@@ -411,15 +503,25 @@ impl<M: RosMessage> Publisher<M> {
         subs.retain(|s| s.alive.load(Ordering::Relaxed));
         let mut n = 0;
         for s in subs.iter() {
-            match s.tx.try_send(bytes.clone()) {
-                Ok(()) => n += 1,
-                Err(TrySendError::Full(_)) => {
-                    self.shared.dropped.fetch_add(1, Ordering::Relaxed);
+            match s.queue.push(bytes.clone()) {
+                Some(dropped) => {
+                    n += 1;
+                    self.shared.dropped.fetch_add(dropped as u64, Ordering::Relaxed);
                 }
-                Err(TrySendError::Disconnected(_)) => s.alive.store(false, Ordering::Relaxed),
+                None => s.alive.store(false, Ordering::Relaxed),
             }
         }
         n
+    }
+
+    /// Waits until every connected subscriber has been written everything published so far (or
+    /// was cut off), at most `timeout`; true if all were drained. What a node calls before it
+    /// exits, so its last message (a zero velocity) leaves the process.
+    pub fn flush(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let queues: Vec<Arc<SubQueue>> =
+            self.shared.subs.lock().unwrap_or_else(|e| e.into_inner()).iter().map(|s| s.queue.clone()).collect();
+        queues.iter().all(|q| q.drain(deadline))
     }
 
     /// Connected subscribers.
@@ -433,7 +535,8 @@ impl<M: RosMessage> Publisher<M> {
             .count()
     }
 
-    /// Messages dropped for slow subscribers, in total (including subscribers since cut off).
+    /// Messages dropped for slow subscribers (the oldest of a full queue), in total (including
+    /// subscribers since cut off).
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
     }
@@ -653,5 +756,22 @@ mod tests {
         assert!(Header::decode(&[1, 0]).is_err());
         let huge = (u32::MAX).to_le_bytes();
         assert!(matches!(read_frame(&mut &huge[..], MAX_HEADER, "t"), Err(TcprosError::TooLarge(_))));
+    }
+
+    #[test]
+    fn a_full_subscriber_queue_drops_its_oldest_message() {
+        let q = SubQueue::new(2);
+        let m = |b: u8| Arc::new(vec![b]);
+        assert_eq!(q.push(m(1)), Some(0));
+        assert_eq!(q.push(m(2)), Some(0));
+        assert_eq!(q.push(m(3)), Some(1), "the queue was full");
+        assert_eq!(q.pop().as_deref(), Some(&vec![2]));
+        assert_eq!(q.pop().as_deref(), Some(&vec![3]), "the newest message is the one kept");
+        // A write in progress is not drained until the writer comes back for the next message.
+        assert!(!q.drain(Instant::now() + Duration::from_millis(10)));
+        q.close();
+        assert!(q.drain(Instant::now()));
+        assert_eq!(q.push(m(4)), None, "a closed queue refuses messages");
+        assert_eq!(q.pop(), None);
     }
 }

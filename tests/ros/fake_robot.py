@@ -3,7 +3,9 @@
 published as a latched /map; a holonomic base that integrates /cmd_vel; /odom, tf (map->odom
 static identity, odom->base_link at 20 Hz, base_link->base_laser static) and /scan (raycast on
 the map, 10 Hz, 270 degrees, 181 beams). Writes the true pose to /tmp-like file given by --pose-file
-on exit and on every second so tests can check where the robot ended."""
+on exit and on every second so tests can check where the robot ended. With --stall-file PATH,
+the words in that file (when it exists) name outputs to stop publishing: scan, odom, tf."""
+import os
 import math
 import sys
 import threading
@@ -41,6 +43,7 @@ def main():
         pose_file = args[args.index("--pose-file") + 1]
     no_map = "--no-map" in args  # leave /map and map->odom to map_server and amcl
     write_map = args[args.index("--write-map") + 1] if "--write-map" in args else None
+    stall_file = args[args.index("--stall-file") + 1] if "--stall-file" in args else None
     rospy.init_node("fake_robot")
     grid = make_map()
     if write_map:
@@ -112,21 +115,27 @@ def main():
             state["yaw"] = math.atan2(math.sin(state["yaw"] + state["wz"] * dt), math.cos(state["yaw"] + state["wz"] * dt))
             x, y, yaw = state["x"], state["y"], state["yaw"]
             vx, vy, wz = state["vx"], state["vy"], state["wz"]
+        stalled = set()
+        if stall_file and os.path.exists(stall_file):
+            with open(stall_file) as f:
+                stalled = set(f.read().split())
         stamp = rospy.Time.now()
         t = TransformStamped()
         t.header.stamp = stamp
         t.header.frame_id, t.child_frame_id = "odom", "base_link"
         t.transform.translation.x, t.transform.translation.y = x, y
         t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        br.sendTransform(t)
+        if "tf" not in stalled:
+            br.sendTransform(t)
         o = Odometry()
         o.header.stamp = stamp
         o.header.frame_id, o.child_frame_id = "odom", "base_link"
         o.pose.pose.position.x, o.pose.pose.position.y = x, y
         o.pose.pose.orientation = t.transform.rotation
         o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.angular.z = vx, vy, wz
-        odom_pub.publish(o)
-        if tick % 2 == 0:
+        if "odom" not in stalled:
+            odom_pub.publish(o)
+        if tick % 2 == 0 and "scan" not in stalled:
             sc = LaserScan()
             sc.header.stamp = stamp
             sc.header.frame_id = "base_laser"
