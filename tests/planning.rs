@@ -150,6 +150,20 @@ fn goal_in_obstacle_with_and_without_tolerance() {
     ));
 }
 
+/// Regression (issue 27): `~make_plan` with tolerance 1e30 looped over (2·10^31)² cells while
+/// holding the planner; the candidates now come from the window only.
+#[test]
+fn absurd_tolerances_are_clipped_to_the_window() {
+    let lc = costmap_from(MAZE);
+    let c = lc.master();
+    for tol in [1e30, f64::MAX, f64::INFINITY] {
+        let p = plan(PlannerConfig::global_planner(), c, (0.5, 0.3), (1.0, 0.95), Some(tol)).unwrap();
+        check_path(c, &PlannerConfig::global_planner(), &p);
+    }
+    // A goal off the map stays an error whatever the tolerance.
+    assert!(plan(PlannerConfig::navfn(), c, (0.5, 0.3), (1e6, 1e6), Some(1e30)).is_err());
+}
+
 #[test]
 fn start_in_inscribed_zone_leaves_it_and_the_costmap_is_untouched() {
     let lc = costmap_from(MAZE);

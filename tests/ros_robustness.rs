@@ -21,7 +21,9 @@ use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::msgs::std_srvs::{Empty, EmptyResponse};
 use ferrobase::ros::node::{request_topic, Node, RosArgs};
-use ferrobase::ros::tcpros::{Publisher, HANDSHAKE_TIMEOUT, WRITE_TIMEOUT};
+use ferrobase::ros::tcpros::{
+    Publisher, HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST, WRITE_TIMEOUT,
+};
 use ros_common::{run_with_timeout, Roscore, PYTHON};
 
 /// How long a peer gets to come up (Python start-up on a loaded machine included).
@@ -396,18 +398,30 @@ fn idle_connections_do_not_block_new_subscribers() {
     let _ticker = Ticker::start(publisher, Duration::from_millis(100));
     let (host, port) = request_topic(&node.uri(), "/robust_idler", topic).expect("requestTopic");
 
-    // Four connections that never send a byte. Handshakes done one after another with a 5 s
-    // timeout would keep the next subscriber waiting 20 s; without a timeout, forever.
+    // Four connections that never finish their header: two send nothing, two trickle a byte
+    // every 300 ms (a timeout per read would never fire on those). Handshakes done one after
+    // another with a 5 s timeout would keep the next subscriber waiting 20 s; without a
+    // timeout, forever.
     let opened = Instant::now();
     let idle: Vec<TcpStream> =
         (0..4).map(|_| TcpStream::connect((host.as_str(), port)).expect("connecting to the TCPROS port")).collect();
+    for s in &idle[2..] {
+        let mut w = s.try_clone().expect("cloning a socket");
+        std::thread::spawn(move || {
+            let _ = w.write_all(&1000u32.to_le_bytes());
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(30) && w.write_all(b"a").is_ok() {
+                std::thread::sleep(Duration::from_millis(300));
+            }
+        });
+    }
     let t0 = Instant::now();
     let (ok, out) = tool(&core, "rostopic", &["echo", "-n1", topic], Duration::from_secs(40));
     let took = t0.elapsed();
     assert!(ok && out.contains("data: \""), "rostopic echo failed:\n{out}");
     assert!(took < 2 * HANDSHAKE_TIMEOUT, "rostopic echo took {took:?} with idle connections open");
 
-    // The idle connections are closed by the handshake timeout, not kept forever.
+    // The idle and trickling connections are closed by the handshake deadline, not kept forever.
     for mut s in idle {
         let left = (HANDSHAKE_TIMEOUT + Duration::from_secs(5)).saturating_sub(opened.elapsed());
         s.set_read_timeout(Some(left.max(Duration::from_millis(1)))).unwrap();
@@ -418,6 +432,91 @@ fn idle_connections_do_not_block_new_subscribers() {
             other => panic!("an idle connection is still open {:?} after it was opened: {other:?}", opened.elapsed()),
         }
     }
+}
+
+/// A TCPROS subscriber from 127.0.0.2 (another host, as the node sees it): the handshake, then
+/// one message; prints `message <bytes>` or exits with the reason.
+const OTHER_HOST_SUBSCRIBER: &str = r#"
+import socket, struct, sys
+host, port, topic = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+s = socket.socket()
+s.settimeout(20)
+s.bind(('127.0.0.2', 0))
+s.connect((host, port))
+fields = [b'callerid=/other_host', b'topic=' + topic.encode(), b'md5sum=*', b'type=std_msgs/String']
+body = b''.join(struct.pack('<I', len(f)) + f for f in fields)
+s.sendall(struct.pack('<I', len(body)) + body)
+def exact(n):
+    b = b''
+    while len(b) < n:
+        c = s.recv(n - len(b))
+        if not c:
+            raise SystemExit('closed after %d of %d bytes' % (len(b), n))
+        b += c
+    return b
+hdr = exact(struct.unpack('<I', exact(4))[0])
+if b'error=' in hdr:
+    raise SystemExit(hdr.decode('utf8', 'replace'))
+msg = exact(struct.unpack('<I', exact(4))[0])
+print('message', len(msg))
+"#;
+
+/// Whether the server has closed `s` (EOF or reset), waiting at most `wait`.
+fn closed_by_peer(s: &mut TcpStream, wait: Duration) -> bool {
+    s.set_read_timeout(Some(wait.max(Duration::from_millis(1)))).expect("setting a read timeout");
+    let mut b = [0u8; 1];
+    match s.read(&mut b) {
+        Ok(0) => true,
+        Err(e) => e.kind() == std::io::ErrorKind::ConnectionReset,
+        Ok(_) => false,
+    }
+}
+
+/// A flood of connections from one address that never send their header: those beyond
+/// [`MAX_PENDING_HANDSHAKES_PER_HOST`] are closed at once (before any thread is started for
+/// them); while the rest are held, a subscriber from another address completes its handshake
+/// (with only the total cap, the flood of more than [`MAX_PENDING_HANDSHAKES`] would hold every
+/// slot); the rest are closed at the handshake deadline, and the flooding address is served again.
+#[test]
+fn a_connection_flood_from_one_host_is_capped_and_others_are_served() {
+    const EXTRA: usize = 32;
+    let core = Roscore::start();
+    let node = start_node(&core, "/robust_flood");
+    let topic = "/robust/flood_chatter";
+    let publisher = node.advertise::<RosString>(topic, 4, false).expect("advertising");
+    let _ticker = Ticker::start(publisher, Duration::from_millis(100));
+    let (host, port) = request_topic(&node.uri(), "/robust_flooder", topic).expect("requestTopic");
+    let opened = Instant::now();
+    let mut flood: Vec<Option<TcpStream>> = (0..MAX_PENDING_HANDSHAKES + EXTRA)
+        .map(|_| Some(TcpStream::connect((host.as_str(), port)).expect("connecting to the TCPROS port")))
+        .collect();
+    let over = flood.len() - MAX_PENDING_HANDSHAKES_PER_HOST;
+    // Closed before the handshake deadline could have closed any: the ones over the cap.
+    let mut closed_early = 0;
+    while opened.elapsed() < HANDSHAKE_TIMEOUT / 2 && closed_early < over {
+        for slot in flood.iter_mut() {
+            if slot.as_mut().is_some_and(|s| closed_by_peer(s, Duration::from_millis(1))) {
+                *slot = None;
+                closed_early += 1;
+            }
+        }
+    }
+    assert!(closed_early >= over, "{closed_early} of the {over} connections over the cap were closed at once");
+    let (dispatch_pending, _) = node.open_connections();
+    assert!(dispatch_pending <= MAX_PENDING_HANDSHAKES_PER_HOST, "{dispatch_pending} handshakes pending");
+
+    // Another host is served while the flood holds its share.
+    let out = core.run(PYTHON, &["-c", OTHER_HOST_SUBSCRIBER, &host, &port.to_string(), topic]);
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success() && text.starts_with("message "), "the subscriber from 127.0.0.2 failed:\n{text}");
+
+    // The rest are closed by the handshake deadline, and the slots are free again.
+    for s in flood.iter_mut().flatten() {
+        let left = (HANDSHAKE_TIMEOUT + Duration::from_secs(10)).saturating_sub(opened.elapsed());
+        assert!(closed_by_peer(s, left), "a connection without a header outlived the handshake deadline");
+    }
+    let (ok, out) = tool(&core, "rostopic", &["echo", "-n1", topic], Duration::from_secs(40));
+    assert!(ok && out.contains("data: \""), "rostopic echo after the flood failed:\n{out}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -192,11 +192,15 @@ print('subscribed', flush=True)
 rospy.spin()
 "#;
 
-/// Reads `cmd <vx>` lines until one satisfies `want`; returns the values read.
+/// Reads `cmd <vx>` lines until one satisfies `want` (within [`PEER_TIMEOUT`] in all); returns
+/// the values read.
 fn cmds_until(listener: &mut Peer, want: impl Fn(f64) -> bool) -> Vec<f64> {
     let mut got = Vec::new();
+    let deadline = Instant::now() + PEER_TIMEOUT;
     loop {
-        let l = listener.line("cmd ", PEER_TIMEOUT);
+        let left = deadline.saturating_duration_since(Instant::now());
+        assert!(!left.is_zero(), "no wanted command within {PEER_TIMEOUT:?}; got {got:?}");
+        let l = listener.line("cmd ", left);
         let v: f64 = l[4..].trim().parse().unwrap_or_else(|e| panic!("{l}: {e}"));
         got.push(v);
         if want(v) {

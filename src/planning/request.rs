@@ -99,19 +99,19 @@ impl Request {
             goal_cells.push(goal_cell);
         }
         if tolerance > 0.0 {
-            let r = (tolerance / c.resolution()).ceil() as i64;
+            // The square of the tolerance, clipped to the window first: a huge tolerance (a
+            // `make_plan` caller's 1e30) scans the window once instead of 10^60 cells.
+            let r = (tolerance / c.resolution()).ceil().min(f64::from(u32::MAX)) as i64;
+            let (gx, gy) = (i64::from(goal_cell.0), i64::from(goal_cell.1));
+            let xs = (gx - r).max(i64::from(window.x0))..(gx + r + 1).min(i64::from(window.xn));
+            let ys = (gy - r).max(i64::from(window.y0))..(gy + r + 1).min(i64::from(window.yn));
             let mut ring: Vec<(f64, (u32, u32))> = Vec::new();
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let (x, y) = (goal_cell.0 as i64 + dx, goal_cell.1 as i64 + dy);
-                    if x < window.x0 as i64
-                        || y < window.y0 as i64
-                        || x >= window.xn as i64
-                        || y >= window.yn as i64
-                        || (dx == 0 && dy == 0)
-                    {
+            for y in ys {
+                for x in xs.clone() {
+                    if x == gx && y == gy {
                         continue;
                     }
+                    // Inside the window, so within u32.
                     let (x, y) = (x as u32, y as u32);
                     let (wx, wy) = c.map_to_world(x, y);
                     let d = (wx - goal.x).hypot(wy - goal.y);

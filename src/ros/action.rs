@@ -31,7 +31,9 @@
 //! the entries `set_*` return) on the `result` topic.
 //!
 //! Deliberate differences: the goal-id counter is per server (actionlib's is per process); a
-//! non-finite stamp is taken as 0; where actionlib would keep a tracker forever (a cancel naming an
+//! non-finite stamp is taken as 0; a stamp more than [`MAX_FUTURE_STAMP`] ahead of `now` is taken
+//! as `now` (a goal or cancel stamped in 2100 would otherwise recall every later goal and keep
+//! its tracker for ever); where actionlib would keep a tracker forever (a cancel naming an
 //! unknown id with stamp 0, a duplicate goal with stamp 0 for a finished goal) its timeout runs from
 //! `now`; a next goal that ended before being accepted (a duplicate goal message completing its
 //! cancel) is not handed out by `accept_new_goal` (actionlib would make a Recalled goal current).
@@ -229,12 +231,19 @@ pub struct SimpleActionServerCore<G> {
     new_goal_preempt_request: bool,
 }
 
-/// A non-finite stamp is taken as 0 ("not set").
-fn sanitise(stamp: f64) -> f64 {
-    if stamp.is_finite() {
-        stamp
-    } else {
+/// How far ahead of the server's clock a goal or cancel stamp may be (peers' clocks differ a
+/// little); a later stamp is taken as the server's `now`.
+pub const MAX_FUTURE_STAMP: f64 = 5.0;
+
+/// A stamp from the network: non-finite is 0 ("not set"), beyond [`MAX_FUTURE_STAMP`] ahead of
+/// `now` is `now`.
+fn sanitise(stamp: f64, now: f64) -> f64 {
+    if !stamp.is_finite() {
         0.0
+    } else if now.is_finite() && stamp > now + MAX_FUTURE_STAMP {
+        now
+    } else {
+        stamp
     }
 }
 
@@ -325,7 +334,7 @@ impl<G> SimpleActionServerCore<G> {
     pub fn on_goal(&mut self, id: GoalId, goal: G, now: f64) -> Vec<ActionEvent> {
         self.prune(now);
         let mut events = Vec::new();
-        let stamp = sanitise(id.stamp);
+        let stamp = sanitise(id.stamp, now);
 
         if let Some(i) = self.trackers.iter().position(|t| t.goal_id.id == id.id) {
             // Already tracked: a cancel that came first completes; otherwise nothing happens.
@@ -412,7 +421,7 @@ impl<G> SimpleActionServerCore<G> {
     pub fn on_cancel(&mut self, id: GoalId, now: f64) -> Vec<ActionEvent> {
         self.prune(now);
         let mut events = Vec::new();
-        let stamp = sanitise(id.stamp);
+        let stamp = sanitise(id.stamp, now);
         let cancel_all = id.id.is_empty() && stamp == 0.0;
         let mut found = false;
         for i in 0..self.trackers.len() {
@@ -989,6 +998,23 @@ mod tests {
         let terminal: Vec<u8> =
             (0..=9).filter(|&v| GoalState::from_u8(v).is_some_and(GoalState::is_terminal)).collect();
         assert_eq!(terminal, vec![2, 3, 4, 5, 8, 9]);
+    }
+
+    /// Regression (issue 27): a cancel stamped in 2100 recalled every later goal.
+    #[test]
+    fn stamps_far_in_the_future_are_taken_as_now() {
+        let mut s = Server::new("n");
+        let y2100 = 4.1e9;
+        s.on_cancel(gid("", y2100), 10.0);
+        assert_eq!(s.last_cancel_stamp(), 10.0);
+        assert!(matches!(s.on_goal(gid("a", 11.0), "A", 11.0).last(), Some(ActionEvent::NewGoal { .. })));
+        s.accept_new_goal(11.0).unwrap();
+        // A goal stamped in 2100 does not outrank every later goal either.
+        s.on_goal(gid("b", y2100), "B", 12.0);
+        assert!(matches!(s.on_goal(gid("c", 13.0), "C", 13.0).last(), Some(ActionEvent::NewGoal { .. })));
+        // A little ahead (clock skew between machines) is kept.
+        s.on_cancel(gid("", 16.0), 13.0);
+        assert_eq!(s.last_cancel_stamp(), 16.0);
     }
 
     #[test]

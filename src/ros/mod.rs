@@ -27,6 +27,7 @@ pub mod cmd_vel;
 pub mod fetch_params;
 pub mod fetch_server;
 pub mod freshness;
+pub mod gate;
 pub mod map_server;
 pub mod master;
 pub mod message;

@@ -23,6 +23,9 @@ use serde_yaml::Value;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+/// The longest a `~make_plan` call may plan (it then answers an empty plan, as a failed plan).
+pub const MAKE_PLAN_TIMEOUT: Duration = Duration::from_secs(5);
+
 /// Length and end points of a plan: a changed signature means a new plan to publish.
 type PlanSignature = (usize, Option<(f64, f64)>, Option<(f64, f64)>);
 
@@ -332,7 +335,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             let tol = if req.tolerance.is_finite() && req.tolerance > 0.0 { Some(req.tolerance as f64) } else { None };
             let mut p = pl.lock().unwrap_or_else(|e| e.into_inner());
             let stamp = Time::now();
-            match p.plan(&c, start, goal, tol, &CancelToken::new()) {
+            // A caller cannot hold the planner (and the service thread) for longer than this.
+            let clock = Arc::new(crate::clock::SystemClock::default());
+            let deadline = CancelToken::with_deadline(clock, MAKE_PLAN_TIMEOUT.as_secs_f64());
+            match p.plan(&c, start, goal, tol, &deadline) {
                 Ok(plan) => Ok(nm::GetPlanResponse { plan: path_msg(&plan.poses, &gf, stamp) }),
                 // move_base answers an empty plan when planning fails
                 Err(e) => {

@@ -9,7 +9,18 @@ use super::xmlrpc::{self, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, Weak};
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// The most publishers of one topic a node connects to (a `publisherUpdate` naming more is cut
+/// to the first this many, in order).
+pub const MAX_PUBLISHERS_PER_TOPIC: usize = 256;
+/// The largest `requestTopic` answer read (a real one is ~200 bytes).
+pub const MAX_REQUEST_TOPIC_RESPONSE: usize = 64 << 10;
+/// A lost subscription connection is tried again after this long, doubled after each failure
+/// up to [`RECONNECT_MAX`] (roscpp's `TransportPublisherLink` back-off).
+pub const RECONNECT_FIRST: Duration = Duration::from_millis(100);
+/// The longest wait between reconnection attempts.
+pub const RECONNECT_MAX: Duration = Duration::from_secs(20);
 
 /// Why the node could not do something.
 #[derive(Debug, thiserror::Error)]
@@ -283,21 +294,35 @@ impl Node {
         let (caller, topic2, st, weak) = (self.name.clone(), t.clone(), stats.clone(), Arc::downgrade(self));
         let connect = Arc::new(move |uri: String, stop: Arc<AtomicBool>| {
             let (caller, topic, st, cb, weak) = (caller.clone(), topic2.clone(), st.clone(), cb.clone(), weak.clone());
-            let _ = std::thread::Builder::new().name("ros-sub".into()).spawn(move || {
-                let r = (|| -> Result<(), TcprosError> {
-                    let (host, port) = request_topic(&uri, &caller, &topic)?;
-                    subscribe_to::<M>((&host, port), &caller, &topic, &st, &stop, &*cb)
-                })();
-                if let Err(e) = r {
-                    *st.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+            let spawned = std::thread::Builder::new().name("ros-sub".into()).spawn(move || {
+                // Until the publisher leaves the master's list (`stop`) or the node goes: a reset
+                // connection or a write-timeout cut-off is tried again, with back-off.
+                let mut wait = RECONNECT_FIRST;
+                while !stop.load(Ordering::Relaxed) && weak.strong_count() > 0 {
+                    let received = st.received.load(Ordering::Relaxed);
+                    let r = request_topic(&uri, &caller, &topic)
+                        .and_then(|(host, port)| subscribe_to::<M>((&host, port), &caller, &topic, &st, &stop, &*cb));
+                    if let Err(e) = r {
+                        *st.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+                    }
+                    if st.received.load(Ordering::Relaxed) != received {
+                        wait = RECONNECT_FIRST; // the link worked: start the back-off again
+                    }
+                    sleep_unless(&stop, wait);
+                    wait = (wait * 2).min(RECONNECT_MAX);
                 }
-                // Forget the connection so a later publisherUpdate (or the watchdog) reconnects.
+                // Forget the connection (if it is still this one) so a later publisherUpdate connects.
                 if let Some(n) = weak.upgrade() {
                     if let Some(s) = n.subs.lock().unwrap_or_else(|e| e.into_inner()).get_mut(&topic) {
-                        s.connected.remove(&uri);
+                        if s.connected.get(&uri).is_some_and(|f| Arc::ptr_eq(f, &stop)) {
+                            s.connected.remove(&uri);
+                        }
                     }
                 }
             });
+            if let Err(e) = spawned {
+                eprintln!("ferrobase: cannot start a subscription thread: {e}");
+            }
         });
         self.subs
             .lock()
@@ -313,7 +338,17 @@ impl Node {
     fn update_publishers(&self, topic: &str, publishers: Vec<String>) {
         let mut subs = self.subs.lock().unwrap_or_else(|e| e.into_inner());
         let Some(s) = subs.get_mut(topic) else { return };
-        let want: BTreeSet<String> = publishers.into_iter().filter(|u| *u != self.uri()).collect();
+        let me = self.uri();
+        let mut want = BTreeSet::new();
+        for u in publishers.into_iter().filter(|u| *u != me) {
+            if want.len() == MAX_PUBLISHERS_PER_TOPIC {
+                eprintln!(
+                    "ferrobase: {topic}: more than {MAX_PUBLISHERS_PER_TOPIC} publishers; the others are ignored"
+                );
+                break;
+            }
+            want.insert(u);
+        }
         s.connected.retain(|uri, stop| {
             let keep = want.contains(uri);
             if !keep {
@@ -328,6 +363,11 @@ impl Node {
                 (s.connect)(uri, stop);
             }
         }
+    }
+
+    /// TCPROS connections open now: (in their handshake, served).
+    pub fn open_connections(&self) -> (usize, usize) {
+        self.dispatch.open_connections()
     }
 
     /// Statistics of a subscription.
@@ -423,11 +463,12 @@ impl Node {
 /// Asks a publisher's slave API for its TCPROS endpoint.
 pub fn request_topic(publisher_uri: &str, caller_id: &str, topic: &str) -> Result<(String, u16), TcprosError> {
     let protocols = Value::Array(vec![Value::Array(vec![Value::Str("TCPROS".into())])]);
-    let v = xmlrpc::call(
+    let v = xmlrpc::call_limited(
         publisher_uri,
         "requestTopic",
         &[Value::Str(caller_id.into()), Value::Str(topic.into()), protocols],
         Duration::from_secs(5),
+        MAX_REQUEST_TOPIC_RESPONSE,
     )
     .map_err(|e| TcprosError::Lookup(format!("requestTopic {topic} at {publisher_uri}: {e}")))?;
     let bad = || TcprosError::Lookup(format!("requestTopic {topic} at {publisher_uri}: unexpected reply"));
@@ -439,7 +480,22 @@ pub fn request_topic(publisher_uri: &str, caller_id: &str, topic: &str) -> Resul
     let p = a.get(2).and_then(Value::as_array).ok_or_else(bad)?;
     let host = p.get(1).and_then(Value::as_str).ok_or_else(bad)?.to_string();
     let port = p.get(2).and_then(Value::as_i32).ok_or_else(bad)?;
-    Ok((host, port as u16))
+    let port = u16::try_from(port).map_err(|_| {
+        TcprosError::Lookup(format!("requestTopic {topic} at {publisher_uri}: port {port} is out of range"))
+    })?;
+    Ok((host, port))
+}
+
+/// Sleeps `d`, or less if `stop` is set meanwhile.
+fn sleep_unless(stop: &AtomicBool, d: Duration) {
+    let end = Instant::now() + d;
+    while !stop.load(Ordering::Relaxed) {
+        let left = end.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return;
+        }
+        std::thread::sleep(left.min(Duration::from_millis(50)));
+    }
 }
 
 /// Subscribes `/tf` and `/tf_static` into a tf buffer (frames normalised, bad transforms logged

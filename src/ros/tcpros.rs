@@ -1,19 +1,25 @@
 //! TCPROS: connection headers, and the topic and service connections over them.
 //!
 //! One listener per node serves both topics and services (the header says which). Every
-//! accepted connection does its handshake in its own thread with a read timeout, so an idle
-//! connection never blocks the next subscriber; every subscriber of a topic has its own bounded
+//! accepted connection does its handshake in its own thread, and the whole header must arrive
+//! within [`HANDSHAKE_TIMEOUT`] (a peer trickling a byte at a time is cut off too), so an idle
+//! connection never blocks the next subscriber; at most [`MAX_PENDING_HANDSHAKES`] handshakes and
+//! [`MAX_CONNECTIONS`] connections run at once, and fewer from one address (more are closed at
+//! once, a handshake over its cap before any thread is started for it), and a failing `accept`
+//! (out of file descriptors) backs off instead of spinning; frames are allocated as their bytes
+//! arrive, never from the length a peer claims; every subscriber of a topic has its own bounded
 //! queue and writer thread, so one stalled subscriber drops its own messages and never stalls the
 //! topic (a full queue drops its oldest message, as roscpp does, so the newest command is the
 //! one delivered); service connections serve calls until the client closes them (persistent or not);
 //! frame and header lengths are bounded; malformed messages are counted and reported, not
 //! dropped silently.
 
+use super::gate::{Gate, Pass};
 use super::message::{RosMessage, RosService};
 use super::wire::WireError;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
-use std::net::{Shutdown, TcpListener, TcpStream, ToSocketAddrs};
+use std::net::{IpAddr, Shutdown, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -22,8 +28,22 @@ use std::time::{Duration, Instant};
 pub const MAX_HEADER: usize = 1 << 20;
 /// Largest message accepted (a 2000×2000 OccupancyGrid is 4 MB; point clouds can be larger).
 pub const MAX_FRAME: usize = 256 << 20;
-/// Handshake timeout.
+/// The whole connection header must arrive within this long.
 pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(5);
+/// A service request, once its first byte has come, must be complete within this long.
+pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(10);
+/// Connections still in their handshake, at most (more are closed at once).
+pub const MAX_PENDING_HANDSHAKES: usize = 128;
+/// Connections from one address still in their handshake, at most.
+pub const MAX_PENDING_HANDSHAKES_PER_HOST: usize = 32;
+/// Connections served at once (subscribers and service clients), at most.
+pub const MAX_CONNECTIONS: usize = 1024;
+/// Connections from one address served at once, at most.
+pub const MAX_CONNECTIONS_PER_HOST: usize = 256;
+/// How long the accept loop waits after `accept` fails (e.g. out of file descriptors).
+pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
+/// Bytes read per step when a frame arrives (its buffer grows with what came).
+const READ_CHUNK: usize = 1 << 20;
 /// A subscriber that cannot take a message within this long is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
 
@@ -131,6 +151,39 @@ impl Header {
         let body = read_frame(s, MAX_HEADER, "reading a connection header")?;
         Self::decode(&body)
     }
+
+    /// Reads a header that must be complete by `deadline`.
+    pub fn read_by(s: &mut TcpStream, deadline: Instant) -> Result<Self, TcprosError> {
+        let body = read_frame_by(s, MAX_HEADER, Some(deadline), "reading a connection header")?;
+        Self::decode(&body)
+    }
+}
+
+/// Appends exactly `n` bytes from `s` to `buf`, growing it as they arrive (a peer claiming a
+/// large frame and sending little costs little).
+fn read_growing(s: &mut impl Read, buf: &mut Vec<u8>, n: usize) -> std::io::Result<()> {
+    let end = buf.len() + n;
+    while buf.len() < end {
+        let step = (end - buf.len()).min(READ_CHUNK);
+        let at = buf.len();
+        buf.resize(at + step, 0);
+        let got = loop {
+            match s.read(&mut buf[at..]) {
+                Ok(0) => {
+                    buf.truncate(at);
+                    return Err(std::io::ErrorKind::UnexpectedEof.into());
+                }
+                Ok(k) => break k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    buf.truncate(at);
+                    return Err(e);
+                }
+            }
+        };
+        buf.truncate(at + got);
+    }
+    Ok(())
 }
 
 /// Reads one length-prefixed frame of at most `max` bytes.
@@ -141,8 +194,51 @@ pub fn read_frame(s: &mut impl Read, max: usize, what: &str) -> Result<Vec<u8>, 
     if n > max {
         return Err(TcprosError::TooLarge(n));
     }
-    let mut buf = vec![0u8; n];
-    s.read_exact(&mut buf).map_err(io_err(what))?;
+    let mut buf = Vec::new();
+    read_growing(s, &mut buf, n).map_err(io_err(what))?;
+    Ok(buf)
+}
+
+/// A [`Read`] over a socket whose reads all end by `deadline` (each read's timeout is what is
+/// left), so a peer cannot stretch a frame by trickling bytes.
+struct ByDeadline<'a> {
+    s: &'a mut TcpStream,
+    deadline: Instant,
+}
+
+impl Read for ByDeadline<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let left = self.deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::Error::new(std::io::ErrorKind::TimedOut, "deadline passed"));
+        }
+        self.s.set_read_timeout(Some(left))?;
+        self.s.read(buf)
+    }
+}
+
+/// [`read_frame`] on a socket, the whole frame by `deadline` (`None`: waits for the first byte
+/// as long as it takes, then the rest within [`REQUEST_TIMEOUT`]).
+fn read_frame_by(s: &mut TcpStream, max: usize, deadline: Option<Instant>, what: &str) -> Result<Vec<u8>, TcprosError> {
+    let mut first = [0u8; 1];
+    match deadline {
+        Some(d) => ByDeadline { s, deadline: d }.read_exact(&mut first),
+        None => {
+            let _ = s.set_read_timeout(None);
+            s.read_exact(&mut first)
+        }
+    }
+    .map_err(io_err(what))?;
+    let deadline = deadline.unwrap_or_else(|| Instant::now() + REQUEST_TIMEOUT);
+    let mut r = ByDeadline { s, deadline };
+    let mut rest = [0u8; 3];
+    r.read_exact(&mut rest).map_err(io_err(what))?;
+    let n = u32::from_le_bytes([first[0], rest[0], rest[1], rest[2]]) as usize;
+    if n > max {
+        return Err(TcprosError::TooLarge(n));
+    }
+    let mut buf = Vec::new();
+    read_growing(&mut r, &mut buf, n).map_err(io_err(what))?;
     Ok(buf)
 }
 
@@ -154,13 +250,17 @@ fn write_frame(s: &mut impl Write, body: &[u8], what: &str) -> Result<(), Tcpros
 }
 
 /// What the node's listener dispatches incoming connections to.
-#[derive(Default)]
 pub struct Dispatch {
     topics: Mutex<BTreeMap<String, Arc<PublisherShared>>>,
     services: Mutex<BTreeMap<String, Arc<ServiceShared>>>,
     /// The node's name (`callerid` of its headers).
     pub caller_id: String,
     next_id: AtomicU64,
+    /// Connections in their handshake, and served.
+    handshakes: Arc<Gate>,
+    serving: Arc<Gate>,
+    /// Connections closed at once for a cap, in all.
+    refused: AtomicU64,
 }
 
 /// Bus statistics of one connection (for getBusInfo).
@@ -181,7 +281,15 @@ pub struct ConnectionInfo {
 impl Dispatch {
     /// An empty dispatcher for a node.
     pub fn new(caller_id: &str) -> Arc<Self> {
-        Arc::new(Self { caller_id: caller_id.into(), ..Default::default() })
+        Arc::new(Self {
+            topics: Mutex::default(),
+            services: Mutex::default(),
+            caller_id: caller_id.into(),
+            next_id: AtomicU64::new(0),
+            handshakes: Gate::new(MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST),
+            serving: Gate::new(MAX_CONNECTIONS, MAX_CONNECTIONS_PER_HOST),
+            refused: AtomicU64::new(0),
+        })
     }
 
     fn next_id(&self) -> u64 {
@@ -206,18 +314,43 @@ impl Dispatch {
         out
     }
 
+    /// Connections closed at once because a cap was reached, in all.
+    pub fn refused(&self) -> u64 {
+        self.refused.load(Ordering::Relaxed)
+    }
+
+    fn refuse_over_cap(&self, what: &str) {
+        let k = self.refused.fetch_add(1, Ordering::Relaxed) + 1;
+        if k.is_power_of_two() {
+            eprintln!("ferrobase: {}: closed a TCPROS connection: {what} ({k} so far)", self.caller_id);
+        }
+    }
+
     /// Whether this node publishes `topic`.
     pub fn publishes(&self, topic: &str) -> bool {
         self.topics.lock().unwrap_or_else(|e| e.into_inner()).contains_key(topic)
     }
 
-    /// Serves one accepted connection: the handshake (with a timeout), then the topic or service.
-    fn serve(self: &Arc<Self>, mut s: TcpStream) {
-        let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
+    /// Connections open now: in their handshake, and served.
+    pub fn open_connections(&self) -> (usize, usize) {
+        (self.handshakes.open(), self.serving.open())
+    }
+
+    /// Serves one accepted connection: the handshake (by a deadline), then the topic or service.
+    fn serve(self: &Arc<Self>, mut s: TcpStream, ip: IpAddr, handshake: Pass) {
         let _ = s.set_nodelay(true);
-        let h = match Header::read(&mut s) {
+        let h = match Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT) {
             Ok(h) => h,
             Err(_) => return,
+        };
+        drop(handshake);
+        let _serving = match self.serving.enter(ip) {
+            Ok(p) => p,
+            Err(full) => {
+                self.refuse_over_cap(&full.to_string());
+                refuse(&mut s, &format!("too many connections: {full}"));
+                return;
+            }
         };
         if let Some(topic) = h.get("topic") {
             let p = self.topics.lock().unwrap_or_else(|e| e.into_inner()).get(topic).cloned();
@@ -263,9 +396,28 @@ impl Listener {
                     if stop2.load(Ordering::Relaxed) {
                         break;
                     }
-                    let Ok(s) = s else { continue };
+                    let s = match s {
+                        Ok(s) => s,
+                        Err(e) => {
+                            // EMFILE and the like: retrying at once would spin.
+                            dispatch.refuse_over_cap(&format!("accept failed: {e}"));
+                            std::thread::sleep(ACCEPT_BACKOFF);
+                            continue;
+                        }
+                    };
+                    let Ok(peer) = s.peer_addr() else { continue };
+                    // Taken here, before a thread is started, so a flood costs no thread each.
+                    let pass = match dispatch.handshakes.enter(peer.ip()) {
+                        Ok(p) => p,
+                        Err(full) => {
+                            dispatch.refuse_over_cap(&format!("handshakes: {full}"));
+                            continue; // dropping `s` closes it
+                        }
+                    };
                     let d = dispatch.clone();
-                    let _ = std::thread::Builder::new().name("tcpros-conn".into()).spawn(move || d.serve(s));
+                    let _ = std::thread::Builder::new()
+                        .name("tcpros-conn".into())
+                        .spawn(move || d.serve(s, peer.ip(), pass));
                 }
             })
             .map_err(io_err("starting the TCPROS thread"))?;
@@ -581,7 +733,7 @@ pub fn subscribe_to<M: RosMessage>(
         ("tcp_nodelay", "1"),
     ]);
     s.write_all(&h.encode()).map_err(io_err(format!("handshake with {sa}")))?;
-    let reply = Header::read(&mut s)?;
+    let reply = Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT)?;
     if let Some(e) = reply.get("error") {
         return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
     }
@@ -601,11 +753,16 @@ pub fn subscribe_to<M: RosMessage>(
         if n > MAX_FRAME {
             return Err(TcprosError::TooLarge(n));
         }
-        let mut buf = vec![0u8; n];
-        match read_exact_polling(&mut s, &mut buf, stop) {
-            Ok(true) => {}
-            Ok(false) => return Ok(()),
-            Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+        // Grown as the bytes arrive: a length prefix alone allocates nothing.
+        let mut buf = Vec::new();
+        while buf.len() < n {
+            let at = buf.len();
+            buf.resize(at + (n - at).min(READ_CHUNK), 0);
+            match read_exact_polling(&mut s, &mut buf[at..], stop) {
+                Ok(true) => {}
+                Ok(false) => return Ok(()),
+                Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+            }
         }
         match M::from_bytes(&buf) {
             Ok(m) => {
@@ -672,9 +829,9 @@ impl ServiceShared {
         if s.write_all(&reply.encode()).is_err() || h.get("probe") == Some("1") {
             return;
         }
-        // Calls until the client closes: persistent connections get every call answered.
-        let _ = s.set_read_timeout(None);
-        while let Ok(req) = read_frame(&mut s, MAX_FRAME, "reading a service request") {
+        // Calls until the client closes: persistent connections get every call answered; each
+        // request, once begun, must be complete within REQUEST_TIMEOUT.
+        while let Ok(req) = read_frame_by(&mut s, MAX_FRAME, None, "reading a service request") {
             let (ok, body) = match (self.handler)(&req) {
                 Ok(b) => (1u8, b),
                 // a failed call answers ok = 0 and the error text as the frame
@@ -726,14 +883,16 @@ pub fn call_service<S: RosService>(
     let h =
         Header::from_pairs(&[("callerid", caller_id), ("service", name), ("md5sum", S::md5()), ("persistent", "0")]);
     s.write_all(&h.encode()).map_err(io_err("service handshake"))?;
-    let reply = Header::read(&mut s)?;
+    let reply = Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT)?;
     if let Some(e) = reply.get("error") {
         return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
     }
     write_frame(&mut s, &req.to_bytes(), "sending a service request")?;
+    // The whole response within 30 s of the request, however the server trickles it.
+    let mut r = ByDeadline { s: &mut s, deadline: Instant::now() + Duration::from_secs(30) };
     let mut ok = [0u8; 1];
-    s.read_exact(&mut ok).map_err(io_err("reading a service response"))?;
-    let body = read_frame(&mut s, MAX_FRAME, "reading a service response")?;
+    r.read_exact(&mut ok).map_err(io_err("reading a service response"))?;
+    let body = read_frame(&mut r, MAX_FRAME, "reading a service response")?;
     if ok[0] != 1 {
         return Err(TcprosError::Service(String::from_utf8_lossy(&body).into_owned()));
     }

@@ -20,13 +20,14 @@
 //!   instructions and the XML declaration are understood; `<!DOCTYPE>` is refused (no entity
 //!   expansion). Raw `\r\n` / `\r` in text become `\n`, as XML requires.
 
+use super::gate::Gate;
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::io::{self, Read, Write};
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -35,8 +36,10 @@ use std::time::{Duration, Instant};
 pub const MAX_DEPTH: usize = 64;
 /// Largest response body [`call`] reads.
 pub const MAX_RESPONSE_BYTES: usize = 256 << 20;
-/// Largest request body a [`Server`] reads.
-pub const MAX_REQUEST_BYTES: usize = 64 << 20;
+/// Largest request body a [`Server`] reads (slave API requests are small: a `publisherUpdate`
+/// naming 256 publishers is ~20 KB); with [`MAX_CONNECTIONS`], what a server can be made to
+/// buffer in all is bounded by their product.
+pub const MAX_REQUEST_BYTES: usize = 1 << 20;
 /// Largest HTTP header block (request or response) read.
 pub const MAX_HEADER_BYTES: usize = 64 << 10;
 /// A server connection's read and write timeout (an idle keep-alive connection is closed after it).
@@ -45,6 +48,8 @@ pub const SERVER_IO_TIMEOUT: Duration = Duration::from_secs(10);
 pub const SERVER_REQUEST_DEADLINE: Duration = Duration::from_secs(30);
 /// Connections a [`Server`] serves at once; more are answered `503` and closed.
 pub const MAX_CONNECTIONS: usize = 256;
+/// Connections from one address a [`Server`] serves at once (so one host cannot take them all).
+pub const MAX_CONNECTIONS_PER_HOST: usize = 128;
 
 /// Fault code for an unparsable request (the xmlrpc-epi "specification for fault code
 /// interoperability", which Python's `xmlrpc.server` also uses).
@@ -1187,6 +1192,13 @@ impl HttpReader {
         deadline_after_first_byte: Option<Duration>,
     ) -> Result<Option<Vec<u8>>, HttpErr> {
         loop {
+            // The deadline runs from the first byte, blank lines included: CR/LF trickled
+            // before a request do not keep the connection open past it.
+            if !self.available().is_empty() {
+                if let (Some(d), None) = (deadline_after_first_byte, self.deadline) {
+                    self.deadline = Some(Instant::now() + d);
+                }
+            }
             // Empty lines before a message are ignored (RFC 9112 §2.2).
             while let Some(&c) = self.available().first() {
                 if c == b'\r' || c == b'\n' {
@@ -1196,11 +1208,6 @@ impl HttpReader {
                 }
             }
             let n = self.available().len();
-            if n > 0 {
-                if let (Some(d), None) = (deadline_after_first_byte, self.deadline) {
-                    self.deadline = Some(Instant::now() + d);
-                }
-            }
             if let Some(end) = find_head_end(self.available()) {
                 return Ok(Some(self.take(end)));
             }
@@ -1386,6 +1393,18 @@ fn is_timeout(e: &io::Error) -> bool {
 /// resolved address in turn), sending and reading the response. Name resolution itself uses the
 /// system resolver and is not bounded by it.
 pub fn call(uri: &str, method: &str, params: &[Value], timeout: Duration) -> Result<Value, XmlRpcError> {
+    call_limited(uri, method, params, timeout, MAX_RESPONSE_BYTES)
+}
+
+/// [`call`] with a response body of at most `max_response` bytes (a peer's answer that should
+/// be small, such as `requestTopic`'s, cannot make the caller buffer [`MAX_RESPONSE_BYTES`]).
+pub fn call_limited(
+    uri: &str,
+    method: &str,
+    params: &[Value],
+    timeout: Duration,
+    max_response: usize,
+) -> Result<Value, XmlRpcError> {
     let target = HttpUri::parse(uri)?;
     // Clamped so that the deadline arithmetic cannot overflow (a year is "no timeout").
     let timeout = timeout.clamp(Duration::from_millis(1), Duration::from_secs(365 * 86_400));
@@ -1464,7 +1483,7 @@ pub fn call(uri: &str, method: &str, params: &[Value], timeout: Duration) -> Res
         }
         let framing = head.framing().map_err(bad)?.unwrap_or(Framing::ToEof);
         head.content_encoding_ok().map_err(bad)?;
-        let body = reader.read_body(framing, MAX_RESPONSE_BYTES).map_err(map_http)?;
+        let body = reader.read_body(framing, max_response.min(MAX_RESPONSE_BYTES)).map_err(map_http)?;
         if status != 200 {
             let excerpt: String = String::from_utf8_lossy(&body).trim().chars().take(200).collect();
             let reason = if excerpt.is_empty() { reason } else { format!("{reason}: {excerpt}") };
@@ -1488,7 +1507,7 @@ struct Shared {
     /// Clones of the open connections' sockets, to wake them at shutdown.
     conns: Mutex<HashMap<u64, TcpStream>>,
     next_id: AtomicU64,
-    active: AtomicUsize,
+    gate: Arc<Gate>,
 }
 
 /// An XML-RPC server: one accept thread, one thread per connection (read/write timeouts of
@@ -1515,7 +1534,7 @@ impl Server {
             stop: AtomicBool::new(false),
             conns: Mutex::new(HashMap::new()),
             next_id: AtomicU64::new(0),
-            active: AtomicUsize::new(0),
+            gate: Gate::new(MAX_CONNECTIONS, MAX_CONNECTIONS_PER_HOST),
         });
         let sh = Arc::clone(&shared);
         let accept = std::thread::Builder::new()
@@ -1573,7 +1592,7 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
         if shared.stop.load(Ordering::SeqCst) {
             break;
         }
-        let mut stream = match incoming {
+        let stream = match incoming {
             Ok(s) => s,
             Err(_) => {
                 // E.g. out of file descriptors: back off instead of spinning.
@@ -1581,16 +1600,18 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
                 continue;
             }
         };
-        if shared.active.load(Ordering::SeqCst) >= MAX_CONNECTIONS {
-            let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
-            let _ = write_plain(&mut stream, 503, "Service Unavailable", "too many connections");
-            continue;
-        }
+        let Ok(peer) = stream.peer_addr() else { continue };
+        let pass = match shared.gate.enter(peer.ip()) {
+            Ok(p) => p,
+            Err(full) => {
+                refuse_at_once(stream, &full.to_string());
+                continue;
+            }
+        };
         let id = shared.next_id.fetch_add(1, Ordering::SeqCst);
         if let (Ok(clone), Ok(mut conns)) = (stream.try_clone(), shared.conns.lock()) {
             conns.insert(id, clone);
         }
-        shared.active.fetch_add(1, Ordering::SeqCst);
         let sh = Arc::clone(&shared);
         let h = Arc::clone(&handler);
         let spawned = std::thread::Builder::new().name("xmlrpc-conn".into()).spawn(move || {
@@ -1598,15 +1619,28 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
             if let Ok(mut conns) = sh.conns.lock() {
                 conns.remove(&id);
             }
-            sh.active.fetch_sub(1, Ordering::SeqCst);
+            drop(pass);
         });
         if spawned.is_err() {
             if let Ok(mut conns) = shared.conns.lock() {
                 conns.remove(&id);
             }
-            shared.active.fetch_sub(1, Ordering::SeqCst);
         }
     }
+}
+
+/// Answers `503` without waiting (a non-blocking write of what the socket takes) and closes:
+/// the accept thread never blocks on a peer over a cap.
+fn refuse_at_once(mut stream: TcpStream, why: &str) {
+    let body = format!("too many connections: {why}\n");
+    let resp = format!(
+        "HTTP/1.1 503 Service Unavailable\r\nServer: ferrobase\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    if stream.set_nonblocking(true).is_ok() {
+        let _ = stream.write(resp.as_bytes());
+    }
+    let _ = stream.shutdown(Shutdown::Both);
 }
 
 fn reason_phrase(status: u16) -> &'static str {
@@ -2181,7 +2215,7 @@ mod tests {
         // A timeout shorter than the handler.
         assert!(matches!(call(&uri, "sleep", &[], Duration::from_millis(50)), Err(XmlRpcError::Timeout { .. })));
         // Large bodies.
-        let big = s(&"x".repeat(3 << 20));
+        let big = s(&"x".repeat(MAX_REQUEST_BYTES - 1024));
         assert_eq!(call(&uri, "echo", std::slice::from_ref(&big), t).unwrap(), Value::Array(vec![big]));
         // multicall
         let mc = Value::Array(vec![
