@@ -227,7 +227,8 @@ fn persistent_service_connection_answers_every_call() {
 /// the TCPROS handshake by hand, then sends the frames of each stage (argv after the topic; the
 /// first at once, each later one after a line on stdin), printing `sent <stage>` after each.
 /// Frame kinds: `valid:TAG` (genpy-serialised, `frame_id` TAG, ranges [1, 2, 3]), `bad_len` (60
-/// bytes whose `ranges` claims 0xFFFFFFFF floats), `trailing:TAG` (valid plus 3 bytes).
+/// bytes whose `ranges` claims 0xFFFFFFFF floats), `trailing:TAG` (valid plus 3 bytes); `reset`
+/// resets the connection (RST) and waits for the subscriber to connect again.
 const RAW_PUBLISHER: &str = r#"
 import io, os, socket, struct, sys, threading, xmlrpc.client
 from xmlrpc.server import SimpleXMLRPCServer
@@ -249,7 +250,7 @@ code, msg, _ = xmlrpc.client.ServerProxy(master).registerPublisher(name, topic, 
 assert code == 1, msg
 print('registered', uri, flush=True)
 
-conn, _ = tcp.accept()
+conn = None
 def recv_exact(n):
     b = b''
     while len(b) < n:
@@ -258,20 +259,30 @@ def recv_exact(n):
             raise SystemExit('the subscriber closed the connection')
         b += c
     return b
-body = recv_exact(struct.unpack('<I', recv_exact(4))[0])
-fields, i = {}, 0
-while i < len(body):
-    n = struct.unpack_from('<I', body, i)[0]
-    k, v = body[i + 4:i + 4 + n].decode().split('=', 1)
-    fields[k], i = v, i + 4 + n
-assert fields['md5sum'] == LaserScan._md5sum, fields
 def field(k, v):
     b = ('%s=%s' % (k, v)).encode()
     return struct.pack('<I', len(b)) + b
-reply = (field('callerid', name) + field('md5sum', LaserScan._md5sum) + field('type', LaserScan._type)
-         + field('message_definition', LaserScan._full_text) + field('latching', '0'))
-conn.sendall(struct.pack('<I', len(reply)) + reply)
-print('connected', fields['callerid'], flush=True)
+def accept_subscriber():
+    global conn
+    conn, _ = tcp.accept()
+    body = recv_exact(struct.unpack('<I', recv_exact(4))[0])
+    fields, i = {}, 0
+    while i < len(body):
+        n = struct.unpack_from('<I', body, i)[0]
+        k, v = body[i + 4:i + 4 + n].decode().split('=', 1)
+        fields[k], i = v, i + 4 + n
+    assert fields['md5sum'] == LaserScan._md5sum, fields
+    reply = (field('callerid', name) + field('md5sum', LaserScan._md5sum) + field('type', LaserScan._type)
+             + field('message_definition', LaserScan._full_text) + field('latching', '0'))
+    conn.sendall(struct.pack('<I', len(reply)) + reply)
+    print('connected', fields['callerid'], flush=True)
+def reset():
+    # An RST, as a crashed link or a cut cable gives, then the next subscriber connection.
+    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
+    conn.close()
+    accept_subscriber()
+    return None
+accept_subscriber()
 
 def valid(tag):
     m = LaserScan(angle_min=-1.0, angle_max=1.0, angle_increment=1.0, range_max=10.0, ranges=[1.0, 2.0, 3.0])
@@ -290,8 +301,11 @@ for k, stage in enumerate(stages):
         sys.stdin.readline()
     for item in stage.split(','):
         kind, _, tag = item.partition(':')
-        frame = {'valid': lambda: valid(tag), 'bad_len': bad_len, 'trailing': lambda: valid(tag) + b'\x01\x02\x03'}[kind]()
-        conn.sendall(struct.pack('<I', len(frame)) + frame)
+        kinds = {'valid': lambda: valid(tag), 'bad_len': bad_len, 'trailing': lambda: valid(tag) + b'\x01\x02\x03',
+                 'reset': reset}
+        frame = kinds[kind]()
+        if frame is not None:
+            conn.sendall(struct.pack('<I', len(frame)) + frame)
     print('sent', stage, flush=True)
 sys.stdin.readline()
 "#;
@@ -384,6 +398,27 @@ fn malformed_messages_are_counted_and_reported() {
     assert!(err.contains("3 bytes left over") && err.contains("(3 so far)"), "{err}");
     let tags: Vec<String> = s.scans.lock().unwrap().iter().map(|(t, _)| t.clone()).collect();
     assert_eq!(tags, ["first", "second", "third"]);
+}
+
+/// Regression (issue 27): a subscription whose connection was reset stayed down until the next
+/// `publisherUpdate`; it is now connected again with roscpp's back-off, and delivery resumes.
+#[test]
+fn a_reset_subscription_connects_again() {
+    let core = Roscore::start();
+    let topic = "/robust/scan_reset";
+    let stages = ["valid:before", "reset", "valid:after"];
+    let mut s = raw_publisher_and_subscriber(&core, "/robust_reset_sub", topic, &stages);
+    s.publisher.line("sent valid:before", PEER_TIMEOUT);
+    let tags = |s: &ScanSetup| s.scans.lock().unwrap().iter().map(|(t, _)| t.clone()).collect::<Vec<_>>();
+    wait_until(PEER_TIMEOUT, || format!("the first scan; got {:?}", tags(&s)), || tags(&s).len() == 1);
+    s.publisher.tell("next");
+    // The publisher sees the same subscriber connect again, with no publisherUpdate in between.
+    assert_eq!(s.publisher.line("connected", PEER_TIMEOUT), "connected /robust_reset_sub");
+    s.publisher.line("sent reset", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    s.publisher.line("sent valid:after", PEER_TIMEOUT);
+    wait_until(PEER_TIMEOUT, || format!("the scan after the reset; got {:?}", tags(&s)), || tags(&s).len() == 2);
+    assert_eq!(tags(&s), ["before", "after"]);
 }
 
 // ---------------------------------------------------------------------------------------------

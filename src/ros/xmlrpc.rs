@@ -1508,11 +1508,44 @@ struct Shared {
     conns: Mutex<HashMap<u64, TcpStream>>,
     next_id: AtomicU64,
     gate: Arc<Gate>,
+    limits: ServerLimits,
+}
+
+/// What a [`Server`] gives its peers, at most.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ServerLimits {
+    /// Read and write timeout of a connection; an idle keep-alive connection is closed after it
+    /// (default: [`SERVER_IO_TIMEOUT`]).
+    pub io_timeout: Duration,
+    /// A request, from its first byte, must be complete within this (default:
+    /// [`SERVER_REQUEST_DEADLINE`]).
+    pub request_deadline: Duration,
+    /// Largest request body (default: [`MAX_REQUEST_BYTES`]).
+    pub max_request_bytes: usize,
+    /// Connections served at once (default: [`MAX_CONNECTIONS`]).
+    pub max_connections: usize,
+    /// Connections from one address served at once (default: [`MAX_CONNECTIONS_PER_HOST`]).
+    pub max_connections_per_host: usize,
+}
+
+impl Default for ServerLimits {
+    fn default() -> Self {
+        Self {
+            io_timeout: SERVER_IO_TIMEOUT,
+            request_deadline: SERVER_REQUEST_DEADLINE,
+            max_request_bytes: MAX_REQUEST_BYTES,
+            max_connections: MAX_CONNECTIONS,
+            max_connections_per_host: MAX_CONNECTIONS_PER_HOST,
+        }
+    }
 }
 
 /// An XML-RPC server: one accept thread, one thread per connection (read/write timeouts of
-/// [`SERVER_IO_TIMEOUT`], so an idle or slow client only holds its own thread), HTTP/1.0 and 1.1
-/// with keep-alive, `system.multicall`. Stopped by [`Server::shutdown`] or on drop.
+/// [`SERVER_IO_TIMEOUT`], so an idle or slow client only holds its own thread; a request complete
+/// within [`SERVER_REQUEST_DEADLINE`] of its first byte), at most [`MAX_CONNECTIONS`] at once and
+/// [`MAX_CONNECTIONS_PER_HOST`] from one address (more are answered `503` without the accept
+/// thread waiting), HTTP/1.0 and 1.1 with keep-alive, `system.multicall`. Stopped by
+/// [`Server::shutdown`] or on drop.
 pub struct Server {
     local: SocketAddr,
     shared: Arc<Shared>,
@@ -1528,13 +1561,19 @@ impl std::fmt::Debug for Server {
 impl Server {
     /// Binds `addr` (e.g. `0.0.0.0:0` for any free port) and starts serving with `handler`.
     pub fn bind(addr: &str, handler: Handler) -> io::Result<Server> {
+        Self::bind_with(addr, handler, ServerLimits::default())
+    }
+
+    /// [`Server::bind`] with other limits.
+    pub fn bind_with(addr: &str, handler: Handler, limits: ServerLimits) -> io::Result<Server> {
         let listener = TcpListener::bind(addr)?;
         let local = listener.local_addr()?;
         let shared = Arc::new(Shared {
             stop: AtomicBool::new(false),
             conns: Mutex::new(HashMap::new()),
             next_id: AtomicU64::new(0),
-            gate: Gate::new(MAX_CONNECTIONS, MAX_CONNECTIONS_PER_HOST),
+            gate: Gate::new(limits.max_connections, limits.max_connections_per_host),
+            limits,
         });
         let sh = Arc::clone(&shared);
         let accept = std::thread::Builder::new()
@@ -1695,7 +1734,7 @@ struct Request {
 }
 
 /// Checks a request head: `Err((status, message))` for anything the server will not serve.
-fn check_request(head: &Head) -> Result<Request, (u16, String)> {
+fn check_request(head: &Head, max_body: usize) -> Result<Request, (u16, String)> {
     let parts: Vec<&str> = head.start.split_whitespace().collect();
     let [method, _target, version] = parts[..] else {
         return Err((400, format!("bad request line {:?}", head.start.chars().take(80).collect::<String>())));
@@ -1717,8 +1756,8 @@ fn check_request(head: &Head) -> Result<Request, (u16, String)> {
         Err(m) => return Err((400, m)),
     };
     if let Framing::Length(n) = framing {
-        if n > MAX_REQUEST_BYTES {
-            return Err((413, format!("request body of {n} bytes exceeds {MAX_REQUEST_BYTES}")));
+        if n > max_body {
+            return Err((413, format!("request body of {n} bytes exceeds {max_body}")));
         }
     }
     let expect_continue = !http10 && head.has_token("expect", "100-continue");
@@ -1727,14 +1766,15 @@ fn check_request(head: &Head) -> Result<Request, (u16, String)> {
 
 fn serve_connection(stream: TcpStream, handler: &Handler, shared: &Shared) {
     let _ = stream.set_nodelay(true);
-    let _ = stream.set_write_timeout(Some(SERVER_IO_TIMEOUT));
-    let mut reader = HttpReader::new(stream, SERVER_IO_TIMEOUT, None);
+    let limits = shared.limits;
+    let _ = stream.set_write_timeout(Some(limits.io_timeout));
+    let mut reader = HttpReader::new(stream, limits.io_timeout, None);
     loop {
         if shared.stop.load(Ordering::SeqCst) {
             return;
         }
         reader.deadline = None;
-        let head = match reader.read_head(MAX_HEADER_BYTES, Some(SERVER_REQUEST_DEADLINE)) {
+        let head = match reader.read_head(MAX_HEADER_BYTES, Some(limits.request_deadline)) {
             Ok(Some(h)) => h,
             Ok(None) | Err(HttpErr::Io(_)) | Err(HttpErr::Eof(_)) => return,
             Err(HttpErr::TooLarge(_)) => {
@@ -1746,17 +1786,18 @@ fn serve_connection(stream: TcpStream, handler: &Handler, shared: &Shared) {
                 return;
             }
         };
-        let req = match Head::parse(&head).map_err(|m| (400, m)).and_then(|h| check_request(&h)) {
-            Ok(r) => r,
-            Err((status, msg)) => {
-                let _ = write_plain(&mut reader.stream, status, reason_phrase(status), &msg);
-                return;
-            }
-        };
+        let req =
+            match Head::parse(&head).map_err(|m| (400, m)).and_then(|h| check_request(&h, limits.max_request_bytes)) {
+                Ok(r) => r,
+                Err((status, msg)) => {
+                    let _ = write_plain(&mut reader.stream, status, reason_phrase(status), &msg);
+                    return;
+                }
+            };
         if req.expect_continue && reader.stream.write_all(b"HTTP/1.1 100 Continue\r\n\r\n").is_err() {
             return;
         }
-        let body = match reader.read_body(req.framing, MAX_REQUEST_BYTES) {
+        let body = match reader.read_body(req.framing, limits.max_request_bytes) {
             Ok(b) => b,
             Err(HttpErr::TooLarge(limit)) => {
                 let _ =
@@ -2373,6 +2414,69 @@ mod tests {
         assert!(call(&uri, "sleep", &[], Duration::from_secs(5)).is_ok());
         assert!(th.join().unwrap());
         assert!(t0.elapsed() < Duration::from_millis(750), "{:?}", t0.elapsed());
+    }
+
+    fn short_limits_server() -> Server {
+        let handler: Handler = Arc::new(|_: &str, _: Vec<Value>| Ok(Value::Int(1)));
+        let limits = ServerLimits {
+            io_timeout: Duration::from_millis(800),
+            request_deadline: Duration::from_secs(2),
+            max_connections: 8,
+            max_connections_per_host: 2,
+            ..ServerLimits::default()
+        };
+        Server::bind_with("127.0.0.1:0", handler, limits).unwrap()
+    }
+
+    /// Regression (issue 27): blank lines before a request restarted the idle timeout and never
+    /// started the request deadline, so CR/LF every few hundred ms held a connection for ever.
+    #[test]
+    fn trickled_blank_lines_do_not_outlive_the_request_deadline() {
+        let srv = short_limits_server();
+        let mut c = TcpStream::connect(("127.0.0.1", srv.port())).unwrap();
+        c.set_read_timeout(Some(Duration::from_millis(300))).unwrap();
+        let t0 = Instant::now();
+        let mut closed = false;
+        while !closed && t0.elapsed() < Duration::from_secs(20) {
+            if c.write_all(b"\r\n").is_err() {
+                closed = true;
+                break;
+            }
+            let mut b = [0u8; 64];
+            closed = match c.read(&mut b) {
+                Ok(0) => true,
+                Ok(_) => false,
+                Err(e) => !matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut),
+            };
+        }
+        assert!(closed, "a connection sending only CR/LF was still open after {:?}", t0.elapsed());
+    }
+
+    /// One address gets its share of the connections; the one over it is answered 503 at once
+    /// (the accept thread does not wait for it), and the slot is free again once one closes.
+    #[test]
+    fn connections_per_host_are_capped() {
+        let srv = short_limits_server();
+        let uri = format!("http://127.0.0.1:{}/", srv.port());
+        let held: Vec<TcpStream> = (0..2).map(|_| TcpStream::connect(("127.0.0.1", srv.port())).unwrap()).collect();
+        // The held ones are registered before the next connection is looked at (one accept thread).
+        let mut over = TcpStream::connect(("127.0.0.1", srv.port())).unwrap();
+        over.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut text = String::new();
+        let _ = over.read_to_string(&mut text);
+        assert!(text.starts_with("HTTP/1.1 503"), "{text:?}");
+        assert!(text.contains("connections from 127.0.0.1"), "{text:?}");
+        match call(&uri, "x", &[], Duration::from_secs(5)) {
+            Err(XmlRpcError::HttpStatus { status: 503, .. }) => {}
+            other => panic!("a call over the cap: {other:?}"),
+        }
+        drop(held);
+        // The server sees the EOFs and gives the slots back.
+        let t0 = Instant::now();
+        while call(&uri, "x", &[], Duration::from_secs(5)).is_err() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "the slots were not given back");
+            std::thread::sleep(Duration::from_millis(20));
+        }
     }
 
     #[test]
