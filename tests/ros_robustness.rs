@@ -469,33 +469,6 @@ fn idle_connections_do_not_block_new_subscribers() {
     }
 }
 
-/// A TCPROS subscriber from 127.0.0.2 (another host, as the node sees it): the handshake, then
-/// one message; prints `message <bytes>` or exits with the reason.
-const OTHER_HOST_SUBSCRIBER: &str = r#"
-import socket, struct, sys
-host, port, topic = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-s = socket.socket()
-s.settimeout(20)
-s.bind(('127.0.0.2', 0))
-s.connect((host, port))
-fields = [b'callerid=/other_host', b'topic=' + topic.encode(), b'md5sum=*', b'type=std_msgs/String']
-body = b''.join(struct.pack('<I', len(f)) + f for f in fields)
-s.sendall(struct.pack('<I', len(body)) + body)
-def exact(n):
-    b = b''
-    while len(b) < n:
-        c = s.recv(n - len(b))
-        if not c:
-            raise SystemExit('closed after %d of %d bytes' % (len(b), n))
-        b += c
-    return b
-hdr = exact(struct.unpack('<I', exact(4))[0])
-if b'error=' in hdr:
-    raise SystemExit(hdr.decode('utf8', 'replace'))
-msg = exact(struct.unpack('<I', exact(4))[0])
-print('message', len(msg))
-"#;
-
 /// Whether the server has closed `s` (EOF or reset), waiting at most `wait`.
 fn closed_by_peer(s: &mut TcpStream, wait: Duration) -> bool {
     s.set_read_timeout(Some(wait.max(Duration::from_millis(1)))).expect("setting a read timeout");
@@ -541,7 +514,7 @@ fn a_connection_flood_from_one_host_is_capped_and_others_are_served() {
     assert!(dispatch_pending <= MAX_PENDING_HANDSHAKES_PER_HOST, "{dispatch_pending} handshakes pending");
 
     // Another host is served while the flood holds its share.
-    let out = core.run(PYTHON, &["-c", OTHER_HOST_SUBSCRIBER, &host, &port.to_string(), topic]);
+    let out = core.run(PYTHON, &["tests/ros/other_host.py", "subscribe", &host, &port.to_string(), topic]);
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success() && text.starts_with("message "), "the subscriber from 127.0.0.2 failed:\n{text}");
 
