@@ -7,7 +7,7 @@ use super::slave::{SlaveHandler, SlaveServer};
 use super::tcpros::{advertise_service, subscribe_to, Dispatch, Listener, Publisher, SubStats, TcprosError};
 use super::xmlrpc::{self, Value};
 use std::collections::{BTreeMap, BTreeSet};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Weak};
 use std::time::{Duration, Instant};
 
@@ -503,7 +503,9 @@ fn sleep_unless(stop: &AtomicBool, d: Duration) {
 pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Result<(), NodeError> {
     for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
         let tf = tf.clone();
+        let ignored = AtomicU64::new(0);
         node.subscribe::<super::msgs::tf2_msgs::TFMessage>(topic, move |m| {
+            let now = super::msgs::Time::now().to_secs_f64();
             let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
             for t in m.transforms {
                 let tr = &t.transform;
@@ -514,8 +516,12 @@ pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Resu
                     translation: [tr.translation.x, tr.translation.y, tr.translation.z],
                     rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
                 };
-                if let Err(e) = b.insert(st, is_static) {
-                    eprintln!("ferrobase: ignoring a transform: {e}");
+                if let Err(e) = b.insert_received(st, is_static, now) {
+                    // Logged at the 1st, 2nd, 4th, 8th… (a flood of bad transforms is no log flood).
+                    let k = ignored.fetch_add(1, Ordering::Relaxed) + 1;
+                    if k.is_power_of_two() {
+                        eprintln!("ferrobase: {topic}: {e} ({k} ignored so far)");
+                    }
                 }
             }
         })?;

@@ -29,6 +29,17 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// tf2's default cache length, seconds.
 pub const DEFAULT_CACHE_TIME: f64 = 10.0;
+/// The longest chain from a frame to its root (tf2's `MAX_GRAPH_DEPTH`); a transform making a
+/// longer one is refused.
+pub const MAX_GRAPH_DEPTH: usize = 1000;
+/// Frames a buffer knows, at most (a flood of new frame ids is refused beyond).
+pub const MAX_FRAMES: usize = 10_000;
+/// Samples one dynamic link keeps, at most (1 kHz over the default cache time); the oldest go.
+pub const MAX_SAMPLES_PER_LINK: usize = 10_000;
+/// How far ahead of the receiver's clock a dynamic transform may be stamped, seconds, in
+/// [`TfBuffer::insert_received`]: one stamped in 2100 would become its link's newest sample and
+/// make every real one after it "old data", freezing the pose.
+pub const MAX_FUTURE_STAMP: f64 = 10.0;
 
 /// One transform: the pose of frame `child` in frame `parent` at `stamp` (a
 /// `geometry_msgs/TransformStamped` with `header.frame_id` = parent, `child_frame_id` = child).
@@ -223,6 +234,8 @@ pub struct TfBuffer {
     links: HashMap<String, Link>,
     /// Every frame ever named, as parent or child (tf2 never forgets a frame id).
     frames: BTreeSet<String>,
+    /// The receiver's clock at the last [`TfBuffer::insert_received`].
+    last_received: f64,
 }
 
 impl Default for TfBuffer {
@@ -274,7 +287,7 @@ impl TfBuffer {
     /// (or NaN) gives the default.
     pub fn new(cache_time: f64) -> Self {
         let cache_time = if cache_time > 0.0 { cache_time } else { DEFAULT_CACHE_TIME };
-        Self { cache_time, links: HashMap::new(), frames: BTreeSet::new() }
+        Self { cache_time, links: HashMap::new(), frames: BTreeSet::new(), last_received: f64::NEG_INFINITY }
     }
 
     /// The history kept per link, seconds.
@@ -335,9 +348,20 @@ impl TfBuffer {
             rotation: UnitQuaternion::new_unchecked(q / norm),
         };
 
+        let new_frames = [parent, child].iter().filter(|f| !self.frames.contains(**f)).count();
+        if self.frames.len() + new_frames > MAX_FRAMES {
+            return Err(TfError::Invalid(format!("ignoring {}: the buffer already has {MAX_FRAMES} frames", what())));
+        }
         // Parent below child: walking up from the parent reaches the child.
         let mut cur = parent;
-        for _ in 0..=self.links.len() {
+        for depth in 0..=self.links.len() {
+            if depth >= MAX_GRAPH_DEPTH {
+                return Err(TfError::Invalid(format!(
+                    "ignoring {}: [{}] is {MAX_GRAPH_DEPTH} links from its root already",
+                    what(),
+                    parent
+                )));
+            }
             if cur == child {
                 return Err(TfError::Invalid(format!(
                     "TF_LOOP: ignoring {}: [{}] is already a descendant of [{}]",
@@ -398,7 +422,9 @@ impl TfBuffer {
                             _ => samples.insert(i, sample),
                         }
                         let newest = samples.back().map_or(sample.stamp, |s| s.stamp);
-                        while samples.front().is_some_and(|s| s.stamp + cache_time < newest) {
+                        while samples.front().is_some_and(|s| s.stamp + cache_time < newest)
+                            || samples.len() > MAX_SAMPLES_PER_LINK
+                        {
                             samples.pop_front();
                         }
                     }
@@ -411,6 +437,28 @@ impl TfBuffer {
             }
         }
         Ok(())
+    }
+
+    /// [`TfBuffer::insert`] of a transform received at `now` (the receiver's clock, seconds), as
+    /// `tf2_ros::TransformListener` does it: a clock earlier than at the last call clears the
+    /// buffer first (time jumped back); a dynamic transform stamped more than
+    /// [`MAX_FUTURE_STAMP`] after `now` is refused.
+    pub fn insert_received(&mut self, t: StampedTransform, is_static: bool, now: f64) -> Result<(), TfError> {
+        if now < self.last_received {
+            self.clear();
+        }
+        self.last_received = now;
+        if !is_static && t.stamp > now + MAX_FUTURE_STAMP {
+            return Err(TfError::Invalid(format!(
+                "ignoring the transform from [{}] to [{}] at time {:.9}: {:.3} s ahead of this clock ({:.9})",
+                strip_slash(&t.parent),
+                strip_slash(&t.child),
+                t.stamp,
+                t.stamp - now,
+                now
+            )));
+        }
+        self.insert(t, is_static)
     }
 
     /// Drops every dynamic link's data (what `tf2_ros` does when time jumps back); static links and
@@ -946,6 +994,51 @@ mod tests {
         b.insert(tf("odom", "laser", 0.0, [0.0; 3], 0.0), true).unwrap();
         assert_eq!(b.parent("laser"), Some("odom"));
         assert!(b.insert(tf("laser", "odom", 0.0, [0.0; 3], 0.0), true).is_err());
+    }
+
+    /// Regression (issue 27): an odometry transform stamped in 2100 made every later real one
+    /// "old data", and the pose froze.
+    #[test]
+    fn future_stamps_are_refused_and_a_clock_jump_back_clears() {
+        let mut b = TfBuffer::default();
+        b.insert_received(tf("odom", "base_link", 100.0, [1.0, 0.0, 0.0], 0.0), false, 100.0).unwrap();
+        let y2100 = 4.1e9;
+        assert!(b.insert_received(tf("odom", "base_link", y2100, [9.0, 0.0, 0.0], 0.0), false, 100.5).is_err());
+        b.insert_received(tf("odom", "base_link", 101.0, [2.0, 0.0, 0.0], 0.0), false, 101.0).unwrap();
+        assert_pose(&b.lookup("odom", "base_link", None).unwrap(), [2.0, 0.0, 0.0], 0.0);
+        // A little ahead (clocks of two machines) is kept; static transforms have no time.
+        b.insert_received(tf("odom", "base_link", 105.0, [3.0, 0.0, 0.0], 0.0), false, 101.0).unwrap();
+        b.insert_received(tf("base_link", "laser", y2100, [0.1, 0.0, 0.0], 0.0), true, 101.0).unwrap();
+        // The clock jumps back: the dynamic data goes, so the older stamps are taken again.
+        b.insert_received(tf("odom", "base_link", 50.0, [4.0, 0.0, 0.0], 0.0), false, 50.0).unwrap();
+        assert_pose(&b.lookup("odom", "laser", None).unwrap(), [4.1, 0.0, 0.0], 0.0);
+    }
+
+    #[test]
+    fn depth_frames_and_samples_are_bounded() {
+        let mut b = TfBuffer::new(1e9);
+        // A chain of MAX_GRAPH_DEPTH links; one more below its end is refused.
+        for i in 0..MAX_GRAPH_DEPTH {
+            b.insert(tf(&format!("f{i}"), &format!("f{}", i + 1), 0.0, [0.0; 3], 0.0), true).unwrap();
+        }
+        let deep = b.insert(tf(&format!("f{MAX_GRAPH_DEPTH}"), "deeper", 0.0, [0.0; 3], 0.0), true);
+        assert!(matches!(&deep, Err(TfError::Invalid(m)) if m.contains("links from its root")), "{deep:?}");
+        // New frame ids stop at MAX_FRAMES; known ones still update.
+        let mut i = 0;
+        while b.frames().len() < MAX_FRAMES {
+            b.insert(tf("map", &format!("g{i}"), 0.0, [0.0; 3], 0.0), true).unwrap();
+            i += 1;
+        }
+        assert!(b.insert(tf("map", "one_too_many", 0.0, [0.0; 3], 0.0), true).is_err());
+        b.insert(tf("map", "g0", 1.0, [1.0, 0.0, 0.0], 0.0), true).unwrap();
+        // A link keeps at most MAX_SAMPLES_PER_LINK samples, the newest.
+        let mut b = TfBuffer::new(1e9);
+        for k in 0..MAX_SAMPLES_PER_LINK + 10 {
+            b.insert(tf("odom", "base_link", k as f64, [k as f64, 0.0, 0.0], 0.0), false).unwrap();
+        }
+        assert!(b.lookup("odom", "base_link", Some(5.0)).is_err(), "the oldest samples were dropped");
+        let last = (MAX_SAMPLES_PER_LINK + 9) as f64;
+        assert_pose(&b.lookup("odom", "base_link", Some(last)).unwrap(), [last, 0.0, 0.0], 0.0);
     }
 
     #[test]
