@@ -27,6 +27,52 @@ pub enum AmclNodeError {
     Param(String),
 }
 
+/// Why an `initialpose` message was ignored.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InitialPoseError {
+    /// Not in the global frame (amcl's check; an empty frame id is taken as the global frame,
+    /// with amcl's warning).
+    #[error("ignoring initial pose in frame \"{frame}\"; initial poses must be in the global frame, \"{global}\"")]
+    Frame {
+        /// The message's frame.
+        frame: String,
+        /// amcl's `global_frame_id`.
+        global: String,
+    },
+    /// A position, orientation or covariance that is not finite (or an orientation of zero length).
+    #[error("ignoring initial pose: {0} is not finite")]
+    NotFinite(&'static str),
+}
+
+/// The pose and the (xx, yy, aa) variances an `initialpose` message sets, checked as amcl does
+/// (the frame) and for finiteness (a NaN would spread over every particle).
+pub fn initial_pose_of(
+    m: &gm::PoseWithCovarianceStamped,
+    global_frame: &str,
+) -> Result<(Pose2, [f64; 3]), InitialPoseError> {
+    let frame = m.header.frame_id.strip_prefix('/').unwrap_or(&m.header.frame_id);
+    if frame.is_empty() {
+        eprintln!("ferrobase amcl: received an initial pose with an empty frame_id; you should always supply one");
+    } else if frame != global_frame.strip_prefix('/').unwrap_or(global_frame) {
+        return Err(InitialPoseError::Frame { frame: m.header.frame_id.clone(), global: global_frame.into() });
+    }
+    let q = &m.pose.pose;
+    if !(q.position.x.is_finite() && q.position.y.is_finite()) {
+        return Err(InitialPoseError::NotFinite("the position"));
+    }
+    let yaw = q.orientation.yaw();
+    if !yaw.is_finite() {
+        return Err(InitialPoseError::NotFinite("the orientation"));
+    }
+    let cv = &m.pose.covariance;
+    let cov = [cv[0], cv[7], cv[35]];
+    if cov.iter().any(|c| !c.is_finite()) {
+        return Err(InitialPoseError::NotFinite("the covariance"));
+    }
+    Ok((Pose2::new(q.position.x, q.position.y, yaw), cov))
+}
+
 fn pose_msg(p: Pose2) -> gm::Pose {
     gm::Pose { position: gm::Point { x: p.x, y: p.y, z: 0.0 }, orientation: gm::Quaternion::from_yaw(p.yaw) }
 }
@@ -149,15 +195,13 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
             continue;
         };
         if let Some(p) = ib.initial.take() {
-            let q = &p.pose.pose;
-            let cv = &p.pose.covariance;
-            a.set_pose(Pose2::new(q.position.x, q.position.y, q.orientation.yaw()), [cv[0], cv[7], cv[35]]);
-            eprintln!(
-                "ferrobase amcl: initial pose ({:.2}, {:.2}, {:.2})",
-                q.position.x,
-                q.position.y,
-                q.orientation.yaw()
-            );
+            match initial_pose_of(&p, &global_frame) {
+                Ok((pose, cov)) => {
+                    a.set_pose(pose, cov);
+                    eprintln!("ferrobase amcl: initial pose ({:.2}, {:.2}, {:.2})", pose.x, pose.y, pose.yaw);
+                }
+                Err(e) => eprintln!("ferrobase amcl: {e}"),
+            }
         }
         if ib.global {
             a.global_localization();
