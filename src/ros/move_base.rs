@@ -166,6 +166,41 @@ struct Inbox {
     cancels: Vec<am::GoalID>,
 }
 
+/// Goals and cancels an inbox holds between two control cycles, at most (a flood while a cycle
+/// overruns cannot grow it without bound).
+const MAX_INBOX_ACTIONS: usize = 256;
+
+impl Inbox {
+    /// Queues a goal; when full, the oldest goes (a newer goal would preempt it anyway).
+    fn push_goal(&mut self, g: mbm::MoveBaseActionGoal) {
+        if self.goals.len() >= MAX_INBOX_ACTIONS {
+            self.goals.remove(0);
+        }
+        self.goals.push(g);
+    }
+
+    /// Queues a cancel; when full, the oldest cancel naming one goal goes, never a cancel of every
+    /// goal (an empty id: a stop).
+    fn push_cancel(&mut self, c: am::GoalID) {
+        if self.cancels.len() >= MAX_INBOX_ACTIONS {
+            match self.cancels.iter().position(|c| !c.id.is_empty()) {
+                Some(i) => {
+                    self.cancels.remove(i);
+                }
+                // Every queued one cancels every goal stamped up to its stamp (0: every goal).
+                None => {
+                    let zero = Time::default();
+                    self.cancels.retain(|old| !(c.stamp == zero || (old.stamp != zero && old.stamp <= c.stamp)));
+                    if self.cancels.len() >= MAX_INBOX_ACTIONS {
+                        return; // each one left covers the new one
+                    }
+                }
+            }
+        }
+        self.cancels.push(c);
+    }
+}
+
 /// The observation sources of a costmap config: (source name, topic, type, expected_update_rate).
 fn sources(cfg: &CostmapConfig) -> Vec<(String, String, DataType, f64)> {
     let mut out = Vec::new();
@@ -286,10 +321,10 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     {
         let ib = inbox.clone();
         node.subscribe::<mbm::MoveBaseActionGoal>("~goal", move |m| {
-            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(m)
+            ib.lock().unwrap_or_else(|e| e.into_inner()).push_goal(m)
         })?;
         let ib = inbox.clone();
-        node.subscribe::<am::GoalID>("~cancel", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).cancels.push(m))?;
+        node.subscribe::<am::GoalID>("~cancel", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).push_cancel(m))?;
         let ib = inbox.clone();
         node.subscribe::<gm::PoseStamped>("~move_base_simple/goal", move |m| {
             // move_base_simple/goal: a goal with an empty id, stamped now (move_base wraps it the same way).
@@ -298,7 +333,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
-            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
+            ib.lock().unwrap_or_else(|e| e.into_inner()).push_goal(g)
         })?;
         // move_base's own name for it is `move_base_simple/goal` in the node's namespace.
         let ib = inbox.clone();
@@ -308,7 +343,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
-            ib.lock().unwrap_or_else(|e| e.into_inner()).goals.push(g)
+            ib.lock().unwrap_or_else(|e| e.into_inner()).push_goal(g)
         })?;
     }
 
@@ -810,6 +845,44 @@ fn result_msg(s: &super::action::StatusEntry, _node: &str) -> mbm::MoveBaseActio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn cancel(id: &str, sec: u32) -> am::GoalID {
+        am::GoalID { stamp: Time::new(sec, 0), id: id.into() }
+    }
+
+    #[test]
+    fn a_cancel_flood_never_drops_a_cancel_of_every_goal() {
+        let mut ib = Inbox::default();
+        ib.push_cancel(cancel("", 0));
+        for k in 0..2 * MAX_INBOX_ACTIONS {
+            ib.push_cancel(cancel(&format!("g{k}"), 5));
+        }
+        assert_eq!(ib.cancels.len(), MAX_INBOX_ACTIONS);
+        assert!(ib.cancels.iter().any(|c| c.id.is_empty()), "the stop was dropped");
+        assert_eq!(ib.cancels.last().map(|c| c.id.as_str()), Some(&*format!("g{}", 2 * MAX_INBOX_ACTIONS - 1)));
+        // Only cancels of every goal: the queue keeps what covers the rest.
+        let mut ib = Inbox::default();
+        for k in 0..2 * MAX_INBOX_ACTIONS as u32 {
+            ib.push_cancel(cancel("", 10 + k % 7));
+        }
+        assert!(ib.cancels.len() <= MAX_INBOX_ACTIONS);
+        let newest = ib.cancels.iter().map(|c| c.stamp).max().expect("cancels kept");
+        assert_eq!(newest, Time::new(16, 0), "the cancel covering the most goals is kept");
+        ib.push_cancel(cancel("", 0));
+        assert!(ib.cancels.iter().any(|c| c.stamp == Time::default()));
+    }
+
+    #[test]
+    fn a_goal_flood_keeps_the_newest_goals() {
+        let mut ib = Inbox::default();
+        for k in 0..2 * MAX_INBOX_ACTIONS {
+            let mut g = mbm::MoveBaseActionGoal::default();
+            g.goal_id.id = format!("g{k}");
+            ib.push_goal(g);
+        }
+        assert_eq!(ib.goals.len(), MAX_INBOX_ACTIONS);
+        assert_eq!(ib.goals.last().map(|g| g.goal_id.id.as_str()), Some(&*format!("g{}", 2 * MAX_INBOX_ACTIONS - 1)));
+    }
 
     #[test]
     fn costmap_values_are_translated_as_costmap_2d_publishes_them() {
