@@ -231,6 +231,10 @@ pub struct SimpleActionServerCore<G> {
     new_goal_preempt_request: bool,
 }
 
+/// Goals a server tracks at once, at most (actionlib keeps every one for the status list's
+/// timeout); at the cap, the one released longest ago is forgotten first.
+pub const MAX_TRACKERS: usize = 1024;
+
 /// How far ahead of the server's clock a goal or cancel stamp may be (peers' clocks differ a
 /// little); a later stamp is taken as the server's `now`.
 pub const MAX_FUTURE_STAMP: f64 = 5.0;
@@ -290,6 +294,23 @@ impl<G> SimpleActionServerCore<G> {
 
     fn held(&self, key: u64) -> bool {
         self.current == Some(key) || self.next == Some(key)
+    }
+
+    /// Below [`MAX_TRACKERS`] again by forgetting released trackers, the one released longest ago
+    /// first (only the current and the next goal are held, so one can always go).
+    fn make_room(&mut self) {
+        while self.trackers.len() >= MAX_TRACKERS {
+            let oldest = (0..self.trackers.len()).filter(|&i| !self.held(self.trackers[i].key)).min_by(|&a, &b| {
+                let at = |i: usize| self.trackers[i].released_at.unwrap_or(f64::NEG_INFINITY);
+                at(a).total_cmp(&at(b))
+            });
+            match oldest {
+                Some(i) => {
+                    self.trackers.remove(i);
+                }
+                None => return,
+            }
+        }
     }
 
     /// The goal-handle destructor: a tracker neither current nor next starts its timeout now.
@@ -357,6 +378,7 @@ impl<G> SimpleActionServerCore<G> {
             return events;
         }
 
+        self.make_room();
         let goal_id = if id.id.is_empty() {
             self.generate_id(now)
         } else {
@@ -450,6 +472,7 @@ impl<G> SimpleActionServerCore<G> {
             }
         }
         if !id.id.is_empty() && !found {
+            self.make_room();
             let key = self.next_key;
             self.next_key += 1;
             self.trackers.push(Tracker {
@@ -1015,6 +1038,23 @@ mod tests {
         // A little ahead (clock skew between machines) is kept.
         s.on_cancel(gid("", 16.0), 13.0);
         assert_eq!(s.last_cancel_stamp(), 16.0);
+    }
+
+    /// A flood of goals and of cancels naming unknown ids keeps at most MAX_TRACKERS trackers,
+    /// and the current goal stays tracked.
+    #[test]
+    fn trackers_are_bounded_under_a_flood() {
+        let mut s = Server::new("n");
+        s.on_goal(gid("current", 1.0), "C", 1.0);
+        s.accept_new_goal(1.0).unwrap();
+        for k in 0..3 * MAX_TRACKERS {
+            let t = 2.0 + k as f64 * 1e-4;
+            s.on_goal(gid(&format!("g{k}"), t), "G", t);
+            s.on_cancel(gid(&format!("unknown{k}"), 0.0), t);
+        }
+        let list = s.status_list(3.0);
+        assert!(list.len() <= MAX_TRACKERS, "{} trackers", list.len());
+        assert!(list.iter().any(|e| e.goal_id.id == "current"));
     }
 
     #[test]
