@@ -249,6 +249,53 @@ fn write_frame(s: &mut impl Write, body: &[u8], what: &str) -> Result<(), Tcpros
     s.write_all(&out).map_err(io_err(what))
 }
 
+/// TCP keep-alive as roscpp sets it on topic connections: probes after [`KEEPALIVE_IDLE_S`] s
+/// of silence, every [`KEEPALIVE_INTERVAL_S`] s, [`KEEPALIVE_PROBES`] of them; a peer that
+/// vanished (power lost, cable cut) then ends the connection, and the subscription is tried
+/// again, instead of a read waiting on a dead socket for ever.
+pub const KEEPALIVE_IDLE_S: i32 = 60;
+/// See [`KEEPALIVE_IDLE_S`].
+pub const KEEPALIVE_INTERVAL_S: i32 = 10;
+/// See [`KEEPALIVE_IDLE_S`].
+pub const KEEPALIVE_PROBES: i32 = 9;
+
+#[cfg(target_os = "linux")]
+mod keepalive {
+    use std::net::TcpStream;
+    use std::os::fd::AsRawFd;
+
+    extern "C" {
+        fn setsockopt(fd: i32, level: i32, name: i32, value: *const std::ffi::c_void, len: u32) -> i32;
+    }
+    pub(super) const SOL_SOCKET: i32 = 1;
+    pub(super) const SO_KEEPALIVE: i32 = 9;
+    pub(super) const IPPROTO_TCP: i32 = 6;
+    pub(super) const TCP_KEEPIDLE: i32 = 4;
+    pub(super) const TCP_KEEPINTVL: i32 = 5;
+    pub(super) const TCP_KEEPCNT: i32 = 6;
+
+    /// Sets the options; a failure leaves the socket as it was (keep-alive is a help, not a need).
+    pub(super) fn set(s: &TcpStream) {
+        let fd = s.as_raw_fd();
+        for (level, name, value) in [
+            (SOL_SOCKET, SO_KEEPALIVE, 1),
+            (IPPROTO_TCP, TCP_KEEPIDLE, super::KEEPALIVE_IDLE_S),
+            (IPPROTO_TCP, TCP_KEEPINTVL, super::KEEPALIVE_INTERVAL_S),
+            (IPPROTO_TCP, TCP_KEEPCNT, super::KEEPALIVE_PROBES),
+        ] {
+            let v: i32 = value;
+            // SAFETY: `fd` is the open socket `s` borrows for the whole call; `value` points to
+            // an i32 that outlives the call, and the length passed is its size.
+            let _ = unsafe { setsockopt(fd, level, name, (&v as *const i32).cast(), 4) };
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+mod keepalive {
+    pub(super) fn set(_: &std::net::TcpStream) {}
+}
+
 /// What the node's listener dispatches incoming connections to.
 pub struct Dispatch {
     topics: Mutex<BTreeMap<String, Arc<PublisherShared>>>,
@@ -575,6 +622,7 @@ impl PublisherShared {
         if s.write_all(&reply.encode()).is_err() {
             return;
         }
+        keepalive::set(&s);
         let queue = Arc::new(SubQueue::new(self.queue));
         let alive = Arc::new(AtomicBool::new(true));
         if self.latch {
@@ -723,6 +771,7 @@ pub fn subscribe_to<M: RosMessage>(
     let mut s = TcpStream::connect_timeout(&sa, HANDSHAKE_TIMEOUT)
         .map_err(io_err(format!("connecting to {sa} for {topic}")))?;
     let _ = s.set_nodelay(true);
+    keepalive::set(&s);
     let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
     let h = Header::from_pairs(&[
         ("callerid", caller_id),
@@ -915,6 +964,30 @@ mod tests {
         assert!(Header::decode(&[1, 0]).is_err());
         let huge = (u32::MAX).to_le_bytes();
         assert!(matches!(read_frame(&mut &huge[..], MAX_HEADER, "t"), Err(TcprosError::TooLarge(_))));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn topic_sockets_get_roscpps_keepalive() {
+        use std::os::fd::AsRawFd;
+        extern "C" {
+            fn getsockopt(fd: i32, level: i32, name: i32, value: *mut std::ffi::c_void, len: *mut u32) -> i32;
+        }
+        let l = TcpListener::bind("127.0.0.1:0").unwrap();
+        let s = TcpStream::connect(l.local_addr().unwrap()).unwrap();
+        keepalive::set(&s);
+        let get = |level: i32, name: i32| {
+            let (mut v, mut len) = (0i32, 4u32);
+            // SAFETY: the socket is open; `v` and `len` are valid for writes of their sizes.
+            let r = unsafe { getsockopt(s.as_raw_fd(), level, name, (&mut v as *mut i32).cast(), &mut len) };
+            assert_eq!(r, 0);
+            v
+        };
+        use keepalive::*;
+        assert_eq!(get(SOL_SOCKET, SO_KEEPALIVE), 1);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPIDLE), KEEPALIVE_IDLE_S);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPINTVL), KEEPALIVE_INTERVAL_S);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPCNT), KEEPALIVE_PROBES);
     }
 
     #[test]
