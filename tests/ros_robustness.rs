@@ -228,7 +228,8 @@ fn persistent_service_connection_answers_every_call() {
 /// first at once, each later one after a line on stdin), printing `sent <stage>` after each.
 /// Frame kinds: `valid:TAG` (genpy-serialised, `frame_id` TAG, ranges [1, 2, 3]), `bad_len` (60
 /// bytes whose `ranges` claims 0xFFFFFFFF floats), `trailing:TAG` (valid plus 3 bytes); `reset`
-/// resets the connection (RST) and waits for the subscriber to connect again.
+/// resets the connection (RST) and waits for the subscriber to connect again; `huge` sends the
+/// length prefix of a 100 MiB scan and waits likewise.
 const RAW_PUBLISHER: &str = r#"
 import io, os, socket, struct, sys, threading, xmlrpc.client
 from xmlrpc.server import SimpleXMLRPCServer
@@ -276,6 +277,11 @@ def accept_subscriber():
              + field('message_definition', LaserScan._full_text) + field('latching', '0'))
     conn.sendall(struct.pack('<I', len(reply)) + reply)
     print('connected', fields['callerid'], flush=True)
+def huge():
+    # The length prefix of a 100 MiB LaserScan and a few bytes of it; then the next connection.
+    conn.sendall(struct.pack('<I', 100 << 20) + b'\0' * 16)
+    accept_subscriber()
+    return None
 def reset():
     # An RST, as a crashed link or a cut cable gives, then the next subscriber connection.
     conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
@@ -302,7 +308,7 @@ for k, stage in enumerate(stages):
     for item in stage.split(','):
         kind, _, tag = item.partition(':')
         kinds = {'valid': lambda: valid(tag), 'bad_len': bad_len, 'trailing': lambda: valid(tag) + b'\x01\x02\x03',
-                 'reset': reset}
+                 'reset': reset, 'huge': huge}
         frame = kinds[kind]()
         if frame is not None:
             conn.sendall(struct.pack('<I', len(frame)) + frame)
@@ -418,6 +424,29 @@ fn a_reset_subscription_connects_again() {
     s.publisher.tell("next");
     s.publisher.line("sent valid:after", PEER_TIMEOUT);
     wait_until(PEER_TIMEOUT, || format!("the scan after the reset; got {:?}", tags(&s)), || tags(&s).len() == 2);
+    assert_eq!(tags(&s), ["before", "after"]);
+}
+
+/// A LaserScan claiming 100 MiB (within the 256 MiB frame limit, beyond the scan's) ends the
+/// connection at its length prefix, naming the size; the subscription connects again and takes
+/// the next scan.
+#[test]
+fn an_oversized_scan_is_refused_at_its_length() {
+    let core = Roscore::start();
+    let topic = "/robust/scan_huge";
+    let stages = ["valid:before", "huge", "valid:after"];
+    let mut s = raw_publisher_and_subscriber(&core, "/robust_huge_sub", topic, &stages);
+    let stats = s.node.sub_stats(topic).expect("the node has stats for its subscription");
+    s.publisher.line("sent valid:before", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    assert_eq!(s.publisher.line("connected", PEER_TIMEOUT), "connected /robust_huge_sub");
+    let err = stats.last_error.lock().unwrap().clone().expect("the refusal left an error text");
+    assert!(err.contains(&format!("frame of {} bytes exceeds the limit", 100 << 20)), "{err}");
+    s.publisher.line("sent huge", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    s.publisher.line("sent valid:after", PEER_TIMEOUT);
+    let tags = |s: &ScanSetup| s.scans.lock().unwrap().iter().map(|(t, _)| t.clone()).collect::<Vec<_>>();
+    wait_until(PEER_TIMEOUT, || format!("the scan after the refusal; got {:?}", tags(&s)), || tags(&s).len() == 2);
     assert_eq!(tags(&s), ["before", "after"]);
 }
 

@@ -20,7 +20,7 @@ use super::wire::WireError;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
 use std::net::{IpAddr, Shutdown, TcpListener, TcpStream, ToSocketAddrs};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -44,6 +44,52 @@ pub const MAX_CONNECTIONS_PER_HOST: usize = 256;
 pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 /// Bytes read per step when a frame arrives (its buffer grows with what came).
 const READ_CHUNK: usize = 1 << 20;
+/// Bytes of incoming topic frames the whole process reads and handles at once, at most (with
+/// [`max_frame_for`], what publishers can make the node hold).
+pub const MAX_INBOUND_BYTES: usize = 512 << 20;
+
+static INBOUND: AtomicUsize = AtomicUsize::new(0);
+
+/// The largest frame a subscription of type `ty` takes: a generous bound on what real robots
+/// send (a LaserScan of a million ranges with intensities is 8 MB), so that one publisher cannot
+/// make a node decode, and its costmaps expand, hundreds of MiB; [`MAX_FRAME`] for maps, clouds
+/// and images.
+pub fn max_frame_for(ty: &str) -> usize {
+    match ty {
+        "nav_msgs/Odometry"
+        | "geometry_msgs/PoseStamped"
+        | "geometry_msgs/PoseWithCovarianceStamped"
+        | "actionlib_msgs/GoalID"
+        | "move_base_msgs/MoveBaseActionGoal" => 64 << 10,
+        "sensor_msgs/CameraInfo" => 1 << 20,
+        "sensor_msgs/LaserScan" => 8 << 20,
+        "tf2_msgs/TFMessage" => 16 << 20,
+        _ => MAX_FRAME,
+    }
+}
+
+/// Bytes of one incoming frame counted against a budget (the process's: [`INBOUND`] and
+/// [`MAX_INBOUND_BYTES`]) until dropped.
+struct Inbound<'a> {
+    count: &'a AtomicUsize,
+    bytes: usize,
+}
+
+impl<'a> Inbound<'a> {
+    fn reserve(count: &'a AtomicUsize, budget: usize, bytes: usize) -> Result<Self, TcprosError> {
+        count
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| n.checked_add(bytes).filter(|&t| t <= budget))
+            .map(|_| Self { count, bytes })
+            .map_err(|in_flight| TcprosError::OverBudget { bytes, in_flight })
+    }
+}
+
+impl Drop for Inbound<'_> {
+    fn drop(&mut self) {
+        self.count.fetch_sub(self.bytes, Ordering::AcqRel);
+    }
+}
+
 /// A subscriber that cannot take a message within this long is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
 
@@ -81,6 +127,14 @@ pub enum TcprosError {
     /// A frame longer than allowed.
     #[error("frame of {0} bytes exceeds the limit")]
     TooLarge(usize),
+    /// Taking a frame would put more than [`MAX_INBOUND_BYTES`] in flight in the process.
+    #[error("a frame of {bytes} bytes would exceed the {MAX_INBOUND_BYTES}-byte budget of incoming frames ({in_flight} in flight)")]
+    OverBudget {
+        /// The frame's length.
+        bytes: usize,
+        /// Bytes of other frames being read or handled now.
+        in_flight: usize,
+    },
     /// The service handler failed (its text goes back to the caller).
     #[error("service call failed: {0}")]
     Service(String),
@@ -799,10 +853,11 @@ pub fn subscribe_to<M: RosMessage>(
             Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
         }
         let n = u32::from_le_bytes(len) as usize;
-        if n > MAX_FRAME {
+        if n > max_frame_for(M::TYPE) {
             return Err(TcprosError::TooLarge(n));
         }
-        // Grown as the bytes arrive: a length prefix alone allocates nothing.
+        // Counted until handled; grown as the bytes arrive (a length prefix alone allocates nothing).
+        let _inbound = Inbound::reserve(&INBOUND, MAX_INBOUND_BYTES, n)?;
         let mut buf = Vec::new();
         while buf.len() < n {
             let at = buf.len();
@@ -988,6 +1043,21 @@ mod tests {
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPIDLE), KEEPALIVE_IDLE_S);
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPINTVL), KEEPALIVE_INTERVAL_S);
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPCNT), KEEPALIVE_PROBES);
+    }
+
+    #[test]
+    fn incoming_frames_have_a_budget_and_per_type_limits() {
+        assert!(max_frame_for("sensor_msgs/LaserScan") < MAX_FRAME);
+        assert_eq!(max_frame_for("nav_msgs/OccupancyGrid"), MAX_FRAME);
+        let count = AtomicUsize::new(0);
+        let a = Inbound::reserve(&count, 100, 60).unwrap();
+        assert!(matches!(Inbound::reserve(&count, 100, 41), Err(TcprosError::OverBudget { bytes: 41, in_flight: 60 })));
+        let b = Inbound::reserve(&count, 100, 40).unwrap();
+        drop((a, b));
+        assert_eq!(count.load(Ordering::SeqCst), 0);
+        drop(Inbound::reserve(&count, 100, 100).unwrap());
+        let _c = Inbound::reserve(&count, 100, 1).unwrap();
+        assert!(Inbound::reserve(&count, usize::MAX, usize::MAX).is_err(), "no overflow");
     }
 
     #[test]
