@@ -20,13 +20,23 @@ enum Frame {
     Map(Mapping, Option<Value>),
 }
 
+/// Values a document may hold once its aliases are expanded (each alias copies its anchor's value;
+/// nine nested aliases of nine would otherwise make 10⁹ of a few hundred bytes).
+pub const MAX_NODES: usize = 1_000_000;
+
 #[derive(Default)]
 struct Builder {
     stack: Vec<Frame>,
-    anchors: std::collections::HashMap<usize, Value>,
-    anchor_stack: Vec<usize>,
+    /// Anchored values and their sizes in nodes.
+    anchors: std::collections::HashMap<usize, (Value, usize)>,
+    /// Each open collection's anchor and the node count when it began.
+    anchor_stack: Vec<(usize, usize)>,
     root: Option<Value>,
     duplicates: Vec<String>,
+    /// Nodes made so far, aliases expanded.
+    nodes: usize,
+    /// Why the document is refused, once it is.
+    refused: Option<String>,
 }
 
 fn key_text(k: &Value) -> String {
@@ -64,9 +74,22 @@ fn resolve_plain(s: &str) -> Value {
 }
 
 impl Builder {
-    fn push_value(&mut self, v: Value, anchor: usize, mark: Marker) {
+    /// Counts `n` more nodes; false (and the document refused) beyond [`MAX_NODES`].
+    fn count(&mut self, n: usize, mark: Marker) -> bool {
+        self.nodes = self.nodes.saturating_add(n);
+        if self.nodes > MAX_NODES && self.refused.is_none() {
+            self.refused =
+                Some(format!("line {}: more than {MAX_NODES} values once aliases are expanded", mark.line()));
+        }
+        self.refused.is_none()
+    }
+
+    fn push_value(&mut self, v: Value, anchor: usize, size: usize, mark: Marker) {
+        if self.refused.is_some() {
+            return;
+        }
         if anchor > 0 {
-            self.anchors.insert(anchor, v.clone());
+            self.anchors.insert(anchor, (v.clone(), size));
         }
         match self.stack.last_mut() {
             None => self.root = Some(v),
@@ -91,30 +114,42 @@ impl MarkedEventReceiver for Builder {
     fn on_event(&mut self, ev: Event, mark: Marker) {
         match ev {
             Event::Scalar(s, style, anchor, tag) => {
+                if !self.count(1, mark) {
+                    return;
+                }
                 let v =
                     if tag.is_some() || style != TScalarStyle::Plain { Value::String(s) } else { resolve_plain(&s) };
-                self.push_value(v, anchor, mark);
+                self.push_value(v, anchor, 1, mark);
             }
             Event::Alias(id) => {
-                let v = self.anchors.get(&id).cloned().unwrap_or(Value::Null);
-                self.push_value(v, 0, mark);
+                let size = self.anchors.get(&id).map_or(1, |a| a.1);
+                // Counted before it is copied: a bomb is refused without being built.
+                if !self.count(size, mark) {
+                    return;
+                }
+                let v = self.anchors.get(&id).map_or(Value::Null, |a| a.0.clone());
+                self.push_value(v, 0, size, mark);
             }
-            Event::SequenceStart(anchor, _) => {
-                self.stack.push(Frame::Seq(Vec::new()));
-                self.anchor_stack.push(anchor);
-            }
-            Event::MappingStart(anchor, _) => {
-                self.stack.push(Frame::Map(Mapping::new(), None));
-                self.anchor_stack.push(anchor);
+            Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
+                let frame = match ev {
+                    Event::SequenceStart(..) => Frame::Seq(Vec::new()),
+                    _ => Frame::Map(Mapping::new(), None),
+                };
+                self.stack.push(frame);
+                self.anchor_stack.push((anchor, self.nodes));
             }
             Event::SequenceEnd | Event::MappingEnd => {
-                let anchor = self.anchor_stack.pop().unwrap_or(0);
+                let (anchor, began) = self.anchor_stack.pop().unwrap_or((0, self.nodes));
                 let v = match self.stack.pop() {
                     Some(Frame::Seq(items)) => Value::Sequence(items),
                     Some(Frame::Map(m, _)) => Value::Mapping(m),
                     None => Value::Null,
                 };
-                self.push_value(v, anchor, mark);
+                if !self.count(1, mark) {
+                    return;
+                }
+                let size = self.nodes - began;
+                self.push_value(v, anchor, size, mark);
             }
             _ => {}
         }
@@ -125,12 +160,36 @@ impl MarkedEventReceiver for Builder {
 pub fn parse_ros_yaml(text: &str) -> Result<RosYaml, String> {
     let mut b = Builder::default();
     Parser::new_from_str(text).load(&mut b, false).map_err(|e| e.to_string())?;
+    if let Some(why) = b.refused {
+        return Err(why);
+    }
     Ok(RosYaml { value: b.root.unwrap_or(Value::Null), duplicates: b.duplicates })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (issue 27): aliases were expanded without limit (a few hundred bytes made 10⁹
+    /// values). Nesting is bounded by yaml-rust2's parser (its recursion limit).
+    #[test]
+    fn alias_bombs_and_deep_nesting_are_refused() {
+        let mut bomb = String::from("a: &a [x, x, x, x, x, x, x, x, x]\n");
+        for (k, prev) in ["b", "c", "d", "e", "f", "g", "h", "i"].iter().zip(["a", "b", "c", "d", "e", "f", "g", "h"]) {
+            bomb += &format!(
+                "{k}: &{k} [*{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}]\n"
+            );
+        }
+        let e = parse_ros_yaml(&bomb).unwrap_err();
+        assert!(e.contains("once aliases are expanded"), "{e}");
+        // A few aliases are fine and copy their anchor.
+        let y = parse_ros_yaml("base: &b {r: 0.3}\nlocal: *b\nglobal: *b\n").unwrap();
+        assert_eq!(y.value["global"]["r"].as_f64(), Some(0.3));
+        let deep = format!("{}{}", "[".repeat(10_000), "]".repeat(10_000));
+        assert!(parse_ros_yaml(&deep).is_err());
+        let ok = format!("{}{}", "[".repeat(100), "]".repeat(100));
+        assert!(parse_ros_yaml(&ok).is_ok());
+    }
 
     #[test]
     fn repeated_keys_last_wins_and_are_reported() {
