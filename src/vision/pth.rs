@@ -128,6 +128,26 @@ struct Unpickler<'a> {
     pos: usize,
     stack: Vec<Val>,
     memo: BTreeMap<u32, Val>,
+    /// Values copied out of the memo so far (see [`Unpickler::copy_budget`]).
+    copied: usize,
+}
+
+/// Values in `v`, itself included, counted without recursion; stops once past `cap`.
+fn count_values(v: &Val, cap: usize) -> usize {
+    let mut n = 0;
+    let mut work = vec![v];
+    while let Some(v) = work.pop() {
+        n += 1;
+        if n > cap {
+            break;
+        }
+        match v {
+            Val::Tuple(items) | Val::List(items) => work.extend(items.iter()),
+            Val::Dict(pairs) => work.extend(pairs.iter().flat_map(|(k, x)| [k, x])),
+            _ => {}
+        }
+    }
+    n
 }
 
 impl<'a> Unpickler<'a> {
@@ -189,11 +209,24 @@ impl<'a> Unpickler<'a> {
         Ok(())
     }
 
+    /// How many values memo look-ups may copy in all: a few per byte of the file. Each `GET`
+    /// copies its value, so nested look-ups could otherwise expand a few hundred bytes
+    /// exponentially.
+    fn copy_budget(&self) -> usize {
+        4 * self.buf.len() + (1 << 16)
+    }
+
     fn get(&mut self, idx: u32, at: usize) -> Result<(), PthError> {
         let Some(v) = self.memo.get(&idx) else {
             return self.err(at, format!("memo {idx} is not set"));
         };
-        self.stack.push(v.clone());
+        let budget = self.copy_budget();
+        self.copied = self.copied.saturating_add(count_values(v, budget));
+        if self.copied > budget {
+            return self.err(at, format!("memo look-ups copy more than {budget} values"));
+        }
+        let v = v.clone();
+        self.stack.push(v);
         Ok(())
     }
 
@@ -446,7 +479,7 @@ pub fn parse_legacy_pth(buf: &[u8]) -> Result<BTreeMap<String, Tensor>, PthError
     if buf.starts_with(b"PK") {
         return Err(PthError::NotLegacy("a zip-format checkpoint (PyTorch ≥ 1.6)".into()));
     }
-    let mut u = Unpickler { buf, pos: 0, stack: Vec::new(), memo: BTreeMap::new() };
+    let mut u = Unpickler { buf, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
     match u.load() {
         Ok(Val::BigInt(b)) if b == MAGIC => {}
         Ok(_) => return Err(PthError::NotLegacy("wrong magic number".into())),
@@ -571,4 +604,33 @@ fn gather(storage: &TensorValues, offset: usize, shape: &[usize], stride: &[usiz
         TensorValues::F32(v) => TensorValues::F32(idx.iter().map(|&i| v[i]).collect()),
         TensorValues::I64(v) => TensorValues::I64(idx.iter().map(|&i| v[i]).collect()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (issue 27): each memo `GET` deep-copied its value, so 40 levels of "a tuple of
+    /// two copies of the previous level" (~250 bytes) made 2⁴⁰ values.
+    #[test]
+    fn memo_copies_are_bounded() {
+        let mut p = vec![0x80, 2, b')', b'q', 0];
+        for k in 1..=40u8 {
+            p.extend_from_slice(&[b'h', k - 1, b'h', k - 1, 0x86, b'q', k]);
+        }
+        p.push(b'.');
+        let mut u = Unpickler { buf: &p, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
+        match u.load() {
+            Err(PthError::Pickle { what, .. }) => assert!(what.contains("memo look-ups copy"), "{what}"),
+            other => panic!("{other:?}"),
+        }
+        // A few levels are fine.
+        let mut p = vec![0x80, 2, b')', b'q', 0];
+        for k in 1..=4u8 {
+            p.extend_from_slice(&[b'h', k - 1, b'h', k - 1, 0x86, b'q', k]);
+        }
+        p.push(b'.');
+        let mut u = Unpickler { buf: &p, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
+        assert_eq!(count_values(&u.load().unwrap(), usize::MAX), 31);
+    }
 }
