@@ -21,7 +21,9 @@ use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::msgs::std_srvs::{Empty, EmptyResponse};
 use ferrobase::ros::node::{request_topic, Node, RosArgs};
-use ferrobase::ros::tcpros::{Publisher, HANDSHAKE_TIMEOUT, WRITE_TIMEOUT};
+use ferrobase::ros::tcpros::{
+    Publisher, HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST, WRITE_TIMEOUT,
+};
 use ros_common::{run_with_timeout, Roscore, PYTHON};
 
 /// How long a peer gets to come up (Python start-up on a loaded machine included).
@@ -225,7 +227,9 @@ fn persistent_service_connection_answers_every_call() {
 /// the TCPROS handshake by hand, then sends the frames of each stage (argv after the topic; the
 /// first at once, each later one after a line on stdin), printing `sent <stage>` after each.
 /// Frame kinds: `valid:TAG` (genpy-serialised, `frame_id` TAG, ranges [1, 2, 3]), `bad_len` (60
-/// bytes whose `ranges` claims 0xFFFFFFFF floats), `trailing:TAG` (valid plus 3 bytes).
+/// bytes whose `ranges` claims 0xFFFFFFFF floats), `trailing:TAG` (valid plus 3 bytes); `reset`
+/// resets the connection (RST) and waits for the subscriber to connect again; `huge` sends the
+/// length prefix of a 100 MiB scan and waits likewise.
 const RAW_PUBLISHER: &str = r#"
 import io, os, socket, struct, sys, threading, xmlrpc.client
 from xmlrpc.server import SimpleXMLRPCServer
@@ -247,7 +251,7 @@ code, msg, _ = xmlrpc.client.ServerProxy(master).registerPublisher(name, topic, 
 assert code == 1, msg
 print('registered', uri, flush=True)
 
-conn, _ = tcp.accept()
+conn = None
 def recv_exact(n):
     b = b''
     while len(b) < n:
@@ -256,20 +260,35 @@ def recv_exact(n):
             raise SystemExit('the subscriber closed the connection')
         b += c
     return b
-body = recv_exact(struct.unpack('<I', recv_exact(4))[0])
-fields, i = {}, 0
-while i < len(body):
-    n = struct.unpack_from('<I', body, i)[0]
-    k, v = body[i + 4:i + 4 + n].decode().split('=', 1)
-    fields[k], i = v, i + 4 + n
-assert fields['md5sum'] == LaserScan._md5sum, fields
 def field(k, v):
     b = ('%s=%s' % (k, v)).encode()
     return struct.pack('<I', len(b)) + b
-reply = (field('callerid', name) + field('md5sum', LaserScan._md5sum) + field('type', LaserScan._type)
-         + field('message_definition', LaserScan._full_text) + field('latching', '0'))
-conn.sendall(struct.pack('<I', len(reply)) + reply)
-print('connected', fields['callerid'], flush=True)
+def accept_subscriber():
+    global conn
+    conn, _ = tcp.accept()
+    body = recv_exact(struct.unpack('<I', recv_exact(4))[0])
+    fields, i = {}, 0
+    while i < len(body):
+        n = struct.unpack_from('<I', body, i)[0]
+        k, v = body[i + 4:i + 4 + n].decode().split('=', 1)
+        fields[k], i = v, i + 4 + n
+    assert fields['md5sum'] == LaserScan._md5sum, fields
+    reply = (field('callerid', name) + field('md5sum', LaserScan._md5sum) + field('type', LaserScan._type)
+             + field('message_definition', LaserScan._full_text) + field('latching', '0'))
+    conn.sendall(struct.pack('<I', len(reply)) + reply)
+    print('connected', fields['callerid'], flush=True)
+def huge():
+    # The length prefix of a 100 MiB LaserScan and a few bytes of it; then the next connection.
+    conn.sendall(struct.pack('<I', 100 << 20) + b'\0' * 16)
+    accept_subscriber()
+    return None
+def reset():
+    # An RST, as a crashed link or a cut cable gives, then the next subscriber connection.
+    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
+    conn.close()
+    accept_subscriber()
+    return None
+accept_subscriber()
 
 def valid(tag):
     m = LaserScan(angle_min=-1.0, angle_max=1.0, angle_increment=1.0, range_max=10.0, ranges=[1.0, 2.0, 3.0])
@@ -288,8 +307,11 @@ for k, stage in enumerate(stages):
         sys.stdin.readline()
     for item in stage.split(','):
         kind, _, tag = item.partition(':')
-        frame = {'valid': lambda: valid(tag), 'bad_len': bad_len, 'trailing': lambda: valid(tag) + b'\x01\x02\x03'}[kind]()
-        conn.sendall(struct.pack('<I', len(frame)) + frame)
+        kinds = {'valid': lambda: valid(tag), 'bad_len': bad_len, 'trailing': lambda: valid(tag) + b'\x01\x02\x03',
+                 'reset': reset, 'huge': huge}
+        frame = kinds[kind]()
+        if frame is not None:
+            conn.sendall(struct.pack('<I', len(frame)) + frame)
     print('sent', stage, flush=True)
 sys.stdin.readline()
 "#;
@@ -384,6 +406,50 @@ fn malformed_messages_are_counted_and_reported() {
     assert_eq!(tags, ["first", "second", "third"]);
 }
 
+/// Regression (issue 27): a subscription whose connection was reset stayed down until the next
+/// `publisherUpdate`; it is now connected again with roscpp's back-off, and delivery resumes.
+#[test]
+fn a_reset_subscription_connects_again() {
+    let core = Roscore::start();
+    let topic = "/robust/scan_reset";
+    let stages = ["valid:before", "reset", "valid:after"];
+    let mut s = raw_publisher_and_subscriber(&core, "/robust_reset_sub", topic, &stages);
+    s.publisher.line("sent valid:before", PEER_TIMEOUT);
+    let tags = |s: &ScanSetup| s.scans.lock().unwrap().iter().map(|(t, _)| t.clone()).collect::<Vec<_>>();
+    wait_until(PEER_TIMEOUT, || format!("the first scan; got {:?}", tags(&s)), || tags(&s).len() == 1);
+    s.publisher.tell("next");
+    // The publisher sees the same subscriber connect again, with no publisherUpdate in between.
+    assert_eq!(s.publisher.line("connected", PEER_TIMEOUT), "connected /robust_reset_sub");
+    s.publisher.line("sent reset", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    s.publisher.line("sent valid:after", PEER_TIMEOUT);
+    wait_until(PEER_TIMEOUT, || format!("the scan after the reset; got {:?}", tags(&s)), || tags(&s).len() == 2);
+    assert_eq!(tags(&s), ["before", "after"]);
+}
+
+/// A LaserScan claiming 100 MiB (within the 256 MiB frame limit, beyond the scan's) ends the
+/// connection at its length prefix, naming the size; the subscription connects again and takes
+/// the next scan.
+#[test]
+fn an_oversized_scan_is_refused_at_its_length() {
+    let core = Roscore::start();
+    let topic = "/robust/scan_huge";
+    let stages = ["valid:before", "huge", "valid:after"];
+    let mut s = raw_publisher_and_subscriber(&core, "/robust_huge_sub", topic, &stages);
+    let stats = s.node.sub_stats(topic).expect("the node has stats for its subscription");
+    s.publisher.line("sent valid:before", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    assert_eq!(s.publisher.line("connected", PEER_TIMEOUT), "connected /robust_huge_sub");
+    let err = stats.last_error.lock().unwrap().clone().expect("the refusal left an error text");
+    assert!(err.contains(&format!("frame of {} bytes exceeds the limit", 100 << 20)), "{err}");
+    s.publisher.line("sent huge", PEER_TIMEOUT);
+    s.publisher.tell("next");
+    s.publisher.line("sent valid:after", PEER_TIMEOUT);
+    let tags = |s: &ScanSetup| s.scans.lock().unwrap().iter().map(|(t, _)| t.clone()).collect::<Vec<_>>();
+    wait_until(PEER_TIMEOUT, || format!("the scan after the refusal; got {:?}", tags(&s)), || tags(&s).len() == 2);
+    assert_eq!(tags(&s), ["before", "after"]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Row 3: one idle TCP connection blocks every new subscriber.
 
@@ -396,18 +462,30 @@ fn idle_connections_do_not_block_new_subscribers() {
     let _ticker = Ticker::start(publisher, Duration::from_millis(100));
     let (host, port) = request_topic(&node.uri(), "/robust_idler", topic).expect("requestTopic");
 
-    // Four connections that never send a byte. Handshakes done one after another with a 5 s
-    // timeout would keep the next subscriber waiting 20 s; without a timeout, forever.
+    // Four connections that never finish their header: two send nothing, two trickle a byte
+    // every 300 ms (a timeout per read would never fire on those). Handshakes done one after
+    // another with a 5 s timeout would keep the next subscriber waiting 20 s; without a
+    // timeout, forever.
     let opened = Instant::now();
     let idle: Vec<TcpStream> =
         (0..4).map(|_| TcpStream::connect((host.as_str(), port)).expect("connecting to the TCPROS port")).collect();
+    for s in &idle[2..] {
+        let mut w = s.try_clone().expect("cloning a socket");
+        std::thread::spawn(move || {
+            let _ = w.write_all(&1000u32.to_le_bytes());
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(30) && w.write_all(b"a").is_ok() {
+                std::thread::sleep(Duration::from_millis(300));
+            }
+        });
+    }
     let t0 = Instant::now();
     let (ok, out) = tool(&core, "rostopic", &["echo", "-n1", topic], Duration::from_secs(40));
     let took = t0.elapsed();
     assert!(ok && out.contains("data: \""), "rostopic echo failed:\n{out}");
     assert!(took < 2 * HANDSHAKE_TIMEOUT, "rostopic echo took {took:?} with idle connections open");
 
-    // The idle connections are closed by the handshake timeout, not kept forever.
+    // The idle and trickling connections are closed by the handshake deadline, not kept forever.
     for mut s in idle {
         let left = (HANDSHAKE_TIMEOUT + Duration::from_secs(5)).saturating_sub(opened.elapsed());
         s.set_read_timeout(Some(left.max(Duration::from_millis(1)))).unwrap();
@@ -418,6 +496,64 @@ fn idle_connections_do_not_block_new_subscribers() {
             other => panic!("an idle connection is still open {:?} after it was opened: {other:?}", opened.elapsed()),
         }
     }
+}
+
+/// Whether the server has closed `s` (EOF or reset), waiting at most `wait`.
+fn closed_by_peer(s: &mut TcpStream, wait: Duration) -> bool {
+    s.set_read_timeout(Some(wait.max(Duration::from_millis(1)))).expect("setting a read timeout");
+    let mut b = [0u8; 1];
+    match s.read(&mut b) {
+        Ok(0) => true,
+        Err(e) => e.kind() == std::io::ErrorKind::ConnectionReset,
+        Ok(_) => false,
+    }
+}
+
+/// A flood of connections from one address that never send their header: those beyond
+/// [`MAX_PENDING_HANDSHAKES_PER_HOST`] are closed at once (before any thread is started for
+/// them); while the rest are held, a subscriber from another address completes its handshake
+/// (with only the total cap, the flood of more than [`MAX_PENDING_HANDSHAKES`] would hold every
+/// slot); the rest are closed at the handshake deadline, and the flooding address is served again.
+#[test]
+fn a_connection_flood_from_one_host_is_capped_and_others_are_served() {
+    const EXTRA: usize = 32;
+    let core = Roscore::start();
+    let node = start_node(&core, "/robust_flood");
+    let topic = "/robust/flood_chatter";
+    let publisher = node.advertise::<RosString>(topic, 4, false).expect("advertising");
+    let _ticker = Ticker::start(publisher, Duration::from_millis(100));
+    let (host, port) = request_topic(&node.uri(), "/robust_flooder", topic).expect("requestTopic");
+    let opened = Instant::now();
+    let mut flood: Vec<Option<TcpStream>> = (0..MAX_PENDING_HANDSHAKES + EXTRA)
+        .map(|_| Some(TcpStream::connect((host.as_str(), port)).expect("connecting to the TCPROS port")))
+        .collect();
+    let over = flood.len() - MAX_PENDING_HANDSHAKES_PER_HOST;
+    // Closed before the handshake deadline could have closed any: the ones over the cap.
+    let mut closed_early = 0;
+    while opened.elapsed() < HANDSHAKE_TIMEOUT / 2 && closed_early < over {
+        for slot in flood.iter_mut() {
+            if slot.as_mut().is_some_and(|s| closed_by_peer(s, Duration::from_millis(1))) {
+                *slot = None;
+                closed_early += 1;
+            }
+        }
+    }
+    assert!(closed_early >= over, "{closed_early} of the {over} connections over the cap were closed at once");
+    let (dispatch_pending, _) = node.open_connections();
+    assert!(dispatch_pending <= MAX_PENDING_HANDSHAKES_PER_HOST, "{dispatch_pending} handshakes pending");
+
+    // Another host is served while the flood holds its share.
+    let out = core.run(PYTHON, &["tests/ros/other_host.py", "subscribe", &host, &port.to_string(), topic]);
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success() && text.starts_with("message "), "the subscriber from 127.0.0.2 failed:\n{text}");
+
+    // The rest are closed by the handshake deadline, and the slots are free again.
+    for s in flood.iter_mut().flatten() {
+        let left = (HANDSHAKE_TIMEOUT + Duration::from_secs(10)).saturating_sub(opened.elapsed());
+        assert!(closed_by_peer(s, left), "a connection without a header outlived the handshake deadline");
+    }
+    let (ok, out) = tool(&core, "rostopic", &["echo", "-n1", topic], Duration::from_secs(40));
+    assert!(ok && out.contains("data: \""), "rostopic echo after the flood failed:\n{out}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -31,7 +31,9 @@
 //! the entries `set_*` return) on the `result` topic.
 //!
 //! Deliberate differences: the goal-id counter is per server (actionlib's is per process); a
-//! non-finite stamp is taken as 0; where actionlib would keep a tracker forever (a cancel naming an
+//! non-finite stamp is taken as 0; a stamp more than [`MAX_FUTURE_STAMP`] ahead of `now` is taken
+//! as `now` (a goal or cancel stamped in 2100 would otherwise recall every later goal and keep
+//! its tracker for ever); where actionlib would keep a tracker forever (a cancel naming an
 //! unknown id with stamp 0, a duplicate goal with stamp 0 for a finished goal) its timeout runs from
 //! `now`; a next goal that ended before being accepted (a duplicate goal message completing its
 //! cancel) is not handed out by `accept_new_goal` (actionlib would make a Recalled goal current).
@@ -229,12 +231,23 @@ pub struct SimpleActionServerCore<G> {
     new_goal_preempt_request: bool,
 }
 
-/// A non-finite stamp is taken as 0 ("not set").
-fn sanitise(stamp: f64) -> f64 {
-    if stamp.is_finite() {
-        stamp
-    } else {
+/// Goals a server tracks at once, at most (actionlib keeps every one for the status list's
+/// timeout); at the cap, the one released longest ago is forgotten first.
+pub const MAX_TRACKERS: usize = 1024;
+
+/// How far ahead of the server's clock a goal or cancel stamp may be (peers' clocks differ a
+/// little); a later stamp is taken as the server's `now`.
+pub const MAX_FUTURE_STAMP: f64 = 5.0;
+
+/// A stamp from the network: non-finite is 0 ("not set"), beyond [`MAX_FUTURE_STAMP`] ahead of
+/// `now` is `now`.
+fn sanitise(stamp: f64, now: f64) -> f64 {
+    if !stamp.is_finite() {
         0.0
+    } else if now.is_finite() && stamp > now + MAX_FUTURE_STAMP {
+        now
+    } else {
+        stamp
     }
 }
 
@@ -283,6 +296,23 @@ impl<G> SimpleActionServerCore<G> {
         self.current == Some(key) || self.next == Some(key)
     }
 
+    /// Below [`MAX_TRACKERS`] again by forgetting released trackers, the one released longest ago
+    /// first (only the current and the next goal are held, so one can always go).
+    fn make_room(&mut self) {
+        while self.trackers.len() >= MAX_TRACKERS {
+            let oldest = (0..self.trackers.len()).filter(|&i| !self.held(self.trackers[i].key)).min_by(|&a, &b| {
+                let at = |i: usize| self.trackers[i].released_at.unwrap_or(f64::NEG_INFINITY);
+                at(a).total_cmp(&at(b))
+            });
+            match oldest {
+                Some(i) => {
+                    self.trackers.remove(i);
+                }
+                None => return,
+            }
+        }
+    }
+
     /// The goal-handle destructor: a tracker neither current nor next starts its timeout now.
     fn release(&mut self, key: Option<u64>, now: f64) {
         let Some(key) = key else { return };
@@ -325,7 +355,7 @@ impl<G> SimpleActionServerCore<G> {
     pub fn on_goal(&mut self, id: GoalId, goal: G, now: f64) -> Vec<ActionEvent> {
         self.prune(now);
         let mut events = Vec::new();
-        let stamp = sanitise(id.stamp);
+        let stamp = sanitise(id.stamp, now);
 
         if let Some(i) = self.trackers.iter().position(|t| t.goal_id.id == id.id) {
             // Already tracked: a cancel that came first completes; otherwise nothing happens.
@@ -348,6 +378,7 @@ impl<G> SimpleActionServerCore<G> {
             return events;
         }
 
+        self.make_room();
         let goal_id = if id.id.is_empty() {
             self.generate_id(now)
         } else {
@@ -412,7 +443,7 @@ impl<G> SimpleActionServerCore<G> {
     pub fn on_cancel(&mut self, id: GoalId, now: f64) -> Vec<ActionEvent> {
         self.prune(now);
         let mut events = Vec::new();
-        let stamp = sanitise(id.stamp);
+        let stamp = sanitise(id.stamp, now);
         let cancel_all = id.id.is_empty() && stamp == 0.0;
         let mut found = false;
         for i in 0..self.trackers.len() {
@@ -441,6 +472,7 @@ impl<G> SimpleActionServerCore<G> {
             }
         }
         if !id.id.is_empty() && !found {
+            self.make_room();
             let key = self.next_key;
             self.next_key += 1;
             self.trackers.push(Tracker {
@@ -989,6 +1021,40 @@ mod tests {
         let terminal: Vec<u8> =
             (0..=9).filter(|&v| GoalState::from_u8(v).is_some_and(GoalState::is_terminal)).collect();
         assert_eq!(terminal, vec![2, 3, 4, 5, 8, 9]);
+    }
+
+    /// Regression (issue 27): a cancel stamped in 2100 recalled every later goal.
+    #[test]
+    fn stamps_far_in_the_future_are_taken_as_now() {
+        let mut s = Server::new("n");
+        let y2100 = 4.1e9;
+        s.on_cancel(gid("", y2100), 10.0);
+        assert_eq!(s.last_cancel_stamp(), 10.0);
+        assert!(matches!(s.on_goal(gid("a", 11.0), "A", 11.0).last(), Some(ActionEvent::NewGoal { .. })));
+        s.accept_new_goal(11.0).unwrap();
+        // A goal stamped in 2100 does not outrank every later goal either.
+        s.on_goal(gid("b", y2100), "B", 12.0);
+        assert!(matches!(s.on_goal(gid("c", 13.0), "C", 13.0).last(), Some(ActionEvent::NewGoal { .. })));
+        // A little ahead (clock skew between machines) is kept.
+        s.on_cancel(gid("", 16.0), 13.0);
+        assert_eq!(s.last_cancel_stamp(), 16.0);
+    }
+
+    /// A flood of goals and of cancels naming unknown ids keeps at most MAX_TRACKERS trackers,
+    /// and the current goal stays tracked.
+    #[test]
+    fn trackers_are_bounded_under_a_flood() {
+        let mut s = Server::new("n");
+        s.on_goal(gid("current", 1.0), "C", 1.0);
+        s.accept_new_goal(1.0).unwrap();
+        for k in 0..3 * MAX_TRACKERS {
+            let t = 2.0 + k as f64 * 1e-4;
+            s.on_goal(gid(&format!("g{k}"), t), "G", t);
+            s.on_cancel(gid(&format!("unknown{k}"), 0.0), t);
+        }
+        let list = s.status_list(3.0);
+        assert!(list.len() <= MAX_TRACKERS, "{} trackers", list.len());
+        assert!(list.iter().any(|e| e.goal_id.id == "current"));
     }
 
     #[test]

@@ -1,29 +1,95 @@
 //! TCPROS: connection headers, and the topic and service connections over them.
 //!
 //! One listener per node serves both topics and services (the header says which). Every
-//! accepted connection does its handshake in its own thread with a read timeout, so an idle
-//! connection never blocks the next subscriber; every subscriber of a topic has its own bounded
+//! accepted connection does its handshake in its own thread, and the whole header must arrive
+//! within [`HANDSHAKE_TIMEOUT`] (a peer trickling a byte at a time is cut off too), so an idle
+//! connection never blocks the next subscriber; at most [`MAX_PENDING_HANDSHAKES`] handshakes and
+//! [`MAX_CONNECTIONS`] connections run at once, and fewer from one address (more are closed at
+//! once, a handshake over its cap before any thread is started for it), and a failing `accept`
+//! (out of file descriptors) backs off instead of spinning; frames are allocated as their bytes
+//! arrive, never from the length a peer claims; every subscriber of a topic has its own bounded
 //! queue and writer thread, so one stalled subscriber drops its own messages and never stalls the
-//! topic; service connections serve calls until the client closes them (persistent or not);
+//! topic (a full queue drops its oldest message, as roscpp does, so the newest command is the
+//! one delivered); service connections serve calls until the client closes them (persistent or not);
 //! frame and header lengths are bounded; malformed messages are counted and reported, not
 //! dropped silently.
 
+use super::gate::{Gate, Pass};
 use super::message::{RosMessage, RosService};
 use super::wire::WireError;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
-use std::net::{Shutdown, TcpListener, TcpStream, ToSocketAddrs};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::net::{IpAddr, Shutdown, TcpListener, TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
 /// Largest connection header accepted.
 pub const MAX_HEADER: usize = 1 << 20;
 /// Largest message accepted (a 2000×2000 OccupancyGrid is 4 MB; point clouds can be larger).
 pub const MAX_FRAME: usize = 256 << 20;
-/// Handshake timeout.
+/// The whole connection header must arrive within this long.
 pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(5);
+/// A service request, once its first byte has come, must be complete within this long.
+pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(10);
+/// Connections still in their handshake, at most (more are closed at once).
+pub const MAX_PENDING_HANDSHAKES: usize = 128;
+/// Connections from one address still in their handshake, at most.
+pub const MAX_PENDING_HANDSHAKES_PER_HOST: usize = 32;
+/// Connections served at once (subscribers and service clients), at most.
+pub const MAX_CONNECTIONS: usize = 1024;
+/// Connections from one address served at once, at most.
+pub const MAX_CONNECTIONS_PER_HOST: usize = 256;
+/// How long the accept loop waits after `accept` fails (e.g. out of file descriptors).
+pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
+/// Bytes read per step when a frame arrives (its buffer grows with what came).
+const READ_CHUNK: usize = 1 << 20;
+/// Bytes of incoming topic frames the whole process reads and handles at once, at most (with
+/// [`max_frame_for`], what publishers can make the node hold).
+pub const MAX_INBOUND_BYTES: usize = 512 << 20;
+
+static INBOUND: AtomicUsize = AtomicUsize::new(0);
+
+/// The largest frame a subscription of type `ty` takes: a generous bound on what real robots
+/// send (a LaserScan of a million ranges with intensities is 8 MB), so that one publisher cannot
+/// make a node decode, and its costmaps expand, hundreds of MiB; [`MAX_FRAME`] for maps, clouds
+/// and images.
+pub fn max_frame_for(ty: &str) -> usize {
+    match ty {
+        "nav_msgs/Odometry"
+        | "geometry_msgs/PoseStamped"
+        | "geometry_msgs/PoseWithCovarianceStamped"
+        | "actionlib_msgs/GoalID"
+        | "move_base_msgs/MoveBaseActionGoal" => 64 << 10,
+        "sensor_msgs/CameraInfo" => 1 << 20,
+        "sensor_msgs/LaserScan" => 8 << 20,
+        "tf2_msgs/TFMessage" => 16 << 20,
+        _ => MAX_FRAME,
+    }
+}
+
+/// Bytes of one incoming frame counted against a budget (the process's: [`INBOUND`] and
+/// [`MAX_INBOUND_BYTES`]) until dropped.
+struct Inbound<'a> {
+    count: &'a AtomicUsize,
+    bytes: usize,
+}
+
+impl<'a> Inbound<'a> {
+    fn reserve(count: &'a AtomicUsize, budget: usize, bytes: usize) -> Result<Self, TcprosError> {
+        count
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| n.checked_add(bytes).filter(|&t| t <= budget))
+            .map(|_| Self { count, bytes })
+            .map_err(|in_flight| TcprosError::OverBudget { bytes, in_flight })
+    }
+}
+
+impl Drop for Inbound<'_> {
+    fn drop(&mut self) {
+        self.count.fetch_sub(self.bytes, Ordering::AcqRel);
+    }
+}
+
 /// A subscriber that cannot take a message within this long is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
 
@@ -61,6 +127,14 @@ pub enum TcprosError {
     /// A frame longer than allowed.
     #[error("frame of {0} bytes exceeds the limit")]
     TooLarge(usize),
+    /// Taking a frame would put more than [`MAX_INBOUND_BYTES`] in flight in the process.
+    #[error("a frame of {bytes} bytes would exceed the {MAX_INBOUND_BYTES}-byte budget of incoming frames ({in_flight} in flight)")]
+    OverBudget {
+        /// The frame's length.
+        bytes: usize,
+        /// Bytes of other frames being read or handled now.
+        in_flight: usize,
+    },
     /// The service handler failed (its text goes back to the caller).
     #[error("service call failed: {0}")]
     Service(String),
@@ -131,6 +205,39 @@ impl Header {
         let body = read_frame(s, MAX_HEADER, "reading a connection header")?;
         Self::decode(&body)
     }
+
+    /// Reads a header that must be complete by `deadline`.
+    pub fn read_by(s: &mut TcpStream, deadline: Instant) -> Result<Self, TcprosError> {
+        let body = read_frame_by(s, MAX_HEADER, Some(deadline), "reading a connection header")?;
+        Self::decode(&body)
+    }
+}
+
+/// Appends exactly `n` bytes from `s` to `buf`, growing it as they arrive (a peer claiming a
+/// large frame and sending little costs little).
+fn read_growing(s: &mut impl Read, buf: &mut Vec<u8>, n: usize) -> std::io::Result<()> {
+    let end = buf.len() + n;
+    while buf.len() < end {
+        let step = (end - buf.len()).min(READ_CHUNK);
+        let at = buf.len();
+        buf.resize(at + step, 0);
+        let got = loop {
+            match s.read(&mut buf[at..]) {
+                Ok(0) => {
+                    buf.truncate(at);
+                    return Err(std::io::ErrorKind::UnexpectedEof.into());
+                }
+                Ok(k) => break k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    buf.truncate(at);
+                    return Err(e);
+                }
+            }
+        };
+        buf.truncate(at + got);
+    }
+    Ok(())
 }
 
 /// Reads one length-prefixed frame of at most `max` bytes.
@@ -141,8 +248,51 @@ pub fn read_frame(s: &mut impl Read, max: usize, what: &str) -> Result<Vec<u8>, 
     if n > max {
         return Err(TcprosError::TooLarge(n));
     }
-    let mut buf = vec![0u8; n];
-    s.read_exact(&mut buf).map_err(io_err(what))?;
+    let mut buf = Vec::new();
+    read_growing(s, &mut buf, n).map_err(io_err(what))?;
+    Ok(buf)
+}
+
+/// A [`Read`] over a socket whose reads all end by `deadline` (each read's timeout is what is
+/// left), so a peer cannot stretch a frame by trickling bytes.
+struct ByDeadline<'a> {
+    s: &'a mut TcpStream,
+    deadline: Instant,
+}
+
+impl Read for ByDeadline<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let left = self.deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::Error::new(std::io::ErrorKind::TimedOut, "deadline passed"));
+        }
+        self.s.set_read_timeout(Some(left))?;
+        self.s.read(buf)
+    }
+}
+
+/// [`read_frame`] on a socket, the whole frame by `deadline` (`None`: waits for the first byte
+/// as long as it takes, then the rest within [`REQUEST_TIMEOUT`]).
+fn read_frame_by(s: &mut TcpStream, max: usize, deadline: Option<Instant>, what: &str) -> Result<Vec<u8>, TcprosError> {
+    let mut first = [0u8; 1];
+    match deadline {
+        Some(d) => ByDeadline { s, deadline: d }.read_exact(&mut first),
+        None => {
+            let _ = s.set_read_timeout(None);
+            s.read_exact(&mut first)
+        }
+    }
+    .map_err(io_err(what))?;
+    let deadline = deadline.unwrap_or_else(|| Instant::now() + REQUEST_TIMEOUT);
+    let mut r = ByDeadline { s, deadline };
+    let mut rest = [0u8; 3];
+    r.read_exact(&mut rest).map_err(io_err(what))?;
+    let n = u32::from_le_bytes([first[0], rest[0], rest[1], rest[2]]) as usize;
+    if n > max {
+        return Err(TcprosError::TooLarge(n));
+    }
+    let mut buf = Vec::new();
+    read_growing(&mut r, &mut buf, n).map_err(io_err(what))?;
     Ok(buf)
 }
 
@@ -153,14 +303,65 @@ fn write_frame(s: &mut impl Write, body: &[u8], what: &str) -> Result<(), Tcpros
     s.write_all(&out).map_err(io_err(what))
 }
 
+/// TCP keep-alive as roscpp sets it on topic connections: probes after [`KEEPALIVE_IDLE_S`] s
+/// of silence, every [`KEEPALIVE_INTERVAL_S`] s, [`KEEPALIVE_PROBES`] of them; a peer that
+/// vanished (power lost, cable cut) then ends the connection, and the subscription is tried
+/// again, instead of a read waiting on a dead socket for ever.
+pub const KEEPALIVE_IDLE_S: i32 = 60;
+/// See [`KEEPALIVE_IDLE_S`].
+pub const KEEPALIVE_INTERVAL_S: i32 = 10;
+/// See [`KEEPALIVE_IDLE_S`].
+pub const KEEPALIVE_PROBES: i32 = 9;
+
+#[cfg(target_os = "linux")]
+mod keepalive {
+    use std::net::TcpStream;
+    use std::os::fd::AsRawFd;
+
+    extern "C" {
+        fn setsockopt(fd: i32, level: i32, name: i32, value: *const std::ffi::c_void, len: u32) -> i32;
+    }
+    pub(super) const SOL_SOCKET: i32 = 1;
+    pub(super) const SO_KEEPALIVE: i32 = 9;
+    pub(super) const IPPROTO_TCP: i32 = 6;
+    pub(super) const TCP_KEEPIDLE: i32 = 4;
+    pub(super) const TCP_KEEPINTVL: i32 = 5;
+    pub(super) const TCP_KEEPCNT: i32 = 6;
+
+    /// Sets the options; a failure leaves the socket as it was (keep-alive is a help, not a need).
+    pub(super) fn set(s: &TcpStream) {
+        let fd = s.as_raw_fd();
+        for (level, name, value) in [
+            (SOL_SOCKET, SO_KEEPALIVE, 1),
+            (IPPROTO_TCP, TCP_KEEPIDLE, super::KEEPALIVE_IDLE_S),
+            (IPPROTO_TCP, TCP_KEEPINTVL, super::KEEPALIVE_INTERVAL_S),
+            (IPPROTO_TCP, TCP_KEEPCNT, super::KEEPALIVE_PROBES),
+        ] {
+            let v: i32 = value;
+            // SAFETY: `fd` is the open socket `s` borrows for the whole call; `value` points to
+            // an i32 that outlives the call, and the length passed is its size.
+            let _ = unsafe { setsockopt(fd, level, name, (&v as *const i32).cast(), 4) };
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+mod keepalive {
+    pub(super) fn set(_: &std::net::TcpStream) {}
+}
+
 /// What the node's listener dispatches incoming connections to.
-#[derive(Default)]
 pub struct Dispatch {
     topics: Mutex<BTreeMap<String, Arc<PublisherShared>>>,
     services: Mutex<BTreeMap<String, Arc<ServiceShared>>>,
     /// The node's name (`callerid` of its headers).
     pub caller_id: String,
     next_id: AtomicU64,
+    /// Connections in their handshake, and served.
+    handshakes: Arc<Gate>,
+    serving: Arc<Gate>,
+    /// Connections closed at once for a cap, in all.
+    refused: AtomicU64,
 }
 
 /// Bus statistics of one connection (for getBusInfo).
@@ -181,7 +382,15 @@ pub struct ConnectionInfo {
 impl Dispatch {
     /// An empty dispatcher for a node.
     pub fn new(caller_id: &str) -> Arc<Self> {
-        Arc::new(Self { caller_id: caller_id.into(), ..Default::default() })
+        Arc::new(Self {
+            topics: Mutex::default(),
+            services: Mutex::default(),
+            caller_id: caller_id.into(),
+            next_id: AtomicU64::new(0),
+            handshakes: Gate::new(MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST),
+            serving: Gate::new(MAX_CONNECTIONS, MAX_CONNECTIONS_PER_HOST),
+            refused: AtomicU64::new(0),
+        })
     }
 
     fn next_id(&self) -> u64 {
@@ -206,18 +415,43 @@ impl Dispatch {
         out
     }
 
+    /// Connections closed at once because a cap was reached, in all.
+    pub fn refused(&self) -> u64 {
+        self.refused.load(Ordering::Relaxed)
+    }
+
+    fn refuse_over_cap(&self, what: &str) {
+        let k = self.refused.fetch_add(1, Ordering::Relaxed) + 1;
+        if k.is_power_of_two() {
+            eprintln!("ferrobase: {}: closed a TCPROS connection: {what} ({k} so far)", self.caller_id);
+        }
+    }
+
     /// Whether this node publishes `topic`.
     pub fn publishes(&self, topic: &str) -> bool {
         self.topics.lock().unwrap_or_else(|e| e.into_inner()).contains_key(topic)
     }
 
-    /// Serves one accepted connection: the handshake (with a timeout), then the topic or service.
-    fn serve(self: &Arc<Self>, mut s: TcpStream) {
-        let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
+    /// Connections open now: in their handshake, and served.
+    pub fn open_connections(&self) -> (usize, usize) {
+        (self.handshakes.open(), self.serving.open())
+    }
+
+    /// Serves one accepted connection: the handshake (by a deadline), then the topic or service.
+    fn serve(self: &Arc<Self>, mut s: TcpStream, ip: IpAddr, handshake: Pass) {
         let _ = s.set_nodelay(true);
-        let h = match Header::read(&mut s) {
+        let h = match Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT) {
             Ok(h) => h,
             Err(_) => return,
+        };
+        drop(handshake);
+        let _serving = match self.serving.enter(ip) {
+            Ok(p) => p,
+            Err(full) => {
+                self.refuse_over_cap(&full.to_string());
+                refuse(&mut s, &format!("too many connections: {full}"));
+                return;
+            }
         };
         if let Some(topic) = h.get("topic") {
             let p = self.topics.lock().unwrap_or_else(|e| e.into_inner()).get(topic).cloned();
@@ -263,9 +497,28 @@ impl Listener {
                     if stop2.load(Ordering::Relaxed) {
                         break;
                     }
-                    let Ok(s) = s else { continue };
+                    let s = match s {
+                        Ok(s) => s,
+                        Err(e) => {
+                            // EMFILE and the like: retrying at once would spin.
+                            dispatch.refuse_over_cap(&format!("accept failed: {e}"));
+                            std::thread::sleep(ACCEPT_BACKOFF);
+                            continue;
+                        }
+                    };
+                    let Ok(peer) = s.peer_addr() else { continue };
+                    // Taken here, before a thread is started, so a flood costs no thread each.
+                    let pass = match dispatch.handshakes.enter(peer.ip()) {
+                        Ok(p) => p,
+                        Err(full) => {
+                            dispatch.refuse_over_cap(&format!("handshakes: {full}"));
+                            continue; // dropping `s` closes it
+                        }
+                    };
                     let d = dispatch.clone();
-                    let _ = std::thread::Builder::new().name("tcpros-conn".into()).spawn(move || d.serve(s));
+                    let _ = std::thread::Builder::new()
+                        .name("tcpros-conn".into())
+                        .spawn(move || d.serve(s, peer.ip(), pass));
                 }
             })
             .map_err(io_err("starting the TCPROS thread"))?;
@@ -287,8 +540,91 @@ impl Drop for Listener {
 struct SubConn {
     id: u64,
     caller_id: String,
-    tx: SyncSender<Arc<Vec<u8>>>,
+    queue: Arc<SubQueue>,
     alive: Arc<AtomicBool>,
+}
+
+/// One subscriber's outgoing messages: at most `cap`, the oldest dropped when full (roscpp's
+/// `Publication` queue), and whether the writer is in the middle of a write (for [`Publisher::flush`]).
+struct SubQueue {
+    state: Mutex<QueueState>,
+    cv: Condvar,
+    cap: usize,
+}
+
+#[derive(Default)]
+struct QueueState {
+    msgs: VecDeque<Arc<Vec<u8>>>,
+    writing: bool,
+    closed: bool,
+}
+
+impl SubQueue {
+    fn new(cap: usize) -> Self {
+        Self { state: Mutex::new(QueueState::default()), cv: Condvar::new(), cap: cap.max(1) }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, QueueState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Queues `m`; returns how many older messages were dropped to make room (0 or 1), or
+    /// `None` if the writer has gone.
+    fn push(&self, m: Arc<Vec<u8>>) -> Option<usize> {
+        let mut s = self.lock();
+        if s.closed {
+            return None;
+        }
+        let mut dropped = 0;
+        while s.msgs.len() >= self.cap {
+            s.msgs.pop_front();
+            dropped += 1;
+        }
+        s.msgs.push_back(m);
+        drop(s);
+        self.cv.notify_all();
+        Some(dropped)
+    }
+
+    /// The next message for the writer (marking a write in progress); `None` once closed.
+    fn pop(&self) -> Option<Arc<Vec<u8>>> {
+        let mut s = self.lock();
+        s.writing = false;
+        self.cv.notify_all();
+        loop {
+            if s.closed {
+                return None;
+            }
+            if let Some(m) = s.msgs.pop_front() {
+                s.writing = true;
+                return Some(m);
+            }
+            s = self.cv.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn close(&self) {
+        let mut s = self.lock();
+        s.closed = true;
+        s.msgs.clear();
+        s.writing = false;
+        drop(s);
+        self.cv.notify_all();
+    }
+
+    /// Waits until everything queued has been written (or the writer gave up), at most until
+    /// `deadline`; true if drained.
+    fn drain(&self, deadline: Instant) -> bool {
+        let mut s = self.lock();
+        while !s.closed && (s.writing || !s.msgs.is_empty()) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            s = self.cv.wait_timeout(s, left).unwrap_or_else(|e| e.into_inner()).0;
+        }
+        true
+    }
 }
 
 /// Shared state of one advertised topic.
@@ -305,6 +641,14 @@ pub struct PublisherShared {
     /// Messages dropped for full subscriber queues, over the topic's life (subscribers cut off
     /// for stalling are forgotten; their drops are not).
     dropped: AtomicU64,
+}
+
+impl Drop for PublisherShared {
+    fn drop(&mut self) {
+        for s in self.subs.get_mut().unwrap_or_else(|e| e.into_inner()).iter() {
+            s.queue.close();
+        }
+    }
 }
 
 impl PublisherShared {
@@ -332,31 +676,33 @@ impl PublisherShared {
         if s.write_all(&reply.encode()).is_err() {
             return;
         }
-        let (tx, rx) = sync_channel::<Arc<Vec<u8>>>(self.queue.max(1));
+        keepalive::set(&s);
+        let queue = Arc::new(SubQueue::new(self.queue));
         let alive = Arc::new(AtomicBool::new(true));
         if self.latch {
             if let Some(m) = self.last.lock().unwrap_or_else(|e| e.into_inner()).clone() {
-                let _ = tx.try_send(m);
+                let _ = queue.push(m);
             }
         }
         let caller = h.get("callerid").unwrap_or("unknown").to_string();
         self.subs.lock().unwrap_or_else(|e| e.into_inner()).push(SubConn {
             id: d.next_id(),
             caller_id: caller,
-            tx,
+            queue: queue.clone(),
             alive: alive.clone(),
         });
-        writer_loop(s, rx, alive);
+        writer_loop(s, &queue, alive);
     }
 }
 
 /// Writes queued messages to one subscriber until it fails or the publisher goes away.
-fn writer_loop(mut s: TcpStream, rx: Receiver<Arc<Vec<u8>>>, alive: Arc<AtomicBool>) {
-    while let Ok(m) = rx.recv() {
+fn writer_loop(mut s: TcpStream, queue: &SubQueue, alive: Arc<AtomicBool>) {
+    while let Some(m) = queue.pop() {
         if write_frame(&mut s, &m, "writing to a subscriber").is_err() {
             break;
         }
     }
+    queue.close();
     alive.store(false, Ordering::Relaxed);
     let _ = s.shutdown(Shutdown::Both);
 }
@@ -411,15 +757,25 @@ impl<M: RosMessage> Publisher<M> {
         subs.retain(|s| s.alive.load(Ordering::Relaxed));
         let mut n = 0;
         for s in subs.iter() {
-            match s.tx.try_send(bytes.clone()) {
-                Ok(()) => n += 1,
-                Err(TrySendError::Full(_)) => {
-                    self.shared.dropped.fetch_add(1, Ordering::Relaxed);
+            match s.queue.push(bytes.clone()) {
+                Some(dropped) => {
+                    n += 1;
+                    self.shared.dropped.fetch_add(dropped as u64, Ordering::Relaxed);
                 }
-                Err(TrySendError::Disconnected(_)) => s.alive.store(false, Ordering::Relaxed),
+                None => s.alive.store(false, Ordering::Relaxed),
             }
         }
         n
+    }
+
+    /// Waits until every connected subscriber has been written everything published so far (or
+    /// was cut off), at most `timeout`; true if all were drained. What a node calls before it
+    /// exits, so its last message (a zero velocity) leaves the process.
+    pub fn flush(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let queues: Vec<Arc<SubQueue>> =
+            self.shared.subs.lock().unwrap_or_else(|e| e.into_inner()).iter().map(|s| s.queue.clone()).collect();
+        queues.iter().all(|q| q.drain(deadline))
     }
 
     /// Connected subscribers.
@@ -433,7 +789,8 @@ impl<M: RosMessage> Publisher<M> {
             .count()
     }
 
-    /// Messages dropped for slow subscribers, in total (including subscribers since cut off).
+    /// Messages dropped for slow subscribers (the oldest of a full queue), in total (including
+    /// subscribers since cut off).
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
     }
@@ -468,6 +825,7 @@ pub fn subscribe_to<M: RosMessage>(
     let mut s = TcpStream::connect_timeout(&sa, HANDSHAKE_TIMEOUT)
         .map_err(io_err(format!("connecting to {sa} for {topic}")))?;
     let _ = s.set_nodelay(true);
+    keepalive::set(&s);
     let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
     let h = Header::from_pairs(&[
         ("callerid", caller_id),
@@ -478,7 +836,7 @@ pub fn subscribe_to<M: RosMessage>(
         ("tcp_nodelay", "1"),
     ]);
     s.write_all(&h.encode()).map_err(io_err(format!("handshake with {sa}")))?;
-    let reply = Header::read(&mut s)?;
+    let reply = Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT)?;
     if let Some(e) = reply.get("error") {
         return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
     }
@@ -495,14 +853,20 @@ pub fn subscribe_to<M: RosMessage>(
             Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
         }
         let n = u32::from_le_bytes(len) as usize;
-        if n > MAX_FRAME {
+        if n > max_frame_for(M::TYPE) {
             return Err(TcprosError::TooLarge(n));
         }
-        let mut buf = vec![0u8; n];
-        match read_exact_polling(&mut s, &mut buf, stop) {
-            Ok(true) => {}
-            Ok(false) => return Ok(()),
-            Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+        // Counted until handled; grown as the bytes arrive (a length prefix alone allocates nothing).
+        let _inbound = Inbound::reserve(&INBOUND, MAX_INBOUND_BYTES, n)?;
+        let mut buf = Vec::new();
+        while buf.len() < n {
+            let at = buf.len();
+            buf.resize(at + (n - at).min(READ_CHUNK), 0);
+            match read_exact_polling(&mut s, &mut buf[at..], stop) {
+                Ok(true) => {}
+                Ok(false) => return Ok(()),
+                Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
+            }
         }
         match M::from_bytes(&buf) {
             Ok(m) => {
@@ -569,9 +933,9 @@ impl ServiceShared {
         if s.write_all(&reply.encode()).is_err() || h.get("probe") == Some("1") {
             return;
         }
-        // Calls until the client closes: persistent connections get every call answered.
-        let _ = s.set_read_timeout(None);
-        while let Ok(req) = read_frame(&mut s, MAX_FRAME, "reading a service request") {
+        // Calls until the client closes: persistent connections get every call answered; each
+        // request, once begun, must be complete within REQUEST_TIMEOUT.
+        while let Ok(req) = read_frame_by(&mut s, MAX_FRAME, None, "reading a service request") {
             let (ok, body) = match (self.handler)(&req) {
                 Ok(b) => (1u8, b),
                 // a failed call answers ok = 0 and the error text as the frame
@@ -623,14 +987,16 @@ pub fn call_service<S: RosService>(
     let h =
         Header::from_pairs(&[("callerid", caller_id), ("service", name), ("md5sum", S::md5()), ("persistent", "0")]);
     s.write_all(&h.encode()).map_err(io_err("service handshake"))?;
-    let reply = Header::read(&mut s)?;
+    let reply = Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT)?;
     if let Some(e) = reply.get("error") {
         return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
     }
     write_frame(&mut s, &req.to_bytes(), "sending a service request")?;
+    // The whole response within 30 s of the request, however the server trickles it.
+    let mut r = ByDeadline { s: &mut s, deadline: Instant::now() + Duration::from_secs(30) };
     let mut ok = [0u8; 1];
-    s.read_exact(&mut ok).map_err(io_err("reading a service response"))?;
-    let body = read_frame(&mut s, MAX_FRAME, "reading a service response")?;
+    r.read_exact(&mut ok).map_err(io_err("reading a service response"))?;
+    let body = read_frame(&mut r, MAX_FRAME, "reading a service response")?;
     if ok[0] != 1 {
         return Err(TcprosError::Service(String::from_utf8_lossy(&body).into_owned()));
     }
@@ -653,5 +1019,61 @@ mod tests {
         assert!(Header::decode(&[1, 0]).is_err());
         let huge = (u32::MAX).to_le_bytes();
         assert!(matches!(read_frame(&mut &huge[..], MAX_HEADER, "t"), Err(TcprosError::TooLarge(_))));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn topic_sockets_get_roscpps_keepalive() {
+        use std::os::fd::AsRawFd;
+        extern "C" {
+            fn getsockopt(fd: i32, level: i32, name: i32, value: *mut std::ffi::c_void, len: *mut u32) -> i32;
+        }
+        let l = TcpListener::bind("127.0.0.1:0").unwrap();
+        let s = TcpStream::connect(l.local_addr().unwrap()).unwrap();
+        keepalive::set(&s);
+        let get = |level: i32, name: i32| {
+            let (mut v, mut len) = (0i32, 4u32);
+            // SAFETY: the socket is open; `v` and `len` are valid for writes of their sizes.
+            let r = unsafe { getsockopt(s.as_raw_fd(), level, name, (&mut v as *mut i32).cast(), &mut len) };
+            assert_eq!(r, 0);
+            v
+        };
+        use keepalive::*;
+        assert_eq!(get(SOL_SOCKET, SO_KEEPALIVE), 1);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPIDLE), KEEPALIVE_IDLE_S);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPINTVL), KEEPALIVE_INTERVAL_S);
+        assert_eq!(get(IPPROTO_TCP, TCP_KEEPCNT), KEEPALIVE_PROBES);
+    }
+
+    #[test]
+    fn incoming_frames_have_a_budget_and_per_type_limits() {
+        assert!(max_frame_for("sensor_msgs/LaserScan") < MAX_FRAME);
+        assert_eq!(max_frame_for("nav_msgs/OccupancyGrid"), MAX_FRAME);
+        let count = AtomicUsize::new(0);
+        let a = Inbound::reserve(&count, 100, 60).unwrap();
+        assert!(matches!(Inbound::reserve(&count, 100, 41), Err(TcprosError::OverBudget { bytes: 41, in_flight: 60 })));
+        let b = Inbound::reserve(&count, 100, 40).unwrap();
+        drop((a, b));
+        assert_eq!(count.load(Ordering::SeqCst), 0);
+        drop(Inbound::reserve(&count, 100, 100).unwrap());
+        let _c = Inbound::reserve(&count, 100, 1).unwrap();
+        assert!(Inbound::reserve(&count, usize::MAX, usize::MAX).is_err(), "no overflow");
+    }
+
+    #[test]
+    fn a_full_subscriber_queue_drops_its_oldest_message() {
+        let q = SubQueue::new(2);
+        let m = |b: u8| Arc::new(vec![b]);
+        assert_eq!(q.push(m(1)), Some(0));
+        assert_eq!(q.push(m(2)), Some(0));
+        assert_eq!(q.push(m(3)), Some(1), "the queue was full");
+        assert_eq!(q.pop().as_deref(), Some(&vec![2]));
+        assert_eq!(q.pop().as_deref(), Some(&vec![3]), "the newest message is the one kept");
+        // A write in progress is not drained until the writer comes back for the next message.
+        assert!(!q.drain(Instant::now() + Duration::from_millis(10)));
+        q.close();
+        assert!(q.drain(Instant::now()));
+        assert_eq!(q.push(m(4)), None, "a closed queue refuses messages");
+        assert_eq!(q.pop(), None);
     }
 }

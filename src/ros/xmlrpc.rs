@@ -20,13 +20,14 @@
 //!   instructions and the XML declaration are understood; `<!DOCTYPE>` is refused (no entity
 //!   expansion). Raw `\r\n` / `\r` in text become `\n`, as XML requires.
 
+use super::gate::Gate;
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::io::{self, Read, Write};
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -35,8 +36,10 @@ use std::time::{Duration, Instant};
 pub const MAX_DEPTH: usize = 64;
 /// Largest response body [`call`] reads.
 pub const MAX_RESPONSE_BYTES: usize = 256 << 20;
-/// Largest request body a [`Server`] reads.
-pub const MAX_REQUEST_BYTES: usize = 64 << 20;
+/// Largest request body a [`Server`] reads (slave API requests are small: a `publisherUpdate`
+/// naming 256 publishers is ~20 KB); with [`MAX_CONNECTIONS`], what a server can be made to
+/// buffer in all is bounded by their product.
+pub const MAX_REQUEST_BYTES: usize = 1 << 20;
 /// Largest HTTP header block (request or response) read.
 pub const MAX_HEADER_BYTES: usize = 64 << 10;
 /// A server connection's read and write timeout (an idle keep-alive connection is closed after it).
@@ -45,6 +48,8 @@ pub const SERVER_IO_TIMEOUT: Duration = Duration::from_secs(10);
 pub const SERVER_REQUEST_DEADLINE: Duration = Duration::from_secs(30);
 /// Connections a [`Server`] serves at once; more are answered `503` and closed.
 pub const MAX_CONNECTIONS: usize = 256;
+/// Connections from one address a [`Server`] serves at once (so one host cannot take them all).
+pub const MAX_CONNECTIONS_PER_HOST: usize = 128;
 
 /// Fault code for an unparsable request (the xmlrpc-epi "specification for fault code
 /// interoperability", which Python's `xmlrpc.server` also uses).
@@ -1187,6 +1192,13 @@ impl HttpReader {
         deadline_after_first_byte: Option<Duration>,
     ) -> Result<Option<Vec<u8>>, HttpErr> {
         loop {
+            // The deadline runs from the first byte, blank lines included: CR/LF trickled
+            // before a request do not keep the connection open past it.
+            if !self.available().is_empty() {
+                if let (Some(d), None) = (deadline_after_first_byte, self.deadline) {
+                    self.deadline = Some(Instant::now() + d);
+                }
+            }
             // Empty lines before a message are ignored (RFC 9112 §2.2).
             while let Some(&c) = self.available().first() {
                 if c == b'\r' || c == b'\n' {
@@ -1196,11 +1208,6 @@ impl HttpReader {
                 }
             }
             let n = self.available().len();
-            if n > 0 {
-                if let (Some(d), None) = (deadline_after_first_byte, self.deadline) {
-                    self.deadline = Some(Instant::now() + d);
-                }
-            }
             if let Some(end) = find_head_end(self.available()) {
                 return Ok(Some(self.take(end)));
             }
@@ -1386,6 +1393,18 @@ fn is_timeout(e: &io::Error) -> bool {
 /// resolved address in turn), sending and reading the response. Name resolution itself uses the
 /// system resolver and is not bounded by it.
 pub fn call(uri: &str, method: &str, params: &[Value], timeout: Duration) -> Result<Value, XmlRpcError> {
+    call_limited(uri, method, params, timeout, MAX_RESPONSE_BYTES)
+}
+
+/// [`call`] with a response body of at most `max_response` bytes (a peer's answer that should
+/// be small, such as `requestTopic`'s, cannot make the caller buffer [`MAX_RESPONSE_BYTES`]).
+pub fn call_limited(
+    uri: &str,
+    method: &str,
+    params: &[Value],
+    timeout: Duration,
+    max_response: usize,
+) -> Result<Value, XmlRpcError> {
     let target = HttpUri::parse(uri)?;
     // Clamped so that the deadline arithmetic cannot overflow (a year is "no timeout").
     let timeout = timeout.clamp(Duration::from_millis(1), Duration::from_secs(365 * 86_400));
@@ -1464,7 +1483,7 @@ pub fn call(uri: &str, method: &str, params: &[Value], timeout: Duration) -> Res
         }
         let framing = head.framing().map_err(bad)?.unwrap_or(Framing::ToEof);
         head.content_encoding_ok().map_err(bad)?;
-        let body = reader.read_body(framing, MAX_RESPONSE_BYTES).map_err(map_http)?;
+        let body = reader.read_body(framing, max_response.min(MAX_RESPONSE_BYTES)).map_err(map_http)?;
         if status != 200 {
             let excerpt: String = String::from_utf8_lossy(&body).trim().chars().take(200).collect();
             let reason = if excerpt.is_empty() { reason } else { format!("{reason}: {excerpt}") };
@@ -1488,12 +1507,45 @@ struct Shared {
     /// Clones of the open connections' sockets, to wake them at shutdown.
     conns: Mutex<HashMap<u64, TcpStream>>,
     next_id: AtomicU64,
-    active: AtomicUsize,
+    gate: Arc<Gate>,
+    limits: ServerLimits,
+}
+
+/// What a [`Server`] gives its peers, at most.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ServerLimits {
+    /// Read and write timeout of a connection; an idle keep-alive connection is closed after it
+    /// (default: [`SERVER_IO_TIMEOUT`]).
+    pub io_timeout: Duration,
+    /// A request, from its first byte, must be complete within this (default:
+    /// [`SERVER_REQUEST_DEADLINE`]).
+    pub request_deadline: Duration,
+    /// Largest request body (default: [`MAX_REQUEST_BYTES`]).
+    pub max_request_bytes: usize,
+    /// Connections served at once (default: [`MAX_CONNECTIONS`]).
+    pub max_connections: usize,
+    /// Connections from one address served at once (default: [`MAX_CONNECTIONS_PER_HOST`]).
+    pub max_connections_per_host: usize,
+}
+
+impl Default for ServerLimits {
+    fn default() -> Self {
+        Self {
+            io_timeout: SERVER_IO_TIMEOUT,
+            request_deadline: SERVER_REQUEST_DEADLINE,
+            max_request_bytes: MAX_REQUEST_BYTES,
+            max_connections: MAX_CONNECTIONS,
+            max_connections_per_host: MAX_CONNECTIONS_PER_HOST,
+        }
+    }
 }
 
 /// An XML-RPC server: one accept thread, one thread per connection (read/write timeouts of
-/// [`SERVER_IO_TIMEOUT`], so an idle or slow client only holds its own thread), HTTP/1.0 and 1.1
-/// with keep-alive, `system.multicall`. Stopped by [`Server::shutdown`] or on drop.
+/// [`SERVER_IO_TIMEOUT`], so an idle or slow client only holds its own thread; a request complete
+/// within [`SERVER_REQUEST_DEADLINE`] of its first byte), at most [`MAX_CONNECTIONS`] at once and
+/// [`MAX_CONNECTIONS_PER_HOST`] from one address (more are answered `503` without the accept
+/// thread waiting), HTTP/1.0 and 1.1 with keep-alive, `system.multicall`. Stopped by
+/// [`Server::shutdown`] or on drop.
 pub struct Server {
     local: SocketAddr,
     shared: Arc<Shared>,
@@ -1509,13 +1561,19 @@ impl std::fmt::Debug for Server {
 impl Server {
     /// Binds `addr` (e.g. `0.0.0.0:0` for any free port) and starts serving with `handler`.
     pub fn bind(addr: &str, handler: Handler) -> io::Result<Server> {
+        Self::bind_with(addr, handler, ServerLimits::default())
+    }
+
+    /// [`Server::bind`] with other limits.
+    pub fn bind_with(addr: &str, handler: Handler, limits: ServerLimits) -> io::Result<Server> {
         let listener = TcpListener::bind(addr)?;
         let local = listener.local_addr()?;
         let shared = Arc::new(Shared {
             stop: AtomicBool::new(false),
             conns: Mutex::new(HashMap::new()),
             next_id: AtomicU64::new(0),
-            active: AtomicUsize::new(0),
+            gate: Gate::new(limits.max_connections, limits.max_connections_per_host),
+            limits,
         });
         let sh = Arc::clone(&shared);
         let accept = std::thread::Builder::new()
@@ -1573,7 +1631,7 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
         if shared.stop.load(Ordering::SeqCst) {
             break;
         }
-        let mut stream = match incoming {
+        let stream = match incoming {
             Ok(s) => s,
             Err(_) => {
                 // E.g. out of file descriptors: back off instead of spinning.
@@ -1581,16 +1639,18 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
                 continue;
             }
         };
-        if shared.active.load(Ordering::SeqCst) >= MAX_CONNECTIONS {
-            let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
-            let _ = write_plain(&mut stream, 503, "Service Unavailable", "too many connections");
-            continue;
-        }
+        let Ok(peer) = stream.peer_addr() else { continue };
+        let pass = match shared.gate.enter(peer.ip()) {
+            Ok(p) => p,
+            Err(full) => {
+                refuse_at_once(stream, &full.to_string());
+                continue;
+            }
+        };
         let id = shared.next_id.fetch_add(1, Ordering::SeqCst);
         if let (Ok(clone), Ok(mut conns)) = (stream.try_clone(), shared.conns.lock()) {
             conns.insert(id, clone);
         }
-        shared.active.fetch_add(1, Ordering::SeqCst);
         let sh = Arc::clone(&shared);
         let h = Arc::clone(&handler);
         let spawned = std::thread::Builder::new().name("xmlrpc-conn".into()).spawn(move || {
@@ -1598,15 +1658,28 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>, handler: Handler) {
             if let Ok(mut conns) = sh.conns.lock() {
                 conns.remove(&id);
             }
-            sh.active.fetch_sub(1, Ordering::SeqCst);
+            drop(pass);
         });
         if spawned.is_err() {
             if let Ok(mut conns) = shared.conns.lock() {
                 conns.remove(&id);
             }
-            shared.active.fetch_sub(1, Ordering::SeqCst);
         }
     }
+}
+
+/// Answers `503` without waiting (a non-blocking write of what the socket takes) and closes:
+/// the accept thread never blocks on a peer over a cap.
+fn refuse_at_once(mut stream: TcpStream, why: &str) {
+    let body = format!("too many connections: {why}\n");
+    let resp = format!(
+        "HTTP/1.1 503 Service Unavailable\r\nServer: ferrobase\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    if stream.set_nonblocking(true).is_ok() {
+        let _ = stream.write(resp.as_bytes());
+    }
+    let _ = stream.shutdown(Shutdown::Both);
 }
 
 fn reason_phrase(status: u16) -> &'static str {
@@ -1661,7 +1734,7 @@ struct Request {
 }
 
 /// Checks a request head: `Err((status, message))` for anything the server will not serve.
-fn check_request(head: &Head) -> Result<Request, (u16, String)> {
+fn check_request(head: &Head, max_body: usize) -> Result<Request, (u16, String)> {
     let parts: Vec<&str> = head.start.split_whitespace().collect();
     let [method, _target, version] = parts[..] else {
         return Err((400, format!("bad request line {:?}", head.start.chars().take(80).collect::<String>())));
@@ -1683,8 +1756,8 @@ fn check_request(head: &Head) -> Result<Request, (u16, String)> {
         Err(m) => return Err((400, m)),
     };
     if let Framing::Length(n) = framing {
-        if n > MAX_REQUEST_BYTES {
-            return Err((413, format!("request body of {n} bytes exceeds {MAX_REQUEST_BYTES}")));
+        if n > max_body {
+            return Err((413, format!("request body of {n} bytes exceeds {max_body}")));
         }
     }
     let expect_continue = !http10 && head.has_token("expect", "100-continue");
@@ -1693,14 +1766,15 @@ fn check_request(head: &Head) -> Result<Request, (u16, String)> {
 
 fn serve_connection(stream: TcpStream, handler: &Handler, shared: &Shared) {
     let _ = stream.set_nodelay(true);
-    let _ = stream.set_write_timeout(Some(SERVER_IO_TIMEOUT));
-    let mut reader = HttpReader::new(stream, SERVER_IO_TIMEOUT, None);
+    let limits = shared.limits;
+    let _ = stream.set_write_timeout(Some(limits.io_timeout));
+    let mut reader = HttpReader::new(stream, limits.io_timeout, None);
     loop {
         if shared.stop.load(Ordering::SeqCst) {
             return;
         }
         reader.deadline = None;
-        let head = match reader.read_head(MAX_HEADER_BYTES, Some(SERVER_REQUEST_DEADLINE)) {
+        let head = match reader.read_head(MAX_HEADER_BYTES, Some(limits.request_deadline)) {
             Ok(Some(h)) => h,
             Ok(None) | Err(HttpErr::Io(_)) | Err(HttpErr::Eof(_)) => return,
             Err(HttpErr::TooLarge(_)) => {
@@ -1712,17 +1786,18 @@ fn serve_connection(stream: TcpStream, handler: &Handler, shared: &Shared) {
                 return;
             }
         };
-        let req = match Head::parse(&head).map_err(|m| (400, m)).and_then(|h| check_request(&h)) {
-            Ok(r) => r,
-            Err((status, msg)) => {
-                let _ = write_plain(&mut reader.stream, status, reason_phrase(status), &msg);
-                return;
-            }
-        };
+        let req =
+            match Head::parse(&head).map_err(|m| (400, m)).and_then(|h| check_request(&h, limits.max_request_bytes)) {
+                Ok(r) => r,
+                Err((status, msg)) => {
+                    let _ = write_plain(&mut reader.stream, status, reason_phrase(status), &msg);
+                    return;
+                }
+            };
         if req.expect_continue && reader.stream.write_all(b"HTTP/1.1 100 Continue\r\n\r\n").is_err() {
             return;
         }
-        let body = match reader.read_body(req.framing, MAX_REQUEST_BYTES) {
+        let body = match reader.read_body(req.framing, limits.max_request_bytes) {
             Ok(b) => b,
             Err(HttpErr::TooLarge(limit)) => {
                 let _ =
@@ -2181,7 +2256,7 @@ mod tests {
         // A timeout shorter than the handler.
         assert!(matches!(call(&uri, "sleep", &[], Duration::from_millis(50)), Err(XmlRpcError::Timeout { .. })));
         // Large bodies.
-        let big = s(&"x".repeat(3 << 20));
+        let big = s(&"x".repeat(MAX_REQUEST_BYTES - 1024));
         assert_eq!(call(&uri, "echo", std::slice::from_ref(&big), t).unwrap(), Value::Array(vec![big]));
         // multicall
         let mc = Value::Array(vec![
@@ -2339,6 +2414,69 @@ mod tests {
         assert!(call(&uri, "sleep", &[], Duration::from_secs(5)).is_ok());
         assert!(th.join().unwrap());
         assert!(t0.elapsed() < Duration::from_millis(750), "{:?}", t0.elapsed());
+    }
+
+    fn short_limits_server() -> Server {
+        let handler: Handler = Arc::new(|_: &str, _: Vec<Value>| Ok(Value::Int(1)));
+        let limits = ServerLimits {
+            io_timeout: Duration::from_millis(800),
+            request_deadline: Duration::from_secs(2),
+            max_connections: 8,
+            max_connections_per_host: 2,
+            ..ServerLimits::default()
+        };
+        Server::bind_with("127.0.0.1:0", handler, limits).unwrap()
+    }
+
+    /// Regression (issue 27): blank lines before a request restarted the idle timeout and never
+    /// started the request deadline, so CR/LF every few hundred ms held a connection for ever.
+    #[test]
+    fn trickled_blank_lines_do_not_outlive_the_request_deadline() {
+        let srv = short_limits_server();
+        let mut c = TcpStream::connect(("127.0.0.1", srv.port())).unwrap();
+        c.set_read_timeout(Some(Duration::from_millis(300))).unwrap();
+        let t0 = Instant::now();
+        let mut closed = false;
+        while !closed && t0.elapsed() < Duration::from_secs(20) {
+            if c.write_all(b"\r\n").is_err() {
+                closed = true;
+                break;
+            }
+            let mut b = [0u8; 64];
+            closed = match c.read(&mut b) {
+                Ok(0) => true,
+                Ok(_) => false,
+                Err(e) => !matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut),
+            };
+        }
+        assert!(closed, "a connection sending only CR/LF was still open after {:?}", t0.elapsed());
+    }
+
+    /// One address gets its share of the connections; the one over it is answered 503 at once
+    /// (the accept thread does not wait for it), and the slot is free again once one closes.
+    #[test]
+    fn connections_per_host_are_capped() {
+        let srv = short_limits_server();
+        let uri = format!("http://127.0.0.1:{}/", srv.port());
+        let held: Vec<TcpStream> = (0..2).map(|_| TcpStream::connect(("127.0.0.1", srv.port())).unwrap()).collect();
+        // The held ones are registered before the next connection is looked at (one accept thread).
+        let mut over = TcpStream::connect(("127.0.0.1", srv.port())).unwrap();
+        over.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut text = String::new();
+        let _ = over.read_to_string(&mut text);
+        assert!(text.starts_with("HTTP/1.1 503"), "{text:?}");
+        assert!(text.contains("connections from 127.0.0.1"), "{text:?}");
+        match call(&uri, "x", &[], Duration::from_secs(5)) {
+            Err(XmlRpcError::HttpStatus { status: 503, .. }) => {}
+            other => panic!("a call over the cap: {other:?}"),
+        }
+        drop(held);
+        // The server sees the EOFs and gives the slots back.
+        let t0 = Instant::now();
+        while call(&uri, "x", &[], Duration::from_secs(5)).is_err() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "the slots were not given back");
+            std::thread::sleep(Duration::from_millis(20));
+        }
     }
 
     #[test]
