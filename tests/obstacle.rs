@@ -260,3 +260,61 @@ fn regression_rolling_obstacle_layer_stays_aligned_with_its_master() {
         assert_eq!(cost_at(&lc, obstacle[0], obstacle[1]), LETHAL_OBSTACLE, "step {k}: the obstacle is missing");
     }
 }
+
+/// A layer the layered costmap has never heard of takes observations and clearing through the
+/// `Layer` hooks alone (no downcast to a concrete type anywhere on the way).
+#[test]
+fn a_new_layer_takes_observations_and_clearing_through_the_layer_hooks() {
+    use ferrobase::costmap::config::ObservationSourceConfig;
+    use ferrobase::costmap::{Bounds, Costmap, GridGeometry, Layer, UpdateContext, Window};
+    use ferrobase::geometry::Footprint;
+
+    struct Counting {
+        sources: Vec<ObservationSourceConfig>,
+        points: usize,
+        cleared: usize,
+    }
+    impl Layer for Counting {
+        fn name(&self) -> &str {
+            "counting"
+        }
+        fn update_bounds(&mut self, _: &UpdateContext<'_>, _: &mut Bounds) {}
+        fn update_costs(&mut self, _: &UpdateContext<'_>, _: &mut Costmap, _: Window) {}
+        fn observation_sources(&self) -> &[ObservationSourceConfig] {
+            &self.sources
+        }
+        fn add_observation(&mut self, _: &str, _: f64, obs: Observation) -> Result<(), CostmapError> {
+            self.points += obs.points.len();
+            Ok(())
+        }
+        fn is_clearable(&self) -> bool {
+            true
+        }
+        fn clear_area(&mut self, _: f64, _: f64, _: f64, _: bool) {
+            self.cleared += 1;
+        }
+        fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+            self
+        }
+    }
+
+    let geo = GridGeometry { size_x: 20, size_y: 20, resolution: 0.1, origin_x: 0.0, origin_y: 0.0 };
+    let mut lc = LayeredCostmap::new(geo, false, false, Footprint::from_radius(0.2, 0.0).unwrap()).unwrap();
+    lc.add_layer(Box::new(Counting { sources: vec![ObservationSourceConfig::new("bumper")], points: 0, cleared: 0 }));
+    assert_eq!(lc.source_config("bumper").map(|s| s.name), Some("bumper".to_string()));
+    let obs =
+        Observation { origin: [0.0; 3], points: vec![[1.0, 1.0, 0.0]; 3], obstacle_range: 2.5, raytrace_range: 3.0 };
+    lc.add_observation("bumper", 0.0, obs.clone()).unwrap();
+    match lc.add_observation("laser", 0.0, obs) {
+        Err(CostmapError::UnknownSource { name, known }) => {
+            assert_eq!((name.as_str(), known), ("laser", vec!["bumper".to_string()]))
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(lc.clear_area(&["counting".into()], 1.0, 1.0, 0.5, false), 1);
+    assert_eq!(lc.clear_area(&["other".into()], 1.0, 1.0, 0.5, false), 0);
+    // It takes no map, so the costmap does not wait for one.
+    assert!(lc.static_layers().is_empty() && lc.has_all_maps());
+    let l = lc.layer_mut::<Counting>("counting").unwrap();
+    assert_eq!((l.points, l.cleared), (3, 1));
+}

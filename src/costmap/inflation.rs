@@ -544,6 +544,10 @@ impl Layer for InflationLayer {
         self.cfg.enabled
     }
 
+    fn inflation_cost_at(&self, d_cells: f64) -> Option<u8> {
+        self.cfg.enabled.then(|| self.cost_at_cells(d_cells))
+    }
+
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
         self
     }

@@ -2,8 +2,12 @@
 //! layer first grows the update bounds, then writes its costs into the master grid inside the
 //! window those bounds cover.
 
-use super::{Bounds, Costmap, GridGeometry, Window};
+use super::config::{ObservationSourceConfig, StaticLayerConfig};
+use super::observation::Observation;
+use super::static_layer::{MapReception, MapUpdate};
+use super::{Bounds, Costmap, CostmapError, GridGeometry, Window};
 use crate::geometry::{Footprint, Point2, Pose2};
+use crate::map::OccupancyGrid;
 
 /// What a layer may read during an update cycle.
 #[derive(Debug, Clone, Copy)]
@@ -20,7 +24,9 @@ pub struct UpdateContext<'a> {
     pub now: f64,
 }
 
-/// A costmap layer. Only the two passes are required; lifecycle hooks have defaults.
+/// A costmap layer. Only the two passes (and `name`, `as_any_mut`) are required; the lifecycle
+/// hooks and the inputs a layer may take (a map, observations, clearing) have defaults, so
+/// [`super::LayeredCostmap`] hands each input to the layers that take it without naming their types.
 pub trait Layer: Send {
     /// The layer's name from the `plugins` list (its parameter namespace).
     fn name(&self) -> &str;
@@ -57,6 +63,51 @@ pub trait Layer: Send {
         true
     }
 
-    /// Downcasting, so callers can feed a layer its inputs (maps, observations).
+    /// A layer that takes a map (costmap_2d's `StaticLayer`): its settings (`map_topic`, …).
+    fn map_input(&self) -> Option<&StaticLayerConfig> {
+        None
+    }
+
+    /// The map the layer took, once it has one.
+    fn map_grid(&self) -> Option<&Costmap> {
+        None
+    }
+
+    /// Hands the layer a map (`StaticLayer::incomingMap`); refused by a layer that takes none.
+    fn set_map(&mut self, _map: &OccupancyGrid) -> Result<MapReception, CostmapError> {
+        Err(CostmapError::BadMap(format!("layer {:?} takes no map", self.name())))
+    }
+
+    /// A partial map update (`StaticLayer::incomingUpdate`); refused by a layer that takes none.
+    fn apply_map_update(&mut self, _update: &MapUpdate) -> Result<(), CostmapError> {
+        Err(CostmapError::BadMap(format!("layer {:?} takes no map", self.name())))
+    }
+
+    /// The observation sources the layer takes (`ObstacleLayer`'s `observation_sources`).
+    fn observation_sources(&self) -> &[ObservationSourceConfig] {
+        &[]
+    }
+
+    /// Adds an observation from one of [`Layer::observation_sources`], stamped `stamp` seconds.
+    fn add_observation(&mut self, source: &str, _stamp: f64, _obs: Observation) -> Result<(), CostmapError> {
+        Err(CostmapError::UnknownSource { name: source.into(), known: Vec::new() })
+    }
+
+    /// Whether [`Layer::clear_area`] clears this layer (Nav2's `isClearable`: what sensors put
+    /// there, not the map).
+    fn is_clearable(&self) -> bool {
+        false
+    }
+
+    /// ClearCostmapRecovery's `clearArea`: forget what lies outside (with `invert`, inside) the
+    /// square of side `size` metres centred at (`x`, `y`).
+    fn clear_area(&mut self, _x: f64, _y: f64, _size: f64, _invert: bool) {}
+
+    /// For a layer that inflates, while enabled: the cost it gives a cell `d` cells from a lethal one.
+    fn inflation_cost_at(&self, _d_cells: f64) -> Option<u8> {
+        None
+    }
+
+    /// Downcasting, for callers that need one concrete layer (benchmarks, tests).
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }

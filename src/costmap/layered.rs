@@ -134,7 +134,7 @@ impl LayeredCostmap {
             .iter_mut()
             .filter_map(|l| {
                 let name = l.name().to_string();
-                l.as_any_mut().downcast_mut::<StaticLayer>().map(|s| (name, s.config().clone()))
+                l.map_input().map(|c| (name, c.clone()))
             })
             .collect()
     }
@@ -142,13 +142,13 @@ impl LayeredCostmap {
     /// Whether every static layer has received a map (costmap_2d's static layers wait for theirs
     /// before the costmap starts); true without static layers.
     pub fn has_all_maps(&mut self) -> bool {
-        self.layers
-            .iter_mut()
-            .all(|l| l.as_any_mut().downcast_mut::<StaticLayer>().map_or(true, |s| s.grid().is_some()))
+        self.layers.iter_mut().all(|l| l.map_input().is_none() || l.map_grid().is_some())
     }
 
-    fn static_layer_mut(&mut self, name: &str) -> Result<&mut StaticLayer, CostmapError> {
-        self.layer_mut::<StaticLayer>(name)
+    fn static_layer_mut(&mut self, name: &str) -> Result<&mut Box<dyn Layer>, CostmapError> {
+        self.layers
+            .iter_mut()
+            .find(|l| l.name() == name && l.map_input().is_some())
             .ok_or_else(|| CostmapError::BadMap(format!("the costmap has no static layer named {name:?}")))
     }
 
@@ -180,28 +180,22 @@ impl LayeredCostmap {
     /// Applies a partial map update to the static layer `name` (`StaticLayer::incomingUpdate`);
     /// an update that does not fit its map is refused and changes nothing.
     pub fn apply_layer_map_update(&mut self, name: &str, update: &MapUpdate) -> Result<(), CostmapError> {
-        self.static_layer_mut(name)?.apply_update(update)
+        self.static_layer_mut(name)?.apply_map_update(update)
     }
 
     /// The configuration of the observation source `source`, if an obstacle layer has it.
     pub fn source_config(&mut self, source: &str) -> Option<crate::costmap::config::ObservationSourceConfig> {
-        self.layers.iter_mut().find_map(|l| {
-            l.as_any_mut()
-                .downcast_mut::<ObstacleLayer>()
-                .and_then(|o| o.config().sources.iter().find(|s| s.name == source).cloned())
-        })
+        self.layers.iter().find_map(|l| l.observation_sources().iter().find(|s| s.name == source).cloned())
     }
 
     /// Adds an observation to the obstacle layer that has `source`.
     pub fn add_observation(&mut self, source: &str, stamp: f64, obs: Observation) -> Result<(), CostmapError> {
         let mut known = Vec::new();
         for l in &mut self.layers {
-            if let Some(o) = l.as_any_mut().downcast_mut::<ObstacleLayer>() {
-                if o.buffer_mut(source).is_some() {
-                    return o.add_observation(source, stamp, obs);
-                }
-                known.extend(o.config().sources.iter().map(|s| s.name.clone()));
+            if l.observation_sources().iter().any(|s| s.name == source) {
+                return l.add_observation(source, stamp, obs);
             }
+            known.extend(l.observation_sources().iter().map(|s| s.name.clone()));
         }
         Err(CostmapError::UnknownSource { name: source.into(), known })
     }
@@ -215,8 +209,8 @@ impl LayeredCostmap {
             if !layer_names.contains(&name) {
                 continue;
             }
-            if let Some(o) = l.as_any_mut().downcast_mut::<ObstacleLayer>() {
-                o.clear_area(x, y, size, invert);
+            if l.is_clearable() {
+                l.clear_area(x, y, size, invert);
                 n += 1;
             }
         }
@@ -230,12 +224,9 @@ impl LayeredCostmap {
         let res = self.master.resolution();
         let d = self.footprint.circumscribed_radius() / res + std::f64::consts::SQRT_2;
         let mut best = 0u8;
-        let names: Vec<String> = self.layer_names().iter().map(|s| s.to_string()).collect();
-        for n in names {
-            if let Some(i) = self.layer_mut::<InflationLayer>(&n) {
-                if i.config().enabled {
-                    best = best.max(i.cost_at_cells(d));
-                }
+        for l in &self.layers {
+            if let Some(c) = l.inflation_cost_at(d) {
+                best = best.max(c);
             }
         }
         best
@@ -244,9 +235,8 @@ impl LayeredCostmap {
     /// Whether a static layer has a lethal cell within `radius` metres of (`x`, `y`): the map
     /// itself blocks that spot, whatever the sensors see.
     pub fn static_blocked(&mut self, x: f64, y: f64, radius: f64) -> bool {
-        let names: Vec<String> = self.layer_names().iter().map(|s| s.to_string()).collect();
-        for n in names {
-            let Some(grid) = self.layer_mut::<StaticLayer>(&n).and_then(|s| s.grid()) else { continue };
+        for l in &self.layers {
+            let Some(grid) = l.map_grid() else { continue };
             let res = grid.resolution();
             let k = (radius / res).ceil() as i64;
             for dy in -k..=k {

@@ -2,7 +2,7 @@
 //! each ray (Bresenham, as costmap_2d's `raytraceLine`), into a grid of its own that is merged
 //! into the master by `combination_method`.
 
-use super::config::ObstacleLayerConfig;
+use super::config::{ObservationSourceConfig, ObstacleLayerConfig};
 use super::cost::{FREE_SPACE, LETHAL_OBSTACLE, NO_INFORMATION};
 use super::observation::{Observation, ObservationBuffer};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Layer, UpdateContext, Window};
@@ -332,6 +332,22 @@ impl Layer for ObstacleLayer {
 
     fn enabled(&self) -> bool {
         self.cfg.enabled
+    }
+
+    fn observation_sources(&self) -> &[ObservationSourceConfig] {
+        &self.cfg.sources
+    }
+
+    fn add_observation(&mut self, source: &str, stamp: f64, obs: Observation) -> Result<(), CostmapError> {
+        ObstacleLayer::add_observation(self, source, stamp, obs)
+    }
+
+    fn is_clearable(&self) -> bool {
+        true
+    }
+
+    fn clear_area(&mut self, x: f64, y: f64, size: f64, invert: bool) {
+        ObstacleLayer::clear_area(self, x, y, size, invert)
     }
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {

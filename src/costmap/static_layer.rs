@@ -277,6 +277,22 @@ impl Layer for StaticLayer {
         self.cfg.enabled
     }
 
+    fn map_input(&self) -> Option<&StaticLayerConfig> {
+        Some(self.config())
+    }
+
+    fn map_grid(&self) -> Option<&Costmap> {
+        self.grid()
+    }
+
+    fn set_map(&mut self, map: &OccupancyGrid) -> Result<MapReception, CostmapError> {
+        StaticLayer::set_map(self, map)
+    }
+
+    fn apply_map_update(&mut self, update: &MapUpdate) -> Result<(), CostmapError> {
+        self.apply_update(update)
+    }
+
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
         self
     }
