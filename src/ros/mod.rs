@@ -36,6 +36,7 @@ pub mod msgs;
 pub mod node;
 pub mod slave;
 pub mod static_maps;
+pub mod subscriber;
 pub mod tcpros;
 pub mod tf;
 pub mod wire;

@@ -1,4 +1,5 @@
-//! TCPROS: connection headers, and the topic and service connections over them.
+//! TCPROS: connection headers, and the topic and service connections over them (the subscriber
+//! end of a topic is [`super::subscriber`]).
 //!
 //! One listener per node serves both topics and services (the header says which). Every
 //! accepted connection does its handshake in its own thread, and the whole header must arrive
@@ -16,11 +17,12 @@
 
 use super::gate::{Gate, Pass};
 use super::message::{RosMessage, RosService};
+pub use super::subscriber::{max_frame_for, subscribe_to, SubStats, MAX_INBOUND_BYTES};
 use super::wire::WireError;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
 use std::net::{IpAddr, Shutdown, TcpListener, TcpStream, ToSocketAddrs};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -43,52 +45,7 @@ pub const MAX_CONNECTIONS_PER_HOST: usize = 256;
 /// How long the accept loop waits after `accept` fails (e.g. out of file descriptors).
 pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 /// Bytes read per step when a frame arrives (its buffer grows with what came).
-const READ_CHUNK: usize = 1 << 20;
-/// Bytes of incoming topic frames the whole process reads and handles at once, at most (with
-/// [`max_frame_for`], what publishers can make the node hold).
-pub const MAX_INBOUND_BYTES: usize = 512 << 20;
-
-static INBOUND: AtomicUsize = AtomicUsize::new(0);
-
-/// The largest frame a subscription of type `ty` takes: a generous bound on what real robots
-/// send (a LaserScan of a million ranges with intensities is 8 MB), so that one publisher cannot
-/// make a node decode, and its costmaps expand, hundreds of MiB; [`MAX_FRAME`] for maps, clouds
-/// and images.
-pub fn max_frame_for(ty: &str) -> usize {
-    match ty {
-        "nav_msgs/Odometry"
-        | "geometry_msgs/PoseStamped"
-        | "geometry_msgs/PoseWithCovarianceStamped"
-        | "actionlib_msgs/GoalID"
-        | "move_base_msgs/MoveBaseActionGoal" => 64 << 10,
-        "sensor_msgs/CameraInfo" => 1 << 20,
-        "sensor_msgs/LaserScan" => 8 << 20,
-        "tf2_msgs/TFMessage" => 16 << 20,
-        _ => MAX_FRAME,
-    }
-}
-
-/// Bytes of one incoming frame counted against a budget (the process's: [`INBOUND`] and
-/// [`MAX_INBOUND_BYTES`]) until dropped.
-struct Inbound<'a> {
-    count: &'a AtomicUsize,
-    bytes: usize,
-}
-
-impl<'a> Inbound<'a> {
-    fn reserve(count: &'a AtomicUsize, budget: usize, bytes: usize) -> Result<Self, TcprosError> {
-        count
-            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| n.checked_add(bytes).filter(|&t| t <= budget))
-            .map(|_| Self { count, bytes })
-            .map_err(|in_flight| TcprosError::OverBudget { bytes, in_flight })
-    }
-}
-
-impl Drop for Inbound<'_> {
-    fn drop(&mut self) {
-        self.count.fetch_sub(self.bytes, Ordering::AcqRel);
-    }
-}
+pub(super) const READ_CHUNK: usize = 1 << 20;
 
 /// A subscriber that cannot take a message within this long is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
@@ -143,7 +100,7 @@ pub enum TcprosError {
     Lookup(String),
 }
 
-fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> TcprosError {
+pub(super) fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> TcprosError {
     let context = context.into();
     move |source| TcprosError::Io { context, source }
 }
@@ -314,7 +271,7 @@ pub const KEEPALIVE_INTERVAL_S: i32 = 10;
 pub const KEEPALIVE_PROBES: i32 = 9;
 
 #[cfg(target_os = "linux")]
-mod keepalive {
+pub(super) mod keepalive {
     use std::net::TcpStream;
     use std::os::fd::AsRawFd;
 
@@ -329,7 +286,7 @@ mod keepalive {
     pub(super) const TCP_KEEPCNT: i32 = 6;
 
     /// Sets the options; a failure leaves the socket as it was (keep-alive is a help, not a need).
-    pub(super) fn set(s: &TcpStream) {
+    pub(in crate::ros) fn set(s: &TcpStream) {
         let fd = s.as_raw_fd();
         for (level, name, value) in [
             (SOL_SOCKET, SO_KEEPALIVE, 1),
@@ -346,8 +303,8 @@ mod keepalive {
 }
 
 #[cfg(not(target_os = "linux"))]
-mod keepalive {
-    pub(super) fn set(_: &std::net::TcpStream) {}
+pub(super) mod keepalive {
+    pub(in crate::ros) fn set(_: &std::net::TcpStream) {}
 }
 
 /// What the node's listener dispatches incoming connections to.
@@ -796,113 +753,6 @@ impl<M: RosMessage> Publisher<M> {
     }
 }
 
-/// Counters of one subscription.
-#[derive(Debug, Default)]
-pub struct SubStats {
-    /// Messages delivered.
-    pub received: AtomicU64,
-    /// Messages that did not decode (each also logged).
-    pub malformed: AtomicU64,
-    /// The last decode or connection error.
-    pub last_error: Mutex<Option<String>>,
-}
-
-/// Connects to one publisher's TCPROS endpoint and delivers decoded messages to `cb` until the
-/// connection ends or `stop` is set. Malformed messages are counted, logged and skipped.
-pub fn subscribe_to<M: RosMessage>(
-    addr: (&str, u16),
-    caller_id: &str,
-    topic: &str,
-    stats: &SubStats,
-    stop: &AtomicBool,
-    cb: &(dyn Fn(M) + Send + Sync),
-) -> Result<(), TcprosError> {
-    let sa = (addr.0, addr.1)
-        .to_socket_addrs()
-        .map_err(io_err(format!("resolving {}:{}", addr.0, addr.1)))?
-        .next()
-        .ok_or_else(|| TcprosError::Lookup(format!("{}:{} does not resolve", addr.0, addr.1)))?;
-    let mut s = TcpStream::connect_timeout(&sa, HANDSHAKE_TIMEOUT)
-        .map_err(io_err(format!("connecting to {sa} for {topic}")))?;
-    let _ = s.set_nodelay(true);
-    keepalive::set(&s);
-    let _ = s.set_read_timeout(Some(HANDSHAKE_TIMEOUT));
-    let h = Header::from_pairs(&[
-        ("callerid", caller_id),
-        ("topic", topic),
-        ("md5sum", M::md5()),
-        ("type", M::TYPE),
-        ("message_definition", M::definition()),
-        ("tcp_nodelay", "1"),
-    ]);
-    s.write_all(&h.encode()).map_err(io_err(format!("handshake with {sa}")))?;
-    let reply = Header::read_by(&mut s, Instant::now() + HANDSHAKE_TIMEOUT)?;
-    if let Some(e) = reply.get("error") {
-        return Err(TcprosError::Refused { peer: sa.to_string(), error: e.into() });
-    }
-    // Poll so `stop` is honoured on quiet topics.
-    let _ = s.set_read_timeout(Some(Duration::from_millis(500)));
-    loop {
-        if stop.load(Ordering::Relaxed) {
-            return Ok(());
-        }
-        let mut len = [0u8; 4];
-        match read_exact_polling(&mut s, &mut len, stop) {
-            Ok(true) => {}
-            Ok(false) => return Ok(()),
-            Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
-        }
-        let n = u32::from_le_bytes(len) as usize;
-        if n > max_frame_for(M::TYPE) {
-            return Err(TcprosError::TooLarge(n));
-        }
-        // Counted until handled; grown as the bytes arrive (a length prefix alone allocates nothing).
-        let _inbound = Inbound::reserve(&INBOUND, MAX_INBOUND_BYTES, n)?;
-        let mut buf = Vec::new();
-        while buf.len() < n {
-            let at = buf.len();
-            buf.resize(at + (n - at).min(READ_CHUNK), 0);
-            match read_exact_polling(&mut s, &mut buf[at..], stop) {
-                Ok(true) => {}
-                Ok(false) => return Ok(()),
-                Err(e) => return Err(TcprosError::Io { context: format!("reading {topic} from {sa}"), source: e }),
-            }
-        }
-        match M::from_bytes(&buf) {
-            Ok(m) => {
-                stats.received.fetch_add(1, Ordering::Relaxed);
-                cb(m)
-            }
-            Err(e) => {
-                let k = stats.malformed.fetch_add(1, Ordering::Relaxed) + 1;
-                let text = format!("dropped malformed {} on {topic} from {sa} ({k} so far): {e}", M::TYPE);
-                if k.is_power_of_two() {
-                    eprintln!("ferrobase: {text}");
-                }
-                *stats.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(text);
-            }
-        }
-    }
-}
-
-/// `read_exact` that keeps waiting through read timeouts while `stop` is unset; false on EOF/stop.
-fn read_exact_polling(s: &mut TcpStream, buf: &mut [u8], stop: &AtomicBool) -> std::io::Result<bool> {
-    let mut got = 0;
-    while got < buf.len() {
-        if stop.load(Ordering::Relaxed) {
-            return Ok(false);
-        }
-        match s.read(&mut buf[got..]) {
-            Ok(0) => return Ok(false),
-            Ok(n) => got += n,
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => continue,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(true)
-}
-
 type ServiceFn = dyn Fn(&[u8]) -> Result<Vec<u8>, String> + Send + Sync;
 
 /// One advertised service.
@@ -1043,21 +893,6 @@ mod tests {
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPIDLE), KEEPALIVE_IDLE_S);
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPINTVL), KEEPALIVE_INTERVAL_S);
         assert_eq!(get(IPPROTO_TCP, TCP_KEEPCNT), KEEPALIVE_PROBES);
-    }
-
-    #[test]
-    fn incoming_frames_have_a_budget_and_per_type_limits() {
-        assert!(max_frame_for("sensor_msgs/LaserScan") < MAX_FRAME);
-        assert_eq!(max_frame_for("nav_msgs/OccupancyGrid"), MAX_FRAME);
-        let count = AtomicUsize::new(0);
-        let a = Inbound::reserve(&count, 100, 60).unwrap();
-        assert!(matches!(Inbound::reserve(&count, 100, 41), Err(TcprosError::OverBudget { bytes: 41, in_flight: 60 })));
-        let b = Inbound::reserve(&count, 100, 40).unwrap();
-        drop((a, b));
-        assert_eq!(count.load(Ordering::SeqCst), 0);
-        drop(Inbound::reserve(&count, 100, 100).unwrap());
-        let _c = Inbound::reserve(&count, 100, 1).unwrap();
-        assert!(Inbound::reserve(&count, usize::MAX, usize::MAX).is_err(), "no overflow");
     }
 
     #[test]
