@@ -309,6 +309,12 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
         assert_eq!(v["moving_before"], true, "{v}");
         assert_eq!(v["zero_seen"], true, "no zero while the {what} was stale: {v}\n{}", mb.stderr());
         assert!(v["zeros_to_release"].as_u64().unwrap() >= 3, "the zero was not repeated until release: {v}");
+        assert_eq!(
+            v["goal_results"],
+            serde_json::json!([]),
+            "the goal ended while the {what} stalled: {v}\n{}",
+            mb.stderr()
+        );
         assert_eq!(v["resumed"], true, "the robot did not drive on with fresh {what}: {v}\n{}", mb.stderr());
     }
     assert!(mb.stderr().contains("stopping the robot: no odometry"), "{}", mb.stderr());

@@ -72,6 +72,8 @@ def report(**kw):
 
 
 def stall(what):
+    with lock:
+        n = len(results)
     moving = wait_moving()
     t_stall = time.monotonic()
     with open(STALL_FILE, "w") as f:
@@ -83,8 +85,11 @@ def stall(what):
     window = [c for c in since(t_stall) if c[0] < t_release]
     stopped = held(window)
     resumed = wait_moving()
+    with lock:
+        ended = results[n:]  # a goal that ended during the phase (it should not) says why it did not resume
     report(phase="stall_" + what, moving_before=moving, zero_seen=bool(first_zero), commands=len(window),
-           zeros_to_release=len(stopped), latency=(stopped[0][0] - t_stall) if stopped else None, resumed=resumed)
+           zeros_to_release=len(stopped), latency=(stopped[0][0] - t_stall) if stopped else None, resumed=resumed,
+           goal_results=ended)
 
 
 def replace_with_bad_goal(c, phase, bad):
