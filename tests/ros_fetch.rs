@@ -91,17 +91,8 @@ fn robot_pose(path: &Path) -> (f64, f64) {
 /// YAML values), the rospy robot, and the Python message classes; `dir` holds the scratch files.
 fn rig(dir: &Path, overrides: &[(&str, &str)]) -> (Roscore, Proc, PathBuf) {
     let core = Roscore::start();
-    for (file, ns) in [
-        ("launch/params/costmap_common_params.yaml", "/move_base/global_costmap"),
-        ("launch/params/costmap_common_params.yaml", "/move_base/local_costmap"),
-        ("launch/params/global_costmap_params.yaml", "/move_base"),
-        ("launch/params/local_costmap_params.yaml", "/move_base"),
-        ("launch/params/move_base_params.yaml", "/move_base"),
-        ("launch/params/dwa_local_planner_params.yaml", "/move_base"),
-        ("launch/params/fetch_params.yaml", "/move_base/fetch"),
-    ] {
-        core.run_ok("rosparam", &["load", file, ns]);
-    }
+    core.load_move_base_params();
+    core.run_ok("rosparam", &["load", "launch/params/fetch_params.yaml", "/move_base/fetch"]);
     for (k, v) in overrides {
         core.run_ok("rosparam", &["set", k, v]);
     }

@@ -56,17 +56,7 @@ fn stderr_of(p: &mut Proc) -> String {
 #[test]
 fn move_base_drives_the_rospy_robot_through_the_action_interface() {
     let core = Roscore::start();
-    for (file, ns) in [
-        ("launch/params/costmap_common_params.yaml", "/move_base/global_costmap"),
-        ("launch/params/costmap_common_params.yaml", "/move_base/local_costmap"),
-        ("launch/params/global_costmap_params.yaml", "/move_base"),
-        ("launch/params/local_costmap_params.yaml", "/move_base"),
-        ("launch/params/move_base_params.yaml", "/move_base"),
-        ("launch/params/dwa_local_planner_params.yaml", "/move_base"),
-    ] {
-        let (ok, _, err) = run(&core, "rosparam", &["load", file, ns]);
-        assert!(ok, "rosparam load {file}: {err}");
-    }
+    core.load_move_base_params();
     let dir = tempfile::tempdir().unwrap();
     let pose_file = dir.path().join("pose");
     let mut robot_cmd = Command::new("/usr/bin/python3");

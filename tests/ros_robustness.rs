@@ -7,11 +7,10 @@
 mod ros_common;
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -24,7 +23,7 @@ use ferrobase::ros::node::{request_topic, Node, RosArgs};
 use ferrobase::ros::tcpros::{
     Publisher, HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST, WRITE_TIMEOUT,
 };
-use ros_common::{run_with_timeout, Roscore, PYTHON};
+use ros_common::{run_with_timeout, Peer, Roscore, PYTHON};
 
 /// How long a peer gets to come up (Python start-up on a loaded machine included).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
@@ -46,98 +45,6 @@ fn wait_until(timeout: Duration, what: impl Fn() -> String, mut cond: impl FnMut
     while !cond() {
         assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {}", what());
         std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// A background peer (a Python script or a ROS tool): stdout lines on a channel, stdin held open
-/// (scripts wait on it), stderr kept for failure messages; killed on drop.
-struct Peer {
-    what: String,
-    child: Child,
-    stdin: Option<ChildStdin>,
-    lines: Receiver<String>,
-    stderr: Arc<Mutex<String>>,
-}
-
-impl Peer {
-    fn spawn(core: &Roscore, program: &str, args: &[&str], what: &str) -> Peer {
-        let mut cmd = Command::new(program);
-        cmd.args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
-        core.ros_env(&mut cmd);
-        let mut child = cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}"));
-        let (tx, lines) = channel();
-        let stdout = child.stdout.take().expect("piped stdout");
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines() {
-                let Ok(line) = line else { break };
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let stderr = Arc::new(Mutex::new(String::new()));
-        let (mut err, sink) = (child.stderr.take().expect("piped stderr"), stderr.clone());
-        std::thread::spawn(move || {
-            let mut buf = [0u8; 4096];
-            while let Ok(n) = err.read(&mut buf) {
-                if n == 0 {
-                    break;
-                }
-                sink.lock().unwrap().push_str(&String::from_utf8_lossy(&buf[..n]));
-            }
-        });
-        let stdin = child.stdin.take();
-        Peer { what: what.into(), child, stdin, lines, stderr }
-    }
-
-    /// A Python script (`/usr/bin/python3 -c script args…`).
-    fn python(core: &Roscore, script: &str, args: &[&str], what: &str) -> Peer {
-        let mut a = vec!["-c", script];
-        a.extend_from_slice(args);
-        Self::spawn(core, PYTHON, &a, what)
-    }
-
-    /// The next stdout line starting with `prefix` (earlier lines are skipped), within `timeout`.
-    fn line(&mut self, prefix: &str, timeout: Duration) -> String {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.lines.recv_timeout(left) {
-                Ok(l) if l.starts_with(prefix) => return l,
-                Ok(_) => {}
-                Err(RecvTimeoutError::Timeout) => {
-                    panic!("{} printed no '{prefix}' line within {timeout:?}; stderr:\n{}", self.what, self.stderr())
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    let status = self.child.wait();
-                    panic!("{} exited ({status:?}) before printing '{prefix}'; stderr:\n{}", self.what, self.stderr())
-                }
-            }
-        }
-    }
-
-    /// The stdout lines printed so far and not yet read.
-    fn drain(&self) -> Vec<String> {
-        self.lines.try_iter().collect()
-    }
-
-    /// Writes a line to the peer's stdin.
-    fn tell(&mut self, line: &str) {
-        let stdin = self.stdin.as_mut().expect("stdin is open");
-        writeln!(stdin, "{line}")
-            .and_then(|_| stdin.flush())
-            .unwrap_or_else(|e| panic!("writing to {}: {e}", self.what));
-    }
-
-    fn stderr(&self) -> String {
-        self.stderr.lock().unwrap().clone()
-    }
-}
-
-impl Drop for Peer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 

@@ -12,10 +12,9 @@
 
 mod ros_common;
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
-use std::sync::{Arc, Mutex};
+use std::process::{Command, Stdio};
+use std::sync::mpsc::channel;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ferrobase::geometry::Twist2;
@@ -23,7 +22,7 @@ use ferrobase::ros::cmd_vel::CmdVel;
 use ferrobase::ros::msgs::geometry_msgs::Twist;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::node::{Node, RosArgs};
-use ros_common::{Proc, Roscore, PYTHON};
+use ros_common::{Peer, Proc, Roscore, PYTHON};
 
 /// How long a peer gets to come up or answer (Python start-up on a loaded machine included).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
@@ -43,87 +42,6 @@ fn wait_until(timeout: Duration, what: &str, mut cond: impl FnMut() -> bool) {
     while !cond() {
         assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {what}");
         std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// A background peer: stdout lines on a channel, stdin held open, stderr kept; killed on drop.
-struct Peer {
-    what: String,
-    child: Child,
-    stdin: Option<ChildStdin>,
-    lines: Receiver<String>,
-    stderr: Arc<Mutex<String>>,
-}
-
-impl Peer {
-    fn spawn(core: &Roscore, mut cmd: Command, what: &str) -> Peer {
-        cmd.stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
-        core.ros_env(&mut cmd);
-        let mut child = cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}"));
-        let (tx, lines) = channel();
-        let stdout = child.stdout.take().expect("piped stdout");
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines() {
-                let Ok(line) = line else { break };
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let stderr = Arc::new(Mutex::new(String::new()));
-        let (mut err, sink) = (child.stderr.take().expect("piped stderr"), stderr.clone());
-        std::thread::spawn(move || {
-            let mut buf = [0u8; 4096];
-            while let Ok(n) = err.read(&mut buf) {
-                if n == 0 {
-                    break;
-                }
-                sink.lock().unwrap().push_str(&String::from_utf8_lossy(&buf[..n]));
-            }
-        });
-        let stdin = child.stdin.take();
-        Peer { what: what.into(), child, stdin, lines, stderr }
-    }
-
-    fn python(core: &Roscore, script: &str, args: &[&str], what: &str) -> Peer {
-        let mut cmd = Command::new(PYTHON);
-        cmd.arg("-c").arg(script).args(args);
-        Self::spawn(core, cmd, what)
-    }
-
-    /// The next stdout line starting with `prefix`, within `timeout`.
-    fn line(&mut self, prefix: &str, timeout: Duration) -> String {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.lines.recv_timeout(left) {
-                Ok(l) if l.starts_with(prefix) => return l,
-                Ok(_) => {}
-                Err(RecvTimeoutError::Timeout) => {
-                    panic!("{} printed no '{prefix}' line within {timeout:?}; stderr:\n{}", self.what, self.stderr())
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    let status = self.child.wait();
-                    panic!("{} exited ({status:?}) before printing '{prefix}'; stderr:\n{}", self.what, self.stderr())
-                }
-            }
-        }
-    }
-
-    fn send(&mut self, line: &str) {
-        let stdin = self.stdin.as_mut().expect("stdin");
-        writeln!(stdin, "{line}").and_then(|_| stdin.flush()).expect("writing to the peer");
-    }
-
-    fn stderr(&self) -> String {
-        self.stderr.lock().unwrap().clone()
-    }
-}
-
-impl Drop for Peer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
@@ -176,7 +94,7 @@ fn a_full_queue_drops_its_oldest_message_so_the_newest_is_delivered() {
         publisher.publish(&RosString { data: format!("{i:08}{body}") });
     }
     assert!(publisher.dropped() > 0, "nothing was dropped: the test did not fill the queue");
-    reader.send("read");
+    reader.tell("read");
     // The newest message is delivered (with the newest dropped instead, the queue would hold one
     // of the first few and the last line would never come).
     reader.line(&format!("got {:08}", SENT - 1), PEER_TIMEOUT);
@@ -271,16 +189,7 @@ fn json(line: &str) -> serde_json::Value {
 #[test]
 fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
     let core = Roscore::start();
-    for (file, ns) in [
-        ("launch/params/costmap_common_params.yaml", "/move_base/global_costmap"),
-        ("launch/params/costmap_common_params.yaml", "/move_base/local_costmap"),
-        ("launch/params/global_costmap_params.yaml", "/move_base"),
-        ("launch/params/local_costmap_params.yaml", "/move_base"),
-        ("launch/params/move_base_params.yaml", "/move_base"),
-        ("launch/params/dwa_local_planner_params.yaml", "/move_base"),
-    ] {
-        core.run_ok("rosparam", &["load", file, ns]);
-    }
+    core.load_move_base_params();
     let dir = tempfile::tempdir().unwrap();
     let stall = dir.path().join("stall");
     let stall_arg = stall.to_str().unwrap();
@@ -289,10 +198,10 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
     let _robot = spawn_quiet(&core, robot_cmd, "fake_robot.py");
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     mb_cmd.arg("move_base");
-    let mut mb = Peer::spawn(&core, mb_cmd, "ferrobase move_base");
+    let mut mb = Peer::spawn_command(&core, mb_cmd, "ferrobase move_base");
     let mut client_cmd = Command::new(PYTHON);
     client_cmd.args(["tests/ros/stop_client.py", stall_arg]);
-    let mut client = Peer::spawn(&core, client_cmd, "stop_client.py");
+    let mut client = Peer::spawn_command(&core, client_cmd, "stop_client.py");
     let phase = |client: &mut Peer, mb: &Peer, name: &str| -> serde_json::Value {
         let l = client.line("{", Duration::from_secs(90));
         let v = json(&l);
@@ -345,7 +254,7 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
         assert!(t0.elapsed() < PEER_TIMEOUT, "move_base did not exit on SIGINT");
         std::thread::sleep(Duration::from_millis(20));
     }
-    client.send("exited");
+    client.tell("exited");
     let v = phase(&mut client, &mb, "shutdown");
     assert_eq!(v["last_cmd"], 0.0, "{v}\nmove_base stderr:\n{}", mb.stderr());
 }

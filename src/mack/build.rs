@@ -28,8 +28,8 @@ pub struct BuildConfig {
     pub crop_views: bool,
     /// Skip group-of boxes.
     pub skip_group_of: bool,
-    /// Compute the proposals' mean region vector and match centred vectors (measured on the
-    /// shipped set: R@1 23 % → 8 %, so off by default).
+    /// Compute the proposals' mean region vector and match centred vectors (off by default: it
+    /// lowers R@1 on the shipped set, docs/decisions/0002).
     pub center: bool,
     /// Progress on stderr every this many images (0: silent).
     pub progress_every: usize,

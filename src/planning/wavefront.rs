@@ -9,8 +9,7 @@
 //! balanced A* potentials the two keys of a cell add up to its meeting sum, so a cheaper meeting
 //! lies below one side's bound: that side has expanded it). Equal work per epoch keeps the sides
 //! from waiting for each other where one front is longer than the other (with a fixed key range
-//! per epoch the faster side spun: 2000² bidirectional navfn 45.6 → 35.9 ms together with the
-//! strip layout below, A* 1.49 M → 1.37 M expansions). Every
+//! per epoch the faster side spun; docs/decisions/0001). Every
 //! decision is taken on a state that does not depend on thread timing (counts of expansions, not
 //! clocks), so the result is deterministic.
 //!

@@ -2,10 +2,12 @@
 //! ([`Roscore`]) and running ROS command-line tools and rospy scripts against it.
 #![allow(dead_code)]
 
-use std::io::Read;
+use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, ChildStdin, Command, Output, Stdio};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ferrobase::ros::xmlrpc;
@@ -127,6 +129,21 @@ impl Roscore {
     }
 
     /// Like [`Roscore::run`], returning stdout; panics with stdout and stderr if it fails.
+    /// Loads the shipped move_base parameters (launch/params/*.yaml) where move_base.launch
+    /// puts them.
+    pub fn load_move_base_params(&self) {
+        for (file, ns) in [
+            ("launch/params/costmap_common_params.yaml", "/move_base/global_costmap"),
+            ("launch/params/costmap_common_params.yaml", "/move_base/local_costmap"),
+            ("launch/params/global_costmap_params.yaml", "/move_base"),
+            ("launch/params/local_costmap_params.yaml", "/move_base"),
+            ("launch/params/move_base_params.yaml", "/move_base"),
+            ("launch/params/dwa_local_planner_params.yaml", "/move_base"),
+        ] {
+            self.run_ok("rosparam", &["load", file, ns]);
+        }
+    }
+
     pub fn run_ok(&self, program: &str, args: &[&str]) -> String {
         let out = self.run(program, args);
         let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -200,5 +217,105 @@ impl Drop for Proc {
         }
         let _ = self.0.kill();
         let _ = self.0.wait();
+    }
+}
+
+/// A background peer (a Python script or a ROS tool): stdout lines on a channel, stdin held open
+/// (scripts wait on it), stderr kept for failure messages; killed on drop.
+pub struct Peer {
+    what: String,
+    /// The process (tests signal it and wait for it).
+    pub child: Child,
+    stdin: Option<ChildStdin>,
+    lines: Receiver<String>,
+    stderr: Arc<Mutex<String>>,
+}
+
+impl Peer {
+    /// `program args…` with the master's environment.
+    pub fn spawn(core: &Roscore, program: &str, args: &[&str], what: &str) -> Peer {
+        let mut cmd = Command::new(program);
+        cmd.args(args);
+        Self::spawn_command(core, cmd, what)
+    }
+
+    /// A prepared command with the master's environment.
+    pub fn spawn_command(core: &Roscore, mut cmd: Command, what: &str) -> Peer {
+        cmd.stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
+        core.ros_env(&mut cmd);
+        let mut child = cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}"));
+        let (tx, lines) = channel();
+        let stdout = child.stdout.take().expect("piped stdout");
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let stderr = Arc::new(Mutex::new(String::new()));
+        let (mut err, sink) = (child.stderr.take().expect("piped stderr"), stderr.clone());
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            while let Ok(n) = err.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                sink.lock().unwrap().push_str(&String::from_utf8_lossy(&buf[..n]));
+            }
+        });
+        let stdin = child.stdin.take();
+        Peer { what: what.into(), child, stdin, lines, stderr }
+    }
+
+    /// A Python script (`/usr/bin/python3 -c script args…`).
+    pub fn python(core: &Roscore, script: &str, args: &[&str], what: &str) -> Peer {
+        let mut a = vec!["-c", script];
+        a.extend_from_slice(args);
+        Self::spawn(core, PYTHON, &a, what)
+    }
+
+    /// The next stdout line starting with `prefix` (earlier lines are skipped), within `timeout`.
+    pub fn line(&mut self, prefix: &str, timeout: Duration) -> String {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(l) if l.starts_with(prefix) => return l,
+                Ok(_) => {}
+                Err(RecvTimeoutError::Timeout) => {
+                    panic!("{} printed no '{prefix}' line within {timeout:?}; stderr:\n{}", self.what, self.stderr())
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    let status = self.child.wait();
+                    panic!("{} exited ({status:?}) before printing '{prefix}'; stderr:\n{}", self.what, self.stderr())
+                }
+            }
+        }
+    }
+
+    /// The stdout lines printed so far and not yet read.
+    pub fn drain(&self) -> Vec<String> {
+        self.lines.try_iter().collect()
+    }
+
+    /// Writes a line to the peer's stdin.
+    pub fn tell(&mut self, line: &str) {
+        let stdin = self.stdin.as_mut().expect("stdin is open");
+        writeln!(stdin, "{line}")
+            .and_then(|_| stdin.flush())
+            .unwrap_or_else(|e| panic!("writing to {}: {e}", self.what));
+    }
+
+    pub fn stderr(&self) -> String {
+        self.stderr.lock().unwrap().clone()
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
