@@ -94,6 +94,17 @@ fn srv_md5_of(pkg: &str, name: &str, cache: &mut BTreeMap<String, String>) -> St
 fn vendored_messages_have_the_ros_md5sums() {
     // (package, file, the md5sum ROS publishes for it: rosmsg md5 / rossrv md5)
     let expected = [
+        ("rosgraph_msgs", "Clock.msg", "a9c97c1d230cfc112e270351a944ee47"),
+        ("dynamic_reconfigure", "BoolParameter.msg", "23f05028c1a699fb83e22401228c3a9e"),
+        ("dynamic_reconfigure", "Config.msg", "958f16a05573709014982821e6822580"),
+        ("dynamic_reconfigure", "ConfigDescription.msg", "757ce9d44ba8ddd801bb30bc456f946f"),
+        ("dynamic_reconfigure", "DoubleParameter.msg", "d8512f27253c0f65f928a67c329cd658"),
+        ("dynamic_reconfigure", "Group.msg", "9e8cd9e9423c94823db3614dd8b1cf7a"),
+        ("dynamic_reconfigure", "GroupState.msg", "a2d87f51dc22930325041a2f8b1571f8"),
+        ("dynamic_reconfigure", "IntParameter.msg", "65fedc7a0cbfb8db035e46194a350bf1"),
+        ("dynamic_reconfigure", "ParamDescription.msg", "7434fcb9348c13054e0c3b267c8cb34d"),
+        ("dynamic_reconfigure", "StrParameter.msg", "bc6ccc4a57f61779c8eaae61e9f422e0"),
+        ("dynamic_reconfigure", "Reconfigure.srv", "bb125d226a21982a4a98760418dc2672"),
         ("actionlib_msgs", "GoalID.msg", "302881f31927c1df708a2dbab0e80ee8"),
         ("actionlib_msgs", "GoalStatus.msg", "d388f9b87b3c471f784434d671988d4a"),
         ("actionlib_msgs", "GoalStatusArray.msg", "8b2b82f13216d0a8ea88bd3af735e619"),

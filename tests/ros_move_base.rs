@@ -1,11 +1,11 @@
 //! `ferrobase move_base` against real ROS 1 peers from Debian: a rosmaster, `rosparam load` of the
 //! stock parameter files, a rospy robot (map, tf, odometry, laser; it drives on /cmd_vel), a real
-//! `actionlib.SimpleActionClient` (goal with feedback, preemption, cancel), `rosservice call` of
+//! `actionlib.SimpleActionClient` (goal with feedback, preemption, cancel; on simulated time), `rosservice call` of
 //! `~make_plan` and `~clear_costmaps`, `rostopic echo` of the costmap and plan, `rosnode info`.
 
 mod ros_common;
 
-use ros_common::{Proc, Roscore};
+use ros_common::{Peer, Proc, Roscore};
 use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -290,4 +290,83 @@ fn each_static_layer_reads_its_own_map_topic_and_updates() {
     assert_eq!(published.len(), expected.len());
     let differing = published.iter().zip(&expected).filter(|(a, b)| a != b).count();
     assert_eq!(differing, 0, "the node's costmap differs from the library's in {differing} cells");
+}
+
+fn json(line: &str) -> serde_json::Value {
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
+}
+
+/// Simulated time: with `/use_sim_time` true, a rospy robot publishing `/clock` at 5× real time
+/// (as Gazebo does) and a real actionlib client. The goal completes on simulated time; while
+/// `/clock` stands still so does move_base (no patience or oscillation timer runs out, the robot is
+/// held at zero); a clock that jumps back (a bag played again) ends the goal with the reason and
+/// does not wedge the node.
+#[test]
+fn move_base_runs_on_simulated_time_stands_still_with_it_and_survives_a_restart() {
+    let core = Roscore::start();
+    core.load_move_base_params();
+    core.run_ok("rosparam", &["set", "/use_sim_time", "true"]);
+    let dir = tempfile::tempdir().unwrap();
+    let (pose_file, clock_file) = (dir.path().join("pose"), dir.path().join("clock"));
+    let (pose_arg, clock_arg) = (pose_file.to_str().unwrap(), clock_file.to_str().unwrap());
+    let _robot = Peer::spawn(
+        &core,
+        "/usr/bin/python3",
+        &[
+            "tests/ros/fake_robot.py",
+            "--pose-file",
+            pose_arg,
+            "--clock-rate",
+            "5",
+            "--clock-file",
+            clock_arg,
+            "--beams",
+            "91",
+        ],
+        "fake_robot.py",
+    );
+    let mb = Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
+    let mut client =
+        Peer::spawn(&core, "/usr/bin/python3", &["tests/ros/sim_time_client.py", clock_arg, "8"], "sim_time_client.py");
+    let fail = |what: &str, v: &serde_json::Value, client: &Peer| -> ! {
+        panic!("{what}: {v}\nmove_base stderr:\n{}\nclient stderr:\n{}", mb.stderr(), client.stderr())
+    };
+
+    // Reached on simulated time: the result is stamped on the robot's clock (which started at
+    // 1000 s), not on the wall clock.
+    let r = json(&client.line("{\"phase\": \"reach\"", Duration::from_secs(200)));
+    if r["state"] != 3 {
+        fail("reach", &r, &client);
+    }
+    let stamp = r["result_stamp"].as_f64().unwrap_or(f64::NAN);
+    let (s0, s1) = (r["sim_start"].as_f64().unwrap(), r["sim_end"].as_f64().unwrap());
+    assert!(stamp >= s0 && stamp <= s1 + 1.0 && stamp < 1e6, "result stamp {stamp} is not simulated time: {r}");
+
+    // Time stands still: the clock paused for 8 s of wall time (40 s of simulated time at 5×, past
+    // planner_patience 5 s, controller_patience 15 s and oscillation_timeout 10 s); the goal is
+    // still active during the pause and succeeds after it, move_base's status stamps did not move
+    // and every command it sent while time stood still was zero.
+    let r = json(&client.line("{\"phase\": \"pause\"", Duration::from_secs(200)));
+    if r["state"] != 3 || r["state_in_pause"] != 1 {
+        fail("pause", &r, &client);
+    }
+    let paused = r["sim_paused"].as_f64().unwrap();
+    assert!((r["sim_after_pause"].as_f64().unwrap() - paused).abs() < 0.5, "the clock did not stand still: {r}");
+    if let Some(m) = r["max_status_stamp_in_pause"].as_f64() {
+        assert!(m <= paused + 0.5, "move_base's status stamps moved while /clock stood still: {r}");
+    }
+    assert_eq!(r["moving_cmds_in_pause"], 0, "move_base drove while time stood still: {r}");
+
+    // A jump back: the goal in progress ends (aborted, with the reason), a new goal succeeds.
+    let r = json(&client.line("{\"phase\": \"restart\"", Duration::from_secs(200)));
+    if r["first_state"] != 4 || !r["first_text"].as_str().unwrap_or("").contains("time jumped back") {
+        fail("restart: the goal in progress did not end with the reason", &r, &client);
+    }
+    if r["state"] != 3 {
+        fail("restart: the next goal did not succeed", &r, &client);
+    }
+    assert!(r["sim_now"].as_f64().unwrap() < paused, "the clock did not go back: {r}");
+    let err = mb.stderr();
+    assert!(err.contains("/use_sim_time is true"), "move_base did not say it follows /clock:\n{err}");
+    assert!(err.contains("simulated time stands still"), "move_base did not say time stood still:\n{err}");
 }

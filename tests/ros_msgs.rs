@@ -16,6 +16,7 @@ use ferrobase::ros::msgs::nav_msgs::*;
 use ferrobase::ros::msgs::sensor_msgs::*;
 use ferrobase::ros::msgs::std_msgs::{self, Empty, Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 use ferrobase::ros::msgs::tf2_msgs::*;
+use ferrobase::ros::msgs::{dynamic_reconfigure as dr, rosgraph_msgs};
 use ferrobase::ros::msgs::{genmsg, std_srvs, Time};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
@@ -117,6 +118,19 @@ fn rust_types() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
         m::<std_srvs::EmptyRequest>(),
         m::<std_srvs::EmptyResponse>(),
         s::<std_srvs::Empty>(),
+        m::<rosgraph_msgs::Clock>(),
+        m::<dr::BoolParameter>(),
+        m::<dr::IntParameter>(),
+        m::<dr::StrParameter>(),
+        m::<dr::DoubleParameter>(),
+        m::<dr::GroupState>(),
+        m::<dr::Config>(),
+        m::<dr::ParamDescription>(),
+        m::<dr::Group>(),
+        m::<dr::ConfigDescription>(),
+        m::<dr::ReconfigureRequest>(),
+        m::<dr::ReconfigureResponse>(),
+        s::<dr::Reconfigure>(),
     ]
 }
 

@@ -654,11 +654,47 @@ impl<G> SimpleActionServerCore<G> {
     pub fn last_cancel_stamp(&self) -> f64 {
         self.last_cancel
     }
+
+    /// Time went backwards (simulated time restarted, a bag played again). Stamps from the old
+    /// timeline would make every new goal look older than the last one (actionlib would recall
+    /// each, wedging the server until time caught up) and keep released goals listed for hours:
+    /// the latest cancel stamp and every released goal are forgotten, and the goals still held
+    /// (current, waiting) count as stamped at 0. End the current goal first.
+    pub fn forget_timeline(&mut self) {
+        self.last_cancel = 0.0;
+        let (current, next) = (self.current, self.next);
+        self.trackers.retain(|t| Some(t.key) == current || Some(t.key) == next);
+        for t in &mut self.trackers {
+            t.goal_id.stamp = 0.0;
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn after_time_jumps_back_a_goal_stamped_on_the_new_timeline_is_accepted() {
+        let mut a: SimpleActionServerCore<u32> = SimpleActionServerCore::new("/mb");
+        a.on_goal(GoalId::new("late", 1000.0), 1, 1000.0);
+        assert!(a.accept_new_goal(1000.0).is_some());
+        a.set_aborted("time jumped back").unwrap();
+        a.on_cancel(GoalId::new("", 1000.5), 1000.5);
+        // Without forgetting, a goal stamped 2 s (new timeline) is older than the last goal and
+        // the last cancel: recalled.
+        let mut b = a.clone();
+        let ev = b.on_goal(GoalId::new("new", 2.0), 2, 2.0);
+        assert!(ev.iter().any(|e| matches!(e, ActionEvent::Result(s) if s.status == GoalState::Recalled as u8)));
+        a.forget_timeline();
+        let ev = a.on_goal(GoalId::new("new", 2.0), 2, 2.0);
+        assert!(ev.iter().any(|e| matches!(e, ActionEvent::NewGoal { .. })), "{ev:?}");
+        assert_eq!(a.accept_new_goal(2.0).map(|g| g.goal), Some(2));
+        assert!(a.is_active());
+        // No stamp of the old timeline is left to compare new goals against.
+        assert!(a.status_list(2.0).iter().all(|e| e.goal_id.stamp <= 2.0), "{:?}", a.status_list(2.0));
+    }
+
 
     type Server = SimpleActionServerCore<&'static str>;
 

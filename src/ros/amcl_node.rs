@@ -163,12 +163,25 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
 
     let mut amcl: Option<Amcl> = None;
     let mut map_to_odom: Option<Pose2> = None;
-    let mut last_service_try = -10.0f64;
-    let start = std::time::Instant::now();
+    let mut last_service_try = f64::NEG_INFINITY;
+    let mut last_grid = None;
+    let clock = node.clock().clone();
+    let mut jumps = clock.jumps();
     eprintln!("ferrobase amcl: {} up, waiting for the map", node.name);
     while !node.is_shutdown() {
         let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
-        let elapsed = start.elapsed().as_secs_f64();
+        let elapsed = clock.steady();
+        if clock.jumps() != jumps {
+            // Time went backwards (a bag played again): the filter starts over from the initial
+            // pose, as a freshly started amcl would; tf's buffer clears itself.
+            jumps = clock.jumps();
+            (last_save, last_service_try) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+            map_to_odom = None;
+            if let Some(grid) = &last_grid {
+                amcl = Some(Amcl::new(cfg.clone(), grid, 1));
+                eprintln!("ferrobase amcl: time jumped back: the filter starts again from the initial pose");
+            }
+        }
         // The map: from the topic / set_map, or static_map until it answers.
         if ib.map.is_none() && amcl.is_none() && !use_map_topic && elapsed - last_service_try > 1.0 {
             last_service_try = elapsed;
@@ -189,6 +202,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
             }
             eprintln!("ferrobase amcl: map {}x{} at {} m", grid.info.width, grid.info.height, grid.info.resolution);
             amcl = Some(Amcl::new(c, &grid, 1));
+            last_grid = Some(grid);
         }
         let Some(a) = amcl.as_mut() else {
             std::thread::sleep(Duration::from_millis(50));
@@ -260,7 +274,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
                     pose: gm::PoseWithCovariance { pose: pose_msg(e.pose), covariance: cov },
                 });
                 cloud_pub.publish(&gm::PoseArray {
-                    header: std_msgs::Header { seq: 0, stamp: Time::now(), frame_id: global_frame.clone() },
+                    header: std_msgs::Header { seq: 0, stamp: clock.now(), frame_id: global_frame.clone() },
                     poses: a.particles().iter().map(|(p, _)| pose_msg(*p)).collect(),
                 });
             }

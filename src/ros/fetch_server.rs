@@ -17,6 +17,7 @@ use super::msgs::{actionlib_msgs as am, ferrobase_msgs as fm, geometry_msgs as g
 use super::node::{Node, NodeError};
 use super::tcpros::Publisher;
 use super::tf::TfBuffer;
+use super::time::RosClock;
 use crate::costmap::Costmap;
 use crate::fetch::{run_fetch, Arrival, Capture, Feedback, FetchEnv, FetchReport};
 use crate::geometry::Pose2;
@@ -243,7 +244,7 @@ impl RosFetchEnv {
         let ci = c.color_info.clone().ok_or_else(|| missing("colour camera info", &p.color_info_topic))?;
         let di = c.depth_info.clone().ok_or_else(|| missing("depth camera info", &p.depth_info_topic))?;
         drop(c);
-        let now = Time::now().to_secs_f64();
+        let now = self.p.node.now().to_secs_f64();
         for (img, topic) in [(&color, &p.color_topic), (&depth, &p.depth_topic)] {
             let age = now - img.header.stamp.to_secs_f64();
             if age > p.max_image_age {
@@ -417,24 +418,24 @@ fn status_msg(e: &StatusEntry) -> am::GoalStatus {
     }
 }
 
-fn pose_msg(xy_yaw: Option<[f64; 3]>, frame: &str) -> gm::PoseStamped {
+fn pose_msg(xy_yaw: Option<[f64; 3]>, frame: &str, stamp: Time) -> gm::PoseStamped {
     let Some([x, y, yaw]) = xy_yaw else { return gm::PoseStamped::default() };
     gm::PoseStamped {
-        header: std_msgs::Header { seq: 0, stamp: Time::now(), frame_id: frame.into() },
+        header: std_msgs::Header { seq: 0, stamp, frame_id: frame.into() },
         pose: gm::Pose { position: gm::Point { x, y, z: 0.0 }, orientation: gm::Quaternion::from_yaw(yaw) },
     }
 }
 
 /// The result message of a report (object pose: the projected target, facing along the approach).
-fn fetch_result(report: Option<&FetchReport>, reason: &str, frame: &str) -> fm::FetchResult {
+fn fetch_result(report: Option<&FetchReport>, reason: &str, frame: &str, stamp: Time) -> fm::FetchResult {
     let Some(r) = report else {
         return fm::FetchResult { reason: reason.into(), ..Default::default() };
     };
     let yaw = r.approach_pose.map_or(0.0, |a| a[2]);
     fm::FetchResult {
         success: r.success,
-        object_pose: pose_msg(r.target_map_xy.map(|[x, y]| [x, y, yaw]), frame),
-        approach_pose: pose_msg(r.approach_pose, frame),
+        object_pose: pose_msg(r.target_map_xy.map(|[x, y]| [x, y, yaw]), frame, stamp),
+        approach_pose: pose_msg(r.approach_pose, frame, stamp),
         reason: reason.into(),
     }
 }
@@ -445,25 +446,27 @@ struct Server {
     feedback_pub: Publisher<fm::FetchActionFeedback>,
     result_pub: Publisher<fm::FetchActionResult>,
     frame: String,
+    clock: Arc<RosClock>,
 }
 
 impl Server {
     fn publish_result(&self, s: &StatusEntry, result: fm::FetchResult) {
-        self.result_pub.publish(&fm::FetchActionResult { header: header(Time::now()), status: status_msg(s), result });
+        let header = header(self.clock.now());
+        self.result_pub.publish(&fm::FetchActionResult { header, status: status_msg(s), result });
     }
 
     fn publish_events(&self, events: Vec<ActionEvent>) {
         for e in events {
             if let ActionEvent::Result(s) = e {
                 let reason = s.text.clone();
-                self.publish_result(&s, fetch_result(None, &reason, &self.frame));
+                self.publish_result(&s, fetch_result(None, &reason, &self.frame, self.clock.now()));
             }
         }
     }
 
     fn publish_status(&self, now: f64) {
         self.status_pub.publish(&am::GoalStatusArray {
-            header: header(Time::now()),
+            header: header(self.clock.now()),
             status_list: self.action.status_list(now).iter().map(status_msg).collect(),
         });
     }
@@ -483,8 +486,23 @@ fn server_thread(
 ) {
     let mut running: Option<CancelToken> = None;
     let mut last_status = Instant::now() - Duration::from_secs(1);
+    // Time going backwards (simulated time restarted) ends a running mission; the action server
+    // then forgets the old timeline's stamps (see `forget_timeline`).
+    let mut jumps = node.clock().jumps();
+    let mut forget_when_done = false;
     while !node.is_shutdown() {
-        let now = Time::now().to_secs_f64();
+        let now = node.now().to_secs_f64();
+        if node.clock().jumps() != jumps {
+            jumps = node.clock().jumps();
+            match &running {
+                Some(cancel) => {
+                    eprintln!("ferrobase move_base: time jumped back: stopping the fetch mission");
+                    cancel.cancel();
+                    forget_when_done = true;
+                }
+                None => srv.action.forget_timeline(),
+            }
+        }
         let ib = std::mem::take(&mut *lock(&inbox));
         let mut changed = !ib.goals.is_empty() || !ib.cancels.is_empty();
         for g in ib.goals {
@@ -501,7 +519,7 @@ fn server_thread(
                 Some(cancel) => cancel.cancel(), // the mission stops the robot and reports
                 None if srv.action.is_active() && !srv.action.is_new_goal_available() => {
                     if let Ok(s) = srv.action.set_preempted("preempted") {
-                        srv.publish_result(&s, fetch_result(None, "preempted", &srv.frame));
+                        srv.publish_result(&s, fetch_result(None, "preempted", &srv.frame, node.now()));
                     }
                     changed = true;
                 }
@@ -519,7 +537,7 @@ fn server_thread(
                             text: f.text,
                         };
                         srv.feedback_pub.publish(&fm::FetchActionFeedback {
-                            header: header(Time::now()),
+                            header: header(node.now()),
                             status: srv.current_status(),
                             feedback,
                         });
@@ -532,7 +550,7 @@ fn server_thread(
                         Ok(rep) => (Some(rep), rep.reason.clone()),
                         Err(e) => (None, e.clone()),
                     };
-                    let result = fetch_result(report, &reason, &srv.frame);
+                    let result = fetch_result(report, &reason, &srv.frame, node.now());
                     let end = if srv.action.is_preempt_requested() {
                         srv.action.set_preempted(&reason)
                     } else if report.is_some_and(|r| r.success) {
@@ -542,6 +560,9 @@ fn server_thread(
                     };
                     if let Ok(s) = end {
                         srv.publish_result(&s, result);
+                    }
+                    if std::mem::take(&mut forget_when_done) {
+                        srv.action.forget_timeline();
                     }
                 }
             }
@@ -555,7 +576,10 @@ fn server_thread(
                 if jobs.send(Job { command: acc.goal.command, cancel: cancel.clone() }).is_ok() {
                     running = Some(cancel);
                 } else if let Ok(s) = srv.action.set_aborted("the fetch mission thread has stopped") {
-                    srv.publish_result(&s, fetch_result(None, "the fetch mission thread has stopped", &srv.frame));
+                    srv.publish_result(
+                        &s,
+                        fetch_result(None, "the fetch mission thread has stopped", &srv.frame, node.now()),
+                    );
                 }
             }
         }
@@ -619,12 +643,12 @@ pub fn start(setup: FetchSetup) -> Result<Arc<NavLink>, NodeError> {
         node.subscribe::<fm::FetchActionGoal>("~fetch/goal", move |m| lock(&ib).goals.push(m))?;
         let ib = inbox.clone();
         node.subscribe::<am::GoalID>("~fetch/cancel", move |m| lock(&ib).cancels.push(m))?;
-        let ib = inbox.clone();
+        let (ib, clock) = (inbox.clone(), node.clock().clone());
         // Recognised speech: a goal with an empty id, stamped now (as move_base_simple/goal).
         node.subscribe::<std_msgs::String>("~command", move |m| {
             lock(&ib).goals.push(fm::FetchActionGoal {
-                header: header(Time::now()),
-                goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
+                header: header(clock.now()),
+                goal_id: am::GoalID { stamp: clock.now(), id: String::new() },
                 goal: fm::FetchGoal { command: m.data },
             })
         })?;
@@ -635,6 +659,7 @@ pub fn start(setup: FetchSetup) -> Result<Arc<NavLink>, NodeError> {
         feedback_pub: node.advertise("~fetch/feedback", 50, false)?,
         result_pub: node.advertise("~fetch/result", 5, false)?,
         frame: setup.global_frame.clone(),
+        clock: node.clock().clone(),
     };
     let parts = EnvParts {
         node: node.clone(),

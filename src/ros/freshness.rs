@@ -1,5 +1,7 @@
 //! Whether the data a control cycle drives on is fresh, judged by **arrival time** on this
-//! node's monotonic clock, never by the senders' header stamps (a publisher whose clock is off,
+//! node's clock ([`crate::ros::time::RosClock::steady`]: monotonic wall time, or simulated time
+//! with `/use_sim_time`, so data does not age while simulated time stands still), never by the
+//! senders' header stamps (a publisher whose clock is off,
 //! or a sample stamped in the future, cannot keep stale data looking new).
 //!
 //! Three kinds of input are tracked:
@@ -15,24 +17,22 @@
 //! tf checks and the default source limit off (a source's own `expected_update_rate` still
 //! applies).
 
-use std::time::{Duration, Instant};
-
 struct Source {
     name: String,
-    limit: Option<Duration>,
-    last: Option<Instant>,
+    limit: Option<f64>,
+    last: Option<f64>,
 }
 
 /// Arrival times of what the control loop uses, and the limits on their age.
 pub struct Freshness {
-    sensor_timeout: Option<Duration>,
+    sensor_timeout: Option<f64>,
     sources: Vec<Source>,
-    odom: Option<Instant>,
-    tf: Option<(Option<f64>, Instant)>,
+    odom: Option<f64>,
+    tf: Option<(Option<f64>, f64)>,
 }
 
-fn limit(secs: f64) -> Option<Duration> {
-    (secs.is_finite() && secs > 0.0).then(|| Duration::from_secs_f64(secs))
+fn limit(secs: f64) -> Option<f64> {
+    (secs.is_finite() && secs > 0.0).then_some(secs)
 }
 
 impl Freshness {
@@ -46,20 +46,20 @@ impl Freshness {
     }
 
     /// A message of `source` that arrived at `at` was used.
-    pub fn source_used(&mut self, source: &str, at: Instant) {
+    pub fn source_used(&mut self, source: &str, at: f64) {
         for s in self.sources.iter_mut().filter(|s| s.name == source) {
-            s.last = Some(s.last.map_or(at, |l| l.max(at)));
+            s.last = Some(s.last.map_or(at, |l: f64| l.max(at)));
         }
     }
 
     /// Odometry arrived at `at`.
-    pub fn odom_arrived(&mut self, at: Instant) {
-        self.odom = Some(self.odom.map_or(at, |l| l.max(at)));
+    pub fn odom_arrived(&mut self, at: f64) {
+        self.odom = Some(self.odom.map_or(at, |l: f64| l.max(at)));
     }
 
     /// The robot's transform as looked up at `now`: `latest` is the chain's latest common stamp
     /// (`None` for a static-only chain).
-    pub fn pose_seen(&mut self, latest: Option<f64>, now: Instant) {
+    pub fn pose_seen(&mut self, latest: Option<f64>, now: f64) {
         match self.tf {
             Some((stamp, _)) if stamp == latest => {}
             _ => self.tf = Some((latest, now)),
@@ -68,8 +68,8 @@ impl Freshness {
 
     /// Why the data is stale at `now`, if it is: the first input found too old (or never
     /// received), in words.
-    pub fn stale(&self, now: Instant) -> Option<String> {
-        let age = |t: Instant| now.saturating_duration_since(t);
+    pub fn stale(&self, now: f64) -> Option<String> {
+        let age = |t: f64| (now - t).max(0.0);
         for s in &self.sources {
             let Some(l) = s.limit else { continue };
             match s.last {
@@ -78,8 +78,8 @@ impl Freshness {
                     return Some(format!(
                         "no usable data from sensor source '{}' for {:.2} s (limit {:.2} s)",
                         s.name,
-                        age(t).as_secs_f64(),
-                        l.as_secs_f64()
+                        age(t),
+                        l
                     ))
                 }
                 Some(_) => {}
@@ -89,11 +89,7 @@ impl Freshness {
         match self.odom {
             None => return Some("no odometry yet".to_string()),
             Some(t) if age(t) > l => {
-                return Some(format!(
-                    "no odometry for {:.2} s (sensor_timeout {:.2} s)",
-                    age(t).as_secs_f64(),
-                    l.as_secs_f64()
-                ))
+                return Some(format!("no odometry for {:.2} s (sensor_timeout {:.2} s)", age(t), l))
             }
             Some(_) => {}
         }
@@ -101,11 +97,9 @@ impl Freshness {
             None => Some("no transform of the robot yet".to_string()),
             Some((None, _)) => None,
             Some((Some(_), seen)) if age(seen) <= l => None,
-            Some((Some(_), seen)) => Some(format!(
-                "no new transform of the robot for {:.2} s (sensor_timeout {:.2} s)",
-                age(seen).as_secs_f64(),
-                l.as_secs_f64()
-            )),
+            Some((Some(_), seen)) => {
+                Some(format!("no new transform of the robot for {:.2} s (sensor_timeout {:.2} s)", age(seen), l))
+            }
         }
     }
 }
@@ -116,8 +110,7 @@ mod tests {
 
     #[test]
     fn every_input_goes_stale_by_arrival_time_and_comes_back() {
-        let t0 = Instant::now();
-        let s = |x: f64| t0 + Duration::from_secs_f64(x);
+        let s = |x: f64| 1000.0 + x;
         let mut f = Freshness::new(1.0, &[("laser".into(), 0.0), ("sonar".into(), 3.0)]);
         assert!(f.stale(s(0.1)).unwrap().contains("'laser' yet"));
         f.source_used("laser", s(0.1));

@@ -89,7 +89,7 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
     let frame = node.param("~frame_id").and_then(|v| v.as_str().map(str::to_string)).unwrap_or_else(|| "map".into());
     let map_pub = node.advertise::<nm::OccupancyGrid>("map", 1, true)?;
     let meta_pub = node.advertise::<nm::MapMetaData>("map_metadata", 1, true)?;
-    let current = Arc::new(Mutex::new(grid_msg(&loaded.grid, &frame, Time::now())));
+    let current = Arc::new(Mutex::new(grid_msg(&loaded.grid, &frame, node.now())));
     {
         let m = current.lock().unwrap_or_else(|e| e.into_inner()).clone();
         meta_pub.publish(&m.info);
@@ -100,7 +100,8 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
     node.advertise_service::<nm::GetMap>("static_map", move |_| {
         Ok(nm::GetMapResponse { map: c.lock().unwrap_or_else(|e| e.into_inner()).clone() })
     })?;
-    let (c, mp, mt, fr) = (current.clone(), map_pub.clone(), meta_pub.clone(), frame.clone());
+    let (c, mp, mt, fr, clock) =
+        (current.clone(), map_pub.clone(), meta_pub.clone(), frame.clone(), node.clock().clone());
     node.advertise_service::<nm::LoadMap>("change_map", move |req| {
         let fail = |result| Ok(nm::LoadMapResponse { map: Default::default(), result });
         let Some(path) = url_path(&req.map_url) else {
@@ -112,7 +113,7 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
         }
         match load_map(&path) {
             Ok(l) => {
-                let m = grid_msg(&l.grid, &fr, Time::now());
+                let m = grid_msg(&l.grid, &fr, clock.now());
                 mt.publish(&m.info);
                 mp.publish(&m);
                 *c.lock().unwrap_or_else(|e| e.into_inner()) = m.clone();

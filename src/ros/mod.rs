@@ -14,6 +14,7 @@
 //! - [`msgs`]: the message types used, with md5sums computed from the vendored `msg/` definitions.
 //! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
 //! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
+//! - [`time`]: ROS time, wall or simulated (`/use_sim_time`, `/clock`), and waits on it.
 //! - [`action`]: the actionlib server state machine.
 //! - [`cmd_vel`]: the velocity output (watchdog, zero on drop and flushed); [`freshness`]:
 //!   arrival-time staleness of sensors, odometry and tf.
@@ -39,5 +40,6 @@ pub mod static_maps;
 pub mod subscriber;
 pub mod tcpros;
 pub mod tf;
+pub mod time;
 pub mod wire;
 pub mod xmlrpc;

@@ -5,13 +5,14 @@
 use super::action::{ActionEvent, GoalId, SimpleActionServerCore};
 use super::cmd_vel::CmdVel;
 use super::freshness::Freshness;
+use super::msgs::Time;
 use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base_msgs as mbm, nav_msgs as nm};
 use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs};
-use super::msgs::{Duration as RosDuration, Time};
 use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
 use super::static_maps::StaticMaps;
 use super::tcpros::Publisher;
 use super::tf::TfBuffer;
+use super::time::{RosClock, Wait};
 use crate::costmap::config::{CostmapConfig, DataType, PluginConfig};
 use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
 use crate::costmap::LayeredCostmap;
@@ -21,7 +22,7 @@ use crate::navigation::{Inputs, Outcome, Stack, StackConfig, StackDefaults};
 use crate::planning::{CancelToken, GlobalPlanner, PlannerKind, PotentialPlanner};
 use serde_yaml::Value;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The longest a `~make_plan` call may plan (it then answers an empty plan, as a failed plan).
 pub const MAKE_PLAN_TIMEOUT: Duration = Duration::from_secs(5);
@@ -156,11 +157,11 @@ fn footprint_msg(c: &LayeredCostmap, pose: Pose2, frame: &str, stamp: Time) -> g
 /// What the subscriptions hand to the control loop.
 #[derive(Default)]
 struct Inbox {
-    scans: Vec<(String, sm::LaserScan, Instant)>,
-    clouds: Vec<(String, sm::PointCloud2, Instant)>,
+    scans: Vec<(String, sm::LaserScan, f64)>,
+    clouds: Vec<(String, sm::PointCloud2, f64)>,
     twist: Twist2,
     odom_stamp: f64,
-    odom_arrival: Option<Instant>,
+    odom_arrival: Option<f64>,
     clear: bool,
     goals: Vec<mbm::MoveBaseActionGoal>,
     cancels: Vec<am::GoalID>,
@@ -253,16 +254,18 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
     listen_tf(node, &tf)?;
+    // Arrival times, stamps and timers on the node's clock (simulated with /use_sim_time).
+    let clock = node.clock().clone();
     let static_maps = StaticMaps::subscribe(node, &mut global, &mut local)?;
     eprintln!("ferrobase move_base: static layers read {}", static_maps.describe());
     {
-        let ib = inbox.clone();
+        let (ib, clock) = (inbox.clone(), clock.clone());
         node.subscribe::<nm::Odometry>("odom", move |m| {
             let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
             let t = &m.twist.twist;
             i.twist = Twist2 { vx: t.linear.x, vy: t.linear.y, wz: t.angular.z };
             i.odom_stamp = m.header.stamp.to_secs_f64();
-            i.odom_arrival = Some(Instant::now());
+            i.odom_arrival = Some(clock.steady());
         })?;
     }
     let mut all_sources = sources(&gcfg);
@@ -272,7 +275,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         }
     }
     for (name, topic, ty, _) in &all_sources {
-        let (ib, name) = (inbox.clone(), name.clone());
+        let (ib, name, clock) = (inbox.clone(), name.clone(), clock.clone());
         match ty {
             DataType::LaserScan => {
                 node.subscribe::<sm::LaserScan>(topic, move |m| {
@@ -280,7 +283,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                     if i.scans.len() >= 64 {
                         i.scans.remove(0); // the oldest goes, as a full ROS queue drops it
                     }
-                    i.scans.push((name.clone(), m, Instant::now()));
+                    i.scans.push((name.clone(), m, clock.steady()));
                 })?;
             }
             DataType::PointCloud2 | DataType::PointCloud => {
@@ -289,7 +292,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                     if i.clouds.len() >= 16 {
                         i.clouds.remove(0);
                     }
-                    i.clouds.push((name.clone(), m, Instant::now()));
+                    i.clouds.push((name.clone(), m, clock.steady()));
                 })?;
             }
         }
@@ -325,22 +328,22 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         })?;
         let ib = inbox.clone();
         node.subscribe::<am::GoalID>("~cancel", move |m| ib.lock().unwrap_or_else(|e| e.into_inner()).push_cancel(m))?;
-        let ib = inbox.clone();
+        let (ib, c) = (inbox.clone(), clock.clone());
         node.subscribe::<gm::PoseStamped>("~move_base_simple/goal", move |m| {
             // move_base_simple/goal: a goal with an empty id, stamped now (move_base wraps it the same way).
             let g = mbm::MoveBaseActionGoal {
-                header: header("", Time::now()),
-                goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
+                header: header("", c.now()),
+                goal_id: am::GoalID { stamp: c.now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
             ib.lock().unwrap_or_else(|e| e.into_inner()).push_goal(g)
         })?;
         // move_base's own name for it is `move_base_simple/goal` in the node's namespace.
-        let ib = inbox.clone();
+        let (ib, c) = (inbox.clone(), clock.clone());
         node.subscribe::<gm::PoseStamped>("move_base_simple/goal", move |m| {
             let g = mbm::MoveBaseActionGoal {
-                header: header("", Time::now()),
-                goal_id: am::GoalID { stamp: Time::now(), id: String::new() },
+                header: header("", c.now()),
+                goal_id: am::GoalID { stamp: c.now(), id: String::new() },
                 goal: mbm::MoveBaseGoal { target_pose: m },
             };
             ib.lock().unwrap_or_else(|e| e.into_inner()).push_goal(g)
@@ -350,8 +353,14 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     // Services.
     let shared_costmap: Arc<Mutex<Option<crate::costmap::Costmap>>> = Arc::new(Mutex::new(None));
     {
-        let (sc, pl, tf2, gf, bf) =
-            (shared_costmap.clone(), planner_for_service.clone(), tf.clone(), gframe.clone(), base_frame.clone());
+        let (sc, pl, tf2, gf, bf, clk) = (
+            shared_costmap.clone(),
+            planner_for_service.clone(),
+            tf.clone(),
+            gframe.clone(),
+            base_frame.clone(),
+            clock.clone(),
+        );
         let default_tol = mb.clone();
         let _ = default_tol;
         node.advertise_service::<nm::GetPlan>("~make_plan", move |req| {
@@ -369,8 +378,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             let goal = Pose2::new(g.position.x, g.position.y, g.orientation.yaw());
             let tol = if req.tolerance.is_finite() && req.tolerance > 0.0 { Some(req.tolerance as f64) } else { None };
             let mut p = pl.lock().unwrap_or_else(|e| e.into_inner());
-            let stamp = Time::now();
-            // A caller cannot hold the planner (and the service thread) for longer than this.
+            let stamp = clk.now();
+            // A caller cannot hold the planner (and the service thread) for longer than this
+            // (wall time: a service call must answer even while simulated time stands still).
             let clock = Arc::new(crate::clock::SystemClock::default());
             let deadline = CancelToken::with_deadline(clock, MAKE_PLAN_TIMEOUT.as_secs_f64());
             match p.plan(&c, start, goal, tol, &deadline) {
@@ -402,7 +412,6 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     })?;
 
     let mut action: SimpleActionServerCore<mbm::MoveBaseGoal> = SimpleActionServerCore::new(&node.name);
-    let start = Instant::now();
     let freshness_sources: Vec<(String, f64)> = all_sources.iter().map(|s| (s.0.clone(), s.3)).collect();
     let mut fresh = Freshness::new(mb.sensor_timeout, &freshness_sources);
     let mut held: Option<String> = None;
@@ -413,17 +422,45 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
     // costmap_2d starts a costmap once each of its static layers has its first map.
     let mut map_received = global.has_all_maps();
     eprintln!("ferrobase move_base: {} up ({gname}, {lname}), waiting for the map and tf", node.name);
-    let mut next_tick = Instant::now();
+    // Cycles on the node's clock, as ros::Rate: with simulated time the loop waits for /clock.
+    let mut next_tick = clock.steady();
+    let mut jumps = clock.jumps();
+    let mut waiting_for_clock = false;
     while !node.is_shutdown() {
         // Absolute deadlines, as ros::Rate: a late wake-up is made up, the rate does not drift.
-        next_tick += Duration::from_secs_f64(dt);
-        let now_i = Instant::now();
-        if next_tick + Duration::from_secs_f64(dt) < now_i {
-            next_tick = now_i; // more than a cycle behind: start over rather than burst
+        next_tick += dt;
+        let now_s = clock.steady();
+        if next_tick + dt < now_s {
+            next_tick = now_s; // more than a cycle behind: start over rather than burst
+        }
+        if !clock.has_time() {
+            // Simulated time before the first /clock: no cycle can run.
+            wait_for_clock(&clock, node, &cmd, &mut waiting_for_clock, next_tick, dt);
+            continue;
+        }
+        if clock.jumps() != jumps {
+            // Time went backwards (a bag played again, a simulator reset): what is stamped on the
+            // old timeline goes (tf2 clears its buffer the same way), and the goal with it.
+            jumps = clock.jumps();
+            tf.lock().unwrap_or_else(|e| e.into_inner()).clear();
+            fresh = Freshness::new(mb.sensor_timeout, &freshness_sources);
+            (last_status, last_global, last_gpub, last_lpub) = (f64::NEG_INFINITY, -1.0, -1.0, -1.0);
+            next_tick = clock.steady();
+            let text = "time jumped back (simulated time restarted): goal aborted";
+            eprintln!("ferrobase {}: {text}; tf buffer cleared", node.name);
+            if let Some(out) = exec.cancel() {
+                cmd.send(out.cmd.unwrap_or(Twist2::ZERO));
+            }
+            if action.is_active() {
+                if let Ok(s) = action.set_aborted(text) {
+                    result_pub.publish(&result_msg(&s, clock.now()));
+                }
+            }
+            action.forget_timeline();
         }
         cmd.begin_cycle(exec.goal().is_some());
-        let now_wall = Time::now().to_secs_f64();
-        let elapsed = start.elapsed().as_secs_f64();
+        let now_wall = clock.now_secs();
+        let elapsed = clock.steady();
         let mut ib = std::mem::take(&mut *inbox.lock().unwrap_or_else(|e| e.into_inner()));
         {
             let mut i = inbox.lock().unwrap_or_else(|e| e.into_inner());
@@ -447,7 +484,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 let t = iso.translation.vector;
                 let (_, _, yaw) = iso.rotation.euler_angles();
                 let latest = b.latest_common_time(&gframe, &base_frame).ok().flatten();
-                fresh.pose_seen(latest, Instant::now());
+                fresh.pose_seen(latest, clock.steady());
                 (Pose2::new(t.x, t.y, yaw), latest.unwrap_or(now_wall))
             })
         };
@@ -527,7 +564,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         let publish_results = |events: Vec<ActionEvent>| {
             for e in events {
                 if let ActionEvent::Result(s) = e {
-                    result_pub.publish(&result_msg(&s, &node.name));
+                    result_pub.publish(&result_msg(&s, clock.now()));
                 }
             }
         };
@@ -543,7 +580,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 owed = out.cmd.or(Some(Twist2::ZERO));
             }
             if let Ok(s) = action.set_preempted("preempted") {
-                result_pub.publish(&result_msg(&s, &node.name));
+                result_pub.publish(&result_msg(&s, clock.now()));
             }
         }
         if action.is_new_goal_available() {
@@ -578,7 +615,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                                 format!("Failed to transform the goal pose from {frame} into the {gframe} frame: {e}");
                             eprintln!("ferrobase move_base: {text}");
                             if let Ok(s) = action.set_aborted(&text) {
-                                result_pub.publish(&result_msg(&s, &node.name));
+                                result_pub.publish(&result_msg(&s, clock.now()));
                             }
                             None
                         }
@@ -587,14 +624,14 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                     Some(g)
                 };
                 if let Some(g) = g {
-                    goal_pub.publish(&pose_stamped(g, &gframe, Time::now()));
+                    goal_pub.publish(&pose_stamped(g, &gframe, clock.now()));
                     fetch.external_goal();
                     if let Some(prev) = exec.set_goal(g, None, now_wall) {
                         // The replaced goal's zero, unless this cycle commands the new goal.
                         owed = prev.cmd.or(owed);
                         if let Some(Outcome::Aborted(t)) = prev.outcome {
                             if let Ok(s) = action.set_aborted(&t) {
-                                result_pub.publish(&result_msg(&s, &node.name));
+                                result_pub.publish(&result_msg(&s, clock.now()));
                             }
                         }
                     }
@@ -610,7 +647,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 report_hold(&node.name, &mut held, &out);
                 if let Some(Outcome::Aborted(text)) = &out.outcome {
                     if let Ok(s) = action.set_aborted(text) {
-                        result_pub.publish(&result_msg(&s, &node.name));
+                        result_pub.publish(&result_msg(&s, clock.now()));
                     }
                 }
                 if let Some(c) = out.cmd.or(owed) {
@@ -620,7 +657,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                     publish_status(&status_pub, &action, now_wall);
                     last_status = elapsed;
                 }
-                sleep_until(next_tick);
+                wait_for_clock(&clock, node, &cmd, &mut waiting_for_clock, next_tick, dt);
                 continue;
             }
         };
@@ -630,14 +667,14 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         let link = fetch.before_tick(&mut exec, now_wall);
         if link.started && action.is_active() {
             if let Ok(s) = action.set_preempted("preempted by a fetch mission") {
-                result_pub.publish(&result_msg(&s, &node.name));
+                result_pub.publish(&result_msg(&s, clock.now()));
             }
         }
         owed = link.cmd.or(owed);
 
         // One control cycle on fresh data; on stale data (by arrival time) a hold: zero every
         // cycle while a goal is on, and the reason as status.
-        let out = match fresh.stale(Instant::now()) {
+        let out = match fresh.stale(clock.steady()) {
             None => {
                 let mut inputs =
                     Inputs { now: now_wall, pose, pose_stamp, twist: ib.twist, global: &mut global, local: &mut local };
@@ -650,7 +687,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         if let Some(c) = out.cmd.or(owed) {
             cmd.send(c);
         }
-        let stamp = Time::now();
+        let stamp = clock.now();
         if action.is_active() {
             let fb = mbm::MoveBaseActionFeedback {
                 header: header("", stamp),
@@ -662,12 +699,12 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         match &out.outcome {
             Some(Outcome::Succeeded) => {
                 if let Ok(s) = action.set_succeeded("Goal reached.") {
-                    result_pub.publish(&result_msg(&s, &node.name));
+                    result_pub.publish(&result_msg(&s, clock.now()));
                 }
             }
             Some(Outcome::Aborted(text)) => {
                 if let Ok(s) = action.set_aborted(text) {
-                    result_pub.publish(&result_msg(&s, &node.name));
+                    result_pub.publish(&result_msg(&s, clock.now()));
                 }
             }
             Some(Outcome::Preempted) | None => {}
@@ -729,7 +766,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             dwa_global_pub.publish(&p);
             last_plan_sig = sig;
         }
-        sleep_until(next_tick);
+        wait_for_clock(&clock, node, &cmd, &mut waiting_for_clock, next_tick, dt);
     }
     // Dropping `cmd` sends the last zero and waits for it to be written.
     drop(cmd);
@@ -749,7 +786,7 @@ fn report_hold(node: &str, held: &mut Option<String>, out: &crate::navigation::O
 
 fn publish_status(p: &Publisher<am::GoalStatusArray>, action: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) {
     p.publish(&am::GoalStatusArray {
-        header: header("", Time::now()),
+        header: header("", Time::from_secs_f64(now)),
         status_list: action
             .status_list(now)
             .into_iter()
@@ -808,10 +845,33 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
     Ok(out)
 }
 
-fn sleep_until(t: Instant) {
-    let now = Instant::now();
-    if t > now {
-        std::thread::sleep(t - now);
+/// Waits for the next cycle at `t` on the node's clock. With simulated time that does not get
+/// there within a cycle's wall time (`/clock` stopped, or not published yet), the robot is stopped
+/// and stays stopped, and the node says why once; the wait goes on until the clock moves, the
+/// clock jumps back or the node shuts down.
+fn wait_for_clock(clock: &RosClock, node: &Node, cmd: &CmdVel, waiting: &mut bool, t: f64, dt: f64) {
+    let stall = Duration::from_secs_f64(dt.clamp(0.01, 1.0));
+    loop {
+        match clock.wait_until(t, stall, &|| node.is_shutdown()) {
+            Wait::Stalled => {
+                if cmd.last() != Twist2::ZERO {
+                    cmd.send(Twist2::ZERO);
+                }
+                // The robot is held at zero: no cycle is overrunning.
+                cmd.begin_cycle(false);
+                if !*waiting {
+                    *waiting = true;
+                    let what = if clock.has_time() { "stands still" } else { "has not started (no /clock yet)" };
+                    eprintln!("ferrobase {}: simulated time {what}: holding the robot at zero velocity", node.name);
+                }
+            }
+            Wait::Reached | Wait::JumpedBack | Wait::Stopped => {
+                if std::mem::take(waiting) {
+                    eprintln!("ferrobase {}: simulated time runs again", node.name);
+                }
+                return;
+            }
+        }
     }
 }
 
@@ -829,10 +889,9 @@ fn status_of(a: &SimpleActionServerCore<mbm::MoveBaseGoal>, now: f64) -> am::Goa
     }
 }
 
-fn result_msg(s: &super::action::StatusEntry, _node: &str) -> mbm::MoveBaseActionResult {
-    let _ = RosDuration::default();
+fn result_msg(s: &super::action::StatusEntry, stamp: Time) -> mbm::MoveBaseActionResult {
     mbm::MoveBaseActionResult {
-        header: header("", Time::now()),
+        header: header("", stamp),
         status: am::GoalStatus {
             goal_id: am::GoalID { stamp: Time::from_secs_f64(s.goal_id.stamp), id: s.goal_id.id.clone() },
             status: s.status,

@@ -5,6 +5,7 @@ use super::master::{advertise_host_from_env, master_uri_from_env, resolve_name, 
 use super::message::{RosMessage, RosService};
 use super::slave::{SlaveHandler, SlaveServer};
 use super::tcpros::{advertise_service, subscribe_to, Dispatch, Listener, Publisher, SubStats, TcprosError};
+use super::time::RosClock;
 use super::xmlrpc::{self, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -21,6 +22,9 @@ pub const MAX_REQUEST_TOPIC_RESPONSE: usize = 64 << 10;
 pub const RECONNECT_FIRST: Duration = Duration::from_millis(100);
 /// The longest wait between reconnection attempts.
 pub const RECONNECT_MAX: Duration = Duration::from_secs(20);
+/// With simulated time, a node says so (every few seconds) while `/clock` has not moved for this
+/// long.
+pub const CLOCK_WARNING: Duration = Duration::from_secs(5);
 
 /// Why the node could not do something.
 #[derive(Debug, thiserror::Error)]
@@ -117,6 +121,7 @@ pub struct Node {
     subs: Mutex<BTreeMap<String, SubEntry>>,
     registrations: Mutex<Vec<Registration>>,
     shutdown: Arc<AtomicBool>,
+    clock: Arc<RosClock>,
 }
 
 struct Handler(Weak<Node>);
@@ -226,6 +231,9 @@ impl Node {
         for (from, to) in &args.remaps {
             remaps.insert(resolve_name(from, &ns, &name), resolve_name(to, &ns, &name));
         }
+        // roscpp reads /use_sim_time once, at start.
+        let sim = matches!(master.get_param("/use_sim_time"), Ok(Value::Bool(true)));
+        let clock = Arc::new(if sim { RosClock::simulated() } else { RosClock::wall() });
         let node = Arc::new(Self {
             name,
             namespace: ns,
@@ -239,6 +247,7 @@ impl Node {
             subs: Mutex::new(BTreeMap::new()),
             registrations: Mutex::new(Vec::new()),
             shutdown,
+            clock,
         });
         let handler: Arc<dyn SlaveHandler> = Arc::new(Handler(Arc::downgrade(&node)));
         let slave = SlaveServer::start("0.0.0.0:0", &host, &master_uri, handler)
@@ -248,8 +257,24 @@ impl Node {
             let key = format!("{}/{k}", node.name);
             node.master.set_param(&key, &super::master::from_yaml(v)).map_err(|e| NodeError::Master(e.to_string()))?;
         }
+        if sim {
+            let c = node.clock.clone();
+            node.subscribe::<super::msgs::rosgraph_msgs::Clock>("/clock", move |m| c.set(m.clock))?;
+            eprintln!("ferrobase: {}: /use_sim_time is true: time follows /clock", node.name);
+        }
         Self::start_watchdog(&node);
         Ok(node)
+    }
+
+    /// The node's clock: simulated time from `/clock` when `/use_sim_time` was true at start,
+    /// else wall time.
+    pub fn clock(&self) -> &Arc<RosClock> {
+        &self.clock
+    }
+
+    /// ROS time now (`ros::Time::now()`): zero with simulated time until `/clock` first arrives.
+    pub fn now(&self) -> super::msgs::Time {
+        self.clock.now()
     }
 
     /// The slave API URI.
@@ -424,16 +449,29 @@ impl Node {
     /// again; stops at shutdown.
     fn start_watchdog(node: &Arc<Self>) {
         let weak = Arc::downgrade(node);
-        let _ = std::thread::Builder::new().name("ros-watchdog".into()).spawn(move || loop {
-            std::thread::sleep(Duration::from_secs(2));
-            let Some(n) = weak.upgrade() else { return };
-            if n.is_shutdown() {
-                return;
-            }
-            let known = n.master.lookup_node(&n.name).map(|u| u == n.uri()).unwrap_or(false);
-            if !known && n.master.get_uri().is_ok() {
-                eprintln!("ferrobase: the master at {} does not know {}; registering again", n.master_uri, n.name);
-                n.reregister();
+        let _ = std::thread::Builder::new().name("ros-watchdog".into()).spawn(move || {
+            let mut rounds = 0u64;
+            loop {
+                std::thread::sleep(Duration::from_secs(2));
+                rounds += 1;
+                let Some(n) = weak.upgrade() else { return };
+                if n.is_shutdown() {
+                    return;
+                }
+                if let Some(d) = n.clock.stalled_for().filter(|d| *d >= CLOCK_WARNING && rounds % 5 == 1) {
+                    let what = if n.clock.has_time() { "has not moved" } else { "has not been published" };
+                    eprintln!(
+                        "ferrobase: {}: /use_sim_time is true and /clock {what} for {:.0} s: time stands at {:.3}",
+                        n.name,
+                        d.as_secs_f64(),
+                        n.clock.now_secs()
+                    );
+                }
+                let known = n.master.lookup_node(&n.name).map(|u| u == n.uri()).unwrap_or(false);
+                if !known && n.master.get_uri().is_ok() {
+                    eprintln!("ferrobase: the master at {} does not know {}; registering again", n.master_uri, n.name);
+                    n.reregister();
+                }
             }
         });
     }
@@ -504,8 +542,10 @@ pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Resu
     for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
         let tf = tf.clone();
         let ignored = AtomicU64::new(0);
+        let clock = node.clock().clone();
         node.subscribe::<super::msgs::tf2_msgs::TFMessage>(topic, move |m| {
-            let now = super::msgs::Time::now().to_secs_f64();
+            // The receiver's ROS time: with simulated time, a jump back clears the buffer.
+            let now = clock.has_time().then(|| clock.now_secs());
             let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
             for t in m.transforms {
                 let tr = &t.transform;
@@ -516,7 +556,12 @@ pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Resu
                     translation: [tr.translation.x, tr.translation.y, tr.translation.z],
                     rotation: [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w],
                 };
-                if let Err(e) = b.insert_received(st, is_static, now) {
+                // Before the first /clock there is no time to judge stamps against.
+                let r = match now {
+                    Some(now) => b.insert_received(st, is_static, now),
+                    None => b.insert(st, is_static),
+                };
+                if let Err(e) = r {
                     // Logged at the 1st, 2nd, 4th, 8th… (a flood of bad transforms is no log flood).
                     let k = ignored.fetch_add(1, Ordering::Relaxed) + 1;
                     if k.is_power_of_two() {

@@ -4,11 +4,18 @@ published as a latched /map; a holonomic base that integrates /cmd_vel; /odom, t
 static identity, odom->base_link at 20 Hz, base_link->base_laser static) and /scan (raycast on
 the map, 10 Hz, 270 degrees, 181 beams). Writes the true pose to /tmp-like file given by --pose-file
 on exit and on every second so tests can check where the robot ended. With --stall-file PATH,
-the words in that file (when it exists) name outputs to stop publishing: scan, odom, tf."""
+the words in that file (when it exists) name outputs to stop publishing: scan, odom, tf.
+
+Simulated time (as Gazebo runs it; set /use_sim_time true before starting): with --clock-rate R the
+robot publishes /clock itself, starting at 1000 s and running R times faster than the wall clock,
+and everything else runs on that clock. With --clock-file PATH, the file's words control it:
+"pause" stops the clock; "restart TOKEN" (a new TOKEN each time) sets it back to 1000 s and the
+robot back to its start pose, as a bag played again. --beams N sets the laser's beam count."""
 import os
 import math
 import sys
 import threading
+import time
 
 import rospy
 import tf2_ros
@@ -44,6 +51,9 @@ def main():
     no_map = "--no-map" in args  # leave /map and map->odom to map_server and amcl
     write_map = args[args.index("--write-map") + 1] if "--write-map" in args else None
     stall_file = args[args.index("--stall-file") + 1] if "--stall-file" in args else None
+    clock_rate = float(args[args.index("--clock-rate") + 1]) if "--clock-rate" in args else None
+    clock_file = args[args.index("--clock-file") + 1] if "--clock-file" in args else None
+    beams = int(args[args.index("--beams") + 1]) if "--beams" in args else 181
     rospy.init_node("fake_robot")
     grid = make_map()
     if write_map:
@@ -55,8 +65,36 @@ def main():
         with open(write_map + ".yaml", "w") as f:
             f.write("image: %s.pgm\nresolution: %f\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n" % (write_map.split("/")[-1], RES))
-    state = {"x": 2.0, "y": 4.0, "yaw": 0.0, "vx": 0.0, "vy": 0.0, "wz": 0.0, "last_cmd": 0.0}
+    start = {"x": 2.0, "y": 4.0, "yaw": 0.0, "vx": 0.0, "vy": 0.0, "wz": 0.0, "last_cmd": 0.0}
+    state = dict(start)
     lock = threading.Lock()
+
+    if clock_rate:
+        from rosgraph_msgs.msg import Clock
+        clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
+
+        def run_clock():
+            t, token, wall = 1000.0, None, time.time()
+            while not rospy.is_shutdown():
+                time.sleep(0.005)
+                now = time.time()
+                dt, wall = now - wall, now
+                words = []
+                if clock_file and os.path.exists(clock_file):
+                    with open(clock_file) as f:
+                        words = f.read().split()
+                if words[:1] == ["restart"] and words[1:2] != [token]:
+                    token = words[1] if len(words) > 1 else ""
+                    t = 1000.0
+                    with lock:
+                        state.update(start)
+                elif "pause" not in words:
+                    t += dt * clock_rate
+                clock_pub.publish(Clock(clock=rospy.Time.from_sec(t)))
+
+        threading.Thread(target=run_clock, daemon=True).start()
+        while not rospy.is_shutdown() and rospy.Time.now().is_zero():
+            time.sleep(0.01)
 
     def on_cmd(msg):
         with lock:
@@ -102,9 +140,11 @@ def main():
     last = rospy.get_time()
     while not rospy.is_shutdown():
         now = rospy.get_time()
-        dt = min(now - last, 0.2)
+        dt = max(0.0, min(now - last, 0.2))
         last = now
         with lock:
+            if now < state["last_cmd"]:  # time went back (restarted)
+                state["last_cmd"] = now - 1.0
             if now - state["last_cmd"] > 0.5:  # a base stops without fresh commands
                 state["vx"] = state["vy"] = state["wz"] = 0.0
             c, s = math.cos(state["yaw"]), math.sin(state["yaw"])
@@ -140,7 +180,7 @@ def main():
             sc.header.stamp = stamp
             sc.header.frame_id = "base_laser"
             sc.angle_min, sc.angle_max = -2.356, 2.356
-            n = 181
+            n = beams
             sc.angle_increment = (sc.angle_max - sc.angle_min) / (n - 1)
             sc.range_min, sc.range_max = 0.05, 6.0
             lx, ly = x + 0.1 * math.cos(yaw), y + 0.1 * math.sin(yaw)
@@ -162,7 +202,11 @@ def main():
             with open(pose_file, "w") as f:
                 f.write("%f %f %f\n" % (x, y, yaw))
         tick += 1
-        rate.sleep()
+        try:
+            rate.sleep()
+        except rospy.exceptions.ROSTimeMovedBackwardsException:
+            rate = rospy.Rate(20)
+            last = rospy.get_time()
     if pose_file:
         with open(pose_file, "w") as f:
             f.write("%f %f %f\n" % (state["x"], state["y"], state["yaw"]))

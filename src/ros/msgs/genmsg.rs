@@ -64,6 +64,10 @@ const MESSAGES: &[(&str, &str)] = vendored!("msg":
     move_base_msgs/MoveBaseFeedback, move_base_msgs/MoveBaseActionFeedback,
     move_base_msgs/MoveBaseResult, move_base_msgs/MoveBaseActionResult,
     move_base_msgs/RecoveryStatus,
+    rosgraph_msgs/Clock,
+    dynamic_reconfigure/BoolParameter, dynamic_reconfigure/IntParameter, dynamic_reconfigure/StrParameter,
+    dynamic_reconfigure/DoubleParameter, dynamic_reconfigure/GroupState, dynamic_reconfigure/Config,
+    dynamic_reconfigure/ParamDescription, dynamic_reconfigure/Group, dynamic_reconfigure/ConfigDescription,
 );
 
 /// ferrobase's own `.msg` files (not part of any ROS distribution): (`pkg/Type`, text).
@@ -81,8 +85,8 @@ const OWN_MESSAGES: &[(&str, &str)] = own!(
 pub const OWN_PACKAGES: &[&str] = &["ferrobase_msgs"];
 
 /// Every vendored `.srv`: (`pkg/Type`, verbatim text).
-const SERVICES: &[(&str, &str)] =
-    vendored!("srv": nav_msgs/GetPlan, nav_msgs/GetMap, nav_msgs/SetMap, nav_msgs/LoadMap, std_srvs/Empty);
+const SERVICES: &[(&str, &str)] = vendored!("srv": nav_msgs/GetPlan, nav_msgs/GetMap, nav_msgs/SetMap, nav_msgs/LoadMap, std_srvs/Empty,
+        dynamic_reconfigure/Reconfigure);
 
 /// The types genmsg treats as builtin (`BUILTIN_TYPES`).
 const BUILTINS: &[&str] = &[

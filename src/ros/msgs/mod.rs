@@ -225,8 +225,9 @@ impl Time {
         Self { sec, nsec }
     }
 
-    /// The wall-clock time now (ros::Time::now() without simulated time).
-    pub fn now() -> Self {
+    /// The wall-clock time now (`ros::WallTime::now()`). A node's ROS time, which follows
+    /// `/clock` with `/use_sim_time`, is [`crate::ros::node::Node::now`].
+    pub fn wall_now() -> Self {
         let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
         Self { sec: d.as_secs() as u32, nsec: d.subsec_nanos() }
     }
@@ -416,11 +417,13 @@ macro_rules! service {
 }
 
 pub mod actionlib_msgs;
+pub mod dynamic_reconfigure;
 pub mod ferrobase_msgs;
 pub mod geometry_msgs;
 pub mod map_msgs;
 pub mod move_base_msgs;
 pub mod nav_msgs;
+pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
