@@ -59,6 +59,7 @@ impl Controller for Puppet {
     fn escape(&self) -> Option<&ferrobase::control::EscapeStep> {
         None
     }
+    fn set_footprint(&mut self, _f: ferrobase::geometry::Footprint) {}
 }
 
 struct Rig {

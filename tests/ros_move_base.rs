@@ -370,3 +370,40 @@ fn move_base_runs_on_simulated_time_stands_still_with_it_and_survives_a_restart(
     assert!(err.contains("/use_sim_time is true"), "move_base did not say it follows /clock:\n{err}");
     assert!(err.contains("simulated time stands still"), "move_base did not say time stood still:\n{err}");
 }
+
+/// costmap_2d's footprint topic: a `geometry_msgs/Polygon` published on
+/// `/move_base/global_costmap/footprint` (the robot picked up a cart) changes the costmap's
+/// inflation: more cells are inscribed (cost 253, 99 in the message) in the next costmap.
+#[test]
+fn a_footprint_on_the_costmap_topic_changes_the_inflation() {
+    let core = Roscore::start();
+    core.load_move_base_params();
+    core.run_ok("rosparam", &["set", "/move_base/global_costmap/publish_frequency", "2.0"]);
+    core.run_ok("rosparam", &["set", "/move_base/global_costmap/always_send_full_costmap", "true"]);
+    let _robot = Peer::spawn(&core, "/usr/bin/python3", &["tests/ros/fake_robot.py"], "fake_robot.py");
+    let mb = Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
+    let script = r#"
+import json, time, rospy
+from geometry_msgs.msg import Polygon, Point32
+from nav_msgs.msg import OccupancyGrid
+rospy.init_node("footprint_client")
+got = []
+rospy.Subscriber("/move_base/global_costmap/costmap", OccupancyGrid, lambda m: got.append(sum(1 for v in m.data if v == 99)))
+t0 = time.time()
+while not got and time.time() - t0 < 60:
+    time.sleep(0.1)
+before = got[-1] if got else None
+pub = rospy.Publisher("/move_base/global_costmap/footprint", Polygon, queue_size=1, latch=True)
+pub.publish(Polygon(points=[Point32(x=x, y=y) for (x, y) in [(0.5, 0.4), (0.5, -0.4), (-0.5, -0.4), (-0.5, 0.4)]]))
+n, t0 = len(got), time.time()
+while time.time() - t0 < 30 and (len(got) <= n + 1 or got[-1] == before):
+    time.sleep(0.1)
+print(json.dumps({"before": before, "after": got[-1] if got else None, "messages": len(got)}), flush=True)
+"#;
+    let mut client = Peer::python(&core, script, &[], "footprint client");
+    let r = json(&client.line("{", Duration::from_secs(120)));
+    let (before, after) = (r["before"].as_u64(), r["after"].as_u64());
+    assert!(before.is_some() && after > before, "{r}\nmove_base stderr:\n{}", mb.stderr());
+    let err = mb.stderr();
+    assert!(err.contains("global_costmap footprint of 4 points"), "move_base did not take the footprint:\n{err}");
+}

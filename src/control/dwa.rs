@@ -253,6 +253,10 @@ impl Dwa {
 }
 
 impl Controller for Dwa {
+    fn set_footprint(&mut self, footprint: Footprint) {
+        self.footprint = footprint;
+    }
+
     fn set_plan(&mut self, plan: &[Pose2]) -> Result<(), ControlError> {
         self.plan.set(plan)?;
         self.checker.reset();

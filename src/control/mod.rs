@@ -23,7 +23,7 @@ pub use plan::LocalPlan;
 pub use smoother::VelocitySmoother;
 
 use crate::costmap::Costmap;
-use crate::geometry::{Pose2, Twist2};
+use crate::geometry::{Footprint, Pose2, Twist2};
 
 /// The robot as the controller sees it: pose in the costmap frame and current body twist.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,4 +113,7 @@ pub trait Controller {
     /// What the last `compute` did to escape, if the robot was trapped there (`escape.rs`); `None`
     /// when it followed the plan as usual.
     fn escape(&self) -> Option<&EscapeStep>;
+    /// Replaces the (padded) footprint the trajectories are checked with, from the next cycle
+    /// (costmap_2d's `~footprint` topic: a robot that picked up a cart).
+    fn set_footprint(&mut self, footprint: Footprint);
 }

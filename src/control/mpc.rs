@@ -284,6 +284,10 @@ impl Mpc {
 }
 
 impl Controller for Mpc {
+    fn set_footprint(&mut self, footprint: Footprint) {
+        self.footprint = footprint;
+    }
+
     fn set_plan(&mut self, plan: &[Pose2]) -> Result<(), ControlError> {
         self.plan.set(plan)?;
         self.checker.reset();

@@ -534,6 +534,8 @@ impl Layer for InflationLayer {
     fn on_footprint_changed(&mut self, footprint: &Footprint) {
         self.inscribed_radius = footprint.inscribed_radius();
         self.compute_caches();
+        // As costmap_2d's InflationLayer: the whole map is inflated again with the new radii.
+        self.need_reinflation = true;
     }
 
     fn reset(&mut self) {

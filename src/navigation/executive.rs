@@ -210,6 +210,19 @@ impl Executive {
         &self.plan
     }
 
+    /// The (padded) footprint of the collision checks.
+    pub fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+
+    /// Replaces the (padded) footprint of the collision checks (the controller's and the
+    /// executive's own) from the next cycle. The recoveries keep the distances computed at start,
+    /// as move_base's do.
+    pub fn set_footprint(&mut self, footprint: Footprint) {
+        self.controller.set_footprint(footprint.clone());
+        self.footprint = footprint;
+    }
+
     /// The recovery sequence in use.
     pub fn recoveries(&self) -> &[Recovery] {
         &self.recoveries

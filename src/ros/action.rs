@@ -695,7 +695,6 @@ mod tests {
         assert!(a.status_list(2.0).iter().all(|e| e.goal_id.stamp <= 2.0), "{:?}", a.status_list(2.0));
     }
 
-
     type Server = SimpleActionServerCore<&'static str>;
 
     fn gid(id: &str, stamp: f64) -> GoalId {

@@ -16,7 +16,7 @@ use super::time::{RosClock, Wait};
 use crate::costmap::config::{CostmapConfig, DataType, PluginConfig};
 use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
 use crate::costmap::LayeredCostmap;
-use crate::geometry::{Pose2, Twist2};
+use crate::geometry::{Footprint, Point2, Pose2, Twist2};
 use crate::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
 use crate::navigation::{Inputs, Outcome, Stack, StackConfig, StackDefaults};
 use crate::planning::{CancelToken, GlobalPlanner, PlannerKind, PotentialPlanner};
@@ -163,6 +163,8 @@ struct Inbox {
     odom_stamp: f64,
     odom_arrival: Option<f64>,
     clear: bool,
+    /// The latest unpadded footprint received on each costmap's footprint topic (global, local).
+    footprints: [Option<gm::Polygon>; 2],
     goals: Vec<mbm::MoveBaseActionGoal>,
     cancels: Vec<am::GoalID>,
 }
@@ -311,8 +313,28 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         node.advertise("~global_costmap/costmap_updates", 1, false)?;
     let lupd_pub: Publisher<map_msgs::OccupancyGridUpdate> =
         node.advertise("~local_costmap/costmap_updates", 1, false)?;
-    let gfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~global_costmap/footprint", 1, false)?;
-    let lfp_pub: Publisher<gm::PolygonStamped> = node.advertise("~local_costmap/footprint", 1, false)?;
+    // Costmap2DROS's footprint topics: the padded footprint out on `published_footprint_topic`, a
+    // new unpadded one in on `footprint_topic` (both "footprint" by default, searched upwards from
+    // the costmap's namespace).
+    let topic_of = |costmap: &str, key: &str| {
+        let v = params.get(costmap).and_then(|c| c.get(key)).or_else(|| params.get(key));
+        let t = v.and_then(Value::as_str).unwrap_or("footprint");
+        if t.starts_with('/') || t.starts_with('~') {
+            t.to_string()
+        } else {
+            format!("~{costmap}/{t}")
+        }
+    };
+    let gfp_pub: Publisher<gm::PolygonStamped> =
+        node.advertise(&topic_of("global_costmap", "published_footprint_topic"), 1, false)?;
+    let lfp_pub: Publisher<gm::PolygonStamped> =
+        node.advertise(&topic_of("local_costmap", "published_footprint_topic"), 1, false)?;
+    for (k, costmap) in ["global_costmap", "local_costmap"].into_iter().enumerate() {
+        let ib = inbox.clone();
+        node.subscribe::<gm::Polygon>(&topic_of(costmap, "footprint_topic"), move |m| {
+            ib.lock().unwrap_or_else(|e| e.into_inner()).footprints[k] = Some(m);
+        })?;
+    }
     let plan_pub: Publisher<nm::Path> = node.advertise(plan_topic(kind), 1, true)?;
     let dwa_global_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/global_plan", 1, false)?;
     let dwa_local_pub: Publisher<nm::Path> = node.advertise("~DWAPlannerROS/local_plan", 1, false)?;
@@ -550,6 +572,32 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         if ib.clear {
             global.reset_layers();
             local.reset_layers();
+        }
+        // A new footprint: padded, into the costmap's layers (inflation recomputes its radii) and,
+        // for the local costmap, the controller's collision checks, from this cycle on.
+        for (k, polygon) in ib.footprints.iter_mut().enumerate() {
+            let Some(polygon) = polygon.take() else { continue };
+            let (name, cm, padding) = if k == 0 {
+                ("global", &mut global, gcfg.footprint_padding)
+            } else {
+                ("local", &mut local, lcfg.footprint_padding)
+            };
+            let points: Vec<Point2> = polygon.points.iter().map(|p| Point2::new(p.x as f64, p.y as f64)).collect();
+            match Footprint::from_polygon(&points, padding) {
+                Ok(fp) => {
+                    eprintln!(
+                        "ferrobase {}: {name}_costmap footprint of {} points (inscribed radius {:.3} m)",
+                        node.name,
+                        points.len(),
+                        fp.inscribed_radius()
+                    );
+                    if k == 1 {
+                        exec.set_footprint(fp.clone());
+                    }
+                    cm.set_footprint(fp);
+                }
+                Err(e) => eprintln!("ferrobase {}: ignoring a {name}_costmap footprint: {e}", node.name),
+            }
         }
         if let Ok((pose, _)) = pose {
             let _ = local.update_map(pose, now_wall);
