@@ -11,7 +11,7 @@
 //! [`WINDOW_PASS_MAX_CELLS`], else by Meijster's linear-time lower envelope. The only buffer
 //! beyond the grid is one `u16` per cell of the update region.
 
-use super::config::InflationLayerConfig;
+use super::config::{InflationLayerConfig, PluginConfig};
 use super::cost::{FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION};
 use super::{Bounds, Costmap, GridGeometry, Layer, UpdateContext, Window};
 use crate::geometry::Footprint;
@@ -544,6 +544,22 @@ impl Layer for InflationLayer {
 
     fn enabled(&self) -> bool {
         self.cfg.enabled
+    }
+
+    /// InflationLayer::reconfigureCB: new radius or scaling → new caches; any change → the whole
+    /// map is inflated again.
+    fn reconfigure(&mut self, cfg: &PluginConfig) -> bool {
+        let PluginConfig::Inflation(_, c) = cfg else { return false };
+        if c != &self.cfg {
+            let radii = c.inflation_radius != self.cfg.inflation_radius
+                || c.cost_scaling_factor != self.cfg.cost_scaling_factor;
+            self.cfg = c.clone();
+            if radii {
+                self.compute_caches();
+            }
+            self.need_reinflation = true;
+        }
+        true
     }
 
     fn inflation_cost_at(&self, d_cells: f64) -> Option<u8> {

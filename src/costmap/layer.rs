@@ -2,7 +2,7 @@
 //! layer first grows the update bounds, then writes its costs into the master grid inside the
 //! window those bounds cover.
 
-use super::config::{ObservationSourceConfig, StaticLayerConfig};
+use super::config::{ObservationSourceConfig, PluginConfig, StaticLayerConfig};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Window};
@@ -106,6 +106,12 @@ pub trait Layer: Send {
     /// For a layer that inflates, while enabled: the cost it gives a cell `d` cells from a lethal one.
     fn inflation_cost_at(&self, _d_cells: f64) -> Option<u8> {
         None
+    }
+
+    /// New settings at run time (dynamic_reconfigure), applied as costmap_2d's layer callbacks
+    /// apply their `.cfg`'s parameters; `false` when `cfg` is not for this kind of layer.
+    fn reconfigure(&mut self, _cfg: &PluginConfig) -> bool {
+        false
     }
 
     /// Downcasting, for callers that need one concrete layer (benchmarks, tests).

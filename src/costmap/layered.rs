@@ -104,6 +104,18 @@ impl LayeredCostmap {
         self.layers.iter_mut().find(|l| l.name() == name).and_then(|l| l.as_any_mut().downcast_mut::<T>())
     }
 
+    /// New settings for the layer `cfg` names (dynamic_reconfigure); `false` if no layer of that
+    /// name and kind exists.
+    pub fn reconfigure_layer(&mut self, cfg: &PluginConfig) -> bool {
+        self.layers.iter_mut().filter(|l| l.name() == cfg.name()).any(|l| l.reconfigure(cfg))
+    }
+
+    /// Whether a static layer sized the master (costmap_2d's `isSizeLocked`): then its size does
+    /// not follow `width`/`height`/`resolution`/`origin`.
+    pub fn is_size_locked(&self) -> bool {
+        !self.rolling_window && self.layers.iter().any(|l| l.map_input().is_some() && l.map_grid().is_some())
+    }
+
     /// Changes the master's geometry; every layer follows.
     pub fn resize(&mut self, geo: GridGeometry) -> Result<(), CostmapError> {
         self.master.resize(geo)?;

@@ -2,7 +2,7 @@
 //! each ray (Bresenham, as costmap_2d's `raytraceLine`), into a grid of its own that is merged
 //! into the master by `combination_method`.
 
-use super::config::{ObservationSourceConfig, ObstacleLayerConfig};
+use super::config::{ObservationSourceConfig, ObstacleLayerConfig, PluginConfig};
 use super::cost::{FREE_SPACE, LETHAL_OBSTACLE, NO_INFORMATION};
 use super::observation::{Observation, ObservationBuffer};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Layer, UpdateContext, Window};
@@ -239,6 +239,20 @@ fn convex_polygon_cells(grid: &Costmap, polygon: &[Point2], out: &mut Vec<(u32, 
 }
 
 impl Layer for ObstacleLayer {
+    /// ObstacleLayer::reconfigureCB: `enabled`, `footprint_clearing_enabled`,
+    /// `max_obstacle_height` and `combination_method`, from the next update.
+    fn reconfigure(&mut self, cfg: &PluginConfig) -> bool {
+        let PluginConfig::Obstacle(_, c) = cfg else { return false };
+        if (self.cfg.enabled, self.cfg.combination_method) != (c.enabled, c.combination_method) {
+            self.redo_all = true;
+        }
+        self.cfg.enabled = c.enabled;
+        self.cfg.footprint_clearing_enabled = c.footprint_clearing_enabled;
+        self.cfg.max_obstacle_height = c.max_obstacle_height;
+        self.cfg.combination_method = c.combination_method;
+        true
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

@@ -1,7 +1,7 @@
 //! The static layer: costs from a map (map_server's OccupancyGrid), with costmap_2d StaticLayer's
 //! value interpretation and partial updates (`map_msgs/OccupancyGridUpdate`).
 
-use super::config::StaticLayerConfig;
+use super::config::{PluginConfig, StaticLayerConfig};
 use super::cost::{FREE_SPACE, LETHAL_OBSTACLE, NO_INFORMATION};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Layer, UpdateContext, Window};
 use crate::geometry::Pose2;
@@ -153,6 +153,18 @@ fn interpret(cfg: &StaticLayerConfig, value: u8) -> u8 {
 }
 
 impl Layer for StaticLayer {
+    /// StaticLayer::reconfigureCB: only `enabled`; a change writes the whole map again.
+    fn reconfigure(&mut self, cfg: &PluginConfig) -> bool {
+        let PluginConfig::Static(_, c) = cfg else { return false };
+        if c.enabled != self.cfg.enabled {
+            self.cfg.enabled = c.enabled;
+            if let Some(g) = &self.grid {
+                self.dirty = Some(Window { x0: 0, y0: 0, xn: g.size_x(), yn: g.size_y() });
+            }
+        }
+        true
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

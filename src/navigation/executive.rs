@@ -223,6 +223,39 @@ impl Executive {
         self.footprint = footprint;
     }
 
+    /// The move_base settings in use.
+    pub fn config(&self) -> &MoveBaseConfig {
+        &self.cfg
+    }
+
+    /// New move_base settings from the next cycle (dynamic_reconfigure: patience, frequencies,
+    /// oscillation limits…). The recovery sequence stays as it was built, as in move_base.
+    pub fn set_config(&mut self, cfg: MoveBaseConfig) {
+        self.cfg = cfg;
+    }
+
+    /// A new global planner (move_base's `base_global_planner` changed at run time): a goal in
+    /// progress is planned again with it at the next cycle.
+    pub fn replace_planner(&mut self, planner: Box<dyn GlobalPlanner + Send>) {
+        self.planner = planner;
+        if self.goal.is_some() && matches!(self.state, NavState::Controlling) {
+            self.state = NavState::Planning;
+        }
+    }
+
+    /// A new local controller (new settings or a new `base_local_planner`): it takes the current
+    /// plan, the goal's tolerance and the footprint, and drives from the next cycle.
+    pub fn replace_controller(&mut self, mut controller: Box<dyn Controller + Send>) {
+        controller.set_footprint(self.footprint.clone());
+        if let Some((_, tol)) = self.goal {
+            controller.set_tolerance(tol, None);
+        }
+        if !self.plan.is_empty() && controller.set_plan(&self.plan).is_err() {
+            self.state = NavState::Planning;
+        }
+        self.controller = controller;
+    }
+
     /// The recovery sequence in use.
     pub fn recoveries(&self) -> &[Recovery] {
         &self.recoveries

@@ -11,8 +11,9 @@ use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
 use crate::costmap::config::CostmapConfig;
 use crate::costmap::params::{costmap_config_in, ParamError};
 use crate::costmap::{CostmapError, LayeredCostmap};
+use crate::geometry::Footprint;
 use crate::kinematics::{Kinematics, WheelLimits};
-use crate::planning::{PlannerConfig, PlannerKind, PotentialPlanner};
+use crate::planning::{GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
 use serde_yaml::Value;
 use std::sync::Arc;
 
@@ -230,17 +231,34 @@ impl StackConfig {
         let global = LayeredCostmap::from_config(&self.global_costmap)?;
         let mut local = LayeredCostmap::from_config(&self.local_costmap)?;
         let footprint = global.footprint().clone();
-        let controller: Box<dyn Controller + Send> = match &self.controller {
+        let controller = self.build_controller(kin, limits, footprint.clone(), local.footprint_check_threshold());
+        let executive = Executive::new(self.move_base.clone(), self.build_planner(), controller, footprint);
+        Ok(Stack { global, local, executive })
+    }
+
+    /// The local controller of these settings, checking trajectories with `footprint` and (DWA)
+    /// skipping cells below `check_threshold` (the local costmap's
+    /// [`LayeredCostmap::footprint_check_threshold`]).
+    pub fn build_controller(
+        &self,
+        kin: Arc<dyn Kinematics>,
+        limits: WheelLimits,
+        footprint: Footprint,
+        check_threshold: u8,
+    ) -> Box<dyn Controller + Send> {
+        match &self.controller {
             LocalPlanner::Dwa(d) => {
-                let mut dwa = Dwa::new(d.clone(), kin, limits, footprint.clone());
-                dwa.set_footprint_check_threshold(local.footprint_check_threshold());
+                let mut dwa = Dwa::new(d.clone(), kin, limits, footprint);
+                dwa.set_footprint_check_threshold(check_threshold);
                 Box::new(dwa)
             }
-            LocalPlanner::Mpc(m) => Box::new(Mpc::new(m.clone(), kin, limits, footprint.clone())),
-        };
-        let planner = Box::new(PotentialPlanner::new(self.planner.clone()));
-        let executive = Executive::new(self.move_base.clone(), planner, controller, footprint);
-        Ok(Stack { global, local, executive })
+            LocalPlanner::Mpc(m) => Box::new(Mpc::new(m.clone(), kin, limits, footprint)),
+        }
+    }
+
+    /// The global planner of these settings.
+    pub fn build_planner(&self) -> Box<dyn GlobalPlanner + Send> {
+        Box::new(PotentialPlanner::new(self.planner.clone()))
     }
 }
 

@@ -39,6 +39,10 @@ struct State {
     /// Cycles the watchdog has stopped.
     trips: u64,
     closed: bool,
+    /// The control period.
+    period: Duration,
+    /// The longest a cycle may run.
+    timeout: Duration,
 }
 
 struct Shared {
@@ -46,8 +50,6 @@ struct Shared {
     wheels: Option<WheelOutput>,
     state: Mutex<State>,
     cv: Condvar,
-    period: Duration,
-    timeout: Duration,
 }
 
 impl Shared {
@@ -92,10 +94,10 @@ impl CmdVel {
                 tripped: false,
                 trips: 0,
                 closed: false,
+                period,
+                timeout,
             }),
             cv: Condvar::new(),
-            period,
-            timeout,
         });
         let s = shared.clone();
         let watchdog = std::thread::Builder::new().name("cmd-vel-watchdog".into()).spawn(move || watch(&s)).ok();
@@ -138,7 +140,17 @@ impl CmdVel {
 
     /// The watchdog's limit on a cycle.
     pub fn watchdog_timeout(&self) -> Duration {
-        self.shared.timeout
+        self.shared.lock().timeout
+    }
+
+    /// A new control period (`controller_frequency` reconfigured): the watchdog's limit becomes
+    /// `periods` of it.
+    pub fn set_period(&self, period: Duration, periods: f64) {
+        let mut st = self.shared.lock();
+        st.period = period;
+        st.timeout = period.mul_f64(periods.max(1.0));
+        drop(st);
+        self.shared.cv.notify_all();
     }
 }
 
@@ -173,7 +185,7 @@ fn watch(s: &Shared) {
         if st.closed {
             return;
         }
-        let deadline = st.cycle_start + s.timeout;
+        let deadline = st.cycle_start + st.timeout;
         let now = Instant::now();
         let wait = if now >= deadline {
             if st.engaged || st.last != Twist2::ZERO {
@@ -182,13 +194,13 @@ fn watch(s: &Shared) {
                     eprintln!(
                         "ferrobase: control cycle running for {:.3} s (limit {:.3} s): commanding zero velocity",
                         (now - st.cycle_start).as_secs_f64(),
-                        s.timeout.as_secs_f64()
+                        st.timeout.as_secs_f64()
                     );
                 }
                 st.tripped = true;
                 s.publish(&mut st, Twist2::ZERO);
             }
-            s.period
+            st.period
         } else {
             deadline - now
         };

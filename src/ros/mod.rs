@@ -14,6 +14,7 @@
 //! - [`msgs`]: the message types used, with md5sums computed from the vendored `msg/` definitions.
 //! - [`tcpros`]: connection headers, publishers, subscribers, service servers and clients.
 //! - [`tf`]: a tf2 buffer over `/tf` and `/tf_static`.
+//! - [`reconfigure`]: dynamic_reconfigure servers with the navigation `.cfg` descriptions.
 //! - [`time`]: ROS time, wall or simulated (`/use_sim_time`, `/clock`), and waits on it.
 //! - [`action`]: the actionlib server state machine.
 //! - [`cmd_vel`]: the velocity output (watchdog, zero on drop and flushed); [`freshness`]:
@@ -34,7 +35,9 @@ pub mod master;
 pub mod message;
 pub mod move_base;
 pub mod msgs;
+pub mod nav_reconfigure;
 pub mod node;
+pub mod reconfigure;
 pub mod slave;
 pub mod static_maps;
 pub mod subscriber;

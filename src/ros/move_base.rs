@@ -8,6 +8,7 @@ use super::freshness::Freshness;
 use super::msgs::Time;
 use super::msgs::{actionlib_msgs as am, geometry_msgs as gm, map_msgs, move_base_msgs as mbm, nav_msgs as nm};
 use super::msgs::{sensor_msgs as sm, std_msgs, std_srvs};
+use super::nav_reconfigure::{apply, NavReconfigure, Running};
 use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
 use super::static_maps::StaticMaps;
 use super::tcpros::Publisher;
@@ -243,14 +244,14 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         eprintln!("ferrobase move_base: {w}");
     }
     let (gname, lname, kind) = (stack.global_planner.clone(), stack.local_planner.clone(), stack.planner_kind);
-    let (mb, pcfg) = (stack.move_base.clone(), stack.planner.clone());
-    let (gcfg, lcfg) = (stack.global_costmap.clone(), stack.local_costmap.clone());
+    let (mut mb, pcfg) = (stack.move_base.clone(), stack.planner.clone());
+    let (mut gcfg, mut lcfg) = (stack.global_costmap.clone(), stack.local_costmap.clone());
     let (kin, limits, has_kinematics) = kinematics(&params)?;
     let Stack { mut global, mut local, executive: mut exec } = stack.build(kin.clone(), limits)?;
     let planner_for_service = Arc::new(Mutex::new(PotentialPlanner::new(pcfg.clone())));
     let gframe = gcfg.global_frame.clone();
     let base_frame = gcfg.robot_base_frame.clone();
-    let tol = gcfg.transform_tolerance;
+    let mut tol = gcfg.transform_tolerance;
 
     // Inputs.
     let inbox = Arc::new(Mutex::new(Inbox::default()));
@@ -302,7 +303,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
 
     // Outputs. `cmd` stops the robot when a cycle overruns and when this function ends (returns,
     // fails or unwinds).
-    let dt = 1.0 / mb.controller_frequency.max(0.1);
+    let mut dt = 1.0 / mb.controller_frequency.max(0.1);
     let cmd_pub: Publisher<gm::Twist> = node.advertise("cmd_vel", 1, false)?;
     let wheel_pub = if has_kinematics { Some((node.advertise("wheel_speeds", 1, false)?, kin.clone())) } else { None };
     let cmd = CmdVel::new(cmd_pub, wheel_pub, Duration::from_secs_f64(dt), mb.watchdog_periods);
@@ -433,6 +434,11 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         planner: pcfg,
     })?;
 
+    // dynamic_reconfigure: the servers of move_base, its planners, costmaps and layers.
+    let reconf = NavReconfigure::start(node, &params, &stack)?;
+    eprintln!("ferrobase move_base: dynamic_reconfigure at {}", reconf.namespaces().join(", "));
+    let mut current = stack.clone();
+
     let mut action: SimpleActionServerCore<mbm::MoveBaseGoal> = SimpleActionServerCore::new(&node.name);
     let freshness_sources: Vec<(String, f64)> = all_sources.iter().map(|s| (s.0.clone(), s.3)).collect();
     let mut fresh = Freshness::new(mb.sensor_timeout, &freshness_sources);
@@ -479,6 +485,27 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
                 }
             }
             action.forget_timeline();
+        }
+        // Parameters changed through dynamic_reconfigure since the last cycle.
+        if let Some(tree) = reconf.poll() {
+            match StackConfig::from_params(&tree, &StackDefaults::move_base()) {
+                Ok(new) => {
+                    let mut run =
+                        Running { exec: &mut exec, global: &mut global, local: &mut local, kin: kin.clone(), limits };
+                    let done = apply(&current, &new, &mut run);
+                    (mb, gcfg, lcfg) = (new.move_base.clone(), new.global_costmap.clone(), new.local_costmap.clone());
+                    tol = gcfg.transform_tolerance;
+                    dt = 1.0 / mb.controller_frequency.max(0.1);
+                    cmd.set_period(Duration::from_secs_f64(dt), mb.watchdog_periods);
+                    *planner_for_service.lock().unwrap_or_else(|e| e.into_inner()) =
+                        PotentialPlanner::new(new.planner.clone());
+                    if !done.is_empty() {
+                        eprintln!("ferrobase {}: reconfigured: {}", node.name, done.join("; "));
+                    }
+                    current = new;
+                }
+                Err(e) => eprintln!("ferrobase {}: reconfiguration not applied: {e}", node.name),
+            }
         }
         cmd.begin_cycle(exec.goal().is_some());
         let now_wall = clock.now_secs();

@@ -1,0 +1,285 @@
+//! The move_base node's dynamic_reconfigure servers, where the C++ nodes serve them, and how an
+//! accepted change reaches the running stack.
+//!
+//! Servers: `~` (`MoveBase`), `~DWAPlannerROS` (`DWAPlanner`) or `~TrajectoryPlannerROS`
+//! (`BaseLocalPlanner`) for the local planner in use, `~GlobalPlanner` (`GlobalPlanner`) when
+//! `global_planner/GlobalPlanner` plans (navfn has none), `~global_costmap` and `~local_costmap`
+//! (`Costmap2D`) and each of their layers, `~<costmap>/<layer>` (`ObstaclePlugin`,
+//! `VoxelPlugin`, `InflationPlugin`, `GenericPlugin` for a static layer).
+//!
+//! A request is checked before it is accepted: its values are written into a copy of the node's
+//! parameter tree, which must still read as a stack ([`StackConfig::from_params`]); otherwise
+//! the service fails with the reason. Accepted values go into the tree; at its next cycle the
+//! control loop reads the tree again and [`apply`] hands what changed to the executive and the
+//! costmaps, the way the C++ callbacks do (new planner or controller settings, resize unless a
+//! static map locks the size, a new footprint, layer settings with re-inflation).
+
+use super::node::{Node, NodeError};
+use super::reconfigure::{ConfigSpec, ParamValue, ReconfigureServer};
+use crate::costmap::config::{CostmapConfig, FootprintSpec, PluginConfig};
+use crate::costmap::{GridGeometry, LayeredCostmap};
+use crate::kinematics::{Kinematics, WheelLimits};
+use crate::navigation::{Executive, StackConfig, StackDefaults};
+use crate::planning::PlannerKind;
+use serde_yaml::{Mapping, Value};
+use std::sync::{Arc, Mutex};
+
+/// The servers of one move_base node, over its parameter tree.
+pub struct NavReconfigure {
+    tree: Arc<Mutex<Value>>,
+    servers: Vec<(Vec<String>, ReconfigureServer)>,
+}
+
+/// Sets `name: value` in the mapping at `path` of `tree` (made where missing).
+fn set_at(tree: &mut Value, path: &[String], name: &str, value: Value) {
+    let mut t = tree;
+    for p in path {
+        if !t.is_mapping() {
+            *t = Value::Mapping(Mapping::new());
+        }
+        let Value::Mapping(m) = t else { return };
+        t = m.entry(Value::String(p.clone())).or_insert_with(|| Value::Mapping(Mapping::new()));
+    }
+    if !t.is_mapping() {
+        *t = Value::Mapping(Mapping::new());
+    }
+    if let Value::Mapping(m) = t {
+        m.insert(Value::String(name.into()), value);
+    }
+}
+
+fn subtree<'a>(tree: &'a Value, path: &[String]) -> Option<&'a Value> {
+    path.iter().try_fold(tree, |t, p| t.get(p.as_str()))
+}
+
+/// The string form of a footprint (`[[x, y], ...]`), as costmap_2d writes it back to the
+/// parameter server for dynamic_reconfigure.
+fn footprint_string(spec: &FootprintSpec) -> String {
+    match spec {
+        FootprintSpec::Polygon(pts) => {
+            let p: Vec<String> = pts.iter().map(|p| format!("[{}, {}]", p.x, p.y)).collect();
+            format!("[{}]", p.join(", "))
+        }
+        FootprintSpec::Radius(_) => "[]".into(),
+    }
+}
+
+/// What a costmap's `Costmap2D` server starts from: the settings in force (searched values
+/// included), as costmap_2d's own reads left them.
+fn costmap_initial(c: &CostmapConfig) -> Value {
+    let mut m = Mapping::new();
+    let mut put = |k: &str, v: Value| {
+        m.insert(Value::String(k.into()), v);
+    };
+    put("transform_tolerance", c.transform_tolerance.into());
+    put("update_frequency", c.update_frequency.into());
+    put("publish_frequency", c.publish_frequency.into());
+    put("width", (c.width as i64).into());
+    put("height", (c.height as i64).into());
+    put("resolution", c.resolution.into());
+    put("origin_x", c.origin_x.into());
+    put("origin_y", c.origin_y.into());
+    put("footprint", footprint_string(&c.footprint).into());
+    if let FootprintSpec::Radius(r) = c.footprint {
+        put("robot_radius", r.into());
+    }
+    put("footprint_padding", c.footprint_padding.into());
+    Value::Mapping(m)
+}
+
+impl NavReconfigure {
+    /// Starts every server the stack `stack` (read from `params`, the node's `~` tree) has.
+    pub fn start(node: &Arc<Node>, params: &Value, stack: &StackConfig) -> Result<Self, NodeError> {
+        let tree = Arc::new(Mutex::new(params.clone()));
+        let mut servers = Vec::new();
+        let mut add = |path: Vec<String>, cfg: &str, initial: Value| -> Result<(), NodeError> {
+            let spec = ConfigSpec::shipped(cfg).map_err(|e| NodeError::Param(e.to_string()))?;
+            let ns = format!("~{}", path.join("/"));
+            let (t2, p2) = (tree.clone(), path.clone());
+            let validate = Box::new(move |values: &[(String, ParamValue)]| {
+                let mut t = t2.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                for (k, v) in values {
+                    set_at(&mut t, &p2, k, v.to_yaml());
+                }
+                StackConfig::from_params(&t, &StackDefaults::move_base()).map(|_| ()).map_err(|e| e.to_string())
+            });
+            let server = ReconfigureServer::start(node, &ns, spec, Some(&initial), validate)?;
+            servers.push((path, server));
+            Ok(())
+        };
+        let mut root = subtree(params, &[]).cloned().unwrap_or(Value::Mapping(Mapping::new()));
+        set_at(&mut root, &[], "base_global_planner", stack.global_planner.clone().into());
+        set_at(&mut root, &[], "base_local_planner", stack.local_planner.clone().into());
+        add(Vec::new(), "MoveBase", root)?;
+        let own = |name: &str| subtree(params, &[name.to_string()]).cloned().unwrap_or(Value::Null);
+        match stack.local_planner.as_str() {
+            "dwa_local_planner/DWAPlannerROS" => add(vec!["DWAPlannerROS".into()], "DWAPlanner", own("DWAPlannerROS"))?,
+            "base_local_planner/TrajectoryPlannerROS" => {
+                add(vec!["TrajectoryPlannerROS".into()], "BaseLocalPlanner", own("TrajectoryPlannerROS"))?
+            }
+            _ => {}
+        }
+        if stack.planner_kind == PlannerKind::GlobalPlanner {
+            add(vec!["GlobalPlanner".into()], "GlobalPlanner", own("GlobalPlanner"))?;
+        }
+        for (name, c) in [("global_costmap", &stack.global_costmap), ("local_costmap", &stack.local_costmap)] {
+            add(vec![name.into()], "Costmap2D", costmap_initial(c))?;
+            let types: Vec<(String, String)> = params
+                .get(name)
+                .and_then(|c| c.get("plugins"))
+                .and_then(Value::as_sequence)
+                .map(|s| {
+                    s.iter()
+                        .filter_map(|e| {
+                            Some((e.get("name")?.as_str()?.to_string(), e.get("type")?.as_str()?.to_string()))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            for p in &c.plugins {
+                let voxel = types.iter().any(|(n, t)| n == p.name() && t.contains("VoxelLayer"));
+                let cfg = match p {
+                    PluginConfig::Static(..) => "GenericPlugin",
+                    PluginConfig::Obstacle(..) if voxel => "VoxelPlugin",
+                    PluginConfig::Obstacle(..) => "ObstaclePlugin",
+                    PluginConfig::Inflation(..) => "InflationPlugin",
+                };
+                let path = vec![name.to_string(), p.name().to_string()];
+                let initial = subtree(params, &path).cloned().unwrap_or(Value::Null);
+                add(path, cfg, initial)?;
+            }
+        }
+        Ok(Self { tree, servers })
+    }
+
+    /// The namespaces served, resolved.
+    pub fn namespaces(&self) -> Vec<String> {
+        self.servers.iter().map(|(_, s)| s.namespace().to_string()).collect()
+    }
+
+    /// The parameter tree with every change accepted since the last call, if there was one.
+    pub fn poll(&self) -> Option<Value> {
+        let mut t = self.tree.lock().unwrap_or_else(|e| e.into_inner());
+        let mut any = false;
+        for (path, s) in &self.servers {
+            if let Some(c) = s.take_change() {
+                for (k, v) in c.values.iter().filter(|(k, _)| c.changed.contains(k)) {
+                    set_at(&mut t, path, k, v.to_yaml());
+                }
+                any = true;
+            }
+        }
+        any.then(|| t.clone())
+    }
+}
+
+/// What the loop runs that a reconfiguration may replace.
+pub struct Running<'a> {
+    /// The executive.
+    pub exec: &'a mut Executive,
+    /// The global costmap.
+    pub global: &'a mut LayeredCostmap,
+    /// The local costmap.
+    pub local: &'a mut LayeredCostmap,
+    /// The base.
+    pub kin: Arc<dyn Kinematics>,
+    /// Its wheel limits.
+    pub limits: WheelLimits,
+}
+
+fn geometry(c: &CostmapConfig) -> GridGeometry {
+    GridGeometry {
+        size_x: ((c.width / c.resolution) as u32).max(1),
+        size_y: ((c.height / c.resolution) as u32).max(1),
+        resolution: c.resolution,
+        origin_x: c.origin_x,
+        origin_y: c.origin_y,
+    }
+}
+
+/// Hands what differs between `old` and `new` to the running stack, as the C++ callbacks do;
+/// returns one line per thing done.
+pub fn apply(old: &StackConfig, new: &StackConfig, run: &mut Running<'_>) -> Vec<String> {
+    let mut done = Vec::new();
+    if new.move_base != old.move_base {
+        run.exec.set_config(new.move_base.clone());
+        done.push("move_base settings".to_string());
+    }
+    if new.planner != old.planner || new.planner_kind != old.planner_kind {
+        run.exec.replace_planner(new.build_planner());
+        done.push(format!("global planner {}", new.global_planner));
+    }
+    for (name, o, n, cm) in [
+        ("global_costmap", &old.global_costmap, &new.global_costmap, &mut *run.global),
+        ("local_costmap", &old.local_costmap, &new.local_costmap, &mut *run.local),
+    ] {
+        if (n.width, n.height, n.resolution, n.origin_x, n.origin_y)
+            != (o.width, o.height, o.resolution, o.origin_x, o.origin_y)
+        {
+            if cm.is_size_locked() {
+                done.push(format!(
+                    "{name}: size follows the static map (width, height, resolution, origin not applied)"
+                ));
+            } else {
+                match cm.resize(geometry(n)) {
+                    Ok(()) => {
+                        done.push(format!("{name}: resized to {} x {} m at {} m", n.width, n.height, n.resolution))
+                    }
+                    Err(e) => done.push(format!("{name}: resize refused: {e}")),
+                }
+            }
+        }
+        if (&n.footprint, n.footprint_padding) != (&o.footprint, o.footprint_padding) {
+            match n.make_footprint() {
+                Ok(fp) => {
+                    if name == "local_costmap" {
+                        run.exec.set_footprint(fp.clone());
+                    }
+                    cm.set_footprint(fp);
+                    done.push(format!("{name}: footprint"));
+                }
+                Err(e) => done.push(format!("{name}: footprint refused: {e}")),
+            }
+        }
+        for p in &n.plugins {
+            if !o.plugins.contains(p) && cm.reconfigure_layer(p) {
+                done.push(format!("{name}/{}", p.name()));
+            }
+        }
+    }
+    if new.controller != old.controller {
+        let threshold = run.local.footprint_check_threshold();
+        let fp = run.exec.footprint().clone();
+        run.exec.replace_controller(new.build_controller(run.kin.clone(), run.limits, fp, threshold));
+        done.push(format!("local planner {}", new.local_planner));
+    }
+    done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_go_into_the_tree_at_their_namespace() {
+        let mut t: Value = serde_yaml::from_str("{local_costmap: {width: 3}, x: 1}").unwrap();
+        set_at(&mut t, &["local_costmap".into(), "inflation_layer".into()], "inflation_radius", 0.3.into());
+        set_at(&mut t, &[], "controller_frequency", 5.0.into());
+        assert_eq!(t["local_costmap"]["inflation_layer"]["inflation_radius"].as_f64(), Some(0.3));
+        assert_eq!(t["local_costmap"]["width"].as_i64(), Some(3));
+        assert_eq!(t["controller_frequency"].as_f64(), Some(5.0));
+    }
+
+    #[test]
+    fn a_polygon_footprint_is_served_in_its_string_form() {
+        let s = footprint_string(&FootprintSpec::Polygon(vec![
+            crate::geometry::Point2::new(0.2, 0.1),
+            crate::geometry::Point2::new(-0.2, 0.1),
+            crate::geometry::Point2::new(0.0, -0.3),
+        ]));
+        assert_eq!(s, "[[0.2, 0.1], [-0.2, 0.1], [0, -0.3]]");
+        let pts = crate::geometry::Footprint::parse_points(&s).unwrap();
+        assert_eq!(pts.len(), 3);
+        assert_eq!(footprint_string(&FootprintSpec::Radius(0.3)), "[]");
+    }
+}
