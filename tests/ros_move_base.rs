@@ -407,3 +407,82 @@ print(json.dumps({"before": before, "after": got[-1] if got else None, "messages
     let err = mb.stderr();
     assert!(err.contains("global_costmap footprint of 4 points"), "move_base did not take the footprint:\n{err}");
 }
+
+/// dynamic_reconfigure with Debian's client: the descriptions are the `.cfg`'s (every
+/// DWAPlannerROS parameter with its type, default and bounds); a change is applied, answered,
+/// stored on the parameter server and echoed on `parameter_updates`; an out-of-range value is
+/// clamped; a NaN, a value the planner cannot run with and an unknown planner are refused with
+/// the reason; `restore_defaults` goes
+/// back to the starting values; a new `inflation_radius` re-inflates the global costmap.
+#[test]
+fn dynamic_reconfigure_describes_applies_clamps_and_refuses() {
+    use ferrobase::ros::reconfigure::{ConfigSpec, ParamValue};
+    let core = Roscore::start();
+    core.load_move_base_params();
+    core.run_ok("rosparam", &["set", "/move_base/global_costmap/always_send_full_costmap", "true"]);
+    let _robot = Peer::spawn(&core, "/usr/bin/python3", &["tests/ros/fake_robot.py"], "fake_robot.py");
+    let mb = Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
+    let mut client =
+        Peer::spawn(&core, "/usr/bin/python3", &["tests/ros/reconfigure_client.py"], "reconfigure_client.py");
+    let r = json(&client.line("{", Duration::from_secs(180)));
+    let ctx = || format!("{r}\nmove_base stderr:\n{}", mb.stderr());
+
+    // The descriptions: every parameter of DWAPlanner.cfg, with its type, default and bounds.
+    let spec = ConfigSpec::shipped("DWAPlanner").unwrap();
+    let got = r["descriptions"].as_array().unwrap_or_else(|| panic!("{}", ctx()));
+    assert_eq!(got.len(), spec.params.len(), "{}", ctx());
+    let as_json = |v: &ParamValue| match v {
+        ParamValue::Bool(b) => serde_json::json!(b),
+        ParamValue::Int(i) => serde_json::json!(i),
+        ParamValue::Double(d) if d.is_infinite() => serde_json::json!(if *d > 0.0 { "inf" } else { "-inf" }),
+        ParamValue::Double(d) => serde_json::json!(d),
+        ParamValue::Str(s) => serde_json::json!(s),
+    };
+    for (p, g) in spec.params.iter().zip(got) {
+        assert_eq!(g["name"], p.name.as_str());
+        for (what, v) in [("default", &p.default), ("min", &p.min), ("max", &p.max)] {
+            assert_eq!(g[what], as_json(v), "{} {what}", p.name);
+        }
+    }
+    let start = r["start_max_vel_x"].as_f64().unwrap();
+    // A change: in the reply, on the parameter server, on parameter_updates.
+    assert_eq!(r["reply_max_vel_x"], 0.3, "{}", ctx());
+    assert_eq!(r["server_max_vel_x"], 0.3, "{}", ctx());
+    assert!(r["updates_max_vel_x"].as_array().unwrap().iter().any(|v| v == 0.3), "{}", ctx());
+    // Clamped to the .cfg's minimum; refused with the reason.
+    assert_eq!(r["clamped_vx_samples"], 1, "{}", ctx());
+    assert!(r["sim_time"].as_str().unwrap().contains("sim_time"), "{}", ctx());
+    assert!(r["nan"].as_str().unwrap().contains("max_vel_x"), "{}", ctx());
+    assert_eq!(r["after_nan_max_vel_x"], 0.3, "a refused value changed the configuration: {}", ctx());
+    assert!(r["bad_planner"].as_str().unwrap().contains("nope/NoSuchPlanner"), "{}", ctx());
+    assert_eq!(r["planner_after"], "dwa_local_planner/DWAPlannerROS", "{}", ctx());
+    assert_eq!(r["patience"], 7.5, "{}", ctx());
+    // restore_defaults: the values the node started with.
+    assert_eq!(r["restored_max_vel_x"].as_f64(), Some(start), "{}", ctx());
+    assert_eq!(r["restored_flag"], false, "{}", ctx());
+    // A wider inflation radius: more inflated cells in the global costmap.
+    assert_eq!(r["inflation_radius"], 1.0, "{}", ctx());
+    let (before, after) = (r["inflated_before"].as_u64(), r["inflated_after"].as_u64());
+    assert!(before.is_some() && after > before, "{}", ctx());
+}
+
+/// The shipped descriptions are what Debian's dynamic_reconfigure generator makes of the `.cfg`
+/// files in cfg/source/.
+#[test]
+fn shipped_reconfigure_descriptions_are_the_generators_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new("/usr/bin/python3")
+        .args(["scripts/gen_reconfigure_specs.py", dir.path().to_str().unwrap()])
+        .output()
+        .expect("running scripts/gen_reconfigure_specs.py");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut n = 0;
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        let shipped = std::fs::read_to_string(format!("cfg/{name}")).unwrap_or_default();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), shipped, "cfg/{name} differs from the generator's output");
+        n += 1;
+    }
+    assert_eq!(n, ferrobase::ros::reconfigure::ConfigSpec::shipped_names().count());
+}

@@ -487,8 +487,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
             action.forget_timeline();
         }
         // Parameters changed through dynamic_reconfigure since the last cycle.
-        if let Some(tree) = reconf.poll() {
-            match StackConfig::from_params(&tree, &StackDefaults::move_base()) {
+        if let Some(next) = reconf.poll() {
+            match next {
                 Ok(new) => {
                     let mut run =
                         Running { exec: &mut exec, global: &mut global, local: &mut local, kin: kin.clone(), limits };

@@ -7,16 +7,20 @@
 //! (`Costmap2D`) and each of their layers, `~<costmap>/<layer>` (`ObstaclePlugin`,
 //! `VoxelPlugin`, `InflationPlugin`, `GenericPlugin` for a static layer).
 //!
-//! A request is checked before it is accepted: its values are written into a copy of the node's
-//! parameter tree, which must still read as a stack ([`StackConfig::from_params`]); otherwise
-//! the service fails with the reason. Accepted values go into the tree; at its next cycle the
-//! control loop reads the tree again and [`apply`] hands what changed to the executive and the
-//! costmaps, the way the C++ callbacks do (new planner or controller settings, resize unless a
-//! static map locks the size, a new footprint, layer settings with re-inflation).
+//! A request to move_base, a planner or a costmap is checked before it is accepted: its values
+//! are written into a copy of the node's parameter tree, which must still read as a stack
+//! ([`StackConfig::from_params`]); otherwise the service fails with the reason. Accepted values
+//! go into the tree. A layer's values are applied to that layer's settings directly, as the C++
+//! layer callbacks copy them into the layer (costmap_2d copied the costmap-level keys into each
+//! layer's namespace once, at start, so reading the tree again would not see them). At its next
+//! cycle the control loop takes the new settings ([`NavReconfigure::poll`]) and [`apply`] hands
+//! what changed to the executive and the costmaps, the way the C++ callbacks do (new planner or
+//! controller settings, resize unless a static map locks the size, a new footprint, layer
+//! settings with re-inflation).
 
 use super::node::{Node, NodeError};
 use super::reconfigure::{ConfigSpec, ParamValue, ReconfigureServer};
-use crate::costmap::config::{CostmapConfig, FootprintSpec, PluginConfig};
+use crate::costmap::config::{CombinationMethod, CostmapConfig, FootprintSpec, PluginConfig};
 use crate::costmap::{GridGeometry, LayeredCostmap};
 use crate::kinematics::{Kinematics, WheelLimits};
 use crate::navigation::{Executive, StackConfig, StackDefaults};
@@ -24,10 +28,49 @@ use crate::planning::PlannerKind;
 use serde_yaml::{Mapping, Value};
 use std::sync::{Arc, Mutex};
 
+/// Where a server's values go.
+#[derive(Debug, Clone, PartialEq)]
+enum Target {
+    /// Into the parameter tree at this path (move_base, a planner, a costmap).
+    Tree(Vec<String>),
+    /// Onto the settings of layer `name` of costmap `costmap` (0 global, 1 local).
+    Layer(usize, String),
+}
+
 /// The servers of one move_base node, over its parameter tree.
 pub struct NavReconfigure {
     tree: Arc<Mutex<Value>>,
-    servers: Vec<(Vec<String>, ReconfigureServer)>,
+    servers: Vec<(Target, ReconfigureServer)>,
+    /// Every layer value set so far, by (costmap, layer).
+    layer_values: Mutex<Vec<(usize, String, Vec<(String, ParamValue)>)>>,
+}
+
+/// `cfg` with a layer server's `values` (its `.cfg`'s names) applied.
+fn layer_with(cfg: &PluginConfig, values: &[(String, ParamValue)]) -> PluginConfig {
+    let mut cfg = cfg.clone();
+    for (k, v) in values {
+        match (&mut cfg, k.as_str(), v) {
+            (PluginConfig::Static(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
+            (PluginConfig::Obstacle(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
+            (PluginConfig::Obstacle(_, c), "footprint_clearing_enabled", ParamValue::Bool(b)) => {
+                c.footprint_clearing_enabled = *b
+            }
+            (PluginConfig::Obstacle(_, c), "max_obstacle_height", ParamValue::Double(h)) => c.max_obstacle_height = *h,
+            (PluginConfig::Obstacle(_, c), "combination_method", ParamValue::Int(m)) => {
+                c.combination_method = match m {
+                    0 => CombinationMethod::Overwrite,
+                    1 => CombinationMethod::Maximum,
+                    _ => CombinationMethod::Nothing,
+                }
+            }
+            (PluginConfig::Inflation(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
+            (PluginConfig::Inflation(_, c), "inflation_radius", ParamValue::Double(r)) => c.inflation_radius = *r,
+            (PluginConfig::Inflation(_, c), "cost_scaling_factor", ParamValue::Double(f)) => c.cost_scaling_factor = *f,
+            (PluginConfig::Inflation(_, c), "inflate_unknown", ParamValue::Bool(b)) => c.inflate_unknown = *b,
+            _ => {} // the voxel column keys: the voxel layer runs as a 2D obstacle layer
+        }
+    }
+    cfg
 }
 
 /// Sets `name: value` in the mapping at `path` of `tree` (made where missing).
@@ -64,6 +107,35 @@ fn footprint_string(spec: &FootprintSpec) -> String {
     }
 }
 
+/// What a layer's server starts from: its settings in force.
+fn layer_initial(p: &PluginConfig) -> Value {
+    let mut m = Mapping::new();
+    let mut put = |k: &str, v: Value| {
+        m.insert(Value::String(k.into()), v);
+    };
+    match p {
+        PluginConfig::Static(_, c) => put("enabled", c.enabled.into()),
+        PluginConfig::Obstacle(_, c) => {
+            put("enabled", c.enabled.into());
+            put("footprint_clearing_enabled", c.footprint_clearing_enabled.into());
+            put("max_obstacle_height", c.max_obstacle_height.into());
+            let m = match c.combination_method {
+                CombinationMethod::Overwrite => 0,
+                CombinationMethod::Maximum => 1,
+                CombinationMethod::Nothing => 99,
+            };
+            put("combination_method", m.into());
+        }
+        PluginConfig::Inflation(_, c) => {
+            put("enabled", c.enabled.into());
+            put("inflation_radius", c.inflation_radius.into());
+            put("cost_scaling_factor", c.cost_scaling_factor.into());
+            put("inflate_unknown", c.inflate_unknown.into());
+        }
+    }
+    Value::Mapping(m)
+}
+
 /// What a costmap's `Costmap2D` server starts from: the settings in force (searched values
 /// included), as costmap_2d's own reads left them.
 fn costmap_initial(c: &CostmapConfig) -> Value {
@@ -92,11 +164,19 @@ impl NavReconfigure {
     pub fn start(node: &Arc<Node>, params: &Value, stack: &StackConfig) -> Result<Self, NodeError> {
         let tree = Arc::new(Mutex::new(params.clone()));
         let mut servers = Vec::new();
-        let mut add = |path: Vec<String>, cfg: &str, initial: Value| -> Result<(), NodeError> {
+        let mut add = |path: Vec<String>, cfg: &str, initial: Value, layer: Option<(usize, &PluginConfig)>| {
             let spec = ConfigSpec::shipped(cfg).map_err(|e| NodeError::Param(e.to_string()))?;
             let ns = format!("~{}", path.join("/"));
-            let (t2, p2) = (tree.clone(), path.clone());
+            let (t2, p2, l2) = (tree.clone(), path.clone(), layer.map(|(_, p)| p.clone()));
             let validate = Box::new(move |values: &[(String, ParamValue)]| {
+                if let Some(PluginConfig::Inflation(_, c)) = l2.as_ref().map(|l| layer_with(l, values)) {
+                    if c.inflation_radius < 0.0 || c.cost_scaling_factor < 0.0 {
+                        return Err("inflation_radius and cost_scaling_factor must be >= 0".to_string());
+                    }
+                }
+                if l2.is_some() {
+                    return Ok(());
+                }
                 let mut t = t2.lock().unwrap_or_else(|e| e.into_inner()).clone();
                 for (k, v) in values {
                     set_at(&mut t, &p2, k, v.to_yaml());
@@ -104,26 +184,32 @@ impl NavReconfigure {
                 StackConfig::from_params(&t, &StackDefaults::move_base()).map(|_| ()).map_err(|e| e.to_string())
             });
             let server = ReconfigureServer::start(node, &ns, spec, Some(&initial), validate)?;
-            servers.push((path, server));
-            Ok(())
+            let target = match layer {
+                Some((k, p)) => Target::Layer(k, p.name().to_string()),
+                None => Target::Tree(path),
+            };
+            servers.push((target, server));
+            Ok::<(), NodeError>(())
         };
         let mut root = subtree(params, &[]).cloned().unwrap_or(Value::Mapping(Mapping::new()));
         set_at(&mut root, &[], "base_global_planner", stack.global_planner.clone().into());
         set_at(&mut root, &[], "base_local_planner", stack.local_planner.clone().into());
-        add(Vec::new(), "MoveBase", root)?;
+        add(Vec::new(), "MoveBase", root, None)?;
         let own = |name: &str| subtree(params, &[name.to_string()]).cloned().unwrap_or(Value::Null);
         match stack.local_planner.as_str() {
-            "dwa_local_planner/DWAPlannerROS" => add(vec!["DWAPlannerROS".into()], "DWAPlanner", own("DWAPlannerROS"))?,
+            "dwa_local_planner/DWAPlannerROS" => {
+                add(vec!["DWAPlannerROS".into()], "DWAPlanner", own("DWAPlannerROS"), None)?
+            }
             "base_local_planner/TrajectoryPlannerROS" => {
-                add(vec!["TrajectoryPlannerROS".into()], "BaseLocalPlanner", own("TrajectoryPlannerROS"))?
+                add(vec!["TrajectoryPlannerROS".into()], "BaseLocalPlanner", own("TrajectoryPlannerROS"), None)?
             }
             _ => {}
         }
         if stack.planner_kind == PlannerKind::GlobalPlanner {
-            add(vec!["GlobalPlanner".into()], "GlobalPlanner", own("GlobalPlanner"))?;
+            add(vec!["GlobalPlanner".into()], "GlobalPlanner", own("GlobalPlanner"), None)?;
         }
-        for (name, c) in [("global_costmap", &stack.global_costmap), ("local_costmap", &stack.local_costmap)] {
-            add(vec![name.into()], "Costmap2D", costmap_initial(c))?;
+        for (k, name, c) in [(0, "global_costmap", &stack.global_costmap), (1, "local_costmap", &stack.local_costmap)] {
+            add(vec![name.into()], "Costmap2D", costmap_initial(c), None)?;
             let types: Vec<(String, String)> = params
                 .get(name)
                 .and_then(|c| c.get("plugins"))
@@ -145,11 +231,10 @@ impl NavReconfigure {
                     PluginConfig::Inflation(..) => "InflationPlugin",
                 };
                 let path = vec![name.to_string(), p.name().to_string()];
-                let initial = subtree(params, &path).cloned().unwrap_or(Value::Null);
-                add(path, cfg, initial)?;
+                add(path, cfg, layer_initial(p), Some((k, p)))?;
             }
         }
-        Ok(Self { tree, servers })
+        Ok(Self { tree, servers, layer_values: Mutex::new(Vec::new()) })
     }
 
     /// The namespaces served, resolved.
@@ -157,19 +242,44 @@ impl NavReconfigure {
         self.servers.iter().map(|(_, s)| s.namespace().to_string()).collect()
     }
 
-    /// The parameter tree with every change accepted since the last call, if there was one.
-    pub fn poll(&self) -> Option<Value> {
+    /// The stack's settings with every change accepted so far, when one came since the last
+    /// call (an error if the tree no longer reads as a stack, which validation prevents).
+    pub fn poll(&self) -> Option<Result<StackConfig, String>> {
         let mut t = self.tree.lock().unwrap_or_else(|e| e.into_inner());
+        let mut lv = self.layer_values.lock().unwrap_or_else(|e| e.into_inner());
         let mut any = false;
-        for (path, s) in &self.servers {
-            if let Some(c) = s.take_change() {
-                for (k, v) in c.values.iter().filter(|(k, _)| c.changed.contains(k)) {
-                    set_at(&mut t, path, k, v.to_yaml());
+        for (target, s) in &self.servers {
+            let Some(c) = s.take_change() else { continue };
+            any = true;
+            let changed: Vec<(String, ParamValue)> =
+                c.values.into_iter().filter(|(k, _)| c.changed.contains(k)).collect();
+            match target {
+                Target::Tree(path) => {
+                    for (k, v) in &changed {
+                        set_at(&mut t, path, k, v.to_yaml());
+                    }
                 }
-                any = true;
+                Target::Layer(cm, name) => match lv.iter_mut().find(|(c2, n, _)| c2 == cm && n == name) {
+                    Some((_, _, vals)) => {
+                        vals.retain(|(k, _)| !changed.iter().any(|(k2, _)| k2 == k));
+                        vals.extend(changed);
+                    }
+                    None => lv.push((*cm, name.clone(), changed)),
+                },
             }
         }
-        any.then(|| t.clone())
+        if !any {
+            return None;
+        }
+        Some(StackConfig::from_params(&t, &StackDefaults::move_base()).map_err(|e| e.to_string()).map(|mut s| {
+            for (cm, name, vals) in lv.iter() {
+                let plugins = if *cm == 0 { &mut s.global_costmap.plugins } else { &mut s.local_costmap.plugins };
+                for p in plugins.iter_mut().filter(|p| p.name() == name) {
+                    *p = layer_with(p, vals);
+                }
+            }
+            s
+        }))
     }
 }
 
