@@ -42,8 +42,11 @@ pub struct NavReconfigure {
     tree: Arc<Mutex<Value>>,
     servers: Vec<(Target, ReconfigureServer)>,
     /// Every layer value set so far, by (costmap, layer).
-    layer_values: Mutex<Vec<(usize, String, Vec<(String, ParamValue)>)>>,
+    layer_values: Mutex<Vec<LayerValues>>,
 }
+
+/// The values set on one layer: (costmap, layer name, values).
+type LayerValues = (usize, String, Vec<(String, ParamValue)>);
 
 /// `cfg` with a layer server's `values` (its `.cfg`'s names) applied.
 fn layer_with(cfg: &PluginConfig, values: &[(String, ParamValue)]) -> PluginConfig {
