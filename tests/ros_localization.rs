@@ -59,6 +59,22 @@ q = t.transform.rotation
 print("%f %f %f" % (t.transform.translation.x, t.transform.translation.y, math.atan2(2*(q.w*q.z), 1-2*q.z*q.z)))
 "#;
 
+const DR_AMCL: &str = r#"
+import json, rospy
+import dynamic_reconfigure.client as drc
+rospy.init_node("amcl_reconfigure")
+c = drc.Client("/amcl", timeout=30)
+out = {"described": len(c.get_parameter_descriptions())}
+out["beams"] = c.update_configuration({"laser_max_beams": 1000})["laser_max_beams"]
+try:
+    c.update_configuration({"min_particles": 900, "max_particles": 500})
+    out["particles"] = "accepted"
+except Exception as e:
+    out["particles"] = str(e.__context__ or e)
+out["update_min_d"] = c.update_configuration({"update_min_d": 0.1})["update_min_d"]
+print(json.dumps(out))
+"#;
+
 fn lookup(core: &Roscore) -> (f64, f64, f64) {
     let out = core.python(LOOKUP);
     let s = String::from_utf8_lossy(&out.stdout);
@@ -137,6 +153,29 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     std::thread::sleep(Duration::from_secs(1));
     let (x, y, _) = lookup(&core);
     assert!((x - tx).hypot(y - ty) < 0.15, "after initialpose: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
+
+    // dynamic_reconfigure (AMCL.cfg) with Debian's client: every parameter described, a value
+    // clamped to the .cfg's maximum, min_particles > max_particles refused with the reason; the
+    // filter made again around its estimate keeps tracking the robot.
+    let out = core.python(DR_AMCL);
+    let line = String::from_utf8_lossy(&out.stdout).lines().last().unwrap_or_default().to_string();
+    let r: serde_json::Value =
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}\n{}", String::from_utf8_lossy(&out.stderr)));
+    assert_eq!(r["described"], 41, "{r}");
+    assert_eq!(r["beams"], 250, "{r}");
+    assert!(r["particles"].as_str().unwrap_or("").contains("min_particles 900 > max_particles 500"), "{r}");
+    assert_eq!(r["update_min_d"], 0.1, "{r}");
+    let driver = spawn(&core, {
+        let mut d = Command::new("rostopic");
+        d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: -0.2}, angular: {z: -0.2}}"]);
+        d
+    });
+    std::thread::sleep(Duration::from_secs(4));
+    drop(driver);
+    std::thread::sleep(Duration::from_secs(1));
+    let (tx, ty, _) = true_pose(&pose_file).unwrap();
+    let (x, y, _) = lookup(&core);
+    assert!((x - tx).hypot(y - ty) < 0.2, "after reconfiguring: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
 
     // change_map: a missing file is refused with map_server's code; the same map loads.
     let (ok, out) = run(&core, "rosservice", &["call", "/change_map", "/no/such/map.yaml"]);

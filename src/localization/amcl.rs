@@ -490,6 +490,11 @@ impl Amcl {
         self.force_update = true;
     }
 
+    /// The estimate of the last filter update (amcl's last published pose), as it was then.
+    pub fn last_estimate(&self) -> Option<PoseEstimate> {
+        self.estimate
+    }
+
     /// The current estimate, moved by the odometry since the last update (the map → odom
     /// correction applied to `odom_now`).
     pub fn pose(&self, odom_now: Pose2) -> Option<PoseEstimate> {

@@ -6,6 +6,7 @@
 use super::map_server::grid_of;
 use super::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, std_msgs, std_srvs, tf2_msgs, Time};
 use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
+use super::reconfigure::{ConfigSpec, ParamValue, ReconfigureServer};
 use super::tcpros::call_service;
 use super::tf::TfBuffer;
 use crate::costmap::observation::LaserScan;
@@ -108,22 +109,63 @@ pub fn run(args: &[String]) -> Result<(), AmclNodeError> {
     r
 }
 
+/// What amcl's node reads from its parameters besides the filter's settings (frames, outputs,
+/// timing); read again after a dynamic_reconfigure change.
+struct NodeSettings {
+    global_frame: String,
+    odom_frame: String,
+    base_frame: String,
+    tf_broadcast: bool,
+    tolerance: f64,
+    save_pose_rate: f64,
+}
+
+impl NodeSettings {
+    fn from_params(params: &Value) -> Self {
+        let s =
+            |k: &str, d: &str| params.get(k).and_then(Value::as_str).unwrap_or(d).trim_start_matches('/').to_string();
+        Self {
+            global_frame: s("global_frame_id", "map"),
+            odom_frame: s("odom_frame_id", "odom"),
+            base_frame: s("base_frame_id", "base_link"),
+            tf_broadcast: params.get("tf_broadcast").and_then(Value::as_bool).unwrap_or(true),
+            tolerance: params.get("transform_tolerance").and_then(Value::as_f64).unwrap_or(0.1),
+            // amcl writes its estimate back as ~initial_pose_* / ~initial_cov_* every
+            // save_pose_rate s, so a restarted node starts where the robot is.
+            save_pose_rate: params.get("save_pose_rate").and_then(Value::as_f64).unwrap_or(0.5),
+        }
+    }
+}
+
 fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
-    let params = node.param("~").unwrap_or(Value::Mapping(Default::default()));
-    let (cfg, warnings) = AmclConfig::from_params(&params).map_err(|e| AmclNodeError::Param(e.to_string()))?;
+    let mut params = node.param("~").unwrap_or(Value::Mapping(Default::default()));
+    let (mut cfg, warnings) = AmclConfig::from_params(&params).map_err(|e| AmclNodeError::Param(e.to_string()))?;
     for w in warnings {
         eprintln!("ferrobase amcl: {w}");
     }
-    let s = |k: &str, d: &str| params.get(k).and_then(Value::as_str).unwrap_or(d).trim_start_matches('/').to_string();
-    let (global_frame, odom_frame, base_frame) =
-        (s("global_frame_id", "map"), s("odom_frame_id", "odom"), s("base_frame_id", "base_link"));
-    let tf_broadcast = params.get("tf_broadcast").and_then(Value::as_bool).unwrap_or(true);
+    let mut ns = NodeSettings::from_params(&params);
     let use_map_topic = params.get("use_map_topic").and_then(Value::as_bool).unwrap_or(false);
-    let tolerance = params.get("transform_tolerance").and_then(Value::as_f64).unwrap_or(0.1);
-    // amcl writes its estimate back as ~initial_pose_* / ~initial_cov_* every save_pose_rate s,
-    // so a restarted node starts where the robot is.
-    let save_pose_rate = params.get("save_pose_rate").and_then(Value::as_f64).unwrap_or(0.5);
     let mut last_save = 0.0f64;
+    // dynamic_reconfigure (AMCL.cfg) at ~: a request must still read as an amcl configuration.
+    let tree = params.clone();
+    let validate = Box::new(move |values: &[(String, ParamValue)]| {
+        let mut t = tree.clone();
+        for (k, v) in values {
+            if let Value::Mapping(m) = &mut t {
+                m.insert(Value::String(k.clone()), v.to_yaml());
+            }
+        }
+        let min = values.iter().find(|(k, _)| k == "min_particles").map(|(_, v)| v.clone());
+        let max = values.iter().find(|(k, _)| k == "max_particles").map(|(_, v)| v.clone());
+        if let (Some(ParamValue::Int(lo)), Some(ParamValue::Int(hi))) = (min, max) {
+            if lo > hi {
+                return Err(format!("min_particles {lo} > max_particles {hi}"));
+            }
+        }
+        AmclConfig::from_params(&t).map(|_| ()).map_err(|e| e.to_string())
+    });
+    let spec = ConfigSpec::shipped("AMCL").map_err(|e| AmclNodeError::Param(e.to_string()))?;
+    let reconf = ReconfigureServer::start(node, "~", spec, Some(&params), validate)?;
 
     let inbox = Arc::new(Mutex::new(Inbox::default()));
     let tf = Arc::new(Mutex::new(TfBuffer::new(10.0)));
@@ -197,19 +239,46 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         if let Some(m) = ib.map.take() {
             let grid = grid_of(&m);
             let mut c = cfg.clone();
-            if let Some(e) = amcl.as_ref().and_then(|a| a.pose(Pose2::default())) {
+            if let Some(e) = amcl.as_ref().and_then(Amcl::last_estimate) {
                 c.initial_pose = e.pose;
             }
             eprintln!("ferrobase amcl: map {}x{} at {} m", grid.info.width, grid.info.height, grid.info.resolution);
             amcl = Some(Amcl::new(c, &grid, 1));
             last_grid = Some(grid);
         }
+        // A dynamic_reconfigure change: as amcl, the filter is made again with the new settings
+        // around the last estimate (whatever changed), and the frames are read again.
+        if let Some(change) = reconf.take_change() {
+            let mut t = params.clone();
+            for (k, v) in change.values.iter().filter(|(k, _)| change.changed.contains(k)) {
+                if let Value::Mapping(m) = &mut t {
+                    m.insert(Value::String(k.clone()), v.to_yaml());
+                }
+            }
+            match AmclConfig::from_params(&t) {
+                Ok((c, _)) => {
+                    (params, cfg, ns) = (t.clone(), c, NodeSettings::from_params(&t));
+                    if let (Some(a), Some(grid)) = (amcl.as_ref(), &last_grid) {
+                        let mut c = cfg.clone();
+                        if let Some(e) = a.last_estimate() {
+                            (c.initial_pose, c.initial_cov) = (e.pose, e.cov);
+                        }
+                        amcl = Some(Amcl::new(c, grid, 1));
+                    }
+                    eprintln!(
+                        "ferrobase amcl: reconfigured ({}); the filter starts again from the estimate",
+                        change.changed.join(", ")
+                    );
+                }
+                Err(e) => eprintln!("ferrobase amcl: reconfiguration not applied: {e}"),
+            }
+        }
         let Some(a) = amcl.as_mut() else {
             std::thread::sleep(Duration::from_millis(50));
             continue;
         };
         if let Some(p) = ib.initial.take() {
-            match initial_pose_of(&p, &global_frame) {
+            match initial_pose_of(&p, &ns.global_frame) {
                 Ok((pose, cov)) => {
                     a.set_pose(pose, cov);
                     eprintln!("ferrobase amcl: initial pose ({:.2}, {:.2}, {:.2})", pose.x, pose.y, pose.yaw);
@@ -230,8 +299,8 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         let stamp = scan.header.stamp.to_secs_f64();
         let (odom, laser) = {
             let b = tf.lock().unwrap_or_else(|e| e.into_inner());
-            let odom = b.lookup_with_tolerance(&odom_frame, &base_frame, Some(stamp), tolerance);
-            let laser = b.lookup_with_tolerance(&base_frame, &scan.header.frame_id, Some(stamp), tolerance);
+            let odom = b.lookup_with_tolerance(&ns.odom_frame, &ns.base_frame, Some(stamp), ns.tolerance);
+            let laser = b.lookup_with_tolerance(&ns.base_frame, &scan.header.frame_id, Some(stamp), ns.tolerance);
             (odom, laser)
         };
         let (Ok(odom), Ok(laser)) = (odom, laser) else {
@@ -252,7 +321,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         let updated = a.on_scan(&ls, laser, odom);
         if let Some(e) = a.pose(odom) {
             map_to_odom = Some(compose(e.pose, inverse(odom)));
-            if save_pose_rate > 0.0 && elapsed - last_save >= 1.0 / save_pose_rate {
+            if ns.save_pose_rate > 0.0 && elapsed - last_save >= 1.0 / ns.save_pose_rate {
                 last_save = elapsed;
                 let m = node.master();
                 for (k, v) in [
@@ -270,25 +339,25 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
                 let mut cov = [0.0; 36];
                 (cov[0], cov[7], cov[35]) = (e.cov[0], e.cov[1], e.cov[2]);
                 pose_pub.publish(&gm::PoseWithCovarianceStamped {
-                    header: std_msgs::Header { seq: 0, stamp: scan.header.stamp, frame_id: global_frame.clone() },
+                    header: std_msgs::Header { seq: 0, stamp: scan.header.stamp, frame_id: ns.global_frame.clone() },
                     pose: gm::PoseWithCovariance { pose: pose_msg(e.pose), covariance: cov },
                 });
                 cloud_pub.publish(&gm::PoseArray {
-                    header: std_msgs::Header { seq: 0, stamp: clock.now(), frame_id: global_frame.clone() },
+                    header: std_msgs::Header { seq: 0, stamp: clock.now(), frame_id: ns.global_frame.clone() },
                     poses: a.particles().iter().map(|(p, _)| pose_msg(*p)).collect(),
                 });
             }
         }
         // map → odom, future-dated by transform_tolerance as amcl does.
-        if let (true, Some(t)) = (tf_broadcast, map_to_odom) {
+        if let (true, Some(t)) = (ns.tf_broadcast, map_to_odom) {
             tf_pub.publish(&tf2_msgs::TFMessage {
                 transforms: vec![gm::TransformStamped {
                     header: std_msgs::Header {
                         seq: 0,
-                        stamp: Time::from_secs_f64(stamp + tolerance),
-                        frame_id: global_frame.clone(),
+                        stamp: Time::from_secs_f64(stamp + ns.tolerance),
+                        frame_id: ns.global_frame.clone(),
                     },
-                    child_frame_id: odom_frame.clone(),
+                    child_frame_id: ns.odom_frame.clone(),
                     transform: gm::Transform {
                         translation: gm::Vector3 { x: t.x, y: t.y, z: 0.0 },
                         rotation: gm::Quaternion::from_yaw(t.yaw),
