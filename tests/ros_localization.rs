@@ -2,7 +2,9 @@
 //! (odometry, tf odom → base_link, laser) without publishing a map or map → odom; ferrobase's
 //! map_server serves the room, ferrobase's amcl localises, and a rospy tf2 listener looks up
 //! map → base_link through amcl's transform while the robot moves. Also `static_map`,
-//! `map_metadata`, `change_map`, `global_localization`, `initialpose` and `ferrobase map save`.
+//! `map_metadata`, `change_map`, `global_localization`, `initialpose`, dynamic_reconfigure and
+//! `ferrobase map save`; and a session recorded with `rosbag record`, replayed with
+//! `rosbag play --clock` into amcl and move_base on simulated time.
 
 mod ros_common;
 
@@ -219,4 +221,138 @@ fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
     assert!((x - 2.0).hypot(y - 4.0) < 0.2, "map → base_link at ({x}, {y})");
     let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
     assert!(ok && out.contains("status_list"), "{out}");
+}
+
+/// Listens during a bag replay; on "report" prints {amcl: [[stamp, x, y]…], costmaps: [stamp…]}.
+const REPLAY_LISTENER: &str = r#"
+import json, sys, threading, rospy
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
+rospy.init_node("replay_listener")
+lock = threading.Lock()
+got = {"amcl": [], "costmaps": []}
+def on_pose(m):
+    with lock:
+        got["amcl"].append([m.header.stamp.to_sec(), m.pose.pose.position.x, m.pose.pose.position.y])
+def on_costmap(m):
+    with lock:
+        got["costmaps"].append(m.header.stamp.to_sec())
+rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped, on_pose)
+rospy.Subscriber("/move_base/local_costmap/costmap", OccupancyGrid, on_costmap)
+print("ready", flush=True)
+for line in sys.stdin:
+    if line.strip() == "report":
+        with lock:
+            print(json.dumps(got), flush=True)
+            got = {"amcl": [], "costmaps": []}
+"#;
+
+/// rosbag: a run of the rospy robot with ferrobase's map_server and amcl recorded by real
+/// `rosbag record` (scan, odometry, tf, and amcl's pose), then replayed with `rosbag play --clock`
+/// into a fresh ferrobase amcl and move_base on simulated time: amcl localises from the bag alone
+/// (its poses stamped on the bag's clock, ending where the robot was), move_base keeps its local
+/// costmap on that clock; played again (time jumps back), neither node is wedged.
+#[test]
+fn a_recorded_robot_session_replays_into_amcl_and_move_base_on_simulated_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("robot.bag");
+    let (truth, yaml) = {
+        let core = Roscore::start();
+        let (_robot, pose_file, yaml) = start_robot(&core, dir.path());
+        let _ms = spawn(&core, {
+            let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+            c.arg("map_server").arg(&yaml);
+            c
+        });
+        let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, tf_broadcast: false}"]);
+        assert!(ok, "{out}");
+        let _amcl = spawn(&core, {
+            let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+            c.arg("amcl");
+            c
+        });
+        let mut rec = Command::new("rosbag");
+        rec.args(["record", "-O"]).arg(&bag).args(["/scan", "/odom", "/tf", "/tf_static", "/amcl_pose"]);
+        let recorder = spawn(&core, rec);
+        std::thread::sleep(Duration::from_secs(3));
+        let driver = spawn(&core, {
+            let mut d = Command::new("rostopic");
+            d.args([
+                "pub",
+                "-r",
+                "10",
+                "/cmd_vel",
+                "geometry_msgs/Twist",
+                "{linear: {x: 0.3, y: 0.05}, angular: {z: 0.15}}",
+            ]);
+            d
+        });
+        std::thread::sleep(Duration::from_secs(6));
+        drop(driver);
+        std::thread::sleep(Duration::from_secs(2));
+        // rosbag record closes the bag on SIGINT.
+        let _ = Command::new("kill").args(["-INT", &recorder.0.id().to_string()]).status();
+        let t = Instant::now();
+        while bag.with_extension("bag.active").exists() || !bag.exists() {
+            assert!(t.elapsed() < Duration::from_secs(20), "rosbag record did not close {}", bag.display());
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        drop(recorder);
+        let (ok, info) = run(&core, "rosbag", &["info", bag.to_str().unwrap()]);
+        assert!(ok && info.contains("/scan") && info.contains("/amcl_pose"), "rosbag info: {info}");
+        (true_pose(&pose_file).expect("robot pose"), yaml)
+    };
+
+    let core = Roscore::start();
+    core.run_ok("rosparam", &["set", "/use_sim_time", "true"]);
+    core.load_move_base_params();
+    let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, update_min_d: 0.05, update_min_a: 0.05}"]);
+    assert!(ok, "{out}");
+    let _ms = spawn(&core, {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+        c.arg("map_server").arg(&yaml);
+        c
+    });
+    let amcl = ros_common::Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["amcl"], "ferrobase amcl");
+    let mb = ros_common::Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
+    let mut listener = ros_common::Peer::python(&core, REPLAY_LISTENER, &[], "replay listener");
+    listener.line("ready", Duration::from_secs(30));
+    std::thread::sleep(Duration::from_secs(3));
+    let play = |core: &Roscore| {
+        let (ok, out) = run(
+            core,
+            "rosbag",
+            &["play", "--clock", "-q", bag.to_str().unwrap(), "--topics", "/scan", "/odom", "/tf", "/tf_static"],
+        );
+        assert!(ok, "rosbag play: {out}");
+    };
+    let replay_start = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64();
+    let check = |listener: &mut ros_common::Peer, what: &str| {
+        std::thread::sleep(Duration::from_secs(2));
+        listener.tell("report");
+        let r: serde_json::Value = serde_json::from_str(&listener.line("{", Duration::from_secs(30))).unwrap();
+        let ctx = || format!("{what}: {r}\namcl stderr:\n{}\nmove_base stderr:\n{}", amcl.stderr(), mb.stderr());
+        let poses = r["amcl"].as_array().unwrap_or_else(|| panic!("{}", ctx()));
+        assert!(poses.len() > 5, "amcl published {} poses: {}", poses.len(), ctx());
+        let last = poses.last().unwrap();
+        let (stamp, x, y) = (last[0].as_f64().unwrap(), last[1].as_f64().unwrap(), last[2].as_f64().unwrap());
+        // Stamped on the bag's clock (a recording made moments ago, not this replay's wall time).
+        assert!(poses.iter().all(|p| p[0].as_f64().unwrap() <= stamp + 1e-6), "{}", ctx());
+        assert!(
+            stamp < replay_start,
+            "amcl's pose is stamped {stamp}, after the replay began ({replay_start}): {}",
+            ctx()
+        );
+        assert!((x - truth.0).hypot(y - truth.1) < 0.25, "amcl ended at ({x:.3}, {y:.3}), truth {truth:?}: {}", ctx());
+        let costmaps = r["costmaps"].as_array().unwrap();
+        assert!(!costmaps.is_empty(), "move_base published no local costmap: {}", ctx());
+        stamp
+    };
+    play(&core);
+    let first = check(&mut listener, "first replay");
+    // Played again: time jumps back to the bag's start; both nodes follow it.
+    play(&core);
+    let second = check(&mut listener, "second replay");
+    assert!((second - first).abs() < 2.0, "the second replay ended at {second}, the first at {first}");
+    assert!(amcl.stderr().contains("time jumped back"), "amcl:\n{}", amcl.stderr());
 }
