@@ -35,13 +35,23 @@ fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
 /// Starts the rospy robot without map or map → odom; returns it, its pose file and the map
 /// YAML it wrote (waited for).
 fn start_robot(core: &Roscore, dir: &std::path::Path) -> (Proc, std::path::PathBuf, std::path::PathBuf) {
+    start_robot_with(core, dir, &[])
+}
+
+/// [`start_robot`] with more arguments for the robot (e.g. `--clock-rate 3`).
+fn start_robot_with(
+    core: &Roscore,
+    dir: &std::path::Path,
+    extra: &[&str],
+) -> (Proc, std::path::PathBuf, std::path::PathBuf) {
     let (pose_file, map_base) = (dir.join("pose"), dir.join("room"));
     let mut robot = Command::new("/usr/bin/python3");
     robot
         .args(["tests/ros/fake_robot.py", "--no-map", "--write-map"])
         .arg(&map_base)
         .arg("--pose-file")
-        .arg(&pose_file);
+        .arg(&pose_file)
+        .args(extra);
     let proc = spawn(core, robot);
     let yaml = map_base.with_extension("yaml");
     let t = Instant::now();
@@ -221,6 +231,30 @@ fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
     assert!((x - 2.0).hypot(y - 4.0) < 0.2, "map → base_link at ({x}, {y})");
     let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
     assert!(ok && out.contains("status_list"), "{out}");
+}
+
+/// launch/gazebo_navigation.launch: the stack on simulated time, with a robot publishing /clock
+/// at 3× real time as a simulator does; a real actionlib client's goal is reached.
+#[test]
+fn roslaunch_brings_up_the_stack_on_simulated_time() {
+    let core = Roscore::start();
+    core.run_ok("rosparam", &["set", "/use_sim_time", "true"]);
+    let dir = tempfile::tempdir().unwrap();
+    let (_robot, pose_file, yaml) = start_robot_with(&core, dir.path(), &["--clock-rate", "3", "--beams", "91"]);
+    let mut launch = Command::new("roslaunch");
+    launch
+        .args(["ferrobase", "gazebo_navigation.launch", "initial_pose_x:=2.0", "initial_pose_y:=4.0"])
+        .arg(format!("map:={}", yaml.display()))
+        .env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
+    let _launch = spawn(&core, launch);
+    let (ok, out) = run(&core, "/usr/bin/python3", &["tests/ros/nav_client.py", "reach", "8.0", "4.0", "240"]);
+    let line = out.lines().rev().find(|l| l.starts_with('{')).unwrap_or_default().to_string();
+    let r: serde_json::Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert!(ok && r["state"] == 3, "{r}");
+    let (x, y, _) = true_pose(&pose_file).unwrap();
+    assert!((x - 8.0).hypot(y - 4.0) < 0.4, "robot at ({x}, {y}), goal (8, 4)");
+    let (ok, out) = run(&core, "rosparam", &["get", "/use_sim_time"]);
+    assert!(ok && out.trim() == "true", "{out}");
 }
 
 /// Listens during a bag replay; on "report" prints {amcl: [[stamp, x, y]…], costmaps: [stamp…]}.

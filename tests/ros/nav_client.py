@@ -25,6 +25,9 @@ def goal(x, y, yaw_w=1.0):
 def main():
     scenario = sys.argv[1]
     rospy.init_node("nav_client_" + scenario)
+    # With /use_sim_time, rospy's time is zero until /clock arrives; timeouts start after it.
+    while not rospy.is_shutdown() and rospy.Time.now().is_zero():
+        time.sleep(0.05)
     c = actionlib.SimpleActionClient("move_base", MoveBaseAction)
     if not c.wait_for_server(rospy.Duration(30)):
         print(json.dumps({"scenario": scenario, "error": "no action server"}))
