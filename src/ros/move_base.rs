@@ -921,11 +921,11 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
 }
 
 /// Waits for the next cycle at `t` on the node's clock. With simulated time that does not get
-/// there within a cycle's wall time (`/clock` stopped, or not published yet), the robot is stopped
+/// there within two cycles of wall time (at least 0.1 s) (`/clock` stopped, or not published yet), the robot is stopped
 /// and stays stopped, and the node says why once; the wait goes on until the clock moves, the
 /// clock jumps back or the node shuts down.
 fn wait_for_clock(clock: &RosClock, node: &Node, cmd: &CmdVel, waiting: &mut bool, t: f64, dt: f64) {
-    let stall = Duration::from_secs_f64(dt.clamp(0.01, 1.0));
+    let stall = Duration::from_secs_f64((2.0 * dt).clamp(0.1, 1.0));
     loop {
         match clock.wait_until(t, stall, &|| node.is_shutdown()) {
             Wait::Stalled => {
