@@ -7,7 +7,8 @@
 //!   zero;
 //! - `ferrobase move_base` stops for a stale scan, stale odometry and a stale transform (by
 //!   arrival time, re-sending zero every cycle until the data is back), for a goal in a frame tf
-//!   does not know and for a NaN goal replacing a running one, and on SIGINT (the last command
+//!   does not know and for a NaN goal replacing a running one, and on SIGINT, SIGTERM and
+//!   `rosnode kill` (ten runs, the last with the master gone; the last command
 //!   the subscriber gets is zero).
 
 mod ros_common;
@@ -257,4 +258,63 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
     client.tell("exited");
     let v = phase(&mut client, &mb, "shutdown");
     assert_eq!(v["last_cmd"], 0.0, "{v}\nmove_base stderr:\n{}", mb.stderr());
+}
+
+/// However the node is ended while it drives — SIGINT, SIGTERM, `rosnode kill`, each three times,
+/// then SIGINT with the master gone — the last command the base's subscriber receives is zero,
+/// and no moving command follows it.
+#[test]
+fn every_way_of_ending_the_node_while_it_drives_leaves_the_robot_stopped() {
+    let core = Roscore::start();
+    core.load_move_base_params();
+    let _robot = spawn_quiet(
+        &core,
+        {
+            let mut c = Command::new(PYTHON);
+            c.arg("tests/ros/fake_robot.py");
+            c
+        },
+        "fake_robot.py",
+    );
+    let mut client = Peer::spawn(&core, PYTHON, &["tests/ros/kill_client.py"], "kill_client.py");
+    let endings = ["INT", "TERM", "rosnode", "INT", "TERM", "rosnode", "INT", "TERM", "rosnode", "INT without master"];
+    let mut core = Some(core);
+    for (k, how) in endings.iter().enumerate() {
+        let c = core.as_ref().unwrap();
+        let mut mb = Peer::spawn(c, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
+        // Each run is ended soon after the robot starts moving, so the far side of the room stays
+        // far: every run starts by driving.
+        client.tell("go 8.0 4.0");
+        let v = json(&client.line("{", Duration::from_secs(120)));
+        assert!(v["server"] == true && v["moving"] == true, "run {k} ({how}): {v}\n{}", mb.stderr());
+        match *how {
+            "rosnode" => {
+                let out = c.run("rosnode", &["kill", "/move_base"]);
+                assert!(out.status.success(), "rosnode kill: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            "INT without master" => {
+                drop(core.take()); // the master goes; the node and its connections stay
+                std::thread::sleep(Duration::from_millis(500));
+                let _ = Command::new("kill").args(["-INT", &mb.child.id().to_string()]).status();
+            }
+            sig => {
+                let _ = Command::new("kill").args([&format!("-{sig}"), &mb.child.id().to_string()]).status();
+            }
+        }
+        let t0 = Instant::now();
+        while mb.child.try_wait().unwrap().is_none() {
+            assert!(t0.elapsed() < PEER_TIMEOUT, "run {k}: move_base did not exit on {how}\n{}", mb.stderr());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        client.tell("ended");
+        let v = json(&client.line("{", Duration::from_secs(30)));
+        assert_eq!(v["last"], 0.0, "run {k} ({how}): the last command is not zero: {v}\n{}", mb.stderr());
+        assert_eq!(v["moving_after_zero"], false, "run {k} ({how}): {v}");
+        if core.is_none() {
+            break;
+        }
+        // The next run's goal must not find the robot still moving from this one.
+        std::thread::sleep(Duration::from_millis(300));
+        drop(mb.child.wait());
+    }
 }

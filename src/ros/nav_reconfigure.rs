@@ -23,7 +23,7 @@ use super::reconfigure::{ConfigSpec, ParamValue, ReconfigureServer};
 use crate::costmap::config::{CombinationMethod, CostmapConfig, FootprintSpec, PluginConfig};
 use crate::costmap::{GridGeometry, LayeredCostmap};
 use crate::kinematics::{Kinematics, WheelLimits};
-use crate::navigation::{Executive, StackConfig, StackDefaults};
+use crate::navigation::{Executive, LocalPlanner, StackConfig, StackDefaults};
 use crate::planning::PlannerKind;
 use serde_yaml::{Mapping, Value};
 use std::sync::{Arc, Mutex};
@@ -110,6 +110,82 @@ fn footprint_string(spec: &FootprintSpec) -> String {
     }
 }
 
+/// `tree` (a mapping, or empty) with `values` set over it.
+fn over(tree: Option<&Value>, values: Vec<(&str, Value)>) -> Value {
+    let mut m = match tree {
+        Some(Value::Mapping(m)) => m.clone(),
+        _ => Mapping::new(),
+    };
+    for (k, v) in values {
+        m.insert(Value::String(k.into()), v);
+    }
+    Value::Mapping(m)
+}
+
+/// What the `MoveBase` server starts from: the node's namespace with the settings in force (the
+/// node's defaults where the parameters say nothing, so what is served and written back is what
+/// runs).
+fn move_base_initial(params: &Value, stack: &StackConfig) -> Value {
+    let m = &stack.move_base;
+    over(
+        Some(params),
+        vec![
+            ("base_global_planner", stack.global_planner.clone().into()),
+            ("base_local_planner", stack.local_planner.clone().into()),
+            ("controller_frequency", m.controller_frequency.into()),
+            ("planner_frequency", m.planner_frequency.into()),
+            ("planner_patience", m.planner_patience.into()),
+            ("controller_patience", m.controller_patience.into()),
+            ("max_planning_retries", m.max_planning_retries.into()),
+            ("conservative_reset_dist", m.conservative_reset_dist.into()),
+            ("recovery_behavior_enabled", m.recovery_behavior_enabled.into()),
+            ("clearing_rotation_allowed", m.clearing_rotation_allowed.into()),
+            ("shutdown_costmaps", m.shutdown_costmaps.into()),
+            ("oscillation_timeout", m.oscillation_timeout.into()),
+            ("oscillation_distance", m.oscillation_distance.into()),
+        ],
+    )
+}
+
+/// What the local planner's server starts from: its namespace with the DWA settings in force.
+fn dwa_initial(ns: Option<&Value>, c: &crate::control::DwaConfig) -> Value {
+    let b = &c.base;
+    over(
+        ns,
+        vec![
+            ("max_vel_trans", b.max_vel_trans.into()),
+            ("min_vel_trans", b.min_vel_trans.into()),
+            ("max_vel_x", b.max_vel_x.into()),
+            ("min_vel_x", b.min_vel_x.into()),
+            ("max_vel_y", b.max_vel_y.into()),
+            ("min_vel_y", b.min_vel_y.into()),
+            ("max_vel_theta", b.max_vel_theta.into()),
+            ("min_vel_theta", b.min_vel_theta.into()),
+            ("acc_lim_x", b.acc_lim_x.into()),
+            ("acc_lim_y", b.acc_lim_y.into()),
+            ("acc_lim_theta", b.acc_lim_theta.into()),
+            ("xy_goal_tolerance", b.xy_goal_tolerance.into()),
+            ("yaw_goal_tolerance", b.yaw_goal_tolerance.into()),
+            ("latch_xy_goal_tolerance", b.latch_xy_goal_tolerance.into()),
+            ("prune_plan", b.prune_plan.into()),
+            ("sim_time", c.sim_time.into()),
+            ("sim_granularity", c.sim_granularity.into()),
+            ("angular_sim_granularity", c.angular_sim_granularity.into()),
+            ("path_distance_bias", c.path_distance_bias.into()),
+            ("goal_distance_bias", c.goal_distance_bias.into()),
+            ("occdist_scale", c.occdist_scale.into()),
+            ("stop_time_buffer", c.stop_time_buffer.into()),
+            ("oscillation_reset_dist", c.oscillation_reset_dist.into()),
+            ("oscillation_reset_angle", c.oscillation_reset_angle.into()),
+            ("forward_point_distance", c.forward_point_distance.into()),
+            ("vx_samples", (c.vx_samples as i64).into()),
+            ("vy_samples", (c.vy_samples as i64).into()),
+            ("vth_samples", (c.vth_samples as i64).into()),
+            ("vtheta_samples", (c.vth_samples as i64).into()),
+        ],
+    )
+}
+
 /// What a layer's server starts from: its settings in force.
 fn layer_initial(p: &PluginConfig) -> Value {
     let mut m = Mapping::new();
@@ -194,17 +270,18 @@ impl NavReconfigure {
             servers.push((target, server));
             Ok::<(), NodeError>(())
         };
-        let mut root = subtree(params, &[]).cloned().unwrap_or(Value::Mapping(Mapping::new()));
-        set_at(&mut root, &[], "base_global_planner", stack.global_planner.clone().into());
-        set_at(&mut root, &[], "base_local_planner", stack.local_planner.clone().into());
-        add(Vec::new(), "MoveBase", root, None)?;
+        add(Vec::new(), "MoveBase", move_base_initial(params, stack), None)?;
         let own = |name: &str| subtree(params, &[name.to_string()]).cloned().unwrap_or(Value::Null);
+        let local = |name: &str| match &stack.controller {
+            LocalPlanner::Dwa(c) => dwa_initial(params.get(name), c),
+            LocalPlanner::Mpc(_) => own(name),
+        };
         match stack.local_planner.as_str() {
             "dwa_local_planner/DWAPlannerROS" => {
-                add(vec!["DWAPlannerROS".into()], "DWAPlanner", own("DWAPlannerROS"), None)?
+                add(vec!["DWAPlannerROS".into()], "DWAPlanner", local("DWAPlannerROS"), None)?
             }
             "base_local_planner/TrajectoryPlannerROS" => {
-                add(vec!["TrajectoryPlannerROS".into()], "BaseLocalPlanner", own("TrajectoryPlannerROS"), None)?
+                add(vec!["TrajectoryPlannerROS".into()], "BaseLocalPlanner", local("TrajectoryPlannerROS"), None)?
             }
             _ => {}
         }
