@@ -7,6 +7,8 @@ use std::path::Path;
 
 /// The largest image accepted, in pixels (20000 × 20000); larger is refused before allocation.
 pub const MAX_MAP_CELLS: u64 = 400_000_000;
+/// What the PNG decoder may allocate beyond the decoded image (row buffers, ancillary chunks).
+pub const PNG_DECODER_MARGIN: u64 = 64 << 20;
 
 /// Decoded 8-bit pixels, row-major from the image's top-left pixel.
 #[derive(Debug, Clone, PartialEq)]
@@ -160,7 +162,12 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
             })
         }
     };
-    decoder.set_limits(image::Limits::no_limits()).map_err(bad)?;
+    // The image's own buffer (its size checked above) and what the decoder needs beside it
+    // (rows, ancillary chunks), no more: a small file cannot make the decoder allocate without
+    // bound.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(decoder.total_bytes().saturating_add(PNG_DECODER_MARGIN));
+    decoder.set_limits(limits).map_err(bad)?;
     let mut data = vec![0u8; decoder.total_bytes() as usize];
     decoder.read_image(&mut data).map_err(bad)?;
     if channels == 2 {
