@@ -8,7 +8,8 @@
 //!   normal samples.
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
 //!   differential bases, wheel limits; [`vision`]: the CNN backbone.
-//! - [`costmap`]: the layered costmap (static, obstacle, voxel, inflation layers), costmap_2d-compatible;
+//! - [`perception`]: the RGB-D capture, depth-to-map projection, segmentation and RGB-D object
+//!   proposals; [`costmap`]: the layered costmap (static, obstacle, voxel, inflation layers), costmap_2d-compatible;
 //!   [`planning`]: global planners (navfn / GlobalPlanner potential field, A*); [`control`]: DWA and
 //!   MPC local controllers; [`localization`]: amcl; [`mack`]: MACK cross-modal retrieval.
 //! - [`navigation`]: the move_base executive and the stack built from its parameters; [`fetch`]:
@@ -28,6 +29,7 @@ pub mod localization;
 pub mod mack;
 pub mod map;
 pub mod navigation;
+pub mod perception;
 pub mod planning;
 #[cfg(feature = "ros1")]
 pub mod ros;

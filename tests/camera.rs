@@ -4,11 +4,12 @@
 //! captured frame with the fetch knowledge. Needs the vision cache (`scripts/setup.sh`) and, for
 //! the MACK test, the fetch knowledge (`ferrobase mack build --set fetch`, run by scripts/test.sh).
 
-use ferrobase::fetch::projection::{project_target, ProjectionConfig};
-use ferrobase::fetch::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use ferrobase::geometry::Pose2;
 use ferrobase::mack::{iou, CnnEncoder, MatchConfig, Matcher, SlidingWindows};
-use ferrobase::sim::{object_box, RgbdFrame, Simulator, World, WorldError};
+use ferrobase::perception::projection::{project_target, ProjectionConfig};
+use ferrobase::perception::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
+use ferrobase::perception::RgbdCapture;
+use ferrobase::sim::{object_box, Simulator, World, WorldError};
 use std::path::{Path, PathBuf};
 
 fn office() -> Simulator {
@@ -35,7 +36,7 @@ fn index_of(sim: &Simulator, label: &str, near: [f64; 2]) -> usize {
 }
 
 /// Captures from `pose` and projects object `i`'s true box to the map.
-fn locate(sim: &mut Simulator, i: usize, pose: Pose2) -> (RgbdFrame, [f64; 4], (f64, f64), f64) {
+fn locate(sim: &mut Simulator, i: usize, pose: Pose2) -> (RgbdCapture, [f64; 4], (f64, f64), f64) {
     sim.teleport(pose);
     let f = sim.capture_rgbd().unwrap();
     let scene = sim.scene().unwrap();
@@ -77,7 +78,7 @@ fn a_captured_object_projects_to_its_map_position() {
     }
 }
 
-fn segment(f: &RgbdFrame, b: [f64; 4], cfg: &SegmentConfig) -> Result<ObjectSegment, SegmentError> {
+fn segment(f: &RgbdCapture, b: [f64; 4], cfg: &SegmentConfig) -> Result<ObjectSegment, SegmentError> {
     let p = f.robot_pose;
     segment_object(
         b,

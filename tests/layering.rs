@@ -16,6 +16,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("kinematics", 1),
     ("vision", 1),
     ("costmap", 2),
+    ("perception", 2),
     ("planning", 3),
     ("control", 3),
     ("localization", 3),

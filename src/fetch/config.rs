@@ -3,8 +3,8 @@
 
 use super::approach::ApproachConfig;
 use super::keypoints::KeypointConfig;
-use super::projection::ProjectionConfig;
-use super::segment::SegmentConfig;
+use crate::perception::projection::ProjectionConfig;
+use crate::perception::segment::SegmentConfig;
 
 /// In which order key-points are visited.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]

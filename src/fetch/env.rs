@@ -2,73 +2,12 @@
 //! and from MACK ([`ObjectMatcher`]), so the same mission drives the embedded simulator and a ROS
 //! robot.
 
-use super::projection::{
-    project_target, CameraIntrinsics, CameraMount, DepthImage, ProjectionConfig, ProjectionError, TargetEstimate,
-};
-use super::segment::{segment_object, ObjectSegment, SegmentConfig, SegmentError};
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
 use crate::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
+use crate::perception::RgbdCapture;
 use crate::planning::CancelToken;
 use image::RgbImage;
-use nalgebra::Isometry3;
-
-/// One RGB-D capture with everything [`project_target`] needs.
-#[derive(Debug, Clone)]
-pub struct Capture {
-    /// The colour image.
-    pub color: RgbImage,
-    /// Its intrinsics.
-    pub color_intrinsics: CameraIntrinsics,
-    /// The depth image (metres).
-    pub depth: DepthImage,
-    /// Its intrinsics.
-    pub depth_intrinsics: CameraIntrinsics,
-    /// Depth optical frame → colour optical frame.
-    pub depth_to_color: Isometry3<f64>,
-    /// The depth camera on the base.
-    pub depth_mount: CameraMount,
-    /// The robot's (estimated) pose in the map when the images were taken.
-    pub robot_pose: Pose2,
-}
-
-impl Capture {
-    /// Projects a colour-image box of this capture to the map (§3.4, [`project_target`]).
-    pub fn locate(&self, bbox: [f32; 4], cfg: &ProjectionConfig) -> Result<TargetEstimate, ProjectionError> {
-        let p = self.robot_pose;
-        project_target(
-            bbox.map(f64::from),
-            &self.depth,
-            &self.depth_intrinsics,
-            &self.color_intrinsics,
-            &self.depth_to_color,
-            &self.depth_mount,
-            (p.x, p.y, p.yaw),
-            cfg,
-        )
-    }
-
-    /// Cuts out the object a colour-image box points at ([`segment_object`]).
-    pub fn segment(
-        &self,
-        bbox: [f32; 4],
-        proj: &ProjectionConfig,
-        cfg: &SegmentConfig,
-    ) -> Result<ObjectSegment, SegmentError> {
-        let p = self.robot_pose;
-        segment_object(
-            bbox.map(f64::from),
-            &self.depth,
-            &self.depth_intrinsics,
-            &self.color_intrinsics,
-            &self.depth_to_color,
-            &self.depth_mount,
-            (p.x, p.y, p.yaw),
-            proj,
-            cfg,
-        )
-    }
-}
 
 /// How a drive ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,7 +39,7 @@ pub trait FetchEnv {
         cancel: &CancelToken,
     ) -> Result<Arrival, String>;
     /// An RGB-D capture from where the robot stands.
-    fn capture(&mut self) -> Result<Capture, String>;
+    fn capture(&mut self) -> Result<RgbdCapture, String>;
     /// Zero velocity, now.
     fn stop(&mut self);
 }

@@ -3,8 +3,9 @@
 //! rule), then checked against look-alikes on a closer look ([`ObjectMatcher::zoom`]).
 
 use super::config::FetchConfig;
-use super::env::{Capture, FetchEnv, ObjectMatcher};
+use super::env::{FetchEnv, ObjectMatcher};
 use crate::mack::{MatchResult, Zoom};
+use crate::perception::RgbdCapture;
 
 /// The target found in one capture.
 #[derive(Debug, Clone)]
@@ -24,7 +25,7 @@ pub(crate) struct Located {
 /// What the matched regions of one capture gave: the objects found (best region first), and
 /// one line per region that was not taken.
 pub(crate) fn locate_matches(
-    cap: &Capture,
+    cap: &RgbdCapture,
     matcher: &dyn ObjectMatcher,
     object: &str,
     m: &MatchResult,

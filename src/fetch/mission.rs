@@ -11,7 +11,7 @@
 use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
 use super::config::{FetchConfig, FetchConfigError, RoomSpec, VisitOrder};
-use super::env::{Arrival, Capture, FetchEnv, ObjectMatcher};
+use super::env::{Arrival, FetchEnv, ObjectMatcher};
 use super::keypoints::{screen_keypoints, Keypoints};
 use super::locate::{locate_matches, relocate, Located};
 use super::report::{Feedback, FetchReport, MatchRecord, Stage};
@@ -19,6 +19,7 @@ use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::mack::Knowledge;
 use crate::mack::MatchResult;
+use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
 
 /// Why a mission could not start at all.
@@ -242,7 +243,7 @@ impl Mission<'_, '_> {
 
     /// Stage match: one view (turned to, or driven to for a closer look), captured and matched
     /// against the object; `None` when the view, the camera or the matcher failed (said why).
-    fn look(&mut self, k: usize, kp: Pose2, view: View) -> Result<Option<(Capture, MatchResult)>, String> {
+    fn look(&mut self, k: usize, kp: Pose2, view: View) -> Result<Option<(RgbdCapture, MatchResult)>, String> {
         let goal = match view {
             View::Turn(0, _) => None,
             View::Turn(_, dh) => {
@@ -308,7 +309,7 @@ impl Mission<'_, '_> {
 
     /// A near miss (S_max within `closer_look_margin` of δ) gets a closer look: the pose to take
     /// it from, if there is one.
-    fn closer(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Pose2> {
+    fn closer(&mut self, k: usize, cap: &RgbdCapture, m: &MatchResult) -> Option<Pose2> {
         let cfg = self.cfg;
         let near_miss = cfg.closer_look_margin > 0.0 && m.s_max >= m.delta - cfg.closer_look_margin;
         if !near_miss {
@@ -329,7 +330,7 @@ impl Mission<'_, '_> {
 
     /// Stage locate: the object cut out around each matched region (or the box median), checked
     /// against the whole vocabulary; the best one found, if any.
-    fn locate(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Located> {
+    fn locate(&mut self, k: usize, cap: &RgbdCapture, m: &MatchResult) -> Option<Located> {
         let (found, notes) = locate_matches(cap, self.matcher, &self.object, m, self.cfg);
         for n in notes {
             self.run.say(Stage::Locate, Some(k), Some(m.s_max), n);
@@ -456,7 +457,7 @@ enum View {
 fn closer_view(
     env: &dyn FetchEnv,
     planner: &mut dyn GlobalPlanner,
-    cap: &Capture,
+    cap: &RgbdCapture,
     bbox: [f32; 4],
     cfg: &FetchConfig,
 ) -> Option<Pose2> {
@@ -554,10 +555,10 @@ mod tests {
     use super::*;
     use crate::costmap::GridGeometry;
     use crate::fetch::default_room_synonyms;
-    use crate::fetch::projection::{CameraIntrinsics, CameraMount, DepthImage};
     use crate::mack::EncoderInfo;
     use crate::mack::Entry;
     use crate::mack::{MackError, MatchResult, Zoom};
+    use crate::perception::projection::{CameraIntrinsics, CameraMount, DepthImage};
     use crate::planning::{PlannerConfig, PotentialPlanner};
     use image::RgbImage;
     use nalgebra::Isometry3;
@@ -596,7 +597,7 @@ mod tests {
             self.goals.push(goal);
             Ok(Arrival { reached: true, reason: "goal reached".into(), driven_m: d })
         }
-        fn capture(&mut self) -> Result<Capture, String> {
+        fn capture(&mut self) -> Result<RgbdCapture, String> {
             let k = intr();
             let mut color = RgbImage::new(W as u32, H as u32);
             let mut depth = DepthImage { width: W, height: H, data: vec![f32::NAN; W * H] };
@@ -619,7 +620,7 @@ mod tests {
                     }
                 }
             }
-            Ok(Capture {
+            Ok(RgbdCapture {
                 color,
                 color_intrinsics: k,
                 depth,
@@ -627,7 +628,9 @@ mod tests {
                 depth_to_color: Isometry3::identity(),
                 // The optical centre at the height of the target's column centre (v 40..56 ≈ cy).
                 depth_mount: CameraMount { z: 0.8, ..Default::default() },
+                color_mount: CameraMount { z: 0.8, ..Default::default() },
                 robot_pose: self.pose,
+                stamp: self.t,
             })
         }
         fn stop(&mut self) {

@@ -7,7 +7,7 @@
 //! optical frame (REP 103: `z` forward, `x` right, `y` down), as camera drivers publish them.
 
 use super::msgs::sensor_msgs as sm;
-use crate::fetch::projection::{optical_to_body, CameraIntrinsics, CameraMount, DepthImage};
+use crate::perception::projection::{optical_to_body, CameraIntrinsics, CameraMount, DepthImage};
 use image::RgbImage;
 use nalgebra::{Isometry3, UnitQuaternion};
 

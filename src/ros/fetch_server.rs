@@ -18,12 +18,13 @@ use super::node::{Node, NodeError};
 use super::tcpros::Publisher;
 use super::tf::TfBuffer;
 use crate::costmap::Costmap;
-use crate::fetch::{run_fetch, Arrival, Capture, Feedback, FetchEnv, FetchReport};
+use crate::fetch::{run_fetch, Arrival, Feedback, FetchEnv, FetchReport};
 use crate::geometry::Pose2;
 use crate::mack::default_knowledge_path;
 use crate::mack::Knowledge;
 use crate::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
 use crate::navigation::{Executive, Outcome, Output};
+use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, PlannerConfig, PotentialPlanner};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex};
@@ -223,7 +224,7 @@ impl RosFetchEnv {
         }
     }
 
-    fn capture_frames(&self) -> Result<Capture, CameraError> {
+    fn capture_frames(&self) -> Result<RgbdCapture, CameraError> {
         let p = &self.p.params;
         let asked = Instant::now();
         // Frames taken after the request: the robot has stopped, no motion blur, no old pose.
@@ -277,14 +278,16 @@ impl RosFetchEnv {
             }
             None => self.pose(),
         };
-        Ok(Capture {
+        Ok(RgbdCapture {
             color: rgb,
             color_intrinsics,
             depth: d,
             depth_intrinsics,
             depth_to_color: base_from_color.inverse() * base_from_depth,
             depth_mount: mount_from_tf(&base_from_depth),
+            color_mount: mount_from_tf(&base_from_color),
             robot_pose,
+            stamp,
         })
     }
 }
@@ -320,7 +323,7 @@ impl FetchEnv for RosFetchEnv {
         Ok(a)
     }
 
-    fn capture(&mut self) -> Result<Capture, String> {
+    fn capture(&mut self) -> Result<RgbdCapture, String> {
         self.capture_frames().map_err(|e| e.to_string())
     }
 

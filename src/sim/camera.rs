@@ -8,36 +8,14 @@
 //! the background through transparent objects, and sparse dropouts at depth edges.
 
 use super::world::{CameraSpec, World};
-use crate::fetch::projection::{map_from_base, CameraIntrinsics, CameraMount, DepthImage};
 use crate::geometry::point_in_polygon;
 use crate::geometry::{Point2, Pose2};
+use crate::perception::projection::{map_from_base, CameraIntrinsics, CameraMount, DepthImage};
+use crate::perception::RgbdCapture;
 use image::{Rgb, RgbImage, RgbaImage};
 use nalgebra::{Isometry3, Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-
-/// One RGB-D capture.
-#[derive(Debug, Clone)]
-pub struct RgbdFrame {
-    /// The colour image.
-    pub color: RgbImage,
-    /// Its intrinsics.
-    pub color_intrinsics: CameraIntrinsics,
-    /// Depth in metres (optical `z`), NaN = no reading.
-    pub depth: DepthImage,
-    /// Its intrinsics.
-    pub depth_intrinsics: CameraIntrinsics,
-    /// Depth optical frame → colour optical frame (as `project_target` expects).
-    pub depth_to_color: Isometry3<f64>,
-    /// The depth camera on the base.
-    pub depth_mount: CameraMount,
-    /// The colour camera on the base.
-    pub color_mount: CameraMount,
-    /// The true robot pose at capture (the executive uses its own estimate).
-    pub robot_pose: Pose2,
-    /// Simulated time of the capture, s.
-    pub time: f64,
-}
 
 /// The colour and depth camera mounts and intrinsics of a camera spec.
 pub fn camera_geometry(c: &CameraSpec) -> (CameraMount, CameraMount, CameraIntrinsics, CameraIntrinsics) {
@@ -607,7 +585,7 @@ pub fn render(
     pose: Pose2,
     time: f64,
     rng: &mut ChaCha8Rng,
-) -> RgbdFrame {
+) -> RgbdCapture {
     let cam = &world.camera;
     let (color_mount, depth_mount, ci, di) = camera_geometry(cam);
     let base = map_from_base((pose.x, pose.y, pose.yaw));
@@ -713,7 +691,7 @@ pub fn render(
     }
     let depth = DepthImage { width: w, height: h, data: out };
     let depth_to_color = map_from_color.inverse() * map_from_depth;
-    RgbdFrame {
+    RgbdCapture {
         color,
         color_intrinsics: ci,
         depth,
@@ -722,13 +700,13 @@ pub fn render(
         depth_mount,
         color_mount,
         robot_pose: pose,
-        time,
+        stamp: time,
     }
 }
 
 /// The true box of an object in the colour image of a frame: its billboard's rectangle projected
 /// (`[x0, y0, x1, y1]`, pixels; `None` if behind the camera).
-pub fn object_box(world: &World, index: usize, tex: &Texture, frame: &RgbdFrame) -> Option<[f64; 4]> {
+pub fn object_box(world: &World, index: usize, tex: &Texture, frame: &RgbdCapture) -> Option<[f64; 4]> {
     let o = world.objects.get(index)?;
     let base = map_from_base((frame.robot_pose.x, frame.robot_pose.y, frame.robot_pose.yaw));
     let map_from_color = base * frame.color_mount.base_from_optical();

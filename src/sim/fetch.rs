@@ -8,11 +8,12 @@ use crate::costmap::config::{CostmapConfig, FootprintSpec};
 use crate::costmap::{Costmap, LayeredCostmap};
 use crate::fetch::approach::{approach_poses, ApproachConfig};
 use crate::fetch::{
-    default_room_synonyms, run_fetch, Arrival, Capture, Feedback, FetchConfig, FetchEnv, FetchError, FetchReport,
-    ObjectMatcher, RoomSpec,
+    default_room_synonyms, run_fetch, Arrival, Feedback, FetchConfig, FetchEnv, FetchError, FetchReport, ObjectMatcher,
+    RoomSpec,
 };
 use crate::geometry::Pose2;
 use crate::mack::{normalise_word, Knowledge};
+use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, PlannerConfig, PotentialPlanner};
 
 /// The simulator as a fetch robot.
@@ -58,19 +59,11 @@ impl FetchEnv for SimFetchEnv {
         Ok(Arrival { reached: r.success, reason: r.reason, driven_m: r.path_length_m })
     }
 
-    fn capture(&mut self) -> Result<Capture, String> {
+    fn capture(&mut self) -> Result<RgbdCapture, String> {
         let f = self.nav.sim.capture_rgbd().map_err(|e| e.to_string())?;
         self.captures += 1;
-        Ok(Capture {
-            color: f.color,
-            color_intrinsics: f.color_intrinsics,
-            depth: f.depth,
-            depth_intrinsics: f.depth_intrinsics,
-            depth_to_color: f.depth_to_color,
-            depth_mount: f.depth_mount,
-            // What the robot believes, not the truth.
-            robot_pose: self.nav.last_frame().pose,
-        })
+        // What the robot believes, not the truth.
+        Ok(RgbdCapture { robot_pose: self.nav.last_frame().pose, ..f })
     }
 
     fn stop(&mut self) {

@@ -13,7 +13,7 @@ mod run;
 mod truth;
 mod world;
 
-pub use camera::{camera_geometry, object_box, RgbdFrame, SceneGrid, Texture};
+pub use camera::{camera_geometry, object_box, SceneGrid, Texture};
 pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
 pub use picture::render_run;
 pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
@@ -222,7 +222,7 @@ impl Simulator {
 
     /// An RGB-D frame from the camera at the current true pose, people included. Noise comes from
     /// the camera's own seeded RNG, so capturing does not change the other sensors' noise.
-    pub fn capture_rgbd(&mut self) -> Result<RgbdFrame, SimError> {
+    pub fn capture_rgbd(&mut self) -> Result<crate::perception::RgbdCapture, SimError> {
         let scene = self.scene()?;
         let people = self.truth.people_at(self.time);
         Ok(camera::render(&self.world, &scene.0, &scene.1, people, self.pose, self.time, &mut self.camera_rng))

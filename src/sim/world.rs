@@ -257,7 +257,7 @@ pub struct ObjectSpec {
     pub table: usize,
 }
 
-/// Where a camera sits on the base (radians; see `fetch::projection::CameraMount`).
+/// Where a camera sits on the base (radians; see `perception::projection::CameraMount`).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountSpec {

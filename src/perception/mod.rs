@@ -1,0 +1,11 @@
+//! Perception: the RGB-D frame every consumer takes ([`RgbdCapture`]), camera models and
+//! depth-to-map projection (`projection`, Yuan et al. §3.4), tabletop segmentation of one matched
+//! box (`segment`), and object proposals from RGB-D (`proposals`: support planes fitted to the depth
+//! cloud, clusters of points standing on them, each a colour-image box with its 3-D centroid and
+//! extent). Nothing here knows about robots' missions or ROS.
+
+mod capture;
+pub mod projection;
+pub mod segment;
+
+pub use capture::RgbdCapture;
