@@ -5,7 +5,11 @@
 //! extent). Nothing here knows about robots' missions or ROS.
 
 mod capture;
+mod planes;
 pub mod projection;
+mod proposals;
 pub mod segment;
 
 pub use capture::RgbdCapture;
+pub use planes::{fit_supports, Plane, PlaneConfig};
+pub use proposals::{propose_objects, ObjectProposal, ProposalConfig, ProposalError, RgbdProposals, Support};
