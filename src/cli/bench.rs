@@ -12,7 +12,9 @@ pub(crate) enum BenchCommand {
     /// Object fetch: SR, APL, SPL per key-point density, with and without optimisation (Table 5),
     /// and per object (Table 7).
     Fetch(super::fetch::BenchFetchArgs),
-    /// MACK: backbone per image, pooling + matching of 100 regions × 100 words, crop-then-match.
+    /// MACK: backbone per image, pooling + matching of 100 regions × 100 words, crop-then-match;
+    /// then proposals per frame, recall of the true box and time per frame of each proposer on
+    /// rendered RGB-D frames of `--world`.
     Mack {
         /// The photo (default: the shipped coffee.png).
         #[arg(long)]
@@ -20,6 +22,12 @@ pub(crate) enum BenchCommand {
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 5)]
         reps: usize,
+        /// World whose objects are viewed for the RGB-D part.
+        #[arg(long, default_value = "maps/office.world.yaml")]
+        world: PathBuf,
+        /// Skip the RGB-D part.
+        #[arg(long)]
+        no_rgbd: bool,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -110,7 +118,7 @@ pub(crate) enum BenchCommand {
 pub(crate) fn run(command: BenchCommand) -> Result<()> {
     match command {
         BenchCommand::Fetch(a) => super::fetch::bench_fetch(&a),
-        BenchCommand::Mack { image, reps, json } => {
+        BenchCommand::Mack { image, reps, world, no_rgbd, json } => {
             let enc = ferrobase::mack::CnnEncoder::load(
                 &ferrobase::vision::default_weights(),
                 ferrobase::mack::CnnEncoder::DEFAULT_LONG_SIDE,
@@ -119,7 +127,15 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             let path = image.unwrap_or_else(|| ferrobase::vision::photos_dir().join("coffee.png"));
             let img = ferrobase::mack::open_rgb(&path)?;
             let r = ferrobase::bench::bench_mack(&enc, &img, reps.max(1))?;
-            emit(json, serde_json::to_value(&r)?, r.table());
+            if no_rgbd {
+                emit(json, serde_json::to_value(&r)?, r.table());
+                return Ok(());
+            }
+            let crop = super::mack::crop_encoder()?;
+            let w = ferrobase::sim::World::load(&world)?;
+            let p = ferrobase::bench::bench_rgbd_proposals(w, &enc, &crop, &Default::default())?;
+            let v = json!({"photo": r, "rgbd": p});
+            emit(json, v, format!("{}\n{}", r.table(), p.table()));
             Ok(())
         }
         BenchCommand::Amcl { goals, trials, reps, json } => {

@@ -3,9 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use ferrobase::fetch::keypoints::KeypointConfig;
-use ferrobase::fetch::{Feedback, FetchConfig, VisitOrder};
+use ferrobase::fetch::{Feedback, FetchConfig, ObjectMatcher, VisitOrder};
 use ferrobase::mack::Knowledge;
-use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, RgbdMatcher};
+use ferrobase::perception::ProposalConfig;
 use ferrobase::sim::fetch::{render_episode, run_episode, Episode};
 use ferrobase::sim::World;
 use serde_json::json;
@@ -37,6 +38,11 @@ pub struct FetchArgs {
     /// Knowledge file (default: the fetch knowledge in the vision cache, built when absent).
     #[arg(long)]
     pub knowledge: Option<PathBuf>,
+    /// Region proposals: `rgbd` (objects standing on supports in the depth image plus coarse
+    /// windows, each box embedded at the network's input size) or `windows` (sliding windows
+    /// RoI-pooled from one backbone pass per view).
+    #[arg(long, value_enum, default_value_t = Proposer::Rgbd)]
+    pub proposer: Proposer,
     /// Mission time limit, simulated seconds.
     #[arg(long, default_value_t = 900.0)]
     pub time_limit: f64,
@@ -112,10 +118,58 @@ pub fn encoder() -> Result<CnnEncoder> {
 }
 
 /// The knowledge at `path`, or the default fetch knowledge (built when absent or stale).
-pub fn knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
+pub fn knowledge<E: ferrobase::mack::RegionEncoder>(enc: &E, path: &Option<PathBuf>) -> Result<Knowledge> {
     match path {
         Some(p) => Ok(Knowledge::load(p)?),
         None => super::mack::fetch_knowledge(enc),
+    }
+}
+
+/// The region pipeline a fetch matches with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Proposer {
+    /// RGB-D object proposals and coarse windows, each box embedded at the network's input size.
+    Rgbd,
+    /// Sliding windows RoI-pooled from one backbone pass per view (crop-then-match for small words).
+    Windows,
+}
+
+impl Proposer {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Proposer::Rgbd => "rgbd",
+            Proposer::Windows => "windows",
+        }
+    }
+}
+
+/// Runs `f` with the knowledge and the matcher of a pipeline (the knowledge at `path`, or the
+/// pipeline's default fetch knowledge).
+pub fn with_matcher<R>(
+    proposer: Proposer,
+    path: &Option<PathBuf>,
+    f: impl FnOnce(&Knowledge, &dyn ObjectMatcher) -> Result<R>,
+) -> Result<R> {
+    match proposer {
+        Proposer::Windows => {
+            let enc = encoder()?;
+            let k = knowledge(&enc, path)?;
+            let windows = super::mack::image_proposer(&enc);
+            let m = Matcher::new(&enc, &windows, &k, MatchConfig::default())?;
+            f(&k, &m)
+        }
+        Proposer::Rgbd => {
+            let enc = super::mack::crop_encoder()?;
+            let k = knowledge(&enc, path)?;
+            let windows = super::mack::image_proposer(&enc);
+            let m = RgbdMatcher {
+                matcher: Matcher::new(&enc, &windows, &k, MatchConfig::default())?,
+                proposals: ProposalConfig::default(),
+            };
+            f(&k, &m)
+        }
     }
 }
 
@@ -144,12 +198,10 @@ pub fn fetch(a: &FetchArgs) -> Result<()> {
             _ => bail!("--start {s}: expected three finite numbers x,y,yaw"),
         }
     }
-    let enc = encoder()?;
-    let k = knowledge(&enc, &a.knowledge)?;
-    let proposer = SlidingWindows::default();
-    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
     let mut fb = print_feedback(false);
-    let ep = run_episode(world, a.seed, &a.command, &k, &matcher, &cfg, 1.0, &mut fb)?;
+    let ep = with_matcher(a.proposer, &a.knowledge, |k, matcher| {
+        Ok(run_episode(world, a.seed, &a.command, k, matcher, &cfg, 1.0, &mut fb)?)
+    })?;
     if let Some(png) = &a.png {
         write_png(&a.world, a.seed, &ep, png)?;
     }
@@ -245,9 +297,12 @@ pub struct BenchFetchArgs {
     /// First seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Knowledge file (default: the fetch knowledge).
+    /// Knowledge file (default: the fetch knowledge of the pipeline).
     #[arg(long)]
     pub knowledge: Option<PathBuf>,
+    /// Region pipelines, comma separated (`rgbd`, `windows`): each runs the same episodes.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "rgbd")]
+    pub proposer: Vec<Proposer>,
     /// JSON rows on stdout.
     #[arg(long)]
     pub json: bool,
@@ -314,18 +369,81 @@ fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
     bail!("no free start pose found in {}", world.path.display())
 }
 
-/// `ferrobase bench fetch`: SR, APL, SPL and time per density and optimisation setting (the paper's
-/// Table 5 layout) and per object (Table 7 layout).
+/// The cause of a failed episode, in a few words (`None`: success).
+pub fn failure_cause(ep: &Episode) -> Option<&'static str> {
+    let f = ep.failure.as_deref()?;
+    Some(if f.contains("collisions") {
+        "collision"
+    } else if f.starts_with("ended ") {
+        "wrong object or place"
+    } else if f.starts_with("time limit") {
+        "time limit"
+    } else if f.contains("not found") {
+        "not found"
+    } else if f.starts_with("no '") {
+        "not in the world"
+    } else {
+        "other"
+    })
+}
+
+/// `ferrobase bench fetch`: SR, APL, SPL and time per region pipeline, density and optimisation
+/// setting (the paper's Table 5 layout), per object (Table 7 layout) and per failure cause.
 pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
     let densities: Vec<(String, (f64, f64))> =
         a.densities.split(',').map(|d| parse_density(d).map(|r| (d.trim().to_string(), r))).collect::<Result<_>>()?;
-    let enc = encoder()?;
-    let k = knowledge(&enc, &a.knowledge)?;
-    let proposer = SlidingWindows::default();
-    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
     let mut rows = Vec::new();
-    let mut per_object: std::collections::BTreeMap<String, Vec<Episode>> = Default::default();
-    let mut human = String::from("world            density   opt   n    SR      APL (m)  SPL     time (s)\n");
+    let mut objects = Vec::new();
+    let mut causes = Vec::new();
+    let mut human = String::from("proposer world            density   opt   n    SR      APL (m)  SPL     time (s)  wall/ep (s)\n");
+    let mut per_object: std::collections::BTreeMap<(Proposer, String), Vec<Episode>> = Default::default();
+    for &proposer in &a.proposer {
+        with_matcher(proposer, &a.knowledge, |k, matcher| {
+            bench_pipeline(a, proposer, &densities, k, matcher, &mut human, &mut rows, &mut per_object)
+        })?;
+    }
+    human.push_str("\nproposer object           n    SR      SPL\n");
+    for ((p, o), eps) in &per_object {
+        let s = score(&eps.iter().collect::<Vec<_>>());
+        human.push_str(&format!("{:<8} {o:<16} {:<4} {:>5.1}%  {:>6.3}\n", p.name(), s.n, s.sr * 100.0, s.spl));
+        objects.push(json!({"proposer": p, "object": o, "episodes": s.n, "sr": s.sr, "spl": s.spl}));
+    }
+    human.push_str("\nproposer failure cause            episodes\n");
+    for &p in &a.proposer {
+        let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
+        for ((q, _), eps) in &per_object {
+            if *q == p {
+                for c in eps.iter().filter_map(failure_cause) {
+                    *by.entry(c).or_default() += 1;
+                }
+            }
+        }
+        for (c, n) in by {
+            human.push_str(&format!("{:<8} {c:<24} {n}\n", p.name()));
+            causes.push(json!({"proposer": p, "cause": c, "episodes": n}));
+        }
+    }
+    if a.json {
+        eprintln!("{human}");
+        println!("{}", json!({"settings": rows, "objects": objects, "failures": causes}));
+    } else {
+        println!("{human}");
+    }
+    Ok(())
+}
+
+/// The episodes of one pipeline: every world, density and optimisation setting.
+#[allow(clippy::too_many_arguments)] // the bench's accumulators, one each
+fn bench_pipeline(
+    a: &BenchFetchArgs,
+    proposer: Proposer,
+    densities: &[(String, (f64, f64))],
+    k: &Knowledge,
+    matcher: &dyn ObjectMatcher,
+    human: &mut String,
+    rows: &mut Vec<serde_json::Value>,
+    per_object: &mut std::collections::BTreeMap<(Proposer, String), Vec<Episode>>,
+) -> Result<()> {
     for wpath in a.worlds.split(',').map(|s| PathBuf::from(s.trim())) {
         let world = World::load(&wpath)?;
         // Every object of the knowledge's vocabulary, with the room it is in: an episode asks for
@@ -347,7 +465,7 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
         if targets.is_empty() {
             bail!("{}: no object of the knowledge's vocabulary in a room of the world", wpath.display());
         }
-        for (dname, d) in &densities {
+        for (dname, d) in densities {
             for optimize in [true, false] {
                 if !optimize && a.optimized_only {
                     continue;
@@ -363,9 +481,10 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
                     let text = format!("find {article} {label} in the {room}");
                     let mut quiet = print_feedback(true);
                     let start = w.start;
-                    let ep = run_episode(w, seed, &text, &k, &matcher, &cfg, 1.0, &mut quiet)?;
+                    let ep = run_episode(w, seed, &text, k, matcher, &cfg, 1.0, &mut quiet)?;
                     eprintln!(
-                        "{} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                        "{} {} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                        proposer.name(),
                         wpath.display(),
                         start[0],
                         start[1],
@@ -379,8 +498,10 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
                     eps.push(ep);
                 }
                 let s = score(&eps.iter().collect::<Vec<_>>());
+                let wall = eps.iter().map(|e| e.wall_s).sum::<f64>() / eps.len().max(1) as f64;
                 human.push_str(&format!(
-                    "{:<16} {:<9} {:<5} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}\n",
+                    "{:<8} {:<16} {:<9} {:<5} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}  {:>9.1}\n",
+                    proposer.name(),
                     wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
                     dname,
                     if optimize { "yes" } else { "no" },
@@ -388,27 +509,15 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
                     s.sr * 100.0,
                     s.apl,
                     s.spl,
-                    s.time_s
+                    s.time_s,
+                    wall
                 ));
-                rows.push(json!({"world": wpath, "density": dname, "optimized": optimize, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s}));
+                rows.push(json!({"proposer": proposer, "world": wpath, "density": dname, "optimized": optimize, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s, "wall_s_per_episode": wall}));
                 for ep in eps {
-                    per_object.entry(ep.report.object.clone()).or_default().push(ep);
+                    per_object.entry((proposer, ep.report.object.clone())).or_default().push(ep);
                 }
             }
         }
-    }
-    human.push_str("\nobject           n    SR      SPL\n");
-    let mut objects = Vec::new();
-    for (o, eps) in &per_object {
-        let s = score(&eps.iter().collect::<Vec<_>>());
-        human.push_str(&format!("{o:<16} {:<4} {:>5.1}%  {:>6.3}\n", s.n, s.sr * 100.0, s.spl));
-        objects.push(json!({"object": o, "episodes": s.n, "sr": s.sr, "spl": s.spl}));
-    }
-    if a.json {
-        eprintln!("{human}");
-        println!("{}", json!({"settings": rows, "objects": objects}));
-    } else {
-        println!("{human}");
     }
     Ok(())
 }

@@ -6,7 +6,8 @@ use ferrobase::mack::read_boxes;
 use ferrobase::mack::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
 use ferrobase::mack::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
 use ferrobase::mack::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
-use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::mack::{CnnEncoder, CropEncoder, MatchConfig, Matcher, RegionEncoder, RgbdMatcher, SlidingWindows};
+use ferrobase::perception::ProposalConfig;
 use ferrobase::vision::default_weights;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -50,6 +51,10 @@ pub enum MackCommand {
         /// Encode boxes only from the full image (no zoomed view per box).
         #[arg(long)]
         no_crop_views: bool,
+        /// Region encoder: `roi` (one pass per image, RoI pooling) or `crop` (each box cut out at
+        /// the network's input size; `--set fetch` only).
+        #[arg(long, default_value = "roi", value_parser = ["roi", "crop"])]
+        encoder: String,
         /// Rebuild the default knowledge even if it exists.
         #[arg(long)]
         force: bool,
@@ -132,8 +137,34 @@ fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
 }
 
 /// Whether a fetch knowledge file matches this encoder and the shipped CSVs.
-pub fn is_current_fetch(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
-    Ok(k.encoder == ferrobase::mack::RegionEncoder::info(enc) && k.source == fetch_source()?)
+pub fn is_current_fetch<E: RegionEncoder>(k: &Knowledge, enc: &E) -> Result<bool> {
+    Ok(k.encoder == enc.info() && k.source == fetch_source()?)
+}
+
+/// The crop encoder (each box embedded at the network's input size) from the vision cache.
+pub fn crop_encoder() -> Result<CropEncoder> {
+    CropEncoder::load(&default_weights(), CropEncoder::DEFAULT_INPUT, CropEncoder::DEFAULT_CONTEXT)
+        .with_context(|| format!("loading {} (run scripts/setup.sh to fetch it)", default_weights().display()))
+}
+
+/// Where the fetch knowledge of an encoder lives: the RoI encoder's at the default path, the crop
+/// encoder's beside it (`fetch-knowledge-crop.json`).
+pub fn fetch_knowledge_path<E: RegionEncoder>(enc: &E) -> PathBuf {
+    if enc.crops_boxes() {
+        default_fetch_knowledge_path().with_file_name("fetch-knowledge-crop.json")
+    } else {
+        default_fetch_knowledge_path()
+    }
+}
+
+/// The image-only proposer that goes with an encoder: every sliding window for RoI pooling, the
+/// coarse ones for an encoder that runs the backbone per box.
+pub fn image_proposer<E: RegionEncoder>(enc: &E) -> SlidingWindows {
+    if enc.crops_boxes() {
+        SlidingWindows::coarse()
+    } else {
+        SlidingWindows::default()
+    }
 }
 
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
@@ -156,15 +187,21 @@ fn fetch_source() -> Result<String> {
     Ok(format!("{} + sim calibration {h:016x}", fetch_fingerprint(&ferrobase::mack::data_dir())?))
 }
 
-/// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator.
-fn build_and_calibrate_fetch(enc: &CnnEncoder, out: &Path, margin: f32) -> Result<(Knowledge, BuildStats)> {
-    let work = ferrobase::vision::vision_dir().join("fetch-build");
-    let (mut k, stats) = build_fetch_knowledge(enc, &work, out, margin)?;
+/// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator (with
+/// RGB-D proposals for an encoder that crops boxes, as its fetches match).
+fn build_and_calibrate_fetch<E: RegionEncoder>(enc: &E, out: &Path, margin: f32) -> Result<(Knowledge, BuildStats)> {
+    let work = ferrobase::vision::vision_dir().join(if enc.crops_boxes() { "fetch-build-crop" } else { "fetch-build" });
+    let proposer = image_proposer(enc);
+    let (mut k, stats) = build_fetch_knowledge(enc, &proposer, &work, out, margin)?;
     let world = ferrobase::sim::World::load(&calibration_world())?;
     let cal = {
-        let proposer = SlidingWindows::default();
         let m = Matcher::new(enc, &proposer, &k, MatchConfig::default())?;
-        ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
+        if enc.crops_boxes() {
+            let m = RgbdMatcher { matcher: m, proposals: ProposalConfig::default() };
+            ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
+        } else {
+            ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
+        }
     };
     for c in &cal {
         if let Some(e) = k.entries.iter_mut().find(|e| e.name == c.word) {
@@ -182,9 +219,9 @@ fn build_and_calibrate_fetch(enc: &CnnEncoder, out: &Path, margin: f32) -> Resul
     Ok((k, stats))
 }
 
-/// The default fetch knowledge, built (and saved) when absent or stale.
-pub fn fetch_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
-    let out = default_fetch_knowledge_path();
+/// The default fetch knowledge of an encoder, built (and saved) when absent or stale.
+pub fn fetch_knowledge<E: RegionEncoder>(enc: &E) -> Result<Knowledge> {
+    let out = fetch_knowledge_path(enc);
     if out.is_file() {
         if let Ok(k) = Knowledge::load(&out) {
             if is_current_fetch(&k, enc)? {
@@ -212,24 +249,39 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             calib_images,
             margin,
             no_crop_views,
+            encoder: which,
             force,
             json,
         } => {
-            let enc = encoder()?;
             let t = Instant::now();
+            if which == "crop" && !(boxes.is_none() && set == "fetch") {
+                bail!("--encoder crop builds the fetch knowledge only (--set fetch)");
+            }
+            let enc = encoder()?;
             let (k, stats, out) = match boxes {
                 None if set == "fetch" => {
-                    let out = out.unwrap_or_else(default_fetch_knowledge_path);
+                    let crop = if which == "crop" { Some(crop_encoder()?) } else { None };
+                    let out = out.unwrap_or_else(|| match &crop {
+                        Some(c) => fetch_knowledge_path(c),
+                        None => fetch_knowledge_path(&enc),
+                    });
                     if out.is_file() && !force {
                         if let Ok(k) = Knowledge::load(&out) {
-                            if is_current_fetch(&k, &enc)? {
+                            let current = match &crop {
+                                Some(c) => is_current_fetch(&k, c)?,
+                                None => is_current_fetch(&k, &enc)?,
+                            };
+                            if current {
                                 eprintln!("mack build: {} is up to date (--force rebuilds)", out.display());
                                 return Ok(());
                             }
                         }
                     }
                     eprintln!("mack build: building the fetch knowledge into {}", out.display());
-                    let (k, stats) = build_and_calibrate_fetch(&enc, &out, margin)?;
+                    let (k, stats) = match &crop {
+                        Some(c) => build_and_calibrate_fetch(c, &out, margin)?,
+                        None => build_and_calibrate_fetch(&enc, &out, margin)?,
+                    };
                     (k, stats, out)
                 }
                 None => {

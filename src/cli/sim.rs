@@ -234,6 +234,7 @@ pub(crate) fn demo(seed: u64, png: PathBuf, json: bool) -> Result<()> {
         order: "euclidean".into(),
         looks: 6,
         knowledge: None,
+        proposer: super::fetch::Proposer::Rgbd,
         time_limit: 900.0,
         start: None,
         png: Some(PathBuf::from("demo-fetch.png")),

@@ -4,7 +4,7 @@
 
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
-use crate::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, Zoom};
+use crate::mack::{MackError, MatchResult, Matcher, RegionEncoder, RegionProposer, RgbdMatcher, Zoom};
 use crate::perception::RgbdCapture;
 use crate::planning::CancelToken;
 use image::RgbImage;
@@ -59,6 +59,17 @@ pub trait ObjectMatcher {
     fn zoom(&self, _word: &str, _img: &RgbImage, _bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
         Ok(None)
     }
+
+    /// Matches a word on an RGB-D frame (by default on its colour image alone; a matcher with
+    /// RGB-D proposals uses the depth too).
+    fn match_capture(&self, word: &str, cap: &RgbdCapture) -> Result<MatchResult, MackError> {
+        self.match_word(word, &cap.color)
+    }
+
+    /// Several words on an RGB-D frame (by default [`ObjectMatcher::match_words`] on its colour).
+    fn match_words_capture(&self, words: &[&str], cap: &RgbdCapture) -> Result<Vec<MatchResult>, MackError> {
+        self.match_words(words, &cap.color)
+    }
 }
 
 impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
@@ -72,5 +83,27 @@ impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for Matcher<'_, E, P> {
 
     fn zoom(&self, word: &str, img: &RgbImage, bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
         Matcher::zoom(self, word, img, bbox).map(Some)
+    }
+}
+
+impl<E: RegionEncoder, P: RegionProposer> ObjectMatcher for RgbdMatcher<'_, E, P> {
+    fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
+        self.matcher.match_word(word, img)
+    }
+
+    fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
+        self.matcher.match_words(words, img)
+    }
+
+    fn zoom(&self, word: &str, img: &RgbImage, bbox: [f32; 4]) -> Result<Option<Zoom>, MackError> {
+        self.matcher.zoom(word, img, bbox).map(Some)
+    }
+
+    fn match_capture(&self, word: &str, cap: &RgbdCapture) -> Result<MatchResult, MackError> {
+        RgbdMatcher::match_capture(self, word, cap)
+    }
+
+    fn match_words_capture(&self, words: &[&str], cap: &RgbdCapture) -> Result<Vec<MatchResult>, MackError> {
+        RgbdMatcher::match_words_capture(self, words, cap)
     }
 }

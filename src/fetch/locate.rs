@@ -110,7 +110,7 @@ pub(crate) fn relocate(
     cfg: &FetchConfig,
 ) -> Option<Located> {
     let cap = env.capture().ok()?;
-    let m = matcher.match_word(object, &cap.color).ok()?;
+    let m = matcher.match_capture(object, &cap).ok()?;
     if !m.matched {
         return None;
     }

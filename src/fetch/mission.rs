@@ -277,7 +277,7 @@ impl Mission<'_, '_> {
                 return Ok(None);
             }
         };
-        let m = match self.matcher.match_word(&self.object, &cap.color) {
+        let m = match self.matcher.match_capture(&self.object, &cap) {
             Ok(m) => m,
             Err(e) => {
                 self.run.say(Stage::Match, Some(k), None, format!("matching failed: {e}"));

@@ -102,14 +102,18 @@ struct Acc {
     label: String,
 }
 
-/// Region vectors of one box: from the full-image features and, optionally, from a crop around it.
+/// Region vectors of one box: from the full-image features and, optionally, from a crop around it;
+/// for an encoder that crops every box itself ([`RegionEncoder::crops_boxes`]), its one embedding.
 fn box_vectors<E: RegionEncoder>(
     enc: &E,
     img: &image::RgbImage,
-    full: &ImageFeatures,
+    full: Option<&ImageFeatures>,
     bpx: [f32; 4],
     crop_view: bool,
 ) -> Result<Vec<Vec<f32>>, MackError> {
+    let Some(full) = full else {
+        return enc.embed(img, &[bpx]);
+    };
     let mut out = vec![full.region(bpx)?];
     if crop_view {
         let (w, h) = (img.width() as f32, img.height() as f32);
@@ -151,10 +155,13 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
         let path = find_image(&cfg.images, &id)
             .ok_or_else(|| BuildError::MissingImage(id.clone(), cfg.images.display().to_string()))?;
         let img = open_rgb(&path)?;
-        let feats = enc.encode(&img)?;
+        let feats = if enc.crops_boxes() && !cfg.center { None } else { Some(enc.encode(&img)?) };
         images += 1;
         for b in proposer.propose(img.width(), img.height()).into_iter().filter(|_| cfg.center) {
-            let v = feats.region(b)?;
+            let v = match &feats {
+                Some(f) => f.region(b)?,
+                None => continue,
+            };
             center.iter_mut().zip(&v).for_each(|(c, x)| *c += *x as f64);
             center_n += 1;
         }
@@ -180,7 +187,7 @@ pub fn build<E: RegionEncoder>(enc: &E, cfg: &BuildConfig) -> Result<(Knowledge,
                 label: r.label.clone(),
             });
             let per = sums.entry((key.clone(), id.clone())).or_insert_with(|| (vec![0.0; dim], 0));
-            for v in box_vectors(enc, &img, &feats, bpx, cfg.crop_views)? {
+            for v in box_vectors(enc, &img, feats.as_ref().filter(|_| !enc.crops_boxes()), bpx, cfg.crop_views)? {
                 a.sum.iter_mut().zip(&v).for_each(|(s, x)| *s += *x as f64);
                 a.regions += 1;
                 per.0.iter_mut().zip(&v).for_each(|(s, x)| *s += *x as f64);

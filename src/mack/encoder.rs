@@ -46,6 +46,9 @@ pub enum MackError {
     /// A knowledge file could not be used.
     #[error("{0}")]
     Knowledge(String),
+    /// The RGB-D proposer could not read a frame.
+    #[error(transparent)]
+    Proposals(#[from] crate::perception::ProposalError),
     /// The encoder could not be loaded.
     #[error(transparent)]
     Model(#[from] crate::vision::efficientnet::ModelError),
@@ -187,6 +190,22 @@ pub trait RegionEncoder {
     fn info(&self) -> EncoderInfo;
     /// One backbone pass over the image.
     fn encode(&self, img: &RgbImage) -> Result<ImageFeatures, MackError>;
+    /// Unit-norm embeddings of boxes of one image, in order. By default one [`RegionEncoder::encode`]
+    /// pass and RoI average pooling of each box.
+    fn embed(&self, img: &RgbImage, boxes: &[BoxPx]) -> Result<Vec<Vec<f32>>, MackError> {
+        let f = self.encode(img)?;
+        boxes.iter().map(|&b| f.region(b)).collect()
+    }
+    /// The plain (not normalised) mean feature of one box, as [`RegionEncoder::embed`] pools it
+    /// (the classifier head reads it). By default from one [`RegionEncoder::encode`] pass.
+    fn embed_mean(&self, img: &RgbImage, b: BoxPx) -> Result<Vec<f32>, MackError> {
+        self.encode(img)?.region_mean(b)
+    }
+    /// Whether [`RegionEncoder::embed`] cuts each box out at the network's input size (then every
+    /// box costs a backbone pass, and crop-then-match's views repeat what each box's crop does).
+    fn crops_boxes(&self) -> bool {
+        false
+    }
     /// The backbone's class distribution (softmax of its classifier) for a region vector, if the
     /// encoder has a classifier head; [`super::Matcher::zoom`] uses it to tell look-alikes apart.
     fn class_distribution(&self, _region: &[f32]) -> Option<Vec<f32>> {

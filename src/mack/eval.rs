@@ -3,7 +3,7 @@
 //! similarity), with the category's δ; and the shipped evaluation set with its default knowledge.
 
 use super::build::{build, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats};
-use super::encoder::{CnnEncoder, MackError, RegionEncoder};
+use super::encoder::{MackError, RegionEncoder};
 use super::knowledge::{calibrate, Knowledge, Vocabulary};
 use super::matcher::{MatchConfig, Matcher};
 use super::openimages::{file_records, read_boxes, BoxRow, CsvError};
@@ -233,8 +233,8 @@ pub fn default_knowledge_path() -> PathBuf {
 
 /// Builds the default knowledge from the shipped set's train split, calibrated (δ) on its eval
 /// split, and saves it; returns it with the build's statistics.
-pub fn build_default<P: RegionProposer>(
-    enc: &CnnEncoder,
+pub fn build_default<E: RegionEncoder, P: RegionProposer>(
+    enc: &E,
     proposer: &P,
     out: &Path,
 ) -> Result<(Knowledge, BuildStats), EvalError> {

@@ -2,7 +2,7 @@
 //! cosine similarity (eq. 2), `S_max` over the regions (eq. 3), `S_M = [S_max ≥ δ]` (eq. 4), and
 //! crop-then-match for small objects.
 
-use super::encoder::{bhattacharyya, cosine, normalise, BoxPx, ImageFeatures, MackError, RegionEncoder};
+use super::encoder::{bhattacharyya, cosine, normalise, BoxPx, MackError, RegionEncoder};
 use super::knowledge::{Entry, Knowledge};
 use super::proposals::{crop_views, nms, uncrop, zoom_view, RegionProposer, Scored};
 use image::RgbImage;
@@ -43,11 +43,11 @@ impl Default for MatchConfig {
     }
 }
 
-/// Scores every proposal of one encoded image against a prototype, keeps the best `max` after NMS.
-/// `key` is the (centred, normalised) prototype, `center` what is subtracted from each region
-/// vector first (empty: nothing).
-pub fn score_regions(
-    feats: &ImageFeatures,
+/// Scores region vectors (one per proposal, from [`RegionEncoder::embed`]) against a prototype,
+/// keeps the best `max` after NMS. `key` is the (centred, normalised) prototype, `center` what is
+/// subtracted from each region vector first (empty: nothing).
+pub fn score_vectors(
+    vectors: &[Vec<f32>],
     proposals: &[BoxPx],
     key: &[f32],
     center: &[f32],
@@ -55,15 +55,29 @@ pub fn score_regions(
     nms_iou: f32,
 ) -> Result<Vec<Scored>, MackError> {
     let mut scored = Vec::with_capacity(proposals.len());
-    for &b in proposals {
-        let mut f = feats.region(b)?;
-        if !center.is_empty() {
-            f.iter_mut().zip(center).for_each(|(x, c)| *x -= c);
+    for (v, &b) in vectors.iter().zip(proposals) {
+        let score = if center.is_empty() {
+            cosine(v, key)
+        } else {
+            let mut f: Vec<f32> = v.iter().zip(center).map(|(x, c)| x - c).collect();
             normalise(&mut f)?;
-        }
-        scored.push(Scored { bbox: b, score: cosine(&f, key) });
+            cosine(&f, key)
+        };
+        scored.push(Scored { bbox: b, score });
     }
     Ok(nms(scored, max, nms_iou))
+}
+
+/// The boxes of a view: the proposer's, and in the full view (`extra_in_view`) the extra ones
+/// (another proposer's, e.g. RGB-D), deduplicated.
+fn view_boxes<P: RegionProposer>(proposer: &P, w: u32, h: u32, extra: &[BoxPx]) -> Vec<BoxPx> {
+    let mut props = proposer.propose(w, h);
+    for &b in extra {
+        if !props.contains(&b) {
+            props.push(b);
+        }
+    }
+    props
 }
 
 /// Matcher: an encoder, a proposer and knowledge.
@@ -111,26 +125,45 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             .ok_or_else(|| MackError::Knowledge(format!("'{}' is not in this matcher's knowledge", e.name)))
     }
 
-    /// Whether a word is matched with crop-then-match under these settings.
+    /// Whether a word is matched with crop-then-match under these settings: words marked small,
+    /// or every word with `crop_all`; never with `no_crop`. An encoder that crops every box to its
+    /// input size ([`RegionEncoder::crops_boxes`]) already looks at each proposal at the network's
+    /// scale, so it crops only with `crop_all`.
     pub fn crops_for(&self, e: &Entry) -> bool {
-        !self.cfg.no_crop && (self.cfg.crop_all || e.small)
+        !self.cfg.no_crop && (self.cfg.crop_all || (e.small && !self.encoder.crops_boxes()))
     }
 
     /// Matches `word` against an image (eq. 2–4), with crop-then-match when configured.
     pub fn match_word(&self, word: &str, img: &RgbImage) -> Result<MatchResult, MackError> {
+        self.match_word_with(word, img, &[])
+    }
+
+    /// [`Matcher::match_word`] with extra proposals (boxes of the full image, e.g. from RGB-D)
+    /// scored beside the proposer's; NMS runs over all of them together.
+    pub fn match_word_with(&self, word: &str, img: &RgbImage, extra: &[BoxPx]) -> Result<MatchResult, MackError> {
         let e = self.knowledge.lookup(word)?;
         let views: Vec<[u32; 4]> = if self.crops_for(e) {
             crop_views(img.width(), img.height()).to_vec()
         } else {
             vec![[0, 0, img.width(), img.height()]]
         };
-        self.match_views(e, img, &views)
+        self.match_views_with(e, img, &views, extra)
     }
 
     /// Matches several words against one image, encoding each view once (the full image, and the
     /// six crop views if any of the words is matched with crop-then-match); each word's result is
     /// what [`Matcher::match_word`] gives for it.
     pub fn match_words(&self, words: &[&str], img: &RgbImage) -> Result<Vec<MatchResult>, MackError> {
+        self.match_words_with(words, img, &[])
+    }
+
+    /// [`Matcher::match_words`] with extra proposals of the full image ([`Matcher::match_word_with`]).
+    pub fn match_words_with(
+        &self,
+        words: &[&str],
+        img: &RgbImage,
+        extra: &[BoxPx],
+    ) -> Result<Vec<MatchResult>, MackError> {
         if img.width() == 0 || img.height() == 0 {
             return Err(MackError::BadImage { what: "with no pixels".into() });
         }
@@ -146,14 +179,14 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             let crop =
                 (v != full).then(|| image::imageops::crop_imm(img, v[0], v[1], v[2] - v[0], v[3] - v[1]).to_image());
             let view = crop.as_ref().unwrap_or(img);
-            let feats = self.encoder.encode(view)?;
-            let props = self.proposer.propose(view.width(), view.height());
+            let props = view_boxes(self.proposer, view.width(), view.height(), if v == full { extra } else { &[] });
+            let vectors = self.encoder.embed(view, &props)?;
             for (j, &i) in idx.iter().enumerate() {
                 if v != full && !self.crops_for(&self.knowledge.entries[i]) {
                     continue;
                 }
-                let scored = score_regions(
-                    &feats,
+                let scored = score_vectors(
+                    &vectors,
                     &props,
                     &self.keys[i],
                     &self.knowledge.center,
@@ -183,6 +216,17 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
 
     /// Matches an entry over the given views, keeping the best regions of all.
     pub fn match_views(&self, e: &Entry, img: &RgbImage, views: &[[u32; 4]]) -> Result<MatchResult, MackError> {
+        self.match_views_with(e, img, views, &[])
+    }
+
+    /// [`Matcher::match_views`] with extra proposals of the full image.
+    fn match_views_with(
+        &self,
+        e: &Entry,
+        img: &RgbImage,
+        views: &[[u32; 4]],
+        extra: &[BoxPx],
+    ) -> Result<MatchResult, MackError> {
         if img.width() == 0 || img.height() == 0 {
             return Err(MackError::BadImage { what: "with no pixels".into() });
         }
@@ -194,11 +238,12 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
                 Some(image::imageops::crop_imm(img, v[0], v[1], v[2] - v[0], v[3] - v[1]).to_image())
             };
             let view = crop.as_ref().unwrap_or(img);
-            let feats = self.encoder.encode(view)?;
-            let props = self.proposer.propose(view.width(), view.height());
+            let is_full = crop.is_none();
+            let props = view_boxes(self.proposer, view.width(), view.height(), if is_full { extra } else { &[] });
+            let vectors = self.encoder.embed(view, &props)?;
             let key = self.keys[self.entry_index(e)?].as_slice();
             let scored =
-                score_regions(&feats, &props, key, &self.knowledge.center, self.cfg.max_regions, self.cfg.nms_iou)?;
+                score_vectors(&vectors, &props, key, &self.knowledge.center, self.cfg.max_regions, self.cfg.nms_iou)?;
             all.extend(scored.into_iter().map(|s| Scored { bbox: uncrop(s.bbox, v), score: s.score }));
         }
         let regions = nms(all, self.cfg.max_regions, self.cfg.nms_iou);
@@ -224,7 +269,6 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         let view = zoom_view(img.width(), img.height(), bbox)
             .ok_or_else(|| MackError::BadImage { what: format!("has no view around the box {bbox:?}") })?;
         let crop = image::imageops::crop_imm(img, view[0], view[1], view[2] - view[0], view[3] - view[1]).to_image();
-        let feats = self.encoder.encode(&crop)?;
         let (ox, oy) = (view[0] as f32, view[1] as f32);
         let local = [
             (bbox[0] - ox).max(0.0),
@@ -232,8 +276,15 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
             (bbox[2] - ox).min(crop.width() as f32),
             (bbox[3] - oy).min(crop.height() as f32),
         ];
-        let best = Scored { bbox: local, score: 0.0 };
-        let mut f = feats.region(best.bbox)?;
+        // The region's plain mean feature, in the knowledge's space: an encoder that crops boxes
+        // embeds the box its own way; otherwise the zoomed view is encoded alone.
+        let raw = if self.encoder.crops_boxes() {
+            self.encoder.embed_mean(img, bbox)?
+        } else {
+            self.encoder.encode(&crop)?.region_mean(local)?
+        };
+        let mut f = raw.clone();
+        normalise(&mut f)?;
         if !self.knowledge.center.is_empty() {
             f.iter_mut().zip(&self.knowledge.center).for_each(|(x, c)| *x -= c);
         }
@@ -242,7 +293,6 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
         // Look-alikes share most of the embedding; the classifier's distribution separates them
         // where the encoder has one (prototypes are unit vectors: they are scaled to the region's
         // feature norm first), the embedding's cosine otherwise.
-        let raw = feats.region_mean(best.bbox)?;
         let norm = raw.iter().map(|x| x * x).sum::<f32>().sqrt();
         let classes: Option<(Vec<f32>, Vec<Vec<f32>>)> = self.encoder.class_distribution(&raw).and_then(|p| {
             let qs: Option<Vec<Vec<f32>>> = self

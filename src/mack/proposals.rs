@@ -36,6 +36,15 @@ impl Default for SlidingWindows {
     }
 }
 
+impl SlidingWindows {
+    /// Few, coarse square windows (a fifth and two fifths of the shorter side, one window apart,
+    /// and the whole image): the image-only proposer beside RGB-D proposals for an encoder that
+    /// embeds each box with its own backbone pass (about 37 boxes on a 640 × 480 frame).
+    pub fn coarse() -> Self {
+        Self { scales: vec![0.2, 0.4], aspects: vec![1.0], step: 1.0 }
+    }
+}
+
 impl RegionProposer for SlidingWindows {
     fn propose(&self, w: u32, h: u32) -> Vec<BoxPx> {
         let (wf, hf) = (w as f32, h as f32);

@@ -6,12 +6,12 @@
 //! and real backgrounds (the box is the stamp's alpha bounding box), with the MACK build code.
 
 use super::build::{build, BuildConfig, BuildError, BuildStats};
-use super::encoder::{CnnEncoder, MackError};
+use super::encoder::{MackError, RegionEncoder};
 use super::eval::{EvalError, ShippedSet};
 use super::knowledge::{calibrate, Knowledge, Vocabulary};
 use super::matcher::{MatchConfig, Matcher};
 use super::openimages::{file_records, read_boxes, read_class_descriptions, CsvError};
-use super::proposals::SlidingWindows;
+use super::proposals::RegionProposer;
 use image::{Rgb, RgbImage, RgbaImage};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -326,10 +326,11 @@ pub fn fetch_fingerprint(data: &Path) -> Result<String, StampError> {
 /// Builds the fetch knowledge into `out`: every MACK photo's boxes plus the knowledge-split
 /// stamps composited on the `build` backgrounds (five placements each). δ = A@S_max − `margin`
 /// with A@S_max measured across photos (leave one photo out, see `cross_photo_samples`); a word
-/// seen in one photo only gets the mean δ of the others. Working files go to `work`
-/// (composites, merged CSVs).
-pub fn build_fetch_knowledge(
-    enc: &CnnEncoder,
+/// seen in one photo only gets the mean δ of the others, each match over `proposer`'s boxes.
+/// Working files go to `work` (composites, merged CSVs).
+pub fn build_fetch_knowledge<E: RegionEncoder, P: RegionProposer>(
+    enc: &E,
+    proposer: &P,
     work: &Path,
     out: &Path,
     margin: f32,
@@ -415,7 +416,7 @@ pub fn build_fetch_knowledge(
     };
     let (mut k, stats) = build(enc, &cfg)?;
     let calib_ids: Vec<String> = read_boxes(&calib_path)?.into_iter().map(|r| r.image_id).collect();
-    let samples = cross_photo_samples(enc, &k, &stats, &images, &catalogue, &calib_ids)?;
+    let samples = cross_photo_samples(enc, proposer, &k, &stats, &images, &catalogue, &calib_ids)?;
     calibrate(&mut k, margin, &samples);
     // Words seen in one photo only cannot be calibrated across photos: they get the mean δ of
     // those that can.
@@ -448,15 +449,15 @@ fn source_of(id: &str, catalogue: &PhotoCatalogue) -> String {
 /// each photo's calibration images (its composites on the `calibrate` backgrounds; a MACK photo
 /// itself) are matched against the prototype built without that photo, `normalise(Σ − Σ_photo)`.
 /// This is what a robot meets: a photo of the category the knowledge never saw.
-fn cross_photo_samples(
-    enc: &CnnEncoder,
+fn cross_photo_samples<E: RegionEncoder, P: RegionProposer>(
+    enc: &E,
+    proposer: &P,
     k: &Knowledge,
     stats: &BuildStats,
     images: &Path,
     catalogue: &PhotoCatalogue,
     calib_ids: &[String],
 ) -> Result<BTreeMap<String, Vec<f32>>, StampError> {
-    let proposer = SlidingWindows::default();
     let mut out: BTreeMap<String, Vec<f32>> = BTreeMap::new();
     for (ei, e) in k.entries.iter().enumerate() {
         let mut by_source: BTreeMap<String, (Vec<f64>, Vec<String>)> = BTreeMap::new();
@@ -480,7 +481,7 @@ fn cross_photo_samples(
             super::encoder::normalise(&mut proto)?;
             let mut held = k.clone();
             held.entries[ei].prototype = proto;
-            let m = Matcher::new(enc, &proposer, &held, MatchConfig::default())?;
+            let m = Matcher::new(enc, proposer, &held, MatchConfig::default())?;
             // Its calibration composites, or the MACK photo itself.
             let mut cal: Vec<String> =
                 calib_ids.iter().filter(|id| source_of(id, catalogue) == *src).cloned().collect();

@@ -433,7 +433,7 @@ pub fn calibrate_in_sim(
                 .filter_map(|q| k.lookup(&q.label).ok().map(|e| e.name.clone()))
                 .collect();
             let names: Vec<&str> = words.iter().map(String::as_str).collect();
-            for (w, m) in words.iter().zip(matcher.match_words(&names, &f.color)?) {
+            for (w, m) in words.iter().zip(matcher.match_words_capture(&names, &f)?) {
                 if shown.contains(w) {
                     present.entry(w.clone()).or_default().push(m.s_max);
                 } else {
