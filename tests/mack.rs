@@ -3,7 +3,9 @@
 //! shipped evaluation set. Needs the vision cache (`scripts/setup.sh` fetches it).
 
 use ferrobase::mack::{build, open_rgb, BuildConfig, Knowledge, Vocabulary};
-use ferrobase::mack::{normalise, CnnEncoder, MackError, MatchConfig, Matcher, RegionEncoder, SlidingWindows};
+use ferrobase::mack::{
+    normalise, CnnEncoder, CropEncoder, MackError, MatchConfig, Matcher, RegionEncoder, SlidingWindows,
+};
 use ferrobase::vision::{default_weights, photos_dir};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -88,6 +90,43 @@ fn knowledge_from_another_encoder_is_refused() {
     );
     let reloaded = Knowledge::load(&p).unwrap();
     assert_eq!(reloaded, k);
+}
+
+fn crop() -> &'static CropEncoder {
+    static E: OnceLock<CropEncoder> = OnceLock::new();
+    E.get_or_init(|| {
+        CropEncoder::load(&default_weights(), CropEncoder::DEFAULT_INPUT, CropEncoder::DEFAULT_CONTEXT)
+            .expect("run scripts/setup.sh")
+    })
+}
+
+#[test]
+fn crop_knowledge_is_built_as_queries_are_embedded_and_refused_by_the_other_encoder() {
+    let dir = tempfile::tempdir().unwrap();
+    let (kc, _) = build(crop(), &tiny_set(dir.path())).unwrap();
+    let (kr, _) = build(enc(), &tiny_set(dir.path())).unwrap();
+    // The prototype is the mean of the boxes embedded as a query's proposals are (eq. 1).
+    let img = open_rgb(&photos_dir().join("coffee.png")).unwrap();
+    let (w, h) = (img.width() as f32, img.height() as f32);
+    let boxes = [[0.1 * w, 0.05 * h, 0.9 * w, 0.95 * h], [0.3 * w, 0.2 * h, 0.7 * w, 0.6 * h]];
+    let v = crop().embed(&img, &boxes).unwrap();
+    let mut mean: Vec<f32> = v[0].iter().zip(&v[1]).map(|(x, y)| (x + y) / 2.0).collect();
+    normalise(&mut mean).unwrap();
+    let cup = kc.lookup("cup").unwrap();
+    let diff = cup.prototype.iter().zip(&mean).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert!(diff < 1e-5, "crop prototype differs from the mean of the crop embeddings by {diff}");
+    assert_ne!(kc.encoder, kr.encoder);
+    // Knowledge and encoder must agree, both ways.
+    let windows = SlidingWindows::coarse();
+    assert!(matches!(Matcher::new(enc(), &windows, &kc, MatchConfig::default()), Err(MackError::EncoderMismatch { .. })));
+    assert!(matches!(Matcher::new(crop(), &windows, &kr, MatchConfig::default()), Err(MackError::EncoderMismatch { .. })));
+    // Matching in the crop space: an extra proposal (the annotated box) is scored beside the
+    // windows, and the best region is at least as good as that box's own score.
+    let m = Matcher::new(crop(), &windows, &kc, MatchConfig::default()).unwrap();
+    let r = m.match_word_with("mug", &img, &boxes[..1]).unwrap();
+    let own = cup.prototype.iter().zip(&v[0]).map(|(a, b)| a * b).sum::<f32>();
+    assert!(r.s_max >= own - 1e-5, "S_max {} below the annotated box's {own}", r.s_max);
+    assert!(matches!(m.match_word_with("mug", &img, &[[f32::NAN, 0.0, 9.0, 9.0]]), Err(MackError::BadBox(_))));
 }
 
 #[test]

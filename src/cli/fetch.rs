@@ -300,6 +300,13 @@ pub struct BenchFetchArgs {
     /// Knowledge file (default: the fetch knowledge of the pipeline).
     #[arg(long)]
     pub knowledge: Option<PathBuf>,
+    /// Also this many commands without a room ("find a cup") per setting with optimisation.
+    #[arg(long, default_value_t = 6)]
+    pub no_room: usize,
+    /// Also this many absent-object episodes per setting with optimisation (an object asked for
+    /// in a room that has none; right when the mission ends "not found").
+    #[arg(long, default_value_t = 6)]
+    pub absent: usize,
     /// Region pipelines, comma separated (`rgbd`, `windows`): each runs the same episodes.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "rgbd")]
     pub proposer: Vec<Proposer>,
@@ -369,6 +376,11 @@ fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
     bail!("no free start pose found in {}", world.path.display())
 }
 
+/// An absent-object episode ended right: the mission said the object is not there.
+fn absent_right(ep: &Episode) -> bool {
+    !ep.report.success && ep.report.reason.contains("not found")
+}
+
 /// The cause of a failed episode, in a few words (`None`: success).
 pub fn failure_cause(ep: &Episode) -> Option<&'static str> {
     let f = ep.failure.as_deref()?;
@@ -387,15 +399,19 @@ pub fn failure_cause(ep: &Episode) -> Option<&'static str> {
     })
 }
 
-/// `ferrobase bench fetch`: SR, APL, SPL and time per region pipeline, density and optimisation
-/// setting (the paper's Table 5 layout), per object (Table 7 layout) and per failure cause.
+/// `ferrobase bench fetch`: SR, APL, SPL and time per region pipeline, density, optimisation
+/// setting and kind of command (the paper's Table 5 layout; commands with a room, without, and
+/// for an object the room does not have, whose "SR" is the share that ended "not found"), per
+/// object (Table 7 layout) and per failure cause.
 pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
     let densities: Vec<(String, (f64, f64))> =
         a.densities.split(',').map(|d| parse_density(d).map(|r| (d.trim().to_string(), r))).collect::<Result<_>>()?;
     let mut rows = Vec::new();
     let mut objects = Vec::new();
     let mut causes = Vec::new();
-    let mut human = String::from("proposer world            density   opt   n    SR      APL (m)  SPL     time (s)  wall/ep (s)\n");
+    let mut human = String::from(
+        "proposer world            density   opt   command  n    SR      APL (m)  SPL     time (s)  wall/ep (s)\n",
+    );
     let mut per_object: std::collections::BTreeMap<(Proposer, String), Vec<Episode>> = Default::default();
     for &proposer in &a.proposer {
         with_matcher(proposer, &a.knowledge, |k, matcher| {
@@ -465,56 +481,97 @@ fn bench_pipeline(
         if targets.is_empty() {
             bail!("{}: no object of the knowledge's vocabulary in a room of the world", wpath.display());
         }
+        // Absent-object commands: a word of the world asked for in a room without it.
+        let mut absent: Vec<(String, String)> = Vec::new();
+        for (label, _) in &targets {
+            for r in &world.rooms {
+                let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
+                let there = world.objects.iter().any(|o| {
+                    k.lookup(&o.label).ok().map(|e| &e.name) == k.lookup(label).ok().map(|e| &e.name)
+                        && ferrobase::geometry::point_in_polygon(&poly, o.position[0], o.position[1])
+                });
+                if !there && !absent.iter().any(|a| a.0 == *label && a.1 == r.name) {
+                    absent.push((label.clone(), r.name.clone()));
+                }
+            }
+        }
         for (dname, d) in densities {
             for optimize in [true, false] {
                 if !optimize && a.optimized_only {
                     continue;
                 }
-                let mut eps = Vec::new();
-                for i in 0..a.episodes {
-                    let seed = a.seed + i as u64;
-                    let (label, room) = &targets[i % targets.len()];
-                    let mut w = world.clone();
-                    w.start = start_pose(&world, seed)?;
-                    let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
-                    let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
-                    let text = format!("find {article} {label} in the {room}");
-                    let mut quiet = print_feedback(true);
-                    let start = w.start;
-                    let ep = run_episode(w, seed, &text, k, matcher, &cfg, 1.0, &mut quiet)?;
-                    eprintln!(
-                        "{} {} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                for kind in ["room", "no-room", "absent"] {
+                    let n = match kind {
+                        "room" => a.episodes,
+                        _ if !optimize => 0,
+                        "no-room" => a.no_room,
+                        _ => a.absent,
+                    };
+                    if n == 0 || (kind == "absent" && absent.is_empty()) {
+                        continue;
+                    }
+                    let mut eps = Vec::new();
+                    for i in 0..n {
+                        let seed = a.seed + i as u64;
+                        let (label, room) = if kind == "absent" { &absent[i % absent.len()] } else { &targets[i % targets.len()] };
+                        let mut w = world.clone();
+                        w.start = start_pose(&world, seed)?;
+                        let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
+                        let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+                        let text = if kind == "no-room" {
+                            format!("find {article} {label}")
+                        } else {
+                            format!("find {article} {label} in the {room}")
+                        };
+                        let mut quiet = print_feedback(true);
+                        let start = w.start;
+                        let ep = run_episode(w, seed, &text, k, matcher, &cfg, 1.0, &mut quiet)?;
+                        let verdict = if kind == "absent" {
+                            if absent_right(&ep) { "not found (right)".to_string() } else { format!("wrong: {}", ep.report.reason) }
+                        } else if ep.success {
+                            "success".to_string()
+                        } else {
+                            ep.failure.clone().unwrap_or_else(|| "failure".into())
+                        };
+                        eprintln!(
+                            "{} {} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {verdict} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                            proposer.name(),
+                            wpath.display(),
+                            start[0],
+                            start[1],
+                            start[2],
+                            ep.report.path_length_m,
+                            ep.spl,
+                            ep.report.time_s,
+                            ep.wall_s
+                        );
+                        eps.push(ep);
+                    }
+                    let mut s = score(&eps.iter().collect::<Vec<_>>());
+                    if kind == "absent" {
+                        s.sr = eps.iter().filter(|e| absent_right(e)).count() as f64 / eps.len() as f64;
+                    }
+                    let wall = eps.iter().map(|e| e.wall_s).sum::<f64>() / eps.len().max(1) as f64;
+                    human.push_str(&format!(
+                        "{:<8} {:<16} {:<9} {:<5} {:<8} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}  {:>9.1}\n",
                         proposer.name(),
-                        wpath.display(),
-                        start[0],
-                        start[1],
-                        start[2],
-                        if ep.success { "success" } else { ep.failure.as_deref().unwrap_or("failure") },
-                        ep.report.path_length_m,
-                        ep.spl,
-                        ep.report.time_s,
-                        ep.wall_s
-                    );
-                    eps.push(ep);
-                }
-                let s = score(&eps.iter().collect::<Vec<_>>());
-                let wall = eps.iter().map(|e| e.wall_s).sum::<f64>() / eps.len().max(1) as f64;
-                human.push_str(&format!(
-                    "{:<8} {:<16} {:<9} {:<5} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}  {:>9.1}\n",
-                    proposer.name(),
-                    wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
-                    dname,
-                    if optimize { "yes" } else { "no" },
-                    s.n,
-                    s.sr * 100.0,
-                    s.apl,
-                    s.spl,
-                    s.time_s,
-                    wall
-                ));
-                rows.push(json!({"proposer": proposer, "world": wpath, "density": dname, "optimized": optimize, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s, "wall_s_per_episode": wall}));
-                for ep in eps {
-                    per_object.entry((proposer, ep.report.object.clone())).or_default().push(ep);
+                        wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
+                        dname,
+                        if optimize { "yes" } else { "no" },
+                        kind,
+                        s.n,
+                        s.sr * 100.0,
+                        s.apl,
+                        s.spl,
+                        s.time_s,
+                        wall
+                    ));
+                    rows.push(json!({"proposer": proposer, "world": wpath, "density": dname, "optimized": optimize, "command": kind, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s, "wall_s_per_episode": wall}));
+                    if kind != "absent" {
+                        for ep in eps {
+                            per_object.entry((proposer, ep.report.object.clone())).or_default().push(ep);
+                        }
+                    }
                 }
             }
         }

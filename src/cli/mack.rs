@@ -104,10 +104,33 @@ pub enum MackCommand {
         /// Crop-then-match for every category.
         #[arg(long)]
         crop: bool,
+        /// Region encoder: `roi` (one pass per photo, RoI pooling of every sliding window) or
+        /// `crop` (each window cut out at the network's input size; windows one window apart).
+        #[arg(long, default_value = "roi", value_parser = ["roi", "crop"])]
+        encoder: String,
         /// JSON rows on stdout.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The sliding windows the crop encoder is evaluated on: the default scales and aspects, one
+/// window apart instead of half (each box costs a backbone pass).
+fn crop_eval_windows() -> SlidingWindows {
+    SlidingWindows { step: 1.0, ..Default::default() }
+}
+
+/// The shipped set's knowledge for the crop encoder (`mack-default-crop.json`), built when absent
+/// or stale.
+fn default_crop_knowledge(enc: &CropEncoder) -> Result<Knowledge> {
+    let p = default_knowledge_path().with_file_name("mack-default-crop.json");
+    if let Ok(k) = Knowledge::load(&p) {
+        if k.encoder == enc.info() && k.source == ShippedSet::locate()?.fingerprint()? {
+            return Ok(k);
+        }
+    }
+    eprintln!("mack: building the crop encoder's default knowledge into {}", p.display());
+    Ok(build_default(enc, &crop_eval_windows(), &p)?.0)
 }
 
 fn encoder() -> Result<CnnEncoder> {
@@ -417,9 +440,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             }
             Ok(())
         }
-        MackCommand::Eval { knowledge, images, labels, crop, json } => {
-            let enc = encoder()?;
-            let k = load_knowledge(&enc, &knowledge)?;
+        MackCommand::Eval { knowledge, images, labels, crop, encoder: which, json } => {
             let (images, labels) = match (images, labels) {
                 (Some(i), Some(l)) => (i, read_boxes(&l)?),
                 (None, None) => {
@@ -428,11 +449,24 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                 }
                 _ => bail!("give both --images and --labels, or neither for the shipped set"),
             };
-            let proposer = SlidingWindows::default();
             let cfg = MatchConfig { crop_all: crop, no_crop: !crop, ..Default::default() };
-            let m = Matcher::new(&enc, &proposer, &k, cfg)?;
             let t = Instant::now();
-            let s = sample(&m, &images, &labels)?;
+            let (k, s) = if which == "crop" {
+                let enc = crop_encoder()?;
+                let k = match &knowledge {
+                    Some(p) => Knowledge::load(p)?,
+                    None => default_crop_knowledge(&enc)?,
+                };
+                let proposer = crop_eval_windows();
+                let s = sample(&Matcher::new(&enc, &proposer, &k, cfg)?, &images, &labels)?;
+                (k, s)
+            } else {
+                let enc = encoder()?;
+                let k = load_knowledge(&enc, &knowledge)?;
+                let proposer = SlidingWindows::default();
+                let s = sample(&Matcher::new(&enc, &proposer, &k, cfg)?, &images, &labels)?;
+                (k, s)
+            };
             let table = rows(&k, &s);
             print_table(&table, crop, json, t.elapsed().as_secs_f64());
             Ok(())

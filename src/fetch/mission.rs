@@ -1,5 +1,6 @@
 //! The fetch mission (Yuan et al. §3): parse the command → screen key-points (in the named room,
-//! if any) → travel to the nearest unvisited key-point → look (MACK, crop-then-match for small
+//! if any) → travel to the nearest unvisited key-point (with no room named: of the room being
+//! searched, until it is done, then the nearest other) → look (MACK, crop-then-match for small
 //! objects) at one or more headings → when the target matches, locate it from depth → pick the
 //! approach pose on the ring around it → drive there → done; or failed, with the reason.
 //!
@@ -117,11 +118,31 @@ fn mission(
     let kps = keypoints(env.costmap(), room.as_deref(), rooms, cfg, run)?;
     let mut m = Mission { env, matcher, planner, cfg, cancel, run, object, projection_failures: 0 };
     let mut unvisited: Vec<usize> = (0..kps.after.len()).collect();
+    // With no room named, a room is searched to its end before the next (the nearest) one, as a
+    // person would: the room of each key-point (`None`: outside every room).
+    let room_of: Vec<Option<usize>> = kps
+        .after
+        .iter()
+        .map(|p| {
+            if room.is_some() {
+                return None;
+            }
+            rooms.iter().position(|r| crate::geometry::point_in_polygon(&r.polygon, p.x, p.y))
+        })
+        .collect();
+    let mut current_room: Option<usize> = None;
     while !unvisited.is_empty() {
         m.check()?;
         let here = m.env.pose();
-        let pick = next_keypoint(m.env.costmap(), m.planner, here, &kps.after, &unvisited, cfg.order);
-        let k = unvisited.remove(pick);
+        let same: Vec<usize> =
+            unvisited.iter().copied().filter(|&i| current_room.is_some() && room_of[i] == current_room).collect();
+        let pool = if same.is_empty() { unvisited.clone() } else { same };
+        let pick = next_keypoint(m.env.costmap(), m.planner, here, &kps.after, &pool, cfg.order);
+        let k = pool[pick];
+        unvisited.retain(|&i| i != k);
+        if room_of[k].is_some() {
+            current_room = room_of[k];
+        }
         if let Some(done) = m.visit(k, kps.after[k])? {
             return Ok(done);
         }
@@ -855,6 +876,27 @@ mod tests {
             &mut |_| {},
         );
         assert!(matches!(err, Err(FetchError::BadConfig(_))));
+    }
+
+    #[test]
+    fn with_no_room_named_a_room_is_searched_to_its_end_before_the_next() {
+        let mut e = env(true);
+        e.target = (-50.0, -50.0); // never in view: every key-point is visited
+        let two = vec![
+            RoomSpec { name: "west".into(), synonyms: vec![], polygon: vec![(0.0, 0.0), (5.0, 0.0), (5.0, 10.0), (0.0, 10.0)] },
+            RoomSpec { name: "east".into(), synonyms: vec![], polygon: vec![(5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (5.0, 10.0)] },
+        ];
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        let cfg = FetchConfig { segment: None, ..Default::default() };
+        let r = run_fetch("find a cup", &mut e, &knowledge(), &Red, &mut planner, &two, &cfg, &CancelToken::new(), &mut |_| {})
+            .unwrap();
+        assert!(!r.success);
+        assert_eq!(r.visited.len(), r.keypoints.len());
+        let room = |k: usize| usize::from(r.keypoints[k][0] >= 5.0);
+        let order: Vec<usize> = r.visited.iter().map(|&k| room(k)).collect();
+        assert!(order.contains(&0) && order.contains(&1), "{order:?}");
+        let switches = order.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(switches, 1, "rooms interleaved: {order:?}");
     }
 
     #[test]

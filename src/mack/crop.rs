@@ -6,7 +6,7 @@
 //! of one. Knowledge built with [`CropEncoder`] embeds its annotated boxes the same way, so
 //! prototypes and queries share one space; [`super::Matcher`] refuses knowledge of another encoder.
 
-use super::encoder::{normalise, softmax, BoxPx, CnnEncoder, EncoderInfo, ImageFeatures, MackError, RegionEncoder};
+use super::encoder::{normalise, BoxPx, CnnEncoder, EncoderInfo, ImageFeatures, MackError, RegionEncoder};
 use crate::vision::efficientnet::{preprocess, EfficientNetLite0, FEATURE_DIM};
 use image::RgbImage;
 use std::path::Path;
@@ -127,9 +127,8 @@ impl RegionEncoder for CropEncoder {
         true
     }
 
-    fn class_distribution(&self, region: &[f32]) -> Option<Vec<f32>> {
-        (region.len() == FEATURE_DIM).then(|| softmax(&self.net.logits_of_pooled(region)))
-    }
+    // No class distribution: look-alikes are told apart by the cosine in the crop space itself
+    // (the ImageNet head put the office's mug nearer the knowledge's jug than its cups).
 }
 
 #[cfg(test)]

@@ -359,7 +359,7 @@ impl Zoom {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mack::{iou, SlidingWindows};
+    use crate::mack::{iou, ImageFeatures, SlidingWindows};
     use crate::vision::ops::FeatureMap;
 
     #[test]
