@@ -118,8 +118,14 @@ fn crop_knowledge_is_built_as_queries_are_embedded_and_refused_by_the_other_enco
     assert_ne!(kc.encoder, kr.encoder);
     // Knowledge and encoder must agree, both ways.
     let windows = SlidingWindows::coarse();
-    assert!(matches!(Matcher::new(enc(), &windows, &kc, MatchConfig::default()), Err(MackError::EncoderMismatch { .. })));
-    assert!(matches!(Matcher::new(crop(), &windows, &kr, MatchConfig::default()), Err(MackError::EncoderMismatch { .. })));
+    assert!(matches!(
+        Matcher::new(enc(), &windows, &kc, MatchConfig::default()),
+        Err(MackError::EncoderMismatch { .. })
+    ));
+    assert!(matches!(
+        Matcher::new(crop(), &windows, &kr, MatchConfig::default()),
+        Err(MackError::EncoderMismatch { .. })
+    ));
     // Matching in the crop space: an extra proposal (the annotated box) is scored beside the
     // windows, and the best region is at least as good as that box's own score.
     let m = Matcher::new(crop(), &windows, &kc, MatchConfig::default()).unwrap();

@@ -19,11 +19,11 @@ pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBe
 pub use cpu::{median_wall_mean_cpu_ms, process_cpu_ms};
 pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
-pub use proposals::{bench_rgbd_proposals, ProposerRow, RgbdBenchError, RgbdBenchReport};
 pub use plan::{
     bench_costmap_for_planning, bench_plan, expansion_bound, plan_bench_planners, plan_table, ExpansionBound,
     PlanBenchError, PlanBenchRow,
 };
+pub use proposals::{bench_rgbd_proposals, ProposerRow, RgbdBenchError, RgbdBenchReport};
 #[cfg(feature = "ros1")]
 pub use ros::{
     bench_grid, bench_ros, bench_scan, JitterRow, JitterStats, LatencyRow, LatencyStats, RosBenchConfig, RosBenchError,

@@ -513,7 +513,8 @@ fn bench_pipeline(
                     let mut eps = Vec::new();
                     for i in 0..n {
                         let seed = a.seed + i as u64;
-                        let (label, room) = if kind == "absent" { &absent[i % absent.len()] } else { &targets[i % targets.len()] };
+                        let (label, room) =
+                            if kind == "absent" { &absent[i % absent.len()] } else { &targets[i % targets.len()] };
                         let mut w = world.clone();
                         w.start = start_pose(&world, seed)?;
                         let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
@@ -527,7 +528,11 @@ fn bench_pipeline(
                         let start = w.start;
                         let ep = run_episode(w, seed, &text, k, matcher, &cfg, 1.0, &mut quiet)?;
                         let verdict = if kind == "absent" {
-                            if absent_right(&ep) { "not found (right)".to_string() } else { format!("wrong: {}", ep.report.reason) }
+                            if absent_right(&ep) {
+                                "not found (right)".to_string()
+                            } else {
+                                format!("wrong: {}", ep.report.reason)
+                            }
                         } else if ep.success {
                             "success".to_string()
                         } else {

@@ -5,8 +5,10 @@ use clap::Subcommand;
 use ferrobase::mack::read_boxes;
 use ferrobase::mack::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
 use ferrobase::mack::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
-use ferrobase::mack::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
-use ferrobase::mack::{CnnEncoder, CropEncoder, MatchConfig, Matcher, RegionEncoder, RgbdMatcher, SlidingWindows};
+use ferrobase::mack::{
+    build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint, HeldOut, RegionProposer,
+};
+use ferrobase::mack::{CnnEncoder, CropEncoder, MatchConfig, Matcher, RegionEncoder, SlidingWindows};
 use ferrobase::perception::ProposalConfig;
 use ferrobase::vision::default_weights;
 use serde_json::json;
@@ -217,14 +219,38 @@ fn build_and_calibrate_fetch<E: RegionEncoder>(enc: &E, out: &Path, margin: f32)
     let proposer = image_proposer(enc);
     let (mut k, stats) = build_fetch_knowledge(enc, &proposer, &work, out, margin)?;
     let world = ferrobase::sim::World::load(&calibration_world())?;
-    let cal = {
+    let cal = if enc.crops_boxes() {
+        // Held-out views: each frame's S_max of a word against its prototype without the photos
+        // of the instances the frame shows, over the RGB-D and coarse proposals a fetch scores.
+        let held = HeldOut::new(&stats)?;
+        let cfg = ProposalConfig::default();
+        let k0 = k.clone();
+        let mut scorer = |f: &ferrobase::perception::RgbdCapture,
+                          words: &[String],
+                          photos: &[Vec<String>]|
+         -> Result<Vec<f32>, ferrobase::mack::MackError> {
+            let mut boxes: Vec<[f32; 4]> =
+                ferrobase::perception::propose_objects(f, &cfg)?.objects.iter().map(|o| o.bbox).collect();
+            boxes.extend(proposer.propose(f.color.width(), f.color.height()));
+            let vectors = enc.embed(&f.color, &boxes)?;
+            let mut out = Vec::with_capacity(words.len());
+            for (w, ph) in words.iter().zip(photos) {
+                let proto = match held.prototype(w, ph).filter(|_| !ph.is_empty()) {
+                    Some(p) => p,
+                    None => k0.lookup(w)?.prototype.clone(),
+                };
+                let s = vectors
+                    .iter()
+                    .map(|v| v.iter().zip(&proto).map(|(a, b)| a * b).sum::<f32>())
+                    .fold(f32::MIN, f32::max);
+                out.push(s);
+            }
+            Ok(out)
+        };
+        ferrobase::sim::fetch::calibrate_in_sim_with(world, &mut k.clone(), margin, &mut scorer)?
+    } else {
         let m = Matcher::new(enc, &proposer, &k, MatchConfig::default())?;
-        if enc.crops_boxes() {
-            let m = RgbdMatcher { matcher: m, proposals: ProposalConfig::default() };
-            ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
-        } else {
-            ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
-        }
+        ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
     };
     for c in &cal {
         if let Some(e) = k.entries.iter_mut().find(|e| e.name == c.word) {

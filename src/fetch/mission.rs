@@ -883,13 +883,31 @@ mod tests {
         let mut e = env(true);
         e.target = (-50.0, -50.0); // never in view: every key-point is visited
         let two = vec![
-            RoomSpec { name: "west".into(), synonyms: vec![], polygon: vec![(0.0, 0.0), (5.0, 0.0), (5.0, 10.0), (0.0, 10.0)] },
-            RoomSpec { name: "east".into(), synonyms: vec![], polygon: vec![(5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (5.0, 10.0)] },
+            RoomSpec {
+                name: "west".into(),
+                synonyms: vec![],
+                polygon: vec![(0.0, 0.0), (5.0, 0.0), (5.0, 10.0), (0.0, 10.0)],
+            },
+            RoomSpec {
+                name: "east".into(),
+                synonyms: vec![],
+                polygon: vec![(5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (5.0, 10.0)],
+            },
         ];
         let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
         let cfg = FetchConfig { segment: None, ..Default::default() };
-        let r = run_fetch("find a cup", &mut e, &knowledge(), &Red, &mut planner, &two, &cfg, &CancelToken::new(), &mut |_| {})
-            .unwrap();
+        let r = run_fetch(
+            "find a cup",
+            &mut e,
+            &knowledge(),
+            &Red,
+            &mut planner,
+            &two,
+            &cfg,
+            &CancelToken::new(),
+            &mut |_| {},
+        )
+        .unwrap();
         assert!(!r.success);
         assert_eq!(r.visited.len(), r.keypoints.len());
         let room = |k: usize| usize::from(r.keypoints[k][0] >= 5.0);

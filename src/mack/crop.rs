@@ -75,7 +75,12 @@ impl RegionEncoder for CropEncoder {
     fn info(&self) -> EncoderInfo {
         EncoderInfo {
             name: "efficientnet-lite0/crop-avg".into(),
-            version: format!("v1 weights {:016x} input {} context {}", self.net.fingerprint(), self.input, self.context),
+            version: format!(
+                "v1 weights {:016x} input {} context {}",
+                self.net.fingerprint(),
+                self.input,
+                self.context
+            ),
             dim: FEATURE_DIM,
         }
     }

@@ -18,9 +18,8 @@ mod proposals;
 mod rgbd;
 mod stamps;
 
-pub use crop::CropEncoder;
-pub use rgbd::RgbdMatcher;
 pub use build::{build, find_image, open_rgb, to_pixels, BuildConfig, BuildError, BuildStats};
+pub use crop::CropEncoder;
 pub use encoder::{
     bhattacharyya, cosine, normalise, region_matrix, similarity_matrix, softmax, BoxPx, CnnEncoder, EncoderInfo,
     ImageFeatures, MackError, RegionEncoder,
@@ -35,7 +34,8 @@ pub use knowledge::{
 pub use matcher::{MatchConfig, MatchResult, Matcher, Zoom};
 pub use openimages::{read_boxes, read_class_descriptions, BoxReader, BoxRow, CsvError};
 pub use proposals::{iou, RegionProposer, Scored, SlidingWindows};
+pub use rgbd::RgbdMatcher;
 pub use stamps::{
-    build_fetch_knowledge, data_dir, default_fetch_knowledge_path, fetch_fingerprint, read_stamps, stamps_dir,
+    build_fetch_knowledge, data_dir, default_fetch_knowledge_path, fetch_fingerprint, read_stamps, stamps_dir, HeldOut,
     PhotoCatalogue, Split, StampError, StampRow,
 };

@@ -432,6 +432,51 @@ pub fn build_fetch_knowledge<E: RegionEncoder, P: RegionProposer>(
     Ok((k, stats))
 }
 
+/// A fetch-knowledge build's region-vector sums per word and per photo they came from, for
+/// prototypes that leave some photos out (the thresholds of instances the knowledge never saw).
+#[derive(Debug, Clone, Default)]
+pub struct HeldOut {
+    sums: BTreeMap<String, BTreeMap<String, Vec<f64>>>,
+}
+
+impl HeldOut {
+    /// From a build's statistics ([`build_fetch_knowledge`]) and the shipped photo catalogue.
+    pub fn new(stats: &BuildStats) -> Result<Self, StampError> {
+        let catalogue = PhotoCatalogue::shipped()?;
+        let mut sums: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+        for ((w, id), (sum, _)) in &stats.sums {
+            let src = sums
+                .entry(w.clone())
+                .or_default()
+                .entry(source_of(id, &catalogue))
+                .or_insert_with(|| vec![0.0; sum.len()]);
+            src.iter_mut().zip(sum).for_each(|(a, b)| *a += b);
+        }
+        Ok(Self { sums })
+    }
+
+    /// The word's prototype (eq. 1) without the regions of `photos` (photo names as worlds give
+    /// them: a stamp file, or `photo#Class` for a box of a MACK photo); `None` when the word is
+    /// unknown or nothing is left.
+    pub fn prototype(&self, word: &str, photos: &[String]) -> Option<Vec<f32>> {
+        let by = self.sums.get(word)?;
+        let left_out = |src: &str| {
+            photos.iter().any(|p| match p.split_once('#') {
+                Some((photo, _)) => src == photo,
+                None => src.strip_prefix("stamp:") == Some(p.as_str()),
+            })
+        };
+        let mut acc: Option<Vec<f64>> = None;
+        for (_, sum) in by.iter().filter(|(src, _)| !left_out(src)) {
+            let a = acc.get_or_insert_with(|| vec![0.0; sum.len()]);
+            a.iter_mut().zip(sum).for_each(|(x, y)| *x += y);
+        }
+        let mut v: Vec<f32> = acc?.into_iter().map(|x| x as f32).collect();
+        super::encoder::normalise(&mut v).ok()?;
+        v.iter().any(|x| *x != 0.0).then_some(v)
+    }
+}
+
 /// The photo an image of the build comes from: a composite's stamp (a MACK box composited counts
 /// as its MACK photo), else the image itself.
 fn source_of(id: &str, catalogue: &PhotoCatalogue) -> String {

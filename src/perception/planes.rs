@@ -1,5 +1,5 @@
 //! Support surfaces from a depth cloud: the floor, table and counter tops as planes fitted by
-//! RANSAC with a normal prior (the plane's normal within `max_tilt_rad` of the map's `+z`), one
+//! RANSAC (MSAC scoring) with a normal prior (the plane's normal within `max_tilt_rad` of the map's `+z`), one
 //! after another on the points the earlier planes did not take, each refined by least squares
 //! (`z = a·x + b·y + c`) on its inliers. Seeded: the same cloud and seed give the same planes.
 
@@ -90,7 +90,7 @@ pub fn fit_supports(points: &[Point3<f64>], cfg: &PlaneConfig) -> Vec<Plane> {
     while out.len() < cfg.max_planes && free.len() >= cfg.min_inliers.max(3) && misses < 3 {
         // Hypotheses are scored on a subsample, the winner on every free point.
         let step = (free.len() / 4000).max(1);
-        let mut best: Option<((Vector3<f64>, f64), usize)> = None;
+        let mut best: Option<((Vector3<f64>, f64), f64)> = None;
         for _ in 0..cfg.iterations {
             // Local sampling: the cloud comes in raster order, so points close in the list are
             // close in the image and likely on one surface (three points drawn from the whole
@@ -102,10 +102,19 @@ pub fn fit_supports(points: &[Point3<f64>], cfg: &PlaneConfig) -> Vec<Plane> {
             if n.z < cos_tilt {
                 continue; // the normal prior: only near-horizontal planes support objects
             }
-            let count =
-                free.iter().step_by(step).filter(|&&i| (n.dot(&points[i].coords) - d).abs() < cfg.inlier_m).count();
-            if best.as_ref().map_or(true, |b| count > b.1) {
-                best = Some(((n, d), count));
+            // MSAC: inliers weighted by how well they fit, so a plane tilted to take in a row of
+            // wall points beside a table loses to the table's own flat one.
+            let t2 = cfg.inlier_m * cfg.inlier_m;
+            let score: f64 = free
+                .iter()
+                .step_by(step)
+                .map(|&i| {
+                    let r = n.dot(&points[i].coords) - d;
+                    (1.0 - r * r / t2).max(0.0)
+                })
+                .sum();
+            if best.as_ref().map_or(true, |b| score > b.1) {
+                best = Some(((n, d), score));
             }
         }
         let Some(((n, d), _)) = best else {
@@ -158,7 +167,8 @@ mod tests {
         pts.extend(grid(0.75, 1.0, 2.0, 1.0, 1.6, 0.03)); // table top
         for i in 0..60 {
             for k in 0..40 {
-                pts.push(Point3::new(3.0, i as f64 * 0.05, k as f64 * 0.05)); // a wall
+                pts.push(Point3::new(3.0, i as f64 * 0.05, 0.025 + k as f64 * 0.05));
+                // a wall, rows between the planes
             }
         }
         pts.push(Point3::new(f64::NAN, 0.0, 0.0));
@@ -168,7 +178,8 @@ mod tests {
         assert!((planes[1].z_at(1.5, 1.3) - 0.75).abs() < 0.01, "table at {}", planes[1].z_at(1.5, 1.3));
         for p in &planes {
             assert!(p.normal.z > 0.98, "tilted support {:?}", p.normal);
-            assert!(p.inliers.iter().all(|&i| pts[i].x < 3.0 || pts[i].z.abs() < 0.02), "wall points taken");
+            let wall = p.inliers.iter().filter(|&&i| pts[i].x >= 3.0).count();
+            assert!(wall == 0, "{wall} wall points taken by {:?} {} ({} inliers)", p.normal, p.d, p.inliers.len());
         }
     }
 

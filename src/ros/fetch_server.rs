@@ -6,7 +6,8 @@
 //! Threads: the control loop keeps its rate and only exchanges goals with the mission through a
 //! [`NavLink`]; a server thread runs the actionlib state machine ([`SimpleActionServerCore`]) and
 //! publishes status, feedback and results; a mission thread loads the MACK knowledge and CNN once
-//! and runs one mission at a time. If the knowledge or the weights cannot be loaded, move_base
+//! and runs one mission at a time, with the pipeline the knowledge was built for (RGB-D proposals
+//! and the crop encoder, or sliding windows and RoI pooling). If the knowledge or the weights cannot be loaded, move_base
 //! still runs and every fetch goal is aborted with the reason.
 
 use super::action::{ActionEvent, GoalId, SimpleActionServerCore, StatusEntry};
@@ -22,8 +23,9 @@ use crate::fetch::{run_fetch, Arrival, Feedback, FetchEnv, FetchReport};
 use crate::geometry::Pose2;
 use crate::mack::default_knowledge_path;
 use crate::mack::Knowledge;
-use crate::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use crate::mack::{CnnEncoder, CropEncoder, MatchConfig, Matcher, RegionEncoder, RgbdMatcher, SlidingWindows};
 use crate::navigation::{Executive, Outcome, Output};
+use crate::perception::ProposalConfig;
 use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, PlannerConfig, PotentialPlanner};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -345,10 +347,18 @@ enum MissionEvent {
     Done(Box<Result<FetchReport, String>>),
 }
 
+/// The encoder a knowledge file was built with: RoI pooling of one pass per image (with sliding
+/// windows), or one crop per box (with RGB-D proposals from the camera's depth), as `ferrobase
+/// fetch --proposer windows|rgbd`.
+enum Encoder {
+    Roi(CnnEncoder),
+    Crop(CropEncoder),
+}
+
 /// Loads the knowledge and the CNN (once), then runs the jobs one after the other.
 fn mission_thread(parts: EnvParts, pcfg: PlannerConfig, jobs: Receiver<Job>, events: Sender<MissionEvent>) {
     let p = parts.params.clone();
-    let loaded = (|| -> Result<(Knowledge, CnnEncoder), String> {
+    let loaded = (|| -> Result<(Knowledge, Encoder), String> {
         let kpath = p.knowledge.clone().unwrap_or_else(default_knowledge_path);
         let k = Knowledge::load(&kpath).map_err(|e| {
             format!(
@@ -357,21 +367,45 @@ fn mission_thread(parts: EnvParts, pcfg: PlannerConfig, jobs: Receiver<Job>, eve
             )
         })?;
         let wpath = p.weights.clone().unwrap_or_else(crate::vision::default_weights);
-        let enc = CnnEncoder::load(&wpath, CnnEncoder::DEFAULT_LONG_SIDE).map_err(|e| {
+        let unavailable = |e: crate::mack::MackError| {
             format!("fetch is unavailable: CNN weights {}: {e} (run scripts/setup.sh)", wpath.display())
-        })?;
+        };
+        let crop =
+            CropEncoder::load(&wpath, CropEncoder::DEFAULT_INPUT, CropEncoder::DEFAULT_CONTEXT).map_err(unavailable)?;
+        let enc = if k.encoder == crop.info() {
+            Encoder::Crop(crop)
+        } else {
+            Encoder::Roi(CnnEncoder::load(&wpath, CnnEncoder::DEFAULT_LONG_SIDE).map_err(unavailable)?)
+        };
         Ok((k, enc))
     })();
     match &loaded {
         Ok((k, _)) => eprintln!("ferrobase move_base: fetch ready ({} words)", k.entries.len()),
         Err(e) => eprintln!("ferrobase move_base: {e}"),
     }
-    let proposer = SlidingWindows::default();
     for job in jobs {
         let result = match &loaded {
             Err(e) => Err(e.clone()),
             Ok((k, enc)) => (|| {
-                let matcher = Matcher::new(enc, &proposer, k, MatchConfig::default()).map_err(|e| e.to_string())?;
+                let windows;
+                let roi_matcher;
+                let rgbd_matcher;
+                let matcher: &dyn crate::fetch::ObjectMatcher = match enc {
+                    Encoder::Roi(e) => {
+                        windows = SlidingWindows::default();
+                        roi_matcher =
+                            Matcher::new(e, &windows, k, MatchConfig::default()).map_err(|e| e.to_string())?;
+                        &roi_matcher
+                    }
+                    Encoder::Crop(e) => {
+                        windows = SlidingWindows::coarse();
+                        rgbd_matcher = RgbdMatcher {
+                            matcher: Matcher::new(e, &windows, k, MatchConfig::default()).map_err(|e| e.to_string())?,
+                            proposals: ProposalConfig::default(),
+                        };
+                        &rgbd_matcher
+                    }
+                };
                 // A goal sent as the node comes up waits for the first global costmap.
                 let t = Instant::now();
                 let costmap = loop {
@@ -392,7 +426,7 @@ fn mission_thread(parts: EnvParts, pcfg: PlannerConfig, jobs: Receiver<Job>, eve
                 let mut fb = move |f: &Feedback| {
                     let _ = ev.send(MissionEvent::Feedback(f.clone()));
                 };
-                run_fetch(&job.command, &mut env, k, &matcher, &mut planner, &p.rooms, &p.mission, &job.cancel, &mut fb)
+                run_fetch(&job.command, &mut env, k, matcher, &mut planner, &p.rooms, &p.mission, &job.cancel, &mut fb)
                     .map_err(|e| e.to_string())
             })(),
         };

@@ -381,6 +381,25 @@ pub fn calibrate_in_sim(
     matcher: &dyn ObjectMatcher,
     margin: f32,
 ) -> Result<Vec<SimCalibration>, CalibrationError> {
+    calibrate_in_sim_with(world, k, margin, &mut |f, words, _| {
+        let names: Vec<&str> = words.iter().map(String::as_str).collect();
+        Ok(matcher.match_words_capture(&names, f)?.into_iter().map(|m| m.s_max).collect())
+    })
+}
+
+/// What [`calibrate_in_sim_with`] asks of a matcher: each word's S_max on a frame, given the
+/// photos of the word's instances the frame shows (a scorer may leave them out of the word's
+/// prototype, so the thresholds hold for instances the knowledge never saw).
+pub type CalibrationScorer<'a> =
+    dyn FnMut(&RgbdCapture, &[String], &[Vec<String>]) -> Result<Vec<f32>, crate::mack::MackError> + 'a;
+
+/// [`calibrate_in_sim`] with the S_max of each frame from `scorer`.
+pub fn calibrate_in_sim_with(
+    world: World,
+    k: &mut Knowledge,
+    margin: f32,
+    scorer: &mut CalibrationScorer<'_>,
+) -> Result<Vec<SimCalibration>, CalibrationError> {
     let path = world.path.display().to_string();
     let mut sim = super::Simulator::new(world, 1)?;
     let stack = super::run::furnished_map(&sim.map.grid, &sim.world);
@@ -423,22 +442,25 @@ pub fn calibrate_in_sim(
             let f = sim.capture_rgbd()?;
             // Which words this frame shows: every object inside the colour camera's field of view
             // (and within 2.5 m), not only the one aimed at.
-            let shown: Vec<String> = objects
+            let shown: Vec<(String, String)> = objects
                 .iter()
                 .filter(|q| {
                     let (dx, dy) = (q.position[0] - pose.x, q.position[1] - pose.y);
                     let b = crate::geometry::normalize_angle(dy.atan2(dx) - pose.yaw);
                     b.abs() < 0.5 * sim.world.camera.hfov_deg.to_radians() - 0.05 && dx.hypot(dy) <= 2.5
                 })
-                .filter_map(|q| k.lookup(&q.label).ok().map(|e| e.name.clone()))
+                .filter_map(|q| k.lookup(&q.label).ok().map(|e| (e.name.clone(), q.photo.clone())))
                 .collect();
-            let names: Vec<&str> = words.iter().map(String::as_str).collect();
-            for (w, m) in words.iter().zip(matcher.match_words_capture(&names, &f)?) {
-                if shown.contains(w) {
-                    present.entry(w.clone()).or_default().push(m.s_max);
+            let photos: Vec<Vec<String>> = words
+                .iter()
+                .map(|w| shown.iter().filter(|(sw, _)| sw == w).map(|(_, p)| p.clone()).collect())
+                .collect();
+            for ((w, s_max), ph) in words.iter().zip(scorer(&f, &words, &photos)?).zip(&photos) {
+                if !ph.is_empty() {
+                    present.entry(w.clone()).or_default().push(s_max);
                 } else {
                     let a = absent.entry(w.clone()).or_insert(0.0);
-                    *a = a.max(m.s_max);
+                    *a = a.max(s_max);
                 }
             }
         }
