@@ -1,6 +1,8 @@
-//! The fetch mission end to end on the embedded simulator, through the `ferrobase fetch` command:
-//! a kitchen fetch that succeeds as the paper defines it (the robot ends within 1 m of the true
-//! apple, no collision), the JSON interface, and clear refusals.
+//! The fetch mission end to end on the embedded simulator, through the `ferrobase fetch` command
+//! (RGB-D proposals and the crop encoder, the default): a kitchen fetch that succeeds as the paper
+//! defines it (the robot ends within 1 m of the true apple, no collision), the same in Chinese and
+//! without naming a room, an absent object that ends "not found", the JSON interface, and clear
+//! refusals.
 
 use std::process::Command;
 
@@ -96,6 +98,51 @@ fn a_kitchen_fetch_finds_the_apple_and_ends_within_a_metre_of_it() {
     let err = (t[0] - truth[0]).hypot(t[1] - truth[1]);
     assert!(err < 0.1, "target estimate {t:?} is {err} m from the apple at {truth:?}");
     assert!(v["spl"].as_f64().unwrap() > 0.0);
+}
+
+/// Runs a fetch and returns its JSON report.
+fn fetch_json(args: &[&str]) -> serde_json::Value {
+    let out = fetch(args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn log_of(v: &serde_json::Value) -> String {
+    v["log"].as_array().unwrap().iter().map(|l| l.as_str().unwrap()).collect::<Vec<_>>().join("\n")
+}
+
+#[test]
+fn a_chinese_command_and_one_without_a_room_find_the_apple() {
+    let v = fetch_json(&["去厨房找苹果", "--json", "--seed", "3"]);
+    assert_eq!((v["object"].as_str(), v["room"].as_str()), (Some("apple"), Some("kitchen")));
+    assert_eq!(v["success"], true, "{}: {}", v["reason"], log_of(&v));
+    assert!(v["final_distance_m"].as_f64().unwrap() <= 1.0);
+    // No room named: key-points over the whole floor, and the apple found all the same.
+    let start = "24.425000378862023,22.275000346824527,-0.037190603687552226";
+    let v = fetch_json(&["find an apple", "--json", "--seed", "1", "--start", start]);
+    assert_eq!(v["room"], serde_json::Value::Null);
+    let kitchen = [[29.2, 13.1], [37.9, 13.1], [37.9, 22.9], [29.2, 22.9]];
+    let outside = v["keypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|k| !inside(&k.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>(), &kitchen))
+        .count();
+    assert!(outside > 0, "key-points only in the kitchen with no room named");
+    assert_eq!(v["success"], true, "{}: {}", v["reason"], log_of(&v));
+    assert_eq!(v["collisions"], 0);
+    assert!(v["final_distance_m"].as_f64().unwrap() <= 1.0);
+}
+
+#[test]
+fn an_object_the_room_does_not_have_ends_not_found() {
+    // The only banana is in the kitchen.
+    let v = fetch_json(&["find a banana in the office 1", "--json", "--seed", "3"]);
+    assert_eq!(v["success"], false, "{}", log_of(&v));
+    let r = v["mission_reason"].as_str().unwrap();
+    assert!(r.contains("'banana' not found"), "{r}: {}", log_of(&v));
+    assert_eq!(v["target_map_xy"], serde_json::Value::Null);
+    assert!(!v["visited"].as_array().unwrap().is_empty(), "it looked");
 }
 
 #[test]
