@@ -57,7 +57,7 @@ impl Plane {
 fn plane_through(a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>) -> Option<(Vector3<f64>, f64)> {
     let n = (b - a).cross(&(c - a));
     let len = n.norm();
-    if !(len > 1e-9) {
+    if len.is_nan() || len <= 1e-9 {
         return None;
     }
     let n = if n.z < 0.0 { -n / len } else { n / len };

@@ -165,13 +165,16 @@ pub fn propose_objects(cap: &RgbdCapture, cfg: &ProposalConfig) -> Result<RgbdPr
         });
     }
     let positive = |v: f64| v.is_finite() && v > 0.0;
-    if cfg.stride == 0
-        || !positive(cfg.cell_m)
-        || !positive(cfg.max_range_m)
-        || !positive(cfg.support_cell_m)
-        || !(cfg.min_above_m.is_finite() && cfg.min_above_m < cfg.max_above_m && cfg.max_above_m.is_finite())
-        || !(cfg.pad_px.is_finite() && cfg.min_box_px.is_finite())
-    {
+    let usable = cfg.stride > 0
+        && positive(cfg.cell_m)
+        && positive(cfg.max_range_m)
+        && positive(cfg.support_cell_m)
+        && cfg.min_above_m.is_finite()
+        && cfg.max_above_m.is_finite()
+        && cfg.min_above_m < cfg.max_above_m
+        && cfg.pad_px.is_finite()
+        && cfg.min_box_px.is_finite();
+    if !usable {
         return Err(ProposalError::BadConfig("stride, cells and the height band must be positive and ordered"));
     }
     let pts = cloud(cap, cfg.stride, cfg.max_range_m);
@@ -228,7 +231,7 @@ pub fn propose_objects(cap: &RgbdCapture, cfg: &ProposalConfig) -> Result<RgbdPr
             }
         }
     }
-    objects.sort_by(|a, b| b.points.cmp(&a.points));
+    objects.sort_by_key(|o| std::cmp::Reverse(o.points));
     let supports = planes
         .iter()
         .map(|pl| {
