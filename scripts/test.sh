@@ -19,5 +19,6 @@ cargo build --release
 target/release/ferrobase mack build
 echo "== fetch knowledge (the MACK photos and the knowledge-split stamps; built when absent or stale)"
 target/release/ferrobase mack build --set fetch
+target/release/ferrobase mack build --set fetch --encoder crop
 echo "== cargo test"
 cargo test --release -- --test-threads=2

@@ -306,13 +306,10 @@ impl<'a, E: RegionEncoder, P: RegionProposer> Matcher<'a, E, P> {
                 .collect();
             qs.map(|qs| (p, qs))
         });
-        // Without a classifier: each word's cosine S as exp(S/τ) with τ = margin / ln 2, so a
-        // rival fits twice as well when its cosine is one margin above the word's.
-        let tau = self.knowledge.margin.max(0.01) / std::f32::consts::LN_2;
         let fit = |i: usize| -> f32 {
             match &classes {
                 Some((p, qs)) => bhattacharyya(p, &qs[i]),
-                None => (cosine(&f, &self.keys[i]) / tau).exp(),
+                None => cosine(&f, &self.keys[i]),
             }
         };
         let own = fit(ti);
@@ -343,8 +340,7 @@ pub struct Zoom {
     /// The word's threshold δ.
     pub delta: f32,
     /// How well the refined region fits the word: the Bhattacharyya coefficient of the encoder's
-    /// class distributions of region and prototype, or (no classifier) `exp(S/τ)` of the word's
-    /// cosine S, τ = the knowledge's margin / ln 2.
+    /// class distributions of region and prototype, or (no classifier) the cosine.
     pub fit: f32,
     /// The word's place among all vocabulary words by fit (1: it fits best).
     pub rank: usize,
