@@ -1,5 +1,5 @@
 //! Locating a match in one capture: each matched region is cut out of the depth image
-//! ([`super::segment`]) or, with segmentation off, projected by the box median (the paper's
+//! ([`crate::perception::segment`]) or, with segmentation off, projected by the box median (the paper's
 //! rule), then checked against look-alikes on a closer look ([`ObjectMatcher::zoom`]).
 
 use super::config::FetchConfig;
