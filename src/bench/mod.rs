@@ -9,6 +9,7 @@ mod cpu;
 mod mack;
 mod mapgen;
 mod plan;
+mod proposals;
 #[cfg(feature = "ros1")]
 mod ros;
 
@@ -22,6 +23,7 @@ pub use plan::{
     bench_costmap_for_planning, bench_plan, expansion_bound, plan_bench_planners, plan_table, ExpansionBound,
     PlanBenchError, PlanBenchRow,
 };
+pub use proposals::{bench_rgbd_proposals, ProposerRow, RgbdBenchError, RgbdBenchReport};
 #[cfg(feature = "ros1")]
 pub use ros::{
     bench_grid, bench_ros, bench_scan, JitterRow, JitterStats, LatencyRow, LatencyStats, RosBenchConfig, RosBenchError,

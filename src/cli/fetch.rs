@@ -3,9 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use ferrobase::fetch::keypoints::KeypointConfig;
-use ferrobase::fetch::{Feedback, FetchConfig, VisitOrder};
+use ferrobase::fetch::{Feedback, FetchConfig, ObjectMatcher, VisitOrder};
 use ferrobase::mack::Knowledge;
-use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, RgbdMatcher};
+use ferrobase::perception::ProposalConfig;
 use ferrobase::sim::fetch::{render_episode, run_episode, Episode};
 use ferrobase::sim::World;
 use serde_json::json;
@@ -37,6 +38,11 @@ pub struct FetchArgs {
     /// Knowledge file (default: the fetch knowledge in the vision cache, built when absent).
     #[arg(long)]
     pub knowledge: Option<PathBuf>,
+    /// Region proposals: `rgbd` (objects standing on supports in the depth image plus coarse
+    /// windows, each box embedded at the network's input size) or `windows` (sliding windows
+    /// RoI-pooled from one backbone pass per view).
+    #[arg(long, value_enum, default_value_t = Proposer::Rgbd)]
+    pub proposer: Proposer,
     /// Mission time limit, simulated seconds.
     #[arg(long, default_value_t = 900.0)]
     pub time_limit: f64,
@@ -112,10 +118,58 @@ pub fn encoder() -> Result<CnnEncoder> {
 }
 
 /// The knowledge at `path`, or the default fetch knowledge (built when absent or stale).
-pub fn knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
+pub fn knowledge<E: ferrobase::mack::RegionEncoder>(enc: &E, path: &Option<PathBuf>) -> Result<Knowledge> {
     match path {
         Some(p) => Ok(Knowledge::load(p)?),
         None => super::mack::fetch_knowledge(enc),
+    }
+}
+
+/// The region pipeline a fetch matches with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Proposer {
+    /// RGB-D object proposals and coarse windows, each box embedded at the network's input size.
+    Rgbd,
+    /// Sliding windows RoI-pooled from one backbone pass per view (crop-then-match for small words).
+    Windows,
+}
+
+impl Proposer {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Proposer::Rgbd => "rgbd",
+            Proposer::Windows => "windows",
+        }
+    }
+}
+
+/// Runs `f` with the knowledge and the matcher of a pipeline (the knowledge at `path`, or the
+/// pipeline's default fetch knowledge).
+pub fn with_matcher<R>(
+    proposer: Proposer,
+    path: &Option<PathBuf>,
+    f: impl FnOnce(&Knowledge, &dyn ObjectMatcher) -> Result<R>,
+) -> Result<R> {
+    match proposer {
+        Proposer::Windows => {
+            let enc = encoder()?;
+            let k = knowledge(&enc, path)?;
+            let windows = super::mack::image_proposer(&enc);
+            let m = Matcher::new(&enc, &windows, &k, MatchConfig::default())?;
+            f(&k, &m)
+        }
+        Proposer::Rgbd => {
+            let enc = super::mack::crop_encoder()?;
+            let k = knowledge(&enc, path)?;
+            let windows = super::mack::image_proposer(&enc);
+            let m = RgbdMatcher {
+                matcher: Matcher::new(&enc, &windows, &k, MatchConfig::default())?,
+                proposals: ProposalConfig::default(),
+            };
+            f(&k, &m)
+        }
     }
 }
 
@@ -144,12 +198,10 @@ pub fn fetch(a: &FetchArgs) -> Result<()> {
             _ => bail!("--start {s}: expected three finite numbers x,y,yaw"),
         }
     }
-    let enc = encoder()?;
-    let k = knowledge(&enc, &a.knowledge)?;
-    let proposer = SlidingWindows::default();
-    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
     let mut fb = print_feedback(false);
-    let ep = run_episode(world, a.seed, &a.command, &k, &matcher, &cfg, 1.0, &mut fb)?;
+    let ep = with_matcher(a.proposer, &a.knowledge, |k, matcher| {
+        Ok(run_episode(world, a.seed, &a.command, k, matcher, &cfg, 1.0, &mut fb)?)
+    })?;
     if let Some(png) = &a.png {
         write_png(&a.world, a.seed, &ep, png)?;
     }
@@ -245,9 +297,19 @@ pub struct BenchFetchArgs {
     /// First seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Knowledge file (default: the fetch knowledge).
+    /// Knowledge file (default: the fetch knowledge of the pipeline).
     #[arg(long)]
     pub knowledge: Option<PathBuf>,
+    /// Also this many commands without a room ("find a cup") per setting with optimisation.
+    #[arg(long, default_value_t = 6)]
+    pub no_room: usize,
+    /// Also this many absent-object episodes per setting with optimisation (an object asked for
+    /// in a room that has none; right when the mission ends "not found").
+    #[arg(long, default_value_t = 6)]
+    pub absent: usize,
+    /// Region pipelines, comma separated (`rgbd`, `windows`): each runs the same episodes.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "rgbd")]
+    pub proposer: Vec<Proposer>,
     /// JSON rows on stdout.
     #[arg(long)]
     pub json: bool,
@@ -314,18 +376,90 @@ fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
     bail!("no free start pose found in {}", world.path.display())
 }
 
-/// `ferrobase bench fetch`: SR, APL, SPL and time per density and optimisation setting (the paper's
-/// Table 5 layout) and per object (Table 7 layout).
+/// An absent-object episode ended right: the mission said the object is not there.
+fn absent_right(ep: &Episode) -> bool {
+    !ep.report.success && ep.report.reason.contains("not found")
+}
+
+/// The cause of a failed episode, in a few words (`None`: success).
+pub fn failure_cause(ep: &Episode) -> Option<&'static str> {
+    let f = ep.failure.as_deref()?;
+    Some(if f.contains("collisions") {
+        "collision"
+    } else if f.starts_with("ended ") {
+        "wrong object or place"
+    } else if f.starts_with("time limit") {
+        "time limit"
+    } else if f.contains("not found") {
+        "not found"
+    } else if f.starts_with("no '") {
+        "not in the world"
+    } else {
+        "other"
+    })
+}
+
+/// `ferrobase bench fetch`: SR, APL, SPL and time per region pipeline, density, optimisation
+/// setting and kind of command (the paper's Table 5 layout; commands with a room, without, and
+/// for an object the room does not have, whose "SR" is the share that ended "not found"), per
+/// object (Table 7 layout) and per failure cause.
 pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
     let densities: Vec<(String, (f64, f64))> =
         a.densities.split(',').map(|d| parse_density(d).map(|r| (d.trim().to_string(), r))).collect::<Result<_>>()?;
-    let enc = encoder()?;
-    let k = knowledge(&enc, &a.knowledge)?;
-    let proposer = SlidingWindows::default();
-    let matcher = Matcher::new(&enc, &proposer, &k, MatchConfig::default())?;
     let mut rows = Vec::new();
-    let mut per_object: std::collections::BTreeMap<String, Vec<Episode>> = Default::default();
-    let mut human = String::from("world            density   opt   n    SR      APL (m)  SPL     time (s)\n");
+    let mut objects = Vec::new();
+    let mut causes = Vec::new();
+    let mut human = String::from(
+        "proposer world            density   opt   command  n    SR      APL (m)  SPL     time (s)  wall/ep (s)\n",
+    );
+    let mut per_object: std::collections::BTreeMap<(Proposer, String), Vec<Episode>> = Default::default();
+    for &proposer in &a.proposer {
+        with_matcher(proposer, &a.knowledge, |k, matcher| {
+            bench_pipeline(a, proposer, &densities, k, matcher, &mut human, &mut rows, &mut per_object)
+        })?;
+    }
+    human.push_str("\nproposer object           n    SR      SPL\n");
+    for ((p, o), eps) in &per_object {
+        let s = score(&eps.iter().collect::<Vec<_>>());
+        human.push_str(&format!("{:<8} {o:<16} {:<4} {:>5.1}%  {:>6.3}\n", p.name(), s.n, s.sr * 100.0, s.spl));
+        objects.push(json!({"proposer": p, "object": o, "episodes": s.n, "sr": s.sr, "spl": s.spl}));
+    }
+    human.push_str("\nproposer failure cause            episodes\n");
+    for &p in &a.proposer {
+        let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
+        for ((q, _), eps) in &per_object {
+            if *q == p {
+                for c in eps.iter().filter_map(failure_cause) {
+                    *by.entry(c).or_default() += 1;
+                }
+            }
+        }
+        for (c, n) in by {
+            human.push_str(&format!("{:<8} {c:<24} {n}\n", p.name()));
+            causes.push(json!({"proposer": p, "cause": c, "episodes": n}));
+        }
+    }
+    if a.json {
+        eprintln!("{human}");
+        println!("{}", json!({"settings": rows, "objects": objects, "failures": causes}));
+    } else {
+        println!("{human}");
+    }
+    Ok(())
+}
+
+/// The episodes of one pipeline: every world, density and optimisation setting.
+#[allow(clippy::too_many_arguments)] // the bench's accumulators, one each
+fn bench_pipeline(
+    a: &BenchFetchArgs,
+    proposer: Proposer,
+    densities: &[(String, (f64, f64))],
+    k: &Knowledge,
+    matcher: &dyn ObjectMatcher,
+    human: &mut String,
+    rows: &mut Vec<serde_json::Value>,
+    per_object: &mut std::collections::BTreeMap<(Proposer, String), Vec<Episode>>,
+) -> Result<()> {
     for wpath in a.worlds.split(',').map(|s| PathBuf::from(s.trim())) {
         let world = World::load(&wpath)?;
         // Every object of the knowledge's vocabulary, with the room it is in: an episode asks for
@@ -347,68 +481,105 @@ pub fn bench_fetch(a: &BenchFetchArgs) -> Result<()> {
         if targets.is_empty() {
             bail!("{}: no object of the knowledge's vocabulary in a room of the world", wpath.display());
         }
-        for (dname, d) in &densities {
+        // Absent-object commands: a word of the world asked for in a room without it.
+        let mut absent: Vec<(String, String)> = Vec::new();
+        for (label, _) in &targets {
+            for r in &world.rooms {
+                let poly: Vec<(f64, f64)> = r.polygon.iter().map(|p| (p[0], p[1])).collect();
+                let there = world.objects.iter().any(|o| {
+                    k.lookup(&o.label).ok().map(|e| &e.name) == k.lookup(label).ok().map(|e| &e.name)
+                        && ferrobase::geometry::point_in_polygon(&poly, o.position[0], o.position[1])
+                });
+                if !there && !absent.iter().any(|a| a.0 == *label && a.1 == r.name) {
+                    absent.push((label.clone(), r.name.clone()));
+                }
+            }
+        }
+        for (dname, d) in densities {
             for optimize in [true, false] {
                 if !optimize && a.optimized_only {
                     continue;
                 }
-                let mut eps = Vec::new();
-                for i in 0..a.episodes {
-                    let seed = a.seed + i as u64;
-                    let (label, room) = &targets[i % targets.len()];
-                    let mut w = world.clone();
-                    w.start = start_pose(&world, seed)?;
-                    let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
-                    let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
-                    let text = format!("find {article} {label} in the {room}");
-                    let mut quiet = print_feedback(true);
-                    let start = w.start;
-                    let ep = run_episode(w, seed, &text, &k, &matcher, &cfg, 1.0, &mut quiet)?;
-                    eprintln!(
-                        "{} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
-                        wpath.display(),
-                        start[0],
-                        start[1],
-                        start[2],
-                        if ep.success { "success" } else { ep.failure.as_deref().unwrap_or("failure") },
-                        ep.report.path_length_m,
-                        ep.spl,
-                        ep.report.time_s,
-                        ep.wall_s
-                    );
-                    eps.push(ep);
-                }
-                let s = score(&eps.iter().collect::<Vec<_>>());
-                human.push_str(&format!(
-                    "{:<16} {:<9} {:<5} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}\n",
-                    wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
-                    dname,
-                    if optimize { "yes" } else { "no" },
-                    s.n,
-                    s.sr * 100.0,
-                    s.apl,
-                    s.spl,
-                    s.time_s
-                ));
-                rows.push(json!({"world": wpath, "density": dname, "optimized": optimize, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s}));
-                for ep in eps {
-                    per_object.entry(ep.report.object.clone()).or_default().push(ep);
+                for kind in ["room", "no-room", "absent"] {
+                    let n = match kind {
+                        "room" => a.episodes,
+                        _ if !optimize => 0,
+                        "no-room" => a.no_room,
+                        _ => a.absent,
+                    };
+                    if n == 0 || (kind == "absent" && absent.is_empty()) {
+                        continue;
+                    }
+                    let mut eps = Vec::new();
+                    for i in 0..n {
+                        let seed = a.seed + i as u64;
+                        let (label, room) =
+                            if kind == "absent" { &absent[i % absent.len()] } else { &targets[i % targets.len()] };
+                        let mut w = world.clone();
+                        w.start = start_pose(&world, seed)?;
+                        let cfg = fetch_config(*d, optimize, seed, VisitOrder::Euclidean, a.looks, 900.0);
+                        let article = if label.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+                        let text = if kind == "no-room" {
+                            format!("find {article} {label}")
+                        } else {
+                            format!("find {article} {label} in the {room}")
+                        };
+                        let mut quiet = print_feedback(true);
+                        let start = w.start;
+                        let ep = run_episode(w, seed, &text, k, matcher, &cfg, 1.0, &mut quiet)?;
+                        let verdict = if kind == "absent" {
+                            if absent_right(&ep) {
+                                "not found (right)".to_string()
+                            } else {
+                                format!("wrong: {}", ep.report.reason)
+                            }
+                        } else if ep.success {
+                            "success".to_string()
+                        } else {
+                            ep.failure.clone().unwrap_or_else(|| "failure".into())
+                        };
+                        eprintln!(
+                            "{} {} {dname} opt={optimize} #{i} '{text}' --seed {seed} --start {},{},{}: {verdict} ({:.1} m, SPL {:.2}, {:.0} s sim, {:.0} s wall)",
+                            proposer.name(),
+                            wpath.display(),
+                            start[0],
+                            start[1],
+                            start[2],
+                            ep.report.path_length_m,
+                            ep.spl,
+                            ep.report.time_s,
+                            ep.wall_s
+                        );
+                        eps.push(ep);
+                    }
+                    let mut s = score(&eps.iter().collect::<Vec<_>>());
+                    if kind == "absent" {
+                        s.sr = eps.iter().filter(|e| absent_right(e)).count() as f64 / eps.len() as f64;
+                    }
+                    let wall = eps.iter().map(|e| e.wall_s).sum::<f64>() / eps.len().max(1) as f64;
+                    human.push_str(&format!(
+                        "{:<8} {:<16} {:<9} {:<5} {:<8} {:<4} {:>5.1}%  {:>7.2}  {:>6.3}  {:>7.1}  {:>9.1}\n",
+                        proposer.name(),
+                        wpath.file_name().and_then(|f| f.to_str()).unwrap_or("?"),
+                        dname,
+                        if optimize { "yes" } else { "no" },
+                        kind,
+                        s.n,
+                        s.sr * 100.0,
+                        s.apl,
+                        s.spl,
+                        s.time_s,
+                        wall
+                    ));
+                    rows.push(json!({"proposer": proposer, "world": wpath, "density": dname, "optimized": optimize, "command": kind, "episodes": s.n, "sr": s.sr, "apl_m": s.apl, "spl": s.spl, "time_s": s.time_s, "wall_s_per_episode": wall}));
+                    if kind != "absent" {
+                        for ep in eps {
+                            per_object.entry((proposer, ep.report.object.clone())).or_default().push(ep);
+                        }
+                    }
                 }
             }
         }
-    }
-    human.push_str("\nobject           n    SR      SPL\n");
-    let mut objects = Vec::new();
-    for (o, eps) in &per_object {
-        let s = score(&eps.iter().collect::<Vec<_>>());
-        human.push_str(&format!("{o:<16} {:<4} {:>5.1}%  {:>6.3}\n", s.n, s.sr * 100.0, s.spl));
-        objects.push(json!({"object": o, "episodes": s.n, "sr": s.sr, "spl": s.spl}));
-    }
-    if a.json {
-        eprintln!("{human}");
-        println!("{}", json!({"settings": rows, "objects": objects}));
-    } else {
-        println!("{human}");
     }
     Ok(())
 }

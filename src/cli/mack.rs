@@ -5,8 +5,11 @@ use clap::Subcommand;
 use ferrobase::mack::read_boxes;
 use ferrobase::mack::{build, calibrate, open_rgb, BuildConfig, BuildStats, Knowledge, Vocabulary};
 use ferrobase::mack::{build_default, default_knowledge_path, rows, sample, EvalRow, ShippedSet};
-use ferrobase::mack::{build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint};
-use ferrobase::mack::{CnnEncoder, MatchConfig, Matcher, SlidingWindows};
+use ferrobase::mack::{
+    build_fetch_knowledge, default_fetch_knowledge_path, fetch_fingerprint, HeldOut, RegionProposer,
+};
+use ferrobase::mack::{CnnEncoder, CropEncoder, MatchConfig, Matcher, RegionEncoder, SlidingWindows};
+use ferrobase::perception::ProposalConfig;
 use ferrobase::vision::default_weights;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -50,6 +53,10 @@ pub enum MackCommand {
         /// Encode boxes only from the full image (no zoomed view per box).
         #[arg(long)]
         no_crop_views: bool,
+        /// Region encoder: `roi` (one pass per image, RoI pooling) or `crop` (each box cut out at
+        /// the network's input size; `--set fetch` only).
+        #[arg(long, default_value = "roi", value_parser = ["roi", "crop"])]
+        encoder: String,
         /// Rebuild the default knowledge even if it exists.
         #[arg(long)]
         force: bool,
@@ -99,10 +106,33 @@ pub enum MackCommand {
         /// Crop-then-match for every category.
         #[arg(long)]
         crop: bool,
+        /// Region encoder: `roi` (one pass per photo, RoI pooling of every sliding window) or
+        /// `crop` (each window cut out at the network's input size; windows one window apart).
+        #[arg(long, default_value = "roi", value_parser = ["roi", "crop"])]
+        encoder: String,
         /// JSON rows on stdout.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The sliding windows the crop encoder is evaluated on: the default scales and aspects, one
+/// window apart instead of half (each box costs a backbone pass).
+fn crop_eval_windows() -> SlidingWindows {
+    SlidingWindows { step: 1.0, ..Default::default() }
+}
+
+/// The shipped set's knowledge for the crop encoder (`mack-default-crop.json`), built when absent
+/// or stale.
+fn default_crop_knowledge(enc: &CropEncoder) -> Result<Knowledge> {
+    let p = default_knowledge_path().with_file_name("mack-default-crop.json");
+    if let Ok(k) = Knowledge::load(&p) {
+        if k.encoder == enc.info() && k.source == ShippedSet::locate()?.fingerprint()? {
+            return Ok(k);
+        }
+    }
+    eprintln!("mack: building the crop encoder's default knowledge into {}", p.display());
+    Ok(build_default(enc, &crop_eval_windows(), &p)?.0)
 }
 
 fn encoder() -> Result<CnnEncoder> {
@@ -132,8 +162,34 @@ fn is_current(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
 }
 
 /// Whether a fetch knowledge file matches this encoder and the shipped CSVs.
-pub fn is_current_fetch(k: &Knowledge, enc: &CnnEncoder) -> Result<bool> {
-    Ok(k.encoder == ferrobase::mack::RegionEncoder::info(enc) && k.source == fetch_source()?)
+pub fn is_current_fetch<E: RegionEncoder>(k: &Knowledge, enc: &E) -> Result<bool> {
+    Ok(k.encoder == enc.info() && k.source == fetch_source()?)
+}
+
+/// The crop encoder (each box embedded at the network's input size) from the vision cache.
+pub fn crop_encoder() -> Result<CropEncoder> {
+    CropEncoder::load(&default_weights(), CropEncoder::DEFAULT_INPUT, CropEncoder::DEFAULT_CONTEXT)
+        .with_context(|| format!("loading {} (run scripts/setup.sh to fetch it)", default_weights().display()))
+}
+
+/// Where the fetch knowledge of an encoder lives: the RoI encoder's at the default path, the crop
+/// encoder's beside it (`fetch-knowledge-crop.json`).
+pub fn fetch_knowledge_path<E: RegionEncoder>(enc: &E) -> PathBuf {
+    if enc.crops_boxes() {
+        default_fetch_knowledge_path().with_file_name("fetch-knowledge-crop.json")
+    } else {
+        default_fetch_knowledge_path()
+    }
+}
+
+/// The image-only proposer that goes with an encoder: every sliding window for RoI pooling, the
+/// coarse ones for an encoder that runs the backbone per box.
+pub fn image_proposer<E: RegionEncoder>(enc: &E) -> SlidingWindows {
+    if enc.crops_boxes() {
+        SlidingWindows::coarse()
+    } else {
+        SlidingWindows::default()
+    }
 }
 
 fn load_knowledge(enc: &CnnEncoder, path: &Option<PathBuf>) -> Result<Knowledge> {
@@ -156,13 +212,43 @@ fn fetch_source() -> Result<String> {
     Ok(format!("{} + sim calibration {h:016x}", fetch_fingerprint(&ferrobase::mack::data_dir())?))
 }
 
-/// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator.
-fn build_and_calibrate_fetch(enc: &CnnEncoder, out: &Path, margin: f32) -> Result<(Knowledge, BuildStats)> {
-    let work = ferrobase::vision::vision_dir().join("fetch-build");
-    let (mut k, stats) = build_fetch_knowledge(enc, &work, out, margin)?;
+/// Builds the fetch knowledge into `out` and calibrates its thresholds in the simulator (with
+/// RGB-D proposals for an encoder that crops boxes, as its fetches match).
+fn build_and_calibrate_fetch<E: RegionEncoder>(enc: &E, out: &Path, margin: f32) -> Result<(Knowledge, BuildStats)> {
+    let work = ferrobase::vision::vision_dir().join(if enc.crops_boxes() { "fetch-build-crop" } else { "fetch-build" });
+    let proposer = image_proposer(enc);
+    let (mut k, stats) = build_fetch_knowledge(enc, &proposer, &work, out, margin)?;
     let world = ferrobase::sim::World::load(&calibration_world())?;
-    let cal = {
-        let proposer = SlidingWindows::default();
+    let cal = if enc.crops_boxes() {
+        // Held-out views: each frame's S_max of a word against its prototype without the photos
+        // of the instances the frame shows, over the RGB-D and coarse proposals a fetch scores.
+        let held = HeldOut::new(&stats)?;
+        let cfg = ProposalConfig::default();
+        let k0 = k.clone();
+        let mut scorer = |f: &ferrobase::perception::RgbdCapture,
+                          words: &[String],
+                          photos: &[Vec<String>]|
+         -> Result<Vec<f32>, ferrobase::mack::MackError> {
+            let mut boxes: Vec<[f32; 4]> =
+                ferrobase::perception::propose_objects(f, &cfg)?.objects.iter().map(|o| o.bbox).collect();
+            boxes.extend(proposer.propose(f.color.width(), f.color.height()));
+            let vectors = enc.embed(&f.color, &boxes)?;
+            let mut out = Vec::with_capacity(words.len());
+            for (w, ph) in words.iter().zip(photos) {
+                let proto = match held.prototype(w, ph).filter(|_| !ph.is_empty()) {
+                    Some(p) => p,
+                    None => k0.lookup(w)?.prototype.clone(),
+                };
+                let s = vectors
+                    .iter()
+                    .map(|v| v.iter().zip(&proto).map(|(a, b)| a * b).sum::<f32>())
+                    .fold(f32::MIN, f32::max);
+                out.push(s);
+            }
+            Ok(out)
+        };
+        ferrobase::sim::fetch::calibrate_in_sim_with(world, &mut k.clone(), margin, &mut scorer)?
+    } else {
         let m = Matcher::new(enc, &proposer, &k, MatchConfig::default())?;
         ferrobase::sim::fetch::calibrate_in_sim(world, &mut k.clone(), &m, margin)?
     };
@@ -182,9 +268,9 @@ fn build_and_calibrate_fetch(enc: &CnnEncoder, out: &Path, margin: f32) -> Resul
     Ok((k, stats))
 }
 
-/// The default fetch knowledge, built (and saved) when absent or stale.
-pub fn fetch_knowledge(enc: &CnnEncoder) -> Result<Knowledge> {
-    let out = default_fetch_knowledge_path();
+/// The default fetch knowledge of an encoder, built (and saved) when absent or stale.
+pub fn fetch_knowledge<E: RegionEncoder>(enc: &E) -> Result<Knowledge> {
+    let out = fetch_knowledge_path(enc);
     if out.is_file() {
         if let Ok(k) = Knowledge::load(&out) {
             if is_current_fetch(&k, enc)? {
@@ -212,24 +298,39 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             calib_images,
             margin,
             no_crop_views,
+            encoder: which,
             force,
             json,
         } => {
-            let enc = encoder()?;
             let t = Instant::now();
+            if which == "crop" && !(boxes.is_none() && set == "fetch") {
+                bail!("--encoder crop builds the fetch knowledge only (--set fetch)");
+            }
+            let enc = encoder()?;
             let (k, stats, out) = match boxes {
                 None if set == "fetch" => {
-                    let out = out.unwrap_or_else(default_fetch_knowledge_path);
+                    let crop = if which == "crop" { Some(crop_encoder()?) } else { None };
+                    let out = out.unwrap_or_else(|| match &crop {
+                        Some(c) => fetch_knowledge_path(c),
+                        None => fetch_knowledge_path(&enc),
+                    });
                     if out.is_file() && !force {
                         if let Ok(k) = Knowledge::load(&out) {
-                            if is_current_fetch(&k, &enc)? {
+                            let current = match &crop {
+                                Some(c) => is_current_fetch(&k, c)?,
+                                None => is_current_fetch(&k, &enc)?,
+                            };
+                            if current {
                                 eprintln!("mack build: {} is up to date (--force rebuilds)", out.display());
                                 return Ok(());
                             }
                         }
                     }
                     eprintln!("mack build: building the fetch knowledge into {}", out.display());
-                    let (k, stats) = build_and_calibrate_fetch(&enc, &out, margin)?;
+                    let (k, stats) = match &crop {
+                        Some(c) => build_and_calibrate_fetch(c, &out, margin)?,
+                        None => build_and_calibrate_fetch(&enc, &out, margin)?,
+                    };
                     (k, stats, out)
                 }
                 None => {
@@ -365,9 +466,7 @@ pub fn run(cmd: MackCommand) -> Result<()> {
             }
             Ok(())
         }
-        MackCommand::Eval { knowledge, images, labels, crop, json } => {
-            let enc = encoder()?;
-            let k = load_knowledge(&enc, &knowledge)?;
+        MackCommand::Eval { knowledge, images, labels, crop, encoder: which, json } => {
             let (images, labels) = match (images, labels) {
                 (Some(i), Some(l)) => (i, read_boxes(&l)?),
                 (None, None) => {
@@ -376,11 +475,24 @@ pub fn run(cmd: MackCommand) -> Result<()> {
                 }
                 _ => bail!("give both --images and --labels, or neither for the shipped set"),
             };
-            let proposer = SlidingWindows::default();
             let cfg = MatchConfig { crop_all: crop, no_crop: !crop, ..Default::default() };
-            let m = Matcher::new(&enc, &proposer, &k, cfg)?;
             let t = Instant::now();
-            let s = sample(&m, &images, &labels)?;
+            let (k, s) = if which == "crop" {
+                let enc = crop_encoder()?;
+                let k = match &knowledge {
+                    Some(p) => Knowledge::load(p)?,
+                    None => default_crop_knowledge(&enc)?,
+                };
+                let proposer = crop_eval_windows();
+                let s = sample(&Matcher::new(&enc, &proposer, &k, cfg)?, &images, &labels)?;
+                (k, s)
+            } else {
+                let enc = encoder()?;
+                let k = load_knowledge(&enc, &knowledge)?;
+                let proposer = SlidingWindows::default();
+                let s = sample(&Matcher::new(&enc, &proposer, &k, cfg)?, &images, &labels)?;
+                (k, s)
+            };
             let table = rows(&k, &s);
             print_table(&table, crop, json, t.elapsed().as_secs_f64());
             Ok(())

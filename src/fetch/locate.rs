@@ -1,10 +1,11 @@
 //! Locating a match in one capture: each matched region is cut out of the depth image
-//! ([`super::segment`]) or, with segmentation off, projected by the box median (the paper's
+//! ([`crate::perception::segment`]) or, with segmentation off, projected by the box median (the paper's
 //! rule), then checked against look-alikes on a closer look ([`ObjectMatcher::zoom`]).
 
 use super::config::FetchConfig;
-use super::env::{Capture, FetchEnv, ObjectMatcher};
+use super::env::{FetchEnv, ObjectMatcher};
 use crate::mack::{MatchResult, Zoom};
+use crate::perception::RgbdCapture;
 
 /// The target found in one capture.
 #[derive(Debug, Clone)]
@@ -24,7 +25,7 @@ pub(crate) struct Located {
 /// What the matched regions of one capture gave: the objects found (best region first), and
 /// one line per region that was not taken.
 pub(crate) fn locate_matches(
-    cap: &Capture,
+    cap: &RgbdCapture,
     matcher: &dyn ObjectMatcher,
     object: &str,
     m: &MatchResult,
@@ -109,7 +110,7 @@ pub(crate) fn relocate(
     cfg: &FetchConfig,
 ) -> Option<Located> {
     let cap = env.capture().ok()?;
-    let m = matcher.match_word(object, &cap.color).ok()?;
+    let m = matcher.match_capture(object, &cap).ok()?;
     if !m.matched {
         return None;
     }

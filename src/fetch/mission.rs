@@ -1,5 +1,6 @@
 //! The fetch mission (Yuan et al. §3): parse the command → screen key-points (in the named room,
-//! if any) → travel to the nearest unvisited key-point → look (MACK, crop-then-match for small
+//! if any) → travel to the nearest unvisited key-point (with no room named: of the room being
+//! searched, until it is done, then the nearest other) → look (MACK, crop-then-match for small
 //! objects) at one or more headings → when the target matches, locate it from depth → pick the
 //! approach pose on the ring around it → drive there → done; or failed, with the reason.
 //!
@@ -11,7 +12,7 @@
 use super::approach::{approach_poses, ApproachConfig, Candidate};
 use super::command::{parse_command, Command};
 use super::config::{FetchConfig, FetchConfigError, RoomSpec, VisitOrder};
-use super::env::{Arrival, Capture, FetchEnv, ObjectMatcher};
+use super::env::{Arrival, FetchEnv, ObjectMatcher};
 use super::keypoints::{screen_keypoints, Keypoints};
 use super::locate::{locate_matches, relocate, Located};
 use super::report::{Feedback, FetchReport, MatchRecord, Stage};
@@ -19,6 +20,7 @@ use crate::costmap::Costmap;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::mack::Knowledge;
 use crate::mack::MatchResult;
+use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, GlobalPlanner, PlanError};
 
 /// Why a mission could not start at all.
@@ -116,11 +118,31 @@ fn mission(
     let kps = keypoints(env.costmap(), room.as_deref(), rooms, cfg, run)?;
     let mut m = Mission { env, matcher, planner, cfg, cancel, run, object, projection_failures: 0 };
     let mut unvisited: Vec<usize> = (0..kps.after.len()).collect();
+    // With no room named, a room is searched to its end before the next (the nearest) one, as a
+    // person would: the room of each key-point (`None`: outside every room).
+    let room_of: Vec<Option<usize>> = kps
+        .after
+        .iter()
+        .map(|p| {
+            if room.is_some() {
+                return None;
+            }
+            rooms.iter().position(|r| crate::geometry::point_in_polygon(&r.polygon, p.x, p.y))
+        })
+        .collect();
+    let mut current_room: Option<usize> = None;
     while !unvisited.is_empty() {
         m.check()?;
         let here = m.env.pose();
-        let pick = next_keypoint(m.env.costmap(), m.planner, here, &kps.after, &unvisited, cfg.order);
-        let k = unvisited.remove(pick);
+        let same: Vec<usize> =
+            unvisited.iter().copied().filter(|&i| current_room.is_some() && room_of[i] == current_room).collect();
+        let pool = if same.is_empty() { unvisited.clone() } else { same };
+        let pick = next_keypoint(m.env.costmap(), m.planner, here, &kps.after, &pool, cfg.order);
+        let k = pool[pick];
+        unvisited.retain(|&i| i != k);
+        if room_of[k].is_some() {
+            current_room = room_of[k];
+        }
         if let Some(done) = m.visit(k, kps.after[k])? {
             return Ok(done);
         }
@@ -242,7 +264,7 @@ impl Mission<'_, '_> {
 
     /// Stage match: one view (turned to, or driven to for a closer look), captured and matched
     /// against the object; `None` when the view, the camera or the matcher failed (said why).
-    fn look(&mut self, k: usize, kp: Pose2, view: View) -> Result<Option<(Capture, MatchResult)>, String> {
+    fn look(&mut self, k: usize, kp: Pose2, view: View) -> Result<Option<(RgbdCapture, MatchResult)>, String> {
         let goal = match view {
             View::Turn(0, _) => None,
             View::Turn(_, dh) => {
@@ -276,7 +298,7 @@ impl Mission<'_, '_> {
                 return Ok(None);
             }
         };
-        let m = match self.matcher.match_word(&self.object, &cap.color) {
+        let m = match self.matcher.match_capture(&self.object, &cap) {
             Ok(m) => m,
             Err(e) => {
                 self.run.say(Stage::Match, Some(k), None, format!("matching failed: {e}"));
@@ -308,7 +330,7 @@ impl Mission<'_, '_> {
 
     /// A near miss (S_max within `closer_look_margin` of δ) gets a closer look: the pose to take
     /// it from, if there is one.
-    fn closer(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Pose2> {
+    fn closer(&mut self, k: usize, cap: &RgbdCapture, m: &MatchResult) -> Option<Pose2> {
         let cfg = self.cfg;
         let near_miss = cfg.closer_look_margin > 0.0 && m.s_max >= m.delta - cfg.closer_look_margin;
         if !near_miss {
@@ -329,7 +351,7 @@ impl Mission<'_, '_> {
 
     /// Stage locate: the object cut out around each matched region (or the box median), checked
     /// against the whole vocabulary; the best one found, if any.
-    fn locate(&mut self, k: usize, cap: &Capture, m: &MatchResult) -> Option<Located> {
+    fn locate(&mut self, k: usize, cap: &RgbdCapture, m: &MatchResult) -> Option<Located> {
         let (found, notes) = locate_matches(cap, self.matcher, &self.object, m, self.cfg);
         for n in notes {
             self.run.say(Stage::Locate, Some(k), Some(m.s_max), n);
@@ -456,7 +478,7 @@ enum View {
 fn closer_view(
     env: &dyn FetchEnv,
     planner: &mut dyn GlobalPlanner,
-    cap: &Capture,
+    cap: &RgbdCapture,
     bbox: [f32; 4],
     cfg: &FetchConfig,
 ) -> Option<Pose2> {
@@ -554,10 +576,10 @@ mod tests {
     use super::*;
     use crate::costmap::GridGeometry;
     use crate::fetch::default_room_synonyms;
-    use crate::fetch::projection::{CameraIntrinsics, CameraMount, DepthImage};
     use crate::mack::EncoderInfo;
     use crate::mack::Entry;
     use crate::mack::{MackError, MatchResult, Zoom};
+    use crate::perception::projection::{CameraIntrinsics, CameraMount, DepthImage};
     use crate::planning::{PlannerConfig, PotentialPlanner};
     use image::RgbImage;
     use nalgebra::Isometry3;
@@ -596,7 +618,7 @@ mod tests {
             self.goals.push(goal);
             Ok(Arrival { reached: true, reason: "goal reached".into(), driven_m: d })
         }
-        fn capture(&mut self) -> Result<Capture, String> {
+        fn capture(&mut self) -> Result<RgbdCapture, String> {
             let k = intr();
             let mut color = RgbImage::new(W as u32, H as u32);
             let mut depth = DepthImage { width: W, height: H, data: vec![f32::NAN; W * H] };
@@ -619,7 +641,7 @@ mod tests {
                     }
                 }
             }
-            Ok(Capture {
+            Ok(RgbdCapture {
                 color,
                 color_intrinsics: k,
                 depth,
@@ -627,7 +649,9 @@ mod tests {
                 depth_to_color: Isometry3::identity(),
                 // The optical centre at the height of the target's column centre (v 40..56 ≈ cy).
                 depth_mount: CameraMount { z: 0.8, ..Default::default() },
+                color_mount: CameraMount { z: 0.8, ..Default::default() },
                 robot_pose: self.pose,
+                stamp: self.t,
             })
         }
         fn stop(&mut self) {
@@ -852,6 +876,45 @@ mod tests {
             &mut |_| {},
         );
         assert!(matches!(err, Err(FetchError::BadConfig(_))));
+    }
+
+    #[test]
+    fn with_no_room_named_a_room_is_searched_to_its_end_before_the_next() {
+        let mut e = env(true);
+        e.target = (-50.0, -50.0); // never in view: every key-point is visited
+        let two = vec![
+            RoomSpec {
+                name: "west".into(),
+                synonyms: vec![],
+                polygon: vec![(0.0, 0.0), (5.0, 0.0), (5.0, 10.0), (0.0, 10.0)],
+            },
+            RoomSpec {
+                name: "east".into(),
+                synonyms: vec![],
+                polygon: vec![(5.0, 0.0), (10.0, 0.0), (10.0, 10.0), (5.0, 10.0)],
+            },
+        ];
+        let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());
+        let cfg = FetchConfig { segment: None, ..Default::default() };
+        let r = run_fetch(
+            "find a cup",
+            &mut e,
+            &knowledge(),
+            &Red,
+            &mut planner,
+            &two,
+            &cfg,
+            &CancelToken::new(),
+            &mut |_| {},
+        )
+        .unwrap();
+        assert!(!r.success);
+        assert_eq!(r.visited.len(), r.keypoints.len());
+        let room = |k: usize| usize::from(r.keypoints[k][0] >= 5.0);
+        let order: Vec<usize> = r.visited.iter().map(|&k| room(k)).collect();
+        assert!(order.contains(&0) && order.contains(&1), "{order:?}");
+        let switches = order.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(switches, 1, "rooms interleaved: {order:?}");
     }
 
     #[test]
