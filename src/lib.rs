@@ -10,7 +10,8 @@
 //!   differential bases, wheel limits; [`vision`]: the CNN backbone.
 //! - [`costmap`]: the layered costmap (static, obstacle, voxel, inflation layers), costmap_2d-compatible;
 //!   [`planning`]: global planners (navfn / GlobalPlanner potential field, A*); [`control`]: DWA and
-//!   MPC local controllers; [`localization`]: amcl; [`mack`]: MACK cross-modal retrieval.
+//!   MPC local controllers; [`localization`]: amcl; [`mapping`]: 2D laser SLAM; [`mack`]: MACK
+//!   cross-modal retrieval.
 //! - [`navigation`]: the move_base executive and the stack built from its parameters; [`fetch`]:
 //!   the object-fetch mission; [`sim`]: the embedded simulator.
 //! - [`ros`]: the ROS 1 bridge and its nodes (feature `ros1`); [`mod@bench`]: the `ferrobase bench`
@@ -27,6 +28,7 @@ pub mod kinematics;
 pub mod localization;
 pub mod mack;
 pub mod map;
+pub mod mapping;
 pub mod navigation;
 pub mod planning;
 #[cfg(feature = "ros1")]

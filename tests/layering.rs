@@ -19,6 +19,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("planning", 3),
     ("control", 3),
     ("localization", 3),
+    ("mapping", 3),
     ("mack", 3),
     ("navigation", 4),
     ("fetch", 4),

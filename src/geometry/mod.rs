@@ -50,6 +50,28 @@ impl Pose2 {
         Self { x, y, yaw }
     }
 
+    /// `self ∘ other`: `other`, given in this pose's frame, expressed in the parent frame.
+    pub fn compose(&self, other: &Pose2) -> Pose2 {
+        let p = self.transform_point(Point2::new(other.x, other.y));
+        Pose2::new(p.x, p.y, normalize_angle(self.yaw + other.yaw))
+    }
+
+    /// The inverse transform: the parent frame's pose seen from this pose.
+    pub fn inverse(&self) -> Pose2 {
+        let (s, c) = self.yaw.sin_cos();
+        Pose2::new(-c * self.x - s * self.y, s * self.x - c * self.y, normalize_angle(-self.yaw))
+    }
+
+    /// `self⁻¹ ∘ other`: `other` seen from this pose.
+    pub fn between(&self, other: &Pose2) -> Pose2 {
+        self.inverse().compose(other)
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
+    }
+
     /// Maps a point given in this pose's frame into the parent frame.
     pub fn transform_point(&self, p: Point2) -> Point2 {
         let (s, c) = self.yaw.sin_cos();
@@ -125,6 +147,16 @@ mod tests {
     fn transform_rotates_then_translates() {
         let p = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2).transform_point(Point2::new(1.0, 0.0));
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn compose_and_between_are_inverse() {
+        let a = Pose2::new(1.0, -2.0, 0.7);
+        let b = Pose2::new(0.3, 0.4, -2.9);
+        let c = a.between(&a.compose(&b));
+        assert!((c.x - b.x).abs() < 1e-12 && (c.y - b.y).abs() < 1e-12 && (c.yaw - b.yaw).abs() < 1e-12);
+        let i = a.compose(&a.inverse());
+        assert!(i.x.abs() < 1e-12 && i.y.abs() < 1e-12 && i.yaw.abs() < 1e-12);
     }
 
     #[test]
