@@ -18,6 +18,7 @@ mod plan;
 #[cfg(feature = "ros1")]
 mod ros;
 mod sim;
+mod slam;
 
 #[derive(Parser)]
 #[command(name = "ferrobase", version, about = "A Rust drop-in for the ROS 1 navigation stack")]
@@ -39,6 +40,9 @@ enum Command {
     Plan(plan::PlanArgs),
     /// Navigate the embedded simulator: goals on a world, with metrics, a picture and a log.
     Sim(sim::SimArgs),
+    /// Map a simulated world with drifting odometry (goals or frontier exploration): map YAML + PGM,
+    /// a picture over the true walls, a log.
+    Slam(slam::SlamArgs),
     /// The main job: a short run on the shipped office world.
     Demo {
         /// Random seed.
@@ -90,6 +94,7 @@ pub fn main() -> Result<()> {
         Command::Costmap(a) => costmap::run(&a),
         Command::Plan(a) => plan::run(&a),
         Command::Sim(a) => sim::sim(&a),
+        Command::Slam(a) => slam::run(&a),
         Command::Demo { seed, png, json } => sim::demo(seed, png, json),
         Command::Fetch(a) => fetch::fetch(&a),
         Command::Kinematics(a) => kinematics::run(&a),

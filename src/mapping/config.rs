@@ -71,6 +71,10 @@ pub struct SlamConfig {
     /// information over the strongest must reach this (rejects matches that can slide along a
     /// corridor) (default: 0.05).
     pub loop_min_isotropy: f64,
+    /// Largest variance of a loop match's response along its weakest direction, m² (Karto
+    /// `loop_match_maximum_variance_coarse`, there over the coarse search) (default: 0.0016, a
+    /// 4 cm standard deviation).
+    pub loop_max_variance: f64,
     /// Look for a loop every this many keyframes (default: 2).
     pub loop_every: usize,
     /// Odometry noise, metres per √metre driven, for the odometry edges (default: 0.02).
@@ -106,6 +110,7 @@ impl Default for SlamConfig {
             loop_min_chain: 10,
             loop_min_travel: 4.0,
             loop_min_isotropy: 0.05,
+            loop_max_variance: 0.0016,
             loop_every: 2,
             odom_sigma_translation: 0.02,
             odom_sigma_rotation: 0.02,
@@ -130,6 +135,7 @@ impl SlamConfig {
             ("loop_search_angular", self.loop_search_angular),
             ("odom_sigma_translation", self.odom_sigma_translation),
             ("odom_sigma_rotation", self.odom_sigma_rotation),
+            ("loop_max_variance", self.loop_max_variance),
         ];
         for (key, v) in positive {
             if !(v.is_finite() && v > 0.0) {

@@ -242,6 +242,51 @@ pub fn refine(grid: &LikelihoodGrid, points: &[Point2], start: Pose2, window: Se
     Match { pose, score: sum / points.len() as f64, information: h }
 }
 
+/// Karto's response covariance around a match: the score at offsets within `radius_m` (steps of
+/// `step_m`) and headings within `radius_rad`, weighted by how near each comes to the best —
+/// wide where the map cannot tell positions apart (along a featureless corridor), tight at a
+/// corner. Variances are floored at (1 cm)² and (0.003 rad)².
+pub fn response_covariance(
+    grid: &LikelihoodGrid,
+    points: &[Point2],
+    pose: Pose2,
+    radius_m: f64,
+    step_m: f64,
+    radius_rad: f64,
+) -> Matrix3<f64> {
+    let score = |p: Pose2| -> f64 {
+        let sum: f64 = points
+            .iter()
+            .map(|&q| {
+                let w = p.transform_point(q);
+                grid.interpolate(w.x, w.y).0
+            })
+            .sum();
+        sum / points.len().max(1) as f64
+    };
+    let best = score(pose).max(1e-9);
+    let weight = |s: f64| ((s - 0.9 * best) / (0.1 * best)).max(0.0).powi(2);
+    let n = (radius_m / step_m).round() as i64;
+    let (mut sw, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0);
+    for iy in -n..=n {
+        for ix in -n..=n {
+            let (dx, dy) = (ix as f64 * step_m, iy as f64 * step_m);
+            let w = weight(score(Pose2::new(pose.x + dx, pose.y + dy, pose.yaw)));
+            (sw, sxx, sxy, syy) = (sw + w, sxx + w * dx * dx, sxy + w * dx * dy, syy + w * dy * dy);
+        }
+    }
+    let (mut tw, mut tt) = (0.0, 0.0);
+    let m = 10;
+    for k in -m..=m {
+        let d = k as f64 * radius_rad / m as f64;
+        let w = weight(score(Pose2::new(pose.x, pose.y, pose.yaw + d)));
+        (tw, tt) = (tw + w, tt + w * d * d);
+    }
+    let sw = sw.max(1e-12);
+    let tw = tw.max(1e-12);
+    Matrix3::new(sxx / sw + 1e-4, sxy / sw, 0.0, sxy / sw, syy / sw + 1e-4, 0.0, 0.0, 0.0, tt / tw + 9e-6)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,6 +334,30 @@ mod tests {
             }
         }
         assert!((bb - best.0).abs() < 1e-9, "b&b {bb} != brute force {}", best.0);
+    }
+
+    #[test]
+    fn a_corridor_is_uncertain_along_its_length_only() {
+        // two long parallel walls along x
+        let walls: Vec<Point2> = (0..400)
+            .flat_map(|i| [Point2::new(-10.0 + i as f64 * 0.05, -1.0), Point2::new(-10.0 + i as f64 * 0.05, 1.0)])
+            .collect();
+        let grid = LikelihoodGrid::new(&walls, 0.02, 0.03, 0.5, 0);
+        let scan: Vec<Point2> = (0..80)
+            .flat_map(|i| [Point2::new(-2.0 + i as f64 * 0.05, -1.0), Point2::new(-2.0 + i as f64 * 0.05, 1.0)])
+            .collect();
+        let c = response_covariance(&grid, &scan, Pose2::default(), 0.3, 0.03, 0.05);
+        assert!(c[(0, 0)].sqrt() > 0.1, "along: {c}");
+        assert!(c[(1, 1)].sqrt() < 0.03, "across: {c}");
+        let room = LikelihoodGrid::new(
+            &super::super::grid::densify(&room_scan(Pose2::default()), 0.3, 0.02),
+            0.02,
+            0.03,
+            0.5,
+            0,
+        );
+        let c = response_covariance(&room, &room_scan(Pose2::default()), Pose2::default(), 0.3, 0.03, 0.05);
+        assert!(c[(0, 0)].sqrt() < 0.03 && c[(1, 1)].sqrt() < 0.03, "room: {c}");
     }
 
     #[test]

@@ -9,7 +9,7 @@ use super::beams::{scan_beams, ScanBeams};
 use super::config::{Mode, SlamConfig};
 use super::graph::{Edge, EdgeKind, OptimizeReport, PoseGraph};
 use super::grid::{densify, LikelihoodGrid};
-use super::matcher::{match_scan, refine, Match, Penalty, SearchWindow};
+use super::matcher::{match_scan, refine, response_covariance, Match, Penalty, SearchWindow};
 use super::occupancy::{LogOddsGrid, LogOddsModel};
 use super::MappingError;
 use crate::geometry::{normalize_angle, LaserScan, Point2, Pose2};
@@ -38,6 +38,10 @@ pub struct LoopClosure {
     pub score: f64,
     /// `to` in `from`'s frame, as matched.
     pub measurement: Pose2,
+    /// The weakest over the strongest direction of the match's position information.
+    pub isotropy: f64,
+    /// How far the match moved the new keyframe from where the graph had it, m.
+    pub correction_m: f64,
 }
 
 /// What a scan did.
@@ -96,6 +100,14 @@ fn in_frame(h: &Matrix3<f64>, at: Pose2) -> Matrix3<f64> {
     let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
     let m = r.transpose() * h * r;
     (m + m.transpose()) * 0.5
+}
+
+/// The information-weighted mean of a prediction (information `omega`, map frame) and a match.
+fn fuse(predicted: Pose2, omega: &Matrix3<f64>, m: &Match) -> Pose2 {
+    let d = Vector3::new(m.pose.x - predicted.x, m.pose.y - predicted.y, normalize_angle(m.pose.yaw - predicted.yaw));
+    let Some(inv) = (omega + m.information).try_inverse() else { return m.pose };
+    let step = inv * (m.information * d);
+    Pose2::new(predicted.x + step[0], predicted.y + step[1], normalize_angle(predicted.yaw + step[2]))
 }
 
 /// The weakest over the strongest eigenvalue of the position block.
@@ -160,6 +172,20 @@ impl Slam {
     /// Counters.
     pub fn stats(&self) -> SlamStats {
         self.stats
+    }
+
+    /// Bytes held by keyframes and the graph (scans, points, poses, edges).
+    pub fn memory_bytes(&self) -> usize {
+        let scans: usize = self
+            .keyframes
+            .iter()
+            .map(|k| k.scan.beams.capacity() * std::mem::size_of::<super::Beam>() + k.scan.points.capacity() * 16)
+            .sum();
+        scans
+            + self.keyframes.capacity() * std::mem::size_of::<Keyframe>()
+            + self.graph.nodes.capacity() * std::mem::size_of::<Pose2>()
+            + self.graph.edges.capacity() * std::mem::size_of::<Edge>()
+            + self.travelled.capacity() * 8
     }
 
     /// The map → odom transform: where the odometry frame lies in the map.
@@ -247,16 +273,22 @@ impl Slam {
         if !matched {
             self.stats.match_failures += 1;
         }
-        let pose = found.map_or(predicted, |m| m.pose);
-        let index = self.graph.add_node(pose);
         let dist = rel.x.hypot(rel.y);
+        let st = (self.cfg.odom_sigma_translation.powi(2) * dist + 1e-4).sqrt();
+        let sr = (self.cfg.odom_sigma_rotation.powi(2) * rel.yaw.abs() + 1e-5).sqrt();
+        let pose = match (found, self.cfg.mode) {
+            // The match and the prediction weighed by their information: along a corridor the
+            // match cannot tell where it is and the odometry decides.
+            (Some(m), Mode::Graph) => fuse(predicted, &in_frame(&diagonal(st, sr), predicted.inverse()), &m),
+            (Some(m), _) => m.pose,
+            (None, _) => predicted,
+        };
+        let index = self.graph.add_node(pose);
         self.travelled.push(self.travelled[last] + dist);
         self.keyframes.push(Keyframe { stamp, odom, scan: beams });
         if self.cfg.mode != Mode::Graph {
             return Ok(Update::Keyframe { index, matched, optimized: None });
         }
-        let st = (self.cfg.odom_sigma_translation.powi(2) * dist + 1e-4).sqrt();
-        let sr = (self.cfg.odom_sigma_rotation.powi(2) * rel.yaw.abs() + 1e-5).sqrt();
         self.graph.add_edge(Edge {
             from: last,
             to: index,
@@ -271,7 +303,7 @@ impl Slam {
                 from: last,
                 to: index,
                 measurement: from.between(&m.pose),
-                information: in_frame(&m.information, m.pose) + diagonal(1.0, 0.5),
+                information: in_frame(&m.information, m.pose),
                 kind: EdgeKind::Sequential,
                 huber: None,
             });
@@ -284,12 +316,16 @@ impl Slam {
     }
 
     /// Matches `points` against keyframes `near` around `prior` with Karto's penalty.
+    /// The match's information is the inverse of its response covariance.
     fn match_local(&self, points: &[Point2], prior: Pose2, near: &[usize]) -> Option<Match> {
         let map: Vec<Point2> = near.iter().flat_map(|&k| self.world_points(k)).collect();
         let w = SearchWindow { linear_m: self.cfg.search_linear, angular_rad: self.cfg.search_angular };
-        let grid = LikelihoodGrid::new(&map, self.cfg.match_resolution, self.cfg.smear_deviation, w.linear_m + 0.1, 4);
+        let grid = LikelihoodGrid::new(&map, self.cfg.match_resolution, self.cfg.smear_deviation, w.linear_m + 0.3, 4);
         let penalty = Penalty { distance_variance: 0.3, angle_variance: 0.349, min_distance: 0.5, min_angle: 0.9 };
-        match_scan(&grid, points, prior, w, Some(penalty), self.cfg.min_match_score)
+        let mut m = match_scan(&grid, points, prior, w, Some(penalty), self.cfg.min_match_score)?;
+        let cov = response_covariance(&grid, points, m.pose, 0.15, 0.025, 0.05);
+        m.information = cov.try_inverse()?;
+        Some(m)
     }
 
     /// Looks for a loop from keyframe `k`; keeps a verified one and returns the optimisation.
@@ -315,12 +351,33 @@ impl Slam {
         let coarse = LikelihoodGrid::new(&map, 0.05, 0.05, w.linear_m + 0.1, 6);
         let points = self.keyframes[k].scan.points.clone();
         let m = match_scan(&coarse, &points, here, w, None, self.cfg.loop_min_score * 0.8)?;
-        let fine = LikelihoodGrid::new(&map, self.cfg.match_resolution, self.cfg.smear_deviation, 0.3, 0);
+        let fine = LikelihoodGrid::new(&map, self.cfg.match_resolution, self.cfg.smear_deviation, 0.5, 0);
         let m = refine(&fine, &points, m.pose, SearchWindow { linear_m: 0.05, angular_rad: 0.05 });
-        if m.score < self.cfg.loop_min_score || isotropy(&m.information) < self.cfg.loop_min_isotropy {
+        // Karto's variance test: a match the map cannot pin down (a corridor, a row of doors) is
+        // no loop closure.
+        let cov = response_covariance(&fine, &points, m.pose, 0.3, 0.03, 0.05);
+        let spread = Matrix2::new(cov[(0, 0)], cov[(0, 1)], cov[(1, 0)], cov[(1, 1)]).symmetric_eigenvalues().max();
+        if std::env::var_os("SLAM_DEBUG").is_some() {
+            eprintln!(
+                "cand {k} {:.2} {:.2} score {:.3} iso {:.3} spread {:.4}",
+                here.x,
+                here.y,
+                m.score,
+                isotropy(&m.information),
+                spread.sqrt()
+            );
+        }
+        if m.score < self.cfg.loop_min_score
+            || isotropy(&m.information) < self.cfg.loop_min_isotropy
+            || spread > self.cfg.loop_max_variance
+        {
             self.stats.loops_rejected += 1;
             return None;
         }
+        let Some(information) = cov.try_inverse() else {
+            self.stats.loops_rejected += 1;
+            return None;
+        };
         let from = self.graph.nodes[candidate];
         let measurement = from.between(&m.pose);
         let saved = self.graph.nodes.clone();
@@ -328,7 +385,7 @@ impl Slam {
             from: candidate,
             to: k,
             measurement,
-            information: in_frame(&m.information, m.pose) + diagonal(1.0, 0.5),
+            information: in_frame(&information, m.pose),
             kind: EdgeKind::Loop,
             huber: Some(3.0),
         });
@@ -342,7 +399,9 @@ impl Slam {
             self.stats.loops_rejected += 1;
             return None;
         }
-        self.loops.push(LoopClosure { from: candidate, to: k, score: m.score, measurement });
+        let correction_m = (m.pose.x - here.x).hypot(m.pose.y - here.y);
+        let isotropy = isotropy(&m.information);
+        self.loops.push(LoopClosure { from: candidate, to: k, score: m.score, measurement, isotropy, correction_m });
         self.last_loop = Some(k);
         Some(report)
     }

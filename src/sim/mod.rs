@@ -10,13 +10,15 @@ pub mod fetch;
 mod metrics;
 mod picture;
 mod run;
+mod slam;
 mod truth;
 mod world;
 
 pub use camera::{camera_geometry, object_box, RgbdFrame, SceneGrid, Texture};
 pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
-pub use picture::render_run;
+pub use picture::{render_run, render_slam};
 pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
+pub use slam::{align, map_quality, KeyframeRecord, Listener, SlamMetrics, SlamRunError, SlamSim};
 pub use truth::{person_at, Truth};
 pub use world::{
     BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec, RobotSpec, Room,

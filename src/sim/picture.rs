@@ -47,3 +47,52 @@ pub fn render_run(
     disk(&mut img, c, Point2::new(robot.x, robot.y), radius, [255, 220, 0]);
     img
 }
+
+/// RGB bytes of a map made by SLAM over the true world: free white, unknown grey, occupied black;
+/// true walls (the truth's solid cells seen through `align`, the map's frame into the truth's) in
+/// red where the map has no wall, dark red where it agrees; the true path green, the estimated
+/// keyframe poses blue. Same size as `map`, top row = the map's last row.
+pub fn render_slam(
+    map: &crate::map::OccupancyGrid,
+    truth: &super::Truth,
+    align: Pose2,
+    true_path: &[Pose2],
+    estimate: &[Pose2],
+) -> Vec<u8> {
+    let (w, h) = (map.info.width as usize, map.info.height as usize);
+    let res = f64::from(map.info.resolution);
+    let (ox, oy) = (map.info.origin.x, map.info.origin.y);
+    let mut img = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            let v = map.data[y * w + x];
+            let c = align.transform_point(Point2::new(ox + (x as f64 + 0.5) * res, oy + (y as f64 + 0.5) * res));
+            let solid = truth.solid_at(c.x, c.y);
+            let rgb = match (v, solid) {
+                (v, true) if v >= 50 => [120, 0, 0],
+                (_, true) => [255, 60, 60],
+                (v, false) if v >= 50 => [0, 0, 0],
+                (0..=49, false) => [255, 255, 255],
+                _ => [180, 180, 180],
+            };
+            let i = ((h - 1 - y) * w + x) * 3;
+            img[i..i + 3].copy_from_slice(&rgb);
+        }
+    }
+    let inv = align.inverse();
+    let mut dot = |p: Pose2, rgb: [u8; 3], in_truth: bool| {
+        let q = if in_truth { inv.transform_point(Point2::new(p.x, p.y)) } else { Point2::new(p.x, p.y) };
+        let (fx, fy) = ((q.x - ox) / res, (q.y - oy) / res);
+        if fx >= 0.0 && fy >= 0.0 && (fx as usize) < w && (fy as usize) < h {
+            let i = ((h - 1 - fy as usize) * w + fx as usize) * 3;
+            img[i..i + 3].copy_from_slice(&rgb);
+        }
+    };
+    for &p in true_path {
+        dot(p, [0, 170, 0], true);
+    }
+    for &p in estimate {
+        dot(p, [30, 90, 255], false);
+    }
+    img
+}

@@ -377,6 +377,18 @@ impl NavSim {
 
     /// Drives to `goal` until it ends or `timeout` simulated seconds pass.
     pub fn run_goal(&mut self, goal: Pose2, tolerance: Option<f64>, timeout: f64) -> GoalReport {
+        self.run_goal_observed(goal, tolerance, timeout, &mut |_, _| {})
+    }
+
+    /// [`run_goal`](Self::run_goal), handing each tick's sensor frame and the true pose to
+    /// `observe` (a mapper listening to the laser and the odometry).
+    pub fn run_goal_observed(
+        &mut self,
+        goal: Pose2,
+        tolerance: Option<f64>,
+        timeout: f64,
+        observe: &mut dyn FnMut(&SensorFrame, Pose2),
+    ) -> GoalReport {
         let optimal = self.optimal_length(goal);
         let (t0, c0, d0) = (self.sim.time(), self.sim.collisions(), self.sim.travelled());
         self.driven = vec![self.sim.true_pose()];
@@ -393,6 +405,7 @@ impl NavSim {
             let out = self.tick();
             wall += start.elapsed().as_secs_f64();
             cycles += 1;
+            observe(&self.frame, self.sim.true_pose());
             if let Some(o) = out.outcome {
                 outcome = Some(o);
                 break;
