@@ -60,6 +60,7 @@ fn rust_types() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
     vec![
         m::<Header>(),
         m::<std_msgs::String>(),
+        m::<std_msgs::Float64>(),
         m::<Empty>(),
         m::<Float32MultiArray>(),
         m::<MultiArrayLayout>(),

@@ -11,6 +11,7 @@ mod mapgen;
 mod plan;
 #[cfg(feature = "ros1")]
 mod ros;
+mod slam;
 
 pub use amcl::{bench_amcl, odom_alphas, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, control_table, ControlBenchError, ControlBenchRow};
@@ -27,6 +28,7 @@ pub use ros::{
     bench_grid, bench_ros, bench_scan, JitterRow, JitterStats, LatencyRow, LatencyStats, RosBenchConfig, RosBenchError,
     RosBenchReport, RosBenchRow, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
 };
+pub use slam::{bench_slam, slam_table, SlamBenchError, SlamBenchRow, BENCH_SCAN_HZ, EQUIVALENT_SCAN_HZ};
 
 use std::time::Instant;
 

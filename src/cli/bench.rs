@@ -68,6 +68,19 @@ pub(crate) enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// SLAM on each shipped world, shipped and twice the odometry noise, against odometry-only and
+    /// scan-to-scan baselines listening to the same scans: ATE, map agreement, walls, loops, speed.
+    Slam {
+        /// Goals per world.
+        #[arg(long, default_value_t = 8)]
+        goals: usize,
+        /// Random seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// One control cycle of DWA (20x20x20) and MPC (20 steps) against a no-reuse DWA baseline.
     Control {
         /// Repetitions (the median is reported).
@@ -144,6 +157,13 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Sim { goals, quick, seed, json } => bench_sim(if quick { 10 } else { goals }, seed, json),
+        BenchCommand::Slam { goals, seed, json } => {
+            let worlds = [Path::new("maps/office.world.yaml"), Path::new("maps/lab.world.yaml")];
+            let rows = ferrobase::bench::bench_slam(&worlds, &[1.0, 2.0], goals, seed, !json)?;
+            let human = ferrobase::bench::slam_table(&rows);
+            emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
         BenchCommand::Control { reps, json } => {
             let rows = ferrobase::bench::bench_control(reps)?;
             let human = ferrobase::bench::control_table(&rows);

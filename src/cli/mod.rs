@@ -81,6 +81,10 @@ enum Command {
     /// The amcl node (ROS 1).
     #[cfg(feature = "ros1")]
     Amcl(ros::NodeArgs),
+    /// The slam_gmapping node (ROS 1): laser SLAM publishing `map` and map → odom.
+    #[cfg(feature = "ros1")]
+    #[command(name = "slam_gmapping")]
+    SlamGmapping(ros::NodeArgs),
     /// The map_server node (ROS 1): `ferrobase map_server map.yaml [ROS arguments]`.
     #[cfg(feature = "ros1")]
     #[command(name = "map_server")]
@@ -105,6 +109,8 @@ pub fn main() -> Result<()> {
         Command::MoveBase(a) => Ok(ferrobase::ros::move_base::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::Amcl(a) => Ok(ferrobase::ros::amcl_node::run(&a.args)?),
+        #[cfg(feature = "ros1")]
+        Command::SlamGmapping(a) => Ok(ferrobase::ros::slam_node::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::MapServer(a) => Ok(ferrobase::ros::map_server::run(&a.args)?),
     }

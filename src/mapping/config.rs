@@ -110,7 +110,7 @@ impl Default for SlamConfig {
             loop_min_chain: 10,
             loop_min_travel: 4.0,
             loop_min_isotropy: 0.05,
-            loop_max_variance: 0.0016,
+            loop_max_variance: 0.01,
             loop_every: 2,
             odom_sigma_translation: 0.02,
             odom_sigma_rotation: 0.02,

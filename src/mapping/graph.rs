@@ -76,6 +76,43 @@ fn linearise(e: &Edge, xi: Pose2, xj: Pose2) -> (Vector3<f64>, Matrix3<f64>, Mat
     (err, a, b)
 }
 
+/// A fill-reducing elimination order of the free nodes 1..n (greedy minimum degree on the node
+/// graph, eliminated nodes' neighbours joined): with loop closures across the building the
+/// chronological order fills the factor between the ends of every loop. Returns, per node, its
+/// position in the order (node 0, fixed, has none and gets `usize::MAX`).
+fn min_degree_order(n: usize, edges: &[Edge]) -> Vec<usize> {
+    use std::collections::{BTreeSet, HashSet};
+    let mut adj: Vec<HashSet<usize>> = vec![HashSet::new(); n];
+    for e in edges {
+        if e.from != e.to && e.from != 0 && e.to != 0 {
+            adj[e.from].insert(e.to);
+            adj[e.to].insert(e.from);
+        }
+    }
+    let mut queue: BTreeSet<(usize, usize)> = (1..n).map(|i| (adj[i].len(), i)).collect();
+    let mut position = vec![usize::MAX; n];
+    let mut next = 0;
+    while let Some((_, v)) = queue.pop_first() {
+        position[v] = next;
+        next += 1;
+        let nb: Vec<usize> = adj[v].drain().collect();
+        for &a in &nb {
+            queue.remove(&(adj[a].len(), a));
+            adj[a].remove(&v);
+        }
+        for (i, &a) in nb.iter().enumerate() {
+            for &b in &nb[i + 1..] {
+                adj[a].insert(b);
+                adj[b].insert(a);
+            }
+        }
+        for &a in &nb {
+            queue.insert((adj[a].len(), a));
+        }
+    }
+    position
+}
+
 impl PoseGraph {
     /// Adds a node; returns its index.
     pub fn add_node(&mut self, pose: Pose2) -> usize {
@@ -120,6 +157,7 @@ impl PoseGraph {
             return report;
         }
         let dim = 3 * (n - 1);
+        let order = min_degree_order(n, &self.edges);
         let mut lambda = 1e-4;
         let mut cost = initial;
         for _ in 0..max_iterations {
@@ -141,18 +179,19 @@ impl PoseGraph {
                         continue;
                     }
                     let gi = ji.transpose() * omega * err;
+                    let bi = 3 * order[i];
                     for r in 0..3 {
-                        g[(3 * (i - 1) + r, 0)] -= gi[r];
+                        g[(bi + r, 0)] -= gi[r];
                     }
                     for &(j, jj) in &blocks {
                         if j == 0 {
                             continue;
                         }
                         let h = ji.transpose() * omega * jj;
-                        coo.push_matrix(3 * (i - 1), 3 * (j - 1), &h);
+                        coo.push_matrix(bi, 3 * order[j], &h);
                         if i == j {
                             for r in 0..3 {
-                                diag[3 * (i - 1) + r] += h[(r, r)];
+                                diag[bi + r] += h[(r, r)];
                             }
                         }
                     }
@@ -170,7 +209,7 @@ impl PoseGraph {
             let dx = chol.solve(&g);
             let mut trial = self.nodes.clone();
             for (i, p) in trial.iter_mut().enumerate().skip(1) {
-                let k = 3 * (i - 1);
+                let k = 3 * order[i];
                 *p = Pose2::new(p.x + dx[(k, 0)], p.y + dx[(k + 1, 0)], normalize_angle(p.yaw + dx[(k + 2, 0)]));
             }
             let c = self.cost(&trial);

@@ -58,14 +58,23 @@ impl LikelihoodGrid {
         let h = ((y1 + pad - oy) / res).ceil() as usize + 1;
         let mut fine = vec![0f32; w * h];
         let two_s2 = 2.0 * sigma * sigma;
+        // The kernel is separable: exp(−(dx² + dy²)/2σ²) = exp(−dx²/2σ²)·exp(−dy²/2σ²).
+        let side = (2 * kernel + 1) as usize;
+        let (mut kx, mut ky) = (vec![0f32; side], vec![0f32; side]);
         for p in points {
             let (cx, cy) = (((p.x - ox) / res).floor() as i64, ((p.y - oy) / res).floor() as i64);
+            for k in 0..side {
+                let d = k as i64 - kernel;
+                let dx = ox + ((cx + d) as f64 + 0.5) * res - p.x;
+                let dy = oy + ((cy + d) as f64 + 0.5) * res - p.y;
+                kx[k] = (-(dx * dx) / two_s2).exp() as f32;
+                ky[k] = (-(dy * dy) / two_s2).exp() as f32;
+            }
             for iy in (cy - kernel).max(0)..=(cy + kernel).min(h as i64 - 1) {
-                let dy = oy + (iy as f64 + 0.5) * res - p.y;
+                let vy = ky[(iy - cy + kernel) as usize];
                 let row = iy as usize * w;
                 for ix in (cx - kernel).max(0)..=(cx + kernel).min(w as i64 - 1) {
-                    let dx = ox + (ix as f64 + 0.5) * res - p.x;
-                    let v = (-(dx * dx + dy * dy) / two_s2).exp() as f32;
+                    let v = vy * kx[(ix - cx + kernel) as usize];
                     let c = &mut fine[row + ix as usize];
                     if v > *c {
                         *c = v;

@@ -231,7 +231,6 @@ pub fn refine(grid: &LikelihoodGrid, points: &[Point2], start: Pose2, window: Se
             }
         }
     }
-    let _ = cost;
     let sum: f64 = points
         .iter()
         .map(|&p| {

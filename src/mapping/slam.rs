@@ -86,6 +86,7 @@ pub struct Slam {
     laser: Pose2,
     loops: Vec<LoopClosure>,
     last_loop: Option<usize>,
+    pending_loops: usize,
     stats: SlamStats,
 }
 
@@ -135,6 +136,7 @@ impl Slam {
             laser: Pose2::default(),
             loops: Vec::new(),
             last_loop: None,
+            pending_loops: 0,
             stats: SlamStats::default(),
         })
     }
@@ -204,7 +206,7 @@ impl Slam {
     /// Hits of keyframe `k` in the map frame at its current pose.
     fn world_points(&self, k: usize) -> impl Iterator<Item = Point2> + '_ {
         let at = self.graph.nodes[k];
-        densify(&self.keyframes[k].scan.points, 0.3, self.cfg.match_resolution)
+        densify(&self.keyframes[k].scan.points, 0.3, self.cfg.smear_deviation)
             .into_iter()
             .map(move |p| at.transform_point(p))
     }
@@ -357,16 +359,6 @@ impl Slam {
         // no loop closure.
         let cov = response_covariance(&fine, &points, m.pose, 0.3, 0.03, 0.05);
         let spread = Matrix2::new(cov[(0, 0)], cov[(0, 1)], cov[(1, 0)], cov[(1, 1)]).symmetric_eigenvalues().max();
-        if std::env::var_os("SLAM_DEBUG").is_some() {
-            eprintln!(
-                "cand {k} {:.2} {:.2} score {:.3} iso {:.3} spread {:.4}",
-                here.x,
-                here.y,
-                m.score,
-                isotropy(&m.information),
-                spread.sqrt()
-            );
-        }
         if m.score < self.cfg.loop_min_score
             || isotropy(&m.information) < self.cfg.loop_min_isotropy
             || spread > self.cfg.loop_max_variance
@@ -389,7 +381,19 @@ impl Slam {
             kind: EdgeKind::Loop,
             huber: Some(3.0),
         });
-        let report = self.graph.optimize(15);
+        // A closure that agrees with the graph already is kept without re-optimising: it is
+        // part of the next optimisation (most closures on a revisit are such).
+        let agrees = {
+            let off = measurement.between(&from.between(&here));
+            off.x.hypot(off.y) < 0.02 && normalize_angle(off.yaw).abs() < 0.005
+        };
+        let report = if agrees && self.pending_loops < 10 {
+            self.pending_loops += 1;
+            OptimizeReport::default()
+        } else {
+            self.pending_loops = 0;
+            self.graph.optimize(15)
+        };
         // Verified only if the optimised graph agrees with the closure.
         let e = self.graph.nodes[candidate].between(&self.graph.nodes[k]);
         let off = measurement.between(&e);
@@ -403,7 +407,7 @@ impl Slam {
         let isotropy = isotropy(&m.information);
         self.loops.push(LoopClosure { from: candidate, to: k, score: m.score, measurement, isotropy, correction_m });
         self.last_loop = Some(k);
-        Some(report)
+        (report.iterations > 0).then_some(report)
     }
 
     /// The occupancy grid of every keyframe at its current pose, over the configured bounds or

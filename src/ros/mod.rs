@@ -34,6 +34,7 @@ pub mod message;
 pub mod move_base;
 pub mod msgs;
 pub mod node;
+pub mod slam_node;
 pub mod slave;
 pub mod static_maps;
 pub mod subscriber;

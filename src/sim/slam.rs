@@ -49,8 +49,8 @@ pub struct KeyframeRecord {
     pub estimate: [f64; 3],
     /// The odometry's pose.
     pub odom: [f64; 3],
-    /// Whether a loop closed on it.
-    pub loop_closed: bool,
+    /// Whether a loop closed on it and the graph was re-optimised.
+    pub optimized: bool,
 }
 
 /// The simulator with mappers listening.
@@ -146,8 +146,6 @@ pub fn map_quality(map: &OccupancyGrid, truth: &Truth, align: Pose2) -> (f64, f6
                     (-1..=1).any(|dy| (-1..=1).any(|dx| truth.solid_at(p.x + dx as f64 * res, p.y + dy as f64 * res)));
                 if hit {
                     near += 1;
-                } else if std::env::var_os("SLAM_DEBUG").is_some() {
-                    eprintln!("far {:.0} {:.0}", p.x, p.y);
                 }
             }
         }
@@ -224,7 +222,7 @@ impl SlamSim {
                                     truth: [truth.x, truth.y, truth.yaw],
                                     estimate: [e.x, e.y, e.yaw],
                                     odom: [frame.odom.x, frame.odom.y, frame.odom.yaw],
-                                    loop_closed: optimized.is_some(),
+                                    optimized: optimized.is_some(),
                                 });
                             }
                         }
@@ -311,11 +309,6 @@ impl SlamSim {
                 (q.x - t.x).hypot(q.y - t.y)
             })
             .collect();
-        if std::env::var_os("SLAM_DEBUG").is_some() {
-            for (i, e) in errs.iter().enumerate() {
-                eprintln!("kf {i} {:.2} {:.2} err {e:.3}", tru[i].x, tru[i].y);
-            }
-        }
         let ate = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len().max(1) as f64).sqrt();
         let map = slam.map(LogOddsModel::default());
         let (agreement, near) = map_quality(&map, &self.ns.sim.truth, a);
@@ -329,9 +322,6 @@ impl SlamSim {
                     return true;
                 };
                 let off = c.measurement.between(&ti.between(&tj));
-                if std::env::var_os("SLAM_DEBUG").is_some() {
-                    eprintln!("loop {c:?} truth off {off:?} at {ti:?}");
-                }
                 off.x.hypot(off.y) > 0.2 || normalize_angle(off.yaw).abs() > 0.1
             })
             .count();

@@ -46,7 +46,7 @@ macro_rules! own {
 
 /// Every vendored `.msg`: (`pkg/Type`, verbatim text).
 const MESSAGES: &[(&str, &str)] = vendored!("msg":
-    std_msgs/Header, std_msgs/String, std_msgs/Empty,
+    std_msgs/Header, std_msgs/String, std_msgs/Empty, std_msgs/Float64,
     std_msgs/Float32MultiArray, std_msgs/MultiArrayLayout, std_msgs/MultiArrayDimension,
     geometry_msgs/Point, geometry_msgs/Point32, geometry_msgs/Vector3, geometry_msgs/Quaternion,
     geometry_msgs/Pose, geometry_msgs/PoseStamped, geometry_msgs/PoseArray,

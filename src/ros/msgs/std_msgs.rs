@@ -1,4 +1,4 @@
-//! `std_msgs`: Header, String, Empty and the `float32` multi-array.
+//! `std_msgs`: Header, String, Empty, Float64 and the `float32` multi-array.
 
 use super::Time;
 
@@ -28,6 +28,15 @@ message! {
     pub struct String = "std_msgs/String" {
         /// The text.
         pub data: std::string::String,
+    }
+}
+
+message! {
+    /// `std_msgs/Float64`.
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub struct Float64 = "std_msgs/Float64" {
+        /// The value.
+        pub data: f64,
     }
 }
 

@@ -382,6 +382,7 @@ fn md5sums_and_definitions_follow_genmsg() {
     assert_eq!(GetPlanRequest::md5(), "e25a43e0752bcca599a8c2eef8282df8");
     assert_eq!(GetPlanResponse::md5(), "0002bc113c0259d71f6cf8cbc9430e18");
     assert_eq!(std_srvs::Empty::md5(), "d41d8cd98f00b204e9800998ecf8427e");
+    assert_eq!(std_msgs::Float64::md5(), "fdb28210bfa9d7c91146260178d9a584");
     // ferrobase's own action, as genaction + genmsg compute it (tests/ros_msgs.rs runs them)
     assert_eq!(FetchGoal::md5(), "cba5e21e920a3a2b7b375cb65b64cdea");
     assert_eq!(FetchActionGoal::md5(), "6ec1d63958f9b7973a45648b6d3c587b");

@@ -1,0 +1,142 @@
+//! `ferrobase slam_gmapping` against real ROS 1 peers: the rospy robot drives its room (odometry,
+//! tf odom → base_link, base_link → base_laser, laser) with no map and no map → odom; ferrobase's
+//! mapper publishes `map`, `map_metadata`, `~entropy` and map → odom, serves `dynamic_map`, keeps
+//! mapping through scans it refuses, and `ferrobase map save` writes a map that loads.
+
+mod ros_common;
+
+use ros_common::{run_with_timeout, Proc, Roscore};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn spawn(core: &Roscore, mut cmd: Command) -> Proc {
+    core.ros_env(&mut cmd);
+    cmd.stdout(Stdio::null()).stderr(Stdio::null());
+    Proc(cmd.spawn().expect("spawn"))
+}
+
+/// Runs a ROS tool; a tool still waiting after 60 s fails the test (naming it) instead of hanging.
+fn run(core: &Roscore, program: &str, args: &[&str]) -> (bool, String) {
+    let mut cmd = Command::new(program);
+    cmd.args(args);
+    core.ros_env(&mut cmd);
+    let out = run_with_timeout(cmd, Duration::from_secs(60));
+    (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+}
+
+fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
+    let s = std::fs::read_to_string(path).ok()?;
+    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    Some((*v.first()?, *v.get(1)?, *v.get(2)?))
+}
+
+/// map → base_link through tf2 (rospy), and the stamp of a map → odom transform on /tf against
+/// the listener's clock when it arrived.
+const PROBE: &str = r#"
+import rospy, tf2_ros, math
+from tf2_msgs.msg import TFMessage
+rospy.init_node("tf_probe")
+ahead = []
+def on_tf(m):
+    for t in m.transforms:
+        if t.header.frame_id == "map" and t.child_frame_id == "odom":
+            ahead.append((t.header.stamp - rospy.Time.now()).to_sec())
+rospy.Subscriber("/tf", TFMessage, on_tf)
+b = tf2_ros.Buffer(); l = tf2_ros.TransformListener(b)
+t = b.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(10.0))
+end = rospy.Time.now() + rospy.Duration(5.0)
+while not ahead and rospy.Time.now() < end:
+    rospy.sleep(0.05)
+q = t.transform.rotation
+print("%f %f %f %f" % (t.transform.translation.x, t.transform.translation.y, math.atan2(2*(q.w*q.z), 1-2*q.z*q.z), max(ahead) if ahead else -99))
+"#;
+
+#[test]
+fn slam_gmapping_maps_the_rospy_robots_room() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let pose_file = dir.path().join("pose");
+    let mut robot = Command::new("/usr/bin/python3");
+    robot.args(["tests/ros/fake_robot.py", "--no-map", "--pose-file"]).arg(&pose_file);
+    let _robot = spawn(&core, robot);
+    // gmapping's parameters, one of the particle filter's among them.
+    let (ok, out) = run(
+        &core,
+        "rosparam",
+        &["set", "/slam_gmapping", "{linearUpdate: 0.1, angularUpdate: 0.1, map_update_interval: 1.0, particles: 30, transform_publish_period: 0.5}"],
+    );
+    assert!(ok, "{out}");
+    let log = dir.path().join("slam.log");
+    let mut slam = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
+    slam.arg("slam_gmapping");
+    core.ros_env(&mut slam);
+    slam.stdout(Stdio::null()).stderr(std::fs::File::create(&log).unwrap());
+    let _slam = Proc(slam.spawn().expect("spawn"));
+
+    let mut drive = Command::new("rostopic");
+    drive.args([
+        "pub",
+        "-r",
+        "10",
+        "/cmd_vel",
+        "geometry_msgs/Twist",
+        "{linear: {x: 0.25, y: 0.1}, angular: {z: 0.2}}",
+    ]);
+    let driver = spawn(&core, drive);
+    std::thread::sleep(Duration::from_secs(4));
+
+    // Bad input while driving: a scan of NaNs, a scan of 90 beams, a scan in a frame tf does not know.
+    for (frame, n, value) in [("base_laser", 181, "nan"), ("base_laser", 90, "2.0"), ("nowhere", 181, "2.0")] {
+        let ranges = vec![value; n].join(", ");
+        let msg = format!(
+            "{{header: {{stamp: now, frame_id: {frame}}}, angle_min: -2.356, angle_max: 2.356, angle_increment: 0.02618, range_min: 0.05, range_max: 6.0, ranges: [{ranges}]}}"
+        );
+        let (ok, out) = run(&core, "rostopic", &["pub", "-1", "/scan", "sensor_msgs/LaserScan", &msg]);
+        assert!(ok, "{out}");
+    }
+    std::thread::sleep(Duration::from_secs(4));
+    drop(driver);
+    std::thread::sleep(Duration::from_secs(2));
+
+    // The map, latched, and its metadata.
+    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
+    assert!(ok && out.contains("resolution: 0.05"), "{out}");
+    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    assert!(
+        ok && out.contains("frame_id: \"map\"") && out.contains("resolution: 0.05"),
+        "{}",
+        &out[..out.len().min(400)]
+    );
+    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/slam_gmapping/entropy"]);
+    assert!(ok && out.contains("data:"), "{out}");
+
+    // map → odom closes the tree at the robot, and it is future-dated.
+    let (tx, ty, tyaw) = true_pose(&pose_file).expect("robot pose");
+    let o = core.python(PROBE);
+    let s = String::from_utf8_lossy(&o.stdout);
+    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    assert_eq!(v.len(), 4, "probe failed: {s}{}", String::from_utf8_lossy(&o.stderr));
+    let (x, y, yaw, ahead) = (v[0], v[1], v[2], v[3]);
+    // the map frame is the odometry's at the first scan, and this robot's odometry is its true pose
+    assert!((x - tx).hypot(y - ty) < 0.1, "map → base_link ({x:.3}, {y:.3}) vs truth ({tx:.3}, {ty:.3})");
+    let dyaw =
+        ((yaw - tyaw + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs();
+    assert!(dyaw < 0.1, "yaw {yaw:.3} vs {tyaw:.3}");
+    assert!(ahead > 0.0, "map → odom stamped {ahead:.3} s from its arrival: not future-dated");
+
+    // The refused scans and the unused parameter were reported; the node is still up and mapping.
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.contains("particles (gmapping's particle filter; not used"), "{text}");
+    assert!(text.contains("refused") || text.contains("no tf"), "{text}");
+    let (ok, out) = run(&core, "rosnode", &["list"]);
+    assert!(ok && out.contains("/slam_gmapping"), "{out}");
+
+    // map save: map_saver's files, loadable by map_server's loader.
+    let saved = dir.path().join("saved");
+    let t = Instant::now();
+    let (ok, out) = run(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
+    assert!(ok, "map save after {:?}: {out}", t.elapsed());
+    let map = ferrobase::map::load_map(&saved.with_extension("yaml")).expect("the saved map loads");
+    let c = map.grid.counts();
+    assert!(c.free > 2000 && c.occupied > 200, "{c:?}");
+}
