@@ -163,7 +163,7 @@ impl SlamConfig {
             return Err(MappingError::Config { key: "scan_buffer_size", why: "must be at least 1".into() });
         }
         if let Some([x0, y0, x1, y1]) = self.bounds {
-            if !(x0 < x1 && y0 < y1) || ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
+            if !(x0 < x1 && y0 < y1 && [x0, y0, x1, y1].iter().all(|v| v.is_finite())) {
                 return Err(MappingError::Config { key: "xmin", why: format!("[{x0}, {y0}, {x1}, {y1}] is empty") });
             }
         }

@@ -78,17 +78,19 @@ pub struct GmappingParams {
 pub fn gmapping_params(p: &Value) -> Result<GmappingParams, MappingError> {
     let f = |k: &str| p.get(k).and_then(|v| v.as_f64().or_else(|| v.as_i64().map(|i| i as f64)));
     let s = |k: &str, d: &str| p.get(k).and_then(Value::as_str).unwrap_or(d).trim_start_matches('/').to_string();
-    let mut slam = SlamConfig::default();
     // gmapping's own defaults where they differ from the mapper's.
-    slam.linear_update = f("linearUpdate").unwrap_or(1.0);
-    slam.angular_update = f("angularUpdate").unwrap_or(0.5);
-    slam.temporal_update = f("temporalUpdate").unwrap_or(-1.0);
-    slam.delta = f("delta").unwrap_or(0.05);
+    let mut slam = SlamConfig {
+        linear_update: f("linearUpdate").unwrap_or(1.0),
+        angular_update: f("angularUpdate").unwrap_or(0.5),
+        temporal_update: f("temporalUpdate").unwrap_or(-1.0),
+        delta: f("delta").unwrap_or(0.05),
+        ..Default::default()
+    };
     // maxUrange: the range used for the map; maxRange: beyond it a reading is no return. The
     // mapper clips to the scan's range_max as well.
     let max_range = f("maxRange");
     slam.max_urange = f("maxUrange").unwrap_or(80.0).min(max_range.unwrap_or(f64::INFINITY));
-    let bounds = ["xmin", "ymin", "xmax", "ymax"].map(|k| f(k));
+    let bounds = ["xmin", "ymin", "xmax", "ymax"].map(&f);
     if bounds.iter().any(Option::is_some) {
         let [x0, y0, x1, y1] = bounds;
         slam.bounds = Some([x0.unwrap_or(-100.0), y0.unwrap_or(-100.0), x1.unwrap_or(100.0), y1.unwrap_or(100.0)]);
@@ -263,7 +265,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
         } else {
             std::thread::sleep(Duration::from_millis(5));
         }
-        let due = last_map.is_none_or(|t| t.elapsed().as_secs_f64() >= cfg.map_update_interval);
+        let due = last_map.map_or(true, |t| t.elapsed().as_secs_f64() >= cfg.map_update_interval);
         if new_keyframes && due {
             new_keyframes = false;
             last_map = Some(Instant::now());

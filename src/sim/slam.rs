@@ -4,7 +4,7 @@
 //! world. The stack plans on the world's map and localises on the simulator's estimate; the
 //! mappers see only scans and odometry.
 
-use super::{GoalReport, NavSim, RunError, Truth, World};
+use super::{GoalReport, NavSim, RunError, SensorFrame, Truth, World};
 use crate::geometry::{normalize_angle, Point2, Pose2};
 use crate::map::OccupancyGrid;
 use crate::mapping::{LogOddsModel, MappingError, Mode, Slam, SlamConfig, Update};
@@ -153,6 +153,46 @@ pub fn map_quality(map: &OccupancyGrid, truth: &Truth, align: Pose2) -> (f64, f6
     (agree as f64 / known.max(1) as f64, near as f64 / occ.max(1) as f64)
 }
 
+/// Hands a frame's scan (if any) to every mapper, timing each.
+fn listen(
+    listeners: &mut [Listener],
+    truth_poses: &mut Vec<(f64, Pose2)>,
+    record: &mut Option<Vec<KeyframeRecord>>,
+    frame: &SensorFrame,
+    truth: Pose2,
+) {
+    let Some(scan) = &frame.scan else { return };
+    truth_poses.push((frame.time, truth));
+    for (i, l) in listeners.iter_mut().enumerate() {
+        let t0 = Instant::now();
+        let r = l.slam.add_scan(frame.time, frame.odom, scan);
+        let dt = t0.elapsed().as_secs_f64();
+        l.wall_s += dt;
+        match r {
+            Ok(Update::Skipped) => {
+                l.skipped += 1;
+                l.skipped_wall_s += dt;
+            }
+            Ok(Update::Keyframe { optimized, .. }) => {
+                if optimized.is_some() {
+                    l.optimizations.push((l.slam.poses().len(), dt * 1e3));
+                }
+                if let (0, Some(rec)) = (i, record.as_mut()) {
+                    let e = *l.slam.poses().last().unwrap_or(&Pose2::default());
+                    rec.push(KeyframeRecord {
+                        t: frame.time,
+                        truth: [truth.x, truth.y, truth.yaw],
+                        estimate: [e.x, e.y, e.yaw],
+                        odom: [frame.odom.x, frame.odom.y, frame.odom.yaw],
+                        optimized: optimized.is_some(),
+                    });
+                }
+            }
+            Err(_) => l.errors += 1,
+        }
+    }
+}
+
 impl SlamSim {
     /// The world with its odometry noise scaled by `noise_scale` and its laser at `rate_hz` (None:
     /// the world's), one mapper per mode on `cfg` with the odometry edges' noise set to the
@@ -190,7 +230,11 @@ impl SlamSim {
         }
         let ns = NavSim::new(world, seed, &serde_yaml::Value::Null)?;
         let start = ns.sim.true_pose();
-        Ok(Self { ns, listeners, truth_poses: Vec::new(), record: None, driven: vec![start] })
+        let mut s = Self { ns, listeners, truth_poses: Vec::new(), record: None, driven: vec![start] };
+        // The scan the stack was set up with is the mappers' first.
+        let frame = s.ns.last_frame().clone();
+        listen(&mut s.listeners, &mut s.truth_poses, &mut s.record, &frame, start);
+        Ok(s)
     }
 
     /// Drives to `goal`, every scan going to every mapper.
@@ -198,38 +242,7 @@ impl SlamSim {
         let Self { ns, listeners, truth_poses, record, driven } = self;
         ns.run_goal_observed(goal, None, timeout, &mut |frame, truth| {
             driven.push(truth);
-            let Some(scan) = &frame.scan else { return };
-            truth_poses.push((frame.time, truth));
-            for (i, l) in listeners.iter_mut().enumerate() {
-                let t0 = Instant::now();
-                let r = l.slam.add_scan(frame.time, frame.odom, scan);
-                let dt = t0.elapsed().as_secs_f64();
-                l.wall_s += dt;
-                match r {
-                    Ok(Update::Skipped) => {
-                        l.skipped += 1;
-                        l.skipped_wall_s += dt;
-                    }
-                    Ok(Update::Keyframe { optimized, .. }) => {
-                        if optimized.is_some() {
-                            l.optimizations.push((l.slam.poses().len(), dt * 1e3));
-                        }
-                        if i == 0 {
-                            if let Some(rec) = record.as_mut() {
-                                let e = *l.slam.poses().last().unwrap_or(&Pose2::default());
-                                rec.push(KeyframeRecord {
-                                    t: frame.time,
-                                    truth: [truth.x, truth.y, truth.yaw],
-                                    estimate: [e.x, e.y, e.yaw],
-                                    odom: [frame.odom.x, frame.odom.y, frame.odom.yaw],
-                                    optimized: optimized.is_some(),
-                                });
-                            }
-                        }
-                    }
-                    Err(_) => l.errors += 1,
-                }
-            }
+            listen(listeners, truth_poses, record, frame, truth);
         })
     }
 
