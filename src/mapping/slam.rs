@@ -277,7 +277,8 @@ impl Slam {
         }
         let dist = rel.x.hypot(rel.y);
         let st = (self.cfg.odom_sigma_translation.powi(2) * dist + 1e-4).sqrt();
-        let sr = (self.cfg.odom_sigma_rotation.powi(2) * rel.yaw.abs() + 1e-5).sqrt();
+        // Heading drifts with distance too (wheel slip turns the base without the encoders seeing it).
+        let sr = (self.cfg.odom_sigma_rotation.powi(2) * (rel.yaw.abs() + dist) + 1e-5).sqrt();
         let pose = match (found, self.cfg.mode) {
             // The match and the prediction weighed by their information: along a corridor the
             // match cannot tell where it is and the odometry decides.
@@ -478,12 +479,17 @@ mod tests {
         assert!(matches!(Slam::new(cfg), Err(MappingError::Config { key: "xmin", .. })));
     }
 
-    /// Driving across the room with odometry that under-reads distance and over-reads turns:
-    /// the matched poses stay within 3 cm of the truth, the odometry's drift is several times that.
+    /// Where the drive across the room starts (it passes below the pillar, inside the walls).
+    const START: Pose2 = Pose2::new(-2.0, -1.2, 0.0);
+
+    /// Driving across the room with odometry that under-reads distance by 5 % and over-reads turns
+    /// by 10 % (the mapper told its odometry is that poor: it weighs the prediction by it): the
+    /// matched poses stay within 3 cm of the truth, the odometry's drift is several times that.
     #[test]
     fn matching_corrects_odometry_drift() {
-        let mut slam = Slam::new(SlamConfig::default()).unwrap();
-        let (mut truth, mut odom) = (Pose2::new(-2.0, -1.0, 0.3), Pose2::new(-2.0, -1.0, 0.3));
+        let cfg = SlamConfig { odom_sigma_translation: 0.08, odom_sigma_rotation: 0.08, ..Default::default() };
+        let mut slam = Slam::new(cfg).unwrap();
+        let (mut truth, mut odom) = (START, START);
         for k in 0..40 {
             slam.add_scan(k as f64 * 0.1, odom, &room_laser(truth)).unwrap();
             let step = Pose2::new(0.1, 0.0, if k % 10 < 5 { 0.04 } else { -0.03 });
@@ -508,7 +514,7 @@ mod tests {
         assert!(c.free > 1000 && c.occupied > 100, "{c:?}");
 
         fn truth_at(stamp: f64) -> Pose2 {
-            let mut truth = Pose2::new(-2.0, -1.0, 0.3);
+            let mut truth = START;
             for k in 0..(stamp / 0.1).round() as usize {
                 truth = truth.compose(&Pose2::new(0.1, 0.0, if k % 10 < 5 { 0.04 } else { -0.03 }));
             }
