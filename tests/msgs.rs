@@ -156,6 +156,7 @@ fn vendored_messages_have_the_ros_md5sums() {
         ("sensor_msgs", "RegionOfInterest.msg", "bdb633039d588fcccb441a4d43ccfe09"),
         ("std_msgs", "Empty.msg", "d41d8cd98f00b204e9800998ecf8427e"),
         ("std_msgs", "Float32MultiArray.msg", "6a40e0ffa6a17a503ac3f8616991b1f6"),
+        ("std_msgs", "Float64.msg", "fdb28210bfa9d7c91146260178d9a584"),
         ("std_msgs", "Header.msg", "2176decaecbce78abc3b96ef049fabed"),
         ("std_msgs", "MultiArrayDimension.msg", "4cd0c83a8683deae40ecdac60e53bfa8"),
         ("std_msgs", "MultiArrayLayout.msg", "0fed2a11c13e11c5571b4e2a995a91a3"),

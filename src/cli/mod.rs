@@ -18,6 +18,7 @@ mod plan;
 #[cfg(feature = "ros1")]
 mod ros;
 mod sim;
+mod slam;
 
 #[derive(Parser)]
 #[command(name = "ferrobase", version, about = "A Rust drop-in for the ROS 1 navigation stack")]
@@ -39,6 +40,9 @@ enum Command {
     Plan(plan::PlanArgs),
     /// Navigate the embedded simulator: goals on a world, with metrics, a picture and a log.
     Sim(sim::SimArgs),
+    /// Map a simulated world with drifting odometry (goals or frontier exploration): map YAML + PGM,
+    /// a picture over the true walls, a log.
+    Slam(slam::SlamArgs),
     /// The main job: a short run on the shipped office world.
     Demo {
         /// Random seed.
@@ -77,6 +81,10 @@ enum Command {
     /// The amcl node (ROS 1).
     #[cfg(feature = "ros1")]
     Amcl(ros::NodeArgs),
+    /// The slam_gmapping node (ROS 1): laser SLAM publishing `map` and map → odom.
+    #[cfg(feature = "ros1")]
+    #[command(name = "slam_gmapping")]
+    SlamGmapping(ros::NodeArgs),
     /// The map_server node (ROS 1): `ferrobase map_server map.yaml [ROS arguments]`.
     #[cfg(feature = "ros1")]
     #[command(name = "map_server")]
@@ -90,6 +98,7 @@ pub fn main() -> Result<()> {
         Command::Costmap(a) => costmap::run(&a),
         Command::Plan(a) => plan::run(&a),
         Command::Sim(a) => sim::sim(&a),
+        Command::Slam(a) => slam::run(&a),
         Command::Demo { seed, png, json } => sim::demo(seed, png, json),
         Command::Fetch(a) => fetch::fetch(&a),
         Command::Kinematics(a) => kinematics::run(&a),
@@ -100,6 +109,8 @@ pub fn main() -> Result<()> {
         Command::MoveBase(a) => Ok(ferrobase::ros::move_base::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::Amcl(a) => Ok(ferrobase::ros::amcl_node::run(&a.args)?),
+        #[cfg(feature = "ros1")]
+        Command::SlamGmapping(a) => Ok(ferrobase::ros::slam_node::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::MapServer(a) => Ok(ferrobase::ros::map_server::run(&a.args)?),
     }

@@ -38,6 +38,7 @@ pub mod msgs;
 pub mod nav_reconfigure;
 pub mod node;
 pub mod reconfigure;
+pub mod slam_node;
 pub mod slave;
 pub mod static_maps;
 pub mod subscriber;
