@@ -140,3 +140,41 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
     let c = map.grid.counts();
     assert!(c.free > 2000 && c.occupied > 200, "{c:?}");
 }
+
+/// launch/slam_gmapping.launch (a robot's gmapping.launch with pkg/type/args changed) maps the
+/// rospy robot's room: a latched map with walls in it, and map → odom.
+#[test]
+fn the_gmapping_style_launch_file_maps_the_room() {
+    let core = Roscore::start();
+    let mut robot = Command::new("/usr/bin/python3");
+    robot.args(["tests/ros/fake_robot.py", "--no-map"]);
+    let _robot = spawn(&core, robot);
+    let mut launch = Command::new("roslaunch");
+    launch.args(["ferrobase", "slam_gmapping.launch"]).env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
+    let _launch = spawn(&core, launch);
+    let drive = {
+        let mut d = Command::new("rostopic");
+        d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: 0.2}, angular: {z: 0.3}}"]);
+        spawn(&core, d)
+    };
+    std::thread::sleep(Duration::from_secs(6));
+    drop(drive);
+    let script = r#"
+import rospy
+from nav_msgs.msg import OccupancyGrid
+rospy.init_node("map_probe")
+m = rospy.wait_for_message("/map", OccupancyGrid, timeout=30)
+print(m.info.width, m.info.height, sum(1 for v in m.data if v == 100), sum(1 for v in m.data if v == 0))
+"#;
+    let out = core.python(script);
+    let s = String::from_utf8_lossy(&out.stdout);
+    let v: Vec<u64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    assert_eq!(v.len(), 4, "no map: {s}{}", String::from_utf8_lossy(&out.stderr));
+    // xmin..xmax, ymin..ymax = ±10 m at delta 0.05: 20 m on a side; walls and free space seen.
+    for n in [v[0], v[1]] {
+        assert!((n as f64 * 0.05 - 20.0).abs() <= 0.1, "map of {} x {} cells", v[0], v[1]);
+    }
+    assert!(v[2] > 100 && v[3] > 1000, "occupied {} / free {} cells", v[2], v[3]);
+    let (ok, out) = run(&core, "rosnode", &["list"]);
+    assert!(ok && out.contains("/slam_gmapping"), "{out}");
+}
