@@ -173,8 +173,41 @@ struct Inbox {
 /// Goals and cancels an inbox holds between two control cycles, at most (a flood while a cycle
 /// overruns cannot grow it without bound).
 const MAX_INBOX_ACTIONS: usize = 256;
+/// Scans an inbox holds between two control cycles, at most, and their bytes of ranges and
+/// intensities: beyond either the oldest goes, as a full ROS queue drops it (a flood of 8 MiB
+/// scans while a cycle overruns would otherwise queue 512 MiB, and ~6× that as observations).
+const MAX_INBOX_SCANS: (usize, usize) = (64, 32 << 20);
+/// Point clouds likewise, and their bytes of point data.
+const MAX_INBOX_CLOUDS: (usize, usize) = (16, 64 << 20);
+
+fn scan_bytes(m: &sm::LaserScan) -> usize {
+    4 * (m.ranges.len() + m.intensities.len())
+}
 
 impl Inbox {
+    /// Queues a scan; the oldest go while the queue is over [`MAX_INBOX_SCANS`] (the newest
+    /// always stays).
+    fn push_scan(&mut self, source: String, m: sm::LaserScan, at: f64) {
+        self.scans.push((source, m, at));
+        let (n, bytes) = MAX_INBOX_SCANS;
+        while self.scans.len() > 1
+            && (self.scans.len() > n || self.scans.iter().map(|s| scan_bytes(&s.1)).sum::<usize>() > bytes)
+        {
+            self.scans.remove(0);
+        }
+    }
+
+    /// Queues a point cloud; the oldest go while the queue is over [`MAX_INBOX_CLOUDS`].
+    fn push_cloud(&mut self, source: String, m: sm::PointCloud2, at: f64) {
+        self.clouds.push((source, m, at));
+        let (n, bytes) = MAX_INBOX_CLOUDS;
+        while self.clouds.len() > 1
+            && (self.clouds.len() > n || self.clouds.iter().map(|c| c.1.data.len()).sum::<usize>() > bytes)
+        {
+            self.clouds.remove(0);
+        }
+    }
+
     /// Queues a goal; when full, the oldest goes (a newer goal would preempt it anyway).
     fn push_goal(&mut self, g: mbm::MoveBaseActionGoal) {
         if self.goals.len() >= MAX_INBOX_ACTIONS {
@@ -282,20 +315,12 @@ fn run_node(node: &Arc<Node>) -> Result<(), MoveBaseError> {
         match ty {
             DataType::LaserScan => {
                 node.subscribe::<sm::LaserScan>(topic, move |m| {
-                    let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
-                    if i.scans.len() >= 64 {
-                        i.scans.remove(0); // the oldest goes, as a full ROS queue drops it
-                    }
-                    i.scans.push((name.clone(), m, clock.steady()));
+                    ib.lock().unwrap_or_else(|e| e.into_inner()).push_scan(name.clone(), m, clock.steady());
                 })?;
             }
             DataType::PointCloud2 | DataType::PointCloud => {
                 node.subscribe::<sm::PointCloud2>(topic, move |m| {
-                    let mut i = ib.lock().unwrap_or_else(|e| e.into_inner());
-                    if i.clouds.len() >= 16 {
-                        i.clouds.remove(0);
-                    }
-                    i.clouds.push((name.clone(), m, clock.steady()));
+                    ib.lock().unwrap_or_else(|e| e.into_inner()).push_cloud(name.clone(), m, clock.steady());
                 })?;
             }
         }
@@ -982,6 +1007,32 @@ mod tests {
 
     fn cancel(id: &str, sec: u32) -> am::GoalID {
         am::GoalID { stamp: Time::new(sec, 0), id: id.into() }
+    }
+
+    #[test]
+    fn sensor_queues_are_bounded_in_count_and_bytes_keeping_the_newest() {
+        let mut ib = Inbox::default();
+        let scan = |n: usize, tag: f32| sm::LaserScan { ranges: vec![tag; n], ..Default::default() };
+        for k in 0..100 {
+            ib.push_scan("laser".into(), scan(10, k as f32), k as f64);
+        }
+        assert_eq!(ib.scans.len(), MAX_INBOX_SCANS.0);
+        assert_eq!(ib.scans.last().unwrap().1.ranges[0], 99.0, "the newest stays");
+        // Large scans: the byte budget, not the count, decides; one larger than it still stays.
+        let big = MAX_INBOX_SCANS.1 / 4 / 3; // a third of the budget each
+        for k in 0..5 {
+            ib.push_scan("laser".into(), scan(big, 1000.0 + k as f32), 0.0);
+        }
+        let bytes: usize = ib.scans.iter().map(|s| scan_bytes(&s.1)).sum();
+        assert!(bytes <= MAX_INBOX_SCANS.1 && ib.scans.len() == 3, "{} scans, {bytes} bytes", ib.scans.len());
+        assert_eq!(ib.scans.last().unwrap().1.ranges[0], 1004.0);
+        ib.push_scan("laser".into(), scan(MAX_INBOX_SCANS.1 / 2, 7.0), 0.0);
+        assert_eq!(ib.scans.len(), 1);
+        let cloud = |n: usize| sm::PointCloud2 { data: vec![0; n], ..Default::default() };
+        for _ in 0..3 {
+            ib.push_cloud("cam".into(), cloud(MAX_INBOX_CLOUDS.1 / 2), 0.0);
+        }
+        assert_eq!(ib.clouds.len(), 2);
     }
 
     #[test]
