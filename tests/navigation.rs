@@ -35,6 +35,8 @@ enum Mode {
 struct Puppet {
     mode: Arc<Mutex<Mode>>,
     reached: bool,
+    /// The inscribed radius of every footprint it was given.
+    footprints: Arc<Mutex<Vec<f64>>>,
 }
 
 impl Controller for Puppet {
@@ -59,7 +61,9 @@ impl Controller for Puppet {
     fn escape(&self) -> Option<&ferrobase::control::EscapeStep> {
         None
     }
-    fn set_footprint(&mut self, _f: ferrobase::geometry::Footprint) {}
+    fn set_footprint(&mut self, f: ferrobase::geometry::Footprint) {
+        self.footprints.lock().unwrap().push(f.inscribed_radius());
+    }
 }
 
 struct Rig {
@@ -93,7 +97,7 @@ impl Rig {
         let exec = Executive::new(
             cfg,
             Box::new(Scripted { fail: fail.clone() }),
-            Box::new(Puppet { mode: mode.clone(), reached: false }),
+            Box::new(Puppet { mode: mode.clone(), reached: false, footprints: Arc::default() }),
             Footprint::from_radius(0.2, 0.01).unwrap(),
         );
         Self {
@@ -381,4 +385,26 @@ fn stale_sensor_data_stops_the_robot_and_says_why() {
     assert!(outs.len() - first > 1, "{outs:?}");
     r.local.add_observation("scan", r.now, Observation::from_cloud([2.5, 2.5, 0.3], &[[3.5, 2.5, 0.3]], &src)).unwrap();
     assert!(r.tick().cmd.is_some_and(|c| c.vx > 0.0), "moves again with fresh data");
+}
+
+/// A new footprint (costmap_2d's footprint topic, dynamic_reconfigure) reaches the controller's
+/// collision checks, and a controller that replaces the running one (new settings or a new
+/// `base_local_planner`) gets the executive's footprint and drives the goal on.
+#[test]
+fn a_new_footprint_and_a_new_controller_reach_the_running_goal() {
+    let mut r = Rig::new(MoveBaseConfig::default());
+    r.exec.set_goal(Pose2::new(4.0, 2.5, 0.0), None, r.now);
+    r.run(0.5);
+    let first = Arc::new(Mutex::new(Vec::new()));
+    r.exec.replace_controller(Box::new(Puppet { mode: r.mode.clone(), reached: false, footprints: first.clone() }));
+    r.exec.set_footprint(Footprint::from_radius(0.5, 0.0).unwrap());
+    let radii = first.lock().unwrap().clone();
+    assert_eq!(radii.len(), 2, "{radii:?}");
+    assert!((radii[0] - 0.2).abs() < 0.02 && (radii[1] - 0.5).abs() < 0.02, "{radii:?}");
+    assert!((r.exec.footprint().inscribed_radius() - 0.5).abs() < 0.02);
+    let second = Arc::new(Mutex::new(Vec::new()));
+    r.exec.replace_controller(Box::new(Puppet { mode: r.mode.clone(), reached: false, footprints: second.clone() }));
+    assert!((second.lock().unwrap()[0] - 0.5).abs() < 0.02);
+    let out = r.tick();
+    assert!(out.outcome.is_none() && out.cmd.is_some_and(|c| c.vx > 0.0), "{}", out.status);
 }

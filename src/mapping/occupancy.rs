@@ -173,7 +173,7 @@ mod tests {
         let beam = [Beam { angle_rad: 0.0, range_m: 1.0, hit: true }];
         let pose = Pose2::new(0.55, 0.55, 0.0);
         g.integrate(pose, &beam);
-        // the end cell (x = 1.55 → 15) got one hit, the cells before one miss each
+        // after one beam: the end cell (x = 1.55 m, column 15) holds one hit, the cells before it one pass each
         assert_eq!(g.logodds(15, 5), Some(m.hit));
         assert_eq!(g.logodds(10, 5), Some(m.miss));
         assert_eq!(g.logodds(16, 5), None);

@@ -350,20 +350,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), AmclNodeError> {
         }
         // map → odom, future-dated by transform_tolerance as amcl does.
         if let (true, Some(t)) = (ns.tf_broadcast, map_to_odom) {
-            tf_pub.publish(&tf2_msgs::TFMessage {
-                transforms: vec![gm::TransformStamped {
-                    header: std_msgs::Header {
-                        seq: 0,
-                        stamp: Time::from_secs_f64(stamp + ns.tolerance),
-                        frame_id: ns.global_frame.clone(),
-                    },
-                    child_frame_id: ns.odom_frame.clone(),
-                    transform: gm::Transform {
-                        translation: gm::Vector3 { x: t.x, y: t.y, z: 0.0 },
-                        rotation: gm::Quaternion::from_yaw(t.yaw),
-                    },
-                }],
-            });
+            let stamp = Time::from_secs_f64(stamp + ns.tolerance);
+            let tr = gm::TransformStamped::planar(&ns.global_frame, &ns.odom_frame, stamp, t.x, t.y, t.yaw);
+            tf_pub.publish(&tf2_msgs::TFMessage { transforms: vec![tr] });
         }
     }
     Ok(())

@@ -461,6 +461,43 @@ mod tests {
     }
 
     #[test]
+    fn apply_resizes_a_rolling_costmap_and_reconfigures_a_layer_in_place() {
+        let tree: Value = serde_yaml::from_str(
+            "{local_costmap: {rolling_window: true, width: 3.0, height: 3.0, resolution: 0.05, robot_radius: 0.2}, \
+              global_costmap: {robot_radius: 0.2}}",
+        )
+        .unwrap();
+        let old = StackConfig::from_params(&tree, &StackDefaults::move_base()).unwrap();
+        let kin: Arc<dyn Kinematics> = Arc::new(crate::kinematics::Omni::three_wheel(0.5, 0.2, 0.05).unwrap());
+        let limits = WheelLimits { max_speed: 1.0, max_accel: f64::INFINITY };
+        let crate::navigation::Stack { mut global, mut local, executive: mut exec } =
+            old.build(kin.clone(), limits).unwrap();
+        assert_eq!(local.master().geometry().size_x, 60);
+        let mut t2 = tree.clone();
+        set_at(&mut t2, &["local_costmap".into()], "width", 5.into());
+        let mut new = StackConfig::from_params(&t2, &StackDefaults::move_base()).unwrap();
+        // a layer's values as the layer server would hand them
+        let name = new
+            .local_costmap
+            .plugins
+            .iter()
+            .find(|p| matches!(p, PluginConfig::Inflation(..)))
+            .unwrap()
+            .name()
+            .to_string();
+        for p in new.local_costmap.plugins.iter_mut().filter(|p| p.name() == name) {
+            *p = layer_with(p, &[("inflation_radius".into(), ParamValue::Double(1.2))]);
+        }
+        let mut run = Running { exec: &mut exec, global: &mut global, local: &mut local, kin, limits };
+        let done = apply(&old, &new, &mut run);
+        assert_eq!(local.master().geometry().size_x, 100, "{done:?}");
+        assert_eq!(local.master().geometry().size_y, 60);
+        assert!(done.iter().any(|d| d == &format!("local_costmap/{name}")), "{done:?}");
+        // nothing else changed, so nothing else was done
+        assert_eq!(done.len(), 2, "{done:?}");
+    }
+
+    #[test]
     fn a_polygon_footprint_is_served_in_its_string_form() {
         let s = footprint_string(&FootprintSpec::Polygon(vec![
             crate::geometry::Point2::new(0.2, 0.1),

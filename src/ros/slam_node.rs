@@ -287,20 +287,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
         {
             last_tf = now;
             let t = slam.map_to_odom();
-            tf_pub.publish(&tf2_msgs::TFMessage {
-                transforms: vec![gm::TransformStamped {
-                    header: std_msgs::Header {
-                        seq: 0,
-                        stamp: Time::from_secs_f64(node.now().to_secs_f64() + cfg.transform_publish_period),
-                        frame_id: cfg.map_frame.clone(),
-                    },
-                    child_frame_id: cfg.odom_frame.clone(),
-                    transform: gm::Transform {
-                        translation: gm::Vector3 { x: t.x, y: t.y, z: 0.0 },
-                        rotation: gm::Quaternion::from_yaw(t.yaw),
-                    },
-                }],
-            });
+            let stamp = Time::from_secs_f64(node.now().to_secs_f64() + cfg.transform_publish_period);
+            let tr = gm::TransformStamped::planar(&cfg.map_frame, &cfg.odom_frame, stamp, t.x, t.y, t.yaw);
+            tf_pub.publish(&tf2_msgs::TFMessage { transforms: vec![tr] });
         }
     }
     Ok(())

@@ -199,6 +199,18 @@ message! {
     }
 }
 
+impl TransformStamped {
+    /// A planar transform `parent` → `child` at `stamp`: translation (`x`, `y`, 0), rotation
+    /// `yaw` about z (what amcl and slam_gmapping publish as map → odom).
+    pub fn planar(parent: &str, child: &str, stamp: super::Time, x: f64, y: f64, yaw: f64) -> Self {
+        Self {
+            header: Header { seq: 0, stamp, frame_id: parent.into() },
+            child_frame_id: child.into(),
+            transform: Transform { translation: Vector3 { x, y, z: 0.0 }, rotation: Quaternion::from_yaw(yaw) },
+        }
+    }
+}
+
 message! {
     /// `geometry_msgs/Polygon`.
     #[derive(Debug, Clone, PartialEq, Default)]
