@@ -285,7 +285,7 @@ fn each_static_layer_reads_its_own_map_topic_and_updates() {
     assert!(stack.global.apply_layer_map_update("keepout_layer", &outside).is_err());
     stack.global.update_map(ferrobase::geometry::Pose2::new(1.0, 1.0, 0.0), 0.0).unwrap();
     let expected: Vec<i64> =
-        stack.global.master().data().iter().map(|&c| ferrobase::ros::move_base::cost_translation(c) as i64).collect();
+        stack.global.master().data().iter().map(|&c| ferrobase::costmap::cost::to_occupancy(c) as i64).collect();
     let published: Vec<i64> = v["data"].as_array().unwrap().iter().map(|c| c.as_i64().unwrap()).collect();
     assert_eq!(published.len(), expected.len());
     let differing = published.iter().zip(&expected).filter(|(a, b)| a != b).count();

@@ -108,7 +108,7 @@ pub fn main() -> Result<()> {
         #[cfg(feature = "ros1")]
         Command::MoveBase(a) => Ok(ferrobase::ros::move_base::run(&a.args)?),
         #[cfg(feature = "ros1")]
-        Command::Amcl(a) => Ok(ferrobase::ros::amcl_node::run(&a.args)?),
+        Command::Amcl(a) => Ok(ferrobase::ros::amcl::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::SlamGmapping(a) => Ok(ferrobase::ros::slam_node::run(&a.args)?),
         #[cfg(feature = "ros1")]

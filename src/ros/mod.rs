@@ -23,7 +23,7 @@
 //!   `~command` topic in the move_base node, its parameters, RGB-D camera input.
 
 pub mod action;
-pub mod amcl_node;
+pub mod amcl;
 pub mod camera;
 pub mod cmd_vel;
 pub mod fetch_params;
