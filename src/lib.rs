@@ -3,7 +3,8 @@
 //! command.
 //!
 //! Modules, from the bottom up (dependencies point one way, downward; ARCHITECTURE.md has the map):
-//! - [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
+//! - [`params`]: rosparam-tolerant YAML, the one parameter reader and [`params::ParamError`];
+//!   [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
 //!   [`clock`]: injected time; [`total_order`]: ordered floats for queues; [`sampling`]: seeded
 //!   normal samples.
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
@@ -31,6 +32,7 @@ pub mod mack;
 pub mod map;
 pub mod mapping;
 pub mod navigation;
+pub mod params;
 pub mod perception;
 pub mod planning;
 #[cfg(feature = "ros1")]

@@ -75,7 +75,7 @@ fn costmap_matches_the_library_and_writes_outputs() {
     // The same costmap built through the library.
     use ferrobase::costmap::params::*;
     let paths = [std::path::Path::new(common), std::path::Path::new(global)];
-    let (tree, _) = load_param_files(&paths, "global_costmap").unwrap();
+    let (tree, _) = ferrobase::params::load_files(&paths, "global_costmap").unwrap();
     let cfg = costmap_config_from_yaml(&tree, "global_costmap").unwrap();
     let mut lc = ferrobase::costmap::LayeredCostmap::from_config(&cfg).unwrap();
     lc.set_map(&ferrobase::map::load_map(std::path::Path::new("maps/lab.yaml")).unwrap().grid).unwrap();

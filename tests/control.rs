@@ -257,7 +257,7 @@ fn mpc_commands_respect_wheel_speed_and_acceleration() {
 
 #[test]
 fn controller_parameters_from_move_base_yaml() {
-    let yaml = |t: &str| ferrobase::costmap::rosyaml::parse_ros_yaml(t).unwrap().value;
+    let yaml = |t: &str| ferrobase::params::parse_ros_yaml(t).unwrap().value;
     let (c, w) = DwaConfig::from_params(&yaml(
         "DWAPlannerROS:\n  max_vel_x: 0.4\n  max_vel_y: 0.3\n  min_vel_y: -0.3\n  vy_samples: 6\n  sim_time: 2.0\n  acc_lim_theta: 2.0\n  latch_xy_goal_tolerance: true\n  bogus: 3\n",
     ))

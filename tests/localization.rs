@@ -79,7 +79,7 @@ fn drive_with_amcl(world: &str, goals: &[Pose2], cfg: AmclConfig, kidnap: Option
 }
 
 fn drive_with_amcl_in(world: World, goals: &[Pose2], cfg: AmclConfig, kidnap: Option<Pose2>) -> (Vec<f64>, Vec<f64>) {
-    let mut ns = NavSim::new(world, 4, &serde_yaml::Value::Null).unwrap();
+    let mut ns = NavSim::new(world, 4, &ferrobase::params::Value::Null).unwrap();
     let mut amcl = Amcl::new(cfg, &ns.stack_map, 1);
     let (mut errs, mut yaws) = (Vec::new(), Vec::new());
     for (k, &g) in goals.iter().enumerate() {
@@ -160,7 +160,7 @@ fn initial_pose_spreads_particles_with_the_given_covariance() {
 
 #[test]
 fn parameters_from_amcl_yaml() {
-    let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
+    let yaml = ferrobase::params::parse_ros_yaml(
         "min_particles: 200\nmax_particles: 3000\nodom_model_type: omni-corrected\nodom_alpha5: 0.3\nlaser_model_type: likelihood_field\nfoo: 1\n",
     )
     .unwrap()
@@ -171,7 +171,7 @@ fn parameters_from_amcl_yaml() {
         (200, 3000, MotionModel::OmniCorrected, 0.3)
     );
     assert_eq!(w.len(), 1);
-    let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("odom_model_type: tank\n").unwrap().value;
+    let bad = ferrobase::params::parse_ros_yaml("odom_model_type: tank\n").unwrap().value;
     assert_eq!(AmclConfig::from_params(&bad).unwrap_err().key, "odom_model_type");
 }
 
@@ -455,7 +455,7 @@ fn beam_skipping_drops_beams_most_particles_disagree_with_and_falls_back_when_to
 
 #[test]
 fn laser_model_parameters() {
-    let parse = |s: &str| AmclConfig::from_params(&ferrobase::costmap::rosyaml::parse_ros_yaml(s).unwrap().value);
+    let parse = |s: &str| AmclConfig::from_params(&ferrobase::params::parse_ros_yaml(s).unwrap().value);
     for (name, model) in [
         ("beam", LaserModel::Beam),
         ("likelihood_field", LaserModel::LikelihoodField),

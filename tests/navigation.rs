@@ -307,7 +307,7 @@ fn goal_reached_stale_pose_and_bad_goals() {
 
 #[test]
 fn recovery_and_move_base_parameters() {
-    let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
+    let yaml = ferrobase::params::parse_ros_yaml(
         "controller_frequency: 10\nplanner_patience: 3\nrecovery_behaviors:\n  - {name: reset, type: clear_costmap_recovery/ClearCostmapRecovery}\n  - {name: slow, type: move_slow_and_clear/MoveSlowAndClear}\nreset: {reset_distance: 1.5, layer_names: [obstacle_layer], affected_maps: local, invert_area_to_clear: true}\nslow: {limited_trans_speed: 0.1}\nbogus: 1\n",
     )
     .unwrap()
@@ -326,7 +326,7 @@ fn recovery_and_move_base_parameters() {
         other => panic!("{other:?}"),
     }
     // ferrobase's escape: the recovery with its own namespace, the controller's bounds at the top
-    let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
+    let yaml = ferrobase::params::parse_ros_yaml(
         "escape_max_distance: 0.3\nescape_max_time: 6\nrecovery_behaviors:\n  - {name: out, type: ferrobase/EscapeRecovery}\n  - {name: spin, type: rotate_recovery/RotateRecovery}\nout: {max_distance: 0.4, speed: 0.03}\n",
     )
     .unwrap()
@@ -340,9 +340,8 @@ fn recovery_and_move_base_parameters() {
         }
         other => panic!("{other:?}"),
     }
-    let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("recovery_behaviors:\n  - {name: x, type: 'nope/Nope'}\n")
-        .unwrap()
-        .value;
+    let bad =
+        ferrobase::params::parse_ros_yaml("recovery_behaviors:\n  - {name: x, type: 'nope/Nope'}\n").unwrap().value;
     assert_eq!(MoveBaseConfig::from_params(&bad).unwrap_err().key, "recovery_behaviors[0].type");
 }
 

@@ -2,8 +2,9 @@
 //! (plugins), every parameter file shipped under launch/, and errors/warnings naming the key.
 
 use ferrobase::costmap::config::*;
-use ferrobase::costmap::params::{costmap_config_from_yaml, load_param_files, ParamError};
+use ferrobase::costmap::params::costmap_config_from_yaml;
 use ferrobase::costmap::LayeredCostmap;
+use ferrobase::params::{load_files as load_param_files, ParamError};
 use std::path::Path;
 
 fn load(files: &[&str], ns: &str) -> (CostmapConfig, Vec<String>) {
@@ -13,7 +14,7 @@ fn load(files: &[&str], ns: &str) -> (CostmapConfig, Vec<String>) {
 }
 
 fn from_text(text: &str) -> Result<CostmapConfig, ParamError> {
-    let tree = ferrobase::costmap::rosyaml::parse_ros_yaml(text).unwrap().value;
+    let tree = ferrobase::params::parse_ros_yaml(text).unwrap().value;
     costmap_config_from_yaml(&tree, "global_costmap")
 }
 

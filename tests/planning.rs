@@ -470,7 +470,7 @@ fn planner_window_and_parameters() {
     let e = plan(cfg, c, (0.5, 0.3), (2.8, 1.3), None).unwrap_err();
     assert!(matches!(&e, PlanError::GoalOffMap { detail, .. } if detail.contains("planner_window")), "{e}");
 
-    let yaml = ferrobase::costmap::rosyaml::parse_ros_yaml(
+    let yaml = ferrobase::params::parse_ros_yaml(
         "GlobalPlanner:\n  use_dijkstra: false\n  neutral_cost: 66\n  cost_factor: 0.55\n  lethal_cost: 250\n  orientation_mode: 3\n  old_navfn_behavior: true\n  bogus: 1\n",
     )
     .unwrap()
@@ -480,10 +480,10 @@ fn planner_window_and_parameters() {
     assert_eq!((cfg.neutral_cost, cfg.cost_factor, cfg.lethal_cost), (66.0, 0.55, 250));
     assert_eq!(cfg.orientation_mode, OrientationMode::ForwardThenInterpolate);
     assert_eq!(warnings.len(), 2, "{warnings:?}");
-    let bad = ferrobase::costmap::rosyaml::parse_ros_yaml("NavfnROS:\n  allow_unknown: maybe\n").unwrap().value;
+    let bad = ferrobase::params::parse_ros_yaml("NavfnROS:\n  allow_unknown: maybe\n").unwrap().value;
     assert_eq!(PlannerConfig::from_params(&bad, PlannerKind::Navfn).unwrap_err().key, "NavfnROS/allow_unknown");
     // navfn's defaults from its parameter names
-    let (navfn, _) = PlannerConfig::from_params(&serde_yaml::Value::Null, PlannerKind::Navfn).unwrap();
+    let (navfn, _) = PlannerConfig::from_params(&ferrobase::params::Value::Null, PlannerKind::Navfn).unwrap();
     assert_eq!((navfn.cost_factor, navfn.neutral_cost, navfn.orientation_mode), (0.8, 50.0, OrientationMode::None));
 }
 

@@ -272,15 +272,15 @@ fn fetch_launch_loads_every_fetch_parameter_and_they_validate() {
         .env("ROS_HOME", home.path());
     let out = ros_common::run_with_timeout(cmd, Duration::from_secs(60));
     assert!(out.status.success(), "roslaunch --dump-params: {}", String::from_utf8_lossy(&out.stderr));
-    let dump: serde_yaml::Value = serde_yaml::from_slice(&out.stdout).unwrap();
-    let mut tree = serde_yaml::Mapping::new();
+    let dump: ferrobase::params::Value = ferrobase::params::from_slice(&out.stdout).unwrap();
+    let mut tree = ferrobase::params::Mapping::new();
     for (k, v) in dump.as_mapping().unwrap() {
         if let Some(key) = k.as_str().and_then(|k| k.strip_prefix("/move_base/fetch/")) {
             tree.insert(key.into(), v.clone());
         }
     }
     assert!(tree.len() >= 20, "{tree:?}");
-    let p = ferrobase::ros::fetch_params::FetchParams::from_params(Some(&serde_yaml::Value::Mapping(tree)))
+    let p = ferrobase::ros::fetch_params::FetchParams::from_params(Some(&ferrobase::params::Value::Mapping(tree)))
         .unwrap_or_else(|e| panic!("launch/params/fetch_params.yaml: {e}"));
     let d = ferrobase::ros::fetch_params::FetchParams::from_params(None).unwrap();
     // the file documents the defaults: loading it changes nothing

@@ -213,15 +213,16 @@ fn parameters_with_rosparam() {
         ("e".into(), Value::Double(-0.25)),
     ]);
     master.set_param("/ferro/nested", &nested).unwrap();
-    let shown: serde_yaml::Value =
-        serde_yaml::from_str(&core.run_ok("/usr/bin/rosparam", &["get", "/ferro/nested"])).unwrap();
+    let shown: ferrobase::params::Value =
+        ferrobase::params::from_str(&core.run_ok("/usr/bin/rosparam", &["get", "/ferro/nested"])).unwrap();
     assert_eq!(shown, to_yaml(&nested));
     // A whole namespace comes back as a struct.
     let ns = master.get_param("/ferro").unwrap();
-    assert_eq!(to_yaml(&ns)["nested"]["b"]["c"], serde_yaml::Value::from("x & <y>"));
+    assert_eq!(to_yaml(&ns)["nested"]["b"]["c"], ferrobase::params::Value::from("x & <y>"));
     // From YAML text (as ferrobase's parameter files are read) to the master and back.
-    let yaml: serde_yaml::Value =
-        serde_yaml::from_str("plugins: [{name: static, type: 'costmap_2d::StaticLayer'}]\nresolution: 0.05\n").unwrap();
+    let yaml: ferrobase::params::Value =
+        ferrobase::params::from_str("plugins: [{name: static, type: 'costmap_2d::StaticLayer'}]\nresolution: 0.05\n")
+            .unwrap();
     master.set_param("/ferro/costmap", &from_yaml(&yaml)).unwrap();
     assert_eq!(to_yaml(&master.get_param("/ferro/costmap").unwrap()), yaml);
 

@@ -260,7 +260,7 @@ fn each_static_layer_reads_its_own_map_topic_and_updates() {
     // The library, built from the same parameters through the same stack builder, gives the same costmap.
     use ferrobase::costmap::MapUpdate;
     use ferrobase::navigation::{StackConfig, StackDefaults};
-    let tree = ferrobase::costmap::rosyaml::parse_ros_yaml(TWO_MAPS_PARAMS).unwrap().value;
+    let tree = ferrobase::params::parse_ros_yaml(TWO_MAPS_PARAMS).unwrap().value;
     let cfg = StackConfig::from_params(&tree, &StackDefaults::move_base()).unwrap();
     let kin = std::sync::Arc::new(ferrobase::kinematics::DiffDrive::new(0.3, 0.05).unwrap());
     let mut stack = cfg.build(kin, ferrobase::kinematics::WheelLimits { max_speed: 1.0, max_accel: 1.0 }).unwrap();

@@ -6,7 +6,7 @@ use ferrobase::sim::*;
 use std::path::Path;
 
 fn navsim(world: &str, seed: u64) -> NavSim {
-    NavSim::new(World::load(Path::new(world)).unwrap(), seed, &serde_yaml::Value::Null).unwrap()
+    NavSim::new(World::load(Path::new(world)).unwrap(), seed, &ferrobase::params::Value::Null).unwrap()
 }
 
 #[test]
@@ -145,7 +145,7 @@ fn the_stack_navigates_on_amcl_alone() {
     // moving people, noted for its own issue.
     let mut world = World::load(Path::new("maps/lab.world.yaml")).unwrap();
     world.people.clear();
-    let mut ns = NavSim::new(world, 3, &serde_yaml::Value::Null).unwrap();
+    let mut ns = NavSim::new(world, 3, &ferrobase::params::Value::Null).unwrap();
     let cfg = AmclConfig {
         initial_cov: [0.01, 0.01, 0.005],
         odom_model: MotionModel::OmniCorrected,
@@ -165,9 +165,9 @@ fn the_stack_navigates_on_amcl_alone() {
 }
 
 /// The tree `rosparam load` makes of the tutorial's files for a move_base node.
-fn tutorial_move_base_tree() -> serde_yaml::Value {
-    use ferrobase::costmap::params::merge_yaml;
-    let mut tree = serde_yaml::Value::Mapping(Default::default());
+fn tutorial_move_base_tree() -> ferrobase::params::Value {
+    use ferrobase::params::merge;
+    let mut tree = ferrobase::params::Value::Mapping(Default::default());
     for (file, ns) in [
         ("launch/params/costmap_common_params.yaml", Some("global_costmap")),
         ("launch/params/costmap_common_params.yaml", Some("local_costmap")),
@@ -177,12 +177,12 @@ fn tutorial_move_base_tree() -> serde_yaml::Value {
         ("launch/params/dwa_local_planner_params.yaml", None),
     ] {
         let text = std::fs::read_to_string(file).unwrap();
-        let doc = ferrobase::costmap::rosyaml::parse_ros_yaml(&text).unwrap().value;
+        let doc = ferrobase::params::parse_ros_yaml(&text).unwrap().value;
         let doc = match ns {
-            Some(ns) => serde_yaml::Value::Mapping([(ns.into(), doc)].into_iter().collect()),
+            Some(ns) => ferrobase::params::Value::Mapping([(ns.into(), doc)].into_iter().collect()),
             None => doc,
         };
-        merge_yaml(&mut tree, doc);
+        merge(&mut tree, doc);
     }
     tree
 }
@@ -296,7 +296,7 @@ fn regression_issue28_a_robot_inside_the_inscribed_zone_beside_a_wall_gets_out_a
 /// the recovery; the believed pose jumps into the inscribed zone beside a wall mid-drive.
 #[test]
 fn regression_issue28_the_escape_recovery_backs_out_along_the_driven_path() {
-    let params: serde_yaml::Value = serde_yaml::from_str(
+    let params: ferrobase::params::Value = ferrobase::params::from_str(
         "recovery_behaviors: [{name: out, type: ferrobase/EscapeRecovery}]\nescape_max_time: 0\ncontroller_patience: 1\n",
     )
     .unwrap();

@@ -100,7 +100,7 @@ pub fn odom_alphas(noise: &NoiseSpec, update_min_d: f64) -> [f64; 5] {
 
 /// Drives `goals` random goals with AMCL alongside; returns the per-scan errors.
 fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), AmclBenchError> {
-    let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
+    let mut ns = NavSim::new(World::load(world)?, seed, &crate::params::Value::Null)?;
     let mut cfg = tracking_config(&ns.sim.world.noise);
     cfg.initial_pose = ns.sim.true_pose();
     let mut amcl = Amcl::new(cfg, &ns.stack_map, seed);
@@ -131,7 +131,7 @@ fn track(world: &Path, goals: usize, seed: u64) -> Result<(Vec<f64>, Vec<f64>), 
 /// One global-localisation trial: uniform particles, drive to random goals for up to 90 s; the
 /// simulated time at which the estimate came (and stayed, to the end) within 0.5 m / 0.3 rad.
 fn global_trial(world: &Path, seed: u64) -> Result<Option<f64>, AmclBenchError> {
-    let mut ns = NavSim::new(World::load(world)?, seed, &serde_yaml::Value::Null)?;
+    let mut ns = NavSim::new(World::load(world)?, seed, &crate::params::Value::Null)?;
     let cfg = AmclConfig {
         max_particles: 5000,
         min_particles: 500,
@@ -275,7 +275,7 @@ pub fn bench_amcl(goals: usize, trials: usize, reps: usize) -> Result<AmclBenchR
         }
     }
     // Sensor update timing on a scan from the office world.
-    let mut ns = NavSim::new(World::load(Path::new("maps/office.world.yaml"))?, 5, &serde_yaml::Value::Null)?;
+    let mut ns = NavSim::new(World::load(Path::new("maps/office.world.yaml"))?, 5, &crate::params::Value::Null)?;
     let mut scan = None;
     while scan.is_none() {
         ns.tick();

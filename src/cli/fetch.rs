@@ -268,7 +268,7 @@ fn xy(p: Option<[f64; 2]>) -> String {
 /// Writes the episode's picture on the world's static costmap.
 pub fn write_png(world_path: &Path, seed: u64, ep: &Episode, png: &Path) -> Result<()> {
     let world = World::load(world_path)?;
-    let nav = ferrobase::sim::NavSim::new(world, seed, &serde_yaml::Value::Null)?;
+    let nav = ferrobase::sim::NavSim::new(world, seed, &ferrobase::params::Value::Null)?;
     let c = nav.global.master();
     let rgb = render_episode(c, ep);
     image::save_buffer(png, &rgb, c.size_x(), c.size_y(), image::ColorType::Rgb8)
@@ -349,7 +349,7 @@ pub fn score(eps: &[&Episode]) -> Score {
 /// A random free start pose for episode `i` (deterministic), away from every object.
 fn start_pose(world: &World, seed: u64) -> Result<[f64; 3]> {
     use rand::{Rng, SeedableRng};
-    let nav = ferrobase::sim::NavSim::new(world.clone(), seed, &serde_yaml::Value::Null)?;
+    let nav = ferrobase::sim::NavSim::new(world.clone(), seed, &ferrobase::params::Value::Null)?;
     let c = nav.global.master();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_f37c);
     for _ in 0..10_000 {

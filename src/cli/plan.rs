@@ -44,12 +44,11 @@ pub(crate) fn run(a: &PlanArgs) -> Result<()> {
     let start = parse_pose(&a.start)?;
     let goal = parse_pose(&a.goal)?;
     let (lc, _, _) = build_costmap(&a.map, &a.params, "global_costmap", Some(&a.start))?;
-    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    let mut tree = ferrobase::params::Value::Mapping(Default::default());
     for f in &a.params {
         let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-        let doc =
-            ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
-        ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
+        let doc = ferrobase::params::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        ferrobase::params::merge(&mut tree, doc.value);
     }
     let kind = match a.planner.as_deref() {
         Some("navfn") => PlannerKind::Navfn,
@@ -71,9 +70,9 @@ pub(crate) fn run(a: &PlanArgs) -> Result<()> {
     };
     // Only the planner's own namespace: the costmap files' keys are not the planner's.
     let ns = if kind == PlannerKind::Navfn { "NavfnROS" } else { "GlobalPlanner" };
-    let planner_tree = tree.get(ns).cloned().unwrap_or(serde_yaml::Value::Mapping(Default::default()));
+    let planner_tree = tree.get(ns).cloned().unwrap_or(ferrobase::params::Value::Mapping(Default::default()));
     let (cfg, warnings) = PlannerConfig::from_params(
-        &serde_yaml::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()),
+        &ferrobase::params::Value::Mapping([(ns.into(), planner_tree)].into_iter().collect()),
         kind,
     )?;
     for w in &warnings {

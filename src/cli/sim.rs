@@ -60,16 +60,15 @@ pub(crate) fn run_goals(
 ) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
     use ferrobase::sim::{goal_rng, NavSim, World};
     let w = World::load(world)?;
-    let mut tree = serde_yaml::Value::Mapping(Default::default());
+    let mut tree = ferrobase::params::Value::Mapping(Default::default());
     for f in params {
         let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-        let doc =
-            ferrobase::costmap::rosyaml::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
-        ferrobase::costmap::params::merge_yaml(&mut tree, doc.value);
+        let doc = ferrobase::params::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        ferrobase::params::merge(&mut tree, doc.value);
     }
     let mut ns = NavSim::new(w, seed, &tree)?;
     if amcl {
-        let given = tree.get("amcl").cloned().unwrap_or(serde_yaml::Value::Null);
+        let given = tree.get("amcl").cloned().unwrap_or(ferrobase::params::Value::Null);
         let (mut cfg, warnings) = ferrobase::localization::AmclConfig::from_params(&given)?;
         for w in warnings {
             eprintln!("warning: amcl/{w}");

@@ -1,8 +1,7 @@
 //! Controller settings under the names move_base users have (`DWAPlannerROS/…`, with
 //! `TrajectoryPlannerROS/…` mapped onto them) and ferrobase's MPC settings (`MpcController/…`).
 
-use crate::costmap::params::ParamError;
-use serde_yaml::Value;
+use crate::params::{Namespace, Param, ParamError, Value};
 
 /// Limits and tolerances every controller shares (dwa_local_planner's names and defaults).
 #[derive(Debug, Clone, PartialEq)]
@@ -175,50 +174,7 @@ impl Default for MpcConfig {
     }
 }
 
-struct Reader<'a> {
-    ns: &'a str,
-    map: &'a serde_yaml::Mapping,
-    warnings: Vec<String>,
-}
-
-impl Reader<'_> {
-    fn num(&self, key: &str, v: &Value) -> Result<f64, ParamError> {
-        v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| ParamError {
-            key: format!("{}/{key}", self.ns),
-            reason: format!("expected a finite number, found {}", crate::map::describe_yaml(v)),
-        })
-    }
-    fn boolean(&self, key: &str, v: &Value) -> Result<bool, ParamError> {
-        v.as_bool().ok_or_else(|| ParamError {
-            key: format!("{}/{key}", self.ns),
-            reason: format!("expected true or false, found {}", crate::map::describe_yaml(v)),
-        })
-    }
-    fn count(&self, key: &str, v: &Value) -> Result<usize, ParamError> {
-        match v.as_i64() {
-            Some(n) if n >= 1 => Ok(n as usize),
-            _ => Err(ParamError {
-                key: format!("{}/{key}", self.ns),
-                reason: format!("expected a positive integer, found {}", crate::map::describe_yaml(v)),
-            }),
-        }
-    }
-}
-
-/// A namespace's mapping (an absent or empty one is an empty mapping).
-fn as_mapping<'a>(
-    ns: &str,
-    node: &'a Value,
-    empty: &'a serde_yaml::Mapping,
-) -> Result<&'a serde_yaml::Mapping, ParamError> {
-    match node {
-        Value::Mapping(m) => Ok(m),
-        Value::Null => Ok(empty),
-        _ => Err(ParamError { key: ns.into(), reason: "expected a mapping".into() }),
-    }
-}
-
-fn base_key(r: &Reader<'_>, b: &mut ControllerConfig, key: &str, v: &Value) -> Result<bool, ParamError> {
+fn base_key(b: &mut ControllerConfig, key: &str, p: &Param<'_>) -> Result<bool, ParamError> {
     let f = match key {
         "max_vel_x" => &mut b.max_vel_x,
         "min_vel_x" => &mut b.min_vel_x,
@@ -238,16 +194,16 @@ fn base_key(r: &Reader<'_>, b: &mut ControllerConfig, key: &str, v: &Value) -> R
         "controller_frequency" => &mut b.controller_frequency,
         "max_off_plan_distance" => &mut b.max_off_plan_distance,
         "latch_xy_goal_tolerance" => {
-            b.latch_xy_goal_tolerance = r.boolean(key, v)?;
+            b.latch_xy_goal_tolerance = p.bool()?;
             return Ok(true);
         }
         "prune_plan" => {
-            b.prune_plan = r.boolean(key, v)?;
+            b.prune_plan = p.bool()?;
             return Ok(true);
         }
         _ => return Ok(false),
     };
-    *f = r.num(key, v)?;
+    *f = p.f64()?;
     Ok(true)
 }
 
@@ -284,40 +240,32 @@ impl DwaConfig {
             (None, Some(v)) => ("TrajectoryPlannerROS", v),
             _ => ("DWAPlannerROS", tree),
         };
-        let empty = serde_yaml::Mapping::new();
-        let map = as_mapping(ns, node, &empty)?;
-        let mut r = Reader { ns, map, warnings: Vec::new() };
+        let n = Namespace::new(ns, node)?;
+        let mut warnings = Vec::new();
         let mut c = DwaConfig::default();
         let mut holonomic = None;
-        for (k, v) in r.map {
-            let Some(key) = k.as_str() else { continue };
-            if base_key(&r, &mut c.base, key, v)? {
+        for p in n.params() {
+            let key = n.key_of(&p);
+            if base_key(&mut c.base, key, &p)? {
                 continue;
             }
             match key {
-                "sim_time" => c.sim_time = r.num(key, v)?,
-                "sim_granularity" => c.sim_granularity = r.num(key, v)?,
-                "angular_sim_granularity" => c.angular_sim_granularity = r.num(key, v)?,
-                "vx_samples" => c.vx_samples = r.count(key, v)?,
-                "vy_samples" => c.vy_samples = r.count(key, v)?,
-                "vth_samples" | "vtheta_samples" => c.vth_samples = r.count(key, v)?,
-                "path_distance_bias" => c.path_distance_bias = r.num(key, v)?,
-                "goal_distance_bias" => c.goal_distance_bias = r.num(key, v)?,
-                "occdist_scale" => c.occdist_scale = r.num(key, v)?,
-                "forward_point_distance" => c.forward_point_distance = r.num(key, v)?,
-                "stop_time_buffer" => c.stop_time_buffer = r.num(key, v)?,
-                "oscillation_reset_dist" => c.oscillation_reset_dist = r.num(key, v)?,
-                "oscillation_reset_angle" => c.oscillation_reset_angle = r.num(key, v)?,
-                "holonomic_robot" => holonomic = Some(r.boolean(key, v)?),
+                "sim_time" => c.sim_time = p.f64()?,
+                "sim_granularity" => c.sim_granularity = p.f64()?,
+                "angular_sim_granularity" => c.angular_sim_granularity = p.f64()?,
+                "vx_samples" => c.vx_samples = p.count()?,
+                "vy_samples" => c.vy_samples = p.count()?,
+                "vth_samples" | "vtheta_samples" => c.vth_samples = p.count()?,
+                "path_distance_bias" => c.path_distance_bias = p.f64()?,
+                "goal_distance_bias" => c.goal_distance_bias = p.f64()?,
+                "occdist_scale" => c.occdist_scale = p.f64()?,
+                "forward_point_distance" => c.forward_point_distance = p.f64()?,
+                "stop_time_buffer" => c.stop_time_buffer = p.f64()?,
+                "oscillation_reset_dist" => c.oscillation_reset_dist = p.f64()?,
+                "oscillation_reset_angle" => c.oscillation_reset_angle = p.f64()?,
+                "holonomic_robot" => holonomic = Some(p.bool()?),
                 "y_vels" => {
-                    let list = v.as_sequence().ok_or_else(|| ParamError {
-                        key: format!("{ns}/y_vels"),
-                        reason: format!("expected a list of speeds, found {}", crate::map::describe_yaml(v)),
-                    })?;
-                    let mut ys = Vec::new();
-                    for y in list {
-                        ys.push(r.num("y_vels", y)?);
-                    }
+                    let ys = p.f64_list()?;
                     if let Some(m) = ys.iter().map(|y| y.abs()).reduce(f64::max) {
                         c.base.max_vel_y = m;
                         c.base.min_vel_y = -m;
@@ -326,7 +274,7 @@ impl DwaConfig {
                 }
                 "pdist_scale" | "gdist_scale" => {
                     // TrajectoryPlanner scores in metres, DWA in cells times resolution: same ratio.
-                    let s = r.num(key, v)?;
+                    let s = p.f64()?;
                     if key == "pdist_scale" {
                         c.path_distance_bias = s * 40.0;
                     } else {
@@ -352,7 +300,7 @@ impl DwaConfig {
                 | "max_scaling_factor"
                 | "escape_reset_dist"
                 | "escape_reset_theta" => {}
-                _ => r.warnings.push(format!("{ns}/{key}: not a controller parameter, ignored")),
+                _ => warnings.push(Namespace::unknown(&p, "a controller")),
             }
         }
         if holonomic == Some(false) {
@@ -367,7 +315,7 @@ impl DwaConfig {
                 reason: "sim_time and granularities must be > 0".into(),
             });
         }
-        Ok((c, r.warnings))
+        Ok((c, warnings))
     }
 }
 
@@ -377,31 +325,30 @@ impl MpcConfig {
     pub fn from_params(tree: &Value) -> Result<(Self, Vec<String>), ParamError> {
         let ns = "MpcController";
         let node = tree.get(ns).unwrap_or(tree);
-        let empty = serde_yaml::Mapping::new();
-        let map = as_mapping(ns, node, &empty)?;
-        let mut r = Reader { ns, map, warnings: Vec::new() };
+        let n = Namespace::new(ns, node)?;
+        let mut warnings = Vec::new();
         let mut c = MpcConfig::default();
-        for (k, v) in r.map {
-            let Some(key) = k.as_str() else { continue };
-            if base_key(&r, &mut c.base, key, v)? {
+        for p in n.params() {
+            let key = n.key_of(&p);
+            if base_key(&mut c.base, key, &p)? {
                 continue;
             }
             match key {
-                "horizon" => c.horizon = r.count(key, v)?,
-                "dt" => c.dt = r.num(key, v)?,
-                "weight_position" => c.weight_position = r.num(key, v)?,
-                "weight_heading" => c.weight_heading = r.num(key, v)?,
-                "weight_velocity" => c.weight_velocity = r.num(key, v)?,
-                "weight_smoothness" => c.weight_smoothness = r.num(key, v)?,
-                "weight_obstacle" => c.weight_obstacle = r.num(key, v)?,
-                "reference_speed" => c.reference_speed = Some(r.num(key, v)?),
-                _ => r.warnings.push(format!("{ns}/{key}: not an MPC parameter, ignored")),
+                "horizon" => c.horizon = p.count()?,
+                "dt" => c.dt = p.f64()?,
+                "weight_position" => c.weight_position = p.f64()?,
+                "weight_heading" => c.weight_heading = p.f64()?,
+                "weight_velocity" => c.weight_velocity = p.f64()?,
+                "weight_smoothness" => c.weight_smoothness = p.f64()?,
+                "weight_obstacle" => c.weight_obstacle = p.f64()?,
+                "reference_speed" => c.reference_speed = Some(p.f64()?),
+                _ => warnings.push(Namespace::unknown(&p, "an MPC")),
             }
         }
         validate(ns, &c.base)?;
         if c.dt <= 0.0 {
             return Err(ParamError { key: format!("{ns}/dt"), reason: "must be > 0".into() });
         }
-        Ok((c, r.warnings))
+        Ok((c, warnings))
     }
 }

@@ -14,7 +14,6 @@ pub mod observation;
 mod obstacle;
 pub mod params;
 mod render;
-pub mod rosyaml;
 mod static_layer;
 mod wavefront;
 

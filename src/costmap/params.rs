@@ -8,193 +8,9 @@
 
 use super::config::*;
 use crate::geometry::Footprint;
-use serde_yaml::Value;
-use std::cell::RefCell;
-use std::collections::BTreeSet;
-use std::path::Path;
+use crate::params::{Param, Tree, Value, PARENT};
 
-/// A parameter that could not be used; `key` is its full name (e.g. `global_costmap/inflation_layer/inflation_radius`).
-#[derive(Debug, thiserror::Error, PartialEq)]
-#[error("parameter `{key}`: {reason}")]
-pub struct ParamError {
-    /// Full parameter name.
-    pub key: String,
-    /// What is wrong.
-    pub reason: String,
-}
-
-/// Merges `overlay` into `base` as successive `rosparam load`s do: mappings merge key by key,
-/// anything else is replaced.
-pub fn merge_yaml(base: &mut Value, overlay: Value) {
-    match (base, overlay) {
-        (Value::Mapping(b), Value::Mapping(o)) => {
-            for (k, v) in o {
-                match b.get_mut(&k) {
-                    Some(existing) => merge_yaml(existing, v),
-                    None => {
-                        b.insert(k, v);
-                    }
-                }
-            }
-        }
-        (b, o) => *b = o,
-    }
-}
-
-/// Loads parameter files for the costmap namespace `ns` (e.g. `global_costmap`): a file whose top
-/// level has the key `ns` contributes that subtree (a `global_costmap_params.yaml`); any other file
-/// is taken as the namespace itself (a `costmap_common_params.yaml` loaded with `ns="global_costmap"`).
-/// Returns the merged tree and a warning for every repeated key.
-pub fn load_param_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>), ParamError> {
-    let mut tree = Value::Mapping(Default::default());
-    let mut warnings = Vec::new();
-    for f in files {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("cannot read: {e}") })?;
-        let parsed = super::rosyaml::parse_ros_yaml(&text)
-            .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("not valid YAML: {e}") })?;
-        warnings.extend(parsed.duplicates.iter().map(|d| format!("{}: {d}", f.display())));
-        let doc = parsed.value;
-        let doc = match doc {
-            Value::Null => continue,
-            Value::Mapping(mut m) => match m.remove(ns) {
-                Some(sub) => sub,
-                None => Value::Mapping(m),
-            },
-            _ => {
-                return Err(ParamError {
-                    key: f.display().to_string(),
-                    reason: "the top level must be a mapping".into(),
-                })
-            }
-        };
-        merge_yaml(&mut tree, doc);
-    }
-    Ok((tree, warnings))
-}
-
-/// A candidate path's first element naming the namespace that encloses the costmap's (move_base's
-/// own), which rosparam's `searchParam` reaches after the costmap's.
-const PARENT: &str = "..";
-
-struct Params<'a> {
-    root: &'a Value,
-    parent: Option<&'a Value>,
-    prefix: String,
-    used: RefCell<BTreeSet<String>>,
-    warnings: RefCell<Vec<String>>,
-}
-
-type Path_<'p> = Vec<&'p str>;
-
-impl<'a> Params<'a> {
-    fn full(&self, path: &[&str]) -> String {
-        let (mut s, path) = match path.split_first() {
-            Some((&PARENT, rest)) => (String::new(), rest),
-            _ => (self.prefix.clone(), path),
-        };
-        for p in path {
-            if !s.is_empty() {
-                s.push('/');
-            }
-            s.push_str(p);
-        }
-        s
-    }
-
-    fn lookup(&self, path: &[&str]) -> Option<&'a Value> {
-        let (mut v, path) = match path.split_first() {
-            Some((&PARENT, rest)) => (self.parent?, rest),
-            _ => (self.root, path),
-        };
-        for p in path {
-            v = v.as_mapping()?.get(*p)?;
-        }
-        Some(v)
-    }
-
-    /// The first candidate path that is set, marked as used.
-    fn find(&self, candidates: &[Path_<'_>]) -> Option<(String, &'a Value)> {
-        for c in candidates {
-            if let Some(v) = self.lookup(c) {
-                let name = self.full(c);
-                self.used.borrow_mut().insert(name.clone());
-                return Some((name, v));
-            }
-        }
-        None
-    }
-
-    fn err(key: String, expected: &str, v: &Value) -> ParamError {
-        ParamError { key, reason: format!("expected {expected}, found {}", crate::map::describe_yaml(v)) }
-    }
-
-    fn f64(&self, c: &[Path_<'_>], default: f64) -> Result<f64, ParamError> {
-        match self.find(c) {
-            None => Ok(default),
-            Some((k, v)) => match v.as_f64() {
-                Some(x) if x.is_finite() => Ok(x),
-                _ => Err(Self::err(k, "a finite number", v)),
-            },
-        }
-    }
-
-    fn i64(&self, c: &[Path_<'_>], default: i64) -> Result<i64, ParamError> {
-        match self.find(c) {
-            None => Ok(default),
-            Some((k, v)) => v.as_i64().ok_or_else(|| Self::err(k, "an integer", v)),
-        }
-    }
-
-    fn bool(&self, c: &[Path_<'_>], default: bool) -> Result<bool, ParamError> {
-        match self.find(c) {
-            None => Ok(default),
-            Some((k, v)) => v.as_bool().ok_or_else(|| Self::err(k, "true or false", v)),
-        }
-    }
-
-    fn string(&self, c: &[Path_<'_>], default: &str) -> Result<String, ParamError> {
-        match self.find(c) {
-            None => Ok(default.to_string()),
-            Some((k, v)) => v.as_str().map(str::to_string).ok_or_else(|| Self::err(k, "a string", v)),
-        }
-    }
-
-    /// Every leaf and namespace under the costmap namespace that nothing read.
-    fn unused(&self) -> Vec<String> {
-        let used = self.used.borrow();
-        let mut out = Vec::new();
-        fn walk(v: &Value, path: String, used: &BTreeSet<String>, out: &mut Vec<String>) {
-            if used.contains(&path) {
-                return;
-            }
-            match v.as_mapping() {
-                Some(m) => {
-                    for (k, child) in m {
-                        let k = match k {
-                            Value::String(s) => s.clone(),
-                            other => format!("{other:?}"),
-                        };
-                        let p = if path.is_empty() { k } else { format!("{path}/{k}") };
-                        walk(child, p, used, out);
-                    }
-                }
-                None if !path.is_empty() => out.push(path),
-                None => {}
-            }
-        }
-        if let Some(m) = self.root.as_mapping() {
-            for (k, child) in m {
-                let k = match k {
-                    Value::String(s) => s.clone(),
-                    other => format!("{other:?}"),
-                };
-                walk(child, self.full(&[&k]), &used, &mut out);
-            }
-        }
-        out
-    }
-}
+pub use crate::params::ParamError;
 
 /// Builds a costmap configuration from its parameter namespace (`ns` names it in messages).
 pub fn costmap_config_from_yaml(tree: &Value, ns: &str) -> Result<CostmapConfig, ParamError> {
@@ -211,13 +27,7 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
     }
     let empty = Value::Mapping(Default::default());
     let root = if tree.is_null() { &empty } else { tree };
-    let p = Params {
-        root,
-        parent,
-        prefix: ns.to_string(),
-        used: RefCell::new(BTreeSet::new()),
-        warnings: RefCell::new(Vec::new()),
-    };
+    let p = Tree::new(root, parent, ns);
     let d = CostmapConfig::default();
     let mut warnings = Vec::new();
 
@@ -253,19 +63,19 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
     // (both found by searchParam; an empty footprint leaves the costmap's own robot_radius).
     let fp_err = |k: String, e: crate::geometry::FootprintError| ParamError { key: k, reason: e.to_string() };
     match p.find(&[vec!["footprint"], vec![PARENT, "footprint"]]) {
-        Some((k, Value::String(s))) if !s.trim().is_empty() && s.trim() != "[]" => {
+        Some(Param { name: k, value: Value::String(s) }) if !s.trim().is_empty() && s.trim() != "[]" => {
             let pts = Footprint::parse_points(s).map_err(|e| fp_err(k.clone(), e))?;
             cfg.footprint = FootprintSpec::Polygon(pts);
         }
-        Some((k, v @ Value::Sequence(seq))) if !seq.is_empty() => {
-            let text = serde_yaml::to_string(v).unwrap_or_default();
+        Some(Param { name: k, value: v @ Value::Sequence(seq) }) if !seq.is_empty() => {
+            let text = crate::params::to_string(v).unwrap_or_default();
             let pts = Footprint::parse_points(&text).map_err(|e| fp_err(k.clone(), e))?;
             cfg.footprint = FootprintSpec::Polygon(pts);
         }
-        Some((_, Value::String(_))) | Some((_, Value::Sequence(_))) => {
+        Some(Param { value: Value::String(_) | Value::Sequence(_), .. }) => {
             cfg.footprint = FootprintSpec::Radius(p.f64(&[vec!["robot_radius"]], 0.46)?);
         }
-        Some((k, v)) => return Err(Params::err(k, "a list of [x, y] points or its string form", v)),
+        Some(p) => return Err(p.expected("a list of [x, y] points or its string form")),
         None => {
             let radius = p.f64(&[vec!["robot_radius"], vec![PARENT, "robot_radius"]], 0.46)?;
             cfg.footprint = FootprintSpec::Radius(radius);
@@ -273,14 +83,14 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
     }
     if let FootprintSpec::Polygon(_) = cfg.footprint {
         if p.lookup(&["robot_radius"]).is_some() {
-            p.used.borrow_mut().insert(p.full(&["robot_radius"]));
+            p.mark_used(p.full(&["robot_radius"]));
             warnings.push(format!("{}: ignored because `footprint` is set", p.full(&["robot_radius"])));
         }
     }
     cfg.make_footprint().map_err(|e| ParamError { key: p.full(&["footprint"]), reason: e.to_string() })?;
 
     match p.find(&[vec!["plugins"]]) {
-        Some((k, Value::Sequence(list))) => {
+        Some(Param { name: k, value: Value::Sequence(list) }) => {
             for old in ["static_map", "map_type"] {
                 if p.find(&[vec![old]]).is_some() {
                     warnings.push(format!("{}: pre-Hydro parameter ignored because `plugins` is set", p.full(&[old])));
@@ -318,7 +128,7 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
                 cfg.plugins.push(plugin);
             }
         }
-        Some((k, v)) => return Err(Params::err(k, "a list of {name, type}", v)),
+        Some(p) => return Err(p.expected("a list of {name, type}")),
         None => {
             // Pre-Hydro: the layers loadOldParameters creates.
             if p.bool(&[vec!["static_map"]], false)? {
@@ -334,7 +144,7 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
         }
     }
 
-    warnings.extend(p.warnings.take());
+    warnings.extend(p.take_warnings());
     for u in p.unused() {
         warnings.push(format!("{u}: not read by the costmap or any of its layers, ignored"));
     }
@@ -376,24 +186,24 @@ fn copied_from_costmap(kind: LayerKind, pre_hydro: bool, key: &str) -> bool {
 /// ([`copied_from_costmap`]) is taken from there when set (the layer's own value is then
 /// overwritten, and a differing one is reported), otherwise from the layer's namespace.
 struct LayerKeys<'p, 'a> {
-    p: &'p Params<'a>,
+    p: &'p Tree<'a>,
     name: &'p str,
     kind: LayerKind,
     pre_hydro: bool,
 }
 
 impl<'p, 'a> LayerKeys<'p, 'a> {
-    fn new(p: &'p Params<'a>, name: &'p str, kind: LayerKind, pre_hydro: bool) -> Self {
+    fn new(p: &'p Tree<'a>, name: &'p str, kind: LayerKind, pre_hydro: bool) -> Self {
         Self { p, name, kind, pre_hydro }
     }
 
     /// Candidate paths for `key`, the one that wins first.
-    fn paths(&self, key: &'p str) -> Vec<Path_<'p>> {
+    fn paths(&self, key: &'p str) -> Vec<Vec<&'p str>> {
         if copied_from_costmap(self.kind, self.pre_hydro, key) {
             if let (Some(top), Some(own)) = (self.p.lookup(&[key]), self.p.lookup(&[self.name, key])) {
                 let own_name = self.p.full(&[self.name, key]);
-                if self.p.used.borrow_mut().insert(own_name.clone()) && top != own {
-                    self.p.warnings.borrow_mut().push(format!(
+                if self.p.mark_used(own_name.clone()) && top != own {
+                    self.p.warn(format!(
                         "{own_name}: overridden by {} (costmap_2d copies the costmap-level value into each layer)",
                         self.p.full(&[key])
                     ));
@@ -406,7 +216,7 @@ impl<'p, 'a> LayerKeys<'p, 'a> {
     }
 }
 
-fn static_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<StaticLayerConfig, ParamError> {
+fn static_layer(p: &Tree<'_>, name: &str, pre_hydro: bool) -> Result<StaticLayerConfig, ParamError> {
     let d = StaticLayerConfig::default();
     let keys = LayerKeys::new(p, name, LayerKind::Static, pre_hydro);
     let k = |key| keys.paths(key);
@@ -424,7 +234,7 @@ fn static_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<StaticLay
     Ok(cfg)
 }
 
-fn inflation_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<InflationLayerConfig, ParamError> {
+fn inflation_layer(p: &Tree<'_>, name: &str, pre_hydro: bool) -> Result<InflationLayerConfig, ParamError> {
     let d = InflationLayerConfig::default();
     let keys = LayerKeys::new(p, name, LayerKind::Inflation, pre_hydro);
     let k = |key| keys.paths(key);
@@ -444,7 +254,7 @@ fn inflation_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<Inflat
 }
 
 fn obstacle_layer(
-    p: &Params<'_>,
+    p: &Tree<'_>,
     name: &str,
     pre_hydro: bool,
     voxel: bool,
@@ -482,7 +292,7 @@ fn obstacle_layer(
     // Keys at the costmap level that searchParam may reach even when no source uses them.
     for key in ["obstacle_range", "raytrace_range"] {
         if p.lookup(&[key]).is_some() {
-            p.used.borrow_mut().insert(p.full(&[key]));
+            p.mark_used(p.full(&[key]));
         }
     }
     Ok(ObstacleLayerConfig {
@@ -497,19 +307,19 @@ fn obstacle_layer(
 
 /// One observation source of an obstacle layer; `base` is the source's namespace.
 fn observation_source<'p>(
-    p: &'p Params<'_>,
+    p: &'p Tree<'_>,
     layer: &LayerKeys<'p, '_>,
     src: &'p str,
     base: &[&'p str],
 ) -> Result<ObservationSourceConfig, ParamError> {
-    let at = |key: &'static str| -> Vec<Path_<'p>> {
+    let at = |key: &'static str| -> Vec<Vec<&'p str>> {
         let mut v = base.to_vec();
         v.push(key);
         vec![v]
     };
     if let Some(v) = p.lookup(base) {
         if !v.is_mapping() {
-            return Err(Params::err(p.full(base), "a mapping of source parameters", v));
+            return Err(Param { name: p.full(base), value: v }.expected("a mapping of source parameters"));
         }
     }
     let dsrc = ObservationSourceConfig::new(src);
@@ -527,7 +337,7 @@ fn observation_source<'p>(
     };
     // obstacle_range / raytrace_range: searchParam from the source's namespace upward — the
     // source, the layer (holding the costmap-level value where it was copied there), the costmap.
-    let search = |key: &'static str| -> Vec<Path_<'p>> {
+    let search = |key: &'static str| -> Vec<Vec<&'p str>> {
         let mut v = at(key);
         v.extend(layer.paths(key));
         v.push(vec![key]);

@@ -93,7 +93,7 @@ impl Footprint {
     /// Parses costmap_2d's string form `"[[x, y], [x, y], ...]"`.
     pub fn parse_points(text: &str) -> Result<Vec<Point2>, FootprintError> {
         let bad = |reason: &str| FootprintError::Malformed { text: text.to_string(), reason: reason.to_string() };
-        let value: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| bad(&e.to_string()))?;
+        let value: crate::params::Value = crate::params::from_str(text).map_err(|e| bad(&e.to_string()))?;
         let seq = value.as_sequence().ok_or_else(|| bad("expected a list of [x, y] points"))?;
         seq.iter()
             .map(|p| {
@@ -101,7 +101,7 @@ impl Footprint {
                 if xy.len() != 2 {
                     return Err(bad("each point must have exactly two coordinates"));
                 }
-                let num = |v: &serde_yaml::Value| v.as_f64().ok_or_else(|| bad("coordinates must be numbers"));
+                let num = |v: &crate::params::Value| v.as_f64().ok_or_else(|| bad("coordinates must be numbers"));
                 Ok(Point2::new(num(&xy[0])?, num(&xy[1])?))
             })
             .collect()

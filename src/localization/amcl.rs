@@ -3,14 +3,14 @@
 use super::beam::{self, BeamParams};
 use super::field::LikelihoodField;
 use super::motion::{sample, MotionModel};
-use crate::costmap::params::ParamError;
 use crate::geometry::LaserScan;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::map::OccupancyGrid;
+use crate::params::Value;
+use crate::params::{Namespace, ParamError};
 use crate::sampling::gaussian;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde_yaml::Value;
 use std::collections::{HashMap, HashSet};
 
 /// `laser_model_type`: amcl's three laser models (`AMCLLaser::BeamModel`, `LikelihoodFieldModel`,
@@ -139,15 +139,14 @@ impl AmclConfig {
     pub fn from_params(tree: &Value) -> Result<(Self, Vec<String>), ParamError> {
         let mut c = Self::default();
         let mut warnings = Vec::new();
-        let Some(map) = tree.as_mapping() else { return Ok((c, warnings)) };
-        for (k, v) in map {
-            let Some(key) = k.as_str() else { continue };
-            let err = |what: &str| ParamError {
-                key: key.into(),
-                reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
-            };
-            let num = || v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err("a finite number"));
-            let count = || v.as_i64().filter(|&n| n >= 1).map(|n| n as usize).ok_or_else(|| err("a positive integer"));
+        if !tree.is_mapping() {
+            return Ok((c, warnings));
+        }
+        let n = Namespace::new("", tree)?;
+        for p in n.params() {
+            let key = n.key_of(&p);
+            let (num, count) = (|| p.f64(), || p.count());
+            let err = |what: &str| p.expected(what);
             match key {
                 "min_particles" => c.min_particles = count()?,
                 "max_particles" => c.max_particles = count()?,
@@ -161,7 +160,7 @@ impl AmclConfig {
                 "laser_sigma_hit" => c.laser_sigma_hit = num()?,
                 "laser_lambda_short" => c.laser_lambda_short = num()?,
                 "laser_likelihood_max_dist" => c.laser_likelihood_max_dist = num()?,
-                "do_beamskip" => c.do_beamskip = v.as_bool().ok_or_else(|| err("true or false"))?,
+                "do_beamskip" => c.do_beamskip = p.bool()?,
                 "beam_skip_distance" => c.beam_skip_distance = num()?,
                 "beam_skip_threshold" => c.beam_skip_threshold = num()?,
                 "beam_skip_error_threshold" => c.beam_skip_error_threshold = num()?,
@@ -170,13 +169,13 @@ impl AmclConfig {
                     c.odom_alpha[i] = num()?;
                 }
                 "odom_model_type" => {
-                    let s = v.as_str().ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
+                    let s = p.value.as_str().ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
                     c.odom_model =
                         MotionModel::parse(s).ok_or_else(|| err("diff, diff-corrected, omni or omni-corrected"))?;
                 }
                 "laser_model_type" => {
                     const MODELS: &str = "beam, likelihood_field or likelihood_field_prob";
-                    c.laser_model = v.as_str().and_then(LaserModel::parse).ok_or_else(|| err(MODELS))?;
+                    c.laser_model = p.value.as_str().and_then(LaserModel::parse).ok_or_else(|| err(MODELS))?;
                 }
                 "update_min_d" => c.update_min_d = num()?,
                 "update_min_a" => c.update_min_a = num()?,
@@ -189,7 +188,7 @@ impl AmclConfig {
                 "initial_cov_xx" => c.initial_cov[0] = num()?,
                 "initial_cov_yy" => c.initial_cov[1] = num()?,
                 "initial_cov_aa" => c.initial_cov[2] = num()?,
-                _ => warnings.push(format!("{key}: not an amcl parameter here, ignored")),
+                _ => warnings.push(Namespace::unknown(&p, "an amcl")),
             }
         }
         if c.min_particles > c.max_particles {

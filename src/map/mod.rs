@@ -72,5 +72,3 @@ impl OccupancyGrid {
             .then(|| self.data[y as usize * self.info.width as usize + x as usize])
     }
 }
-
-pub(crate) use yaml::describe as describe_yaml;

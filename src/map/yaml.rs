@@ -2,7 +2,7 @@
 //! `occupied_thresh`, `free_thresh` required; `mode` optional (`trinary` by default).
 
 use super::MapError;
-use serde_yaml::Value;
+use crate::params::{describe, Value};
 use std::path::{Path, PathBuf};
 
 /// How image values become occupancy values.
@@ -48,18 +48,6 @@ fn number(path: &Path, doc: &Value, key: &'static str) -> Result<f64, MapError> 
     Ok(x)
 }
 
-pub(crate) fn describe(v: &Value) -> String {
-    match v {
-        Value::Null => "nothing".into(),
-        Value::Bool(b) => format!("the boolean {b}"),
-        Value::Number(n) => format!("the number {n}"),
-        Value::String(s) => format!("the string {s:?}"),
-        Value::Sequence(_) => "a list".into(),
-        Value::Mapping(_) => "a mapping".into(),
-        Value::Tagged(_) => "a tagged value".into(),
-    }
-}
-
 impl MapMetadata {
     /// Reads and validates a map YAML file.
     pub fn from_file(path: &Path) -> Result<Self, MapError> {
@@ -69,7 +57,7 @@ impl MapMetadata {
 
     /// Parses and validates YAML text; `path` names the file in errors and anchors a relative image.
     pub fn from_str(path: &Path, text: &str) -> Result<Self, MapError> {
-        let doc: Value = serde_yaml::from_str(text)
+        let doc: Value = crate::params::from_str(text)
             .map_err(|e| MapError::Yaml { path: path.to_path_buf(), reason: e.to_string() })?;
         if !doc.is_mapping() {
             return Err(MapError::Yaml { path: path.to_path_buf(), reason: "the top level must be a mapping".into() });

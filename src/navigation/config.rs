@@ -1,7 +1,6 @@
 //! move_base's own parameters and its recovery behaviours, with move_base's names and defaults.
 
-use crate::costmap::params::ParamError;
-use serde_yaml::Value;
+use crate::params::{Namespace, Param, ParamError, Value};
 
 /// One entry of `recovery_behaviors`.
 #[derive(Debug, Clone, PartialEq)]
@@ -177,37 +176,32 @@ impl MoveBaseConfig {
     pub fn from_params(tree: &Value) -> Result<(Self, Vec<String>), ParamError> {
         let mut c = Self::default();
         let mut warnings = Vec::new();
-        let Some(map) = tree.as_mapping() else { return Ok((c, warnings)) };
-        let err = |key: &str, what: &str, v: &Value| ParamError {
-            key: key.to_string(),
-            reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
-        };
-        let num =
-            |key: &str, v: &Value| v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err(key, "a finite number", v));
-        let boolean = |key: &str, v: &Value| v.as_bool().ok_or_else(|| err(key, "true or false", v));
-        let mut recovery_list: Option<&Value> = None;
-        for (k, v) in map {
-            let Some(key) = k.as_str() else { continue };
+        if !tree.is_mapping() {
+            return Ok((c, warnings));
+        }
+        let n = Namespace::new("", tree)?;
+        let mut recovery_list: Option<Param<'_>> = None;
+        for p in n.params() {
+            let key = n.key_of(&p);
+            let (num, boolean) = (|| p.f64(), || p.bool());
             match key {
-                "controller_frequency" => c.controller_frequency = num(key, v)?,
-                "planner_frequency" => c.planner_frequency = num(key, v)?,
-                "planner_patience" => c.planner_patience = num(key, v)?,
-                "controller_patience" => c.controller_patience = num(key, v)?,
-                "max_planning_retries" => {
-                    c.max_planning_retries = v.as_i64().ok_or_else(|| err(key, "an integer", v))?
-                }
-                "oscillation_timeout" => c.oscillation_timeout = num(key, v)?,
-                "oscillation_distance" => c.oscillation_distance = num(key, v)?,
-                "conservative_reset_dist" => c.conservative_reset_dist = num(key, v)?,
-                "clearing_rotation_allowed" => c.clearing_rotation_allowed = boolean(key, v)?,
-                "recovery_behavior_enabled" => c.recovery_behavior_enabled = boolean(key, v)?,
-                "shutdown_costmaps" => c.shutdown_costmaps = boolean(key, v)?,
-                "sensor_timeout" => c.sensor_timeout = num(key, v)?,
-                "pose_timeout" => c.pose_timeout = num(key, v)?,
-                "escape_max_distance" => c.escape_max_distance = num(key, v)?,
-                "escape_max_time" => c.escape_max_time = num(key, v)?,
-                "watchdog_periods" => c.watchdog_periods = num(key, v)?,
-                "recovery_behaviors" => recovery_list = Some(v),
+                "controller_frequency" => c.controller_frequency = num()?,
+                "planner_frequency" => c.planner_frequency = num()?,
+                "planner_patience" => c.planner_patience = num()?,
+                "controller_patience" => c.controller_patience = num()?,
+                "max_planning_retries" => c.max_planning_retries = p.i64()?,
+                "oscillation_timeout" => c.oscillation_timeout = num()?,
+                "oscillation_distance" => c.oscillation_distance = num()?,
+                "conservative_reset_dist" => c.conservative_reset_dist = num()?,
+                "clearing_rotation_allowed" => c.clearing_rotation_allowed = boolean()?,
+                "recovery_behavior_enabled" => c.recovery_behavior_enabled = boolean()?,
+                "shutdown_costmaps" => c.shutdown_costmaps = boolean()?,
+                "sensor_timeout" => c.sensor_timeout = num()?,
+                "pose_timeout" => c.pose_timeout = num()?,
+                "escape_max_distance" => c.escape_max_distance = num()?,
+                "escape_max_time" => c.escape_max_time = num()?,
+                "watchdog_periods" => c.watchdog_periods = num()?,
+                "recovery_behaviors" => recovery_list = Some(p.clone()),
                 // namespaces and the plugin choices belong to the other components
                 "base_global_planner"
                 | "base_local_planner"
@@ -223,8 +217,8 @@ impl MoveBaseConfig {
                 | "restore_defaults" => {}
                 // read by the costmaps, which find them with searchParam from their own namespace up
                 "footprint" | "robot_radius" | "obstacle_range" | "raytrace_range" => {}
-                _ if v.is_mapping() => {} // a recovery's own namespace, read below
-                _ => warnings.push(format!("{key}: not a move_base parameter, ignored")),
+                _ if p.value.is_mapping() => {} // a recovery's own namespace, read below
+                _ => warnings.push(Namespace::unknown(&p, "a move_base")),
             }
         }
         if c.controller_frequency <= 0.0 {
@@ -237,7 +231,7 @@ impl MoveBaseConfig {
             return Err(ParamError { key: "watchdog_periods".into(), reason: "must be ≥ 1".into() });
         }
         if let Some(list) = recovery_list {
-            let seq = list.as_sequence().ok_or_else(|| err("recovery_behaviors", "a list of {name, type}", list))?;
+            let seq = list.value.as_sequence().ok_or_else(|| list.expected("a list of {name, type}"))?;
             for (i, e) in seq.iter().enumerate() {
                 let field = |f: &str| {
                     e.get(f).and_then(Value::as_str).map(str::to_string).ok_or_else(|| ParamError {
@@ -246,25 +240,21 @@ impl MoveBaseConfig {
                     })
                 };
                 let (name, ty) = (field("name")?, field("type")?);
-                let ns = tree.get(name.as_str());
-                let get = |k: &str| ns.and_then(|n| n.get(k));
-                let f = |k: &str, d: f64| -> Result<f64, ParamError> {
-                    match get(k) {
-                        None => Ok(d),
-                        Some(v) => num(&format!("{name}/{k}"), v),
-                    }
-                };
+                let ns = n.child(&name)?;
+                let get = |k: &str| ns.get(k);
+                let f = |k: &str, d: f64| ns.f64_or(k, d);
                 let r = match ty.as_str() {
                     "clear_costmap_recovery/ClearCostmapRecovery" => Recovery::ClearCostmap {
                         reset_distance: f("reset_distance", 3.0)?,
                         layer_names: match get("layer_names") {
                             None => vec!["obstacle_layer".into()],
-                            Some(v) => v
+                            Some(p) => p
+                                .value
                                 .as_sequence()
                                 .map(|s| s.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
-                                .ok_or_else(|| err(&format!("{name}/layer_names"), "a list of layer names", v))?,
+                                .ok_or_else(|| p.expected("a list of layer names"))?,
                         },
-                        affected: match get("affected_maps").and_then(Value::as_str).unwrap_or("both") {
+                        affected: match get("affected_maps").and_then(|p| p.value.as_str()).unwrap_or("both") {
                             "global" => AffectedMaps::Global,
                             "local" => AffectedMaps::Local,
                             "both" => AffectedMaps::Both,
@@ -275,10 +265,7 @@ impl MoveBaseConfig {
                                 })
                             }
                         },
-                        invert: match get("invert_area_to_clear") {
-                            None => false,
-                            Some(v) => boolean(&format!("{name}/invert_area_to_clear"), v)?,
-                        },
+                        invert: ns.bool_or("invert_area_to_clear", false)?,
                         name,
                     },
                     "rotate_recovery/RotateRecovery" => Recovery::Rotate { name },

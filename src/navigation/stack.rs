@@ -9,12 +9,13 @@
 use super::{Executive, MoveBaseConfig};
 use crate::control::{Controller, Dwa, DwaConfig, Mpc, MpcConfig};
 use crate::costmap::config::CostmapConfig;
-use crate::costmap::params::{costmap_config_in, ParamError};
+use crate::costmap::params::costmap_config_in;
 use crate::costmap::{CostmapError, LayeredCostmap};
 use crate::geometry::Footprint;
 use crate::kinematics::{Kinematics, WheelLimits};
+use crate::params::ParamError;
+use crate::params::Value;
 use crate::planning::{GlobalPlanner, PlannerConfig, PlannerKind, PotentialPlanner};
-use serde_yaml::Value;
 use std::sync::Arc;
 
 /// The global planners by move_base plugin name.
@@ -148,7 +149,7 @@ fn name_of(params: &Value, key: &str, default: &'static str, kind: &'static str)
         Some(Value::String(s)) => Ok(s.clone()),
         Some(v) => Err(ParamError {
             key: key.into(),
-            reason: format!("the {kind} plugin name must be a string, found {}", crate::map::describe_yaml(v)),
+            reason: format!("the {kind} plugin name must be a string, found {}", crate::params::describe(v)),
         }
         .into()),
     }
@@ -268,7 +269,7 @@ mod tests {
     use crate::costmap::config::PluginConfig;
 
     fn tree(text: &str) -> Value {
-        crate::costmap::rosyaml::parse_ros_yaml(text).unwrap().value
+        crate::params::parse_ros_yaml(text).unwrap().value
     }
 
     #[test]

@@ -2,8 +2,7 @@
 //! (`GlobalPlanner/…`) users already have, with each planner's defaults.
 
 use super::smoothing::SmoothingConfig;
-use crate::costmap::params::ParamError;
-use serde_yaml::Value;
+use crate::params::{Namespace, ParamError, Value};
 
 /// Which search runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -144,19 +143,14 @@ impl PlannerConfig {
             None if tree.is_mapping() => tree,
             None => &empty,
         };
-        let Some(map) = node.as_mapping() else {
-            return Err(ParamError { key: ns.into(), reason: "expected a mapping".into() });
-        };
+        let n = Namespace::new(ns, node)?;
         let mut warnings = Vec::new();
-        for (k, v) in map {
-            let Some(key) = k.as_str() else { continue };
-            let full = format!("{ns}/{key}");
-            let err = |what: &str| ParamError {
-                key: full.clone(),
-                reason: format!("expected {what}, found {}", crate::map::describe_yaml(v)),
-            };
-            let num = || v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| err("a finite number"));
-            let boolean = || v.as_bool().ok_or_else(|| err("true or false"));
+        for p in n.params() {
+            let key = n.key_of(&p);
+            let full = p.name.clone();
+            let num = || p.f64();
+            let boolean = || p.bool();
+            let int = || p.i64();
             match key {
                 "allow_unknown" => cfg.allow_unknown = boolean()?,
                 "default_tolerance" => cfg.default_tolerance = num()?.max(0.0),
@@ -168,7 +162,7 @@ impl PlannerConfig {
                     cfg.kind = if boolean()? { PlannerKind::GlobalPlanner } else { PlannerKind::AStar }
                 }
                 "lethal_cost" => {
-                    let c = v.as_i64().ok_or_else(|| err("an integer"))?;
+                    let c = int()?;
                     if !(1..=255).contains(&c) {
                         return Err(ParamError { key: full, reason: format!("must be within 1..=255, got {c}") });
                     }
@@ -189,19 +183,19 @@ impl PlannerConfig {
                     cfg.cost_factor = c as f32;
                 }
                 "orientation_mode" => {
-                    let c = v.as_i64().ok_or_else(|| err("an integer 0..=6"))?;
+                    let c = p.value.as_i64().ok_or_else(|| p.expected("an integer 0..=6"))?;
                     cfg.orientation_mode = OrientationMode::from_code(c)
                         .ok_or_else(|| ParamError { key: full.clone(), reason: format!("must be 0..=6, got {c}") })?;
                 }
                 "orientation_window_size" => {
-                    let c = v.as_i64().ok_or_else(|| err("an integer"))?;
+                    let c = int()?;
                     cfg.orientation_window_size = c.max(1) as usize;
                 }
                 "outline_map" => cfg.outline_map = boolean()?,
                 "bidirectional" => cfg.bidirectional = boolean()?,
                 "smooth_path" => cfg.smoothing.enabled = boolean()?,
                 "smooth_cost_bound" => {
-                    let c = v.as_i64().ok_or_else(|| err("an integer"))?;
+                    let c = int()?;
                     if !(1..=255).contains(&c) {
                         return Err(ParamError { key: full, reason: format!("must be within 1..=255, got {c}") });
                     }
@@ -219,7 +213,7 @@ impl PlannerConfig {
                         warnings.push(format!("{full}: not supported; poses are at cell centres"));
                     }
                 }
-                _ => warnings.push(format!("{full}: not a planner parameter, ignored")),
+                _ => warnings.push(Namespace::unknown(&p, "a planner")),
             }
         }
         Ok((cfg, warnings))

@@ -3,7 +3,7 @@
 //! naming the key (the node then runs move_base and refuses fetch goals with that reason).
 
 use crate::fetch::{default_room_synonyms, FetchConfig, RoomSpec, VisitOrder};
-use serde_yaml::Value;
+use crate::params::{describe, Namespace, Param, ParamError, Value};
 use std::path::PathBuf;
 
 /// Everything the fetch server reads from `~fetch`.
@@ -31,23 +31,21 @@ pub struct FetchParams {
     /// `~fetch/rooms`: `[{name, polygon: [[x, y], …], synonyms: […]}]` in the global frame
     /// (default: none).
     pub rooms: Vec<RoomSpec>,
-}
-
-fn num(v: &Value, key: &str) -> Result<f64, String> {
-    v.as_f64().ok_or_else(|| format!("~fetch/{key} must be a number, not {v:?}"))
+    /// A warning for each key under `~fetch` that is not one of these.
+    pub warnings: Vec<String>,
 }
 
 /// `"3.5-4.5"`, `[3.5, 4.5]` or one number (m/point).
-fn density(v: &Value) -> Result<(f64, f64), String> {
-    let bad = || format!("~fetch/density must be \"min-max\" in m/point (e.g. \"3.5-4.5\"), not {v:?}");
-    let (a, b) = match v {
+fn density(p: &Param<'_>) -> Result<(f64, f64), ParamError> {
+    let bad = || p.expected("\"min-max\" in m/point (e.g. \"3.5-4.5\") with 0 < min ≤ max");
+    let (a, b) = match p.value {
         Value::String(s) => {
             let (a, b) = s.split_once('-').ok_or_else(bad)?;
             (a.trim().parse::<f64>().map_err(|_| bad())?, b.trim().parse::<f64>().map_err(|_| bad())?)
         }
         Value::Sequence(s) if s.len() == 2 => (s[0].as_f64().ok_or_else(bad)?, s[1].as_f64().ok_or_else(bad)?),
         Value::Number(_) => {
-            let x = v.as_f64().ok_or_else(bad)?;
+            let x = p.f64()?;
             (x, x)
         }
         _ => return Err(bad()),
@@ -58,26 +56,24 @@ fn density(v: &Value) -> Result<(f64, f64), String> {
     Ok((a, b))
 }
 
-fn rooms(v: &Value) -> Result<Vec<RoomSpec>, String> {
-    let list = v.as_sequence().ok_or("~fetch/rooms must be a list of {name, polygon}")?;
+fn rooms(p: &Param<'_>) -> Result<Vec<RoomSpec>, ParamError> {
+    let list = p.value.as_sequence().ok_or_else(|| p.expected("a list of {name, polygon}"))?;
     let mut out = Vec::new();
     for (i, r) in list.iter().enumerate() {
-        let name =
-            r.get("name").and_then(Value::as_str).ok_or_else(|| format!("~fetch/rooms[{i}] has no name"))?.to_string();
-        let pts = r
-            .get("polygon")
-            .and_then(Value::as_sequence)
-            .ok_or_else(|| format!("~fetch/rooms[{i}] ({name}) has no polygon"))?;
+        let at = |what: String| ParamError::new(format!("{}[{i}]", p.name), what);
+        let name = r.get("name").and_then(Value::as_str).ok_or_else(|| at("has no name".into()))?.to_string();
+        let pts =
+            r.get("polygon").and_then(Value::as_sequence).ok_or_else(|| at(format!("({name}) has no polygon")))?;
         let mut polygon = Vec::new();
-        for p in pts {
-            let xy = p.as_sequence().filter(|s| s.len() == 2).and_then(|s| Some((s[0].as_f64()?, s[1].as_f64()?)));
+        for v in pts {
+            let xy = v.as_sequence().filter(|s| s.len() == 2).and_then(|s| Some((s[0].as_f64()?, s[1].as_f64()?)));
             match xy {
                 Some((x, y)) if x.is_finite() && y.is_finite() => polygon.push((x, y)),
-                _ => return Err(format!("~fetch/rooms[{i}] ({name}): polygon points must be [x, y], not {p:?}")),
+                _ => return Err(at(format!("({name}): polygon points must be [x, y], not {}", describe(v)))),
             }
         }
         if polygon.len() < 3 {
-            return Err(format!("~fetch/rooms[{i}] ({name}): a polygon needs at least 3 points"));
+            return Err(at(format!("({name}): a polygon needs at least 3 points")));
         }
         let mut synonyms = default_room_synonyms(&name);
         if let Some(s) = r.get("synonyms").and_then(Value::as_sequence) {
@@ -88,38 +84,59 @@ fn rooms(v: &Value) -> Result<Vec<RoomSpec>, String> {
     Ok(out)
 }
 
+/// The keys `~fetch` holds (any other one is a warning).
+const KEYS: &[&str] = &[
+    "density",
+    "optimize",
+    "seed",
+    "order",
+    "look_headings_deg",
+    "approach_radius",
+    "chassis_radius",
+    "approach_step_deg",
+    "approach_widen_step",
+    "approach_max_radius",
+    "min_depth",
+    "max_depth",
+    "time_limit",
+    "leg_timeout",
+    "keypoint_tolerance",
+    "approach_tolerance",
+    "reject_lookalikes",
+    "lookalike_ratio",
+    "segment_objects",
+    "color_topic",
+    "color_info_topic",
+    "depth_topic",
+    "depth_info_topic",
+    "max_image_age",
+    "capture_timeout",
+    "knowledge",
+    "weights",
+    "rooms",
+];
+
 impl FetchParams {
-    /// Reads the `fetch` subtree of the node's private parameters (`None`: all defaults).
-    pub fn from_params(tree: Option<&Value>) -> Result<Self, String> {
-        let empty = Value::Mapping(Default::default());
-        let t = tree.unwrap_or(&empty);
-        let get = |k: &str| t.get(k);
-        let s = |k: &str, d: &str| -> Result<String, String> {
-            match get(k) {
-                None => Ok(d.to_string()),
-                Some(v) => v.as_str().map(str::to_string).ok_or_else(|| format!("~fetch/{k} must be a string")),
-            }
-        };
-        let f = |k: &str, d: f64| -> Result<f64, String> { get(k).map_or(Ok(d), |v| num(v, k)) };
+    /// Reads the `fetch` subtree of the node's private parameters (`None`: all defaults); an
+    /// error names the key.
+    pub fn from_params(tree: Option<&Value>) -> Result<Self, ParamError> {
+        let empty = Value::Null;
+        let n = Namespace::new("~fetch", tree.unwrap_or(&empty))?;
+        let f = |k: &str, d: f64| n.f64_or(k, d);
+        let s = |k: &str, d: &'static str| n.str_or(k, d).map(str::to_string);
         let mut m = FetchConfig::default();
-        if let Some(v) = get("density") {
-            (m.keypoints.density_min, m.keypoints.density_max) = density(v)?;
+        if let Some(p) = n.get("density") {
+            (m.keypoints.density_min, m.keypoints.density_max) = density(&p)?;
         }
-        if let Some(v) = get("optimize") {
-            m.keypoints.optimize = v.as_bool().ok_or("~fetch/optimize must be true or false")?;
+        m.keypoints.optimize = n.bool_or("optimize", m.keypoints.optimize)?;
+        if let Some(p) = n.get("seed") {
+            m.keypoints.seed = p.value.as_u64().ok_or_else(|| p.expected("a non-negative integer"))?;
         }
-        if let Some(v) = get("seed") {
-            m.keypoints.seed = v.as_u64().ok_or("~fetch/seed must be a non-negative integer")?;
+        if let Some(p) = n.get("order") {
+            m.order = p.str()?.parse::<VisitOrder>().map_err(|e| p.error(e))?;
         }
-        if let Some(v) = get("order") {
-            m.order = v.as_str().ok_or("~fetch/order must be a string")?.parse::<VisitOrder>()?;
-        }
-        if let Some(v) = get("look_headings_deg") {
-            let s = v.as_sequence().ok_or("~fetch/look_headings_deg must be a list of degrees")?;
-            m.look_headings = s
-                .iter()
-                .map(|d| d.as_f64().map(f64::to_radians).ok_or("~fetch/look_headings_deg must be numbers".to_string()))
-                .collect::<Result<_, _>>()?;
+        if let Some(p) = n.get("look_headings_deg") {
+            m.look_headings = p.f64_list()?.into_iter().map(f64::to_radians).collect();
         }
         m.approach.radius = f("approach_radius", m.approach.radius)?;
         m.approach.chassis_radius = f("chassis_radius", m.approach.chassis_radius)?;
@@ -132,35 +149,30 @@ impl FetchParams {
         m.leg_timeout_s = f("leg_timeout", m.leg_timeout_s)?;
         m.keypoint_tolerance = f("keypoint_tolerance", m.keypoint_tolerance)?;
         m.approach_tolerance = f("approach_tolerance", m.approach_tolerance)?;
-        if let Some(v) = get("reject_lookalikes") {
-            m.reject_lookalikes = v.as_bool().ok_or("~fetch/reject_lookalikes must be true or false")?;
-        }
+        m.reject_lookalikes = n.bool_or("reject_lookalikes", m.reject_lookalikes)?;
         m.lookalike_ratio = f("lookalike_ratio", m.lookalike_ratio as f64)? as f32;
         if !(0.0..=1.0).contains(&m.lookalike_ratio) {
-            return Err(format!("~fetch/lookalike_ratio {} must lie in [0, 1]", m.lookalike_ratio));
+            return Err(ParamError::new(
+                n.full("lookalike_ratio"),
+                format!("{} must lie in [0, 1]", m.lookalike_ratio),
+            ));
         }
-        if let Some(v) = get("segment_objects") {
-            if !v.as_bool().ok_or("~fetch/segment_objects must be true or false")? {
-                m.segment = None;
-            }
+        if !n.bool_or("segment_objects", true)? {
+            m.segment = None;
         }
         let a = m.approach;
         let positive = |x: f64| x.is_finite() && x > 0.0;
         if !(positive(a.radius) && positive(a.chassis_radius) && positive(a.step_deg) && a.max_radius >= a.radius) {
-            return Err(format!(
-                "~fetch approach ring: approach_radius {}, chassis_radius {}, approach_step_deg {} must be > 0 and \
-                 approach_max_radius {} ≥ approach_radius",
-                a.radius, a.chassis_radius, a.step_deg, a.max_radius
+            return Err(ParamError::new(
+                n.full("approach_radius"),
+                format!(
+                    "the approach ring: approach_radius {}, chassis_radius {}, approach_step_deg {} must be > 0 and \
+                     approach_max_radius {} ≥ approach_radius",
+                    a.radius, a.chassis_radius, a.step_deg, a.max_radius
+                ),
             ));
         }
-        let p = |k: &str| -> Result<Option<PathBuf>, String> {
-            match get(k) {
-                None => Ok(None),
-                Some(v) => {
-                    v.as_str().map(|s| Some(PathBuf::from(s))).ok_or_else(|| format!("~fetch/{k} must be a path"))
-                }
-            }
-        };
+        let path = |k: &str| n.get(k).map(|p| p.str().map(PathBuf::from)).transpose();
         let out = Self {
             mission: m,
             color_topic: s("color_topic", "camera/color/image_raw")?,
@@ -169,12 +181,20 @@ impl FetchParams {
             depth_info_topic: s("depth_info_topic", "camera/depth/camera_info")?,
             max_image_age: f("max_image_age", 1.0)?,
             capture_timeout: f("capture_timeout", 2.0)?,
-            knowledge: p("knowledge")?,
-            weights: p("weights")?,
-            rooms: get("rooms").map_or(Ok(Vec::new()), rooms)?,
+            knowledge: path("knowledge")?,
+            weights: path("weights")?,
+            rooms: n.get("rooms").map_or(Ok(Vec::new()), |p| rooms(&p))?,
+            warnings: n
+                .params()
+                .filter(|p| !KEYS.contains(&n.key_of(p)))
+                .map(|p| Namespace::unknown(&p, "a fetch"))
+                .collect(),
         };
-        if !(positive(out.max_image_age) && out.capture_timeout.is_finite() && out.capture_timeout >= 0.0) {
-            return Err("~fetch/max_image_age must be > 0 and ~fetch/capture_timeout ≥ 0".into());
+        if !positive(out.max_image_age) {
+            return Err(ParamError::new(n.full("max_image_age"), "must be > 0"));
+        }
+        if out.capture_timeout < 0.0 {
+            return Err(ParamError::new(n.full("capture_timeout"), "must be ≥ 0"));
         }
         Ok(out)
     }
@@ -189,7 +209,7 @@ mod tests {
         let d = FetchParams::from_params(None).unwrap();
         assert_eq!(d.color_topic, "camera/color/image_raw");
         assert_eq!((d.mission.keypoints.density_min, d.mission.keypoints.density_max), (3.5, 4.5));
-        let t: Value = serde_yaml::from_str(
+        let t: Value = crate::params::from_str(
             "{density: '2.5-3.5', optimize: false, seed: 7, approach_radius: 0.8, approach_max_radius: 1.5,
               rooms: [{name: kitchen, polygon: [[0, 0], [4, 0], [4, 3]]}], depth_topic: /kinect/depth}",
         )
@@ -214,8 +234,8 @@ mod tests {
             ("{approach_radius: -1}", "approach_radius"),
             ("{color_topic: 5}", "~fetch/color_topic"),
         ] {
-            let t: Value = serde_yaml::from_str(yaml).unwrap();
-            let e = FetchParams::from_params(Some(&t)).unwrap_err();
+            let t: Value = crate::params::from_str(yaml).unwrap();
+            let e = FetchParams::from_params(Some(&t)).unwrap_err().to_string();
             assert!(e.contains(key), "{yaml}: {e}");
         }
     }

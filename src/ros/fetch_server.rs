@@ -636,7 +636,7 @@ pub struct FetchSetup {
     /// The node.
     pub node: Arc<Node>,
     /// Its private parameters (`~`).
-    pub params: serde_yaml::Value,
+    pub params: crate::params::Value,
     /// The global costmap, as the control loop last updated it.
     pub costmap: Arc<Mutex<Option<Costmap>>>,
     /// The tf buffer.
@@ -657,10 +657,16 @@ pub fn start(setup: FetchSetup) -> Result<Arc<NavLink>, NodeError> {
     let node = setup.node.clone();
     let link = Arc::new(NavLink::default());
     let (params, param_error) = match FetchParams::from_params(setup.params.get("fetch")) {
-        Ok(p) => (p, None),
+        Ok(p) => {
+            for w in &p.warnings {
+                eprintln!("ferrobase move_base: {w}");
+            }
+            (p, None)
+        }
         Err(e) => {
             eprintln!("ferrobase move_base: fetch is unavailable: {e}");
-            (FetchParams::from_params(None).map_err(NodeError::Param)?, Some(format!("fetch is unavailable: {e}")))
+            let defaults = FetchParams::from_params(None).map_err(|e| NodeError::Param(e.to_string()))?;
+            (defaults, Some(format!("fetch is unavailable: {e}")))
         }
     };
     let camera = Arc::new(Mutex::new(CameraInbox::default()));

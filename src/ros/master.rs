@@ -434,8 +434,8 @@ impl MasterClient {
 /// mapping (string keys; a repeated name keeps the last), `Array` → sequence, `Int`/`Double`/
 /// `Bool`/`Str` → scalars, `Base64` → a `!binary`-tagged base64 string, `DateTime` → its text,
 /// `Nil` → null.
-pub fn to_yaml(v: &Value) -> serde_yaml::Value {
-    use serde_yaml::Value as Y;
+pub fn to_yaml(v: &Value) -> crate::params::Value {
+    use crate::params::Value as Y;
     match v {
         Value::Int(i) => Y::Number(i64::from(*i).into()),
         Value::Double(d) => Y::Number((*d).into()),
@@ -443,14 +443,14 @@ pub fn to_yaml(v: &Value) -> serde_yaml::Value {
         Value::Str(s) | Value::DateTime(s) => Y::String(s.clone()),
         Value::Array(a) => Y::Sequence(a.iter().map(to_yaml).collect()),
         Value::Struct(m) => {
-            let mut map = serde_yaml::Mapping::new();
+            let mut map = crate::params::Mapping::new();
             for (k, v) in m {
                 map.insert(Y::String(k.clone()), to_yaml(v));
             }
             Y::Mapping(map)
         }
-        Value::Base64(b) => Y::Tagged(Box::new(serde_yaml::value::TaggedValue {
-            tag: serde_yaml::value::Tag::new("binary"),
+        Value::Base64(b) => Y::Tagged(Box::new(crate::params::TaggedValue {
+            tag: crate::params::Tag::new("binary"),
             value: Y::String(xmlrpc::base64_encode(b)),
         })),
         Value::Nil => Y::Null,
@@ -461,8 +461,8 @@ pub fn to_yaml(v: &Value) -> serde_yaml::Value {
 /// mappings → `Struct` (non-string keys written as YAML text, e.g. `1`, `true`), sequences →
 /// `Array`, null → `Nil` (which rosmaster cannot store: setting it is refused), a `!binary`
 /// base64 string → `Base64`, other tags → their value.
-pub fn from_yaml(v: &serde_yaml::Value) -> Value {
-    use serde_yaml::Value as Y;
+pub fn from_yaml(v: &crate::params::Value) -> Value {
+    use crate::params::Value as Y;
     match v {
         Y::Null => Value::Nil,
         Y::Bool(b) => Value::Bool(*b),
@@ -486,13 +486,13 @@ pub fn from_yaml(v: &serde_yaml::Value) -> Value {
     }
 }
 
-fn yaml_key(k: &serde_yaml::Value) -> String {
+fn yaml_key(k: &crate::params::Value) -> String {
     match k {
-        serde_yaml::Value::String(s) => s.clone(),
-        serde_yaml::Value::Bool(b) => b.to_string(),
-        serde_yaml::Value::Number(n) => n.to_string(),
-        serde_yaml::Value::Null => "null".to_string(),
-        other => serde_yaml::to_string(other).map(|s| s.trim().to_string()).unwrap_or_default(),
+        crate::params::Value::String(s) => s.clone(),
+        crate::params::Value::Bool(b) => b.to_string(),
+        crate::params::Value::Number(n) => n.to_string(),
+        crate::params::Value::Null => "null".to_string(),
+        other => crate::params::to_string(other).map(|s| s.trim().to_string()).unwrap_or_default(),
     }
 }
 
@@ -669,7 +669,7 @@ mod tests {
     #[test]
     fn yaml_round_trip() {
         let text = "a: 1\nb: 2.5\nc: [true, x, -3]\nd:\n  e: {f: g}\n  big: 10000000000\n1: one\n";
-        let y: serde_yaml::Value = serde_yaml::from_str(text).unwrap();
+        let y: crate::params::Value = crate::params::from_str(text).unwrap();
         let v = from_yaml(&y);
         assert_eq!(v.get("a"), Some(&Value::Int(1)));
         assert_eq!(v.get("b"), Some(&Value::Double(2.5)));
@@ -678,8 +678,8 @@ mod tests {
         assert_eq!(v.get("d").and_then(|d| d.get("big")), Some(&Value::Double(1e10)));
         assert_eq!(v.get("1"), Some(&Value::Str("one".into())));
         let back = to_yaml(&v);
-        assert_eq!(back["a"], serde_yaml::Value::from(1));
-        assert_eq!(back["d"]["e"]["f"], serde_yaml::Value::from("g"));
+        assert_eq!(back["a"], crate::params::Value::from(1));
+        assert_eq!(back["d"]["e"]["f"], crate::params::Value::from("g"));
         let b = Value::Base64(vec![1, 2, 3]);
         assert_eq!(from_yaml(&to_yaml(&b)), b);
         assert_eq!(from_yaml(&to_yaml(&Value::Nil)), Value::Nil);

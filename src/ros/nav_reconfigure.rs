@@ -24,8 +24,8 @@ use crate::costmap::config::{CombinationMethod, CostmapConfig, FootprintSpec, Pl
 use crate::costmap::{GridGeometry, LayeredCostmap};
 use crate::kinematics::{Kinematics, WheelLimits};
 use crate::navigation::{Executive, LocalPlanner, StackConfig, StackDefaults};
+use crate::params::{Mapping, Value};
 use crate::planning::PlannerKind;
-use serde_yaml::{Mapping, Value};
 use std::sync::{Arc, Mutex};
 
 /// Where a server's values go.
@@ -452,7 +452,7 @@ mod tests {
 
     #[test]
     fn values_go_into_the_tree_at_their_namespace() {
-        let mut t: Value = serde_yaml::from_str("{local_costmap: {width: 3}, x: 1}").unwrap();
+        let mut t: Value = crate::params::from_str("{local_costmap: {width: 3}, x: 1}").unwrap();
         set_at(&mut t, &["local_costmap".into(), "inflation_layer".into()], "inflation_radius", 0.3.into());
         set_at(&mut t, &[], "controller_frequency", 5.0.into());
         assert_eq!(t["local_costmap"]["inflation_layer"]["inflation_radius"].as_f64(), Some(0.3));
@@ -462,7 +462,7 @@ mod tests {
 
     #[test]
     fn apply_resizes_a_rolling_costmap_and_reconfigures_a_layer_in_place() {
-        let tree: Value = serde_yaml::from_str(
+        let tree: Value = crate::params::from_str(
             "{local_costmap: {rolling_window: true, width: 3.0, height: 3.0, resolution: 0.05, robot_radius: 0.2}, \
               global_costmap: {robot_radius: 0.2}}",
         )

@@ -61,7 +61,7 @@ pub struct RosArgs {
     /// `from:=to` remappings, unresolved.
     pub remaps: Vec<(String, String)>,
     /// `_param:=value` private parameters (values parsed as YAML, as rosparam does).
-    pub params: Vec<(String, serde_yaml::Value)>,
+    pub params: Vec<(String, crate::params::Value)>,
     /// Everything else.
     pub rest: Vec<String>,
 }
@@ -82,7 +82,7 @@ pub fn parse_ros_args(args: &[String]) -> RosArgs {
             "__log" => {}
             k if k.starts_with("__") => {}
             k if k.starts_with('_') => {
-                let val = serde_yaml::from_str(v).unwrap_or_else(|_| serde_yaml::Value::String(v.into()));
+                let val = crate::params::from_str(v).unwrap_or_else(|_| crate::params::Value::String(v.into()));
                 r.params.push((k[1..].to_string(), val));
             }
             _ => r.remaps.push((k.into(), v.into())),
@@ -415,7 +415,7 @@ impl Node {
     }
 
     /// A parameter (or a whole namespace as a tree), resolved like a topic name.
-    pub fn param(&self, name: &str) -> Option<serde_yaml::Value> {
+    pub fn param(&self, name: &str) -> Option<crate::params::Value> {
         let key = resolve_name(name, &self.namespace, &self.name);
         match self.master.has_param(&key) {
             Ok(true) => self.master.get_param(&key).ok().map(|v| to_yaml(&v)),

@@ -66,18 +66,18 @@ pub enum ParamValue {
 
 impl ParamValue {
     /// The value as YAML (for the node's parameter tree).
-    pub fn to_yaml(&self) -> serde_yaml::Value {
+    pub fn to_yaml(&self) -> crate::params::Value {
         match self {
-            ParamValue::Bool(b) => serde_yaml::Value::Bool(*b),
-            ParamValue::Int(i) => serde_yaml::Value::Number((*i).into()),
-            ParamValue::Double(d) => serde_yaml::Value::Number((*d).into()),
-            ParamValue::Str(s) => serde_yaml::Value::String(s.clone()),
+            ParamValue::Bool(b) => crate::params::Value::Bool(*b),
+            ParamValue::Int(i) => crate::params::Value::Number((*i).into()),
+            ParamValue::Double(d) => crate::params::Value::Number((*d).into()),
+            ParamValue::Str(s) => crate::params::Value::String(s.clone()),
         }
     }
 
     /// A YAML value as a parameter of type `ty`, as roscpp's `getParam` converts: an int is taken
     /// for a double, nothing else changes type.
-    pub fn from_yaml(ty: ParamType, v: &serde_yaml::Value) -> Option<Self> {
+    pub fn from_yaml(ty: ParamType, v: &crate::params::Value) -> Option<Self> {
         match ty {
             ParamType::Bool => v.as_bool().map(ParamValue::Bool),
             ParamType::Int => v.as_i64().and_then(|i| i32::try_from(i).ok()).map(ParamValue::Int),
@@ -88,7 +88,7 @@ impl ParamValue {
 }
 
 #[derive(Debug, Clone, Deserialize)]
-struct RawValue(serde_yaml::Value);
+struct RawValue(crate::params::Value);
 
 /// One parameter of a `.cfg`.
 #[derive(Debug, Clone)]
@@ -194,7 +194,7 @@ impl ConfigSpec {
     /// Parses a description (the `cfg/*.yaml` format).
     pub fn from_yaml(text: &str) -> Result<Self, SpecError> {
         let raw: RawSpec =
-            serde_yaml::from_str(text).map_err(|e| SpecError { name: "?".into(), why: e.to_string() })?;
+            crate::params::from_str(text).map_err(|e| SpecError { name: "?".into(), why: e.to_string() })?;
         let err = |why: String| SpecError { name: raw.name.clone(), why };
         if raw.groups.first().map(|g| g.id) != Some(0) {
             return Err(err("the first group must be Default (id 0)".into()));
@@ -365,7 +365,7 @@ impl ConfigSpec {
 
     /// Initial values from a parameter tree (the server's namespace as YAML): each parameter of
     /// the right type, else its default; clamped.
-    pub fn initial(&self, tree: Option<&serde_yaml::Value>) -> Vec<ParamValue> {
+    pub fn initial(&self, tree: Option<&crate::params::Value>) -> Vec<ParamValue> {
         self.params
             .iter()
             .map(|p| {
@@ -427,7 +427,7 @@ impl ReconfigureServer {
         node: &Arc<Node>,
         ns: &str,
         spec: ConfigSpec,
-        initial: Option<&serde_yaml::Value>,
+        initial: Option<&crate::params::Value>,
         validate: Box<Validate>,
     ) -> Result<Self, NodeError> {
         let ns = ns.trim_end_matches('/').to_string();
@@ -565,8 +565,8 @@ mod tests {
     #[test]
     fn initial_values_come_from_the_tree_with_roscpp_conversions_and_clamping() {
         let s = ConfigSpec::shipped("InflationPlugin").unwrap();
-        let tree: serde_yaml::Value =
-            serde_yaml::from_str("{inflation_radius: 1, cost_scaling_factor: -3.0, enabled: 'yes'}").unwrap();
+        let tree: crate::params::Value =
+            crate::params::from_str("{inflation_radius: 1, cost_scaling_factor: -3.0, enabled: 'yes'}").unwrap();
         let v = s.initial(Some(&tree));
         let get = |n: &str| v[s.params.iter().position(|p| p.name == n).unwrap()].clone();
         assert_eq!(get("inflation_radius"), ParamValue::Double(1.0), "an int is taken for a double");

@@ -12,7 +12,7 @@ use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, Node
 use super::tf::TfBuffer;
 use crate::geometry::{LaserScan, Pose2};
 use crate::mapping::{LogOddsModel, MappingError, Slam, SlamConfig, Update};
-use serde_yaml::Value;
+use crate::params::Value;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -301,7 +301,7 @@ mod tests {
 
     #[test]
     fn gmapping_parameters_keep_their_meaning() {
-        let p: Value = serde_yaml::from_str(
+        let p: Value = crate::params::from_str(
             "{linearUpdate: 0.5, angularUpdate: 0.3, delta: 0.1, maxUrange: 6.0, maxRange: 8.0, particles: 30, \
              srr: 0.1, map_update_interval: 2.0, base_frame: base_footprint, occ_thresh: 0.25, bogus: 1}",
         )
@@ -314,7 +314,7 @@ mod tests {
         assert!(g.unused.iter().any(|u| u.starts_with("particles")));
         assert!(g.unused.iter().any(|u| u.starts_with("srr")));
         assert!(g.unused.iter().any(|u| u.starts_with("bogus (not a slam_gmapping parameter)")));
-        let bad: Value = serde_yaml::from_str("{delta: -1}").unwrap();
+        let bad: Value = crate::params::from_str("{delta: -1}").unwrap();
         assert!(matches!(gmapping_params(&bad), Err(MappingError::Config { key: "delta", .. })));
     }
 }

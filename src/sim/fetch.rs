@@ -173,7 +173,7 @@ pub fn run_episode(
 ) -> Result<Episode, EpisodeError> {
     let wall = std::time::Instant::now();
     let rooms = world_rooms(&world);
-    let nav = NavSim::new(world, seed, &serde_yaml::Value::Null)?;
+    let nav = NavSim::new(world, seed, &crate::params::Value::Null)?;
     let mut env = SimFetchEnv::new(nav);
     let (c0, s0) = (env.nav.sim.collisions(), env.nav.sim.static_collisions());
     let mut planner = PotentialPlanner::new(PlannerConfig::global_planner());

@@ -10,14 +10,14 @@ use crate::costmap::config::{
     PluginConfig, StaticLayerConfig,
 };
 use crate::costmap::observation::{Observation, SensorPose};
-use crate::costmap::params::ParamError;
 use crate::costmap::{CostmapError, LayeredCostmap};
 use crate::geometry::{Pose2, Twist2};
 use crate::navigation::{Executive, Inputs, NavState, Outcome, Stack, StackConfig, StackDefaults, StackError};
+use crate::params::ParamError;
+use crate::params::Value;
 use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PotentialPlanner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde_yaml::Value;
 
 /// Why a run could not be set up.
 #[derive(Debug, thiserror::Error)]

@@ -228,7 +228,7 @@ impl SlamSim {
                 errors: 0,
             });
         }
-        let ns = NavSim::new(world, seed, &serde_yaml::Value::Null)?;
+        let ns = NavSim::new(world, seed, &crate::params::Value::Null)?;
         let start = ns.sim.true_pose();
         let mut s = Self { ns, listeners, truth_poses: Vec::new(), record: None, driven: vec![start] };
         // The scan the stack was set up with is the mappers' first.

@@ -392,7 +392,7 @@ impl World {
         let text =
             std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.to_path_buf(), source })?;
         let invalid = |reason: String| WorldError::Invalid { path: path.to_path_buf(), reason };
-        let raw: RawWorld = serde_yaml::from_str(&text).map_err(|e| invalid(e.to_string()))?;
+        let raw: RawWorld = crate::params::from_str(&text).map_err(|e| invalid(e.to_string()))?;
         let map = path.parent().unwrap_or(Path::new("")).join(&raw.map);
         if raw.robot.radius.is_none() && raw.robot.footprint.is_none() {
             return Err(invalid("robot: give `radius` or `footprint`".into()));

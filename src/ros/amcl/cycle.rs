@@ -16,7 +16,7 @@ use crate::costmap::observation::LaserScan;
 use crate::geometry::Pose2;
 use crate::localization::{Amcl, AmclConfig};
 use crate::map::OccupancyGrid;
-use serde_yaml::Value;
+use crate::params::Value;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 

@@ -20,7 +20,7 @@ pub use initial_pose::{initial_pose_of, InitialPoseError};
 
 use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
 use super::reconfigure::SpecError;
-use crate::costmap::params::ParamError;
+use crate::params::ParamError;
 
 /// Why the node stopped.
 #[derive(Debug, thiserror::Error)]

@@ -3,9 +3,9 @@
 //! configuration before it is accepted, and applied over the parameter tree.
 
 use super::super::reconfigure::{Change, ParamValue, Validate};
-use crate::costmap::params::ParamError;
 use crate::localization::AmclConfig;
-use serde_yaml::Value;
+use crate::params::ParamError;
+use crate::params::Value;
 
 /// The node's settings; read again after a dynamic_reconfigure change.
 pub(super) struct NodeSettings {
@@ -73,7 +73,7 @@ mod tests {
 
     #[test]
     fn a_change_is_applied_over_the_tree_and_checked() {
-        let tree: Value = serde_yaml::from_str("{odom_frame_id: /odom_a, min_particles: 100}").unwrap();
+        let tree: Value = crate::params::from_str("{odom_frame_id: /odom_a, min_particles: 100}").unwrap();
         let change = Change {
             values: vec![
                 ("odom_frame_id".into(), ParamValue::Str("odom_b".into())),

@@ -20,8 +20,8 @@ use super::MoveBaseError;
 use crate::costmap::LayeredCostmap;
 use crate::geometry::{Pose2, Twist2};
 use crate::navigation::{Executive, Inputs, Outcome, Output, Stack, StackConfig, StackDefaults};
+use crate::params::Value;
 use crate::planning::PotentialPlanner;
-use serde_yaml::Value;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 

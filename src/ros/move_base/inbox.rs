@@ -10,7 +10,7 @@ use super::observe::Source;
 use super::setup::footprint_topic;
 use crate::costmap::config::DataType;
 use crate::geometry::Twist2;
-use serde_yaml::Value;
+use crate::params::Value;
 use std::sync::{Arc, Mutex};
 
 /// Goals and cancels an inbox holds between two control cycles, at most.

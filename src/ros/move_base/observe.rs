@@ -265,7 +265,7 @@ mod tests {
     #[test]
     fn each_topic_is_one_source() {
         let cfg = |yaml: &str| {
-            let v: serde_yaml::Value = serde_yaml::from_str(yaml).unwrap();
+            let v: crate::params::Value = crate::params::from_str(yaml).unwrap();
             crate::costmap::params::costmap_config_from_yaml(&v, "costmap").unwrap()
         };
         let g = cfg("{plugins: [{name: o, type: 'costmap_2d::ObstacleLayer'}], o: {observation_sources: laser, laser: {data_type: LaserScan, topic: scan}}}");

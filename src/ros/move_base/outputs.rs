@@ -14,8 +14,8 @@ use crate::costmap::config::CostmapConfig;
 use crate::costmap::cost::to_occupancy;
 use crate::costmap::LayeredCostmap;
 use crate::geometry::{Pose2, Twist2};
+use crate::params::Value;
 use crate::planning::PlannerKind;
-use serde_yaml::Value;
 use std::time::Duration;
 
 /// Length and end points of a plan: a changed signature means a new plan to publish.

@@ -3,8 +3,8 @@
 
 use super::MoveBaseError;
 use crate::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
+use crate::params::Value;
 use crate::planning::PlannerKind;
-use serde_yaml::Value;
 use std::sync::Arc;
 
 /// The base a `~kinematics` parameter describes, its wheel limits, and whether it was given
@@ -68,7 +68,7 @@ mod tests {
     use super::*;
 
     fn yaml(s: &str) -> Value {
-        serde_yaml::from_str(s).unwrap()
+        crate::params::from_str(s).unwrap()
     }
 
     #[test]

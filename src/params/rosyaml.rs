@@ -2,7 +2,7 @@
 //! not an error, the last value wins — real parameter files (the TurtleBot ones among them)
 //! repeat keys — and each repetition is reported so nothing is silently lost.
 
-use serde_yaml::{Mapping, Number, Value};
+use super::{Mapping, Number, Value};
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
 use yaml_rust2::scanner::{Marker, TScalarStyle};
 
@@ -42,7 +42,7 @@ struct Builder {
 fn key_text(k: &Value) -> String {
     match k {
         Value::String(s) => s.clone(),
-        other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
+        other => crate::params::to_string(other).unwrap_or_default().trim().to_string(),
     }
 }
 
