@@ -37,13 +37,8 @@ pub enum MoveBaseError {
     #[error(transparent)]
     Node(#[from] NodeError),
     /// A `~kinematics` parameter is wrong.
-    #[error("parameter ~kinematics/{key}: {why}")]
-    Param {
-        /// The key under `~kinematics`.
-        key: &'static str,
-        /// What is wrong with it.
-        why: String,
-    },
+    #[error(transparent)]
+    Param(#[from] crate::params::ParamError),
     /// The `~kinematics` parameters do not describe a base.
     #[error("~kinematics: {0}")]
     Kinematics(#[from] KinematicsError),

@@ -3,7 +3,7 @@
 
 use super::MoveBaseError;
 use crate::kinematics::{DiffDrive, Kinematics, Omni, WheelLimits};
-use crate::params::Value;
+use crate::params::{Namespace, ParamError, Value};
 use crate::planning::PlannerKind;
 use std::sync::Arc;
 
@@ -23,22 +23,18 @@ pub(super) fn base(params: &Value) -> Result<Base, MoveBaseError> {
         let limits = WheelLimits { max_speed: 100.0, max_accel: 1000.0 };
         return Ok(Base { kinematics: Arc::new(omni), limits, configured: false });
     };
-    let f = |key: &'static str, default: f64| -> Result<f64, MoveBaseError> {
-        match k.get(key) {
-            None => Ok(default),
-            Some(v) => v.as_f64().ok_or_else(|| MoveBaseError::Param { key, why: "must be a number".into() }),
-        }
-    };
-    let kinematics: Arc<dyn Kinematics> = match k.get("base").and_then(Value::as_str).unwrap_or("omni3") {
+    let k = Namespace::new("~kinematics", k)?;
+    let kinematics: Arc<dyn Kinematics> = match k.str_or("base", "omni3")? {
         "omni3" => Arc::new(Omni::three_wheel(
-            f("alpha_deg", 30.0)?.to_radians(),
-            f("wheel_distance", 0.2)?,
-            f("wheel_radius", 0.05)?,
+            k.f64_or("alpha_deg", 30.0)?.to_radians(),
+            k.f64_or("wheel_distance", 0.2)?,
+            k.f64_or("wheel_radius", 0.05)?,
         )?),
-        "diff" => Arc::new(DiffDrive::new(f("track", 0.3)?, f("wheel_radius", 0.05)?)?),
-        other => return Err(MoveBaseError::Param { key: "base", why: format!("'{other}' is not omni3 or diff") }),
+        "diff" => Arc::new(DiffDrive::new(k.f64_or("track", 0.3)?, k.f64_or("wheel_radius", 0.05)?)?),
+        other => return Err(ParamError::new(k.full("base"), format!("'{other}' is not omni3 or diff")).into()),
     };
-    let limits = WheelLimits { max_speed: f("max_wheel_speed", 1.0)?, max_accel: f("max_wheel_accel", 3.0)? };
+    let limits =
+        WheelLimits { max_speed: k.f64_or("max_wheel_speed", 1.0)?, max_accel: k.f64_or("max_wheel_accel", 3.0)? };
     Ok(Base { kinematics, limits, configured: true })
 }
 
@@ -76,7 +72,7 @@ mod tests {
         assert!(!base(&yaml("{}")).unwrap().configured);
         assert!(base(&yaml("kinematics: {base: diff, track: 0.4}")).unwrap().configured);
         let e = base(&yaml("kinematics: {base: diff, track: wide}")).err().unwrap().to_string();
-        assert!(e.contains("~kinematics/track") && e.contains("number"), "{e}");
+        assert!(e.contains("~kinematics/track") && e.contains("finite number"), "{e}");
         let e = base(&yaml("kinematics: {base: tracked}")).err().unwrap().to_string();
         assert!(e.contains("~kinematics/base") && e.contains("tracked"), "{e}");
         assert!(matches!(base(&yaml("kinematics: {track: -1, base: diff}")), Err(MoveBaseError::Kinematics(_))));
