@@ -188,21 +188,16 @@ impl SlaveHandler for Handler {
     fn param_update(&self, _key: &str, _value: Value) {}
 }
 
-static SIGNALLED: AtomicBool = AtomicBool::new(false);
+/// Set by SIGINT or SIGTERM once [`install_signal_handlers`] ran.
+static SIGNALLED: std::sync::LazyLock<Arc<AtomicBool>> = std::sync::LazyLock::new(Arc::default);
 
-extern "C" fn on_signal(_sig: i32) {
-    SIGNALLED.store(true, Ordering::Relaxed);
-}
-
-/// Installs SIGINT and SIGTERM handlers that only set a flag ([`signalled`]).
+/// Installs SIGINT and SIGTERM handlers that only set a flag ([`signalled`]); a failure to
+/// install one is reported and leaves that signal's default action (the process ends).
 pub fn install_signal_handlers() {
-    extern "C" {
-        fn signal(sig: i32, handler: extern "C" fn(i32)) -> usize;
-    }
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        signal(2, on_signal);
-        signal(15, on_signal);
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register(sig, SIGNALLED.clone()) {
+            eprintln!("ferrobase: cannot handle signal {sig}: {e}");
+        }
     }
 }
 

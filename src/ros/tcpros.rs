@@ -270,41 +270,20 @@ pub const KEEPALIVE_INTERVAL_S: i32 = 10;
 /// See [`KEEPALIVE_IDLE_S`].
 pub const KEEPALIVE_PROBES: i32 = 9;
 
-#[cfg(target_os = "linux")]
 pub(super) mod keepalive {
+    use socket2::{SockRef, TcpKeepalive};
     use std::net::TcpStream;
-    use std::os::fd::AsRawFd;
-
-    extern "C" {
-        fn setsockopt(fd: i32, level: i32, name: i32, value: *const std::ffi::c_void, len: u32) -> i32;
-    }
-    pub(super) const SOL_SOCKET: i32 = 1;
-    pub(super) const SO_KEEPALIVE: i32 = 9;
-    pub(super) const IPPROTO_TCP: i32 = 6;
-    pub(super) const TCP_KEEPIDLE: i32 = 4;
-    pub(super) const TCP_KEEPINTVL: i32 = 5;
-    pub(super) const TCP_KEEPCNT: i32 = 6;
+    use std::time::Duration;
 
     /// Sets the options; a failure leaves the socket as it was (keep-alive is a help, not a need).
     pub(in crate::ros) fn set(s: &TcpStream) {
-        let fd = s.as_raw_fd();
-        for (level, name, value) in [
-            (SOL_SOCKET, SO_KEEPALIVE, 1),
-            (IPPROTO_TCP, TCP_KEEPIDLE, super::KEEPALIVE_IDLE_S),
-            (IPPROTO_TCP, TCP_KEEPINTVL, super::KEEPALIVE_INTERVAL_S),
-            (IPPROTO_TCP, TCP_KEEPCNT, super::KEEPALIVE_PROBES),
-        ] {
-            let v: i32 = value;
-            // SAFETY: `fd` is the open socket `s` borrows for the whole call; `value` points to
-            // an i32 that outlives the call, and the length passed is its size.
-            let _ = unsafe { setsockopt(fd, level, name, (&v as *const i32).cast(), 4) };
-        }
+        let secs = |n: i32| Duration::from_secs(n.unsigned_abs().into());
+        let ka = TcpKeepalive::new()
+            .with_time(secs(super::KEEPALIVE_IDLE_S))
+            .with_interval(secs(super::KEEPALIVE_INTERVAL_S))
+            .with_retries(super::KEEPALIVE_PROBES.unsigned_abs());
+        let _ = SockRef::from(s).set_tcp_keepalive(&ka);
     }
-}
-
-#[cfg(not(target_os = "linux"))]
-pub(super) mod keepalive {
-    pub(in crate::ros) fn set(_: &std::net::TcpStream) {}
 }
 
 /// What the node's listener dispatches incoming connections to.
@@ -871,28 +850,17 @@ mod tests {
         assert!(matches!(read_frame(&mut &huge[..], MAX_HEADER, "t"), Err(TcprosError::TooLarge(_))));
     }
 
-    #[cfg(target_os = "linux")]
     #[test]
     fn topic_sockets_get_roscpps_keepalive() {
-        use std::os::fd::AsRawFd;
-        extern "C" {
-            fn getsockopt(fd: i32, level: i32, name: i32, value: *mut std::ffi::c_void, len: *mut u32) -> i32;
-        }
         let l = TcpListener::bind("127.0.0.1:0").unwrap();
         let s = TcpStream::connect(l.local_addr().unwrap()).unwrap();
         keepalive::set(&s);
-        let get = |level: i32, name: i32| {
-            let (mut v, mut len) = (0i32, 4u32);
-            // SAFETY: the socket is open; `v` and `len` are valid for writes of their sizes.
-            let r = unsafe { getsockopt(s.as_raw_fd(), level, name, (&mut v as *mut i32).cast(), &mut len) };
-            assert_eq!(r, 0);
-            v
-        };
-        use keepalive::*;
-        assert_eq!(get(SOL_SOCKET, SO_KEEPALIVE), 1);
-        assert_eq!(get(IPPROTO_TCP, TCP_KEEPIDLE), KEEPALIVE_IDLE_S);
-        assert_eq!(get(IPPROTO_TCP, TCP_KEEPINTVL), KEEPALIVE_INTERVAL_S);
-        assert_eq!(get(IPPROTO_TCP, TCP_KEEPCNT), KEEPALIVE_PROBES);
+        let r = socket2::SockRef::from(&s);
+        let secs = |d: std::time::Duration| d.as_secs() as i32;
+        assert!(r.keepalive().unwrap());
+        assert_eq!(secs(r.keepalive_time().unwrap()), KEEPALIVE_IDLE_S);
+        assert_eq!(secs(r.keepalive_interval().unwrap()), KEEPALIVE_INTERVAL_S);
+        assert_eq!(r.keepalive_retries().unwrap() as i32, KEEPALIVE_PROBES);
     }
 
     #[test]
