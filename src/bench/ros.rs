@@ -701,7 +701,7 @@ fn publish_paced<M: RosMessage + Stamped>(p: &Publisher<M>, msg: &mut M, n: usiz
 }
 
 /// ferrobase `move_base`'s control loop: absolute deadlines one period apart (as `ros::Rate`;
-/// restarted when more than a period behind), publishing once per tick (`src/ros/move_base.rs`).
+/// restarted when more than a period behind), publishing once per tick (`src/ros/move_base/`).
 fn publish_control_loop(p: &Publisher<gm::Twist>, n: usize, hz: f64) -> usize {
     let dt = Duration::from_secs_f64(1.0 / hz);
     let msg = twist();
