@@ -28,7 +28,7 @@ pub use proposals::{bench_rgbd_proposals, ProposerRow, RgbdBenchError, RgbdBench
 #[cfg(feature = "ros1")]
 pub use ros::{
     bench_grid, bench_ros, bench_scan, JitterRow, JitterStats, LatencyRow, LatencyStats, RosBenchConfig, RosBenchError,
-    RosBenchReport, RosBenchRow, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
+    RosBenchReport, RosBenchRow, RosMaster, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
 };
 pub use slam::{bench_slam, slam_table, SlamBenchError, SlamBenchRow, BENCH_SCAN_HZ, EQUIVALENT_SCAN_HZ};
 

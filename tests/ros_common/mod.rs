@@ -10,6 +10,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use ferrobase::bench::RosMaster;
 use ferrobase::ros::xmlrpc;
 
 /// Where Debian's ROS 1 master lives.
@@ -32,14 +33,14 @@ pub fn master_answers(uri: &str) -> bool {
     xmlrpc::call(uri, "getUri", &[xmlrpc::Value::from("/ros_common")], Duration::from_millis(500)).is_ok()
 }
 
-/// A running `rosmaster --core` (what `roscore` starts, minus rosout), killed on drop.
+/// A running `rosmaster --core` (the library's [`RosMaster`], which `ferrobase bench ros` also
+/// starts), with the helpers the tests use; killed on drop.
 pub struct Roscore {
     /// Its port.
     pub port: u16,
     /// `http://127.0.0.1:PORT/`.
     pub uri: String,
-    child: Child,
-    home: tempfile::TempDir,
+    master: RosMaster,
 }
 
 impl Roscore {
@@ -50,68 +51,29 @@ impl Roscore {
 
     /// Starts a master on `port` (e.g. the port of a master that was just stopped).
     pub fn start_on(port: u16) -> Roscore {
-        if !Path::new(ROSMASTER).exists() {
-            panic!("{ROSMASTER} is missing: run scripts/setup.sh (it installs Debian's ROS 1 packages)");
-        }
-        let home = tempfile::tempdir().expect("creating a temporary ROS_HOME");
-        let uri = format!("http://127.0.0.1:{port}/");
-        let log_path = home.path().join("rosmaster.out");
-        let log = std::fs::File::create(&log_path).expect("creating the rosmaster log");
-        let log2 = log.try_clone().expect("cloning the rosmaster log");
-        let mut cmd = Command::new(ROSMASTER);
-        cmd.args(["--core", "-p", &port.to_string()])
-            .env("ROS_HOME", home.path())
-            .env("ROS_LOG_DIR", home.path().join("log"))
-            .env("ROS_MASTER_URI", &uri)
-            .env("ROS_IP", "127.0.0.1")
-            .env_remove("ROS_HOSTNAME")
-            .stdin(Stdio::null())
-            .stdout(log)
-            .stderr(log2);
-        let child = cmd.spawn().unwrap_or_else(|e| panic!("starting {ROSMASTER}: {e}"));
-        let mut core = Roscore { port, uri, child, home };
-        let t0 = Instant::now();
-        loop {
-            if master_answers(&core.uri) {
-                return core;
-            }
-            if let Ok(Some(status)) = core.child.try_wait() {
-                panic!("rosmaster on port {port} exited ({status}) before answering:\n{}", core.log_tail());
-            }
-            if t0.elapsed() > START_TIMEOUT {
-                panic!("rosmaster on port {port} did not answer getUri within {START_TIMEOUT:?}:\n{}", core.log_tail());
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        let master = RosMaster::start_on(port).unwrap_or_else(|e| panic!("{e}"));
+        Roscore { port, uri: master.uri().to_string(), master }
     }
 
     /// The master's temporary ROS_HOME.
     pub fn home(&self) -> &Path {
-        self.home.path()
+        self.master.home()
     }
 
     /// The master's ROS_LOG_DIR.
     pub fn log_dir(&self) -> PathBuf {
-        self.home.path().join("log")
+        self.master.home().join("log")
     }
 
     /// The end of the master's stdout/stderr.
     pub fn log_tail(&self) -> String {
-        let s = std::fs::read_to_string(self.home.path().join("rosmaster.out")).unwrap_or_default();
-        let start = s.len().saturating_sub(4000);
-        let start = (start..s.len()).find(|&i| s.is_char_boundary(i)).unwrap_or(s.len());
-        s[start..].to_string()
+        self.master.log_tail()
     }
 
     /// Sets what a ROS tool needs to talk to this master: ROS_MASTER_URI, ROS_HOME, ROS_LOG_DIR,
     /// ROS_IP=127.0.0.1 (and removes ROS_HOSTNAME, which would take precedence over ROS_IP).
     pub fn ros_env(&self, cmd: &mut Command) {
-        cmd.env("ROS_MASTER_URI", &self.uri)
-            .env("ROS_HOME", self.home.path())
-            .env("ROS_LOG_DIR", self.log_dir())
-            .env("ROS_IP", "127.0.0.1")
-            .env_remove("ROS_HOSTNAME")
-            .env_remove("ROS_NAMESPACE");
+        self.master.ros_env(cmd);
     }
 
     /// Runs `/usr/bin/python3 -c script` with [`Roscore::ros_env`] (at most [`COMMAND_TIMEOUT`]).
@@ -154,13 +116,6 @@ impl Roscore {
             String::from_utf8_lossy(&out.stderr)
         );
         stdout
-    }
-}
-
-impl Drop for Roscore {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
