@@ -235,7 +235,7 @@ impl Mpc {
             rows.push(&[(y, -1.0)], -vy_lo);
             rows.push(&[(w, 1.0)], b.max_vel_theta);
             rows.push(&[(w, -1.0)], b.max_vel_theta);
-            for r in &m {
+            for r in m {
                 let e = [(x, r[0]), (y, r[1]), (w, r[2])];
                 let neg = e.map(|(j, v)| (j, -v));
                 rows.push(&e, self.limits.max_speed);

@@ -8,6 +8,8 @@ use crate::geometry::Twist2;
 pub struct DiffDrive {
     track: f64,
     wheel_radius: f64,
+    /// Rows (1, 0, ∓track/2) of the inverse-kinematics matrix.
+    rows: [[f64; 3]; 2],
 }
 
 impl DiffDrive {
@@ -18,7 +20,8 @@ impl DiffDrive {
                 return Err(KinematicsError::BadDimension { what, value: v });
             }
         }
-        Ok(Self { track, wheel_radius })
+        let h = track / 2.0;
+        Ok(Self { track, wheel_radius, rows: [[1.0, 0.0, -h], [1.0, 0.0, h]] })
     }
 
     /// Rim speed (m/s) to wheel angular speed (rad/s).
@@ -28,35 +31,16 @@ impl DiffDrive {
 }
 
 impl Kinematics for DiffDrive {
-    fn wheel_count(&self) -> usize {
-        2
+    fn matrix(&self) -> &[[f64; 3]] {
+        &self.rows
     }
 
-    /// Sideways velocity cannot be produced and is ignored.
-    fn inverse(&self, t: Twist2) -> Vec<f64> {
-        let h = self.track / 2.0;
-        vec![t.vx - h * t.wz, t.vx + h * t.wz]
-    }
-
+    /// In closed form: the mean of the rim speeds, and their difference over the track.
     fn forward(&self, wheels: &[f64]) -> Result<Twist2, KinematicsError> {
         let [l, r] = wheels else { return Err(KinematicsError::WheelCount { expected: 2, got: wheels.len() }) };
         if let Some(&v) = wheels.iter().find(|v| !v.is_finite()) {
             return Err(KinematicsError::NotFinite(v));
         }
         Ok(Twist2::new((l + r) / 2.0, 0.0, (r - l) / self.track))
-    }
-
-    fn holonomic(&self) -> bool {
-        false
-    }
-
-    fn peak_speed(&self, t: Twist2) -> f64 {
-        let h = self.track / 2.0;
-        (t.vx - h * t.wz).abs().max((t.vx + h * t.wz).abs())
-    }
-
-    fn matrix(&self) -> Vec<[f64; 3]> {
-        let h = self.track / 2.0;
-        vec![[1.0, 0.0, -h], [1.0, 0.0, h]]
     }
 }

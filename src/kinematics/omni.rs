@@ -67,14 +67,12 @@ impl Omni {
 }
 
 impl Kinematics for Omni {
-    fn wheel_count(&self) -> usize {
-        self.angles.len()
+    fn matrix(&self) -> &[[f64; 3]] {
+        &self.rows
     }
 
-    fn inverse(&self, t: Twist2) -> Vec<f64> {
-        self.rows.iter().map(|r| r[0] * t.vx + r[1] * t.vy + r[2] * t.wz).collect()
-    }
-
+    /// With the left pseudo-inverse computed once (the trait's least squares, without a
+    /// decomposition per call).
     fn forward(&self, wheels: &[f64]) -> Result<Twist2, KinematicsError> {
         if wheels.len() != self.angles.len() {
             return Err(KinematicsError::WheelCount { expected: self.angles.len(), got: wheels.len() });
@@ -89,18 +87,6 @@ impl Kinematics for Omni {
             }
         }
         Ok(Twist2::new(t[0], t[1], t[2]))
-    }
-
-    fn holonomic(&self) -> bool {
-        true
-    }
-
-    fn matrix(&self) -> Vec<[f64; 3]> {
-        self.rows.clone()
-    }
-
-    fn peak_speed(&self, t: Twist2) -> f64 {
-        self.rows.iter().fold(0.0f64, |m, r| m.max((r[0] * t.vx + r[1] * t.vy + r[2] * t.wz).abs()))
     }
 }
 
