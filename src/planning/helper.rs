@@ -1,11 +1,10 @@
 //! A second thread kept by each planner for its two-thread steps (the preparation's halves, the
 //! two sides of a bidirectional search), instead of a thread spawned for each step.
 //!
-//! Spawning and joining a thread cost ~120–150 µs on the 2-vCPU bench machine, and the new
-//! thread started 90–130 µs after the spawn (both medians of 100); a parked thread woke 2–60 µs
-//! after `unpark`. A plan used two spawns: at 400² that was ~10 % of a bidirectional plan. The
-//! kept thread spins briefly after each job ([`SPIN`]) so the search's job, posted a few µs
-//! after the preparation's, finds it awake; then it parks (no CPU while the planner is idle).
+//! A thread spawned and joined per step costs more than waking a parked one, and a plan has two
+//! such steps (docs/decisions/0001-planner-kernel-measurements.md has the figures). The kept
+//! thread spins briefly after each job ([`SPIN`]) so the search's job, posted right after the
+//! preparation's, finds it awake; then it parks (no CPU while the planner is idle).
 //!
 //! [`Helper::join`] runs one closure here and one there and returns when both have finished,
 //! also when either panics (the panic is then resumed here), so the closures may borrow from the

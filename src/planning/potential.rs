@@ -44,15 +44,14 @@ pub(crate) struct Workspace {
 /// Windows of at least this many padded cells are prepared on two threads; for a bidirectional
 /// search, windows of any size are: the preparation's job also wakes the kept thread (and its
 /// core) that the search's second side then runs on (a side started on a core that had gone
-/// idle since the last plan made the bidirectional navfn row of `bench plan` at 400² take
-/// 2.0 ms instead of 1.1 in most runs).
+/// idle since the last plan is much slower; docs/decisions/0001-planner-kernel-measurements.md).
 const PARALLEL_PREPARE: usize = 1 << 18;
 
 /// Writes strips `first..` of the padded terrain (`out` holds whole strips, [`Layout`] order):
 /// the window's costmap costs, lethal on the padding. Every byte is written, so a reused buffer
 /// needs no clearing. Eight costmap rows at a time: each interior strip then receives one whole
-/// 64-byte line (eight 8-byte rows) from a block of rows that stays in L1 (a strip at a time
-/// took ~3× as long at 2000², a row at a time ~1.5×).
+/// 64-byte line (eight 8-byte rows) from a block of rows that stays in L1 (a strip or a row at a
+/// time is slower; docs/decisions/0001-planner-kernel-measurements.md).
 fn load_strips(out: &mut [u8], first: usize, lay: &Layout, c: &Costmap, wx0: usize, wy0: usize) {
     let (pw, ph, stride) = (lay.pw, lay.ph, lay.stride);
     let sx = c.size_x() as usize;

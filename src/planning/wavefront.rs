@@ -152,17 +152,10 @@ pub(crate) enum Heuristic {
 /// A* reopens an expanded cell when a candidate undercuts its potential by more than this
 /// fraction of its cost, and expands it again. Out of potential order a cell is often expanded
 /// before its lower neighbour on one axis is final; its potential (and all downstream of it)
-/// then comes from one axis alone, up to ~30 % of a step too high, and on the 2000² bench map
-/// the goal's A* potential ended ~8 % above the Dijkstra potential, which widened the band of
-/// cells below the goal's key. Reopening the large errors only (small ones would cascade
-/// through everything downstream), on bench maps of five seeds at 1000² and 2000²: 13–38 %
-/// fewer expansions bidirectionally (re-expansions counted; 1.37 M → 0.98 M on the 2000² bench
-/// map), −34 … +6 % one-sided, and path costs within 0.1 % of before or cheaper (0.9685 →
-/// 0.9667 of the baseline on the 2000² bench map). 0.05–0.15 all gained there, 0.1 the most.
-/// Small windows gain less: 400² bench map 47.7 k → 45.0 k expansions bidirectionally (with
-/// epochs sized to the window; 49.5 k → 53.4 k with the 8192-cell epochs before), 62.6 k →
-/// 56.6 k one-sided, 300² test maps +3 … +14 % one-sided. Dijkstra order needs none: its cells
-/// are final when expanded.
+/// then comes from one axis alone, up to ~30 % of a step too high, which widens the band of cells
+/// below the goal's key. Only large errors are reopened: small ones would cascade through
+/// everything downstream. Dijkstra order needs none: its cells are final when expanded. (The
+/// measurements that chose 0.1: docs/decisions/0001-planner-kernel-measurements.md.)
 const REOPEN_TOL: f32 = 0.1;
 
 /// Expansions per side and lock-step epoch of a bidirectional search: a 64th of the window's
