@@ -95,6 +95,24 @@ fn lookup(core: &Roscore) -> (f64, f64, f64) {
     (v[0], v[1], v[2])
 }
 
+/// Polls amcl's `map → base_link` against the true pose until they agree within `tol` m (and
+/// `tol_yaw` rad) or 15 s have passed; returns the last estimate and the truth it was compared
+/// with (the caller asserts on them).
+fn settled(core: &Roscore, pose_file: &std::path::Path, tol: f64, tol_yaw: f64) -> ((f64, f64, f64), (f64, f64, f64)) {
+    let deadline = Instant::now() + Duration::from_secs(15);
+    loop {
+        let est = lookup(core);
+        let truth = true_pose(pose_file).expect("robot pose");
+        let dyaw = ((est.2 - truth.2 + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI)
+            .abs();
+        if ((est.0 - truth.0).hypot(est.1 - truth.1) < tol && dyaw < tol_yaw) || Instant::now() > deadline {
+            return (est, truth);
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
 #[test]
 fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let core = Roscore::start();
@@ -131,9 +149,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let driver = spawn(&core, drive);
     std::thread::sleep(Duration::from_secs(8));
     drop(driver);
-    std::thread::sleep(Duration::from_secs(1));
-    let (tx, ty, tyaw) = true_pose(&pose_file).expect("robot pose");
-    let (x, y, yaw) = lookup(&core);
+    let ((x, y, yaw), (tx, ty, tyaw)) = settled(&core, &pose_file, 0.15, 0.15);
     let err = (x - tx).hypot(y - ty);
     let dyaw =
         ((yaw - tyaw + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs();
@@ -162,8 +178,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     assert!(ok, "{out}");
     let (ok, out) = run(&core, "rosservice", &["call", "/request_nomotion_update"]);
     assert!(ok, "{out}");
-    std::thread::sleep(Duration::from_secs(1));
-    let (x, y, _) = lookup(&core);
+    let ((x, y, _), _) = settled(&core, &pose_file, 0.15, std::f64::consts::PI);
     assert!((x - tx).hypot(y - ty) < 0.15, "after initialpose: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
 
     // dynamic_reconfigure (AMCL.cfg) with Debian's client: every parameter described, a value
@@ -184,9 +199,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     });
     std::thread::sleep(Duration::from_secs(4));
     drop(driver);
-    std::thread::sleep(Duration::from_secs(1));
-    let (tx, ty, _) = true_pose(&pose_file).unwrap();
-    let (x, y, _) = lookup(&core);
+    let ((x, y, _), (tx, ty, _)) = settled(&core, &pose_file, 0.2, std::f64::consts::PI);
     assert!((x - tx).hypot(y - ty) < 0.2, "after reconfiguring: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
 
     // change_map: a missing file is refused with map_server's code; the same map loads.
