@@ -5,7 +5,7 @@
 //! Modules, from the bottom up (dependencies point one way, downward; ARCHITECTURE.md has the map):
 //! - [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
 //!   [`clock`]: injected time; [`total_order`]: ordered floats for queues; [`sampling`]: seeded
-//!   normal samples.
+//!   normal samples; [`files`]: whole-file reads with a size limit.
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
 //!   differential bases, wheel limits; [`vision`]: the CNN backbone.
 //! - [`perception`]: the RGB-D capture, depth-to-map projection, segmentation and RGB-D object
@@ -24,6 +24,7 @@ pub mod clock;
 pub mod control;
 pub mod costmap;
 pub mod fetch;
+pub mod files;
 pub mod geometry;
 pub mod kinematics;
 pub mod localization;

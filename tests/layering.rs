@@ -12,6 +12,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("clock", 0),
     ("total_order", 0),
     ("sampling", 0),
+    ("files", 0),
     ("map", 1),
     ("kinematics", 1),
     ("vision", 1),

@@ -49,7 +49,7 @@ pub fn load_param_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>
     let mut tree = Value::Mapping(Default::default());
     let mut warnings = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f)
+        let text = crate::files::read_text_limited(f, crate::files::MAX_TEXT_FILE_BYTES)
             .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("cannot read: {e}") })?;
         let parsed = super::rosyaml::parse_ros_yaml(&text)
             .map_err(|e| ParamError { key: f.display().to_string(), reason: format!("not valid YAML: {e}") })?;

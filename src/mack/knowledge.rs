@@ -86,6 +86,9 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// The largest knowledge file read: 256 MiB.
+pub const MAX_KNOWLEDGE_FILE_BYTES: u64 = 256 << 20;
+
 /// Lower-cases and trims a word; a trailing plural `s`/`es` is kept (synonyms list plurals).
 pub fn normalise_word(w: &str) -> String {
     w.trim().to_lowercase()
@@ -94,8 +97,8 @@ pub fn normalise_word(w: &str) -> String {
 impl Knowledge {
     /// Reads and validates a knowledge file.
     pub fn load(path: &Path) -> Result<Self, MackError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| MackError::Knowledge(format!("{}: {e}", path.display())))?;
+        let text = crate::files::read_text_limited(path, MAX_KNOWLEDGE_FILE_BYTES)
+            .map_err(|e| MackError::Knowledge(e.to_string()))?;
         let k: Knowledge = serde_json::from_str(&text)
             .map_err(|e| MackError::Knowledge(format!("{}: not a knowledge file: {e}", path.display())))?;
         k.validate().map_err(|e| MackError::Knowledge(format!("{}: {e}", path.display())))?;

@@ -76,4 +76,24 @@ pub enum MapError {
         /// The largest accepted number of cells.
         max: u64,
     },
+    /// The file is larger than map loading accepts.
+    #[error("{}: the file has {size} bytes, more than the {max} bytes accepted", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        size: u64,
+        /// The largest size accepted.
+        max: u64,
+    },
+}
+
+impl From<crate::files::FileError> for MapError {
+    fn from(e: crate::files::FileError) -> Self {
+        use crate::files::FileError;
+        match e {
+            FileError::Io { path, source } => MapError::Io { path, source },
+            FileError::TooLarge { path, size, max } => MapError::TooLarge { path, size, max },
+        }
+    }
 }

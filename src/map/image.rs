@@ -9,6 +9,11 @@ use std::path::Path;
 pub const MAX_MAP_CELLS: u64 = 400_000_000;
 /// What the PNG decoder may allocate beyond the decoded image (row buffers, ancillary chunks).
 pub const PNG_DECODER_MARGIN: u64 = 64 << 20;
+/// The largest image file read, in bytes: a binary PGM of [`MAX_MAP_CELLS`] pixels and its header.
+pub const MAX_IMAGE_FILE_BYTES: u64 = MAX_MAP_CELLS + (1 << 20);
+/// zlib's deflate expands at most 1032:1; a PNG whose pixels need more than this many times its
+/// size cannot hold them, and is refused before its image buffer is allocated.
+const PNG_MAX_EXPANSION: u64 = 1100;
 
 /// Decoded 8-bit pixels, row-major from the image's top-left pixel.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,11 +39,17 @@ fn check_size(path: &Path, width: u64, height: u64) -> Result<(), MapError> {
 
 /// Reads an image file by its content (PGM magic `P5`/`P2`, or PNG signature).
 pub fn decode_image(path: &Path) -> Result<Pixels, MapError> {
-    let bytes = std::fs::read(path).map_err(|source| MapError::Io { path: path.to_path_buf(), source })?;
+    let bytes = crate::files::read_limited(path, MAX_IMAGE_FILE_BYTES)?;
+    decode_image_bytes(path, &bytes)
+}
+
+/// Decodes an image file's bytes by their content (PGM magic `P5`/`P2`, or PNG signature);
+/// `path` only names the file in errors.
+pub fn decode_image_bytes(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
-        decode_pgm(path, &bytes)
+        decode_pgm(path, bytes)
     } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        decode_png(path, &bytes)
+        decode_png(path, bytes)
     } else {
         Err(MapError::Image { path: path.to_path_buf(), reason: "not a PGM (P5/P2) or PNG file".into() })
     }
@@ -106,7 +117,9 @@ fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
         }
     };
     let data = if ascii {
-        let mut data = Vec::with_capacity(n);
+        // Each pixel takes at least two bytes of text ("0 "): what the header claims beyond
+        // that is not reserved before it is read.
+        let mut data = Vec::with_capacity(n.min(bytes.len() / 2 + 1));
         for i in 0..n {
             let v = match t.next() {
                 Some(tok) => std::str::from_utf8(tok).ok().and_then(|s| s.parse::<u64>().ok()).ok_or_else(|| {
@@ -146,6 +159,13 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Pixels, MapError> {
     let mut decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(bytes)).map_err(bad)?;
     let (width, height) = decoder.dimensions();
     check_size(path, width as u64, height as u64)?;
+    if decoder.total_bytes() > PNG_MAX_EXPANSION.saturating_mul(bytes.len() as u64) {
+        return Err(MapError::Truncated {
+            path: path.to_path_buf(),
+            expected: decoder.total_bytes() as usize,
+            found: bytes.len(),
+        });
+    }
     let color = decoder.color_type();
     let (channels, has_alpha) = match color {
         ColorType::L8 => (1, false),

@@ -12,7 +12,7 @@ pub use load::{convert_pixels, load_map, LoadedMap};
 pub use save::{save_map, SaveThresholds};
 pub use yaml::{MapMetadata, MapMode};
 
-pub use self::image::{decode_image, Pixels, MAX_MAP_CELLS};
+pub use self::image::{decode_image, decode_image_bytes, Pixels, MAX_IMAGE_FILE_BYTES, MAX_MAP_CELLS};
 
 use crate::geometry::Pose2;
 

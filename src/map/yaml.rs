@@ -63,7 +63,7 @@ pub(crate) fn describe(v: &Value) -> String {
 impl MapMetadata {
     /// Reads and validates a map YAML file.
     pub fn from_file(path: &Path) -> Result<Self, MapError> {
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io { path: path.to_path_buf(), source })?;
+        let text = crate::files::read_text_limited(path, crate::files::MAX_TEXT_FILE_BYTES)?;
         Self::from_str(path, &text)
     }
 

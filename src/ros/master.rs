@@ -17,6 +17,10 @@ pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(10);
 pub const WAIT_RETRY_INTERVAL: Duration = Duration::from_millis(250);
 /// How often [`MasterClient::wait_for_master`] logs while it waits.
 pub const WAIT_LOG_INTERVAL: Duration = Duration::from_secs(3);
+/// The largest answer taken from the master: 16 MiB. The largest a master sends is a
+/// `getParam` of a namespace holding a robot description (a URDF is a few hundred kB to a few
+/// MB); a larger answer is refused as [`XmlRpcError::TooLarge`] rather than buffered.
+pub const MAX_MASTER_RESPONSE_BYTES: usize = 16 << 20;
 
 /// Why a master call failed.
 #[derive(Debug, thiserror::Error)]
@@ -198,9 +202,10 @@ impl MasterClient {
         let mut params = Vec::with_capacity(args.len() + 1);
         params.push(Value::Str(self.caller_id.clone()));
         params.extend_from_slice(args);
-        let answer = xmlrpc::call(&self.master_uri, method, &params, timeout).map_err(|source| {
-            MasterError::Transport { method: method.to_string(), uri: self.master_uri.clone(), source }
-        })?;
+        let answer =
+            xmlrpc::call_limited(&self.master_uri, method, &params, timeout, MAX_MASTER_RESPONSE_BYTES).map_err(
+                |source| MasterError::Transport { method: method.to_string(), uri: self.master_uri.clone(), source },
+            )?;
         ros_result(method, answer)
     }
 
@@ -604,6 +609,29 @@ fn system_hostname() -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (issue 27): master answers were read up to the XML-RPC client's 256 MiB cap.
+    #[test]
+    fn a_master_answer_over_the_cap_is_refused_as_too_large() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let uri = format!("http://127.0.0.1:{}/", listener.local_addr().unwrap().port());
+        let server = std::thread::spawn(move || {
+            use std::io::{Read, Write};
+            let (mut s, _) = listener.accept().unwrap();
+            let mut req = [0u8; 4096];
+            let _ = s.read(&mut req);
+            let head = format!("HTTP/1.1 200 OK\r\nContent-Length: {}\r\n\r\n", MAX_MASTER_RESPONSE_BYTES + 1);
+            let _ = s.write_all(head.as_bytes());
+        });
+        let m = MasterClient::new(uri, "/t").with_timeout(Duration::from_secs(5));
+        match m.call("getParam", &["/".into()]) {
+            Err(MasterError::Transport { source: XmlRpcError::TooLarge { limit, .. }, .. }) => {
+                assert_eq!(limit, MAX_MASTER_RESPONSE_BYTES)
+            }
+            other => panic!("expected TooLarge, got {other:?}"),
+        }
+        server.join().unwrap();
+    }
 
     #[test]
     fn names_resolve_like_rosgraph() {

@@ -928,7 +928,15 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
     }
     let rows = c.height as usize;
     let cols = c.width as usize;
-    if row < cols * step || c.data.len() < rows.saturating_sub(1) * row + cols * step {
+    if rows == 0 || cols == 0 {
+        return Ok(Vec::new());
+    }
+    // Checked: the header's u32 sizes multiply past usize, and must not wrap into a small need.
+    let need = cols
+        .checked_mul(step)
+        .filter(|&row_bytes| row >= row_bytes)
+        .and_then(|row_bytes| (rows - 1).checked_mul(row)?.checked_add(row_bytes));
+    if !matches!(need, Some(n) if c.data.len() >= n) {
         return Err(format!("{} data bytes for {rows}x{cols} points of {step} bytes (row_step {row})", c.data.len()));
     }
     let f = |b: &[u8], o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);

@@ -1764,6 +1764,26 @@ fn check_request(head: &Head, max_body: usize) -> Result<Request, (u16, String)>
     Ok(Request { framing, keep_alive, expect_continue })
 }
 
+/// What the server makes of the start of a request stream: `Ok` with the header block's length
+/// if the head through its blank line is there and acceptable (the request line, version,
+/// method, framing and encodings as [`Server`] checks them, with bodies of at most `max_body`
+/// bytes), else the HTTP status and message the server would refuse it with. The same code as
+/// the server's, without a socket: the fuzz targets drive it.
+pub fn check_request_head(stream_start: &[u8], max_body: usize) -> Result<usize, (u16, String)> {
+    let skip = stream_start.iter().take_while(|&&c| c == b'\r' || c == b'\n').count();
+    let rest = &stream_start[skip..];
+    let Some(end) = find_head_end(rest) else {
+        return Err(if rest.len() > MAX_HEADER_BYTES {
+            (431, "request header too large".into())
+        } else {
+            (400, "the header block has no blank line".into())
+        });
+    };
+    let head = Head::parse(&rest[..end]).map_err(|m| (400, m))?;
+    check_request(&head, max_body)?;
+    Ok(skip + end)
+}
+
 fn serve_connection(stream: TcpStream, handler: &Handler, shared: &Shared) {
     let _ = stream.set_nodelay(true);
     let limits = shared.limits;

@@ -12,6 +12,16 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum WorldError {
+    /// The file is larger than a world file may be.
+    #[error("{}: the file has {size} bytes, more than the {max} bytes accepted", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        size: u64,
+        /// The largest size accepted.
+        max: u64,
+    },
     /// The file could not be read.
     #[error("{}: {source}", path.display())]
     Io {
@@ -389,8 +399,10 @@ pub struct World {
 impl World {
     /// Reads and checks a world file.
     pub fn load(path: &Path) -> Result<Self, WorldError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.to_path_buf(), source })?;
+        let text = crate::files::read_text_limited(path, crate::files::MAX_TEXT_FILE_BYTES).map_err(|e| match e {
+            crate::files::FileError::Io { path, source } => WorldError::Io { path, source },
+            crate::files::FileError::TooLarge { path, size, max } => WorldError::TooLarge { path, size, max },
+        })?;
         let invalid = |reason: String| WorldError::Invalid { path: path.to_path_buf(), reason };
         let raw: RawWorld = serde_yaml::from_str(&text).map_err(|e| invalid(e.to_string()))?;
         let map = path.parent().unwrap_or(Path::new("")).join(&raw.map);

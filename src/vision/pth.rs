@@ -17,6 +17,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The largest checkpoint file read: 1 GiB.
+pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
+/// How deep pickled values may nest. A state dict nests four levels (dict, tensor call, its
+/// argument tuple, the size tuple); values far deeper would make dropping or copying them
+/// recurse deep enough to overflow the stack.
+pub const MAX_NESTING: usize = 100;
+
 /// Why a checkpoint could not be read.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -28,6 +35,24 @@ pub enum PthError {
         path: String,
         /// The cause.
         source: std::io::Error,
+    },
+    /// The file is larger than [`MAX_CHECKPOINT_BYTES`].
+    #[error("{path}: the file has {size} bytes, more than the {max} bytes accepted")]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// Its size in bytes.
+        size: u64,
+        /// The largest size accepted.
+        max: u64,
+    },
+    /// Values nest deeper than [`MAX_NESTING`] (a state dict nests a few levels).
+    #[error("pickle at byte {offset}: values nest deeper than {max} levels")]
+    TooDeep {
+        /// Byte offset in the file.
+        offset: usize,
+        /// The deepest nesting accepted.
+        max: usize,
     },
     /// The file is not a legacy torch.save file (zip-format files start with `PK`).
     #[error("not a legacy PyTorch checkpoint: {0}")]
@@ -126,8 +151,10 @@ impl StorageKind {
 struct Unpickler<'a> {
     buf: &'a [u8],
     pos: usize,
-    stack: Vec<Val>,
-    memo: BTreeMap<u32, Val>,
+    /// Values with their nesting depth (0 for a scalar, 1 + the deepest item for a container),
+    /// kept at most [`MAX_NESTING`].
+    stack: Vec<(Val, usize)>,
+    memo: BTreeMap<u32, (Val, usize)>,
     /// Values copied out of the memo so far (see [`Unpickler::copy_budget`]).
     copied: usize,
 }
@@ -185,48 +212,78 @@ impl<'a> Unpickler<'a> {
         Ok(s)
     }
 
-    fn pop(&mut self, at: usize) -> Result<Val, PthError> {
+    fn pop(&mut self, at: usize) -> Result<(Val, usize), PthError> {
         match self.stack.pop() {
-            Some(Val::Mark) | None => self.err(at, "stack underflow"),
+            Some((Val::Mark, _)) | None => self.err(at, "stack underflow"),
             Some(v) => Ok(v),
         }
     }
 
-    fn pop_mark(&mut self, at: usize) -> Result<Vec<Val>, PthError> {
-        let Some(m) = self.stack.iter().rposition(|v| *v == Val::Mark) else {
+    /// The items above the topmost MARK, and their deepest nesting.
+    fn pop_mark(&mut self, at: usize) -> Result<(Vec<Val>, usize), PthError> {
+        let Some(m) = self.stack.iter().rposition(|(v, _)| *v == Val::Mark) else {
             return self.err(at, "no MARK on the stack");
         };
         let items = self.stack.split_off(m + 1);
         self.stack.pop();
-        Ok(items)
+        let depth = items.iter().map(|&(_, d)| d).max().unwrap_or(0);
+        Ok((items.into_iter().map(|(v, _)| v).collect(), depth))
     }
 
-    fn put(&mut self, idx: u32, at: usize) -> Result<(), PthError> {
-        let Some(top) = self.stack.last() else {
-            return self.err(at, "PUT on an empty stack");
-        };
-        self.memo.insert(idx, top.clone());
+    /// Pushes a scalar.
+    fn push(&mut self, v: Val) {
+        self.stack.push((v, 0));
+    }
+
+    /// The depth of a container holding items of at most `items_depth`, if within [`MAX_NESTING`].
+    fn nest(&self, items_depth: usize, at: usize) -> Result<usize, PthError> {
+        let d = items_depth + 1;
+        if d > MAX_NESTING {
+            return Err(PthError::TooDeep { offset: at, max: MAX_NESTING });
+        }
+        Ok(d)
+    }
+
+    /// Charges copying `values` values against [`Unpickler::copy_budget`].
+    fn charge_copy(&mut self, values: usize, at: usize) -> Result<(), PthError> {
+        let budget = self.copy_budget();
+        self.copied = self.copied.saturating_add(values);
+        if self.copied > budget {
+            return self.err(at, format!("memo copies (PUT and GET) come to more than {budget} values"));
+        }
         Ok(())
     }
 
-    /// How many values memo look-ups may copy in all: a few per byte of the file. Each `GET`
-    /// copies its value, so nested look-ups could otherwise expand a few hundred bytes
-    /// exponentially.
+    fn put(&mut self, idx: u32, at: usize) -> Result<(), PthError> {
+        let Some((top, _)) = self.stack.last() else {
+            return self.err(at, "PUT on an empty stack");
+        };
+        // Each PUT stores a copy: under many indices, copies of one large value would otherwise
+        // grow with the square of the file's size.
+        let n = count_values(top, self.copy_budget());
+        self.charge_copy(n, at)?;
+        if let Some(top) = self.stack.last() {
+            self.memo.insert(idx, top.clone());
+        }
+        Ok(())
+    }
+
+    /// How many values memo stores and look-ups may copy in all: a few per byte of the file.
+    /// Each `PUT` and `GET` copies its value, so nested look-ups could otherwise expand a few
+    /// hundred bytes exponentially, and stores under many indices quadratically.
     fn copy_budget(&self) -> usize {
         4 * self.buf.len() + (1 << 16)
     }
 
     fn get(&mut self, idx: u32, at: usize) -> Result<(), PthError> {
-        let Some(v) = self.memo.get(&idx) else {
+        let Some((v, _)) = self.memo.get(&idx) else {
             return self.err(at, format!("memo {idx} is not set"));
         };
-        let budget = self.copy_budget();
-        self.copied = self.copied.saturating_add(count_values(v, budget));
-        if self.copied > budget {
-            return self.err(at, format!("memo look-ups copy more than {budget} values"));
+        let n = count_values(v, self.copy_budget());
+        self.charge_copy(n, at)?;
+        if let Some(v) = self.memo.get(&idx) {
+            self.stack.push(v.clone());
         }
-        let v = v.clone();
-        self.stack.push(v);
         Ok(())
     }
 
@@ -244,22 +301,22 @@ impl<'a> Unpickler<'a> {
                         return self.err(at, format!("pickle protocol {p} (legacy checkpoints use 2)"));
                     }
                 }
-                b'.' => return self.pop(at),
-                b'(' => self.stack.push(Val::Mark),
-                b'N' => self.stack.push(Val::None),
-                0x88 => self.stack.push(Val::Bool(true)),
-                0x89 => self.stack.push(Val::Bool(false)),
+                b'.' => return self.pop(at).map(|(v, _)| v),
+                b'(' => self.push(Val::Mark),
+                b'N' => self.push(Val::None),
+                0x88 => self.push(Val::Bool(true)),
+                0x89 => self.push(Val::Bool(false)),
                 b'K' => {
                     let v = self.u8()?;
-                    self.stack.push(Val::Int(v as i64))
+                    self.push(Val::Int(v as i64))
                 }
                 b'M' => {
                     let b = self.take(2)?;
-                    self.stack.push(Val::Int(u16::from_le_bytes([b[0], b[1]]) as i64))
+                    self.push(Val::Int(u16::from_le_bytes([b[0], b[1]]) as i64))
                 }
                 b'J' => {
                     let v = self.u32()? as i32;
-                    self.stack.push(Val::Int(v as i64))
+                    self.push(Val::Int(v as i64))
                 }
                 0x8a => {
                     let n = self.u8()? as usize;
@@ -272,28 +329,28 @@ impl<'a> Unpickler<'a> {
                         if n > 0 && n < 8 && b[n - 1] & 0x80 != 0 {
                             v -= 1i64 << (8 * n);
                         }
-                        self.stack.push(Val::Int(v))
+                        self.push(Val::Int(v))
                     } else {
-                        self.stack.push(Val::BigInt(b.to_vec()))
+                        self.push(Val::BigInt(b.to_vec()))
                     }
                 }
                 b'G' => {
                     let b = self.take(8)?;
                     let mut a = [0u8; 8];
                     a.copy_from_slice(b);
-                    self.stack.push(Val::Float(f64::from_be_bytes(a)))
+                    self.push(Val::Float(f64::from_be_bytes(a)))
                 }
                 b'X' => {
                     let n = self.u32()? as usize;
                     let b = self.take(n)?;
                     let s = std::str::from_utf8(b)
                         .map_err(|_| PthError::Pickle { offset: at, what: "string is not UTF-8".into() })?;
-                    self.stack.push(Val::Str(s.to_string()))
+                    self.push(Val::Str(s.to_string()))
                 }
                 b'U' => {
                     let n = self.u8()? as usize;
                     let b = self.take(n)?;
-                    self.stack.push(Val::Str(String::from_utf8_lossy(b).into_owned()))
+                    self.push(Val::Str(String::from_utf8_lossy(b).into_owned()))
                 }
                 b'q' => {
                     let i = self.u8()? as u32;
@@ -311,51 +368,67 @@ impl<'a> Unpickler<'a> {
                     let i = self.u32()?;
                     self.get(i, at)?
                 }
-                b'}' => self.stack.push(Val::Dict(Vec::new())),
-                b']' => self.stack.push(Val::List(Vec::new())),
-                b')' => self.stack.push(Val::Tuple(Vec::new())),
+                b'}' => self.push(Val::Dict(Vec::new())),
+                b']' => self.push(Val::List(Vec::new())),
+                b')' => self.push(Val::Tuple(Vec::new())),
                 b't' => {
-                    let items = self.pop_mark(at)?;
-                    self.stack.push(Val::Tuple(items))
+                    let (items, depth) = self.pop_mark(at)?;
+                    let depth = self.nest(depth, at)?;
+                    self.stack.push((Val::Tuple(items), depth))
                 }
                 0x85..=0x87 => {
                     let n = (op - 0x84) as usize;
-                    if self.stack.len() < n || self.stack[self.stack.len() - n..].contains(&Val::Mark) {
+                    if self.stack.len() < n || self.stack[self.stack.len() - n..].iter().any(|(v, _)| *v == Val::Mark) {
                         return self.err(at, "stack underflow in TUPLEn");
                     }
                     let items = self.stack.split_off(self.stack.len() - n);
-                    self.stack.push(Val::Tuple(items))
+                    let depth = self.nest(items.iter().map(|&(_, d)| d).max().unwrap_or(0), at)?;
+                    self.stack.push((Val::Tuple(items.into_iter().map(|(v, _)| v).collect()), depth))
                 }
                 b'a' => {
-                    let v = self.pop(at)?;
+                    let (v, depth) = self.pop(at)?;
+                    let depth = self.nest(depth, at)?;
                     match self.stack.last_mut() {
-                        Some(Val::List(l)) => l.push(v),
+                        Some((Val::List(l), d)) => {
+                            l.push(v);
+                            *d = (*d).max(depth);
+                        }
                         _ => return self.err(at, "APPEND to a non-list"),
                     }
                 }
                 b'e' => {
-                    let items = self.pop_mark(at)?;
+                    let (items, depth) = self.pop_mark(at)?;
+                    let depth = self.nest(depth, at)?;
                     match self.stack.last_mut() {
-                        Some(Val::List(l)) => l.extend(items),
+                        Some((Val::List(l), d)) => {
+                            l.extend(items);
+                            *d = (*d).max(depth);
+                        }
                         _ => return self.err(at, "APPENDS to a non-list"),
                     }
                 }
                 b's' => {
-                    let v = self.pop(at)?;
-                    let k = self.pop(at)?;
+                    let (v, vd) = self.pop(at)?;
+                    let (k, kd) = self.pop(at)?;
+                    let depth = self.nest(vd.max(kd), at)?;
                     match self.stack.last_mut() {
-                        Some(Val::Dict(d)) => d.push((k, v)),
+                        Some((Val::Dict(d), dd)) => {
+                            d.push((k, v));
+                            *dd = (*dd).max(depth);
+                        }
                         _ => return self.err(at, "SETITEM on a non-dict"),
                     }
                 }
                 b'u' => {
-                    let items = self.pop_mark(at)?;
+                    let (items, depth) = self.pop_mark(at)?;
                     if items.len() % 2 != 0 {
                         return self.err(at, "SETITEMS with an odd number of items");
                     }
-                    let Some(Val::Dict(d)) = self.stack.last_mut() else {
+                    let depth = self.nest(depth, at)?;
+                    let Some((Val::Dict(d), dd)) = self.stack.last_mut() else {
                         return self.err(at, "SETITEMS on a non-dict");
                     };
+                    *dd = (*dd).max(depth);
                     let mut it = items.into_iter();
                     while let (Some(k), Some(v)) = (it.next(), it.next()) {
                         d.push((k, v));
@@ -374,18 +447,19 @@ impl<'a> Unpickler<'a> {
                     if !known {
                         return self.err(at, format!("unsupported global {module}.{name}"));
                     }
-                    self.stack.push(Val::Global(module, name))
+                    self.push(Val::Global(module, name))
                 }
                 b'Q' => {
-                    let pid = self.pop(at)?;
+                    let (pid, _) = self.pop(at)?;
                     let v = self.persistent(pid, at)?;
-                    self.stack.push(v)
+                    self.push(v)
                 }
                 b'R' => {
-                    let args = self.pop(at)?;
-                    let f = self.pop(at)?;
+                    let (args, _) = self.pop(at)?;
+                    let (f, _) = self.pop(at)?;
                     let v = self.reduce(f, args, at)?;
-                    self.stack.push(v)
+                    // A storage, a tensor (flat) or an empty OrderedDict.
+                    self.push(v)
                 }
                 b'b' => {
                     // BUILD: an OrderedDict's `_metadata` attribute; the state is not needed.
@@ -467,7 +541,12 @@ const MAGIC: [u8; 10] = [0x6c, 0xfc, 0x9c, 0x46, 0xf9, 0x20, 0x6a, 0xa8, 0x50, 0
 
 /// Reads a legacy checkpoint file into `name → tensor`.
 pub fn load_legacy_pth(path: &Path) -> Result<BTreeMap<String, Tensor>, PthError> {
-    let buf = std::fs::read(path).map_err(|source| PthError::Io { path: path.display().to_string(), source })?;
+    let buf = crate::files::read_limited(path, MAX_CHECKPOINT_BYTES).map_err(|e| match e {
+        crate::files::FileError::Io { path, source } => PthError::Io { path: path.display().to_string(), source },
+        crate::files::FileError::TooLarge { path, size, max } => {
+            PthError::TooLarge { path: path.display().to_string(), size, max }
+        }
+    })?;
     parse_legacy_pth(&buf).map_err(|e| match e {
         PthError::NotLegacy(what) => PthError::NotLegacy(format!("{}: {what}", path.display())),
         other => other,
@@ -621,7 +700,7 @@ mod tests {
         p.push(b'.');
         let mut u = Unpickler { buf: &p, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
         match u.load() {
-            Err(PthError::Pickle { what, .. }) => assert!(what.contains("memo look-ups copy"), "{what}"),
+            Err(PthError::Pickle { what, .. }) => assert!(what.contains("memo copies"), "{what}"),
             other => panic!("{other:?}"),
         }
         // A few levels are fine.
@@ -632,5 +711,64 @@ mod tests {
         p.push(b'.');
         let mut u = Unpickler { buf: &p, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
         assert_eq!(count_values(&u.load().unwrap(), usize::MAX), 31);
+    }
+
+    fn unpickle(p: &[u8]) -> Result<Val, PthError> {
+        let mut u = Unpickler { buf: p, pos: 0, stack: Vec::new(), memo: BTreeMap::new(), copied: 0 };
+        u.load()
+    }
+
+    /// Regression (issue 27): 200 000 nested lists (400 kB) unpickled, and dropping them recursed
+    /// 200 000 frames deep: a stack overflow aborts the process.
+    #[test]
+    fn deeply_nested_lists_are_refused_before_they_can_overflow_the_stack() {
+        let n = 200_000;
+        let mut p = vec![0x80, 2];
+        p.extend(std::iter::repeat_n(b']', n));
+        p.extend(std::iter::repeat_n(b'a', n - 1));
+        p.push(b'.');
+        match unpickle(&p) {
+            Err(PthError::TooDeep { max, .. }) => assert_eq!(max, MAX_NESTING),
+            other => panic!("expected TooDeep, got {other:?}"),
+        }
+        // Tuples nested by MARKs, and dicts by SETITEM, are bounded the same way.
+        let mut p = vec![0x80, 2];
+        p.extend(std::iter::repeat_n(b'(', n));
+        p.extend(std::iter::repeat_n(b't', n));
+        p.push(b'.');
+        assert!(matches!(unpickle(&p), Err(PthError::TooDeep { .. })));
+        let mut p = vec![0x80, 2];
+        p.push(b'}');
+        for _ in 1..n {
+            p.extend_from_slice(b"K\x01}");
+        }
+        p.extend(std::iter::repeat_n(b's', n - 1));
+        p.push(b'.');
+        assert!(matches!(unpickle(&p), Err(PthError::TooDeep { .. })));
+        // MAX_NESTING levels are read.
+        let mut p = vec![0x80, 2];
+        p.extend(std::iter::repeat_n(b']', MAX_NESTING));
+        p.extend(std::iter::repeat_n(b'a', MAX_NESTING - 1));
+        p.push(b'.');
+        assert!(unpickle(&p).is_ok());
+    }
+
+    /// Regression (issue 27): each memo `PUT` stores a copy, uncounted, so one list of 100 000
+    /// items stored under 100 000 indices (about 700 kB) made 10¹⁰ values.
+    #[test]
+    fn memo_stores_under_many_indices_are_bounded() {
+        let n: u32 = 100_000;
+        let mut p = vec![0x80, 2, b']', b'('];
+        p.extend((0..n).flat_map(|_| [b'K', 1]));
+        p.push(b'e');
+        for i in 0..n {
+            p.push(b'r');
+            p.extend_from_slice(&i.to_le_bytes());
+        }
+        p.push(b'.');
+        match unpickle(&p) {
+            Err(PthError::Pickle { what, .. }) => assert!(what.contains("memo copies"), "{what}"),
+            other => panic!("expected the copy budget to refuse it, got {:?}", other.map(|v| count_values(&v, 10))),
+        }
     }
 }
