@@ -138,7 +138,7 @@ impl SlaveHandler for Handler {
 
     fn publisher_update(&self, topic: &str, publishers: Vec<String>) {
         if let Some(n) = self.0.upgrade() {
-            n.update_publishers(topic, publishers);
+            n.update_publishers(topic, publishers, true);
         }
     }
 
@@ -356,11 +356,13 @@ impl Node {
         let pubs =
             self.master.register_subscriber(&t, M::TYPE, &self.uri()).map_err(|e| NodeError::Master(e.to_string()))?;
         self.registrations.lock().unwrap_or_else(|e| e.into_inner()).push(Registration::Subscriber(t.clone(), M::TYPE));
-        self.update_publishers(&t, pubs);
+        self.update_publishers(&t, pubs, true);
         Ok(stats)
     }
 
-    fn update_publishers(&self, topic: &str, publishers: Vec<String>) {
+    /// Connects to the publishers of `topic` not connected yet; with `drop_missing`, also closes
+    /// the links to publishers not in the list (a `publisherUpdate` is the whole list).
+    fn update_publishers(&self, topic: &str, publishers: Vec<String>, drop_missing: bool) {
         let mut subs = self.subs.lock().unwrap_or_else(|e| e.into_inner());
         let Some(s) = subs.get_mut(topic) else { return };
         let me = self.uri();
@@ -375,7 +377,7 @@ impl Node {
             want.insert(u);
         }
         s.connected.retain(|uri, stop| {
-            let keep = want.contains(uri);
+            let keep = !drop_missing || want.contains(uri);
             if !keep {
                 stop.store(true, Ordering::Relaxed);
             }
@@ -485,8 +487,10 @@ impl Node {
                     let _ = self.master.register_publisher(&t, ty, &uri);
                 }
                 Registration::Subscriber(t, ty) => {
+                    // A restarted master knows only the publishers that registered with it since;
+                    // rospy and roscpp nodes never register again, so their live links stay.
                     if let Ok(p) = self.master.register_subscriber(&t, ty, &uri) {
-                        self.update_publishers(&t, p);
+                        self.update_publishers(&t, p, false);
                     }
                 }
                 Registration::Service(s) => {
