@@ -13,6 +13,8 @@ mod proposals;
 #[cfg(feature = "ros1")]
 mod ros;
 mod slam;
+#[cfg(feature = "ros1")]
+mod soak;
 
 pub use amcl::{bench_amcl, odom_alphas, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, control_table, ControlBenchError, ControlBenchRow};
@@ -31,6 +33,8 @@ pub use ros::{
     RosBenchReport, RosBenchRow, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
 };
 pub use slam::{bench_slam, slam_table, SlamBenchError, SlamBenchRow, BENCH_SCAN_HZ, EQUIVALENT_SCAN_HZ};
+#[cfg(feature = "ros1")]
+pub use soak::{bench_soak, SoakConfig, SoakReport, NOMINAL_CMD_PERIOD_S};
 
 use std::time::Instant;
 

@@ -138,7 +138,7 @@ pub enum RosBenchError {
     },
 }
 
-fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RosBenchError {
+pub(super) fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RosBenchError {
     let context = context.into();
     move |source| RosBenchError::Io { context, source }
 }
@@ -544,7 +544,7 @@ struct Receipt {
 
 /// Receipts of every subscriber (ferrobase callbacks and the rospy child), by topic.
 #[derive(Default)]
-struct Inbox(Mutex<BTreeMap<String, Vec<Receipt>>>);
+pub(super) struct Inbox(Mutex<BTreeMap<String, Vec<Receipt>>>);
 
 impl Inbox {
     fn push(&self, r: Receipt) {
@@ -754,13 +754,13 @@ fn wait_subscribed<M: RosMessage>(p: &Publisher<M>, who: &str) -> Result<(), Ros
 // The master and the rospy children
 
 /// A `rosmaster --core` the bench started; killed on drop.
-struct OwnMaster {
+pub(super) struct OwnMaster {
     child: Child,
     home: tempfile::TempDir,
 }
 
 impl OwnMaster {
-    fn start(reason: String) -> Result<(Self, String), RosBenchError> {
+    pub(super) fn start(reason: String) -> Result<(Self, String), RosBenchError> {
         if !Path::new(ROSMASTER).exists() {
             return Err(RosBenchError::NoRosmaster { reason });
         }
@@ -821,14 +821,14 @@ impl Drop for OwnMaster {
 }
 
 /// How the rospy children reach the master.
-struct ChildEnv {
-    master_uri: String,
-    home: PathBuf,
-    loopback: bool,
+pub(super) struct ChildEnv {
+    pub(super) master_uri: String,
+    pub(super) home: PathBuf,
+    pub(super) loopback: bool,
 }
 
 impl ChildEnv {
-    fn apply(&self, cmd: &mut Command) {
+    pub(super) fn apply(&self, cmd: &mut Command) {
         cmd.env("ROS_MASTER_URI", &self.master_uri)
             .env("ROS_HOME", &self.home)
             .env("ROS_LOG_DIR", self.home.join("log"))
@@ -841,7 +841,7 @@ impl ChildEnv {
 
 /// A `/usr/bin/python3` child speaking lines on stdin/stdout; JSON receipt lines go to an
 /// [`Inbox`], other lines to [`PyChild::line`]. Closing stdin ends it (killed after 3 s).
-struct PyChild {
+pub(super) struct PyChild {
     what: String,
     child: Child,
     stdin: Option<ChildStdin>,
@@ -850,7 +850,7 @@ struct PyChild {
 }
 
 impl PyChild {
-    fn spawn(
+    pub(super) fn spawn(
         what: &str,
         script: &Path,
         args: &[String],
@@ -901,7 +901,7 @@ impl PyChild {
         Ok(Self { what: what.into(), child, stdin, lines, stderr })
     }
 
-    fn failure(&mut self, doing: &str) -> RosBenchError {
+    pub(super) fn failure(&mut self, doing: &str) -> RosBenchError {
         std::thread::sleep(Duration::from_millis(200));
         let status = match self.child.try_wait() {
             Ok(Some(s)) => format!("exited ({s})"),
@@ -917,10 +917,20 @@ impl PyChild {
     }
 
     /// The next stdout line that is not a receipt.
-    fn line(&mut self, timeout: Duration, doing: &str) -> Result<String, RosBenchError> {
+    pub(super) fn line(&mut self, timeout: Duration, doing: &str) -> Result<String, RosBenchError> {
         match self.lines.recv_timeout(timeout) {
             Ok(l) => Ok(l),
             Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => Err(self.failure(doing)),
+        }
+    }
+
+    /// The next stdout line that is not a receipt, `None` if none came within `timeout`; an
+    /// error once the child has closed its stdout.
+    pub(super) fn poll_line(&mut self, timeout: Duration, doing: &str) -> Result<Option<String>, RosBenchError> {
+        match self.lines.recv_timeout(timeout) {
+            Ok(l) => Ok(Some(l)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => Err(self.failure(doing)),
         }
     }
 

@@ -125,6 +125,21 @@ pub(crate) enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Goals of seven kinds through `ferrobase move_base`'s action interface against the rospy
+    /// robot: one result per goal, zero after each, RSS slope, threads, fds, cmd_vel period.
+    /// Starts its own /usr/bin/rosmaster on a free port.
+    #[cfg(feature = "ros1")]
+    Soak {
+        /// Goals to send.
+        #[arg(long, default_value_t = 1000)]
+        goals: usize,
+        /// Seeds the order of goal kinds and the reachable goals.
+        #[arg(long, default_value_t = 27)]
+        seed: u64,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs one benchmark.
@@ -212,6 +227,13 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
                 ferrobase::bench::RosBenchConfig::full()
             };
             let r = ferrobase::bench::bench_ros(&cfg, &mut |m| eprintln!("bench ros: {m}"))?;
+            emit(json, serde_json::to_value(&r)?, r.table());
+            Ok(())
+        }
+        #[cfg(feature = "ros1")]
+        BenchCommand::Soak { goals, seed, json } => {
+            let cfg = ferrobase::bench::SoakConfig { ferrobase: std::env::current_exe()?, goals, seed };
+            let r = ferrobase::bench::bench_soak(&cfg, &mut |m| eprintln!("bench soak: {m}"))?;
             emit(json, serde_json::to_value(&r)?, r.table());
             Ok(())
         }

@@ -3,7 +3,7 @@
 //! [`MAX_INBOUND_BYTES`]), decoding them, and counting what did not decode.
 
 use super::message::RosMessage;
-use super::tcpros::{io_err, keepalive, Header, TcprosError, HANDSHAKE_TIMEOUT, MAX_FRAME, READ_CHUNK};
+use super::tcpros::{io_err, keepalive, read_step, Header, TcprosError, HANDSHAKE_TIMEOUT, MAX_FRAME};
 use std::io::{Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -121,7 +121,7 @@ pub fn subscribe_to<M: RosMessage>(
         let mut buf = Vec::new();
         while buf.len() < n {
             let at = buf.len();
-            buf.resize(at + (n - at).min(READ_CHUNK), 0);
+            buf.resize(at + read_step(at, n - at), 0);
             match read_exact_polling(&mut s, &mut buf[at..], stop) {
                 Ok(true) => {}
                 Ok(false) => return Ok(()),

@@ -44,8 +44,16 @@ pub const MAX_CONNECTIONS: usize = 1024;
 pub const MAX_CONNECTIONS_PER_HOST: usize = 256;
 /// How long the accept loop waits after `accept` fails (e.g. out of file descriptors).
 pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
-/// Bytes read per step when a frame arrives (its buffer grows with what came).
+/// Bytes read per step when a frame arrives, at most (its buffer grows with what came).
 pub(super) const READ_CHUNK: usize = 1 << 20;
+/// The first step of a frame's buffer; each later step is at most what has arrived, so a peer
+/// claiming a large frame and sending little makes the reader hold about twice what it sent.
+pub(super) const FIRST_READ: usize = 64 << 10;
+
+/// How far to grow a frame's buffer that holds `have` of its bytes with `left` still to come.
+pub(super) fn read_step(have: usize, left: usize) -> usize {
+    left.min(have.max(FIRST_READ)).min(READ_CHUNK)
+}
 
 /// A subscriber that cannot take a message within this long is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
@@ -173,9 +181,9 @@ impl Header {
 /// Appends exactly `n` bytes from `s` to `buf`, growing it as they arrive (a peer claiming a
 /// large frame and sending little costs little).
 fn read_growing(s: &mut impl Read, buf: &mut Vec<u8>, n: usize) -> std::io::Result<()> {
-    let end = buf.len() + n;
+    let (start, end) = (buf.len(), buf.len() + n);
     while buf.len() < end {
-        let step = (end - buf.len()).min(READ_CHUNK);
+        let step = read_step(buf.len() - start, end - buf.len());
         let at = buf.len();
         buf.resize(at + step, 0);
         let got = loop {
@@ -856,6 +864,26 @@ pub fn call_service<S: RosService>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (issue 27, found by the `tcpros` fuzz target): a 35-byte header claiming a
+    /// longer frame made the reader allocate 2 MiB (a whole read chunk, then another), so 128
+    /// trickling handshakes held 256 MiB.
+    #[test]
+    fn a_frame_claiming_more_than_it_sends_allocates_with_what_arrived() {
+        let mut input = (MAX_HEADER as u32).to_le_bytes().to_vec();
+        input.extend_from_slice(&[b'x'; 31]);
+        let mut buf = Vec::new();
+        let mut r = std::io::Cursor::new(&input[4..]);
+        assert!(read_growing(&mut r, &mut buf, MAX_HEADER).is_err(), "the frame is truncated");
+        assert_eq!(buf.len(), 31);
+        assert!(buf.capacity() <= 2 * FIRST_READ, "{} bytes held for 31 received", buf.capacity());
+        assert!(matches!(read_frame(&mut std::io::Cursor::new(&input), MAX_HEADER, "t"), Err(TcprosError::Io { .. })));
+        // A frame that does arrive is read whole, through several steps.
+        let body: Vec<u8> = (0..3 * READ_CHUNK + 5).map(|i| i as u8).collect();
+        let mut framed = (body.len() as u32).to_le_bytes().to_vec();
+        framed.extend_from_slice(&body);
+        assert_eq!(read_frame(&mut std::io::Cursor::new(&framed), MAX_FRAME, "t").unwrap(), body);
+    }
 
     #[test]
     fn header_round_trip_and_malformed_headers() {
