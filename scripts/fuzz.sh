@@ -15,7 +15,7 @@ secs="${1:-60}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(xmlrpc http_head tcpros ros_msgs pth rosyaml map_image)
+  targets=(xmlrpc http_head tcpros ros_msgs pth rosyaml map_image action_ops)
 fi
 if ! cargo fuzz --version >/dev/null 2>&1; then
   echo "fuzz: installing cargo-fuzz from the crate registry" >&2

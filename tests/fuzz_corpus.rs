@@ -24,6 +24,7 @@ const TARGETS: &[(&str, Target)] = &[
     ("pth", targets::pth),
     ("rosyaml", targets::rosyaml),
     ("map_image", targets::map_image),
+    ("action_ops", targets::action_ops),
 ];
 
 fn corpus(target: &str) -> Vec<PathBuf> {

@@ -16,6 +16,7 @@ use ferrobase::costmap::observation::{LaserScan as CmScan, Observation, SensorPo
 use ferrobase::costmap::LayeredCostmap;
 use ferrobase::geometry::Pose2;
 use ferrobase::map::{MapInfo, OccupancyGrid as Grid};
+use ferrobase::ros::action::{ActionEvent, GoalId, GoalState, SimpleActionServerCore, StatusEntry, MAX_TRACKERS};
 use ferrobase::ros::message::RosMessage;
 use ferrobase::ros::msgs::{
     actionlib_msgs, dynamic_reconfigure, ferrobase_msgs, geometry_msgs, map_msgs, move_base_msgs, nav_msgs,
@@ -221,4 +222,82 @@ pub fn map_image(data: &[u8]) {
             assert_eq!(cells.len(), px.width as usize * px.height as usize);
         }
     });
+}
+
+/// Sequences of actionlib operations on move_base's action server state machine: goals (stamps
+/// from 0 to far in the future), cancels of one goal, of all or by stamp, the executor accepting,
+/// succeeding, aborting and preempting, the clock moving on or jumping back. No goal gets two
+/// results, results name only goals that were sent, the status list stays bounded, and an
+/// accepted goal is the current one.
+pub fn action_ops(data: &[u8]) {
+    let mut server: SimpleActionServerCore<u32> = SimpleActionServerCore::new("/fuzz");
+    let mut now = 1000.0f64;
+    let mut sent = 0u32;
+    let mut ended = std::collections::BTreeSet::new();
+    let end = |e: &StatusEntry, ended: &mut std::collections::BTreeSet<String>, sent: u32| {
+        assert!(e.state().is_some_and(GoalState::is_terminal), "a result that is not terminal: {e:?}");
+        let known = e.goal_id.id.strip_prefix('g').and_then(|n| n.parse::<u32>().ok()).is_some_and(|n| n < sent)
+            || e.goal_id.id.starts_with("/fuzz-");
+        assert!(known, "a result for a goal never sent: {e:?}");
+        assert!(ended.insert(e.goal_id.id.clone()), "a second result for {}", e.goal_id.id);
+    };
+    let stamp = |b: u8, now: f64| match b % 4 {
+        0 => 0.0,
+        1 => now - f64::from(b),
+        2 => now + f64::from(b) / 10.0,
+        _ => 4.1e9,
+    };
+    let handle = |evs: Vec<ActionEvent>, ended: &mut std::collections::BTreeSet<String>, sent: u32| {
+        for e in evs {
+            if let ActionEvent::Result(r) = e {
+                end(&r, ended, sent)
+            }
+        }
+    };
+    for op in data.chunks(2) {
+        let (a, b) = (op[0], op.get(1).copied().unwrap_or(0));
+        match a % 9 {
+            0 | 1 => {
+                let id = if b % 16 == 0 { String::new() } else { format!("g{sent}") };
+                sent += 1;
+                let evs = server.on_goal(GoalId::new(id, stamp(b, now)), sent, now);
+                handle(evs, &mut ended, sent);
+            }
+            2 => {
+                let id = match b % 3 {
+                    0 => String::new(),
+                    _ => format!("g{}", u32::from(b) % sent.max(1)),
+                };
+                let evs = server.on_cancel(GoalId::new(id, stamp(b / 3, now)), now);
+                handle(evs, &mut ended, sent);
+            }
+            3 => {
+                if let Some(acc) = server.accept_new_goal(now) {
+                    assert_eq!(server.current(), Some(&acc.id), "the accepted goal is not the current one");
+                    handle(acc.events, &mut ended, sent);
+                }
+            }
+            4 => {
+                let r = match b % 3 {
+                    0 => server.set_succeeded("done"),
+                    1 => server.set_aborted("failed"),
+                    _ => server.set_preempted("stopped"),
+                };
+                if let Ok(e) = r {
+                    end(&e, &mut ended, sent)
+                }
+            }
+            5 | 6 => now += f64::from(b) / 20.0,
+            7 => {
+                if b % 8 == 0 {
+                    now -= f64::from(b);
+                    server.forget_timeline();
+                }
+            }
+            _ => {
+                let list = server.status_list(now);
+                assert!(list.len() <= MAX_TRACKERS + 2, "{} status entries", list.len());
+            }
+        }
+    }
 }
