@@ -6,7 +6,7 @@
 //! - [`params`]: rosparam-tolerant YAML, the one parameter reader and [`params::ParamError`];
 //!   [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
 //!   [`clock`]: injected time; [`total_order`]: ordered floats for queues; [`sampling`]: seeded
-//!   normal samples.
+//!   normal samples; [`files`]: whole-file reads with a size limit (below everything).
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
 //!   differential bases, wheel limits; [`vision`]: the CNN backbone.
 //! - [`perception`]: the RGB-D capture, depth-to-map projection, segmentation and RGB-D object
@@ -25,6 +25,7 @@ pub mod clock;
 pub mod control;
 pub mod costmap;
 pub mod fetch;
+pub mod files;
 pub mod geometry;
 pub mod kinematics;
 pub mod localization;

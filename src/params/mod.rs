@@ -109,7 +109,8 @@ pub fn load_files(files: &[&Path], ns: &str) -> Result<(Value, Vec<String>), Par
     let mut warnings = Vec::new();
     for f in files {
         let name = f.display().to_string();
-        let text = std::fs::read_to_string(f).map_err(|e| ParamError::new(&name, format!("cannot read: {e}")))?;
+        let text = crate::files::read_text_limited(f, crate::files::MAX_TEXT_FILE_BYTES)
+            .map_err(|e| ParamError::new(&name, format!("cannot read: {e}")))?;
         let parsed = parse_ros_yaml(&text).map_err(|e| ParamError::new(&name, format!("not valid YAML: {e}")))?;
         warnings.extend(parsed.duplicates.iter().map(|d| format!("{name}: {d}")));
         let doc = match parsed.value {

@@ -40,6 +40,7 @@ use crate::ros::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, T
 use crate::ros::node::{Node, NodeError, RosArgs};
 use crate::ros::tcpros::Publisher;
 use peers::*;
+pub(super) use peers::{ChildEnv, PyChild};
 use stats::*;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -152,7 +153,7 @@ pub enum RosBenchError {
     },
 }
 
-fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RosBenchError {
+pub(super) fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RosBenchError {
     let context = context.into();
     move |source| RosBenchError::Io { context, source }
 }

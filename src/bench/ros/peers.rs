@@ -118,14 +118,14 @@ impl Drop for RosMaster {
 }
 
 /// How the rospy children reach the master.
-pub(super) struct ChildEnv {
-    pub(super) master_uri: String,
-    pub(super) home: PathBuf,
-    pub(super) loopback: bool,
+pub(in crate::bench) struct ChildEnv {
+    pub(in crate::bench) master_uri: String,
+    pub(in crate::bench) home: PathBuf,
+    pub(in crate::bench) loopback: bool,
 }
 
 impl ChildEnv {
-    pub(super) fn apply(&self, cmd: &mut Command) {
+    pub(in crate::bench) fn apply(&self, cmd: &mut Command) {
         cmd.env("ROS_MASTER_URI", &self.master_uri)
             .env("ROS_HOME", &self.home)
             .env("ROS_LOG_DIR", self.home.join("log"))
@@ -138,7 +138,7 @@ impl ChildEnv {
 
 /// A `/usr/bin/python3` child speaking lines on stdin/stdout; JSON receipt lines go to an
 /// [`Inbox`], other lines to [`PyChild::line`]. Closing stdin ends it (killed after 3 s).
-pub(super) struct PyChild {
+pub(in crate::bench) struct PyChild {
     what: String,
     child: Child,
     stdin: Option<ChildStdin>,
@@ -147,7 +147,7 @@ pub(super) struct PyChild {
 }
 
 impl PyChild {
-    pub(super) fn spawn(
+    pub(in crate::bench) fn spawn(
         what: &str,
         script: &Path,
         args: &[String],
@@ -198,7 +198,7 @@ impl PyChild {
         Ok(Self { what: what.into(), child, stdin, lines, stderr })
     }
 
-    pub(super) fn failure(&mut self, doing: &str) -> RosBenchError {
+    pub(in crate::bench) fn failure(&mut self, doing: &str) -> RosBenchError {
         std::thread::sleep(Duration::from_millis(200));
         let status = match self.child.try_wait() {
             Ok(Some(s)) => format!("exited ({s})"),
@@ -213,8 +213,22 @@ impl PyChild {
         RosBenchError::Child(format!("the {} {status} while {doing}; its stderr:\n{err}{hint}", self.what))
     }
 
+    /// The next stdout line that is not a receipt, `None` if none came within `timeout`; an
+    /// error once the child has closed its stdout.
+    pub(in crate::bench) fn poll_line(
+        &mut self,
+        timeout: Duration,
+        doing: &str,
+    ) -> Result<Option<String>, RosBenchError> {
+        match self.lines.recv_timeout(timeout) {
+            Ok(l) => Ok(Some(l)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => Err(self.failure(doing)),
+        }
+    }
+
     /// The next stdout line that is not a receipt.
-    pub(super) fn line(&mut self, timeout: Duration, doing: &str) -> Result<String, RosBenchError> {
+    pub(in crate::bench) fn line(&mut self, timeout: Duration, doing: &str) -> Result<String, RosBenchError> {
         match self.lines.recv_timeout(timeout) {
             Ok(l) => Ok(l),
             Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => Err(self.failure(doing)),
@@ -230,7 +244,11 @@ impl PyChild {
     }
 
     /// Sends a command line and returns its one-line JSON answer.
-    pub(super) fn command(&mut self, cmd: &str, timeout: Duration) -> Result<serde_json::Value, RosBenchError> {
+    pub(in crate::bench) fn command(
+        &mut self,
+        cmd: &str,
+        timeout: Duration,
+    ) -> Result<serde_json::Value, RosBenchError> {
         let sent = self.stdin.as_mut().map(|s| writeln!(s, "{cmd}").and_then(|_| s.flush()));
         if !matches!(sent, Some(Ok(()))) {
             return Err(self.failure(&format!("taking the command '{cmd}'")));

@@ -81,7 +81,7 @@ pub(super) fn now_time() -> Time {
 
 /// One received message: its topic, frame, header stamp and receive wall time (s).
 #[derive(Debug, Clone, serde::Deserialize)]
-pub(super) struct Receipt {
+pub(in crate::bench) struct Receipt {
     pub(super) topic: String,
     pub(super) frame: String,
     pub(super) stamp: f64,
@@ -90,7 +90,7 @@ pub(super) struct Receipt {
 
 /// Receipts of every subscriber (ferrobase callbacks and the rospy child), by topic.
 #[derive(Default)]
-pub(super) struct Inbox(Mutex<BTreeMap<String, Vec<Receipt>>>);
+pub(in crate::bench) struct Inbox(Mutex<BTreeMap<String, Vec<Receipt>>>);
 
 impl Inbox {
     pub(super) fn push(&self, r: Receipt) {

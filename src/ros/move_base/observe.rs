@@ -204,6 +204,9 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, CloudError> {
         return Err(CloudError::PointStep(step));
     }
     let (rows, cols) = (c.height as usize, c.width as usize);
+    if rows == 0 || cols == 0 {
+        return Ok(Vec::new());
+    }
     let needed = rows.saturating_sub(1).saturating_mul(row_step).saturating_add(cols.saturating_mul(step));
     if row_step < cols.saturating_mul(step) || c.data.len() < needed {
         return Err(CloudError::Truncated { bytes: c.data.len(), rows, cols, step, row_step });
@@ -257,7 +260,10 @@ mod tests {
         assert_eq!(cloud_points(&c), Err(CloudError::PointStep(16)));
         c.fields.pop();
         assert_eq!(cloud_points(&c).unwrap_err().to_string(), "no z field");
-        // A shape whose byte count overflows is refused, not computed modulo 2^64.
+        // An empty cloud has no points; a shape whose byte count overflows is refused, not
+        // computed modulo 2^64.
+        let empty = sm::PointCloud2 { height: 0, ..c.clone() };
+        assert_eq!(cloud_points(&empty), Ok(Vec::new()));
         let huge = sm::PointCloud2 { height: u32::MAX, width: u32::MAX, row_step: u32::MAX, ..c.clone() };
         assert!(cloud_points(&huge).is_err());
     }

@@ -40,7 +40,7 @@ pub use client::{call, call_limited};
 pub use codec::{parse_method_call, parse_method_response, parse_value};
 pub use error::{ParseError, XmlRpcError};
 pub use http::{HttpUri, MAX_HEADER_FIELDS};
-pub use server::{Handler, Server, ServerLimits};
+pub use server::{check_request_head, Handler, Server, ServerLimits};
 pub use value::{escape, escape_into, fault_xml, method_call_xml, method_response_xml, Value};
 
 use super::gate::Gate;
