@@ -262,6 +262,7 @@ mod tests {
         assert_eq!(cloud_points(&c).unwrap_err().to_string(), "no z field");
         // An empty cloud has no points; a shape whose byte count overflows is refused, not
         // computed modulo 2^64.
+        c.fields = vec![field("x", 0), field("y", 4), field("z", 8)];
         let empty = sm::PointCloud2 { height: 0, ..c.clone() };
         assert_eq!(cloud_points(&empty), Ok(Vec::new()));
         let huge = sm::PointCloud2 { height: u32::MAX, width: u32::MAX, row_step: u32::MAX, ..c.clone() };
