@@ -1,5 +1,5 @@
 //! Plane geometry shared by every module: poses, points, yaw/quaternion conversion, robot
-//! footprints, polygons, the planar laser scan and the 1-D distance transform (REP 103 conventions: x forward, y left, yaw counter-clockwise, SI units).
+//! footprints, polygons, the planar laser scan, a tracked person and the 1-D distance transform (REP 103 conventions: x forward, y left, yaw counter-clockwise, SI units).
 
 mod footprint;
 
@@ -16,6 +16,9 @@ pub use polygon::point_in_polygon;
 
 mod scan;
 pub use scan::LaserScan;
+
+mod person;
+pub use person::PersonEstimate;
 
 /// A point in the plane, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

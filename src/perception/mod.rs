@@ -2,9 +2,11 @@
 //! depth-to-map projection (`projection`, Yuan et al. §3.4), tabletop segmentation of one matched
 //! box (`segment`), and object proposals from RGB-D (`proposals`: support planes fitted to the depth
 //! cloud, clusters of points standing on them, each a colour-image box with its 3-D centroid and
-//! extent). Nothing here knows about robots' missions or ROS.
+//! extent), and people tracking from the 2D laser (`people`: clusters, leg / torso classification,
+//! a constant-velocity tracker). Nothing here knows about robots' missions or ROS.
 
 mod capture;
+pub mod people;
 mod planes;
 pub mod projection;
 mod proposals;
