@@ -97,13 +97,18 @@ pub enum PluginConfig {
     Obstacle(String, ObstacleLayerConfig),
     /// `costmap_2d::InflationLayer`.
     Inflation(String, InflationLayerConfig),
+    /// `ferrobase::PeopleLayer` (social_navigation_layers' `ProxemicLayer` parameters).
+    People(String, PeopleLayerConfig),
 }
 
 impl PluginConfig {
     /// The layer's name.
     pub fn name(&self) -> &str {
         match self {
-            PluginConfig::Static(n, _) | PluginConfig::Obstacle(n, _) | PluginConfig::Inflation(n, _) => n,
+            PluginConfig::Static(n, _)
+            | PluginConfig::Obstacle(n, _)
+            | PluginConfig::Inflation(n, _)
+            | PluginConfig::People(n, _) => n,
         }
     }
 }
@@ -163,6 +168,49 @@ pub struct InflationLayerConfig {
 impl Default for InflationLayerConfig {
     fn default() -> Self {
         Self { enabled: true, inflation_radius: 0.55, cost_scaling_factor: 10.0, inflate_unknown: false }
+    }
+}
+
+/// `ferrobase::PeopleLayer` parameters: the names and meanings of social_navigation_layers'
+/// `ProxemicLayer` where they exist, plus the prediction horizon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeopleLayerConfig {
+    /// `enabled` (default: true).
+    pub enabled: bool,
+    /// `amplitude`: cost at a person's centre (default: 77.0); capped at 252, so the layer is never
+    /// lethal or inscribed outside a person's own footprint.
+    pub amplitude: f64,
+    /// `covariance`: variance of the Gaussian around a person, m² (default: 0.25); the track's own
+    /// position variance is added.
+    pub covariance: f64,
+    /// `cutoff`: costs below this are not written (default: 10.0).
+    pub cutoff: f64,
+    /// `factor`: the variance ahead of a walking person is `covariance · (1 + speed · factor)`
+    /// (default: 5.0).
+    pub factor: f64,
+    /// `keep_time`: people not refreshed for this long are dropped, seconds (default: 0.75).
+    pub keep_time: f64,
+    /// `prediction_time`: the cost follows a walking person's predicted path this far ahead,
+    /// fading to three quarters of the amplitude at its end, seconds (default: 1.5; 0 gives the
+    /// proxemic shape alone).
+    pub prediction_time: f64,
+    /// `mark_footprint`: a person's own disc is lethal, except while it touches the robot (a
+    /// person walking into the robot must not make it believe itself in collision) (default: true).
+    pub mark_footprint: bool,
+}
+
+impl Default for PeopleLayerConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            amplitude: 77.0,
+            covariance: 0.25,
+            cutoff: 10.0,
+            factor: 5.0,
+            keep_time: 0.75,
+            prediction_time: 1.5,
+            mark_footprint: true,
+        }
     }
 }
 

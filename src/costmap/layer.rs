@@ -6,7 +6,7 @@ use super::config::{ObservationSourceConfig, PluginConfig, StaticLayerConfig};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Window};
-use crate::geometry::{Footprint, Point2, Pose2};
+use crate::geometry::{Footprint, PersonEstimate, Point2, Pose2};
 use crate::map::OccupancyGrid;
 
 /// What a layer may read during an update cycle.
@@ -107,6 +107,15 @@ pub trait Layer: Send {
     fn inflation_cost_at(&self, _d_cells: f64) -> Option<u8> {
         None
     }
+
+    /// Whether the layer takes tracked people ([`Layer::set_people`]).
+    fn takes_people(&self) -> bool {
+        false
+    }
+
+    /// The people tracked as of `stamp` seconds (they replace the previous list: a person left out
+    /// is gone); ignored by a layer that takes none.
+    fn set_people(&mut self, _people: &[PersonEstimate], _stamp: f64) {}
 
     /// New settings at run time (dynamic_reconfigure), applied as costmap_2d's layer callbacks
     /// apply their `.cfg`'s parameters; `false` when `cfg` is not for this kind of layer.

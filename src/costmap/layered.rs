@@ -6,8 +6,8 @@ use super::cost::{FREE_SPACE, NO_INFORMATION};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{
-    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, StaticLayer, UpdateContext,
-    Window,
+    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, PeopleLayer, StaticLayer,
+    UpdateContext, Window,
 };
 use crate::geometry::{Footprint, Pose2};
 use crate::map::OccupancyGrid;
@@ -53,6 +53,7 @@ impl LayeredCostmap {
                 PluginConfig::Static(n, c) => Box::new(StaticLayer::new(n, c.clone())),
                 PluginConfig::Obstacle(n, c) => Box::new(ObstacleLayer::new(n, c.clone())),
                 PluginConfig::Inflation(n, c) => Box::new(InflationLayer::new(n, c.clone())),
+                PluginConfig::People(n, c) => Box::new(PeopleLayer::new(n, c.clone())),
             };
             lc.add_layer(layer);
         }
@@ -92,6 +93,17 @@ impl LayeredCostmap {
     /// The window the last update rewrote.
     pub fn last_window(&self) -> Option<Window> {
         self.last_window
+    }
+
+    /// Hands the tracked people (as of `stamp` seconds) to every layer that takes them; `false`
+    /// when none does.
+    pub fn set_people(&mut self, people: &[crate::geometry::PersonEstimate], stamp: f64) -> bool {
+        let mut any = false;
+        for l in self.layers.iter_mut().filter(|l| l.takes_people()) {
+            l.set_people(people, stamp);
+            any = true;
+        }
+        any
     }
 
     /// The layers' names, in order.

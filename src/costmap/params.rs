@@ -306,11 +306,14 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
                         PluginConfig::Obstacle(name.clone(), obstacle_layer(&p, &name, false, true, &cfg)?)
                     }
                     "costmap_2d::InflationLayer" => PluginConfig::Inflation(name.clone(), inflation_layer(&p, &name, false)?),
+                    "ferrobase::PeopleLayer" | "social_navigation_layers::ProxemicLayer" => {
+                        PluginConfig::People(name.clone(), people_layer(&p, &name)?)
+                    }
                     other => {
                         return Err(ParamError {
                             key: format!("{k}[{i}].type"),
                             reason: format!(
-                                "layer type {other:?} is not available (costmap_2d::StaticLayer, ObstacleLayer, VoxelLayer, InflationLayer are)"
+                                "layer type {other:?} is not available (costmap_2d::StaticLayer, ObstacleLayer, VoxelLayer, InflationLayer, ferrobase::PeopleLayer are)"
                             ),
                         })
                     }
@@ -439,6 +442,35 @@ fn inflation_layer(p: &Params<'_>, name: &str, pre_hydro: bool) -> Result<Inflat
     }
     if cfg.cost_scaling_factor < 0.0 {
         return Err(ParamError { key: p.full(&[name, "cost_scaling_factor"]), reason: "must be >= 0".into() });
+    }
+    Ok(cfg)
+}
+
+fn people_layer(p: &Params<'_>, name: &str) -> Result<PeopleLayerConfig, ParamError> {
+    let d = PeopleLayerConfig::default();
+    let k = |key| vec![vec![name, key]];
+    let cfg = PeopleLayerConfig {
+        enabled: p.bool(&k("enabled"), d.enabled)?,
+        amplitude: p.f64(&k("amplitude"), d.amplitude)?,
+        covariance: p.f64(&k("covariance"), d.covariance)?,
+        cutoff: p.f64(&k("cutoff"), d.cutoff)?,
+        factor: p.f64(&k("factor"), d.factor)?,
+        keep_time: p.f64(&k("keep_time"), d.keep_time)?,
+        prediction_time: p.f64(&k("prediction_time"), d.prediction_time)?,
+        mark_footprint: p.bool(&k("mark_footprint"), d.mark_footprint)?,
+    };
+    let checks = [
+        ("amplitude", cfg.amplitude > 0.0, "must be > 0"),
+        ("covariance", cfg.covariance > 0.0, "must be > 0"),
+        ("cutoff", cfg.cutoff >= 0.0, "must be >= 0"),
+        ("factor", cfg.factor >= 0.0, "must be >= 0"),
+        ("keep_time", cfg.keep_time >= 0.0, "must be >= 0"),
+        ("prediction_time", (0.0..=10.0).contains(&cfg.prediction_time), "must be in [0, 10]"),
+    ];
+    for (key, ok, reason) in checks {
+        if !ok {
+            return Err(ParamError { key: p.full(&[name, key]), reason: reason.into() });
+        }
     }
     Ok(cfg)
 }

@@ -70,6 +70,7 @@ fn layer_with(cfg: &PluginConfig, values: &[(String, ParamValue)]) -> PluginConf
             (PluginConfig::Inflation(_, c), "inflation_radius", ParamValue::Double(r)) => c.inflation_radius = *r,
             (PluginConfig::Inflation(_, c), "cost_scaling_factor", ParamValue::Double(f)) => c.cost_scaling_factor = *f,
             (PluginConfig::Inflation(_, c), "inflate_unknown", ParamValue::Bool(b)) => c.inflate_unknown = *b,
+            (PluginConfig::People(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
             _ => {} // the voxel column keys: the voxel layer runs as a 2D obstacle layer
         }
     }
@@ -194,6 +195,7 @@ fn layer_initial(p: &PluginConfig) -> Value {
     };
     match p {
         PluginConfig::Static(_, c) => put("enabled", c.enabled.into()),
+        PluginConfig::People(_, c) => put("enabled", c.enabled.into()),
         PluginConfig::Obstacle(_, c) => {
             put("enabled", c.enabled.into());
             put("footprint_clearing_enabled", c.footprint_clearing_enabled.into());
@@ -305,7 +307,7 @@ impl NavReconfigure {
             for p in &c.plugins {
                 let voxel = types.iter().any(|(n, t)| n == p.name() && t.contains("VoxelLayer"));
                 let cfg = match p {
-                    PluginConfig::Static(..) => "GenericPlugin",
+                    PluginConfig::Static(..) | PluginConfig::People(..) => "GenericPlugin",
                     PluginConfig::Obstacle(..) if voxel => "VoxelPlugin",
                     PluginConfig::Obstacle(..) => "ObstaclePlugin",
                     PluginConfig::Inflation(..) => "InflationPlugin",
