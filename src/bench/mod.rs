@@ -8,6 +8,8 @@ mod costmap;
 mod cpu;
 mod mack;
 mod mapgen;
+mod people;
+mod people_timing;
 mod plan;
 mod proposals;
 #[cfg(feature = "ros1")]
@@ -20,6 +22,11 @@ pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBe
 pub use cpu::{median_wall_mean_cpu_ms, process_cpu_ms};
 pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
+pub use people::{
+    bench_people, people_goals, people_table, run_people_stack, PeopleBenchError, PeopleBenchReport, PeopleNavRow,
+    PeopleTrackRow,
+};
+pub use people_timing::{time_people, PeopleTimingRow};
 pub use plan::{
     bench_costmap_for_planning, bench_plan, expansion_bound, plan_bench_planners, plan_table, ExpansionBound,
     PlanBenchError, PlanBenchRow,

@@ -89,6 +89,27 @@ pub(crate) enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Navigation among people: today's stack and the stack with the people tracker and layer,
+    /// side by side on the same seeded goals (contacts per 100 m, success, SPL, gaps to people,
+    /// waiting); the tracker's MOTA / RMSE against the simulator's people and its time per scan
+    /// against a brute-force baseline on the same scans.
+    People {
+        /// Goals per world.
+        #[arg(long, default_value_t = 200)]
+        goals: usize,
+        /// Worlds (repeatable; default the office and the busy office).
+        #[arg(long)]
+        world: Vec<PathBuf>,
+        /// Random seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Repetitions of the timing (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// One control cycle of DWA (20x20x20) and MPC (20 steps) against a no-reuse DWA baseline.
     Control {
         /// Repetitions (the median is reported).
@@ -178,6 +199,17 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             let rows = ferrobase::bench::bench_slam(&worlds, &[1.0, 2.0], goals, seed, !json)?;
             let human = ferrobase::bench::slam_table(&rows);
             emit(json, serde_json::json!({ "rows": rows }), human);
+            Ok(())
+        }
+        BenchCommand::People { goals, world, seed, reps, json } => {
+            let worlds = if world.is_empty() {
+                vec![PathBuf::from("maps/office.world.yaml"), PathBuf::from("maps/office_busy.world.yaml")]
+            } else {
+                world
+            };
+            let paths: Vec<&Path> = worlds.iter().map(PathBuf::as_path).collect();
+            let r = ferrobase::bench::bench_people(&paths, goals, seed, reps, !json)?;
+            emit(json, serde_json::to_value(&r)?, ferrobase::bench::people_table(&r));
             Ok(())
         }
         BenchCommand::Control { reps, json } => {

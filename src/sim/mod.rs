@@ -8,6 +8,7 @@
 mod camera;
 pub mod fetch;
 mod metrics;
+mod people;
 mod picture;
 mod run;
 mod slam;
@@ -16,8 +17,9 @@ mod world;
 
 pub use camera::{camera_geometry, object_box, SceneGrid, Texture};
 pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
+pub use people::{add_people_layers, has_people_layer, near_occupied, visible_people, PeopleTracking};
 pub use picture::{render_run, render_slam};
-pub use run::{goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
+pub use run::{furnished_map, goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
 pub use slam::{align, map_quality, KeyframeRecord, Listener, SlamMetrics, SlamRunError, SlamSim};
 pub use truth::{person_at, Truth};
 pub use world::{
@@ -192,6 +194,11 @@ impl Simulator {
     /// a person walking into a stopped, turning or retreating robot is not counted here.
     pub fn moving_people_collisions(&self) -> usize {
         self.moving_people_collisions
+    }
+
+    /// The people (centre, radius) where they are now.
+    pub fn people(&self) -> Vec<(Point2, f64)> {
+        self.truth.people_at(self.time)
     }
 
     /// Metres driven so far (true).

@@ -35,6 +35,9 @@ pub enum RunError {
     /// The parameters do not describe a stack.
     #[error(transparent)]
     Stack(#[from] StackError),
+    /// The people tracker's settings.
+    #[error(transparent)]
+    People(#[from] crate::perception::people::PeopleError),
 }
 
 /// One tick of a recorded run.
@@ -110,6 +113,9 @@ pub struct NavSim {
     /// The map the stack was given: the world's map with its tables drawn in, as a map made with
     /// the furniture in place shows them (the extra obstacles and the people are not in it).
     pub stack_map: crate::map::OccupancyGrid,
+    /// The people tracker, when a costmap has a people layer: each scan's tracks go to every
+    /// layer that takes people.
+    pub people: Option<super::PeopleTracking>,
 }
 
 /// `grid` with every cell whose centre lies inside one of the world's tables marked occupied.
@@ -230,9 +236,21 @@ impl NavSim {
     /// Builds the simulator and the stack; `params` is a move_base parameter tree (move_base keys,
     /// `global_costmap`, `local_costmap`, `NavfnROS`/`GlobalPlanner`, `DWAPlannerROS`), possibly empty.
     pub fn new(world: World, seed: u64, params: &Value) -> Result<Self, RunError> {
+        let cfg = stack_config(&world, params)?;
+        Self::from_config(world, seed, &cfg)
+    }
+
+    /// [`NavSim::new`] from a stack configuration already built (e.g. by [`stack_config`], then
+    /// changed); a people layer in either costmap starts the people tracker.
+    pub fn from_config(world: World, seed: u64, cfg: &StackConfig) -> Result<Self, RunError> {
         let sim = Simulator::new(world, seed)?;
         let stack_map = furnished_map(&sim.map.grid, &sim.world);
-        let cfg = stack_config(&sim.world, params)?;
+        let people = if super::has_people_layer(cfg) {
+            let tracker_cfg = crate::perception::people::PeopleTrackerConfig::default();
+            Some(super::PeopleTracking::new(tracker_cfg, stack_map.clone())?)
+        } else {
+            None
+        };
         let Stack { mut global, mut local, executive: exec } = cfg.build(sim.kinematics.clone(), sim.limits)?;
         global.set_map(&stack_map)?;
         if cfg.local_costmap.plugins.iter().any(|p| matches!(p, PluginConfig::Static(..))) {
@@ -254,6 +272,7 @@ impl NavSim {
             driven: vec![start],
             amcl: None,
             stack_map,
+            people,
         };
         ns.global.update_map(start, 0.0)?;
         ns.local.update_map(start, 0.0)?;
@@ -272,6 +291,11 @@ impl NavSim {
     /// The sensors' last report.
     pub fn last_frame(&self) -> &SensorFrame {
         &self.frame
+    }
+
+    /// The command in force (what the last tick decided).
+    pub fn command(&self) -> Twist2 {
+        self.cmd
     }
 
     /// Simulated seconds per tick.
@@ -297,6 +321,11 @@ impl NavSim {
             // Both costmaps have a "scan" source in the default setup; others are ignored here.
             let _ = self.global.add_observation("scan", t, obs.clone());
             let _ = self.local.add_observation("scan", t, obs);
+            if let Some(tracking) = &mut self.people {
+                let people = tracking.observe(scan, p, t);
+                self.global.set_people(people, t);
+                self.local.set_people(people, t);
+            }
         }
         let (p, t) = (self.frame.pose, self.frame.time);
         let _ = self.local.update_map(p, t);
@@ -389,6 +418,18 @@ impl NavSim {
         timeout: f64,
         observe: &mut dyn FnMut(&SensorFrame, Pose2),
     ) -> GoalReport {
+        self.run_goal_watched(goal, tolerance, timeout, &mut |ns| observe(&ns.frame, ns.sim.true_pose()))
+    }
+
+    /// [`run_goal`](Self::run_goal), handing the whole simulation to `watch` after each tick
+    /// (benchmarks reading the true people, the tracker and the command).
+    pub fn run_goal_watched(
+        &mut self,
+        goal: Pose2,
+        tolerance: Option<f64>,
+        timeout: f64,
+        watch: &mut dyn FnMut(&NavSim),
+    ) -> GoalReport {
         let optimal = self.optimal_length(goal);
         let (t0, c0, d0) = (self.sim.time(), self.sim.collisions(), self.sim.travelled());
         self.driven = vec![self.sim.true_pose()];
@@ -405,7 +446,7 @@ impl NavSim {
             let out = self.tick();
             wall += start.elapsed().as_secs_f64();
             cycles += 1;
-            observe(&self.frame, self.sim.true_pose());
+            watch(self);
             if let Some(o) = out.outcome {
                 outcome = Some(o);
                 break;

@@ -19,17 +19,28 @@ pub struct Truth {
     people: Vec<PersonSpec>,
 }
 
-/// Where a person is at time `t` walking its polyline back and forth.
+/// Where a person is at time `t` walking its polyline back and forth, standing `wait_s` at each
+/// end.
 pub fn person_at(p: &PersonSpec, t: f64) -> Point2 {
     let segs: Vec<f64> = p.path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).collect();
     let total: f64 = segs.iter().sum();
     if total <= 0.0 || p.speed <= 0.0 {
         return Point2::new(p.path[0][0], p.path[0][1]);
     }
-    let mut s = (p.speed * t).rem_euclid(2.0 * total);
-    if s > total {
-        s = 2.0 * total - s;
-    }
+    let leg = total / p.speed;
+    let wait = p.wait_s;
+    // One cycle: out, wait at the far end, back, wait at the start.
+    let c = t.rem_euclid(2.0 * (leg + wait));
+    let mut s = if c < leg {
+        c * p.speed
+    } else if c < leg + wait {
+        total
+    } else if c < 2.0 * leg + wait {
+        2.0 * total - (c - wait) * p.speed
+    } else {
+        0.0
+    };
+    s = s.clamp(0.0, total);
     for (i, &len) in segs.iter().enumerate() {
         if s <= len {
             let f = if len > 0.0 { s / len } else { 0.0 };

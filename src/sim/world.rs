@@ -184,7 +184,8 @@ pub struct ObstacleSpec {
     pub polygon: Vec<[f64; 2]>,
 }
 
-/// A person walking a polyline back and forth.
+/// A person walking a polyline back and forth, blind to the robot (the worst case): where they
+/// are is a function of time alone.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PersonSpec {
@@ -195,6 +196,10 @@ pub struct PersonSpec {
     /// Body radius, metres.
     #[serde(default = "default_person_radius")]
     pub radius: f64,
+    /// Standing still at each end of the path, seconds (default: 0): a person who walks to a
+    /// doorway and stops there.
+    #[serde(default)]
+    pub wait_s: f64,
 }
 
 fn default_person_radius() -> f64 {
@@ -417,8 +422,8 @@ impl World {
             }
         }
         for (i, p) in raw.people.iter().enumerate() {
-            if p.path.len() < 2 || p.speed.is_nan() || p.speed < 0.0 {
-                return Err(invalid(format!("people[{i}]: needs two waypoints and a speed >= 0")));
+            if p.path.len() < 2 || p.speed.is_nan() || p.speed < 0.0 || !(p.wait_s >= 0.0 && p.wait_s.is_finite()) {
+                return Err(invalid(format!("people[{i}]: needs two waypoints, a speed >= 0 and wait_s >= 0")));
             }
         }
         let bad =

@@ -44,11 +44,17 @@ pub struct PeopleTrackerConfig {
     pub leg_min_width_m: f64,
     /// Two legs whose centres are closer than this are one person, metres (default: 0.6).
     pub leg_pair_distance_m: f64,
+    /// Whether a leg without a pair makes a detection (its pair hidden behind it) (default: false:
+    /// three flat returns of a box seen through a gap look like one leg).
+    pub single_legs: bool,
     /// Widest cluster taken for a torso (one arc around a person), metres (default: 0.8).
     pub torso_max_width_m: f64,
     /// A cluster counts as an arc when its middle bulges toward the sensor by at least this share
-    /// of its width (default: 0.1): walls and the sides of boxes are flat.
+    /// of its width, less 1 cm for range noise (default: 0.15): walls and the sides of boxes are flat.
     pub min_bulge: f64,
+    /// A torso-sized cluster made of two runs each this straight (metres from its chord) is a box's
+    /// corner, not a person (default: 0.02).
+    pub corner_tolerance_m: f64,
     /// Body radius assumed for a person, metres (default: 0.25).
     pub person_radius_m: f64,
     /// Standard deviation of a laser detection's position, metres (default: 0.05).
@@ -79,8 +85,10 @@ impl Default for PeopleTrackerConfig {
             leg_max_width_m: 0.25,
             leg_min_width_m: 0.03,
             leg_pair_distance_m: 0.6,
+            single_legs: false,
             torso_max_width_m: 0.8,
-            min_bulge: 0.1,
+            min_bulge: 0.15,
+            corner_tolerance_m: 0.02,
             person_radius_m: 0.25,
             detection_sigma_m: 0.05,
             accel_sigma: 1.5,

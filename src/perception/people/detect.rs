@@ -1,7 +1,7 @@
 //! One scan to person detections: returns in the tracking frame, cut into clusters where
 //! consecutive returns jump apart (or a beam has no return), each cluster classified by its width
 //! and its bulge toward the sensor — a leg (paired with a neighbour when close), a torso-sized
-//! arc, or nothing (walls and box sides are flat or too wide). Clusters on the static map are
+//! arc, or nothing (walls and box sides are flat or too wide, a box's corner is two straight runs). Clusters on the static map are
 //! dropped by the caller's predicate.
 
 use super::PeopleTrackerConfig;
@@ -40,6 +40,29 @@ impl Cluster {
         }
         self.points.iter().map(|p| nx * (p.x - a.x) + ny * (p.y - a.y)).fold(f64::NEG_INFINITY, f64::max)
     }
+
+    /// Whether the returns are two straight runs meeting at a corner (a box seen edge-on): some
+    /// split into two runs of at least three returns each leaves each run's RMS distance from its
+    /// own chord within `tol` metres (RMS, so range noise alone does not break a straight run).
+    pub fn is_corner(&self, tol: f64) -> bool {
+        let n = self.points.len();
+        let straight = |run: &[Point2]| {
+            let (p, q) = (run[0], run[run.len() - 1]);
+            let sq: f64 = run.iter().map(|r| chord_distance(p, q, *r).powi(2)).sum();
+            (sq / run.len() as f64).sqrt() <= tol
+        };
+        n >= 5 && (2..n - 2).any(|k| straight(&self.points[..=k]) && straight(&self.points[k..]))
+    }
+}
+
+/// Distance of `p` from the line through `a` and `b`.
+fn chord_distance(a: Point2, b: Point2, p: Point2) -> f64 {
+    let (cx, cy) = (b.x - a.x, b.y - a.y);
+    let len = cx.hypot(cy);
+    if len < 1e-9 {
+        return (p.x - a.x).hypot(p.y - a.y);
+    }
+    ((p.x - a.x) * cy - (p.y - a.y) * cx).abs() / len
 }
 
 /// What a detection was made from.
@@ -125,12 +148,12 @@ pub fn detect_people(
             continue;
         }
         let (w, bulge) = (c.width(), c.bulge(origin));
-        if bulge < cfg.min_bulge * w - 0.02 {
+        if bulge < cfg.min_bulge * w - 0.01 {
             continue;
         }
         if (cfg.leg_min_width_m..cfg.leg_max_width_m).contains(&w) {
             legs.push(disc_centre(&c, origin, 0.06));
-        } else if (cfg.leg_max_width_m..=cfg.torso_max_width_m).contains(&w) {
+        } else if (cfg.leg_max_width_m..=cfg.torso_max_width_m).contains(&w) && !c.is_corner(cfg.corner_tolerance_m) {
             let position = disc_centre(&c, origin, cfg.person_radius_m);
             out.push(Detection { position, sigma_m: sigma, kind: DetectionKind::Torso });
         }
@@ -153,7 +176,8 @@ pub fn detect_people(
                 let p = Point2::new((legs[i].x + legs[j].x) / 2.0, (legs[i].y + legs[j].y) / 2.0);
                 Detection { position: p, sigma_m: sigma, kind: DetectionKind::LegPair }
             }
-            None => Detection { position: legs[i], sigma_m: 2.0 * sigma, kind: DetectionKind::Leg },
+            None if cfg.single_legs => Detection { position: legs[i], sigma_m: 2.0 * sigma, kind: DetectionKind::Leg },
+            None => continue,
         };
         out.push(det);
     }
@@ -224,5 +248,28 @@ mod tests {
         assert_eq!(d[0].kind, DetectionKind::LegPair);
         assert!((d[0].position.x - 2.05).abs() < 0.06 && d[0].position.y.abs() < 0.03, "{:?}", d[0]);
         assert!(detect_people(&s, Pose2::default(), &cfg, &|p| p.x < 3.0).is_empty());
+        // One leg alone: a detection only when single legs are asked for.
+        let one = scan_of(&legs[..1], 7.0);
+        assert!(detect_people(&one, Pose2::default(), &cfg, &|_| false).is_empty());
+        let single = PeopleTrackerConfig { single_legs: true, ..cfg };
+        let d = detect_people(&one, Pose2::default(), &single, &|_| false);
+        assert_eq!(d.iter().map(|d| d.kind).collect::<Vec<_>>(), [DetectionKind::Leg]);
+    }
+
+    #[test]
+    fn a_box_corner_is_not_an_arc() {
+        // Two sides of a box, 0.3 and 0.25 m, seen across its corner; and a quarter circle.
+        let mut corner: Vec<Point2> =
+            (0..=6).map(|i| Point2::new(2.0 + 0.05 * i as f64, 0.3 - 0.05 * i as f64)).collect();
+        corner.extend((1..=5).map(|i| Point2::new(2.3 - 0.05 * i as f64, -0.05 * i as f64 * 0.8)));
+        let c = Cluster { first_beam: 0, points: corner };
+        assert!(c.is_corner(0.02));
+        let arc: Vec<Point2> = (0..=10)
+            .map(|i| {
+                let a = std::f64::consts::PI * (0.5 + i as f64 / 10.0);
+                Point2::new(2.25 + 0.25 * a.cos(), 0.25 * a.sin())
+            })
+            .collect();
+        assert!(!Cluster { first_beam: 0, points: arc }.is_corner(0.02));
     }
 }

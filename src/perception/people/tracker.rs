@@ -152,11 +152,14 @@ impl PeopleTracker {
         Track { id, x: Vector4::new(d.position.x, d.position.y, 0.0, 0.0), p, hits: 1, last_seen: stamp }
     }
 
-    /// The reported tracks (at least `min_hits` hits), as of the last update.
+    /// The reported tracks, as of the last update: at least `min_hits` hits and seen within
+    /// `keep_time_s`. A hidden track coasting longer is kept for re-association (the same id when
+    /// the person reappears where predicted) but not reported.
     pub fn people(&self) -> Vec<PersonEstimate> {
+        let now = self.last_stamp.unwrap_or(0.0);
         self.tracks
             .iter()
-            .filter(|t| t.hits >= self.cfg.min_hits)
+            .filter(|t| t.hits >= self.cfg.min_hits && now - t.last_seen <= self.cfg.keep_time_s)
             .map(|t| PersonEstimate {
                 id: t.id,
                 position: t.position(),

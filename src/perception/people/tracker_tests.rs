@@ -112,15 +112,21 @@ fn an_occluded_person_is_kept_and_a_visible_lost_one_dies() {
     let mut hidden = t.clone();
     let scan = blocked_scan();
     let view = ScanView { scan: &scan, sensor: Pose2::default(), max_range_m: 8.0 };
-    // 2 s behind something: kept (occluded_keep_time_s = 2.5), and its prediction moved on.
-    for k in 20..40 {
+    // Half a second behind something: still reported, predicted on, less sure.
+    for k in 20..25 {
         hidden.update(0.1 * k as f64, &[], Some(&view)).unwrap();
     }
     let p = hidden.people();
     assert_eq!(p.len(), 1);
     assert_eq!(p[0].id, id);
-    assert!((p[0].position.y - at(3.9).y).abs() < 0.2, "{:?}", p[0]);
-    assert!(p[0].covariance[2] > 0.05, "the covariance grows while hidden: {:?}", p[0].covariance);
+    assert!((p[0].position.y - at(2.4).y).abs() < 0.1, "{:?}", p[0]);
+    assert!(p[0].covariance[2] > 0.01, "the covariance grows while hidden: {:?}", p[0].covariance);
+    // 2 s behind it: kept (occluded_keep_time_s = 2.5) though no longer reported.
+    for k in 25..40 {
+        hidden.update(0.1 * k as f64, &[], Some(&view)).unwrap();
+    }
+    assert!(hidden.people().is_empty());
+    assert_eq!(hidden.track_count(), 1);
     // Reappearing where predicted: the same track.
     hidden.update(4.0, &[det(at(4.0).x, at(4.0).y)], Some(&view)).unwrap();
     assert_eq!(hidden.people()[0].id, id);
