@@ -120,6 +120,13 @@ pub struct MoveBaseConfig {
     /// a separate thread (zero velocity, every period until a cycle begins again); at least 1
     /// (ferrobase; default: 3).
     pub watchdog_periods: f64,
+    /// `people_patience`: while a tracked person blocks the way, no progress, a failed plan or a
+    /// failed control cycle is waiting, not failure (no recovery, no abort) for up to this long
+    /// per blocking episode, s; 0 turns it off (ferrobase; default: 30).
+    pub people_patience: f64,
+    /// `people_block_distance`: a person blocks when this close to the robot or to the next 2 m
+    /// of the plan (beyond their radius), m (ferrobase; default: 0.6).
+    pub people_block_distance: f64,
 }
 
 impl Default for MoveBaseConfig {
@@ -143,6 +150,8 @@ impl Default for MoveBaseConfig {
             escape_max_distance: 0.5,
             escape_max_time: 10.0,
             watchdog_periods: 3.0,
+            people_patience: 30.0,
+            people_block_distance: 0.6,
         }
     }
 }
@@ -207,6 +216,8 @@ impl MoveBaseConfig {
                 "escape_max_distance" => c.escape_max_distance = num(key, v)?,
                 "escape_max_time" => c.escape_max_time = num(key, v)?,
                 "watchdog_periods" => c.watchdog_periods = num(key, v)?,
+                "people_patience" => c.people_patience = num(key, v)?,
+                "people_block_distance" => c.people_block_distance = num(key, v)?,
                 "recovery_behaviors" => recovery_list = Some(v),
                 // namespaces and the plugin choices belong to the other components
                 "base_global_planner"
@@ -232,6 +243,11 @@ impl MoveBaseConfig {
         }
         if c.sensor_timeout < 0.0 {
             return Err(ParamError { key: "sensor_timeout".into(), reason: "must be ≥ 0 (0 turns it off)".into() });
+        }
+        for (key, v) in [("people_patience", c.people_patience), ("people_block_distance", c.people_block_distance)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(ParamError { key: key.into(), reason: "must be finite and ≥ 0".into() });
+            }
         }
         if c.watchdog_periods < 1.0 {
             return Err(ParamError { key: "watchdog_periods".into(), reason: "must be ≥ 1".into() });

@@ -157,6 +157,11 @@ pub struct Executive {
     /// Escape episodes (the controller's and `ferrobase/EscapeRecovery`'s) begun for the current goal.
     pub escapes_run: usize,
     cancel: CancelToken,
+    wait: super::waiting::PersonWait,
+    waiting_now: bool,
+    /// Simulated or wall seconds spent waiting for people in the current goal.
+    pub people_wait_s: f64,
+    last_tick: Option<f64>,
 }
 
 impl Executive {
@@ -197,6 +202,10 @@ impl Executive {
             recoveries_run: 0,
             escapes_run: 0,
             cancel: CancelToken::new(),
+            wait: Default::default(),
+            waiting_now: false,
+            people_wait_s: 0.0,
+            last_tick: None,
         }
     }
 
@@ -325,7 +334,37 @@ impl Executive {
         self.recovery_escape = None;
         self.last_error.clear();
         self.plan.clear();
+        self.wait.reset_episode();
+        self.people_wait_s = 0.0;
         previous
+    }
+
+    /// The tracked people (in the costmaps' frame) as of `stamp`; they replace the previous list.
+    /// While one of them blocks the way the executive waits instead of recovering (bounded by
+    /// `people_patience`).
+    pub fn set_people(&mut self, people: &[crate::geometry::PersonEstimate], stamp: f64) {
+        self.wait.set_people(people, stamp);
+    }
+
+    /// Whether the executive is waiting for a person this cycle.
+    pub fn waiting_for_people(&self) -> bool {
+        self.waiting_now
+    }
+
+    fn update_waiting(&mut self, pose: Pose2, now: f64) {
+        let dt = self.last_tick.map_or(0.0, |t| (now - t).clamp(0.0, 1.0));
+        self.last_tick = Some(now);
+        let blocked =
+            self.cfg.people_patience > 0.0 && self.wait.blocked(pose, &self.plan, now, self.cfg.people_block_distance);
+        self.waiting_now = self.wait.waiting(blocked, now, self.cfg.people_patience);
+        if self.waiting_now {
+            // Waiting is progress: no oscillation, no recovery.
+            self.last_oscillation_reset = now;
+            self.oscillation_pose = pose;
+            if !self.moving {
+                self.people_wait_s += dt;
+            }
+        }
     }
 
     /// Cancels the goal at once (zero velocity commanded); `None` if there was none.
@@ -400,6 +439,11 @@ impl Executive {
         }
         self.stale_since = None;
 
+        if matches!(self.state, NavState::Planning | NavState::Controlling) {
+            self.update_waiting(inp.pose, now);
+        } else {
+            self.waiting_now = false;
+        }
         match self.state {
             NavState::Idle => self.out(None, None, "idle"),
             NavState::Planning => match self.make_plan(inp, goal, tol) {
@@ -426,6 +470,13 @@ impl Executive {
         if blocked_by_map || matches!(e, PlanError::GoalOffMap { .. } | PlanError::NotFinite { .. }) {
             return self.finish(Outcome::Aborted(format!("Aborting on goal: {}", self.last_error)));
         }
+        if self.waiting_now {
+            // A person in the way: the planner's patience starts again once they are gone.
+            self.last_valid_plan = now;
+            self.planning_retries = 0;
+            let cmd = self.zero_once();
+            return self.out(cmd, None, format!("waiting for a person to pass ({})", self.last_error));
+        }
         self.planning_retries += 1;
         let out_of_patience = now > self.last_valid_plan + self.cfg.planner_patience
             || (self.cfg.max_planning_retries >= 0 && self.planning_retries > self.cfg.max_planning_retries);
@@ -443,7 +494,9 @@ impl Executive {
             self.last_plan_time = now;
             if let Err(e) = self.make_plan(inp, goal, tol) {
                 self.last_error = text::plan_error(&e);
-                if now > self.last_valid_plan + self.cfg.planner_patience {
+                if self.waiting_now {
+                    self.last_valid_plan = now;
+                } else if now > self.last_valid_plan + self.cfg.planner_patience {
                     let cmd = self.enter_clearing(Trigger::Planning);
                     return self.out(cmd, None, self.last_error.clone());
                 }
@@ -516,6 +569,10 @@ impl Executive {
 
     fn control_failed(&mut self, e: ControlError, now: f64) -> Output {
         self.last_error = text::control_error(&e);
+        if self.waiting_now {
+            // Blocked by a person: the controller's patience starts again once they are gone.
+            self.last_valid_control = now;
+        }
         if now > self.last_valid_control + self.cfg.controller_patience {
             let cmd = self.enter_clearing(Trigger::Controlling);
             return self.out(cmd, None, self.last_error.clone());

@@ -1,7 +1,7 @@
 //! The move_base executive: an explicit state machine (planning → controlling → clearing, ending
 //! in succeeded, aborted or preempted) driving a global planner and a local controller over two
 //! layered costmaps, with move_base's patience timers, oscillation detection and recovery
-//! behaviours. Time comes from the caller (`now` in every call), so a simulated run is
+//! behaviours, and patience with people in the way (`waiting`). Time comes from the caller (`now` in every call), so a simulated run is
 //! deterministic. `stack` reads what a move_base parameter tree means (planners, controller,
 //! costmaps) for every caller.
 
@@ -9,6 +9,7 @@ mod config;
 mod escape;
 mod executive;
 mod stack;
+mod waiting;
 
 pub use config::{AffectedMaps, MoveBaseConfig, Recovery};
 pub use escape::ESCAPE_STALL_S;

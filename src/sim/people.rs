@@ -77,8 +77,9 @@ impl PeopleTracking {
     }
 }
 
-/// The true people (index, centre) within `range` of the sensor, inside the scan's angles, whose
-/// centre the sensor has a line of sight to past the walls: what a tracker is scored against.
+/// The true people (index, centre) within `range` of the sensor, inside the scan's angles, of
+/// whom the sensor sees some part past the walls (a line of sight to the centre or to a point
+/// 0.7 radii to either side of it): what a tracker is scored against.
 pub fn visible_people(
     truth: &Truth,
     people: &[(Point2, f64)],
@@ -94,7 +95,12 @@ pub fn visible_people(
         .filter(|(_, (c, r))| {
             let d = (c.x - o.x).hypot(c.y - o.y);
             let a = crate::geometry::normalize_angle((c.y - o.y).atan2(c.x - o.x) - sensor.yaw);
-            let walls_past = truth.cast(o, (c.y - o.y).atan2(c.x - o.x), d, &[]) >= d - r;
+            let (ux, uy) = ((c.x - o.x) / d.max(1e-9), (c.y - o.y) / d.max(1e-9));
+            let walls_past = [0.0, 0.7, -0.7].iter().any(|k| {
+                let q = Point2::new(c.x - k * r * uy, c.y + k * r * ux);
+                let dq = (q.x - o.x).hypot(q.y - o.y);
+                truth.cast(o, (q.y - o.y).atan2(q.x - o.x), dq, &[]) >= dq - r
+            });
             d <= range && (angle_min..=angle_max).contains(&a) && walls_past
         })
         .map(|(i, (c, _))| (i as u64, *c))

@@ -325,6 +325,7 @@ impl NavSim {
                 let people = tracking.observe(scan, p, t);
                 self.global.set_people(people, t);
                 self.local.set_people(people, t);
+                self.exec.set_people(people, t);
             }
         }
         let (p, t) = (self.frame.pose, self.frame.time);

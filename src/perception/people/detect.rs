@@ -1,8 +1,8 @@
 //! One scan to person detections: returns in the tracking frame, cut into clusters where
 //! consecutive returns jump apart (or a beam has no return), each cluster classified by its width
 //! and its bulge toward the sensor — a leg (paired with a neighbour when close), a torso-sized
-//! arc, or nothing (walls and box sides are flat or too wide, a box's corner is two straight runs). Clusters on the static map are
-//! dropped by the caller's predicate.
+//! arc, or nothing (walls and box sides are flat or too wide, a box's corner is two straight runs). Returns on the static map
+//! (the caller's predicate) are dropped first.
 
 use super::PeopleTrackerConfig;
 use crate::geometry::{LaserScan, Point2, Pose2};
@@ -131,7 +131,7 @@ fn disc_centre(c: &Cluster, sensor: Point2, radius: f64) -> Point2 {
 }
 
 /// Person detections in one scan. `is_static(p)` says whether a point lies on the static map;
-/// a cluster most of whose returns do is not a person.
+/// such returns are dropped from their clusters (what is left of a cluster is split there).
 pub fn detect_people(
     scan: &LaserScan,
     sensor: Pose2,
@@ -142,11 +142,24 @@ pub fn detect_people(
     let sigma = cfg.detection_sigma_m;
     let mut legs: Vec<Point2> = Vec::new();
     let mut out = Vec::new();
-    for c in segment_scan(scan, sensor, cfg) {
-        let on_map = c.points.iter().filter(|p| is_static(**p)).count();
-        if 2 * on_map > c.points.len() {
-            continue;
+    // Returns on the static map are taken out first, so a person standing in a doorway is not
+    // lost in one cluster with the door's frame.
+    let clusters = segment_scan(scan, sensor, cfg).into_iter().flat_map(|c| {
+        let mut runs: Vec<Cluster> = Vec::new();
+        let mut run: Vec<Point2> = Vec::new();
+        for p in c.points.into_iter().chain(std::iter::once(Point2::new(f64::NAN, f64::NAN))) {
+            if p.x.is_finite() && !is_static(p) {
+                run.push(p);
+            } else if !run.is_empty() {
+                let points = std::mem::take(&mut run);
+                if points.len() >= cfg.min_points {
+                    runs.push(Cluster { first_beam: c.first_beam, points });
+                }
+            }
         }
+        runs
+    });
+    for c in clusters {
         let (w, bulge) = (c.width(), c.bulge(origin));
         if bulge < cfg.min_bulge * w - 0.01 {
             continue;
