@@ -65,9 +65,9 @@ fn brute_detections(scan: &LaserScan, sensor: Pose2, cfg: &PeopleTrackerConfig, 
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<Point2>> = Default::default();
-    for i in 0..pts.len() {
+    for (i, (p, _)) in pts.iter().enumerate() {
         let r = root(&mut label, i);
-        groups.entry(r).or_default().push(pts[i].0);
+        groups.entry(r).or_default().push(*p);
     }
     groups
         .values()

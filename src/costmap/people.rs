@@ -152,7 +152,7 @@ pub fn write_people(
 /// The people of `people` still alive at `now` (refreshed within `keep_time`), extrapolated there.
 fn current(cfg: &PeopleLayerConfig, people: &[PersonEstimate], stamp: f64, now: f64) -> Vec<PersonEstimate> {
     let age = now - stamp;
-    if !(age <= cfg.keep_time) {
+    if age.is_nan() || age > cfg.keep_time {
         return Vec::new();
     }
     let dt = age.max(0.0);
