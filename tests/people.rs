@@ -3,7 +3,6 @@
 
 use ferrobase::costmap::config::PeopleLayerConfig;
 use ferrobase::geometry::{Pose2, Twist2};
-use ferrobase::navigation::Outcome;
 use ferrobase::sim::*;
 use std::path::{Path, PathBuf};
 
@@ -99,5 +98,19 @@ fn the_executive_waits_for_a_person_in_a_doorway_instead_of_recovering() {
     today.sim.teleport(Pose2::new(10.0, 11.5, 0.0));
     let r = today.run_goal(goal, None, 90.0);
     assert!(r.recoveries > 0 || !r.success, "{r:?}");
-    let _ = Outcome::Succeeded;
+}
+
+#[test]
+fn a_walker_head_on_down_the_corridor_is_passed_without_contact() {
+    // The walker keeps to the line the robot starts on; the robot must step aside. (It passes
+    // 4-19 cm from them over these seeds, today's stack 3-4 cm: the controllers do not yet look
+    // ahead in time.)
+    let dir = tempfile::tempdir().unwrap();
+    let walker = "  - {path: [[27.5, 11.0], [20.0, 11.0]], speed: 0.5, radius: 0.25}";
+    for seed in 1..4 {
+        let mut ns = people_stack(office_with(dir.path(), walker), seed, true);
+        ns.sim.teleport(Pose2::new(20.5, 11.0, 0.0));
+        let r = ns.run_goal(Pose2::new(27.0, 11.0, 0.0), None, 60.0);
+        assert!(r.success && r.collisions == 0, "seed {seed}: {r:?}");
+    }
 }
