@@ -105,6 +105,12 @@ pub struct DwaConfig {
     pub goal_distance_bias: f64,
     /// `occdist_scale` (default: 0.01).
     pub occdist_scale: f64,
+    /// `people_scale`: weight of coming closer than `people_clearance` to a tracked person's
+    /// predicted position, per metre (ferrobase; default: 100).
+    pub people_scale: f64,
+    /// `people_clearance`: the gap to a person's predicted outline below which a trajectory pays,
+    /// metres (ferrobase; default: 0.3).
+    pub people_clearance: f64,
     /// `forward_point_distance`, m (default: 0.325).
     pub forward_point_distance: f64,
     /// `stop_time_buffer`, s: trajectories must be able to stop this long before a collision (default: 0.2).
@@ -128,6 +134,8 @@ impl Default for DwaConfig {
             path_distance_bias: 32.0,
             goal_distance_bias: 24.0,
             occdist_scale: 0.01,
+            people_scale: 100.0,
+            people_clearance: 0.3,
             forward_point_distance: 0.325,
             stop_time_buffer: 0.2,
             oscillation_reset_dist: 0.05,
@@ -304,6 +312,8 @@ impl DwaConfig {
                 "path_distance_bias" => c.path_distance_bias = r.num(key, v)?,
                 "goal_distance_bias" => c.goal_distance_bias = r.num(key, v)?,
                 "occdist_scale" => c.occdist_scale = r.num(key, v)?,
+                "people_scale" => c.people_scale = r.num(key, v)?,
+                "people_clearance" => c.people_clearance = r.num(key, v)?,
                 "forward_point_distance" => c.forward_point_distance = r.num(key, v)?,
                 "stop_time_buffer" => c.stop_time_buffer = r.num(key, v)?,
                 "oscillation_reset_dist" => c.oscillation_reset_dist = r.num(key, v)?,

@@ -99,6 +99,8 @@ pub struct Dwa {
     escape: Option<EscapeStep>,
     /// Samples scored in the last cycle.
     pub last_samples: usize,
+    /// Tracked people, checked at their predicted positions (`people.rs`).
+    people: Vec<crate::geometry::PersonEstimate>,
 }
 
 fn samples(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -133,6 +135,7 @@ impl Dwa {
             skip_below: 1,
             escape: None,
             last_samples: 0,
+            people: Vec::new(),
         }
     }
 
@@ -255,6 +258,10 @@ impl Dwa {
 impl Controller for Dwa {
     fn set_footprint(&mut self, footprint: Footprint) {
         self.footprint = footprint;
+    }
+
+    fn set_people(&mut self, people: &[crate::geometry::PersonEstimate]) {
+        self.people = people.iter().filter(|p| p.is_finite()).take(64).copied().collect();
     }
 
     fn set_plan(&mut self, plan: &[Pose2]) -> Result<(), ControlError> {
@@ -418,6 +425,16 @@ impl Controller for Dwa {
                         collide += 1;
                         continue;
                     }
+                    // People where they will be, at the same times as the trajectory.
+                    let r = self.footprint.circumscribed_radius();
+                    let (h, clear) = (self.cfg.sim_time, self.cfg.people_clearance);
+                    let near_people = match super::people::people_penalty(p, t, h, &self.people, r, clear) {
+                        Some(v) => v,
+                        None => {
+                            collide += 1;
+                            continue;
+                        }
+                    };
                     let (fx, fy) =
                         (pose.x + c * self.cfg.forward_point_distance, pose.y + s * self.cfg.forward_point_distance);
                     let path_end = LocalPlan::at(&self.plan.path_dist, costmap, pose.x, pose.y);
@@ -437,7 +454,8 @@ impl Controller for Dwa {
                     let score = pdist * path_end as f64
                         + gdist * goal_end as f64
                         + align
-                        + self.cfg.occdist_scale * worst as f64;
+                        + self.cfg.occdist_scale * worst as f64
+                        + self.cfg.people_scale * near_people;
                     if best.map_or(true, |(s, _)| score < s) {
                         best = Some((score, t));
                     }

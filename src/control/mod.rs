@@ -8,6 +8,7 @@ mod dwa;
 mod escape;
 mod goal;
 mod mpc;
+mod people;
 mod plan;
 mod smoother;
 
@@ -116,4 +117,7 @@ pub trait Controller {
     /// Replaces the (padded) footprint the trajectories are checked with, from the next cycle
     /// (costmap_2d's `~footprint` topic: a robot that picked up a cart).
     fn set_footprint(&mut self, footprint: Footprint);
+    /// The tracked people (the local costmap's frame, current now), whose predicted positions the
+    /// candidate trajectories are checked against; ignored by a controller that does not (MPC).
+    fn set_people(&mut self, _people: &[crate::geometry::PersonEstimate]) {}
 }

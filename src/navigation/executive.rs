@@ -344,6 +344,7 @@ impl Executive {
     /// `people_patience`).
     pub fn set_people(&mut self, people: &[crate::geometry::PersonEstimate], stamp: f64) {
         self.wait.set_people(people, stamp);
+        self.controller.set_people(people);
     }
 
     /// Whether the executive is waiting for a person this cycle.
