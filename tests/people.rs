@@ -20,7 +20,7 @@ fn office_with(dir: &Path, people: &str) -> World {
 }
 
 fn people_stack(world: World, seed: u64, people: bool) -> NavSim {
-    let mut cfg = stack_config(&world, &serde_yaml::Value::Null).unwrap();
+    let mut cfg = stack_config(&world, &ferrobase::params::Value::Null).unwrap();
     if people {
         add_people_layers(&mut cfg, &PeopleLayerConfig::default());
     }

@@ -9,7 +9,7 @@ use crate::costmap::config::PeopleLayerConfig;
 use crate::geometry::{LaserScan, PersonEstimate, Pose2};
 use crate::perception::people::MotaAccumulator;
 use crate::sim::{add_people_layers, goal_rng, stack_config, visible_people, NavSim, RunError, World, WorldError};
-use serde_yaml::Value;
+use crate::params::Value;
 use std::path::Path;
 
 /// Range within which tracking is scored, metres.

@@ -143,11 +143,11 @@ fn the_bounded_update_equals_a_brute_force_over_every_cell() {
 #[test]
 fn the_layer_loads_from_costmap_yaml_and_bad_values_are_named() {
     let yaml = "plugins:\n  - {name: people, type: 'ferrobase::PeopleLayer'}\npeople: {amplitude: 100.0, covariance: 0.3, keep_time: 1.0}\n";
-    let tree: serde_yaml::Value = serde_yaml::from_str(yaml).unwrap();
+    let tree: crate::params::Value = crate::params::from_str(yaml).unwrap();
     let cfg = crate::costmap::params::costmap_config_from_yaml(&tree, "local_costmap").unwrap();
     let PluginConfig::People(name, p) = &cfg.plugins[0] else { panic!("{:?}", cfg.plugins) };
     assert_eq!((name.as_str(), p.amplitude, p.covariance, p.keep_time, p.factor), ("people", 100.0, 0.3, 1.0, 5.0));
-    let bad: serde_yaml::Value = serde_yaml::from_str(&yaml.replace("0.3", "-1.0")).unwrap();
+    let bad: crate::params::Value = crate::params::from_str(&yaml.replace("0.3", "-1.0")).unwrap();
     let err = crate::costmap::params::costmap_config_from_yaml(&bad, "local_costmap").unwrap_err();
     assert!(err.key.ends_with("people/covariance"), "{err:?}");
     assert!(c_accepts_nan_safely());
