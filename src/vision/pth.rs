@@ -272,7 +272,7 @@ impl<'a> Unpickler<'a> {
     /// Each `PUT` and `GET` copies its value, so nested look-ups could otherwise expand a few
     /// hundred bytes exponentially, and stores under many indices quadratically.
     fn copy_budget(&self) -> usize {
-        4 * self.buf.len() + (1 << 16)
+        4 * self.buf.len() + 4096
     }
 
     fn get(&mut self, idx: u32, at: usize) -> Result<(), PthError> {
