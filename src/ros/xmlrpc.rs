@@ -948,7 +948,13 @@ pub fn parse_method_response(doc: &[u8]) -> Result<Value, XmlRpcError> {
             // Tolerant: a fault code sent as a double or a string still counts.
             let code = match v.get("faultCode") {
                 Some(Value::Int(i)) => *i,
-                Some(Value::Double(d)) => *d as i32,
+                // Only a whole number in range: `as` would saturate 1e10 to i32::MAX silently.
+                Some(Value::Double(d))
+                    if d.fract() == 0.0 && (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(d) =>
+                {
+                    *d as i32
+                }
+                Some(Value::Double(_)) => 0,
                 Some(Value::Str(s)) => s.trim().parse().unwrap_or(0),
                 _ => 0,
             };
@@ -2061,6 +2067,15 @@ mod tests {
                 assert_eq!(message, "<class 'Exception'>:method \"noSuch\" is not supported");
             }
             other => panic!("expected a fault, got {other:?}"),
+        }
+        // A fault code sent as a double counts only as a whole number in range (`as` would
+        // saturate 1e10 to i32::MAX).
+        for (double, code) in [("3.0", 3), ("1e10", 0), ("2.5", 0), ("nan", 0)] {
+            let doc = ROSMASTER_FAULT.replace("<int>1</int>", &format!("<double>{double}</double>"));
+            match parse_method_response(doc.as_bytes()) {
+                Err(XmlRpcError::Fault { code: c, .. }) => assert_eq!(c, code, "{double}"),
+                other => panic!("{double}: expected a fault, got {other:?}"),
+            }
         }
     }
 
