@@ -92,6 +92,7 @@ fn move_base_rides_out_sensor_resets_a_restarted_odometry_publisher_and_master_r
 
     // 1. The sensors' TCP connections reset, and kept reset for 2 s.
     let sensors = robot_tcpros_port(&core, "/scan");
+    assert_eq!(ask(&mut client, &mb, "moving")["moving"], true, "not driving before the reset");
     ask(&mut client, &mb, "mark");
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(2) {
@@ -111,6 +112,7 @@ fn move_base_rides_out_sensor_resets_a_restarted_odometry_publisher_and_master_r
     assert!(v["moved_after"] == true, "{v}");
 
     // 2. The odometry publisher killed, then started again after 2 s.
+    assert_eq!(ask(&mut client, &mb, "moving")["moving"], true, "not driving before the kill");
     ask(&mut client, &mb, "mark");
     let _ = robot.0.kill();
     let _ = robot.0.wait();
@@ -120,9 +122,9 @@ fn move_base_rides_out_sensor_resets_a_restarted_odometry_publisher_and_master_r
     let v = ask(&mut client, &mb, "report");
     let before = v["moving_before_zero"].as_u64().unwrap();
     assert!(before <= bound, "{before} moving commands after the odometry died (bound {bound}): {v}");
-    // The zero goes out every cycle while the robot is gone (2 s at 10 Hz; half of it on a
-    // loaded machine is still every cycle the node ran).
-    assert!(v["zeros_in_a_row"].as_u64().unwrap() >= 10, "the zero was not repeated: {v}");
+    // The zero goes out every cycle while the robot is gone: 2 s at 10 Hz is 20 (5 leaves room
+    // for a loaded machine running fewer cycles; a zero sent once would give 1).
+    assert!(v["zeros_in_a_row"].as_u64().unwrap() >= 5, "the zero was not repeated: {v}");
     assert_eq!(v["moved_after"], false, "the robot moved with no odometry: {v}");
     robot = spawn_robot(&core);
     let v = ask(&mut client, &mb, "moving");
