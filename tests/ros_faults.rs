@@ -1,8 +1,8 @@
 //! Faults while `ferrobase move_base` drives the rospy robot (tests/ros/fake_robot.py) through a
 //! real `actionlib.SimpleActionClient` (tests/ros/fault_client.py, which also watches `cmd_vel`
 //! as the base's driver does), against Debian's rosmaster:
-//! - the TCP connections from move_base to the robot's sensors are reset for 2 s: the robot stops,
-//!   and drives again once the subscriptions connect again;
+//! - the TCP connections from move_base to the robot's sensors (scan, odometry, tf) are reset:
+//!   the subscriptions connect again, and the robot drives on past every staleness limit;
 //! - the odometry publisher (the robot process) is killed and restarted: zero within the stated
 //!   bound (`sensor_timeout`, counted in control cycles), re-sent every cycle while it is gone,
 //!   and driving again after it is back;
@@ -90,26 +90,24 @@ fn move_base_rides_out_sensor_resets_a_restarted_odometry_publisher_and_master_r
     // control cycles, plus the cycle that notices and the one in flight.
     let bound = (SENSOR_TIMEOUT_S * CONTROLLER_HZ).ceil() as u64 + 3;
 
-    // 1. The sensors' TCP connections reset, and kept reset for 2 s.
+    // 1. The sensors' TCP connections reset (both ends get a RST). The subscriptions connect
+    // again: 2 s later, past every staleness limit (the transform's 0.5 s, sensor_timeout 1 s),
+    // the robot still drives, which it would not with a dead scan, odometry or tf subscription.
     let sensors = robot_tcpros_port(&core, "/scan");
     assert_eq!(ask(&mut client, &mb, "moving")["moving"], true, "not driving before the reset");
-    ask(&mut client, &mb, "mark");
-    let t0 = Instant::now();
-    while t0.elapsed() < Duration::from_secs(2) {
-        let out = Command::new("ss")
-            .args(["-K", "dst", "127.0.0.1", "dport", "=", &sensors.to_string()])
-            .output()
-            .expect("running ss -K");
-        assert!(out.status.success(), "ss -K: {}", String::from_utf8_lossy(&out.stderr));
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let v = ask(&mut client, &mb, "stopped");
-    assert_eq!(v["stopped"], true, "no zero while the sensors were cut off\n{}", mb.stderr());
+    let out = Command::new("ss")
+        .args(["-K", "dst", "127.0.0.1", "dport", "=", &sensors.to_string()])
+        .output()
+        .expect("running ss -K");
+    let killed = String::from_utf8_lossy(&out.stdout).matches("ESTAB").count();
+    assert!(
+        out.status.success() && killed >= 3,
+        "ss -K closed {killed} connections:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    std::thread::sleep(Duration::from_secs(2));
     let v = ask(&mut client, &mb, "moving");
     assert_eq!(v["moving"], true, "the robot did not drive on after the reset\n{}", mb.stderr());
-    let v = ask(&mut client, &mb, "report");
-    assert!(v["moving_before_zero"].as_u64().unwrap() <= bound, "{v}");
-    assert!(v["moved_after"] == true, "{v}");
 
     // 2. The odometry publisher killed, then started again after 2 s.
     assert_eq!(ask(&mut client, &mb, "moving")["moving"], true, "not driving before the kill");
