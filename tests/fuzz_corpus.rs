@@ -74,3 +74,26 @@ fn the_seeds_are_accepted_by_the_readers_they_are_for() {
     let cloud = PointCloud2::from_bytes(&read("ros_msgs", "01_PointCloud2")[1..]).unwrap();
     assert_eq!(ferrobase::ros::move_base::cloud_points(&cloud).unwrap().len(), 2);
 }
+
+/// Regression (issue 27): a cloud of no columns and 2³² − 1 rows made `cloud_points` loop over
+/// every row (seconds of the control loop for one message); its size arithmetic is now checked
+/// too (on 64 bits the old sum could not overflow, as `row_step ≥ width · point_step` bounds it).
+#[test]
+fn an_empty_cloud_of_billions_of_rows_is_not_walked_and_absurd_sizes_are_refused() {
+    use ferrobase::ros::msgs::sensor_msgs::{PointCloud2, PointField};
+    let field = |name: &str, offset| PointField { name: name.into(), offset, datatype: PointField::FLOAT32, count: 1 };
+    let cloud = |height, width, row_step| PointCloud2 {
+        height,
+        width,
+        row_step,
+        point_step: 12,
+        fields: vec![field("x", 0), field("y", 4), field("z", 8)],
+        data: vec![0; 36],
+        ..Default::default()
+    };
+    let points = ferrobase::ros::move_base::cloud_points;
+    assert!(points(&cloud(u32::MAX, u32::MAX / 12, u32::MAX)).is_err());
+    assert!(points(&cloud(2, u32::MAX, 0)).is_err());
+    assert_eq!(points(&cloud(u32::MAX, 0, 0)).unwrap().len(), 0);
+    assert_eq!(points(&cloud(1, 3, 36)).unwrap().len(), 3);
+}

@@ -931,7 +931,7 @@ pub fn cloud_points(c: &sm::PointCloud2) -> Result<Vec<[f32; 3]>, String> {
     if rows == 0 || cols == 0 {
         return Ok(Vec::new());
     }
-    // Checked: the header's u32 sizes multiply past usize, and must not wrap into a small need.
+    // Checked, so that no header makes the need wrap (an empty cloud is not walked row by row).
     let need = cols
         .checked_mul(step)
         .filter(|&row_bytes| row >= row_bytes)
