@@ -7,9 +7,9 @@
 use super::people_timing::{time_people, PeopleTimingRow};
 use crate::costmap::config::PeopleLayerConfig;
 use crate::geometry::{LaserScan, PersonEstimate, Pose2};
+use crate::params::Value;
 use crate::perception::people::MotaAccumulator;
 use crate::sim::{add_people_layers, goal_rng, stack_config, visible_people, NavSim, RunError, World, WorldError};
-use crate::params::Value;
 use std::path::Path;
 
 /// Range within which tracking is scored, metres.

@@ -319,7 +319,13 @@ pub fn parse_method_response(doc: &[u8]) -> Result<Value, XmlRpcError> {
             // Tolerant: a fault code sent as a double or a string still counts.
             let code = match v.get("faultCode") {
                 Some(Value::Int(i)) => *i,
-                Some(Value::Double(d)) => *d as i32,
+                // Only a whole number in range: `as` would saturate 1e10 to i32::MAX silently.
+                Some(Value::Double(d))
+                    if d.fract() == 0.0 && (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(d) =>
+                {
+                    *d as i32
+                }
+                Some(Value::Double(_)) => 0,
                 Some(Value::Str(s)) => s.trim().parse().unwrap_or(0),
                 _ => 0,
             };

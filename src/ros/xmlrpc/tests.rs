@@ -164,6 +164,15 @@ fn parses_real_rosmaster_responses() {
         }
         other => panic!("expected a fault, got {other:?}"),
     }
+    // A fault code sent as a double counts only as a whole number in range (`as` would
+    // saturate 1e10 to i32::MAX).
+    for (double, code) in [("3.0", 3), ("1e10", 0), ("2.5", 0), ("nan", 0)] {
+        let doc = ROSMASTER_FAULT.replace("<int>1</int>", &format!("<double>{double}</double>"));
+        match parse_method_response(doc.as_bytes()) {
+            Err(XmlRpcError::Fault { code: c, .. }) => assert_eq!(c, code, "{double}"),
+            other => panic!("{double}: expected a fault, got {other:?}"),
+        }
+    }
 }
 
 #[test]
