@@ -25,8 +25,11 @@ fn a_short_soak_gives_one_result_per_goal_and_a_stopped_robot_after_each() {
     for kind in ["reachable", "unreachable", "off_map", "nan", "unknown_frame", "cancelled", "preempted"] {
         assert!(r["kinds"][kind].as_u64().unwrap_or(0) >= 1, "no {kind} goal: {r}");
     }
+    // Connections come and go while goals run (XML-RPC calls, actionlib and tf links), so the
+    // counts move by a few; a leak of one thread or descriptor per goal would move them by at
+    // least the 14 goals.
     let (t, f) = (&r["threads"], &r["fds"]);
     let spread = |v: &serde_json::Value| v[1].as_u64().unwrap() - v[0].as_u64().unwrap();
-    assert!(spread(t) <= 3, "threads varied over the run: {r}");
-    assert!(spread(f) <= 4, "file descriptors varied over the run: {r}");
+    assert!(spread(t) < 8, "threads grew over the run: {r}");
+    assert!(spread(f) < 8, "file descriptors grew over the run: {r}");
 }
