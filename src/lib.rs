@@ -6,7 +6,8 @@
 //! - [`params`]: rosparam-tolerant YAML, the one parameter reader and [`params::ParamError`];
 //!   [`geometry`]: poses, points, footprints, polygons, the laser scan, the 1-D distance transform;
 //!   [`clock`]: injected time; [`total_order`]: ordered floats for queues; [`sampling`]: seeded
-//!   normal samples; [`files`]: whole-file reads with a size limit (below everything).
+//!   normal samples; [`files`]: whole-file reads with a size limit and [`sync`]: mutexes that survive
+//!   a panicking holder (both below everything).
 //! - [`map`]: occupancy grids and the map_server YAML + PGM/PNG format; [`kinematics`]: omni and
 //!   differential bases, wheel limits; [`vision`]: the CNN backbone.
 //! - [`perception`]: the RGB-D capture, depth-to-map projection, segmentation and RGB-D object
@@ -40,5 +41,6 @@ pub mod planning;
 pub mod ros;
 pub mod sampling;
 pub mod sim;
+pub mod sync;
 pub mod total_order;
 pub mod vision;

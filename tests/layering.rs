@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 /// another; `bench` and the command line (`main.rs`, `cli/`, the binary) sit on top.
 const LAYERS: &[(&str, u8)] = &[
     ("files", 0),
+    ("sync", 0),
     ("params", 1),
     ("geometry", 2),
     ("clock", 2),

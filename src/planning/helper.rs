@@ -10,6 +10,7 @@
 //! also when either panics (the panic is then resumed here), so the closures may borrow from the
 //! caller's stack as `std::thread::scope`'s do.
 
+use crate::sync::LockExt;
 use std::any::Any;
 use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
@@ -80,7 +81,7 @@ fn serve(s: &Shared) {
         if let Some(job) = job {
             // SAFETY: as above: the closure outlives this call.
             if let Err(p) = catch_unwind(AssertUnwindSafe(|| unsafe { (*job)() })) {
-                *s.panic.lock().unwrap_or_else(|e| e.into_inner()) = Some(p);
+                *s.panic.locked() = Some(p);
             }
         }
         s.done.store(seen, Release);
@@ -148,7 +149,7 @@ impl Helper {
         let job: Job = unsafe { std::mem::transmute::<&mut (dyn FnMut() + Send + '_), Job>(job) };
         let seq = s.posted.load(Relaxed) + 1;
         // A panic left by a job whose caller unwound first is not this call's.
-        s.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
+        s.panic.locked().take();
         // SAFETY: no job is outstanding (every `join` waits for its own), so the kept thread
         // does not touch the slot until it observes `seq`.
         unsafe { *s.job.get() = Some(job) };
@@ -159,7 +160,7 @@ impl Helper {
         let wait = Wait(&s, seq);
         let ra = a();
         drop(wait);
-        if let Some(p) = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        if let Some(p) = s.panic.locked().take() {
             resume_unwind(p);
         }
         // The job ran to its end without panicking, so it set `rb`.

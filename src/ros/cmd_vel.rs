@@ -17,6 +17,7 @@ use super::msgs::{geometry_msgs as gm, std_msgs};
 use super::tcpros::Publisher;
 use crate::geometry::Twist2;
 use crate::kinematics::Kinematics;
+use crate::sync::LockExt;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -54,7 +55,7 @@ struct Shared {
 
 impl Shared {
     fn lock(&self) -> MutexGuard<'_, State> {
-        self.state.lock().unwrap_or_else(|e| e.into_inner())
+        self.state.locked()
     }
 
     /// Publishes under the state lock, so the watchdog and the loop never interleave.

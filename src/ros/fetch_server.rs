@@ -29,12 +29,13 @@ use crate::navigation::{Executive, Outcome, Output};
 use crate::perception::ProposalConfig;
 use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, PlannerConfig, PotentialPlanner};
+use crate::sync::LockExt;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
+    m.locked()
 }
 
 #[derive(Default)]

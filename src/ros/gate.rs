@@ -2,6 +2,7 @@
 //! address, so that one host on the network cannot take every slot (ROS 1 has no
 //! authentication: anything on the robot's network is a peer).
 
+use crate::sync::LockExt;
 use std::collections::HashMap;
 use std::net::IpAddr;
 use std::sync::{Arc, Mutex};
@@ -48,7 +49,7 @@ impl Gate {
 
     /// Takes a slot for a connection from `ip`, if there is one.
     pub fn enter(self: &Arc<Self>, ip: IpAddr) -> Result<Pass, Full> {
-        let mut o = self.open.lock().unwrap_or_else(|e| e.into_inner());
+        let mut o = self.open.locked();
         if o.total >= self.total {
             return Err(Full::Total(self.total));
         }
@@ -63,13 +64,13 @@ impl Gate {
 
     /// Connections open now.
     pub fn open(&self) -> usize {
-        self.open.lock().unwrap_or_else(|e| e.into_inner()).total
+        self.open.locked().total
     }
 }
 
 impl Drop for Pass {
     fn drop(&mut self) {
-        let mut o = self.gate.open.lock().unwrap_or_else(|e| e.into_inner());
+        let mut o = self.gate.open.locked();
         o.total = o.total.saturating_sub(1);
         if let Some(n) = o.by_host.get_mut(&self.ip) {
             *n = n.saturating_sub(1);

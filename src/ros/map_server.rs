@@ -5,6 +5,7 @@
 use super::msgs::{geometry_msgs as gm, nav_msgs as nm, std_msgs, Time};
 use super::node::{install_signal_handlers, parse_ros_args, Node, NodeError};
 use crate::map::{load_map, save_map, MapInfo, OccupancyGrid, SaveThresholds};
+use crate::sync::LockExt;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -91,15 +92,13 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
     let meta_pub = node.advertise::<nm::MapMetaData>("map_metadata", 1, true)?;
     let current = Arc::new(Mutex::new(grid_msg(&loaded.grid, &frame, node.now())));
     {
-        let m = current.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let m = current.locked().clone();
         meta_pub.publish(&m.info);
         map_pub.publish(&m);
         eprintln!("ferrobase map_server: {yaml}: {}x{} at {} m/cell", m.info.width, m.info.height, m.info.resolution);
     }
     let c = current.clone();
-    node.advertise_service::<nm::GetMap>("static_map", move |_| {
-        Ok(nm::GetMapResponse { map: c.lock().unwrap_or_else(|e| e.into_inner()).clone() })
-    })?;
+    node.advertise_service::<nm::GetMap>("static_map", move |_| Ok(nm::GetMapResponse { map: c.locked().clone() }))?;
     let (c, mp, mt, fr, clock) =
         (current.clone(), map_pub.clone(), meta_pub.clone(), frame.clone(), node.clock().clone());
     node.advertise_service::<nm::LoadMap>("change_map", move |req| {
@@ -116,7 +115,7 @@ pub fn run(args: &[String]) -> Result<(), MapNodeError> {
                 let m = grid_msg(&l.grid, &fr, clock.now());
                 mt.publish(&m.info);
                 mp.publish(&m);
-                *c.lock().unwrap_or_else(|e| e.into_inner()) = m.clone();
+                *c.locked() = m.clone();
                 Ok(nm::LoadMapResponse { map: m, result: nm::LoadMapResponse::RESULT_SUCCESS })
             }
             Err(e) => {
@@ -157,11 +156,11 @@ pub fn save(args: &[String]) -> Result<(), MapNodeError> {
     let node = Node::init("map_saver", &ros)?;
     let got: Arc<Mutex<Option<nm::OccupancyGrid>>> = Arc::new(Mutex::new(None));
     let g = got.clone();
-    node.subscribe::<nm::OccupancyGrid>("map", move |m| *g.lock().unwrap_or_else(|e| e.into_inner()) = Some(m))?;
+    node.subscribe::<nm::OccupancyGrid>("map", move |m| *g.locked() = Some(m))?;
     let start = Instant::now();
     let timeout = 30;
     let msg = loop {
-        if let Some(m) = got.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        if let Some(m) = got.locked().take() {
             break m;
         }
         if start.elapsed() > Duration::from_secs(timeout) || node.is_shutdown() {

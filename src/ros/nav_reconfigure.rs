@@ -26,6 +26,7 @@ use crate::kinematics::{Kinematics, WheelLimits};
 use crate::navigation::{Executive, LocalPlanner, StackConfig, StackDefaults};
 use crate::params::{Mapping, Value};
 use crate::planning::PlannerKind;
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex};
 
 /// Where a server's values go.
@@ -258,7 +259,7 @@ impl NavReconfigure {
                 if l2.is_some() {
                     return Ok(());
                 }
-                let mut t = t2.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                let mut t = t2.locked().clone();
                 for (k, v) in values {
                     set_at(&mut t, &p2, k, v.to_yaml());
                 }
@@ -327,8 +328,8 @@ impl NavReconfigure {
     /// The stack's settings with every change accepted so far, when one came since the last
     /// call (an error if the tree no longer reads as a stack, which validation prevents).
     pub fn poll(&self) -> Option<Result<StackConfig, String>> {
-        let mut t = self.tree.lock().unwrap_or_else(|e| e.into_inner());
-        let mut lv = self.layer_values.lock().unwrap_or_else(|e| e.into_inner());
+        let mut t = self.tree.locked();
+        let mut lv = self.layer_values.locked();
         let mut any = false;
         for (target, s) in &self.servers {
             let Some(c) = s.take_change() else { continue };

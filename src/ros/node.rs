@@ -7,6 +7,7 @@ use super::slave::{SlaveHandler, SlaveServer};
 use super::tcpros::{advertise_service, subscribe_to, Dispatch, Listener, Publisher, SubStats, TcprosError};
 use super::time::RosClock;
 use super::xmlrpc::{self, Value};
+use crate::sync::LockExt;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Weak};
@@ -150,7 +151,7 @@ impl SlaveHandler for Handler {
             .into_iter()
             .map(|c| (c.id, c.peer, c.direction, "TCPROS".to_string(), c.topic, c.connected))
             .collect();
-        let subs = n.subs.lock().unwrap_or_else(|e| e.into_inner());
+        let subs = n.subs.locked();
         let mut id = 100_000;
         for (topic, s) in subs.iter() {
             for (uri, stop) in &s.connected {
@@ -163,13 +164,13 @@ impl SlaveHandler for Handler {
 
     fn subscriptions(&self) -> Vec<(String, String)> {
         let Some(n) = self.0.upgrade() else { return Vec::new() };
-        let subs = n.subs.lock().unwrap_or_else(|e| e.into_inner());
+        let subs = n.subs.locked();
         subs.iter().map(|(t, s)| (t.clone(), s.ty.to_string())).collect()
     }
 
     fn publications(&self) -> Vec<(String, String)> {
         let Some(n) = self.0.upgrade() else { return Vec::new() };
-        let regs = n.registrations.lock().unwrap_or_else(|e| e.into_inner());
+        let regs = n.registrations.locked();
         regs.iter()
             .filter_map(|r| match r {
                 Registration::Publisher(t, ty) => Some((t.clone(), ty.to_string())),
@@ -247,7 +248,7 @@ impl Node {
         let handler: Arc<dyn SlaveHandler> = Arc::new(Handler(Arc::downgrade(&node)));
         let slave = SlaveServer::start("0.0.0.0:0", &host, &master_uri, handler)
             .map_err(|source| TcprosError::Io { context: "starting the slave API".into(), source })?;
-        *node.slave.lock().unwrap_or_else(|e| e.into_inner()) = Some(slave);
+        *node.slave.locked() = Some(slave);
         for (k, v) in &args.params {
             let key = format!("{}/{k}", node.name);
             node.master.set_param(&key, &super::master::from_yaml(v)).map_err(|e| NodeError::Master(e.to_string()))?;
@@ -274,7 +275,7 @@ impl Node {
 
     /// The slave API URI.
     pub fn uri(&self) -> String {
-        self.slave.lock().unwrap_or_else(|e| e.into_inner()).as_ref().map(|s| s.uri()).unwrap_or_default()
+        self.slave.locked().as_ref().map(|s| s.uri()).unwrap_or_default()
     }
 
     /// The master client.
@@ -298,7 +299,7 @@ impl Node {
         let t = self.resolve(topic);
         let p = Publisher::<M>::new(&self.dispatch, &t, queue, latch);
         self.master.register_publisher(&t, M::TYPE, &self.uri()).map_err(|e| NodeError::Master(e.to_string()))?;
-        self.registrations.lock().unwrap_or_else(|e| e.into_inner()).push(Registration::Publisher(t, M::TYPE));
+        self.registrations.locked().push(Registration::Publisher(t, M::TYPE));
         Ok(p)
     }
 
@@ -323,7 +324,7 @@ impl Node {
                     let r = request_topic(&uri, &caller, &topic)
                         .and_then(|(host, port)| subscribe_to::<M>((&host, port), &caller, &topic, &st, &stop, &*cb));
                     if let Err(e) = r {
-                        *st.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+                        *st.last_error.locked() = Some(e.to_string());
                     }
                     if st.received.load(Ordering::Relaxed) != received {
                         wait = RECONNECT_FIRST; // the link worked: start the back-off again
@@ -333,7 +334,7 @@ impl Node {
                 }
                 // Forget the connection (if it is still this one) so a later publisherUpdate connects.
                 if let Some(n) = weak.upgrade() {
-                    if let Some(s) = n.subs.lock().unwrap_or_else(|e| e.into_inner()).get_mut(&topic) {
+                    if let Some(s) = n.subs.locked().get_mut(&topic) {
                         if s.connected.get(&uri).is_some_and(|f| Arc::ptr_eq(f, &stop)) {
                             s.connected.remove(&uri);
                         }
@@ -350,7 +351,7 @@ impl Node {
             .insert(t.clone(), SubEntry { ty: M::TYPE, connected: BTreeMap::new(), connect, stats: stats.clone() });
         let pubs =
             self.master.register_subscriber(&t, M::TYPE, &self.uri()).map_err(|e| NodeError::Master(e.to_string()))?;
-        self.registrations.lock().unwrap_or_else(|e| e.into_inner()).push(Registration::Subscriber(t.clone(), M::TYPE));
+        self.registrations.locked().push(Registration::Subscriber(t.clone(), M::TYPE));
         self.update_publishers(&t, pubs, true);
         Ok(stats)
     }
@@ -358,7 +359,7 @@ impl Node {
     /// Connects to the publishers of `topic` not connected yet; with `drop_missing`, also closes
     /// the links to publishers not in the list (a `publisherUpdate` is the whole list).
     fn update_publishers(&self, topic: &str, publishers: Vec<String>, drop_missing: bool) {
-        let mut subs = self.subs.lock().unwrap_or_else(|e| e.into_inner());
+        let mut subs = self.subs.locked();
         let Some(s) = subs.get_mut(topic) else { return };
         let me = self.uri();
         let mut want = BTreeSet::new();
@@ -394,7 +395,7 @@ impl Node {
 
     /// Statistics of a subscription.
     pub fn sub_stats(&self, topic: &str) -> Option<Arc<SubStats>> {
-        self.subs.lock().unwrap_or_else(|e| e.into_inner()).get(&self.resolve(topic)).map(|s| s.stats.clone())
+        self.subs.locked().get(&self.resolve(topic)).map(|s| s.stats.clone())
     }
 
     /// Advertises a service.
@@ -407,7 +408,7 @@ impl Node {
         advertise_service::<S>(&self.dispatch, &n, handler);
         let api = format!("rosrpc://{}:{}", self.host, self.listener.port);
         self.master.register_service(&n, &api, &self.uri()).map_err(|e| NodeError::Master(e.to_string()))?;
-        self.registrations.lock().unwrap_or_else(|e| e.into_inner()).push(Registration::Service(n));
+        self.registrations.locked().push(Registration::Service(n));
         Ok(())
     }
 
@@ -424,7 +425,7 @@ impl Node {
     pub fn shutdown(&self) {
         self.shutdown.store(true, Ordering::Relaxed);
         let uri = self.uri();
-        let regs = self.registrations.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let regs = self.registrations.locked().clone();
         for r in regs {
             let _ = match r {
                 Registration::Publisher(t, _) => self.master.unregister_publisher(&t, &uri).map(|_| ()),
@@ -435,7 +436,7 @@ impl Node {
                 }
             };
         }
-        for s in self.subs.lock().unwrap_or_else(|e| e.into_inner()).values() {
+        for s in self.subs.locked().values() {
             for stop in s.connected.values() {
                 stop.store(true, Ordering::Relaxed);
             }
@@ -475,7 +476,7 @@ impl Node {
 
     fn reregister(&self) {
         let uri = self.uri();
-        let regs = self.registrations.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let regs = self.registrations.locked().clone();
         for r in regs {
             match r {
                 Registration::Publisher(t, ty) => {
@@ -545,7 +546,7 @@ pub fn listen_tf(node: &Arc<Node>, tf: &Arc<Mutex<super::tf::TfBuffer>>) -> Resu
         node.subscribe::<super::msgs::tf2_msgs::TFMessage>(topic, move |m| {
             // The receiver's ROS time: with simulated time, a jump back clears the buffer.
             let now = clock.has_time().then(|| clock.now_secs());
-            let mut b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            let mut b = tf.locked();
             for t in m.transforms {
                 let tr = &t.transform;
                 let st = super::tf::StampedTransform {

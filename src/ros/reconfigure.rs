@@ -23,6 +23,7 @@ use super::master::from_yaml;
 use super::msgs::dynamic_reconfigure as dr;
 use super::node::{Node, NodeError};
 use super::tcpros::Publisher;
+use crate::sync::LockExt;
 use serde::Deserialize;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -404,7 +405,7 @@ struct Shared {
 
 impl Shared {
     fn lock(&self) -> MutexGuard<'_, State> {
-        self.state.lock().unwrap_or_else(|e| e.into_inner())
+        self.state.locked()
     }
 
     fn named(&self, values: &[ParamValue]) -> Vec<(String, ParamValue)> {

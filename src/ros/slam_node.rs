@@ -13,6 +13,7 @@ use super::tf::TfBuffer;
 use crate::geometry::{LaserScan, Pose2};
 use crate::mapping::{LogOddsModel, MappingError, Slam, SlamConfig, Update};
 use crate::params::Value;
+use crate::sync::LockExt;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -183,7 +184,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
     listen_tf(node, &tf)?;
     let q = queue.clone();
     node.subscribe::<super::msgs::sensor_msgs::LaserScan>("scan", move |m| {
-        let mut q = q.lock().unwrap_or_else(|e| e.into_inner());
+        let mut q = q.locked();
         q.push_back(m);
         // a mapper that falls behind drops the oldest scans, not the newest
         while q.len() > 50 {
@@ -192,11 +193,9 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
     })?;
     let latest: Arc<Mutex<Option<nm::OccupancyGrid>>> = Arc::default();
     let l = latest.clone();
-    node.advertise_service::<nm::GetMap>("dynamic_map", move |_| {
-        match l.lock().unwrap_or_else(|e| e.into_inner()).clone() {
-            Some(map) => Ok(nm::GetMapResponse { map }),
-            None => Err("no map yet".into()),
-        }
+    node.advertise_service::<nm::GetMap>("dynamic_map", move |_| match l.locked().clone() {
+        Some(map) => Ok(nm::GetMapResponse { map }),
+        None => Err("no map yet".into()),
     })?;
     let map_pub = node.advertise::<nm::OccupancyGrid>("map", 1, true)?;
     let meta_pub = node.advertise::<nm::MapMetaData>("map_metadata", 1, true)?;
@@ -220,7 +219,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
     };
     eprintln!("ferrobase slam_gmapping: {} up, waiting for scans", node.name);
     while !node.is_shutdown() {
-        let next = queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front();
+        let next = queue.locked().pop_front();
         if let Some(scan) = next {
             let stamp = scan.header.stamp.to_secs_f64();
             let frame = scan.header.frame_id.trim_start_matches('/').to_string();
@@ -232,7 +231,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
                 _ => {}
             }
             let (odom, laser) = {
-                let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+                let b = tf.locked();
                 (
                     b.lookup_with_tolerance(&cfg.odom_frame, &cfg.base_frame, Some(stamp), 0.1),
                     b.lookup_with_tolerance(&cfg.base_frame, &frame, Some(stamp), 0.1),
@@ -279,7 +278,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
             meta_pub.publish(&msg.info);
             map_pub.publish(&msg);
             entropy_pub.publish(&std_msgs::Float64 { data: entropy });
-            *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(msg);
+            *latest.locked() = Some(msg);
         }
         if cfg.transform_publish_period > 0.0
             && laser_frame.is_some()

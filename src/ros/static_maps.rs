@@ -10,6 +10,7 @@ use super::node::{Node, NodeError};
 use crate::costmap::{LayeredCostmap, MapReception, MapUpdate};
 use crate::geometry::Pose2;
 use crate::map::{MapInfo, OccupancyGrid};
+use crate::sync::LockExt;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
@@ -102,12 +103,12 @@ impl StaticMaps {
         for t in &topics {
             let p = t.pending.clone();
             node.subscribe::<nm::OccupancyGrid>(&t.name, move |m| {
-                p.lock().unwrap_or_else(|e| e.into_inner()).map = Some(m);
+                p.locked().map = Some(m);
             })?;
             if t.readers.iter().any(|r| r.updates) {
                 let p = t.pending.clone();
                 node.subscribe::<map_msgs::OccupancyGridUpdate>(&format!("{}_updates", t.name), move |u| {
-                    let mut p = p.lock().unwrap_or_else(|e| e.into_inner());
+                    let mut p = p.locked();
                     if p.updates.len() >= MAX_PENDING_UPDATES {
                         p.updates.pop_front();
                         p.dropped += 1;
@@ -135,8 +136,7 @@ impl StaticMaps {
     pub fn apply(&self, global: &mut LayeredCostmap, local: &mut LayeredCostmap) -> bool {
         let mut took_map = false;
         for t in &self.topics {
-            let Pending { map, updates, dropped } =
-                std::mem::take(&mut *t.pending.lock().unwrap_or_else(|e| e.into_inner()));
+            let Pending { map, updates, dropped } = std::mem::take(&mut *t.pending.locked());
             if dropped > 0 {
                 eprintln!(
                     "ferrobase move_base: {}_updates: {dropped} updates dropped (more than {MAX_PENDING_UPDATES} in one cycle)",

@@ -4,6 +4,7 @@
 
 use super::message::RosMessage;
 use super::tcpros::{io_err, keepalive, read_step, Header, TcprosError, HANDSHAKE_TIMEOUT, MAX_FRAME};
+use crate::sync::LockExt;
 use std::io::{Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -139,7 +140,7 @@ pub fn subscribe_to<M: RosMessage>(
                 if k.is_power_of_two() {
                     eprintln!("ferrobase: {text}");
                 }
-                *stats.last_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(text);
+                *stats.last_error.locked() = Some(text);
             }
         }
     }

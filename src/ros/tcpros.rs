@@ -19,6 +19,7 @@ use super::gate::{Gate, Pass};
 use super::message::{RosMessage, RosService};
 pub use super::subscriber::{max_frame_for, subscribe_to, SubStats, MAX_INBOUND_BYTES};
 use super::wire::WireError;
+use crate::sync::LockExt;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{Read, Write};
 use std::net::{IpAddr, Shutdown, TcpListener, TcpStream, ToSocketAddrs};
@@ -343,10 +344,10 @@ impl Dispatch {
 
     /// Outbound connections of every topic.
     pub fn connections(&self) -> Vec<ConnectionInfo> {
-        let topics = self.topics.lock().unwrap_or_else(|e| e.into_inner());
+        let topics = self.topics.locked();
         let mut out = Vec::new();
         for p in topics.values() {
-            for s in p.subs.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+            for s in p.subs.locked().iter() {
                 out.push(ConnectionInfo {
                     id: s.id as i32,
                     peer: s.caller_id.clone(),
@@ -373,7 +374,7 @@ impl Dispatch {
 
     /// Whether this node publishes `topic`.
     pub fn publishes(&self, topic: &str) -> bool {
-        self.topics.lock().unwrap_or_else(|e| e.into_inner()).contains_key(topic)
+        self.topics.locked().contains_key(topic)
     }
 
     /// Connections open now: in their handshake, and served.
@@ -398,13 +399,13 @@ impl Dispatch {
             }
         };
         if let Some(topic) = h.get("topic") {
-            let p = self.topics.lock().unwrap_or_else(|e| e.into_inner()).get(topic).cloned();
+            let p = self.topics.locked().get(topic).cloned();
             match p {
                 Some(p) => p.add_subscriber(self, s, &h),
                 None => refuse(&mut s, &format!("{} does not publish {topic}", self.caller_id)),
             }
         } else if let Some(service) = h.get("service") {
-            let sv = self.services.lock().unwrap_or_else(|e| e.into_inner()).get(service).cloned();
+            let sv = self.services.locked().get(service).cloned();
             match sv {
                 Some(sv) => sv.serve(self, s, &h),
                 None => refuse(&mut s, &format!("{} does not provide {service}", self.caller_id)),
@@ -509,7 +510,7 @@ impl SubQueue {
     }
 
     fn lock(&self) -> MutexGuard<'_, QueueState> {
-        self.state.lock().unwrap_or_else(|e| e.into_inner())
+        self.state.locked()
     }
 
     /// Queues `m`; returns how many older messages were dropped to make room (0 or 1), or
@@ -624,12 +625,12 @@ impl PublisherShared {
         let queue = Arc::new(SubQueue::new(self.queue));
         let alive = Arc::new(AtomicBool::new(true));
         if self.latch {
-            if let Some(m) = self.last.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            if let Some(m) = self.last.locked().clone() {
                 let _ = queue.push(m);
             }
         }
         let caller = h.get("callerid").unwrap_or("unknown").to_string();
-        self.subs.lock().unwrap_or_else(|e| e.into_inner()).push(SubConn {
+        self.subs.locked().push(SubConn {
             id: d.next_id(),
             caller_id: caller,
             queue: queue.clone(),
@@ -677,7 +678,7 @@ impl<M: RosMessage> Publisher<M> {
             subs: Mutex::new(Vec::new()),
             dropped: AtomicU64::new(0),
         });
-        d.topics.lock().unwrap_or_else(|e| e.into_inner()).insert(topic.into(), shared.clone());
+        d.topics.locked().insert(topic.into(), shared.clone());
         Self { shared, _m: std::marker::PhantomData }
     }
 
@@ -695,9 +696,9 @@ impl<M: RosMessage> Publisher<M> {
     /// Sends pre-serialised bytes.
     pub fn publish_bytes(&self, bytes: Arc<Vec<u8>>) -> usize {
         if self.shared.latch {
-            *self.shared.last.lock().unwrap_or_else(|e| e.into_inner()) = Some(bytes.clone());
+            *self.shared.last.locked() = Some(bytes.clone());
         }
-        let mut subs = self.shared.subs.lock().unwrap_or_else(|e| e.into_inner());
+        let mut subs = self.shared.subs.locked();
         subs.retain(|s| s.alive.load(Ordering::Relaxed));
         let mut n = 0;
         for s in subs.iter() {
@@ -717,8 +718,7 @@ impl<M: RosMessage> Publisher<M> {
     /// exits, so its last message (a zero velocity) leaves the process.
     pub fn flush(&self, timeout: Duration) -> bool {
         let deadline = Instant::now() + timeout;
-        let queues: Vec<Arc<SubQueue>> =
-            self.shared.subs.lock().unwrap_or_else(|e| e.into_inner()).iter().map(|s| s.queue.clone()).collect();
+        let queues: Vec<Arc<SubQueue>> = self.shared.subs.locked().iter().map(|s| s.queue.clone()).collect();
         queues.iter().all(|q| q.drain(deadline))
     }
 
@@ -803,7 +803,7 @@ pub fn advertise_service<S: RosService>(
         resp_type: S::Response::TYPE,
         handler: Box::new(f),
     });
-    d.services.lock().unwrap_or_else(|e| e.into_inner()).insert(name.into(), shared);
+    d.services.locked().insert(name.into(), shared);
 }
 
 /// Calls a service at a `rosrpc://host:port` URI.

@@ -16,6 +16,7 @@
 //! except by a counted jump.
 
 use super::msgs::Time;
+use crate::sync::LockExt;
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -67,7 +68,7 @@ impl RosClock {
     }
 
     fn lock(&self) -> MutexGuard<'_, SimState> {
-        self.state.lock().unwrap_or_else(|e| e.into_inner())
+        self.state.locked()
     }
 
     /// Whether this is simulated time.

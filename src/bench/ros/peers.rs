@@ -2,6 +2,7 @@
 //! tests start), and the rospy children.
 
 use super::*;
+use crate::sync::LockExt;
 
 // ---------------------------------------------------------------------------------------------
 // The master and the rospy children
@@ -185,7 +186,7 @@ impl PyChild {
                     if n == 0 {
                         break;
                     }
-                    let mut b = buf.lock().unwrap_or_else(|e| e.into_inner());
+                    let mut b = buf.locked();
                     b.push_str(&String::from_utf8_lossy(&chunk[..n]));
                     if b.len() > 16_000 {
                         let cut = b.len() - 8_000;
@@ -204,7 +205,7 @@ impl PyChild {
             Ok(Some(s)) => format!("exited ({s})"),
             _ => "still running".into(),
         };
-        let err = self.stderr.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let err = self.stderr.locked().clone();
         let hint = if err.contains("ModuleNotFoundError") || err.contains("ImportError") {
             "\n(rospy or a message package is missing: run scripts/setup.sh)"
         } else {

@@ -1,6 +1,7 @@
 //! One run of the benchmark: the master, the nodes and children, each phase.
 
 use super::*;
+use crate::sync::LockExt;
 
 // ---------------------------------------------------------------------------------------------
 // The run
@@ -134,9 +135,7 @@ pub(super) fn run(
         [&cmd_f, &cmd_p].iter().map(|t| (t.to_string(), Arc::default())).collect();
     for (topic, a) in &arrivals {
         let a = a.clone();
-        sub_node
-            .0
-            .subscribe(topic, move |_: gm::Twist| a.lock().unwrap_or_else(|e| e.into_inner()).push(Instant::now()))?;
+        sub_node.0.subscribe(topic, move |_: gm::Twist| a.locked().push(Instant::now()))?;
     }
 
     log("starting the rospy subscriber and publisher");
@@ -219,7 +218,7 @@ pub(super) fn run(
     });
     let sent_p = sent_of(&answer?, "paced cmd")?;
     std::thread::sleep(Duration::from_millis(500));
-    let take = |t: &str| std::mem::take(&mut *arrivals[t].lock().unwrap_or_else(|e| e.into_inner()));
+    let take = |t: &str| std::mem::take(&mut *arrivals[t].locked());
     let jf = jitter_stats("ferrobase (move_base loop)", "ferrobase", sent_f, cfg.cmd_hz, &take(&cmd_f))?;
     let jp = jitter_stats("rospy (rospy.Rate)", "ferrobase", sent_p, cfg.cmd_hz, &take(&cmd_p))?;
     let js = jitter_stats("bare sleep loop, no ROS", "none", nc, cfg.cmd_hz, &wakeups)?;

@@ -2,6 +2,7 @@
 //! paced publishing loops.
 
 use super::*;
+use crate::sync::LockExt;
 
 // ---------------------------------------------------------------------------------------------
 // The messages
@@ -94,11 +95,11 @@ pub(in crate::bench) struct Inbox(Mutex<BTreeMap<String, Vec<Receipt>>>);
 
 impl Inbox {
     pub(super) fn push(&self, r: Receipt) {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).entry(r.topic.clone()).or_default().push(r);
+        self.0.locked().entry(r.topic.clone()).or_default().push(r);
     }
 
     pub(super) fn take(&self, topic: &str, frame: &str) -> Vec<Receipt> {
-        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let mut m = self.0.locked();
         let v = m.entry(topic.to_string()).or_default();
         let (mine, rest): (Vec<_>, Vec<_>) = std::mem::take(v).into_iter().partition(|r| r.frame == frame);
         *v = rest;
@@ -106,7 +107,7 @@ impl Inbox {
     }
 
     pub(super) fn count(&self, topic: &str, frame: &str) -> usize {
-        let m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let m = self.0.locked();
         m.get(topic).map_or(0, |v| v.iter().filter(|r| r.frame == frame).count())
     }
 

@@ -17,6 +17,7 @@ use crate::geometry::Pose2;
 use crate::localization::{Amcl, AmclConfig};
 use crate::map::OccupancyGrid;
 use crate::params::Value;
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -171,7 +172,7 @@ impl AmclNode {
         let ns = &self.ns;
         let stamp = scan.header.stamp.to_secs_f64();
         let (odom, laser) = {
-            let b = self.tf.lock().unwrap_or_else(|e| e.into_inner());
+            let b = self.tf.locked();
             let odom = b.lookup_with_tolerance(&ns.odom_frame, &ns.base_frame, Some(stamp), ns.tolerance);
             let laser = b.lookup_with_tolerance(&ns.base_frame, &scan.header.frame_id, Some(stamp), ns.tolerance);
             (odom, laser)

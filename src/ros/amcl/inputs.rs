@@ -4,6 +4,7 @@
 use super::super::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, std_srvs};
 use super::super::node::{Node, NodeError};
 use super::super::tcpros::call_service;
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The latest of each input since the last step.
@@ -22,7 +23,7 @@ pub(super) struct Inbox {
 pub(super) type SharedInbox = Arc<Mutex<Inbox>>;
 
 fn lock(ib: &SharedInbox) -> MutexGuard<'_, Inbox> {
-    ib.lock().unwrap_or_else(|e| e.into_inner())
+    ib.locked()
 }
 
 impl Inbox {

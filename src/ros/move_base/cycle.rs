@@ -22,6 +22,7 @@ use crate::geometry::{Pose2, Twist2};
 use crate::navigation::{Executive, Inputs, Outcome, Output, Stack, StackConfig, StackDefaults};
 use crate::params::Value;
 use crate::planning::PotentialPlanner;
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -200,7 +201,7 @@ impl MoveBase {
         let done = apply(&self.current, &new, &mut run);
         let mb = &new.move_base;
         self.out.cmd.set_period(Duration::from_secs_f64(1.0 / mb.controller_frequency.max(0.1)), mb.watchdog_periods);
-        *self.shared.planner.lock().unwrap_or_else(|e| e.into_inner()) = PotentialPlanner::new(new.planner.clone());
+        *self.shared.planner.locked() = PotentialPlanner::new(new.planner.clone());
         if !done.is_empty() {
             eprintln!("ferrobase {}: reconfigured: {}", self.node.name, done.join("; "));
         }
@@ -211,7 +212,7 @@ impl MoveBase {
     /// staleness), or why there is none.
     fn robot_pose(&mut self, now: f64) -> Result<(Pose2, f64), String> {
         let (g, b) = (&self.global_frame, &self.base_frame);
-        let tf = self.tf.lock().unwrap_or_else(|e| e.into_inner());
+        let tf = self.tf.locked();
         let tol = self.current.global_costmap.transform_tolerance;
         let iso = tf.lookup_with_tolerance(g, b, None, tol).map_err(|e| format!("no transform {g} → {b}: {e}"))?;
         let t = iso.translation.vector;
@@ -259,7 +260,7 @@ impl MoveBase {
         if self.map_received && (elapsed - self.last_global >= period || self.last_global < 0.0) {
             let _ = self.global.update_map(pose, now);
             self.last_global = elapsed;
-            *self.shared.costmap.lock().unwrap_or_else(|e| e.into_inner()) = Some(self.global.master().clone());
+            *self.shared.costmap.locked() = Some(self.global.master().clone());
         }
     }
 
@@ -344,7 +345,7 @@ impl MoveBase {
             return Timeline::Continued;
         }
         self.jumps = jumps;
-        self.tf.lock().unwrap_or_else(|e| e.into_inner()).clear();
+        self.tf.locked().clear();
         self.fresh = Freshness::new(self.current.move_base.sensor_timeout, &self.freshness_sources);
         self.last_global = -1.0;
         self.out.restart_timers();

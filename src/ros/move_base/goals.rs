@@ -8,6 +8,7 @@ use super::cycle::MoveBase;
 use super::inbox::Inbox;
 use crate::geometry::{Pose2, Twist2};
 use crate::navigation::Outcome;
+use crate::sync::LockExt;
 use nalgebra::Point3;
 
 impl MoveBase {
@@ -85,7 +86,7 @@ impl MoveBase {
         if frame.is_empty() || frame == gframe {
             return Ok(g);
         }
-        let tf = self.tf.lock().unwrap_or_else(|e| e.into_inner());
+        let tf = self.tf.locked();
         let tol = self.current.global_costmap.transform_tolerance;
         match tf.lookup_with_tolerance(gframe, frame, None, tol) {
             Ok(iso) => {

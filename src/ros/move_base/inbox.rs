@@ -11,6 +11,7 @@ use super::setup::footprint_topic;
 use crate::costmap::config::DataType;
 use crate::geometry::Twist2;
 use crate::params::Value;
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex};
 
 /// Goals and cancels an inbox holds between two control cycles, at most.
@@ -52,7 +53,7 @@ impl Inbox {
     /// Empties the shared inbox for one cycle; the odometry stays (it is the latest state, not
     /// a queue).
     pub fn take(shared: &SharedInbox) -> Inbox {
-        let mut i = shared.lock().unwrap_or_else(|e| e.into_inner());
+        let mut i = shared.locked();
         let ib = std::mem::take(&mut *i);
         (i.twist, i.odom_stamp, i.odom_arrival) = (ib.twist, ib.odom_stamp, ib.odom_arrival);
         ib
@@ -112,7 +113,7 @@ impl Inbox {
 }
 
 fn lock(ib: &SharedInbox) -> std::sync::MutexGuard<'_, Inbox> {
-    ib.lock().unwrap_or_else(|e| e.into_inner())
+    ib.locked()
 }
 
 /// Subscribes everything move_base reads into one inbox: `odom`, each observation source, each

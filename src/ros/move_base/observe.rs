@@ -10,6 +10,7 @@ use crate::costmap::observation::{LaserScan as CmScan, Observation, SensorPose};
 use crate::costmap::LayeredCostmap;
 use crate::geometry::{Footprint, Point2};
 use crate::navigation::Executive;
+use crate::sync::LockExt;
 use nalgebra::{Isometry3, Point3};
 use std::sync::Mutex;
 
@@ -65,7 +66,7 @@ impl Sink<'_> {
     /// costmap_2d's message filter drops it).
     fn sensor_pose(&mut self, source: &str, header_frame: &str, stamp: f64) -> Option<Isometry3<f64>> {
         let frame = self.sensor_frame(source, header_frame);
-        let tf = self.tf.lock().unwrap_or_else(|e| e.into_inner());
+        let tf = self.tf.locked();
         tf.lookup_with_tolerance(self.frame, &frame, Some(stamp), self.tolerance).ok()
     }
 

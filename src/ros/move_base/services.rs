@@ -9,6 +9,7 @@ use super::outputs::path_msg;
 use crate::costmap::Costmap;
 use crate::geometry::Pose2;
 use crate::planning::{CancelToken, GlobalPlanner, PotentialPlanner};
+use crate::sync::LockExt;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -37,10 +38,9 @@ pub(super) fn advertise(
     let (costmap, planner, tf) = (shared.costmap.clone(), shared.planner.clone(), tf.clone());
     let (gf, bf, clock) = (global_frame.to_string(), base_frame.to_string(), node.clock().clone());
     node.advertise_service::<nm::GetPlan>("~make_plan", move |req| {
-        let c =
-            costmap.lock().unwrap_or_else(|e| e.into_inner()).clone().ok_or("no costmap yet (waiting for the map)")?;
+        let c = costmap.locked().clone().ok_or("no costmap yet (waiting for the map)")?;
         let start = if req.start.header.frame_id.is_empty() {
-            let b = tf.lock().unwrap_or_else(|e| e.into_inner());
+            let b = tf.locked();
             let (x, y, yaw) = b.lookup_2d(&gf, &bf, None).map_err(|e| e.to_string())?;
             Pose2::new(x, y, yaw)
         } else {
@@ -50,7 +50,7 @@ pub(super) fn advertise(
         let g = &req.goal.pose;
         let goal = Pose2::new(g.position.x, g.position.y, g.orientation.yaw());
         let tol = if req.tolerance.is_finite() && req.tolerance > 0.0 { Some(req.tolerance as f64) } else { None };
-        let mut p = planner.lock().unwrap_or_else(|e| e.into_inner());
+        let mut p = planner.locked();
         let stamp = clock.now();
         // A caller cannot hold the planner (and the service thread) for longer than this (wall
         // time: a service call must answer even while simulated time stands still).
@@ -67,7 +67,7 @@ pub(super) fn advertise(
     })?;
     let ib = inbox.clone();
     node.advertise_service::<std_srvs::Empty>("~clear_costmaps", move |_req| {
-        ib.lock().unwrap_or_else(|e| e.into_inner()).clear = true;
+        ib.locked().clear = true;
         Ok(std_srvs::EmptyResponse {})
     })?;
     Ok(())
