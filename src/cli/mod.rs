@@ -136,3 +136,13 @@ pub(crate) fn emit(json: bool, value: serde_json::Value, human: String) {
         println!("{human}");
     }
 }
+
+/// Writes `records` to `path` as JSON lines (one object per line), the `--record` format.
+pub(crate) fn write_json_lines<T: serde::Serialize>(path: &std::path::Path, records: &[T]) -> Result<()> {
+    let mut out = String::new();
+    for r in records {
+        out.push_str(&serde_json::to_string(r)?);
+        out.push('\n');
+    }
+    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
+}

@@ -187,12 +187,7 @@ pub(crate) fn sim(a: &SimArgs) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let (Some(path), Some(rec)) = (&a.record, &ns.record) {
-        let mut out = String::new();
-        for r in rec {
-            out.push_str(&serde_json::to_string(r)?);
-            out.push('\n');
-        }
-        std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
+        super::write_json_lines(path, rec)?;
     }
     let human = format!(
         "{} goals: success {:.0} %, {} collisions, SPL {:.3}, {:.2} recoveries per goal, {:.0}x real time, controller cycle {:.2} ms",

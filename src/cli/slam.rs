@@ -119,12 +119,7 @@ pub(crate) fn run(a: &SlamArgs) -> Result<()> {
         write_picture(&s, p)?;
     }
     if let (Some(path), Some(rec)) = (&a.record, &s.record) {
-        let mut out = String::new();
-        for r in rec {
-            out.push_str(&serde_json::to_string(r)?);
-            out.push('\n');
-        }
-        std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
+        super::write_json_lines(path, rec)?;
     }
     let human = format!(
         "{} keyframes, {} loops closed ({} false, {} refused); ATE RMSE {:.3} m; known cells agree {:.1} %, walls within a cell of the truth {:.1} %; {:.0}x real time; map {} and {}",

@@ -276,10 +276,7 @@ impl RosFetchEnv {
         let at_stamp = tf.lookup_with_tolerance(&self.p.gframe, base, Some(stamp), self.p.tf_tolerance).ok();
         drop(tf);
         let robot_pose = match at_stamp {
-            Some(iso) => {
-                let (_, _, yaw) = iso.rotation.euler_angles();
-                Pose2::new(iso.translation.x, iso.translation.y, yaw)
-            }
+            Some(iso) => super::tf::planar(&iso),
             None => self.pose(),
         };
         Ok(RgbdCapture {

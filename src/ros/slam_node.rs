@@ -9,8 +9,8 @@
 use super::map_server::grid_msg;
 use super::msgs::{geometry_msgs as gm, nav_msgs as nm, std_msgs, tf2_msgs, Time};
 use super::node::{install_signal_handlers, listen_tf, parse_ros_args, Node, NodeError};
-use super::tf::TfBuffer;
-use crate::geometry::{LaserScan, Pose2};
+use super::tf::{planar, TfBuffer};
+use crate::geometry::LaserScan;
 use crate::mapping::{LogOddsModel, MappingError, Slam, SlamConfig, Update};
 use crate::params::Value;
 use crate::sync::LockExt;
@@ -157,11 +157,6 @@ pub fn gmapping_params(p: &Value) -> Result<GmappingParams, MappingError> {
     })
 }
 
-fn to2(iso: nalgebra::Isometry3<f64>) -> Pose2 {
-    let t = iso.translation.vector;
-    Pose2::new(t.x, t.y, iso.rotation.euler_angles().2)
-}
-
 /// Runs the node until shutdown.
 pub fn run(args: &[String]) -> Result<(), SlamNodeError> {
     let ros = parse_ros_args(args);
@@ -238,7 +233,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
                 )
             };
             let (odom, laser) = match (odom, laser) {
-                (Ok(o), Ok(l)) => (to2(o), to2(l)),
+                (Ok(o), Ok(l)) => (planar(&o), planar(&l)),
                 (Err(e), _) => {
                     warn(format!("no tf {} → {} at {stamp:.3}: {e}", cfg.odom_frame, cfg.base_frame));
                     continue;
@@ -252,13 +247,7 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
                 slam.set_laser_pose(laser);
                 laser_frame = Some(frame);
             }
-            let ls = LaserScan {
-                angle_min: scan.angle_min,
-                angle_increment: scan.angle_increment,
-                range_min: scan.range_min,
-                range_max: scan.range_max,
-                ranges: scan.ranges,
-            };
+            let ls = LaserScan::from(scan);
             match slam.add_scan(stamp, odom, &ls) {
                 Ok(Update::Keyframe { .. }) => new_keyframes = true,
                 Ok(Update::Skipped) => {}

@@ -249,6 +249,13 @@ fn strip_slash(frame: &str) -> &str {
     frame.strip_prefix('/').unwrap_or(frame)
 }
 
+/// A looked-up transform reduced to the plane: its x, y and the yaw of its rotation's Euler
+/// angles (what the nodes drive and localise on).
+pub fn planar(iso: &Isometry3<f64>) -> crate::geometry::Pose2 {
+    let t = iso.translation.vector;
+    crate::geometry::Pose2::new(t.x, t.y, iso.rotation.euler_angles().2)
+}
+
 /// tf2's `getYaw`: the yaw of a quaternion, with its handling of the pitch = ±90° singularity.
 fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
     let (x, y, z, w) = (q.i, q.j, q.k, q.w);

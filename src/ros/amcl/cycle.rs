@@ -6,7 +6,7 @@ use super::super::map_server::grid_of;
 use super::super::msgs::sensor_msgs as sm;
 use super::super::node::{listen_tf, Node};
 use super::super::reconfigure::{ConfigSpec, ReconfigureServer};
-use super::super::tf::TfBuffer;
+use super::super::tf::{planar, TfBuffer};
 use super::initial_pose::initial_pose_of;
 use super::inputs::{self, Inbox, SharedInbox};
 use super::outputs::{self, Outputs};
@@ -178,18 +178,9 @@ impl AmclNode {
             (odom, laser)
         };
         let (Ok(odom), Ok(laser)) = (odom, laser) else { return };
-        let to2 = |iso: nalgebra::Isometry3<f64>| {
-            let t = iso.translation.vector;
-            Pose2::new(t.x, t.y, iso.rotation.euler_angles().2)
-        };
-        let (odom, laser) = (to2(odom), to2(laser));
-        let ls = LaserScan {
-            angle_min: scan.angle_min,
-            angle_increment: scan.angle_increment,
-            range_min: scan.range_min,
-            range_max: scan.range_max,
-            ranges: scan.ranges,
-        };
+        let (odom, laser) = (planar(&odom), planar(&laser));
+        let scan_stamp = scan.header.stamp;
+        let ls = LaserScan::from(scan);
         let updated = a.on_scan(&ls, laser, odom);
         if let Some(e) = a.pose(odom) {
             self.map_to_odom = Some(e.pose.compose(&odom.inverse()));
@@ -198,7 +189,7 @@ impl AmclNode {
                 outputs::save_pose(&self.node, &e);
             }
             if updated {
-                self.out.estimate(&e, a.particles(), ns, scan.header.stamp, self.node.clock().now());
+                self.out.estimate(&e, a.particles(), ns, scan_stamp, self.node.clock().now());
             }
         }
         if let (true, Some(t)) = (ns.tf_broadcast, self.map_to_odom) {

@@ -9,7 +9,7 @@ use super::super::msgs::move_base_msgs as mbm;
 use super::super::nav_reconfigure::{apply, NavReconfigure, Running};
 use super::super::node::{listen_tf, Node};
 use super::super::static_maps::StaticMaps;
-use super::super::tf::TfBuffer;
+use super::super::tf::{planar, TfBuffer};
 use super::super::time::Wait;
 use super::inbox::{self, Inbox, SharedInbox};
 use super::observe::{self, Sink};
@@ -215,11 +215,9 @@ impl MoveBase {
         let tf = self.tf.locked();
         let tol = self.current.global_costmap.transform_tolerance;
         let iso = tf.lookup_with_tolerance(g, b, None, tol).map_err(|e| format!("no transform {g} → {b}: {e}"))?;
-        let t = iso.translation.vector;
-        let (_, _, yaw) = iso.rotation.euler_angles();
         let latest = tf.latest_common_time(g, b).ok().flatten();
         self.fresh.pose_seen(latest, self.node.clock().steady());
-        Ok((Pose2::new(t.x, t.y, yaw), latest.unwrap_or(now)))
+        Ok((planar(&iso), latest.unwrap_or(now)))
     }
 
     /// The inbox's readings, clear request and footprints into the costmaps.

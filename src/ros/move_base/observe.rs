@@ -76,13 +76,7 @@ impl Sink<'_> {
         let Some(iso) = self.sensor_pose(source, &scan.header.frame_id, stamp) else { return };
         let t = iso.translation.vector;
         let (_, _, yaw) = iso.rotation.euler_angles();
-        let cs = CmScan {
-            angle_min: scan.angle_min,
-            angle_increment: scan.angle_increment,
-            range_min: scan.range_min,
-            range_max: scan.range_max,
-            ranges: scan.ranges,
-        };
+        let cs = CmScan::from(scan);
         let sp = SensorPose { x: t.x, y: t.y, z: t.z, yaw };
         for cm in self.costmaps.iter_mut() {
             if let Some(cfg) = cm.source_config(source) {

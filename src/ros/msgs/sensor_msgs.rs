@@ -156,3 +156,17 @@ message! {
         pub roi: RegionOfInterest,
     }
 }
+
+impl From<LaserScan> for crate::geometry::LaserScan {
+    /// The planar scan the costmaps, amcl and the mapper take (the header and intensities stay
+    /// with the message).
+    fn from(m: LaserScan) -> Self {
+        crate::geometry::LaserScan {
+            angle_min: m.angle_min,
+            angle_increment: m.angle_increment,
+            range_min: m.range_min,
+            range_max: m.range_max,
+            ranges: m.ranges,
+        }
+    }
+}
