@@ -99,6 +99,8 @@ pub enum PluginConfig {
     Inflation(String, InflationLayerConfig),
     /// `ferrobase::PeopleLayer` (social_navigation_layers' `ProxemicLayer` parameters).
     People(String, PeopleLayerConfig),
+    /// `ferrobase::LearnedLayer` (hazards a learned traversability model sees).
+    Learned(String, LearnedLayerConfig),
 }
 
 impl PluginConfig {
@@ -108,7 +110,8 @@ impl PluginConfig {
             PluginConfig::Static(n, _)
             | PluginConfig::Obstacle(n, _)
             | PluginConfig::Inflation(n, _)
-            | PluginConfig::People(n, _) => n,
+            | PluginConfig::People(n, _)
+            | PluginConfig::Learned(n, _) => n,
         }
     }
 }
@@ -210,6 +213,59 @@ impl Default for PeopleLayerConfig {
             keep_time: 0.75,
             prediction_time: 1.5,
             mark_footprint: true,
+        }
+    }
+}
+
+/// `ferrobase::LearnedLayer` parameters. The layer only raises costs: a cell whose fused hazard
+/// probability reaches `lethal_probability` is lethal, one between `cost_probability` and that is
+/// costed linearly up to `max_cost`; a likely slow zone (rug, cable, wet floor) costs `slow_cost`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnedLayerConfig {
+    /// `enabled` (default: true).
+    pub enabled: bool,
+    /// `model`: the traversability model file, relative to the working directory (default:
+    /// "data/learned/traversability.json", the model shipped with ferrobase).
+    pub model: String,
+    /// `lethal_probability`: fused hazard probability at which a cell is lethal (default: 0.6).
+    pub lethal_probability: f64,
+    /// `cost_probability`: hazard probability below which a cell gets no cost (default: 0.35).
+    pub cost_probability: f64,
+    /// `max_cost`: the cost just below `lethal_probability`, 1..=252 (default: 200).
+    pub max_cost: u8,
+    /// `slow_probability`: slow-zone probability at which `slow_cost` applies (default: 0.5).
+    pub slow_probability: f64,
+    /// `slow_cost`: the cost of a likely slow zone, 0..=252 (default: 60; 0 = none).
+    pub slow_cost: u8,
+    /// `observation_weight`: how much one frame moves a cell's belief, in (0, 1] of its log-odds
+    /// (default: 0.6; frames of one scene are not independent).
+    pub observation_weight: f64,
+    /// `max_range`: cells farther than this from the camera are not taken, metres (default: 4.0).
+    pub max_range: f64,
+    /// `forget_time`: a cell not seen for this long is forgotten, seconds (default: 0 = kept, up
+    /// to `max_cells`).
+    pub forget_time: f64,
+    /// `max_cells`: the most cells the layer remembers; the longest unseen go first (default: 400000).
+    pub max_cells: usize,
+    /// `camera_rate`: frames per second the model is run on (default: 2.0).
+    pub camera_rate: f64,
+}
+
+impl Default for LearnedLayerConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            model: "data/learned/traversability.json".into(),
+            lethal_probability: 0.6,
+            cost_probability: 0.35,
+            max_cost: 200,
+            slow_probability: 0.5,
+            slow_cost: 60,
+            observation_weight: 0.6,
+            max_range: 4.0,
+            forget_time: 0.0,
+            max_cells: 400_000,
+            camera_rate: 2.0,
         }
     }
 }

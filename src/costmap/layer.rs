@@ -3,6 +3,7 @@
 //! window those bounds cover.
 
 use super::config::{ObservationSourceConfig, PluginConfig, StaticLayerConfig};
+use super::learned::TraversabilityObservation;
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Window};
@@ -116,6 +117,14 @@ pub trait Layer: Send {
     /// The people tracked as of `stamp` seconds (they replace the previous list: a person left out
     /// is gone); ignored by a layer that takes none.
     fn set_people(&mut self, _people: &[PersonEstimate], _stamp: f64) {}
+
+    /// Whether the layer takes learned traversability ([`Layer::add_traversability`]).
+    fn takes_traversability(&self) -> bool {
+        false
+    }
+
+    /// One camera frame's bird's-eye traversability; ignored by a layer that takes none.
+    fn add_traversability(&mut self, _obs: &TraversabilityObservation) {}
 
     /// New settings at run time (dynamic_reconfigure), applied as costmap_2d's layer callbacks
     /// apply their `.cfg`'s parameters; `false` when `cfg` is not for this kind of layer.

@@ -6,7 +6,7 @@ use super::cost::{FREE_SPACE, NO_INFORMATION};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{
-    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, ObstacleLayer, PeopleLayer, StaticLayer,
+    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, LearnedLayer, ObstacleLayer, PeopleLayer, StaticLayer,
     UpdateContext, Window,
 };
 use crate::geometry::{Footprint, Pose2};
@@ -54,6 +54,7 @@ impl LayeredCostmap {
                 PluginConfig::Obstacle(n, c) => Box::new(ObstacleLayer::new(n, c.clone())),
                 PluginConfig::Inflation(n, c) => Box::new(InflationLayer::new(n, c.clone())),
                 PluginConfig::People(n, c) => Box::new(PeopleLayer::new(n, c.clone())),
+                PluginConfig::Learned(n, c) => Box::new(LearnedLayer::new(n, c.clone())),
             };
             lc.add_layer(layer);
         }
@@ -104,6 +105,21 @@ impl LayeredCostmap {
             any = true;
         }
         any
+    }
+
+    /// Hands one camera frame's traversability to every layer that takes it; `false` when none does.
+    pub fn add_traversability(&mut self, obs: &super::TraversabilityObservation) -> bool {
+        let mut any = false;
+        for l in self.layers.iter_mut().filter(|l| l.takes_traversability()) {
+            l.add_traversability(obs);
+            any = true;
+        }
+        any
+    }
+
+    /// Whether a layer takes learned traversability.
+    pub fn takes_traversability(&self) -> bool {
+        self.layers.iter().any(|l| l.takes_traversability())
     }
 
     /// The layers' names, in order.

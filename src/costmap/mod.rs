@@ -1,6 +1,6 @@
 //! The layered costmap, costmap_2d-compatible: a master `u8` grid (0 free, 253 inscribed,
 //! 254 lethal, 255 unknown) rebuilt each cycle by an ordered list of layers — static, obstacle,
-//! inflation, people — through the two-pass bounds/costs protocol, with a rolling-window mode for local
+//! inflation, people, learned — through the two-pass bounds/costs protocol, with a rolling-window mode for local
 //! maps and parameters read from costmap_2d YAML.
 
 mod bounds;
@@ -10,6 +10,7 @@ mod grid;
 mod inflation;
 mod layer;
 mod layered;
+mod learned;
 pub mod observation;
 mod obstacle;
 pub mod params;
@@ -23,6 +24,7 @@ pub use grid::{Costmap, GridGeometry, MAX_COSTMAP_CELLS};
 pub use inflation::{compute_cost, InflationLayer, WINDOW_PASS_MAX_CELLS};
 pub use layer::{Layer, UpdateContext};
 pub use layered::LayeredCostmap;
+pub use learned::{LearnedLayer, TraversabilityCell, TraversabilityObservation};
 pub use obstacle::{fill_convex_polygon, line_cells, raytrace_line, ObstacleLayer};
 pub use people::{person_cost, write_people, PeopleLayer, MAX_LAYER_PEOPLE};
 pub use render::{render_png, render_rgb};

@@ -7,6 +7,7 @@
 //! and wrong types errors naming the full key.
 
 use super::config::*;
+use super::MAX_COSTMAP_CELLS;
 use crate::geometry::Footprint;
 use crate::params::{Param, Tree, Value, PARENT};
 
@@ -119,11 +120,12 @@ pub fn costmap_config_in(tree: &Value, ns: &str, parent: Option<&Value>) -> Resu
                     "ferrobase::PeopleLayer" | "social_navigation_layers::ProxemicLayer" => {
                         PluginConfig::People(name.clone(), people_layer(&p, &name)?)
                     }
+                    "ferrobase::LearnedLayer" => PluginConfig::Learned(name.clone(), learned_layer(&p, &name)?),
                     other => {
                         return Err(ParamError {
                             key: format!("{k}[{i}].type"),
                             reason: format!(
-                                "layer type {other:?} is not available (costmap_2d::StaticLayer, ObstacleLayer, VoxelLayer, InflationLayer, ferrobase::PeopleLayer are)"
+                                "layer type {other:?} is not available (costmap_2d::StaticLayer, ObstacleLayer, VoxelLayer, InflationLayer, ferrobase::PeopleLayer, ferrobase::LearnedLayer are)"
                             ),
                         })
                     }
@@ -276,6 +278,58 @@ fn people_layer(p: &Tree<'_>, name: &str) -> Result<PeopleLayerConfig, ParamErro
         ("factor", cfg.factor >= 0.0, "must be >= 0"),
         ("keep_time", cfg.keep_time >= 0.0, "must be >= 0"),
         ("prediction_time", (0.0..=10.0).contains(&cfg.prediction_time), "must be in [0, 10]"),
+    ];
+    for (key, ok, reason) in checks {
+        if !ok {
+            return Err(ParamError { key: p.full(&[name, key]), reason: reason.into() });
+        }
+    }
+    Ok(cfg)
+}
+
+fn learned_layer(p: &Tree<'_>, name: &str) -> Result<LearnedLayerConfig, ParamError> {
+    let d = LearnedLayerConfig::default();
+    let k = |key| vec![vec![name, key]];
+    let cost = |key, default: u8| -> Result<u8, ParamError> {
+        let v = p.i64(&k(key), i64::from(default))?;
+        u8::try_from(v)
+            .ok()
+            .filter(|c| *c <= 252)
+            .ok_or_else(|| ParamError { key: p.full(&[name, key]), reason: format!("{v} is not a cost in 0..=252") })
+    };
+    let cfg = LearnedLayerConfig {
+        enabled: p.bool(&k("enabled"), d.enabled)?,
+        model: p.string(&k("model"), &d.model)?,
+        lethal_probability: p.f64(&k("lethal_probability"), d.lethal_probability)?,
+        cost_probability: p.f64(&k("cost_probability"), d.cost_probability)?,
+        max_cost: cost("max_cost", d.max_cost)?,
+        slow_probability: p.f64(&k("slow_probability"), d.slow_probability)?,
+        slow_cost: cost("slow_cost", d.slow_cost)?,
+        observation_weight: p.f64(&k("observation_weight"), d.observation_weight)?,
+        max_range: p.f64(&k("max_range"), d.max_range)?,
+        forget_time: p.f64(&k("forget_time"), d.forget_time)?,
+        max_cells: {
+            let v = p.i64(&k("max_cells"), d.max_cells as i64)?;
+            usize::try_from(v).ok().filter(|&n| n >= 1 && n as u64 <= MAX_COSTMAP_CELLS).ok_or_else(|| ParamError {
+                key: p.full(&[name, "max_cells"]),
+                reason: format!("{v} is not in 1..={MAX_COSTMAP_CELLS}"),
+            })?
+        },
+        camera_rate: p.f64(&k("camera_rate"), d.camera_rate)?,
+    };
+    let checks = [
+        ("lethal_probability", cfg.lethal_probability > 0.0 && cfg.lethal_probability <= 1.0, "must be in (0, 1]"),
+        (
+            "cost_probability",
+            cfg.cost_probability >= 0.0 && cfg.cost_probability <= cfg.lethal_probability,
+            "must be in [0, lethal_probability]",
+        ),
+        ("max_cost", cfg.max_cost >= 1, "must be >= 1"),
+        ("slow_probability", cfg.slow_probability > 0.0 && cfg.slow_probability <= 1.0, "must be in (0, 1]"),
+        ("observation_weight", cfg.observation_weight > 0.0 && cfg.observation_weight <= 1.0, "must be in (0, 1]"),
+        ("max_range", cfg.max_range > 0.0 && cfg.max_range <= 20.0, "must be in (0, 20]"),
+        ("forget_time", cfg.forget_time >= 0.0 && cfg.forget_time.is_finite(), "must be >= 0"),
+        ("camera_rate", cfg.camera_rate > 0.0 && cfg.camera_rate <= 60.0, "must be in (0, 60]"),
     ];
     for (key, ok, reason) in checks {
         if !ok {

@@ -72,6 +72,7 @@ fn layer_with(cfg: &PluginConfig, values: &[(String, ParamValue)]) -> PluginConf
             (PluginConfig::Inflation(_, c), "cost_scaling_factor", ParamValue::Double(f)) => c.cost_scaling_factor = *f,
             (PluginConfig::Inflation(_, c), "inflate_unknown", ParamValue::Bool(b)) => c.inflate_unknown = *b,
             (PluginConfig::People(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
+            (PluginConfig::Learned(_, c), "enabled", ParamValue::Bool(b)) => c.enabled = *b,
             _ => {} // the voxel column keys: the voxel layer runs as a 2D obstacle layer
         }
     }
@@ -197,6 +198,7 @@ fn layer_initial(p: &PluginConfig) -> Value {
     match p {
         PluginConfig::Static(_, c) => put("enabled", c.enabled.into()),
         PluginConfig::People(_, c) => put("enabled", c.enabled.into()),
+        PluginConfig::Learned(_, c) => put("enabled", c.enabled.into()),
         PluginConfig::Obstacle(_, c) => {
             put("enabled", c.enabled.into());
             put("footprint_clearing_enabled", c.footprint_clearing_enabled.into());
@@ -308,7 +310,7 @@ impl NavReconfigure {
             for p in &c.plugins {
                 let voxel = types.iter().any(|(n, t)| n == p.name() && t.contains("VoxelLayer"));
                 let cfg = match p {
-                    PluginConfig::Static(..) | PluginConfig::People(..) => "GenericPlugin",
+                    PluginConfig::Static(..) | PluginConfig::People(..) | PluginConfig::Learned(..) => "GenericPlugin",
                     PluginConfig::Obstacle(..) if voxel => "VoxelPlugin",
                     PluginConfig::Obstacle(..) => "ObstaclePlugin",
                     PluginConfig::Inflation(..) => "InflationPlugin",
