@@ -204,7 +204,7 @@ fn layer_value(cfg: &CostmapConfig, layer: &str, key: &str) -> String {
                 "cost_scaling_factor" => out.push(i.cost_scaling_factor.to_string()),
                 _ => {}
             },
-            PluginConfig::People(..) => {}
+            PluginConfig::People(..) | PluginConfig::Learned(..) => {}
         }
     }
     assert_eq!(out.len(), 1, "{key}: {out:?}");

@@ -3,11 +3,10 @@
 //! window those bounds cover.
 
 use super::config::{ObservationSourceConfig, PluginConfig, StaticLayerConfig};
-use super::learned::TraversabilityObservation;
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{Bounds, Costmap, CostmapError, GridGeometry, Window};
-use crate::geometry::{Footprint, PersonEstimate, Point2, Pose2};
+use crate::geometry::{Footprint, PersonEstimate, Point2, Pose2, TraversabilityObservation};
 use crate::map::OccupancyGrid;
 
 /// What a layer may read during an update cycle.

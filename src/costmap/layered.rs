@@ -6,8 +6,8 @@ use super::cost::{FREE_SPACE, NO_INFORMATION};
 use super::observation::Observation;
 use super::static_layer::{MapReception, MapUpdate};
 use super::{
-    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, LearnedLayer, ObstacleLayer, PeopleLayer, StaticLayer,
-    UpdateContext, Window,
+    Bounds, Costmap, CostmapError, GridGeometry, InflationLayer, Layer, LearnedLayer, ObstacleLayer, PeopleLayer,
+    StaticLayer, UpdateContext, Window,
 };
 use crate::geometry::{Footprint, Pose2};
 use crate::map::OccupancyGrid;

@@ -3,6 +3,7 @@ use crate::costmap::config::{CostmapConfig, FootprintSpec, InflationLayerConfig,
 use crate::costmap::params::costmap_config_from_yaml;
 use crate::costmap::LayeredCostmap;
 use crate::geometry::Pose2;
+use crate::geometry::TraversabilityCell;
 
 fn obs(stamp: f64, cells: &[(f64, f64, f32, f32)]) -> TraversabilityObservation {
     TraversabilityObservation {
@@ -147,8 +148,13 @@ fn memory_is_bounded_forget_time_forgets_and_bad_cells_are_skipped() {
     assert!(layer.belief_at(3.0, 3.0).is_none() && layer.belief_at(30.0, 0.0).is_none());
     let ctx_fp = [Point2::new(50.0, 50.0), Point2::new(50.1, 50.0), Point2::new(50.0, 50.1)];
     let geo = GridGeometry { size_x: 10, size_y: 10, resolution: 0.05, origin_x: 0.0, origin_y: 0.0 };
-    let ctx =
-        UpdateContext { robot: Pose2::new(50.0, 50.0, 0.0), footprint: &ctx_fp, rolling_window: false, master: geo, now: 10.0 };
+    let ctx = UpdateContext {
+        robot: Pose2::new(50.0, 50.0, 0.0),
+        footprint: &ctx_fp,
+        rolling_window: false,
+        master: geo,
+        now: 10.0,
+    };
     layer.update_bounds(&ctx, &mut Bounds::empty());
     assert_eq!(layer.remembered(), 0, "cells unseen for 9 s kept with forget_time 5 s");
 }

@@ -19,12 +19,13 @@ mod render;
 mod static_layer;
 mod wavefront;
 
+pub use crate::geometry::{TraversabilityCell, TraversabilityObservation};
 pub use bounds::{Bounds, Window};
 pub use grid::{Costmap, GridGeometry, MAX_COSTMAP_CELLS};
 pub use inflation::{compute_cost, InflationLayer, WINDOW_PASS_MAX_CELLS};
 pub use layer::{Layer, UpdateContext};
 pub use layered::LayeredCostmap;
-pub use learned::{LearnedLayer, TraversabilityCell, TraversabilityObservation};
+pub use learned::LearnedLayer;
 pub use obstacle::{fill_convex_polygon, line_cells, raytrace_line, ObstacleLayer};
 pub use people::{person_cost, write_people, PeopleLayer, MAX_LAYER_PEOPLE};
 pub use render::{render_png, render_rgb};

@@ -20,6 +20,9 @@ pub use scan::LaserScan;
 mod person;
 pub use person::PersonEstimate;
 
+mod traversability;
+pub use traversability::{TraversabilityCell, TraversabilityObservation};
+
 /// A point in the plane, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Point2 {

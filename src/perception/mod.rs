@@ -3,7 +3,8 @@
 //! box (`segment`), and object proposals from RGB-D (`proposals`: support planes fitted to the depth
 //! cloud, clusters of points standing on them, each a colour-image box with its 3-D centroid and
 //! extent), and people tracking from the 2D laser (`people`: clusters, leg / torso classification,
-//! a constant-velocity tracker). Nothing here knows about robots' missions or ROS.
+//! a constant-velocity tracker), and learned traversability (`traversability`: per-cell CNN and
+//! depth features, a trained ensemble head, projection to the map for the learned costmap layer). Nothing here knows about robots' missions or ROS.
 
 mod capture;
 pub mod people;
@@ -11,6 +12,7 @@ mod planes;
 pub mod projection;
 mod proposals;
 pub mod segment;
+pub mod traversability;
 
 pub use capture::RgbdCapture;
 pub use planes::{fit_supports, Plane, PlaneConfig};

@@ -242,6 +242,32 @@ impl EfficientNetLite0 {
         self.head.forward(&x)
     }
 
+    /// The outputs of blocks `taps` (indices into the 16 MBConv blocks, ascending) of a
+    /// preprocessed input; the network stops after the last tap. Block 4 ends stride 8 (40
+    /// channels), block 10 stride 16 (112), block 14 stride 32 (192).
+    pub fn block_outputs(&self, x: &FeatureMap, taps: &[usize]) -> Vec<FeatureMap> {
+        let mut out = Vec::with_capacity(taps.len());
+        let Some(&last) = taps.iter().max() else { return out };
+        let mut x = self.stem.forward(x);
+        for (i, b) in self.blocks.iter().enumerate().take(last + 1) {
+            let inp = if b.skip { Some(x.clone()) } else { None };
+            let e = match &b.expand {
+                Some(e) => e.forward(&x),
+                None => x,
+            };
+            let d = b.dw.forward(&e, self.threads);
+            let mut y = b.project.forward(&d);
+            if let Some(inp) = inp {
+                y.data.iter_mut().zip(&inp.data).for_each(|(a, b)| *a += b);
+            }
+            x = y;
+            if taps.contains(&i) {
+                out.push(x.clone());
+            }
+        }
+        out
+    }
+
     /// ImageNet logits from a pooled feature vector.
     pub fn logits_of_pooled(&self, pooled: &[f32]) -> Vec<f32> {
         let mut out = vec![0.0; NUM_CLASSES];
