@@ -29,6 +29,7 @@ pub mod fetch;
 pub mod files;
 pub mod geometry;
 pub mod kinematics;
+pub mod learn;
 pub mod localization;
 pub mod mack;
 pub mod map;

@@ -28,6 +28,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("navigation", 6),
     ("fetch", 6),
     ("sim", 7),
+    ("learn", 8),
     ("ros", 8),
     ("bench", 9),
 ];
