@@ -132,7 +132,12 @@ pub(crate) fn run_goals(
                 r.escapes
             );
         }
+        let fell = r.reason == ferrobase::sim::FELL;
         reports.push(r);
+        if fell {
+            // The episode is over: the remaining goals are not run.
+            break;
+        }
     }
     let _ = static_before;
     let sim_s = ns.sim.time() - t0;
@@ -151,7 +156,28 @@ pub(crate) fn run_goals(
         "sim_speedup": sim_s / wall.elapsed().as_secs_f64().max(1e-9),
         "mean_cycle_ms": reports.iter().map(|r| r.mean_cycle_ms).sum::<f64>() / n,
     });
+    let mut summary = summary;
+    if !ns.sim.world.hazards.is_empty() {
+        summary["hazards"] = hazard_summary(&reports);
+    }
     Ok((summary, reports, ns))
+}
+
+/// Hazard events of a run: counts, and per 100 m driven.
+pub(crate) fn hazard_summary(reports: &[ferrobase::sim::GoalReport]) -> serde_json::Value {
+    let events: Vec<_> = reports.iter().flat_map(|r| r.events.iter().copied()).collect();
+    let c = ferrobase::sim::HazardCounts::of(&events);
+    let metres: f64 = reports.iter().map(|r| r.path_length_m).sum();
+    let per_100m = |n: usize| if metres > 0.0 { n as f64 * 100.0 / metres } else { 0.0 };
+    json!({
+        "metres": metres,
+        "counts": c,
+        "contacts_per_100m": per_100m(c.contacts),
+        "hazard_contacts_per_100m": per_100m(c.hazard_contacts),
+        "cliffs_per_100m": per_100m(c.cliffs),
+        "falls_per_100m": per_100m(c.falls),
+        "slow_incidents_per_100m": per_100m(c.slow_incidents),
+    })
 }
 
 pub(crate) fn sim(a: &SimArgs) -> Result<()> {

@@ -5,8 +5,12 @@
 //! outlines), people (cylinders) and objects (photo cut-outs as billboards facing the colour
 //! camera, alpha-tested). Depth is the optical-frame `z` of the first hit with Kinect-like noise
 //! (σ(z) = 0.0012 + 0.0019·(z − 0.4)² m), no reading outside `[min_depth, max_depth]`, holes or
-//! the background through transparent objects, and sparse dropouts at depth edges.
+//! the background through transparent objects, and sparse dropouts at depth edges. The hazards
+//! (low obstacles, glass, drops, slow zones) and the floors' materials are drawn too
+//! (`camera_hazards.rs`), and the colour image's per-pixel truth can come with it ([`LabelImage`]).
 
+use super::camera_hazards::{glass_colour, low_colour, HazardGeometry, LabelImage};
+use super::hazards::HazardSpec;
 use super::world::{CameraSpec, World};
 use crate::geometry::point_in_polygon;
 use crate::geometry::{Point2, Pose2};
@@ -235,13 +239,21 @@ impl SceneGrid {
 
 /// What a ray hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Surface {
+pub(super) enum Surface {
     Floor,
     Ceiling,
     Wall { face: u8, low: bool },
     Table { index: usize, top: bool },
     Person,
     Object { index: usize, s: f64, v: f64 },
+    /// A low obstacle (index in `world.hazards`).
+    Low { index: usize, top: bool },
+    /// A glass pane, or its opaque frame.
+    Glass { index: usize, frame: bool },
+    /// The lower floor of a drop.
+    DropFloor { index: usize },
+    /// A drop's wall, below the floor.
+    DropWall { index: usize },
 }
 
 /// A billboard: a vertical rectangle facing the colour camera.
@@ -262,6 +274,8 @@ enum Prim {
     Table(usize),
     Person(usize),
     Board(usize),
+    /// A low obstacle or a glass pane (index in `world.hazards`).
+    Hazard(usize),
 }
 
 const TILE: usize = 16;
@@ -285,6 +299,7 @@ struct Scene<'a> {
     people: Vec<(Point2, f64)>,
     boards: Vec<Billboard>,
     textures: &'a [Texture],
+    geo: HazardGeometry,
 }
 
 const PERSON_HEIGHT: f64 = 1.7;
@@ -308,7 +323,8 @@ impl Scene<'_> {
             }
         };
         if d.z < 0.0 {
-            consider(-o.z / d.z, Surface::Floor, &mut best);
+            let (t, s) = self.geo.floor_hit(self.world, o, d);
+            consider(t, s, &mut best);
         } else if d.z > 0.0 {
             consider((wall_h - o.z) / d.z, Surface::Ceiling, &mut best);
         }
@@ -322,6 +338,22 @@ impl Scene<'_> {
                 }
                 Prim::Person(i) => self.person_hit(o, d, i, &mut best),
                 Prim::Board(i) => self.board_hit(o, d, i, see_through, &mut best),
+                Prim::Hazard(index) => match &self.world.hazards[index] {
+                    HazardSpec::LowObstacle { height, .. } => {
+                        if let Some((tt, top)) = prism_hit(o, d, &self.geo.outlines[index], *height) {
+                            consider(tt, Surface::Low { index, top }, &mut best);
+                        }
+                    }
+                    HazardSpec::Glass { height, .. } => {
+                        if let Some((tt, _)) = prism_hit(o, d, &self.geo.outlines[index], *height) {
+                            let frame = self.geo.glass_frame(self.world, index, &(o + d * tt));
+                            if frame || !see_through {
+                                consider(tt, Surface::Glass { index, frame }, &mut best);
+                            }
+                        }
+                    }
+                    _ => {}
+                },
             }
         }
         let t_max = best.map(|b| b.0).unwrap_or(t_limit).min(t_limit);
@@ -442,6 +474,17 @@ impl Scene<'_> {
         for (i, &(c, r)) in self.people.iter().enumerate() {
             add(Prim::Person(i), &boxed(c.x - r, c.x + r, c.y - r, c.y + r, 0.0, PERSON_HEIGHT));
         }
+        for (i, (h, o)) in self.world.hazards.iter().zip(&self.geo.outlines).enumerate() {
+            let top = match h {
+                HazardSpec::LowObstacle { height, .. } | HazardSpec::Glass { height, .. } => *height,
+                _ => continue,
+            };
+            let xs = o.iter().map(|p| p[0]);
+            let ys = o.iter().map(|p| p[1]);
+            let (x0, x1) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(f64::MIN, f64::max));
+            let (y0, y1) = (ys.clone().fold(f64::MAX, f64::min), ys.fold(f64::MIN, f64::max));
+            add(Prim::Hazard(i), &boxed(x0, x1, y0, y1, 0.0, top));
+        }
         for (i, b) in self.boards.iter().enumerate() {
             let (e, n) = (b.axis * b.half_w, b.normal * 0.01);
             let c = b.centre;
@@ -458,22 +501,27 @@ impl Scene<'_> {
         Tiles { w: tw, lists }
     }
 
-    fn shade(&self, o: &Vector3<f64>, d: &Vector3<f64>, t: f64, s: Surface) -> [u8; 3] {
+    fn shade(&self, o: &Vector3<f64>, d: &Vector3<f64>, t: f64, s: Surface, cands: &[Prim]) -> [u8; 3] {
         let p = o + d * t;
         let range = t * d.norm();
         let fog = (1.0 - 0.035 * range).clamp(0.55, 1.0);
         let c: [f64; 3] = match s {
-            Surface::Floor => {
-                // 0.5 m tiles, two greys, and thin grout lines.
-                let (i, j) = ((p.x / 0.5).floor() as i64, (p.y / 0.5).floor() as i64);
-                let (fx, fy) = ((p.x / 0.5).rem_euclid(1.0), (p.y / 0.5).rem_euclid(1.0));
-                if fx < 0.03 || fy < 0.03 {
-                    [110.0, 105.0, 100.0]
-                } else if (i + j).rem_euclid(2) == 0 {
-                    [168.0, 160.0, 148.0]
-                } else {
-                    [150.0, 143.0, 133.0]
-                }
+            Surface::Floor => self.geo.floor_colour(self.world, p.x, p.y),
+            Surface::DropFloor { .. } => self.geo.floor_colour(self.world, p.x, p.y).map(|v| v * 0.45),
+            Surface::DropWall { .. } => [85.0, 80.0, 75.0],
+            Surface::Low { index, top } => match &self.world.hazards[index] {
+                HazardSpec::LowObstacle { look, .. } => low_colour(look, &p, top),
+                _ => [128.0; 3],
+            },
+            Surface::Glass { frame, .. } => {
+                // What is behind, seen through the tint (no fog twice: it is already in `behind`).
+                let behind = match (frame, self.trace(o, d, true, cands, 60.0)) {
+                    (false, Some((tb, sb))) => self.shade(o, d, tb, sb, cands),
+                    _ => [0, 0, 0],
+                };
+                let c = glass_colour(frame, behind, &p);
+                let f = if frame { fog } else { 1.0 };
+                return c.map(|v| (v * f).round().clamp(0.0, 255.0) as u8);
             }
             Surface::Ceiling => [232.0, 232.0, 228.0],
             Surface::Wall { face, low } => {
@@ -575,7 +623,8 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
     crate::sampling::gaussian(rng)
 }
 
-/// Renders an RGB-D frame of `world` for a robot at `pose` at time `t`.
+/// Renders an RGB-D frame of `world` for a robot at `pose` at time `t`, and when `labels` the
+/// colour image's per-pixel truth.
 #[allow(clippy::too_many_arguments)]
 pub fn render(
     world: &World,
@@ -585,7 +634,8 @@ pub fn render(
     pose: Pose2,
     time: f64,
     rng: &mut ChaCha8Rng,
-) -> RgbdCapture {
+    labels: bool,
+) -> (RgbdCapture, Option<LabelImage>) {
     let cam = &world.camera;
     let (color_mount, depth_mount, ci, di) = camera_geometry(cam);
     let base = map_from_base((pose.x, pose.y, pose.yaw));
@@ -607,7 +657,7 @@ pub fn render(
             Billboard { centre, axis, normal, half_w, z0: o.z, height: o.height, transparent: o.transparent }
         })
         .collect();
-    let scene = Scene { grid, world, people, boards, textures };
+    let scene = Scene { grid, world, people, boards, textures, geo: HazardGeometry::new(world) };
     // Colour and depth traced in parallel (two threads); the depth noise is drawn afterwards.
     let r_c = map_from_color.rotation;
     let tiles_c = scene.bin(&map_from_color.inverse(), &ci);
@@ -617,10 +667,11 @@ pub fn render(
     let scene = &scene;
     // Nothing beyond the range (plus a margin far above the noise there) can give a reading.
     let depth_limit = 1.1 * cam.max_depth;
-    let (color, traced) = std::thread::scope(|sc| {
+    let (color, label_image, traced) = std::thread::scope(|sc| {
         let depth_job = sc.spawn(|| {
-            // Per pixel: first hit's t (NaN: none), and for a transparent object what is behind it.
-            let mut out = vec![(f32::NAN, f32::NAN, false); di.width * di.height];
+            // Per pixel: first hit's t (NaN: none), and for a transparent object or glass what is
+            // behind it and the probability of a hole (0: opaque).
+            let mut out = vec![(f32::NAN, f32::NAN, 0.0f64); di.width * di.height];
             for v in 0..di.height {
                 for u in 0..di.width {
                     let d = r_d * di.back_project(u as f64, v as f64, 1.0).coords;
@@ -629,35 +680,50 @@ pub fn render(
                         Some((t, Surface::Object { index, .. })) if scene.boards[index].transparent => {
                             let behind =
                                 scene.trace(&o, &d, true, cands, depth_limit).map(|h| h.0 as f32).unwrap_or(f32::NAN);
-                            (t as f32, behind, true)
+                            (t as f32, behind, 0.7)
                         }
-                        Some((t, _)) => (t as f32, f32::NAN, false),
-                        None => (f32::NAN, f32::NAN, false),
+                        Some((t, Surface::Glass { index, frame: false })) => {
+                            let hole = match &scene.world.hazards[index] {
+                                HazardSpec::Glass { depth_hole, .. } => *depth_hole,
+                                _ => 0.0,
+                            };
+                            let behind =
+                                scene.trace(&o, &d, true, cands, depth_limit).map(|h| h.0 as f32).unwrap_or(f32::NAN);
+                            (t as f32, behind, hole)
+                        }
+                        Some((t, _)) => (t as f32, f32::NAN, 0.0),
+                        None => (f32::NAN, f32::NAN, 0.0),
                     };
                 }
             }
             out
         });
         let mut color = RgbImage::new(ci.width as u32, ci.height as u32);
+        let mut label_image = labels.then(|| LabelImage::empty(ci.width, ci.height));
         for v in 0..ci.height {
             for u in 0..ci.width {
                 let d = r_c * ci.back_project(u as f64, v as f64, 1.0).coords;
-                let c = match scene.trace(&eye, &d, false, tiles_c.at(u, v), 60.0) {
-                    Some((t, s)) => scene.shade(&eye, &d, t, s),
+                let cands = tiles_c.at(u, v);
+                let hit = scene.trace(&eye, &d, false, cands, 60.0);
+                let c = match hit {
+                    Some((t, s)) => scene.shade(&eye, &d, t, s, cands),
                     None => [0, 0, 0],
                 };
+                if let (Some(l), Some((t, s))) = (&mut label_image, hit) {
+                    l.data[v * ci.width + u] = scene.geo.classify(world, s, &(eye + d * t)) as u8;
+                }
                 color.put_pixel(u as u32, v as u32, Rgb(c));
             }
         }
-        (color, depth_job.join().unwrap_or_default())
+        (color, label_image, depth_job.join().unwrap_or_default())
     });
-    // Transparent objects: mostly no return, else what is behind them.
+    // Transparent objects and glass: mostly no return, else what is behind them.
     let z: Vec<f32> = traced
         .iter()
-        .map(|&(t, behind, transparent)| {
-            if !transparent {
+        .map(|&(t, behind, hole)| {
+            if hole <= 0.0 {
                 t
-            } else if rng.gen::<f64>() < 0.7 {
+            } else if rng.gen::<f64>() < hole {
                 f32::NAN
             } else {
                 behind
@@ -691,7 +757,7 @@ pub fn render(
     }
     let depth = DepthImage { width: w, height: h, data: out };
     let depth_to_color = map_from_color.inverse() * map_from_depth;
-    RgbdCapture {
+    let capture = RgbdCapture {
         color,
         color_intrinsics: ci,
         depth,
@@ -701,7 +767,8 @@ pub fn render(
         color_mount,
         robot_pose: pose,
         stamp: time,
-    }
+    };
+    (capture, label_image)
 }
 
 /// The true box of an object in the colour image of a frame: its billboard's rectangle projected

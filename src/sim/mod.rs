@@ -4,9 +4,22 @@
 //! cast against the true world; odometry that drifts; a localisation estimate with noise. The
 //! navigation stack sees only the laser, odometry and that estimate. Time is the simulator's own
 //! clock and all noise comes from one seeded RNG, so a run is the same for the same seed.
+//!
+//! What a 2D laser misses (`hazards:` in the world file, see [`HazardSpec`]): low obstacles and
+//! glass are solid, drops end the episode as a fall, slow zones record incidents. The base has a
+//! bumper and two front cliff sensors ([`BaseSensors`], in every [`SensorFrame`]); every bump,
+//! cliff trigger, fall and slow-zone incident is a [`HazardEvent`] ([`Simulator::events`]). The
+//! ground truth for labels: [`Truth::height_at`], [`Truth::material_at`],
+//! [`Truth::hazard_class_at`], [`Truth::hazard_raster`], and the camera's per-pixel
+//! [`LabelImage`] ([`Simulator::capture_labelled`]). A navigation run can render camera frames at
+//! a rate and hand them to a hook ([`NavSim::set_camera`]).
 
+mod base;
 mod camera;
+mod camera_hazards;
 pub mod fetch;
+mod ground;
+mod hazards;
 mod metrics;
 mod people;
 mod picture;
@@ -15,13 +28,21 @@ mod slam;
 mod truth;
 mod world;
 
+pub use base::{cliff_sensor_points, wheel_points, BaseSensors, HazardCounts, HazardEvent, HazardEventKind, Side};
 pub use camera::{camera_geometry, object_box, SceneGrid, Texture};
+pub use camera_hazards::{LabelImage, PixelClass};
+pub use ground::{HazardClass, HazardRaster, LethalKind, Material};
+pub use hazards::{
+    FloorMaterial, FloorSpec, HazardSpec, Look, SlowMaterial, TextureName, LOW_OBSTACLE_MAX_M, LOW_OBSTACLE_MIN_M,
+};
 pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
 pub use people::{add_people_layers, has_people_layer, near_occupied, visible_people, PeopleTracking};
 pub use picture::{render_run, render_slam};
-pub use run::{furnished_map, goal_rng, stack_config, GoalReport, NavSim, RunError, TickRecord};
+pub use run::{
+    furnished_map, goal_rng, stack_config, CameraHook, CameraTick, GoalReport, NavSim, RunError, TickRecord, FELL,
+};
 pub use slam::{align, map_quality, KeyframeRecord, Listener, SlamMetrics, SlamRunError, SlamSim};
-pub use truth::{person_at, Truth};
+pub use truth::{person_at, Contact, ContactWith, Truth};
 pub use world::{
     BaseSpec, CameraSpec, LaserSpec, MountSpec, NoiseSpec, ObjectSpec, ObstacleSpec, PersonSpec, RobotSpec, Room,
     TableSpec, World, WorldError,
@@ -49,6 +70,8 @@ pub struct SensorFrame {
     pub twist: Twist2,
     /// The localisation estimate in the map frame (true pose plus noise).
     pub pose: Pose2,
+    /// The bumper, the cliff sensors and whether the robot has fallen.
+    pub base: BaseSensors,
 }
 
 /// Why the simulator could not be built.
@@ -107,6 +130,15 @@ pub struct Simulator {
     /// A fixed error [x, y] of the localisation estimate, metres in the map frame, added to its
     /// noise (default: none): a believed pose off the truth, for what localisation error does.
     pub estimate_offset: [f64; 2],
+    hazard_rng: ChaCha8Rng,
+    cliff_points: [[f64; 2]; 2],
+    wheel_points: Vec<[f64; 2]>,
+    has_drops: bool,
+    has_slow_zones: bool,
+    base: BaseSensors,
+    events: Vec<HazardEvent>,
+    /// Per hazard index: `None` outside it, `Some(incident recorded)` inside a slow zone.
+    slow_visits: Vec<Option<bool>>,
 }
 
 impl Simulator {
@@ -134,6 +166,11 @@ impl Simulator {
             return Err(SimError::StartInCollision { x: start.x, y: start.y });
         }
         let n = kinematics.wheel_count();
+        let cliff_points = base::cliff_sensor_points(world.robot.cliff_sensors, &footprint);
+        let wheel_points = base::wheel_points(&world.robot.base);
+        let has_drops = world.hazards.iter().any(|h| matches!(h, HazardSpec::Drop { .. }));
+        let has_slow_zones = world.hazards.iter().any(|h| matches!(h, HazardSpec::SlowZone { .. }));
+        let slow_visits = vec![None; world.hazards.len()];
         Ok(Self {
             world,
             map,
@@ -155,6 +192,14 @@ impl Simulator {
             camera_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6361_6d65_7261),
             scene: None,
             estimate_offset: [0.0; 2],
+            hazard_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6861_7a61_7264),
+            cliff_points,
+            wheel_points,
+            has_drops,
+            has_slow_zones,
+            base: BaseSensors::default(),
+            events: Vec::new(),
+            slow_visits,
         })
     }
 
@@ -168,11 +213,37 @@ impl Simulator {
         self.pose
     }
 
-    /// Moves the robot (for tests and for placing it between goals).
+    /// Moves the robot (for tests and for placing it between goals); a fallen robot stands again.
     pub fn teleport(&mut self, p: Pose2) {
         self.pose = p;
         self.odom = p;
         self.wheels.iter_mut().for_each(|w| *w = 0.0);
+        self.base.fallen = false;
+    }
+
+    /// Every hazard event so far, in order.
+    pub fn events(&self) -> &[HazardEvent] {
+        &self.events
+    }
+
+    /// The bumper and cliff sensors after the last step.
+    pub fn base_sensors(&self) -> BaseSensors {
+        self.base
+    }
+
+    /// Whether the robot has fallen down a drop (it no longer moves until teleported).
+    pub fn fallen(&self) -> bool {
+        self.base.fallen
+    }
+
+    /// The cliff sensors [left, right], robot frame, metres.
+    pub fn cliff_sensors(&self) -> [[f64; 2]; 2] {
+        self.cliff_points
+    }
+
+    /// Where the wheels touch the floor, robot frame, metres.
+    pub fn wheel_points(&self) -> &[[f64; 2]] {
+        &self.wheel_points
     }
 
     /// Sets the odometry pose (e.g. to carry the robot away without the odometry noticing).
@@ -234,7 +305,18 @@ impl Simulator {
     pub fn capture_rgbd(&mut self) -> Result<crate::perception::RgbdCapture, SimError> {
         let scene = self.scene()?;
         let people = self.truth.people_at(self.time);
-        Ok(camera::render(&self.world, &scene.0, &scene.1, people, self.pose, self.time, &mut self.camera_rng))
+        Ok(camera::render(&self.world, &scene.0, &scene.1, people, self.pose, self.time, &mut self.camera_rng, false).0)
+    }
+
+    /// [`capture_rgbd`](Self::capture_rgbd) with the privileged per-pixel truth of the colour
+    /// image (for teachers and evaluation, never for the stack).
+    pub fn capture_labelled(&mut self) -> Result<(crate::perception::RgbdCapture, LabelImage), SimError> {
+        let scene = self.scene()?;
+        let people = self.truth.people_at(self.time);
+        let (f, labels) =
+            camera::render(&self.world, &scene.0, &scene.1, people, self.pose, self.time, &mut self.camera_rng, true);
+        let (w, h) = (f.color_intrinsics.width, f.color_intrinsics.height);
+        Ok((f, labels.unwrap_or_else(|| LabelImage::empty(w, h))))
     }
 
     /// Advances `dt` seconds with the commanded body twist; returns what the sensors report.
@@ -250,9 +332,19 @@ impl Simulator {
         let true_twist = k.forward(&ground).unwrap_or(Twist2::ZERO);
         let people = self.truth.people_at(self.time + dt);
         let next = integrate_twist(self.pose, true_twist, dt);
-        if self.truth.collides(self.footprint.points(), next, &people) {
+        let t_after = self.time + dt;
+        let here = [self.pose.x, self.pose.y, self.pose.yaw];
+        let heading = (next.x - self.pose.x, next.y - self.pose.y);
+        let was_cliff = self.base.cliff;
+        self.base = BaseSensors { fallen: self.base.fallen, ..BaseSensors::default() };
+        let cliff = if self.has_drops { self.cliff_over(next) } else { [false; 2] };
+        if self.base.fallen {
+            self.wheels.iter_mut().for_each(|w| *w = 0.0);
+        } else if let Some(contact) = self.truth.contact(self.footprint.points(), next, &people, heading) {
             if !self.in_contact {
                 self.collisions += 1;
+                let kind = HazardEventKind::Bump { point: contact.point, what: contact.what };
+                self.events.push(HazardEvent { t: t_after, pose: here, kind });
                 if self.truth.collides(self.footprint.points(), next, &[]) {
                     self.static_collisions += 1;
                 } else {
@@ -274,11 +366,31 @@ impl Simulator {
                 }
             }
             self.in_contact = true;
+            self.base.bumper = Some(contact);
+            self.wheels.iter_mut().for_each(|w| *w = 0.0);
+        } else if cliff.iter().any(|&c| c) {
+            // The firmware refuses a step that puts a cliff sensor over a drop.
+            for (i, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+                if cliff[i] && !was_cliff[i] {
+                    self.events.push(HazardEvent { t: t_after, pose: here, kind: HazardEventKind::Cliff { side } });
+                }
+            }
+            self.base.cliff = cliff;
+            self.in_contact = self.truth.collides(self.footprint.points(), self.pose, &people);
             self.wheels.iter_mut().for_each(|w| *w = 0.0);
         } else {
             self.in_contact = self.truth.collides(self.footprint.points(), self.pose, &people);
             self.travelled += (next.x - self.pose.x).hypot(next.y - self.pose.y);
             self.pose = next;
+            let now = [next.x, next.y, next.yaw];
+            if self.has_drops && self.floor_points(next).iter().any(|p| self.truth.drop_at(p[0], p[1]).is_some()) {
+                self.base.fallen = true;
+                self.events.push(HazardEvent { t: t_after, pose: now, kind: HazardEventKind::Fall });
+                self.wheels.iter_mut().for_each(|w| *w = 0.0);
+            }
+            if self.has_slow_zones {
+                self.slow_zones(next, true_twist.vx.hypot(true_twist.vy), t_after);
+            }
         }
         let measured = k.forward(&self.wheels).unwrap_or(Twist2::ZERO);
         // Odometry drift is a random walk: its standard deviation grows with the square root of
@@ -308,7 +420,47 @@ impl Simulator {
             self.pose.y + self.estimate_offset[1] + n.pose_xy * gaussian(&mut self.rng),
             normalize_angle(self.pose.yaw + n.pose_yaw * gaussian(&mut self.rng)),
         );
-        SensorFrame { time: self.time, scan, odom: self.odom, twist: measured, pose }
+        SensorFrame { time: self.time, scan, odom: self.odom, twist: measured, pose, base: self.base }
+    }
+
+    /// [left, right]: whether each cliff sensor is over a drop with the robot at `pose`.
+    fn cliff_over(&self, pose: Pose2) -> [bool; 2] {
+        self.cliff_points.map(|c| {
+            let p = pose.transform_point(Point2::new(c[0], c[1]));
+            self.truth.drop_at(p.x, p.y).is_some()
+        })
+    }
+
+    /// The footprint's centre and the wheels' contact points at `pose`, map frame.
+    fn floor_points(&self, pose: Pose2) -> Vec<[f64; 2]> {
+        std::iter::once([pose.x, pose.y])
+            .chain(self.wheel_points.iter().map(|w| {
+                let p = pose.transform_point(Point2::new(w[0], w[1]));
+                [p.x, p.y]
+            }))
+            .collect()
+    }
+
+    /// Records a slow-zone incident on the first step of a visit driven faster than the zone's
+    /// safe speed.
+    fn slow_zones(&mut self, pose: Pose2, speed: f64, t: f64) {
+        let mut inside = vec![false; self.slow_visits.len()];
+        for p in self.floor_points(pose) {
+            if let Some((i, material, safe_speed)) = self.truth.slow_zone_at(p[0], p[1]) {
+                inside[i] = true;
+                let flagged = self.slow_visits[i].unwrap_or(false);
+                if !flagged && speed > safe_speed {
+                    let kind = HazardEventKind::Slow { material, speed, safe_speed };
+                    self.events.push(HazardEvent { t, pose: [pose.x, pose.y, pose.yaw], kind });
+                }
+                self.slow_visits[i] = Some(flagged || speed > safe_speed);
+            }
+        }
+        for (v, inside) in self.slow_visits.iter_mut().zip(inside) {
+            if !inside {
+                *v = None;
+            }
+        }
     }
 
     fn scan(&mut self, people: &[(Point2, f64)]) -> LaserScan {
@@ -318,7 +470,7 @@ impl Simulator {
         let ranges = (0..l.beams)
             .map(|i| {
                 let a = self.pose.yaw + l.angle_min + inc * i as f64;
-                let r = self.truth.cast(o, a, l.range_max, people);
+                let r = self.truth.cast_laser(o, a, l.range_max, people, &mut self.hazard_rng);
                 if r >= l.range_max {
                     f32::INFINITY
                 } else {

@@ -2,8 +2,15 @@
 //! last command, the laser feeds both costmaps, the costmaps update (local every tick, global at
 //! 5 Hz), and the executive decides the next command. Both costmaps are in the map frame and use
 //! the simulator's localisation estimate (as if from a localizer).
+//!
+//! The base's safety events ([`HazardEvent`]: bumps, cliff triggers, falls, slow-zone incidents)
+//! go to each goal's [`GoalReport::events`] and, when recording, to each [`TickRecord`]. A fall
+//! ends the goal ("fell"); the robot stays down until teleported. Camera frames: off by default;
+//! [`NavSim::set_camera`] renders an RGB-D frame at a rate (from the true pose, as the robot's
+//! camera sees) and hands it with both costmaps to a hook before the costmaps update.
 
-use super::{SensorFrame, SimError, Simulator, World};
+use super::{BaseSensors, HazardEvent, SensorFrame, SimError, Simulator, World};
+use crate::perception::RgbdCapture;
 use crate::control::DwaConfig;
 use crate::costmap::config::{
     CostmapConfig, DataType, FootprintSpec, InflationLayerConfig, ObservationSourceConfig, ObstacleLayerConfig,
@@ -38,7 +45,13 @@ pub enum RunError {
     /// The people tracker's settings.
     #[error(transparent)]
     People(#[from] crate::perception::people::PeopleError),
+    /// A camera rate that is not finite and > 0.
+    #[error("camera rate must be finite and > 0 Hz, got {0}")]
+    CameraRate(f64),
 }
+
+/// The reason of a goal that ended because the robot fell down a drop.
+pub const FELL: &str = "fell";
 
 /// One tick of a recorded run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -59,6 +72,9 @@ pub struct TickRecord {
     pub status: String,
     /// Laser ranges, when a scan arrived.
     pub scan: Option<Vec<f32>>,
+    /// Hazard events of this tick (left out when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<HazardEvent>,
 }
 
 /// How one goal went.
@@ -88,6 +104,35 @@ pub struct GoalReport {
     pub stuck_episodes: usize,
     /// Mean executive cycle (costmap updates excluded), ms of wall time.
     pub mean_cycle_ms: f64,
+    /// Hazard events during the goal (left out when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<HazardEvent>,
+}
+
+/// What the camera hook gets: the frame, when and where the stack believed it was, and both
+/// costmaps (to feed a layer before they update this tick).
+pub struct CameraTick<'a> {
+    /// The RGB-D frame (rendered at the true pose).
+    pub frame: &'a RgbdCapture,
+    /// The localisation estimate the stack has this tick.
+    pub estimate: Pose2,
+    /// Simulated time, s.
+    pub time: f64,
+    /// The global costmap.
+    pub global: &'a mut LayeredCostmap,
+    /// The local costmap.
+    pub local: &'a mut LayeredCostmap,
+}
+
+/// A consumer of camera frames during a run (see [`NavSim::set_camera`]).
+pub type CameraHook = Box<dyn FnMut(CameraTick<'_>) + Send>;
+
+/// The camera during a run: its period and next due time, the hook, the last frame.
+struct CameraFeed {
+    period_s: f64,
+    next_s: f64,
+    hook: Option<CameraHook>,
+    last: Option<RgbdCapture>,
 }
 
 /// The simulator with the whole navigation stack on it.
@@ -116,6 +161,7 @@ pub struct NavSim {
     /// The people tracker, when a costmap has a people layer: each scan's tracks go to every
     /// layer that takes people.
     pub people: Option<super::PeopleTracking>,
+    camera: Option<CameraFeed>,
 }
 
 /// `grid` with every cell whose centre lies inside one of the world's tables marked occupied.
@@ -258,7 +304,14 @@ impl NavSim {
         }
         let dt = 1.0 / cfg.move_base.controller_frequency;
         let start = sim.true_pose();
-        let frame = SensorFrame { time: 0.0, scan: None, odom: start, twist: Twist2::ZERO, pose: start };
+        let frame = SensorFrame {
+            time: 0.0,
+            scan: None,
+            odom: start,
+            twist: Twist2::ZERO,
+            pose: start,
+            base: BaseSensors::default(),
+        };
         let mut ns = Self {
             sim,
             global,
@@ -273,6 +326,7 @@ impl NavSim {
             amcl: None,
             stack_map,
             people,
+            camera: None,
         };
         ns.global.update_map(start, 0.0)?;
         ns.local.update_map(start, 0.0)?;
@@ -303,6 +357,52 @@ impl NavSim {
         self.dt
     }
 
+    /// Renders a camera frame every `1/hz` simulated seconds from now on (on the first tick due)
+    /// and hands it to `hook` (if any) with both costmaps, before they update that tick; the last
+    /// frame stays readable ([`last_capture`](Self::last_capture)). Fails if the scene cannot be
+    /// loaded or `hz` is not finite and > 0. Frames cost real time (see `ferrobase bench camera`).
+    pub fn set_camera(&mut self, hz: f64, hook: Option<CameraHook>) -> Result<(), RunError> {
+        if !(hz.is_finite() && hz > 0.0) {
+            return Err(RunError::CameraRate(hz));
+        }
+        self.sim.scene()?;
+        self.camera = Some(CameraFeed { period_s: 1.0 / hz, next_s: self.sim.time(), hook, last: None });
+        Ok(())
+    }
+
+    /// No more camera frames (the default).
+    pub fn clear_camera(&mut self) {
+        self.camera = None;
+    }
+
+    /// The last camera frame rendered, when the camera is on.
+    pub fn last_capture(&self) -> Option<&RgbdCapture> {
+        self.camera.as_ref().and_then(|c| c.last.as_ref())
+    }
+
+    /// Renders and hands out a camera frame when one is due.
+    fn camera_tick(&mut self) {
+        let Some(feed) = &mut self.camera else { return };
+        if self.frame.time + 1e-9 < feed.next_s {
+            return;
+        }
+        while feed.next_s <= self.frame.time + 1e-9 {
+            feed.next_s += feed.period_s;
+        }
+        // The scene was loaded by set_camera, so capturing cannot fail on it.
+        let Ok(frame) = self.sim.capture_rgbd() else { return };
+        if let Some(hook) = &mut feed.hook {
+            hook(CameraTick {
+                frame: &frame,
+                estimate: self.frame.pose,
+                time: self.frame.time,
+                global: &mut self.global,
+                local: &mut self.local,
+            });
+        }
+        feed.last = Some(frame);
+    }
+
     fn step_world(&mut self) {
         self.frame = self.sim.step(self.cmd, self.dt);
         if let Some(amcl) = &mut self.amcl {
@@ -328,6 +428,7 @@ impl NavSim {
                 self.exec.set_people(people, t);
             }
         }
+        self.camera_tick();
         let (p, t) = (self.frame.pose, self.frame.time);
         let _ = self.local.update_map(p, t);
         if self.ticks % 4 == 0 {
@@ -338,6 +439,7 @@ impl NavSim {
 
     /// One tick: the world moves, the executive decides.
     pub fn tick(&mut self) -> crate::navigation::Output {
+        let events_before = self.sim.events().len();
         self.step_world();
         let mut inputs = Inputs {
             now: self.frame.time,
@@ -370,6 +472,7 @@ impl NavSim {
                 state: out.state,
                 status: out.status.clone(),
                 scan: self.frame.scan.as_ref().map(|s| s.ranges.clone()),
+                events: self.sim.events()[events_before..].to_vec(),
             });
         }
         out
@@ -433,6 +536,7 @@ impl NavSim {
     ) -> GoalReport {
         let optimal = self.optimal_length(goal);
         let (t0, c0, d0) = (self.sim.time(), self.sim.collisions(), self.sim.travelled());
+        let e0 = self.sim.events().len();
         self.driven = vec![self.sim.true_pose()];
         let mut wall = 0.0;
         let mut cycles = 0usize;
@@ -443,6 +547,13 @@ impl NavSim {
         }
         let mut outcome = None;
         while self.sim.time() - t0 < timeout {
+            if self.sim.fallen() {
+                // The episode is over: the robot lies at the bottom of a drop.
+                let _ = self.exec.cancel();
+                self.cmd = Twist2::ZERO;
+                outcome = Some(Outcome::Aborted(FELL.into()));
+                break;
+            }
             let start = std::time::Instant::now();
             let out = self.tick();
             wall += start.elapsed().as_secs_f64();
@@ -484,6 +595,7 @@ impl NavSim {
             escapes: self.exec.escapes_run,
             stuck_episodes: super::stuck_episodes(&self.driven, self.dt),
             mean_cycle_ms: if cycles > 0 { wall * 1e3 / cycles as f64 } else { 0.0 },
+            events: self.sim.events()[e0..].to_vec(),
         }
     }
 

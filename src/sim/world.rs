@@ -1,9 +1,11 @@
 //! World files (`maps/*.world.yaml`): the map the world is built on, named rooms, the robot,
 //! its sensors, its start, extra static obstacles the map does not show, people walking, tables
 //! (solid boxes the laser sees; furniture the map may or may not show), objects standing on the
-//! tables (photographs, see `data/fetch/stamps.csv`) and the RGB-D camera.
+//! tables (photographs, see `data/fetch/stamps.csv`), the RGB-D camera, and what the laser misses:
+//! `hazards:` and the floors' materials (`floor:`, `floor_areas:`; see `sim::hazards`).
 
 use crate::geometry::point_in_polygon;
+use super::hazards::{FloorSpec, HazardSpec, RawFloor, RawHazard, SpecProblem};
 use crate::geometry::Point2;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -62,6 +64,18 @@ pub enum WorldError {
         label: String,
         /// The photo named.
         photo: String,
+    },
+    /// A name (a hazard's kind, a material, a texture) that is not one of those known.
+    #[error("{}: {key}: unknown '{name}' (known: {known})", path.display())]
+    UnknownName {
+        /// The file.
+        path: PathBuf,
+        /// Which value (`hazards[2].kind`).
+        key: String,
+        /// The name given.
+        name: String,
+        /// The names known.
+        known: &'static str,
     },
     /// An object does not stand on (or above) a table.
     #[error("{}: objects[{index}] ({label}) at ({x:.2}, {y:.2}) is not on a table{}", path.display(), .below.map(|h| format!(" (z is below the top at {h:.2} m)")).unwrap_or_default())]
@@ -137,6 +151,10 @@ pub struct RobotSpec {
     /// Multiplicative wheel slip noise (standard deviation, fraction of the speed).
     #[serde(default)]
     pub slip_noise: f64,
+    /// The two front cliff sensors [left, right], metres, robot frame (default: 0.05 m ahead of
+    /// the footprint's front, 0.15 m to each side or less on a narrow footprint).
+    #[serde(default)]
+    pub cliff_sensors: Option<[[f64; 2]; 2]>,
 }
 
 /// The simulated 2D laser.
@@ -370,6 +388,12 @@ struct RawWorld {
     objects: Vec<RawObject>,
     #[serde(default)]
     camera: CameraSpec,
+    #[serde(default)]
+    floor: Option<RawFloor>,
+    #[serde(default)]
+    floor_areas: Vec<RawFloor>,
+    #[serde(default)]
+    hazards: Vec<RawHazard>,
 }
 
 /// A validated world file.
@@ -399,6 +423,12 @@ pub struct World {
     pub objects: Vec<ObjectSpec>,
     /// The RGB-D camera.
     pub camera: CameraSpec,
+    /// The floor where no area says otherwise (default: tiles).
+    pub floor: FloorSpec,
+    /// Floor areas with their own material (later ones win where they overlap).
+    pub floor_areas: Vec<FloorSpec>,
+    /// What the laser misses.
+    pub hazards: Vec<HazardSpec>,
 }
 
 impl World {
@@ -452,6 +482,26 @@ impl World {
             }
         }
         check_camera(&raw.camera).map_err(|(k, r)| bad(format!("camera.{k}"), r))?;
+        let spec_error = |prefix: String, p: SpecProblem| match p {
+            SpecProblem::Bad(k, reason) => {
+                WorldError::BadValue { path: path.to_path_buf(), key: format!("{prefix}.{k}"), reason }
+            }
+            SpecProblem::Unknown(k, name, known) => {
+                WorldError::UnknownName { path: path.to_path_buf(), key: format!("{prefix}.{k}"), name, known }
+            }
+        };
+        let floor = raw.floor.unwrap_or_default().check(false).map_err(|p| spec_error("floor".into(), p))?;
+        let floor_areas = (raw.floor_areas.iter().enumerate())
+            .map(|(i, f)| f.check(true).map_err(|p| spec_error(format!("floor_areas[{i}]"), p)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let hazards = (raw.hazards.iter().enumerate())
+            .map(|(i, h)| h.check(raw.laser.height).map_err(|p| spec_error(format!("hazards[{i}]"), p)))
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(c) = raw.robot.cliff_sensors {
+            if c.iter().flatten().any(|v| !v.is_finite()) {
+                return Err(bad("robot.cliff_sensors".into(), "must be finite"));
+            }
+        }
         let photos =
             if raw.objects.is_empty() { Err(None) } else { crate::mack::PhotoCatalogue::shipped().map_err(Some) };
         let mut objects = Vec::with_capacity(raw.objects.len());
@@ -515,6 +565,9 @@ impl World {
             tables: raw.tables,
             objects,
             camera: raw.camera,
+            floor,
+            floor_areas,
+            hazards,
         })
     }
 
