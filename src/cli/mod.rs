@@ -12,6 +12,7 @@ mod camera;
 mod costmap;
 mod fetch;
 mod kinematics;
+mod learn;
 mod mack;
 mod map;
 mod plan;
@@ -64,6 +65,11 @@ enum Command {
         #[command(subcommand)]
         command: mack::MackCommand,
     },
+    /// Learned traversability: collect self-supervised samples in the simulator, train, evaluate.
+    Learn {
+        #[command(subcommand)]
+        command: learn::LearnCommand,
+    },
     /// The simulator's RGB-D camera: capture frames of a world.
     Camera {
         #[command(subcommand)]
@@ -103,6 +109,7 @@ pub fn main() -> Result<()> {
         Command::Fetch(a) => fetch::fetch(&a),
         Command::Kinematics(a) => kinematics::run(&a),
         Command::Mack { command } => mack::run(command),
+        Command::Learn { command } => learn::run(command),
         Command::Camera { command } => camera::run(command),
         Command::Bench { command } => bench::run(command),
         #[cfg(feature = "ros1")]

@@ -86,6 +86,14 @@ impl LearnedLayer {
         self.costly.get(&self.key(x, y)).copied().unwrap_or(0)
     }
 
+    /// Every remembered cell: its centre, fused hazard probability and cost.
+    pub fn cells(&self) -> impl Iterator<Item = (f64, f64, f32, u8)> + '_ {
+        self.beliefs.iter().map(|(&k, b)| {
+            let (x, y) = self.centre(k);
+            (x, y, sigmoid(b.hazard), self.costly.get(&k).copied().unwrap_or(0))
+        })
+    }
+
     fn key(&self, x: f64, y: f64) -> (i64, i64) {
         ((x / self.resolution).floor() as i64, (y / self.resolution).floor() as i64)
     }

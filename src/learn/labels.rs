@@ -23,6 +23,7 @@ struct Cell {
     driven: bool,
     max_speed: f64,
     hazard: bool,
+    hazard_near: bool,
     slow_incident: bool,
 }
 
@@ -76,19 +77,25 @@ impl LabelMap {
         }
     }
 
-    /// A bumper contact or a cliff trigger at `p`: the cells within `radius` are a hazard.
-    pub fn hazard_at(&mut self, p: Point2, radius: f64) {
+    /// A bumper contact or a cliff trigger at `p`: the cells within `radius` are a hazard, and
+    /// those within `extent` that were never driven over (the thing touched goes on beyond the
+    /// contact; the floor the robot stood on does not).
+    pub fn hazard_at(&mut self, p: Point2, radius: f64, extent: f64) {
         if !(p.x.is_finite() && p.y.is_finite()) {
             return;
         }
-        let n = (radius.max(0.0) / self.resolution).ceil() as i64;
         let k = self.key(p.x, p.y);
         self.cells.entry(k).or_default().hazard = true;
+        let far = radius.max(extent).max(0.0);
+        let n = (far / self.resolution).ceil() as i64;
         for dy in -n..=n {
             for dx in -n..=n {
                 let (cx, cy) = ((k.0 + dx) as f64 + 0.5, (k.1 + dy) as f64 + 0.5);
-                if (cx * self.resolution - p.x).hypot(cy * self.resolution - p.y) <= radius + 0.5 * self.resolution {
+                let d = (cx * self.resolution - p.x).hypot(cy * self.resolution - p.y) - 0.5 * self.resolution;
+                if d <= radius {
                     self.cells.entry((k.0 + dx, k.1 + dy)).or_default().hazard = true;
+                } else if d <= extent {
+                    self.cells.entry((k.0 + dx, k.1 + dy)).or_default().hazard_near = true;
                 }
             }
         }
@@ -108,7 +115,7 @@ impl LabelMap {
             return Some(Label { hazard: true, slow: None });
         }
         if !c.driven && !c.slow_incident {
-            return None;
+            return c.hazard_near.then_some(Label { hazard: true, slow: None });
         }
         let slow = if c.slow_incident {
             Some(true)
@@ -122,7 +129,7 @@ impl LabelMap {
 
     /// Labelled cells: (hazard, traversable, slow).
     pub fn counts(&self) -> (usize, usize, usize) {
-        let h = self.cells.values().filter(|c| c.hazard).count();
+        let h = self.cells.values().filter(|c| c.hazard || (c.hazard_near && !c.driven && !c.slow_incident)).count();
         let t = self.cells.values().filter(|c| !c.hazard && c.driven).count();
         let s = self.cells.values().filter(|c| !c.hazard && c.slow_incident).count();
         (h, t, s)
@@ -156,7 +163,7 @@ mod tests {
             }
             x += 0.05;
         }
-        m.hazard_at(Point2::new(2.3, 0.0), 0.05);
+        m.hazard_at(Point2::new(2.3, 0.0), 0.05, 0.15);
         assert_eq!(m.label_at(0.5, 0.1), Some(Label { hazard: false, slow: Some(false) }));
         assert_eq!(m.label_at(1.0, 0.0), Some(Label { hazard: false, slow: Some(true) }));
         assert_eq!(m.label_at(2.3, 0.0), Some(Label { hazard: true, slow: None }));
@@ -164,6 +171,9 @@ mod tests {
         // Never driven, never bumped: no label.
         assert_eq!(m.label_at(0.5, 1.0), None);
         assert_eq!(m.label_at(2.6, 0.0), None);
+        // Beyond the contact, never driven: the thing goes on; driven cells stay traversable.
+        assert_eq!(m.label_at(2.42, 0.0), Some(Label { hazard: true, slow: None }));
+        assert_eq!(m.label_at(2.18, 0.0), Some(Label { hazard: false, slow: Some(false) }));
         let (h, t, s) = m.counts();
         assert!(h >= 3 && t > 100 && s > 20, "{h} {t} {s}");
     }
@@ -172,11 +182,11 @@ mod tests {
     fn hazard_evidence_wins_and_a_slow_drive_says_nothing_of_slow_zones() {
         let mut m = LabelMap::new(0.05, 0.3);
         m.drove(&square(0.0, 0.0, 0.2), 0.1);
-        m.hazard_at(Point2::new(0.0, 0.0), 0.0);
+        m.hazard_at(Point2::new(0.0, 0.0), 0.0, 0.0);
         assert_eq!(m.label_at(0.0, 0.0), Some(Label { hazard: true, slow: None }));
         assert_eq!(m.label_at(0.1, 0.1), Some(Label { hazard: false, slow: None }));
         // Bad input is ignored.
-        m.hazard_at(Point2::new(f64::NAN, 0.0), 0.1);
+        m.hazard_at(Point2::new(f64::NAN, 0.0), 0.1, 0.1);
         m.drove(&[Point2::new(0.0, 0.0)], 1.0);
         m.drove(&square(f64::INFINITY, 0.0, 0.2), 1.0);
         assert_eq!(m.counts().0, 1);

@@ -4,11 +4,15 @@
 //! earlier the labels learned later (hindsight), and train the head on those samples (`dataset`,
 //! `train`). `metrics` scores a model (per-cell AUROC, IoU of hazard cells).
 
+pub mod collect;
 pub mod dataset;
+pub mod eval;
 pub mod labels;
 pub mod metrics;
 
+pub use collect::{collect, CollectConfig, Labels, WorldCollection};
 pub use dataset::Dataset;
+pub use eval::{evaluate, EvalConfig, EvalReport};
 pub use labels::{Label, LabelMap};
 
 use crate::perception::traversability::{Ensemble, Provenance, TrainConfig, TraversabilityModel, MODEL_FORMAT};
@@ -32,6 +36,14 @@ pub enum LearnError {
         /// The file.
         path: PathBuf,
         /// What is wrong.
+        reason: String,
+    },
+    /// The simulation could not run.
+    #[error("{world}: {reason}")]
+    Sim {
+        /// The world file.
+        world: PathBuf,
+        /// Why.
         reason: String,
     },
     /// Nothing to learn from.
