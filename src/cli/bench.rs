@@ -110,6 +110,20 @@ pub(crate) enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The simulated RGB-D camera's render time (colour + depth) on a hazard world at the world's
+    /// camera spec and at 320×240 colour / 160×120 depth, each against the same world with its
+    /// hazards and floors removed (the baseline), in the same run: medians and ratios.
+    Camera {
+        /// The world (default: the office with hazards).
+        #[arg(long, default_value = "maps/office_hazards.world.yaml")]
+        world: PathBuf,
+        /// Repetitions per pose (the median over poses and repetitions is reported).
+        #[arg(long, default_value_t = 3)]
+        reps: usize,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// One control cycle of DWA (20x20x20) and MPC (20 steps) against a no-reuse DWA baseline.
     Control {
         /// Repetitions (the median is reported).
@@ -227,6 +241,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             emit(json, serde_json::to_value(&r)?, ferrobase::bench::people_table(&r));
             Ok(())
         }
+        BenchCommand::Camera { world, reps, json } => super::camera::bench_camera(&world, reps, json),
         BenchCommand::Control { reps, json } => {
             let rows = ferrobase::bench::bench_control(reps)?;
             let human = ferrobase::bench::control_table(&rows);

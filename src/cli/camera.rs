@@ -109,3 +109,74 @@ pub fn run(cmd: CameraCommand) -> Result<()> {
         }
     }
 }
+
+/// `ferrobase bench camera`: median render time per frame at eight poses along random reachable
+/// goals' start points, full and reduced resolution, with and without the hazards.
+pub(crate) fn bench_camera(world: &std::path::Path, reps: usize, json: bool) -> Result<()> {
+    let full = World::load(world)?;
+    let mut reduced = full.clone();
+    (reduced.camera.colour_width, reduced.camera.colour_height) = (320, 240);
+    (reduced.camera.depth_width, reduced.camera.depth_height) = (160, 120);
+    let bare = |w: &World| {
+        let mut b = w.clone();
+        b.hazards.clear();
+        b.floor_areas.clear();
+        b.floor = Default::default();
+        b
+    };
+    // Poses: the start, then free cells of the map picked by a seeded RNG (the same for all rows).
+    let sim = Simulator::new(full.clone(), 1)?;
+    let mut rng = ferrobase::sim::goal_rng(1);
+    let mut poses = vec![sim.true_pose()];
+    let fp = sim.footprint.points().to_vec();
+    let info = sim.map.grid.info.clone();
+    while poses.len() < 8 {
+        use rand::Rng;
+        let x = info.origin.x + rng.gen_range(0.0..info.width as f64 * info.resolution as f64);
+        let y = info.origin.y + rng.gen_range(0.0..info.height as f64 * info.resolution as f64);
+        let p = Pose2::new(x, y, rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI));
+        let free = sim.truth.hazard_class_at(x, y) == ferrobase::sim::HazardClass::Free;
+        if free && !sim.truth.collides(&fp, p, &[]) {
+            poses.push(p);
+        }
+    }
+    let time = |w: World| -> Result<f64> {
+        let mut s = Simulator::new(w, 1)?;
+        s.scene()?;
+        let mut ms = Vec::new();
+        for p in &poses {
+            s.teleport(*p);
+            for _ in 0..reps.max(1) {
+                let t = Instant::now();
+                s.capture_rgbd()?;
+                ms.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        ms.sort_by(f64::total_cmp);
+        Ok(ms[ms.len() / 2])
+    };
+    let (hf, bf, hr, br) = (time(full.clone())?, time(bare(&full))?, time(reduced.clone())?, time(bare(&reduced))?);
+    let c = &full.camera;
+    let out = json!({
+        "world": world,
+        "poses": poses.len(),
+        "reps": reps,
+        "full": {"colour": [c.colour_width, c.colour_height], "depth": [c.depth_width, c.depth_height],
+                 "hazards_ms": hf, "baseline_ms": bf, "ratio": hf / bf.max(1e-9)},
+        "reduced": {"colour": [320, 240], "depth": [160, 120], "hazards_ms": hr, "baseline_ms": br, "ratio": hr / br.max(1e-9),
+                    "speedup_over_full": hf / hr.max(1e-9)},
+    });
+    let human = format!(
+        "camera render, median per frame: {}x{} + {}x{}: {hf:.1} ms with hazards, {bf:.1} ms without (x{:.2}); \
+         320x240 + 160x120: {hr:.1} ms with hazards, {br:.1} ms without (x{:.2}); reduced is {:.1}x faster",
+        c.colour_width,
+        c.colour_height,
+        c.depth_width,
+        c.depth_height,
+        hf / bf.max(1e-9),
+        hr / br.max(1e-9),
+        hf / hr.max(1e-9)
+    );
+    super::emit(json, out, human);
+    Ok(())
+}

@@ -242,18 +242,38 @@ impl SceneGrid {
 pub(super) enum Surface {
     Floor,
     Ceiling,
-    Wall { face: u8, low: bool },
-    Table { index: usize, top: bool },
+    Wall {
+        face: u8,
+        low: bool,
+    },
+    Table {
+        index: usize,
+        top: bool,
+    },
     Person,
-    Object { index: usize, s: f64, v: f64 },
+    Object {
+        index: usize,
+        s: f64,
+        v: f64,
+    },
     /// A low obstacle (index in `world.hazards`).
-    Low { index: usize, top: bool },
+    Low {
+        index: usize,
+        top: bool,
+    },
     /// A glass pane, or its opaque frame.
-    Glass { index: usize, frame: bool },
+    Glass {
+        index: usize,
+        frame: bool,
+    },
     /// The lower floor of a drop.
-    DropFloor { index: usize },
+    DropFloor {
+        index: usize,
+    },
     /// A drop's wall, below the floor.
-    DropWall { index: usize },
+    DropWall {
+        index: usize,
+    },
 }
 
 /// A billboard: a vertical rectangle facing the colour camera.

@@ -118,11 +118,6 @@ fn textures() -> &'static [GrayImage] {
     })
 }
 
-/// Whether every shipped texture decodes (for the asset test).
-pub fn textures_decode() -> bool {
-    TextureName::ALL.iter().enumerate().all(|(i, _)| textures().get(i).is_some_and(|t| t.width() > 1))
-}
-
 /// Grey value 0–1 of a texture at map point (x, y), the photo covering `scale_m` metres.
 fn texel(t: TextureName, x: f64, y: f64, scale_m: f64) -> f64 {
     let i = TextureName::ALL.iter().position(|n| *n == t).unwrap_or(0);
@@ -392,4 +387,38 @@ pub(super) fn glass_colour(frame: bool, behind: [u8; 3], p: &Vector3<f64>) -> [f
     let highlight = if streak < 0.06 { 60.0 } else { 0.0 };
     let tint = [150.0, 200.0, 205.0];
     [0, 1, 2].map(|i| 0.85 * b[i] + 0.15 * tint[i] + highlight)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_texture_decodes_and_differs() {
+        let t = textures();
+        assert_eq!(t.len(), TextureName::ALL.len());
+        assert!(t.iter().all(|i| i.width() >= 256 && i.height() >= 256));
+        let mean = |i: &GrayImage| i.pixels().map(|p| p.0[0] as f64).sum::<f64>() / (i.width() * i.height()) as f64;
+        let spread = |i: &GrayImage| {
+            let m = mean(i);
+            (i.pixels().map(|p| (p.0[0] as f64 - m).powi(2)).sum::<f64>() / (i.width() * i.height()) as f64).sqrt()
+        };
+        assert!(t.iter().all(|i| spread(i) > 10.0), "photographs, not flat grey");
+        assert!(
+            (texel(TextureName::Brick, 0.3, 0.3, 1.0) - texel(TextureName::Brick, 1.3, 2.3, 1.0)).abs() < 1e-12,
+            "tiled"
+        );
+    }
+
+    #[test]
+    fn labels_round_trip() {
+        for c in PixelClass::ALL {
+            assert_eq!(PixelClass::from_u8(c as u8), Some(c));
+        }
+        let mut l = LabelImage::empty(3, 2);
+        l.data[4] = PixelClass::Rug as u8;
+        assert_eq!(l.at(1, 1), Some(PixelClass::Rug));
+        assert_eq!(l.count(PixelClass::Nothing), 5);
+        assert_eq!(l.at(3, 0), None);
+    }
 }

@@ -127,7 +127,9 @@ impl Truth {
     /// of a drop, 0 the floor.
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
         if self.solid_at(x, y) {
-            if let Some(t) = self.tables.iter().filter(|t| point_in_polygon(&t.polygon, x, y)).map(|t| t.height).reduce(f64::max) {
+            if let Some(t) =
+                self.tables.iter().filter(|t| point_in_polygon(&t.polygon, x, y)).map(|t| t.height).reduce(f64::max)
+            {
                 return t;
             }
             if self.obstacles.iter().any(|o| point_in_polygon(o, x, y)) {

@@ -182,12 +182,7 @@ pub fn pane_outline(from: [f64; 2], to: [f64; 2], thickness: f64) -> [[f64; 2]; 
     let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
     let len = dx.hypot(dy).max(1e-9);
     let (nx, ny) = (-dy / len * thickness / 2.0, dx / len * thickness / 2.0);
-    [
-        [from[0] + nx, from[1] + ny],
-        [to[0] + nx, to[1] + ny],
-        [to[0] - nx, to[1] - ny],
-        [from[0] - nx, from[1] - ny],
-    ]
+    [[from[0] + nx, from[1] + ny], [to[0] + nx, to[1] + ny], [to[0] - nx, to[1] - ny], [from[0] - nx, from[1] - ny]]
 }
 
 /// A hazard as written in the world file (every key of every kind; the kind decides which apply).
@@ -262,7 +257,9 @@ fn polygon(p: &Option<Vec<[f64; 2]>>) -> Result<Vec<[f64; 2]>, SpecProblem> {
 fn look(colour: Option<[u8; 3]>, texture: &Option<String>, scale_m: Option<f64>) -> Result<Look, SpecProblem> {
     let texture = match texture {
         None => None,
-        Some(t) => Some(TextureName::parse(t).ok_or(SpecProblem::Unknown("texture", t.clone(), "brick, grass, gravel"))?),
+        Some(t) => {
+            Some(TextureName::parse(t).ok_or(SpecProblem::Unknown("texture", t.clone(), "brick, grass, gravel"))?)
+        }
     };
     let scale_m = scale_m.unwrap_or(1.0);
     if !(scale_m.is_finite() && (0.05..=20.0).contains(&scale_m)) {
@@ -348,11 +345,14 @@ impl RawHazard {
         match self.kind.as_str() {
             "low_obstacle" => {
                 foreign(&["polygon", "height", "colour", "texture", "scale_m"])?;
-                let height = in_range("height", required("height", self.height)?, LOW_OBSTACLE_MIN_M, LOW_OBSTACLE_MAX_M, " m")?;
+                let height =
+                    in_range("height", required("height", self.height)?, LOW_OBSTACLE_MIN_M, LOW_OBSTACLE_MAX_M, " m")?;
                 if height >= laser_height {
                     return Err(SpecProblem::Bad(
                         "height",
-                        format!("{height} m is not below the laser plane ({laser_height} m): use a table or an obstacle"),
+                        format!(
+                            "{height} m is not below the laser plane ({laser_height} m): use a table or an obstacle"
+                        ),
                     ));
                 }
                 Ok(HazardSpec::LowObstacle {
@@ -435,7 +435,10 @@ mod tests {
         assert!(matches!(ok, Ok(HazardSpec::LowObstacle { height, .. }) if height == 0.1));
         let bad = |y: &str| raw(y).check(0.3).expect_err(y);
         assert!(matches!(bad("{kind: stairs, depth: 1}"), SpecProblem::Unknown("kind", k, _) if k == "stairs"));
-        assert!(matches!(bad("{kind: low_obstacle, polygon: [[0, 0], [1, 0]], height: 0.1}"), SpecProblem::Bad("polygon", _)));
+        assert!(matches!(
+            bad("{kind: low_obstacle, polygon: [[0, 0], [1, 0]], height: 0.1}"),
+            SpecProblem::Bad("polygon", _)
+        ));
         assert!(matches!(bad(&format!("{{kind: low_obstacle, {sq}, height: 0.4}}")), SpecProblem::Bad("height", _)));
         assert!(matches!(bad(&format!("{{kind: low_obstacle, {sq}}}")), SpecProblem::Bad("height", _)));
         // a laser mounted at 0.1 m sees a 0.2 m box: not a low obstacle
@@ -443,13 +446,26 @@ mod tests {
         assert!(matches!(bad(&format!("{{kind: drop, {sq}, depth: 5}}")), SpecProblem::Bad("depth", _)));
         assert!(matches!(bad(&format!("{{kind: drop, {sq}, depth: 0.5, height: 1}}")), SpecProblem::Bad("kind", _)));
         assert!(matches!(bad("{kind: glass, from: [0, 0], to: [0, 0.05]}"), SpecProblem::Bad("to", _)));
-        assert!(matches!(bad("{kind: glass, from: [0, 0], to: [2, 0], laser_pass: 1.5}"), SpecProblem::Bad("laser_pass", _)));
+        assert!(matches!(
+            bad("{kind: glass, from: [0, 0], to: [2, 0], laser_pass: 1.5}"),
+            SpecProblem::Bad("laser_pass", _)
+        ));
         assert!(matches!(bad("{kind: glass, from: [0, 0], to: [2, 0], height: 0.2}"), SpecProblem::Bad("height", _)));
         let glass = raw("{kind: glass, from: [0, 0], to: [2, 0]}").check(0.3);
-        assert!(matches!(glass, Ok(HazardSpec::Glass { laser_pass, thickness, .. }) if laser_pass == 0.85 && thickness == 0.015));
-        assert!(matches!(bad(&format!("{{kind: slow_zone, {sq}, material: ice, safe_speed: 0.2}}")), SpecProblem::Unknown("material", m, _) if m == "ice"));
-        assert!(matches!(bad(&format!("{{kind: slow_zone, {sq}, material: wet, safe_speed: 0}}")), SpecProblem::Bad("safe_speed", _)));
-        assert!(matches!(bad(&format!("{{kind: slow_zone, {sq}, material: rug, safe_speed: 0.2, texture: marble}}")), SpecProblem::Unknown("texture", _, _)));
+        assert!(
+            matches!(glass, Ok(HazardSpec::Glass { laser_pass, thickness, .. }) if laser_pass == 0.85 && thickness == 0.015)
+        );
+        assert!(
+            matches!(bad(&format!("{{kind: slow_zone, {sq}, material: ice, safe_speed: 0.2}}")), SpecProblem::Unknown("material", m, _) if m == "ice")
+        );
+        assert!(matches!(
+            bad(&format!("{{kind: slow_zone, {sq}, material: wet, safe_speed: 0}}")),
+            SpecProblem::Bad("safe_speed", _)
+        ));
+        assert!(matches!(
+            bad(&format!("{{kind: slow_zone, {sq}, material: rug, safe_speed: 0.2, texture: marble}}")),
+            SpecProblem::Unknown("texture", _, _)
+        ));
         assert!(crate::params::from_str::<RawHazard>("{kind: drop, depht: 0.5}").is_err(), "unknown keys are refused");
     }
 

@@ -442,24 +442,31 @@ impl Simulator {
     }
 
     /// Records a slow-zone incident on the first step of a visit driven faster than the zone's
-    /// safe speed.
+    /// safe speed with a wheel or the centre on it; a visit lasts while the zone is within the
+    /// footprint's circumscribed radius of its centre (so a thin cable crossed by several wheels
+    /// is one incident).
     fn slow_zones(&mut self, pose: Pose2, speed: f64, t: f64) {
-        let mut inside = vec![false; self.slow_visits.len()];
-        for p in self.floor_points(pose) {
-            if let Some((i, material, safe_speed)) = self.truth.slow_zone_at(p[0], p[1]) {
-                inside[i] = true;
-                let flagged = self.slow_visits[i].unwrap_or(false);
-                if !flagged && speed > safe_speed {
-                    let kind = HazardEventKind::Slow { material, speed, safe_speed };
-                    self.events.push(HazardEvent { t, pose: [pose.x, pose.y, pose.yaw], kind });
-                }
-                self.slow_visits[i] = Some(flagged || speed > safe_speed);
+        let on: Vec<usize> =
+            self.floor_points(pose).iter().filter_map(|p| self.truth.slow_zone_at(p[0], p[1]).map(|z| z.0)).collect();
+        let reach = self.footprint.circumscribed_radius();
+        for (i, h) in self.truth.hazards().iter().enumerate() {
+            let HazardSpec::SlowZone { polygon, material, safe_speed, .. } = h else { continue };
+            let near = crate::geometry::point_in_polygon(polygon, pose.x, pose.y)
+                || (0..polygon.len()).any(|k| {
+                    let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
+                    ground::segment_distance(a, b, pose.x, pose.y) <= reach
+                });
+            if !near {
+                self.slow_visits[i] = None;
+                continue;
             }
-        }
-        for (v, inside) in self.slow_visits.iter_mut().zip(inside) {
-            if !inside {
-                *v = None;
+            let flagged = self.slow_visits[i].unwrap_or(false);
+            let fast = on.contains(&i) && speed > *safe_speed;
+            if fast && !flagged {
+                let kind = HazardEventKind::Slow { material: *material, speed, safe_speed: *safe_speed };
+                self.events.push(HazardEvent { t, pose: [pose.x, pose.y, pose.yaw], kind });
             }
+            self.slow_visits[i] = Some(flagged || fast);
         }
     }
 

@@ -10,7 +10,6 @@
 //! camera sees) and hands it with both costmaps to a hook before the costmaps update.
 
 use super::{BaseSensors, HazardEvent, SensorFrame, SimError, Simulator, World};
-use crate::perception::RgbdCapture;
 use crate::control::DwaConfig;
 use crate::costmap::config::{
     CostmapConfig, DataType, FootprintSpec, InflationLayerConfig, ObservationSourceConfig, ObstacleLayerConfig,
@@ -22,6 +21,7 @@ use crate::geometry::{Pose2, Twist2};
 use crate::navigation::{Executive, Inputs, NavState, Outcome, Stack, StackConfig, StackDefaults, StackError};
 use crate::params::ParamError;
 use crate::params::Value;
+use crate::perception::RgbdCapture;
 use crate::planning::{CancelToken, GlobalPlanner, PlannerConfig, PotentialPlanner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -156,7 +156,9 @@ impl Truth {
     /// How deep the floor falls at a point, metres (`None`: no drop there).
     pub fn drop_at(&self, x: f64, y: f64) -> Option<f64> {
         self.hazards.iter().enumerate().find_map(|(i, h)| match h {
-            HazardSpec::Drop { polygon, depth } if self.near_hazard(i, x, y, 0.0) && point_in_polygon(polygon, x, y) => {
+            HazardSpec::Drop { polygon, depth }
+                if self.near_hazard(i, x, y, 0.0) && point_in_polygon(polygon, x, y) =>
+            {
                 Some(*depth)
             }
             _ => None,
@@ -199,7 +201,6 @@ impl Truth {
         }
         None
     }
-
 
     /// Adds a static obstacle (a polygon, map frame) to the true world, e.g. something put down
     /// after the robot planned.

@@ -4,8 +4,8 @@
 //! tables (photographs, see `data/fetch/stamps.csv`), the RGB-D camera, and what the laser misses:
 //! `hazards:` and the floors' materials (`floor:`, `floor_areas:`; see `sim::hazards`).
 
-use crate::geometry::point_in_polygon;
 use super::hazards::{FloorSpec, HazardSpec, RawFloor, RawHazard, SpecProblem};
+use crate::geometry::point_in_polygon;
 use crate::geometry::Point2;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
