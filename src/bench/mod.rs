@@ -6,6 +6,7 @@ mod amcl;
 mod control;
 mod costmap;
 mod cpu;
+mod learned;
 mod mack;
 mod mapgen;
 mod people;
@@ -22,6 +23,10 @@ pub use amcl::{bench_amcl, odom_alphas, AmclBenchError, AmclBenchReport};
 pub use control::{bench_control, control_scenario, control_table, ControlBenchError, ControlBenchRow};
 pub use costmap::{bench_costmap, map_server_style_convert, BenchError, CostmapBenchReport};
 pub use cpu::{median_wall_mean_cpu_ms, process_cpu_ms};
+pub use learned::{
+    bench_learned, learned_table, LayerCycleRow, LearnedBenchConfig, LearnedBenchError, LearnedBenchReport,
+    LearnedNavRow, LearnedPerception,
+};
 pub use mack::{bench_mack, MackBenchReport};
 pub use mapgen::random_rectangles_map;
 pub use people::{

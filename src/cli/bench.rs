@@ -110,6 +110,33 @@ pub(crate) enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Learned traversability: the laser-only stack and the stack with the learned layer on the
+    /// same seeded episodes — hazard episodes (the laser-only plan passes a hazard) and random
+    /// goals on the held-out hazard world, random goals on today's worlds (no regression) — and
+    /// the layer's cost per costmap cycle against the costmap without it.
+    Learned {
+        /// The held-out hazard world.
+        #[arg(long, default_value = "maps/heldout_office_hazards.world.yaml")]
+        world: PathBuf,
+        /// Random goals on the held-out world.
+        #[arg(long, default_value_t = 200)]
+        goals: usize,
+        /// Hazard episodes on the held-out world.
+        #[arg(long, default_value_t = 50)]
+        hazard_goals: usize,
+        /// Random goals on each of the office and lab worlds.
+        #[arg(long, default_value_t = 50)]
+        regression_goals: usize,
+        /// The model.
+        #[arg(long, default_value = super::learn::DEFAULT_MODEL)]
+        model: PathBuf,
+        /// Seed.
+        #[arg(long, default_value_t = 11)]
+        seed: u64,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// The simulated RGB-D camera's render time (colour + depth) on a hazard world at the world's
     /// camera spec and at 320×240 colour / 160×120 depth, each against the same world with its
     /// hazards and floors removed (the baseline), in the same run: medians and ratios.
@@ -241,6 +268,29 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             emit(json, serde_json::to_value(&r)?, ferrobase::bench::people_table(&r));
             Ok(())
         }
+        BenchCommand::Learned { world, goals, hazard_goals, regression_goals, model, seed, json } => {
+            let (m, net) = super::learn::load_model(&model)?;
+            let perception = ferrobase::bench::LearnedPerception {
+                model: std::sync::Arc::new(m),
+                net: net.map(std::sync::Arc::new),
+                layer: ferrobase::costmap::config::LearnedLayerConfig {
+                    model: model.display().to_string(),
+                    ..Default::default()
+                },
+            };
+            let cfg = ferrobase::bench::LearnedBenchConfig {
+                heldout: world,
+                regression: vec![PathBuf::from("maps/office.world.yaml"), PathBuf::from("maps/lab.world.yaml")],
+                goals,
+                hazard_goals,
+                regression_goals,
+                seed,
+                timeout: 120.0,
+            };
+            let r = ferrobase::bench::bench_learned(&cfg, &perception, !json)?;
+            emit(json, serde_json::to_value(&r)?, ferrobase::bench::learned_table(&r));
+            Ok(())
+        }
         BenchCommand::Camera { world, reps, json } => super::camera::bench_camera(&world, reps, json),
         BenchCommand::Control { reps, json } => {
             let rows = ferrobase::bench::bench_control(reps)?;
@@ -293,7 +343,7 @@ fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
     let mut human = String::new();
     for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
         for amcl in [false, true] {
-            let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, amcl)?;
+            let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, amcl, None)?;
             let f = |k: &str| summary[k].as_f64().unwrap_or(0.0);
             human.push_str(&format!(
                 "{w} ({}): success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, \

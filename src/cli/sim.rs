@@ -39,6 +39,11 @@ pub(crate) struct SimArgs {
     /// 2000 particles, started at the known start pose).
     #[arg(long)]
     pub(crate) amcl: bool,
+    /// Add the learned traversability layer (`ferrobase::LearnedLayer`, before inflation) to both
+    /// costmaps, fed by the camera through this model (default: the shipped one). A costmap that
+    /// lists the layer in --params runs it without this flag.
+    #[arg(long, num_args = 0..=1, default_missing_value = super::learn::DEFAULT_MODEL)]
+    pub(crate) learned: Option<PathBuf>,
     /// One JSON object on stdout.
     #[arg(long)]
     pub(crate) json: bool,
@@ -57,6 +62,7 @@ pub(crate) fn run_goals(
     progress: bool,
     record: bool,
     amcl: bool,
+    learned: Option<&Path>,
 ) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
     use ferrobase::sim::{goal_rng, NavSim, World};
     let w = World::load(world)?;
@@ -66,7 +72,24 @@ pub(crate) fn run_goals(
         let doc = ferrobase::params::parse_ros_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
         ferrobase::params::merge(&mut tree, doc.value);
     }
-    let mut ns = NavSim::new(w, seed, &tree)?;
+    let mut cfg = ferrobase::sim::stack_config(&w, &tree)?;
+    if let Some(model) = learned {
+        let layer =
+            ferrobase::costmap::config::LearnedLayerConfig { model: model.display().to_string(), ..Default::default() };
+        ferrobase::sim::add_learned_layers(&mut cfg, &layer);
+    }
+    let mut ns = NavSim::from_config(w, seed, &cfg)?;
+    let learned_stats = match ferrobase::sim::learned_layer_config(&cfg) {
+        Some(layer) => {
+            let (model, net) = super::learn::load_model(Path::new(&layer.model))?;
+            let stats = std::sync::Arc::new(std::sync::Mutex::new(ferrobase::sim::LearnedStats::default()));
+            let hook =
+                ferrobase::sim::learned_hook(std::sync::Arc::new(model), net.map(std::sync::Arc::new), stats.clone());
+            ns.set_camera(layer.camera_rate, Some(hook))?;
+            Some(stats)
+        }
+        None => None,
+    };
     if amcl {
         let given = tree.get("amcl").cloned().unwrap_or(ferrobase::params::Value::Null);
         let (mut cfg, warnings) = ferrobase::localization::AmclConfig::from_params(&given)?;
@@ -160,6 +183,16 @@ pub(crate) fn run_goals(
     if !ns.sim.world.hazards.is_empty() {
         summary["hazards"] = hazard_summary(&reports);
     }
+    if let Some(stats) = learned_stats {
+        let s = stats.lock().map_err(|_| anyhow::anyhow!("learned perception statistics poisoned"))?.clone();
+        summary["learned"] = json!({
+            "frames": s.frames,
+            "errors": s.errors,
+            "last_error": s.last_error,
+            "ms_per_frame": s.seconds * 1e3 / s.frames.max(1) as f64,
+            "cells_per_frame": s.cells as f64 / s.frames.max(1) as f64,
+        });
+    }
     Ok((summary, reports, ns))
 }
 
@@ -195,6 +228,7 @@ pub(crate) fn sim(a: &SimArgs) -> Result<()> {
         true,
         a.record.is_some(),
         a.amcl,
+        a.learned.as_deref(),
     )?;
     if let Some(p) = &a.png {
         let c = ns.global.master();
@@ -241,6 +275,7 @@ pub(crate) fn demo(seed: u64, png: PathBuf, json: bool) -> Result<()> {
         png: Some(png),
         record: None,
         amcl: false,
+        learned: None,
         json,
     };
     sim(&a)?;

@@ -121,9 +121,12 @@ pub fn collect(
     Ok((Dataset { features: crate::perception::traversability::FEATURE_DIM, samples, provenance }, report))
 }
 
-fn new_sim(path: &std::path::Path, seed: u64, cfg: &CollectConfig) -> Result<NavSim, LearnError> {
+fn new_sim(path: &std::path::Path, seed: u64, cfg: &CollectConfig, start: Option<Pose2>) -> Result<NavSim, LearnError> {
     let sim_err = |e: String| LearnError::Sim { world: path.into(), reason: e };
-    let world = World::load(path).map_err(|e| sim_err(e.to_string()))?;
+    let mut world = World::load(path).map_err(|e| sim_err(e.to_string()))?;
+    if let Some(s) = start {
+        world.start = [s.x, s.y, s.yaw];
+    }
     let mut ns = NavSim::new(world, seed, &crate::params::Value::Null).map_err(|e| sim_err(e.to_string()))?;
     ns.set_camera(cfg.camera_hz, None).map_err(|e| sim_err(e.to_string()))?;
     Ok(ns)
@@ -136,7 +139,7 @@ fn collect_world(
     net: Option<&EfficientNetLite0>,
     progress: &mut dyn FnMut(&str),
 ) -> Result<(Vec<Sample>, WorldCollection), LearnError> {
-    let mut ns = new_sim(path, seed, cfg)?;
+    let mut ns = new_sim(path, seed, cfg, None)?;
     let mut labels = LabelMap::new(0.05, cfg.fast_speed);
     let mut frames: Vec<FrameFeatures> = Vec::new();
     let mut rep = WorldCollection { world: path.display().to_string(), ..WorldCollection::default() };
@@ -203,12 +206,16 @@ fn collect_world(
             r.path_length_m,
             frames.len()
         ));
-        if ns.sim.fallen() {
-            // The episode is over; the drive goes on from the start with a fresh stack.
-            rep.falls += 1;
+        // A fall ends the episode, and a robot pinned against what its laser cannot see stays
+        // pinned: the drive goes on from a free place with a fresh stack (the labels are kept).
+        let bumped =
+            r.events.iter().any(|e| matches!(e.kind, HazardEventKind::Bump { .. } | HazardEventKind::Cliff { .. }));
+        if ns.sim.fallen() || (!r.success && bumped) {
+            rep.falls += usize::from(ns.sim.fallen());
             sim_before += ns.sim.time() - t_start;
             count_events(&mut rep, ns.sim.events());
-            ns = new_sim(path, seed.wrapping_add(g as u64 + 1), cfg)?;
+            let start = free_start(&ns, &mut rng);
+            ns = new_sim(path, seed.wrapping_add(g as u64 + 1), cfg, start)?;
         }
     }
     rep.sim_seconds = sim_before + ns.sim.time() - t_start;
@@ -250,6 +257,29 @@ fn collect_world(
         out.iter().filter(|s| s.slow == Some(true)).count(),
     );
     Ok((out, rep))
+}
+
+/// A free pose away from every hazard (the stack's global costmap free there), if one is found.
+fn free_start(ns: &NavSim, rng: &mut rand_chacha::ChaCha8Rng) -> Option<Pose2> {
+    let c = ns.global.master();
+    for _ in 0..1000 {
+        let (x, y) = (rng.gen_range(0..c.size_x()), rng.gen_range(0..c.size_y()));
+        if c.cost(x, y) != Some(0) {
+            continue;
+        }
+        let (wx, wy) = c.map_to_world(x, y);
+        let clear = (0..16).all(|k| {
+            let a = k as f64 * std::f64::consts::PI / 8.0;
+            (1..=3).all(|r| {
+                let d = 0.25 * r as f64;
+                ns.sim.truth.hazard_class_at(wx + d * a.cos(), wy + d * a.sin()) == HazardClass::Free
+            })
+        });
+        if clear {
+            return Some(Pose2::new(wx, wy, rng.gen_range(-3.1..3.1)));
+        }
+    }
+    None
 }
 
 fn count_events(rep: &mut WorldCollection, events: &[crate::sim::HazardEvent]) {

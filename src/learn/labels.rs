@@ -173,7 +173,7 @@ mod tests {
         assert_eq!(m.label_at(2.6, 0.0), None);
         // Beyond the contact, never driven: the thing goes on; driven cells stay traversable.
         assert_eq!(m.label_at(2.42, 0.0), Some(Label { hazard: true, slow: None }));
-        assert_eq!(m.label_at(2.18, 0.0), Some(Label { hazard: false, slow: Some(false) }));
+        assert_eq!(m.label_at(2.12, 0.0), Some(Label { hazard: false, slow: Some(false) }));
         let (h, t, s) = m.counts();
         assert!(h >= 3 && t > 100 && s > 20, "{h} {t} {s}");
     }

@@ -316,5 +316,4 @@ impl Layer for LearnedLayer {
 }
 
 #[cfg(test)]
-#[path = "learned_tests.rs"]
 mod tests;
