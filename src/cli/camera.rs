@@ -129,7 +129,7 @@ pub(crate) fn bench_camera(world: &std::path::Path, reps: usize, json: bool) -> 
     let mut rng = ferrobase::sim::goal_rng(1);
     let mut poses = vec![sim.true_pose()];
     let fp = sim.footprint.points().to_vec();
-    let info = sim.map.grid.info.clone();
+    let info = sim.map.grid.info;
     while poses.len() < 8 {
         use rand::Rng;
         let x = info.origin.x + rng.gen_range(0.0..info.width as f64 * info.resolution as f64);
