@@ -190,6 +190,9 @@ fn backing_into_a_drop_is_a_fall_and_a_fast_cable_crossing_is_an_incident() {
     let d = tempfile::tempdir().expect("tempdir");
     let extra = "hazards:\n  - {kind: drop, polygon: [[3.0, 4.8], [4.0, 4.8], [4.0, 7.6], [3.0, 7.6]], depth: 0.5}\n\
                  \x20 - {kind: slow_zone, polygon: [[1.98, 7.0], [2.02, 7.0], [2.02, 8.0], [1.98, 8.0]], material: cable, safe_speed: 0.1}\n";
+    let over = "hazards:\n  - {kind: drop, polygon: [[0.5, 5.8], [1.5, 5.8], [1.5, 6.6], [0.5, 6.6]], depth: 0.5}\n";
+    let refused = Simulator::new(lab_world(d.path(), over).expect("world"), 1);
+    assert!(matches!(refused, Err(SimError::StartInCollision { .. })), "a start over a drop is refused");
     let mut s = Simulator::new(lab_world(d.path(), extra).expect("world"), 1).expect("sim");
     // Facing west, the cliff sensors look away from the drop: backing east falls in.
     s.teleport(Pose2::new(2.5, 6.2, std::f64::consts::PI));

@@ -90,8 +90,8 @@ pub enum SimError {
     /// An object's photo could not be loaded (run scripts/fetch_vision.sh).
     #[error(transparent)]
     Photo(#[from] crate::mack::StampError),
-    /// The start pose is inside an obstacle.
-    #[error("the start pose ({x:.2}, {y:.2}) collides with the world")]
+    /// The start pose is inside an obstacle or over a drop.
+    #[error("the start pose ({x:.2}, {y:.2}) collides with the world or stands over a drop")]
     StartInCollision {
         /// x.
         x: f64,
@@ -163,6 +163,15 @@ impl Simulator {
         let limits = WheelLimits { max_speed: world.robot.max_wheel_speed, max_accel: world.robot.max_wheel_accel };
         let start = Pose2::new(world.start[0], world.start[1], world.start[2]);
         if truth.collides(footprint.points(), start, &truth.people_at(0.0)) {
+            return Err(SimError::StartInCollision { x: start.x, y: start.y });
+        }
+        let over_drop = std::iter::once([start.x, start.y])
+            .chain(base::wheel_points(&world.robot.base).iter().map(|w| {
+                let p = start.transform_point(Point2::new(w[0], w[1]));
+                [p.x, p.y]
+            }))
+            .any(|p| truth.drop_at(p[0], p[1]).is_some());
+        if over_drop {
             return Err(SimError::StartInCollision { x: start.x, y: start.y });
         }
         let n = kinematics.wheel_count();
