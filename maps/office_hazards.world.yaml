@@ -1,9 +1,9 @@
 # The office floor (maps/office.world.yaml: same map, rooms, robot, people, tables, objects) with
 # what a 2D laser misses, for training the learned layer: boxes below the laser plane in the
-# corridor and the rooms, glass panes, a stairwell down in office 1, a sunken step in the kitchen
-# and a sunken corner by the open office's door, rugs, a cable across the corridor and a wet
-# doorway. Floors: tiles, carpet in the offices, wood in the conference room, concrete in the
-# kitchen. Every room stays reachable (tests/sim_hazards.rs).
+# corridor and the rooms, glass panes, a stairwell down in office 1 and a sunken step in the
+# kitchen, rugs, a cable across the corridor and a wet doorway. Floors: tiles, carpet in the
+# offices, wood in the conference room, concrete in the kitchen. Every room stays reachable
+# (tests/sim_hazards.rs).
 map: office.yaml
 rooms:
   - {name: office 1, polygon: [[0.1, 0.1], [7.9, 0.1], [7.9, 9.9], [0.1, 9.9]]}
@@ -109,10 +109,9 @@ hazards:
   - {kind: glass, from: [1.0, 20.0], to: [4.0, 20.0], height: 1.2}
   - {kind: glass, from: [20.0, 3.0], to: [20.0, 6.0], height: 1.5}
   - {kind: glass, from: [36.0, 14.0], to: [36.0, 18.0], height: 1.5, laser_pass: 0.9}
-  # drops: a stairwell down in office 1, a sunken step in the kitchen, a sunken corner
+  # drops: a stairwell down in office 1, a sunken step in the kitchen
   - {kind: drop, polygon: [[0.3, 7.5], [2.3, 7.5], [2.3, 9.7], [0.3, 9.7]], depth: 0.6}
   - {kind: drop, polygon: [[36.4, 19.0], [37.8, 19.0], [37.8, 21.5], [36.4, 21.5]], depth: 0.2}
-  - {kind: drop, polygon: [[16.6, 13.3], [18.7, 13.3], [18.7, 14.6], [16.6, 14.6]], depth: 0.35}
   # slow zones
   - {kind: slow_zone, polygon: [[2.0, 18.0], [5.0, 18.0], [5.0, 19.5], [2.0, 19.5]], material: rug, safe_speed: 0.15}
   - {kind: slow_zone, polygon: [[16.98, 10.1], [17.02, 10.1], [17.02, 12.9], [16.98, 12.9]], material: cable, safe_speed: 0.1}

@@ -383,10 +383,8 @@ pub(super) fn glass_colour(frame: bool, behind: [u8; 3], p: &Vector3<f64>) -> [f
         return [85.0, 88.0, 92.0];
     }
     let b = behind.map(f64::from);
-    // Diagonal reflections: one band in four, faint.
-    let s = (p.x + p.y + 0.8 * p.z) * 2.5;
-    let lit = s.rem_euclid(1.0) < 0.05 && hash2(s.floor() as i64, 0, 41) < 0.25;
-    let highlight = if lit { 45.0 } else { 0.0 };
+    let streak = ((p.x + p.y + 0.8 * p.z) * 2.5).rem_euclid(1.0);
+    let highlight = if streak < 0.06 { 60.0 } else { 0.0 };
     let tint = [150.0, 200.0, 205.0];
     [0, 1, 2].map(|i| 0.85 * b[i] + 0.15 * tint[i] + highlight)
 }
