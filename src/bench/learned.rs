@@ -205,11 +205,11 @@ fn run_episodes(
     name: &str,
     set: &str,
     eps: &[Episode],
-    seed: u64,
-    timeout: f64,
+    cfg: &LearnedBenchConfig,
     learned: Option<&LearnedPerception>,
     progress: bool,
 ) -> Result<LearnedNavRow, LearnedBenchError> {
+    let (seed, timeout) = (cfg.seed, cfg.timeout);
     let mut row = LearnedNavRow {
         world: name.into(),
         set: set.into(),
@@ -221,11 +221,11 @@ fn run_episodes(
     for (k, &(start, goal)) in eps.iter().enumerate() {
         let mut w = world.clone();
         w.start = [start.x, start.y, start.yaw];
-        let mut cfg = stack_config(&w, &crate::params::Value::Null)?;
+        let mut stack = stack_config(&w, &crate::params::Value::Null)?;
         if let Some(l) = learned {
-            add_learned_layers(&mut cfg, &l.layer);
+            add_learned_layers(&mut stack, &l.layer);
         }
-        let mut ns = NavSim::from_config(w, seed.wrapping_add(k as u64), &cfg)?;
+        let mut ns = NavSim::from_config(w, seed.wrapping_add(k as u64), &stack)?;
         if let Some(l) = learned {
             ns.set_camera(l.layer.camera_rate, Some(learned_hook(l.model.clone(), l.net.clone(), stats.clone())))?;
         }
@@ -329,14 +329,14 @@ pub fn bench_learned(
     let (rand_eps, hazard_eps) = episodes(&world, cfg.goals, cfg.hazard_goals, cfg.seed)?;
     for (set, eps) in [("hazard", &hazard_eps), ("random", &rand_eps)] {
         for l in [None, Some(learned)] {
-            report.nav.push(run_episodes(&world, &name, set, eps, cfg.seed, cfg.timeout, l, progress)?);
+            report.nav.push(run_episodes(&world, &name, set, eps, cfg, l, progress)?);
         }
     }
     for path in &cfg.regression {
         let w = World::load(path)?;
         let (eps, _) = episodes(&w, cfg.regression_goals, 0, cfg.seed)?;
         for l in [None, Some(learned)] {
-            report.nav.push(run_episodes(&w, &name_of(path), "regression", &eps, cfg.seed, cfg.timeout, l, progress)?);
+            report.nav.push(run_episodes(&w, &name_of(path), "regression", &eps, cfg, l, progress)?);
         }
     }
     report.cycle = time_layer_cycle(&world, 51)?;
