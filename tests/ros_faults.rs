@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use ferrobase::ros::master::MasterClient;
 use ferrobase::ros::xmlrpc::{self, Value};
-use ros_common::{Peer, Proc, Roscore, PYTHON};
+use ros_common::{json, Peer, Proc, Roscore, PYTHON};
 
 /// Master restarts in one run (each costs a rosmaster start-up, about a second).
 const MASTER_RESTARTS: usize = 8;
@@ -24,10 +24,6 @@ const MASTER_RESTARTS: usize = 8;
 /// `controller_frequency` (launch/params/move_base_params.yaml).
 const SENSOR_TIMEOUT_S: f64 = 1.0;
 const CONTROLLER_HZ: f64 = 10.0;
-
-fn json(line: &str) -> serde_json::Value {
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
-}
 
 fn spawn_robot(core: &Roscore) -> Proc {
     let mut cmd = Command::new(PYTHON);

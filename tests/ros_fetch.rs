@@ -7,32 +7,16 @@
 
 mod ros_common;
 
-use ros_common::{Proc, Roscore};
-use std::io::{Read, Write};
+use ros_common::{robot_pose, spawn_with_stderr, stderr_of, Proc, Roscore};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 /// Where the camera shows the orange (map frame, metres): 3 m left of the robot's start (2, 4).
 const OBJECT: (f64, f64, f64) = (2.0, 7.0, 0.5);
 /// The billboard's width: the lateral error of a box anywhere on the object is at most half.
 const OBJECT_WIDTH: f64 = 0.6;
-
-fn spawn(core: &Roscore, mut cmd: Command, what: &str) -> Proc {
-    core.ros_env(&mut cmd);
-    cmd.stdout(Stdio::null()).stderr(Stdio::piped());
-    Proc(cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}")))
-}
-
-fn stderr_of(p: &mut Proc) -> String {
-    let _ = Command::new("kill").args(["-INT", &p.0.id().to_string()]).status();
-    std::thread::sleep(Duration::from_millis(500));
-    let mut s = String::new();
-    if let Some(e) = p.0.stderr.as_mut() {
-        let _ = e.read_to_string(&mut s);
-    }
-    s
-}
 
 /// A photo as a binary PPM for the camera script (rospy has no image decoder).
 fn write_ppm(photo: &Path, out: &Path) {
@@ -81,12 +65,6 @@ fn client(core: &Roscore, py: &Path, args: &[&str], timeout: Duration) -> serde_
     serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
 }
 
-fn robot_pose(path: &Path) -> (f64, f64) {
-    let s = std::fs::read_to_string(path).unwrap_or_default();
-    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    (v.first().copied().unwrap_or(f64::NAN), v.get(1).copied().unwrap_or(f64::NAN))
-}
-
 /// A master with the shipped move_base and fetch parameters loaded (plus `overrides`, rosparam
 /// YAML values), the rospy robot, and the Python message classes; `dir` holds the scratch files.
 fn rig(dir: &Path, overrides: &[(&str, &str)]) -> (Roscore, Proc, PathBuf) {
@@ -99,7 +77,7 @@ fn rig(dir: &Path, overrides: &[(&str, &str)]) -> (Roscore, Proc, PathBuf) {
     let py = generate_python_msgs(dir);
     let mut robot = Command::new(ros_common::PYTHON);
     robot.args(["tests/ros/fake_robot.py", "--pose-file"]).arg(dir.join("pose"));
-    let robot = spawn(&core, robot, "fake_robot.py");
+    let robot = spawn_with_stderr(&core, robot, "fake_robot.py");
     (core, robot, py)
 }
 
@@ -121,13 +99,13 @@ fn camera(core: &Roscore, dir: &Path, extra: &[&str]) -> Proc {
         .args(["--object", &OBJECT.0.to_string(), &OBJECT.1.to_string(), &OBJECT.2.to_string()])
         .args(["--width", &OBJECT_WIDTH.to_string()])
         .args(extra);
-    spawn(core, camera, "fake_camera.py")
+    spawn_with_stderr(core, camera, "fake_camera.py")
 }
 
 fn move_base(core: &Roscore, args: &[&str]) -> Proc {
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     mb_cmd.arg("move_base").args(args);
-    spawn(core, mb_cmd, "ferrobase move_base")
+    spawn_with_stderr(core, mb_cmd, "ferrobase move_base")
 }
 
 fn feedback_texts(r: &serde_json::Value) -> Vec<String> {

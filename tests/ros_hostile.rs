@@ -10,14 +10,14 @@ mod ros_common;
 use std::net::TcpStream;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::node::{request_topic, Node, RosArgs, MAX_PUBLISHERS_PER_TOPIC};
 use ferrobase::ros::tcpros::{HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES_PER_HOST};
 use ferrobase::ros::xmlrpc::{self, Value, MAX_CONNECTIONS_PER_HOST, SERVER_IO_TIMEOUT};
-use ros_common::{Roscore, PYTHON};
+use ros_common::{wait_until, Roscore, PYTHON};
 
 /// Threads the test itself and the node's fixed threads may add beside what a flood is allowed.
 const SLACK_THREADS: usize = 16;
@@ -41,15 +41,6 @@ fn sample() -> Sample {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
         .expect("VmRSS in /proc/self/status");
     Sample { threads: count("/proc/self/task"), fds: count("/proc/self/fd"), rss_kib }
-}
-
-/// Polls `cond` every 50 ms; panics with `what()` after `timeout`.
-fn wait_until(timeout: Duration, what: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !cond() {
-        assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {}", what());
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 /// Runs `tests/ros/other_host.py` (a peer bound to 127.0.0.2); its stdout, or a panic with why.

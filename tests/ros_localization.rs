@@ -8,29 +8,9 @@
 
 mod ros_common;
 
-use ros_common::{Proc, Roscore};
-use std::process::{Command, Stdio};
+use ros_common::{run_tool_merged, spawn_silent, true_pose, wait_for_topic, Proc, Roscore};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn spawn(core: &Roscore, mut cmd: Command) -> Proc {
-    core.ros_env(&mut cmd);
-    cmd.stdout(Stdio::null()).stderr(Stdio::null());
-    Proc(cmd.spawn().expect("spawn"))
-}
-
-fn run(core: &Roscore, program: &str, args: &[&str]) -> (bool, String) {
-    let mut cmd = Command::new(program);
-    cmd.args(args);
-    core.ros_env(&mut cmd);
-    let out = cmd.output().expect("run");
-    (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
-}
-
-fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
-    let s = std::fs::read_to_string(path).ok()?;
-    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    Some((*v.first()?, *v.get(1)?, *v.get(2)?))
-}
 
 /// Starts the rospy robot without map or map → odom; returns it, its pose file and the map
 /// YAML it wrote (waited for).
@@ -52,7 +32,7 @@ fn start_robot_with(
         .arg("--pose-file")
         .arg(&pose_file)
         .args(extra);
-    let proc = spawn(core, robot);
+    let proc = spawn_silent(core, robot);
     let yaml = map_base.with_extension("yaml");
     let t = Instant::now();
     while !yaml.is_file() && t.elapsed() < Duration::from_secs(20) {
@@ -120,20 +100,20 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let (_robot, pose_file, yaml) = start_robot(&core, dir.path());
     let mut ms = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     ms.arg("map_server").arg(&yaml);
-    let _map_server = spawn(&core, ms);
+    let _map_server = spawn_silent(&core, ms);
     // amcl's parameters, loaded the usual way; the initial guess is 0.25 m and 0.1 rad off.
-    let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.2, initial_pose_y: 3.85, initial_pose_a: 0.1, update_min_d: 0.05, update_min_a: 0.05, min_particles: 300, max_particles: 2000}"]);
+    let (ok, out) = run_tool_merged(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.2, initial_pose_y: 3.85, initial_pose_a: 0.1, update_min_d: 0.05, update_min_a: 0.05, min_particles: 300, max_particles: 2000}"]);
     assert!(ok, "{out}");
-    let _amcl = spawn(&core, {
+    let _amcl = spawn_silent(&core, {
         let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
         c.arg("amcl");
         c
     });
 
     // map_server's interfaces.
-    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
+    let (ok, out) = run_tool_merged(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
     assert!(ok && out.contains("width: 200") && out.contains("height: 160"), "{out}");
-    let (ok, out) = run(&core, "rosservice", &["call", "/static_map"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/static_map"]);
     assert!(ok && out.contains("resolution: 0.05"), "static_map: {}", &out[..out.len().min(400)]);
 
     // Drive: forward, sideways, turning; amcl's map → odom makes map → base_link follow the truth.
@@ -146,7 +126,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
         "geometry_msgs/Twist",
         "{linear: {x: 0.25, y: 0.1}, angular: {z: 0.2}}",
     ]);
-    let driver = spawn(&core, drive);
+    let driver = spawn_silent(&core, drive);
     std::thread::sleep(Duration::from_secs(8));
     drop(driver);
     let ((x, y, yaw), (tx, ty, tyaw)) = settled(&core, &pose_file, 0.15, 0.15);
@@ -154,17 +134,17 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     let dyaw =
         ((yaw - tyaw + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs();
     assert!(err < 0.15 && dyaw < 0.15, "amcl says ({x:.3}, {y:.3}, {yaw:.3}), truth ({tx:.3}, {ty:.3}, {tyaw:.3})");
-    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/amcl_pose"]);
+    let (ok, out) = run_tool_merged(&core, "rostopic", &["echo", "-n1", "/amcl_pose"]);
     assert!(ok && out.contains("frame_id: \"map\"") && out.contains("covariance"), "{out}");
     // save_pose_rate: the estimate is written back as the node's initial pose parameters.
-    let (ok, out) = run(&core, "rosparam", &["get", "/amcl/initial_pose_x"]);
+    let (ok, out) = run_tool_merged(&core, "rosparam", &["get", "/amcl/initial_pose_x"]);
     let saved: f64 = out.trim().parse().unwrap_or(f64::NAN);
     assert!(ok && (saved - tx).abs() < 0.3, "saved initial_pose_x {out} vs truth {tx}");
 
     // Services.
-    let (ok, out) = run(&core, "rosservice", &["call", "/global_localization"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/global_localization"]);
     assert!(ok, "global_localization: {out}");
-    let (ok, out) = run(&core, "rosservice", &["call", "/request_nomotion_update"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/request_nomotion_update"]);
     assert!(ok, "request_nomotion_update: {out}");
     // initialpose puts the filter back on the robot.
     let (tx, ty, tyaw) = true_pose(&pose_file).unwrap();
@@ -173,10 +153,13 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
         (tyaw / 2.0).sin(),
         (tyaw / 2.0).cos()
     );
-    let (ok, out) =
-        run(&core, "rostopic", &["pub", "-1", "/initialpose", "geometry_msgs/PoseWithCovarianceStamped", &ip]);
+    let (ok, out) = run_tool_merged(
+        &core,
+        "rostopic",
+        &["pub", "-1", "/initialpose", "geometry_msgs/PoseWithCovarianceStamped", &ip],
+    );
     assert!(ok, "{out}");
-    let (ok, out) = run(&core, "rosservice", &["call", "/request_nomotion_update"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/request_nomotion_update"]);
     assert!(ok, "{out}");
     let ((x, y, _), _) = settled(&core, &pose_file, 0.15, std::f64::consts::PI);
     assert!((x - tx).hypot(y - ty) < 0.15, "after initialpose: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
@@ -192,7 +175,7 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     assert_eq!(r["beams"], 250, "{r}");
     assert!(r["particles"].as_str().unwrap_or("").contains("min_particles 900 > max_particles 500"), "{r}");
     assert_eq!(r["update_min_d"], 0.1, "{r}");
-    let driver = spawn(&core, {
+    let driver = spawn_silent(&core, {
         let mut d = Command::new("rostopic");
         d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: -0.2}, angular: {z: -0.2}}"]);
         d
@@ -203,14 +186,15 @@ fn amcl_localises_the_rospy_robot_on_ferrobase_map_server() {
     assert!((x - tx).hypot(y - ty) < 0.2, "after reconfiguring: ({x:.3}, {y:.3}) vs ({tx:.3}, {ty:.3})");
 
     // change_map: a missing file is refused with map_server's code; the same map loads.
-    let (ok, out) = run(&core, "rosservice", &["call", "/change_map", "/no/such/map.yaml"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/change_map", "/no/such/map.yaml"]);
     assert!(ok && out.contains("result: 1"), "{out}");
-    let (ok, out) = run(&core, "rosservice", &["call", "/change_map", yaml.to_str().unwrap()]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/change_map", yaml.to_str().unwrap()]);
     assert!(ok && out.contains("result: 0"), "{}", &out[out.len().saturating_sub(300)..]);
 
     // map save: map_saver's files from the live topic.
     let saved = dir.path().join("saved");
-    let (ok, out) = run(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
+    let (ok, out) =
+        run_tool_merged(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
     assert!(ok, "map save: {out}");
     let y = std::fs::read_to_string(saved.with_extension("yaml")).unwrap();
     assert!(y.contains("resolution: 0.05"), "{y}");
@@ -228,11 +212,11 @@ fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
         .args(["ferrobase", "ferrobase_navigation.launch", "initial_pose_x:=2.0", "initial_pose_y:=4.0"])
         .arg(format!("map:={}", yaml.display()))
         .env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
-    let _launch = spawn(&core, launch);
+    let _launch = spawn_silent(&core, launch);
     let t = Instant::now();
     let mut nodes = String::new();
     while t.elapsed() < Duration::from_secs(40) {
-        nodes = run(&core, "rosnode", &["list"]).1;
+        nodes = run_tool_merged(&core, "rosnode", &["list"]).1;
         if ["/map_server", "/amcl", "/move_base"].iter().all(|n| nodes.contains(n)) {
             break;
         }
@@ -242,7 +226,7 @@ fn roslaunch_brings_up_the_whole_stack_from_ferrobase() {
     // amcl's map → odom closes the tree: map → base_link resolves at the robot.
     let (x, y, _) = lookup(&core);
     assert!((x - 2.0).hypot(y - 4.0) < 0.2, "map → base_link at ({x}, {y})");
-    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
+    let (ok, out) = run_tool_merged(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
     assert!(ok && out.contains("status_list"), "{out}");
 }
 
@@ -259,14 +243,15 @@ fn roslaunch_brings_up_the_stack_on_simulated_time() {
         .args(["ferrobase", "gazebo_navigation.launch", "initial_pose_x:=2.0", "initial_pose_y:=4.0"])
         .arg(format!("map:={}", yaml.display()))
         .env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
-    let _launch = spawn(&core, launch);
-    let (ok, out) = run(&core, "/usr/bin/python3", &["tests/ros/nav_client.py", "reach", "8.0", "4.0", "240"]);
+    let _launch = spawn_silent(&core, launch);
+    let (ok, out) =
+        run_tool_merged(&core, "/usr/bin/python3", &["tests/ros/nav_client.py", "reach", "8.0", "4.0", "240"]);
     let line = out.lines().rev().find(|l| l.starts_with('{')).unwrap_or_default().to_string();
     let r: serde_json::Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {out}"));
     assert!(ok && r["state"] == 3, "{r}");
     let (x, y, _) = true_pose(&pose_file).unwrap();
     assert!((x - 8.0).hypot(y - 4.0) < 0.4, "robot at ({x}, {y}), goal (8, 4)");
-    let (ok, out) = run(&core, "rosparam", &["get", "/use_sim_time"]);
+    let (ok, out) = run_tool_merged(&core, "rosparam", &["get", "/use_sim_time"]);
     assert!(ok && out.trim() == "true", "{out}");
 }
 
@@ -306,23 +291,24 @@ fn a_recorded_robot_session_replays_into_amcl_and_move_base_on_simulated_time() 
     let (truth, yaml) = {
         let core = Roscore::start();
         let (_robot, pose_file, yaml) = start_robot(&core, dir.path());
-        let _ms = spawn(&core, {
+        let _ms = spawn_silent(&core, {
             let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
             c.arg("map_server").arg(&yaml);
             c
         });
-        let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, tf_broadcast: false}"]);
+        let (ok, out) = run_tool_merged(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, tf_broadcast: false}"]);
         assert!(ok, "{out}");
-        let _amcl = spawn(&core, {
+        let _amcl = spawn_silent(&core, {
             let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
             c.arg("amcl");
             c
         });
         let mut rec = Command::new("rosbag");
         rec.args(["record", "-O"]).arg(&bag).args(["/scan", "/odom", "/tf", "/tf_static", "/amcl_pose"]);
-        let recorder = spawn(&core, rec);
-        std::thread::sleep(Duration::from_secs(3));
-        let driver = spawn(&core, {
+        let recorder = spawn_silent(&core, rec);
+        wait_for_topic(&core, "/amcl_pose", &["/amcl", "/record_"], Duration::from_secs(20));
+        wait_for_topic(&core, "/scan", &["/amcl", "/record_"], Duration::from_secs(20));
+        let driver = spawn_silent(&core, {
             let mut d = Command::new("rostopic");
             d.args([
                 "pub",
@@ -345,7 +331,7 @@ fn a_recorded_robot_session_replays_into_amcl_and_move_base_on_simulated_time() 
             std::thread::sleep(Duration::from_millis(100));
         }
         drop(recorder);
-        let (ok, info) = run(&core, "rosbag", &["info", bag.to_str().unwrap()]);
+        let (ok, info) = run_tool_merged(&core, "rosbag", &["info", bag.to_str().unwrap()]);
         assert!(ok && info.contains("/scan") && info.contains("/amcl_pose"), "rosbag info: {info}");
         (true_pose(&pose_file).expect("robot pose"), yaml)
     };
@@ -353,9 +339,9 @@ fn a_recorded_robot_session_replays_into_amcl_and_move_base_on_simulated_time() 
     let core = Roscore::start();
     core.run_ok("rosparam", &["set", "/use_sim_time", "true"]);
     core.load_move_base_params();
-    let (ok, out) = run(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, update_min_d: 0.05, update_min_a: 0.05}"]);
+    let (ok, out) = run_tool_merged(&core, "rosparam", &["set", "/amcl", "{odom_model_type: omni-corrected, initial_pose_x: 2.0, initial_pose_y: 4.0, initial_pose_a: 0.0, update_min_d: 0.05, update_min_a: 0.05}"]);
     assert!(ok, "{out}");
-    let _ms = spawn(&core, {
+    let _ms = spawn_silent(&core, {
         let mut c = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
         c.arg("map_server").arg(&yaml);
         c
@@ -364,9 +350,17 @@ fn a_recorded_robot_session_replays_into_amcl_and_move_base_on_simulated_time() 
     let mb = ros_common::Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["move_base"], "ferrobase move_base");
     let mut listener = ros_common::Peer::python(&core, REPLAY_LISTENER, &[], "replay listener");
     listener.line("ready", Duration::from_secs(30));
-    std::thread::sleep(Duration::from_secs(3));
+    // Both nodes listen before the bag plays (amcl takes odometry from tf).
+    for (topic, nodes) in [
+        ("/clock", &["/amcl", "/move_base"][..]),
+        ("/scan", &["/amcl", "/move_base"]),
+        ("/tf", &["/amcl", "/move_base"]),
+        ("/odom", &["/move_base"]),
+    ] {
+        wait_for_topic(&core, topic, nodes, Duration::from_secs(20));
+    }
     let play = |core: &Roscore| {
-        let (ok, out) = run(
+        let (ok, out) = run_tool_merged(
             core,
             "rosbag",
             &["play", "--clock", "-q", bag.to_str().unwrap(), "--topics", "/scan", "/odom", "/tf", "/tf_static"],

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use ferrobase::ros::master::{from_yaml, to_yaml, MasterClient, MasterError};
 use ferrobase::ros::slave::{SlaveHandler, SlaveServer};
 use ferrobase::ros::xmlrpc::Value;
-use ros_common::{free_port, Roscore};
+use ros_common::{free_port, wait_until, Roscore};
 
 /// A node that publishes `/chatter` and subscribes to `/cmd`, and records what the slave API hands it.
 #[derive(Default)]
@@ -65,14 +65,6 @@ fn start_node(core: &Roscore) -> (Arc<TestNode>, SlaveServer) {
     (node, slave)
 }
 
-fn wait_until(what: &str, timeout: Duration, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !cond() {
-        assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn registration_is_visible_to_rostopic_and_rosnode() {
     let core = Roscore::start();
@@ -88,9 +80,11 @@ fn registration_is_visible_to_rostopic_and_rosnode() {
     let other = SlaveServer::start("127.0.0.1:0", "127.0.0.1", &core.uri, other_node).unwrap();
     let other_master = MasterClient::new(&core.uri, "/other_node");
     other_master.register_publisher("/cmd", "std_msgs/String", &other.uri()).unwrap();
-    wait_until("publisherUpdate from the master", Duration::from_secs(10), || {
-        node.publisher_updates.lock().unwrap().iter().any(|(t, p)| t == "/cmd" && p == &vec![other.uri()])
-    });
+    wait_until(
+        Duration::from_secs(10),
+        || "publisherUpdate from the master".into(),
+        || node.publisher_updates.lock().unwrap().iter().any(|(t, p)| t == "/cmd" && p == &vec![other.uri()]),
+    );
     assert_eq!(
         other_master.register_subscriber("/chatter", "std_msgs/String", &other.uri()).unwrap(),
         vec![uri.clone()]
@@ -247,9 +241,11 @@ fn parameters_with_rosparam() {
     // paramUpdate: subscribe, change it from the command line, the handler hears of it.
     assert_eq!(master.subscribe_param(&slave.uri(), "/watched").unwrap(), Value::Struct(vec![]));
     core.run_ok("/usr/bin/rosparam", &["set", "/watched", "5"]);
-    wait_until("paramUpdate", Duration::from_secs(10), || {
-        node.param_updates.lock().unwrap().iter().any(|(k, v)| k == "/watched" && *v == Value::Int(5))
-    });
+    wait_until(
+        Duration::from_secs(10),
+        || "paramUpdate".into(),
+        || node.param_updates.lock().unwrap().iter().any(|(k, v)| k == "/watched" && *v == Value::Int(5)),
+    );
     assert_eq!(master.unsubscribe_param(&slave.uri(), "/watched").unwrap(), 1);
 }
 

@@ -5,52 +5,18 @@
 
 mod ros_common;
 
-use ros_common::{Peer, Proc, Roscore};
+use ros_common::{json, robot_pose, run_tool, spawn_with_stderr, stderr_of, Peer, Roscore};
 use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn spawn(core: &Roscore, mut cmd: Command, what: &'static str) -> Proc {
-    core.ros_env(&mut cmd);
-    cmd.stdout(Stdio::null()).stderr(Stdio::piped());
-    Proc(cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}")))
-}
-
-fn run(core: &Roscore, program: &str, args: &[&str]) -> (bool, String, String) {
-    let mut cmd = Command::new(program);
-    cmd.args(args);
-    core.ros_env(&mut cmd);
-    let out = cmd.output().unwrap_or_else(|e| panic!("{program}: {e}"));
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 fn client(core: &Roscore, args: &[&str]) -> serde_json::Value {
     let mut a = vec!["tests/ros/nav_client.py"];
     a.extend_from_slice(args);
-    let (ok, out, err) = run(core, "/usr/bin/python3", &a);
+    let (ok, out, err) = run_tool(core, "/usr/bin/python3", &a);
     assert!(ok, "nav_client {args:?} failed: {err}");
     let line = out.lines().last().unwrap_or_else(|| panic!("nav_client {args:?} printed nothing: {err}"));
     serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
-}
-
-fn robot_pose(path: &std::path::Path) -> (f64, f64) {
-    let s = std::fs::read_to_string(path).unwrap_or_default();
-    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    (v.first().copied().unwrap_or(f64::NAN), v.get(1).copied().unwrap_or(f64::NAN))
-}
-
-fn stderr_of(p: &mut Proc) -> String {
-    let _ = Command::new("kill").args(["-INT", &p.0.id().to_string()]).status();
-    std::thread::sleep(Duration::from_millis(500));
-    let mut s = String::new();
-    if let Some(e) = p.0.stderr.as_mut() {
-        let _ = e.read_to_string(&mut s);
-    }
-    s
 }
 
 #[test]
@@ -61,10 +27,10 @@ fn move_base_drives_the_rospy_robot_through_the_action_interface() {
     let pose_file = dir.path().join("pose");
     let mut robot_cmd = Command::new("/usr/bin/python3");
     robot_cmd.args(["tests/ros/fake_robot.py", "--pose-file"]).arg(&pose_file);
-    let _robot = spawn(&core, robot_cmd, "fake_robot.py");
+    let _robot = spawn_with_stderr(&core, robot_cmd, "fake_robot.py");
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     mb_cmd.arg("move_base");
-    let mut mb = spawn(&core, mb_cmd, "ferrobase move_base");
+    let mut mb = spawn_with_stderr(&core, mb_cmd, "ferrobase move_base");
 
     // Reach a goal on the far side of the box: feedback arrives, the result is SUCCEEDED (3).
     let r = client(&core, &["reach", "8.0", "4.0", "90"]);
@@ -76,17 +42,17 @@ fn move_base_drives_the_rospy_robot_through_the_action_interface() {
     assert!((x - 8.0).hypot(y - 4.0) < 0.4, "robot at ({x}, {y}), goal (8, 4)");
 
     // The node is a full ROS citizen.
-    let (ok, out, err) = run(&core, "rosnode", &["info", "/move_base"]);
+    let (ok, out, err) = run_tool(&core, "rosnode", &["info", "/move_base"]);
     assert!(ok && out.contains("/cmd_vel") && out.contains("/scan"), "rosnode info: {out}{err}");
-    let (ok, out, _) = run(&core, "rostopic", &["echo", "-n1", "--noarr", "/move_base/global_costmap/costmap"]);
+    let (ok, out, _) = run_tool(&core, "rostopic", &["echo", "-n1", "--noarr", "/move_base/global_costmap/costmap"]);
     assert!(ok && out.contains("frame_id: \"map\"") && out.contains("resolution"), "costmap echo: {out}");
-    let (ok, out, err) = run(
+    let (ok, out, err) = run_tool(
         &core,
         "rosservice",
         &["call", "/move_base/make_plan", "{start: {header: {frame_id: map}, pose: {position: {x: 8.0, y: 4.0}, orientation: {w: 1.0}}}, goal: {header: {frame_id: map}, pose: {position: {x: 2.0, y: 6.5}, orientation: {w: 1.0}}}, tolerance: 0.0}"],
     );
     assert!(ok && out.matches("position").count() > 10, "make_plan: {out}{err}");
-    let (ok, _, err) = run(&core, "rosservice", &["call", "/move_base/clear_costmaps"]);
+    let (ok, _, err) = run_tool(&core, "rosservice", &["call", "/move_base/clear_costmaps"]);
     assert!(ok, "clear_costmaps: {err}");
 
     // A second goal preempts the first (PREEMPTED 2), then succeeds.
@@ -115,11 +81,11 @@ fn roslaunch_starts_the_shipped_launch_files() {
     cmd.args(["ferrobase", "fake_robot_demo.launch"]).env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
     // roslaunch finds `type="ferrobase"` under the package directory: the binary this test run built.
     assert!(std::path::Path::new(env!("CARGO_BIN_EXE_ferrobase")).starts_with(env!("CARGO_MANIFEST_DIR")));
-    let mut launch = spawn(&core, cmd, "roslaunch");
+    let mut launch = spawn_with_stderr(&core, cmd, "roslaunch");
     let t = Instant::now();
     let mut nodes = String::new();
     while t.elapsed() < Duration::from_secs(40) {
-        let (_, out, _) = run(&core, "rosnode", &["list"]);
+        let (_, out, _) = run_tool(&core, "rosnode", &["list"]);
         nodes = out;
         if nodes.contains("/move_base") && nodes.contains("/fake_robot") {
             break;
@@ -130,12 +96,12 @@ fn roslaunch_starts_the_shipped_launch_files() {
         panic!("nodes: {nodes}\nroslaunch stderr:\n{}", stderr_of(&mut launch));
     }
     // The launch file's rosparam loads reached the node's namespace.
-    let (ok, out, _) = run(&core, "rosparam", &["get", "/move_base/base_global_planner"]);
+    let (ok, out, _) = run_tool(&core, "rosparam", &["get", "/move_base/base_global_planner"]);
     assert!(ok && out.contains("navfn/NavfnROS"), "{out}");
-    let (ok, out, _) = run(&core, "rosparam", &["get", "/move_base/global_costmap/robot_radius"]);
+    let (ok, out, _) = run_tool(&core, "rosparam", &["get", "/move_base/global_costmap/robot_radius"]);
     assert!(ok && out.trim() == "0.2", "{out}");
     // The action server is up: its status topic is published.
-    let (ok, out, err) = run(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
+    let (ok, out, err) = run_tool(&core, "rostopic", &["echo", "-n1", "/move_base/status"]);
     assert!(ok && out.contains("status_list"), "{out}{err}");
 }
 
@@ -150,24 +116,24 @@ fn ros_arguments_name_remap_and_set_parameters() {
         "_controller_frequency:=5.0",
         "_kinematics:={base: omni3, wheel_distance: 0.2, wheel_radius: 0.05}",
     ]);
-    let _mb = spawn(&core, cmd, "ferrobase move_base");
+    let _mb = spawn_with_stderr(&core, cmd, "ferrobase move_base");
     let t = Instant::now();
     let mut info = String::new();
     while t.elapsed() < Duration::from_secs(20) {
-        info = run(&core, "rostopic", &["info", "/base/cmd_vel"]).1;
+        info = run_tool(&core, "rostopic", &["info", "/base/cmd_vel"]).1;
         if info.contains("/navigator") {
             break;
         }
         std::thread::sleep(Duration::from_millis(200));
     }
     assert!(info.contains("/navigator"), "remapped cmd_vel: {info}");
-    let (ok, out, _) = run(&core, "rosparam", &["get", "/navigator/controller_frequency"]);
+    let (ok, out, _) = run_tool(&core, "rosparam", &["get", "/navigator/controller_frequency"]);
     assert!(ok && out.trim() == "5.0", "{out}");
     // The private names follow the node name.
-    let (_, out, _) = run(&core, "rostopic", &["list"]);
+    let (_, out, _) = run_tool(&core, "rostopic", &["list"]);
     assert!(out.contains("/navigator/global_costmap/costmap") && !out.contains("/move_base/"), "{out}");
     // With ~kinematics the omni base's per-wheel speeds are published too.
-    let (_, info, _) = run(&core, "rostopic", &["info", "/wheel_speeds"]);
+    let (_, info, _) = run_tool(&core, "rostopic", &["info", "/wheel_speeds"]);
     assert!(info.contains("std_msgs/Float32MultiArray") && info.contains("/navigator"), "{info}");
 }
 
@@ -233,12 +199,12 @@ fn each_static_layer_reads_its_own_map_topic_and_updates() {
     let dir = tempfile::tempdir().unwrap();
     let params = dir.path().join("two_maps.yaml");
     std::fs::write(&params, TWO_MAPS_PARAMS).unwrap();
-    let (ok, _, err) = run(&core, "rosparam", &["load", params.to_str().unwrap(), "/move_base"]);
+    let (ok, _, err) = run_tool(&core, "rosparam", &["load", params.to_str().unwrap(), "/move_base"]);
     assert!(ok, "rosparam load: {err}");
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     mb_cmd.arg("move_base");
-    let mut mb = spawn(&core, mb_cmd, "ferrobase move_base");
-    let (ok, out, err) = run(&core, "/usr/bin/python3", &["tests/ros/two_maps.py"]);
+    let mut mb = spawn_with_stderr(&core, mb_cmd, "ferrobase move_base");
+    let (ok, out, err) = run_tool(&core, "/usr/bin/python3", &["tests/ros/two_maps.py"]);
     let line = out.lines().last().unwrap_or_default().to_string();
     let log = stderr_of(&mut mb);
     assert!(ok, "two_maps.py failed: {err}\nmove_base stderr:\n{log}");
@@ -290,10 +256,6 @@ fn each_static_layer_reads_its_own_map_topic_and_updates() {
     assert_eq!(published.len(), expected.len());
     let differing = published.iter().zip(&expected).filter(|(a, b)| a != b).count();
     assert_eq!(differing, 0, "the node's costmap differs from the library's in {differing} cells");
-}
-
-fn json(line: &str) -> serde_json::Value {
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
 }
 
 /// Simulated time: with `/use_sim_time` true, a rospy robot publishing `/clock` at 5× real time

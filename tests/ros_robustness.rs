@@ -19,34 +19,14 @@ use ferrobase::ros::master::MasterClient;
 use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::msgs::std_srvs::{Empty, EmptyResponse};
-use ferrobase::ros::node::{request_topic, Node, RosArgs};
+use ferrobase::ros::node::{request_topic, Node};
 use ferrobase::ros::tcpros::{
     Publisher, HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST, WRITE_TIMEOUT,
 };
-use ros_common::{run_with_timeout, Peer, Roscore, PYTHON};
+use ros_common::{run_with_timeout, start_node, wait_until, Peer, Roscore, PYTHON};
 
 /// How long a peer gets to come up (Python start-up on a loaded machine included).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
-
-/// A ferrobase node in this process, on `core`, advertising 127.0.0.1.
-fn start_node(core: &Roscore, name: &str) -> Arc<Node> {
-    let args = RosArgs {
-        master: Some(core.uri.clone()),
-        host: Some("127.0.0.1".into()),
-        name: Some(name.into()),
-        ..Default::default()
-    };
-    Node::init(name, &args).unwrap_or_else(|e| panic!("starting the node {name}: {e}"))
-}
-
-/// Polls `cond` every 20 ms; panics with `what()` after `timeout`.
-fn wait_until(timeout: Duration, what: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !cond() {
-        assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {}", what());
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// Publishes `std_msgs/String` "0", "1", … every `period` on its own thread until dropped.
 struct Ticker {

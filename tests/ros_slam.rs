@@ -5,30 +5,9 @@
 
 mod ros_common;
 
-use ros_common::{run_with_timeout, Proc, Roscore};
+use ros_common::{run_tool_merged, spawn_silent, true_pose, wait_until, Proc, Roscore};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn spawn(core: &Roscore, mut cmd: Command) -> Proc {
-    core.ros_env(&mut cmd);
-    cmd.stdout(Stdio::null()).stderr(Stdio::null());
-    Proc(cmd.spawn().expect("spawn"))
-}
-
-/// Runs a ROS tool; a tool still waiting after 60 s fails the test (naming it) instead of hanging.
-fn run(core: &Roscore, program: &str, args: &[&str]) -> (bool, String) {
-    let mut cmd = Command::new(program);
-    cmd.args(args);
-    core.ros_env(&mut cmd);
-    let out = run_with_timeout(cmd, Duration::from_secs(60));
-    (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
-}
-
-fn true_pose(path: &std::path::Path) -> Option<(f64, f64, f64)> {
-    let s = std::fs::read_to_string(path).ok()?;
-    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    Some((*v.first()?, *v.get(1)?, *v.get(2)?))
-}
 
 /// map → base_link through tf2 (rospy), and the stamp of a map → odom transform on /tf against
 /// the listener's clock when it arrived.
@@ -58,9 +37,9 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
     let pose_file = dir.path().join("pose");
     let mut robot = Command::new("/usr/bin/python3");
     robot.args(["tests/ros/fake_robot.py", "--no-map", "--pose-file"]).arg(&pose_file);
-    let _robot = spawn(&core, robot);
+    let _robot = spawn_silent(&core, robot);
     // gmapping's parameters, one of the particle filter's among them.
-    let (ok, out) = run(
+    let (ok, out) = run_tool_merged(
         &core,
         "rosparam",
         &["set", "/slam_gmapping", "{linearUpdate: 0.1, angularUpdate: 0.1, map_update_interval: 1.0, particles: 30, transform_publish_period: 0.5}"],
@@ -82,7 +61,7 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
         "geometry_msgs/Twist",
         "{linear: {x: 0.25, y: 0.1}, angular: {z: 0.2}}",
     ]);
-    let driver = spawn(&core, drive);
+    let driver = spawn_silent(&core, drive);
     std::thread::sleep(Duration::from_secs(4));
 
     // Bad input while driving: a scan of NaNs, a scan of 90 beams, a scan in a frame tf does not know.
@@ -91,7 +70,7 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
         let msg = format!(
             "{{header: {{stamp: now, frame_id: {frame}}}, angle_min: -2.356, angle_max: 2.356, angle_increment: 0.02618, range_min: 0.05, range_max: 6.0, ranges: [{ranges}]}}"
         );
-        let (ok, out) = run(&core, "rostopic", &["pub", "-1", "/scan", "sensor_msgs/LaserScan", &msg]);
+        let (ok, out) = run_tool_merged(&core, "rostopic", &["pub", "-1", "/scan", "sensor_msgs/LaserScan", &msg]);
         assert!(ok, "{out}");
     }
     std::thread::sleep(Duration::from_secs(4));
@@ -99,15 +78,15 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
     std::thread::sleep(Duration::from_secs(2));
 
     // The map, latched, and its metadata.
-    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
+    let (ok, out) = run_tool_merged(&core, "rostopic", &["echo", "-n1", "/map_metadata"]);
     assert!(ok && out.contains("resolution: 0.05"), "{out}");
-    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/dynamic_map"]);
     assert!(
         ok && out.contains("frame_id: \"map\"") && out.contains("resolution: 0.05"),
         "{}",
         &out[..out.len().min(400)]
     );
-    let (ok, out) = run(&core, "rostopic", &["echo", "-n1", "/slam_gmapping/entropy"]);
+    let (ok, out) = run_tool_merged(&core, "rostopic", &["echo", "-n1", "/slam_gmapping/entropy"]);
     assert!(ok && out.contains("data:"), "{out}");
 
     // map → odom closes the tree at the robot, and it is future-dated.
@@ -125,16 +104,23 @@ fn slam_gmapping_maps_the_rospy_robots_room() {
     assert!(ahead > 0.0, "map → odom stamped {ahead:.3} s from its arrival: not future-dated");
 
     // The refused scans and the unused parameter were reported; the node is still up and mapping.
-    let text = std::fs::read_to_string(&log).unwrap();
-    assert!(text.contains("particles (gmapping's particle filter; not used"), "{text}");
-    assert!(text.contains("refused") || text.contains("no tf"), "{text}");
-    let (ok, out) = run(&core, "rosnode", &["list"]);
+    let reported = |t: &str| {
+        t.contains("particles (gmapping's particle filter; not used") && (t.contains("refused") || t.contains("no tf"))
+    };
+    let read_log = || std::fs::read_to_string(&log).unwrap_or_default();
+    wait_until(
+        Duration::from_secs(20),
+        || format!("the reports in the log:\n{}", read_log()),
+        || reported(&read_log()),
+    );
+    let (ok, out) = run_tool_merged(&core, "rosnode", &["list"]);
     assert!(ok && out.contains("/slam_gmapping"), "{out}");
 
     // map save: map_saver's files, loadable by map_server's loader.
     let saved = dir.path().join("saved");
     let t = Instant::now();
-    let (ok, out) = run(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
+    let (ok, out) =
+        run_tool_merged(&core, env!("CARGO_BIN_EXE_ferrobase"), &["map", "save", "-f", saved.to_str().unwrap()]);
     assert!(ok, "map save after {:?}: {out}", t.elapsed());
     let map = ferrobase::map::load_map(&saved.with_extension("yaml")).expect("the saved map loads");
     let c = map.grid.counts();
@@ -148,14 +134,14 @@ fn the_gmapping_style_launch_file_maps_the_room() {
     let core = Roscore::start();
     let mut robot = Command::new("/usr/bin/python3");
     robot.args(["tests/ros/fake_robot.py", "--no-map"]);
-    let _robot = spawn(&core, robot);
+    let _robot = spawn_silent(&core, robot);
     let mut launch = Command::new("roslaunch");
     launch.args(["ferrobase", "slam_gmapping.launch"]).env("ROS_PACKAGE_PATH", env!("CARGO_MANIFEST_DIR"));
-    let _launch = spawn(&core, launch);
+    let _launch = spawn_silent(&core, launch);
     let drive = {
         let mut d = Command::new("rostopic");
         d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: 0.2}, angular: {z: 0.3}}"]);
-        spawn(&core, d)
+        spawn_silent(&core, d)
     };
     std::thread::sleep(Duration::from_secs(6));
     drop(drive);
@@ -175,6 +161,6 @@ print(m.info.width, m.info.height, sum(1 for v in m.data if v == 100), sum(1 for
         assert!((n as f64 * 0.05 - 20.0).abs() <= 0.1, "map of {} x {} cells", v[0], v[1]);
     }
     assert!(v[2] > 100 && v[3] > 1000, "occupied {} / free {} cells", v[2], v[3]);
-    let (ok, out) = run(&core, "rosnode", &["list"]);
+    let (ok, out) = run_tool_merged(&core, "rosnode", &["list"]);
     assert!(ok && out.contains("/slam_gmapping"), "{out}");
 }

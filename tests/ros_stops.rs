@@ -13,38 +13,18 @@
 
 mod ros_common;
 
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::mpsc::channel;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ferrobase::geometry::Twist2;
 use ferrobase::ros::cmd_vel::CmdVel;
 use ferrobase::ros::msgs::geometry_msgs::Twist;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
-use ferrobase::ros::node::{Node, RosArgs};
-use ros_common::{Peer, Proc, Roscore, PYTHON};
+use ros_common::{json, spawn_with_stderr, start_node, wait_until, Peer, Roscore, PYTHON};
 
 /// How long a peer gets to come up or answer (Python start-up on a loaded machine included).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
-
-fn start_node(core: &Roscore, name: &str) -> Arc<Node> {
-    let args = RosArgs {
-        master: Some(core.uri.clone()),
-        host: Some("127.0.0.1".into()),
-        name: Some(name.into()),
-        ..Default::default()
-    };
-    Node::init(name, &args).unwrap_or_else(|e| panic!("starting the node {name}: {e}"))
-}
-
-fn wait_until(timeout: Duration, what: &str, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !cond() {
-        assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// A raw TCPROS subscriber: handshakes (via the publisher's slave API), reads nothing until a
 /// line on stdin, then prints the first 8 characters of every std_msgs/String it reads.
@@ -87,7 +67,7 @@ fn a_full_queue_drops_its_oldest_message_so_the_newest_is_delivered() {
     let publisher = node.advertise::<RosString>(topic, 1, false).expect("advertising");
     let mut reader = Peer::python(&core, RAW_SLOW_SUBSCRIBER, &[&node.uri(), topic], "the raw subscriber");
     reader.line("connected", PEER_TIMEOUT);
-    wait_until(PEER_TIMEOUT, "the raw subscriber's connection", || publisher.num_subscribers() == 1);
+    wait_until(PEER_TIMEOUT, || "the raw subscriber's connection".into(), || publisher.num_subscribers() == 1);
     // 1 MB messages the reader does not read: the kernel buffers take a few, the writer thread
     // blocks on the next, and the queue of 1 keeps replacing what it holds.
     let body = "x".repeat(1 << 20);
@@ -136,7 +116,7 @@ fn the_watchdog_stops_an_overrunning_loop_and_a_panic_still_sends_zero() {
     let publisher = node.advertise::<Twist>(topic, 1, false).expect("advertising");
     let mut listener = Peer::python(&core, ROSPY_CMD_LISTENER, &[topic], "the rospy cmd_vel listener");
     listener.line("subscribed", PEER_TIMEOUT);
-    wait_until(PEER_TIMEOUT, "the rospy listener's connection", || publisher.num_subscribers() == 1);
+    wait_until(PEER_TIMEOUT, || "the rospy listener's connection".into(), || publisher.num_subscribers() == 1);
     let period = Duration::from_millis(50);
     let drive = Twist2::new(0.5, 0.0, 0.0);
 
@@ -177,16 +157,6 @@ fn the_watchdog_stops_an_overrunning_loop_and_a_panic_still_sends_zero() {
     assert!(publisher.flush(Duration::from_secs(1)), "everything was written");
 }
 
-fn spawn_quiet(core: &Roscore, mut cmd: Command, what: &str) -> Proc {
-    core.ros_env(&mut cmd);
-    cmd.stdout(Stdio::null()).stderr(Stdio::piped());
-    Proc(cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}")))
-}
-
-fn json(line: &str) -> serde_json::Value {
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
-}
-
 #[test]
 fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
     let core = Roscore::start();
@@ -196,7 +166,7 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
     let stall_arg = stall.to_str().unwrap();
     let mut robot_cmd = Command::new(PYTHON);
     robot_cmd.args(["tests/ros/fake_robot.py", "--stall-file", stall_arg]);
-    let _robot = spawn_quiet(&core, robot_cmd, "fake_robot.py");
+    let _robot = spawn_with_stderr(&core, robot_cmd, "fake_robot.py");
     let mut mb_cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     mb_cmd.arg("move_base");
     let mut mb = Peer::spawn_command(&core, mb_cmd, "ferrobase move_base");
@@ -267,7 +237,7 @@ fn move_base_stops_for_stale_data_bad_goals_and_shutdown() {
 fn every_way_of_ending_the_node_while_it_drives_leaves_the_robot_stopped() {
     let core = Roscore::start();
     core.load_move_base_params();
-    let _robot = spawn_quiet(
+    let _robot = spawn_with_stderr(
         &core,
         {
             let mut c = Command::new(PYTHON);

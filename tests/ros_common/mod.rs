@@ -274,3 +274,116 @@ impl Drop for Peer {
         let _ = self.child.wait();
     }
 }
+
+/// How long [`run_tool`] lets a tool or client run (a navigation client drives a goal for minutes).
+pub const TOOL_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// Runs `program args…` with the master's environment (at most [`TOOL_TIMEOUT`]): whether it
+/// succeeded, its stdout and its stderr.
+pub fn run_tool(core: &Roscore, program: &str, args: &[&str]) -> (bool, String, String) {
+    let mut cmd = Command::new(program);
+    cmd.args(args);
+    core.ros_env(&mut cmd);
+    let out = run_with_timeout(cmd, TOOL_TIMEOUT);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// [`run_tool`] with stdout and stderr in one text (stdout first).
+pub fn run_tool_merged(core: &Roscore, program: &str, args: &[&str]) -> (bool, String) {
+    let (ok, out, err) = run_tool(core, program, args);
+    (ok, out + &err)
+}
+
+/// Starts `cmd` with the master's environment, its output discarded.
+pub fn spawn_silent(core: &Roscore, mut cmd: Command) -> Proc {
+    core.ros_env(&mut cmd);
+    cmd.stdout(Stdio::null()).stderr(Stdio::null());
+    Proc(cmd.spawn().expect("spawn"))
+}
+
+/// Starts `cmd` with the master's environment, stdout discarded and stderr kept for
+/// [`stderr_of`] (it must not write more than a pipe holds before that).
+pub fn spawn_with_stderr(core: &Roscore, mut cmd: Command, what: &str) -> Proc {
+    core.ros_env(&mut cmd);
+    cmd.stdout(Stdio::null()).stderr(Stdio::piped());
+    Proc(cmd.spawn().unwrap_or_else(|e| panic!("starting {what}: {e}")))
+}
+
+/// Stops a process started by [`spawn_with_stderr`] with SIGINT and returns what it wrote on
+/// stderr (waiting up to 10 s for it to exit, then reading to the end of the pipe).
+pub fn stderr_of(p: &mut Proc) -> String {
+    let _ = Command::new("kill").args(["-INT", &p.0.id().to_string()]).status();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) && !matches!(p.0.try_wait(), Ok(Some(_))) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut s = String::new();
+    if let Some(e) = p.0.stderr.as_mut() {
+        let _ = e.read_to_string(&mut s);
+    }
+    s
+}
+
+/// One JSON value (a line a client printed); panics naming the line.
+pub fn json(line: &str) -> serde_json::Value {
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
+}
+
+/// The numbers of a pose file the fake robot writes (`x y yaw`).
+fn pose_numbers(path: &Path) -> Vec<f64> {
+    let s = std::fs::read_to_string(path).unwrap_or_default();
+    s.split_whitespace().filter_map(|x| x.parse().ok()).collect()
+}
+
+/// `(x, y)` of the fake robot's pose file; NaN where it has no value (yet).
+pub fn robot_pose(path: &Path) -> (f64, f64) {
+    let v = pose_numbers(path);
+    (v.first().copied().unwrap_or(f64::NAN), v.get(1).copied().unwrap_or(f64::NAN))
+}
+
+/// `(x, y, yaw)` of the fake robot's pose file, once it has all three.
+pub fn true_pose(path: &Path) -> Option<(f64, f64, f64)> {
+    let v = pose_numbers(path);
+    Some((*v.first()?, *v.get(1)?, *v.get(2)?))
+}
+
+/// A ferrobase node named `name` on the test's master, on 127.0.0.1.
+pub fn start_node(core: &Roscore, name: &str) -> Arc<ferrobase::ros::node::Node> {
+    let args = ferrobase::ros::node::RosArgs {
+        master: Some(core.uri.clone()),
+        host: Some("127.0.0.1".into()),
+        name: Some(name.into()),
+        ..Default::default()
+    };
+    ferrobase::ros::node::Node::init(name, &args).unwrap_or_else(|e| panic!("starting the node {name}: {e}"))
+}
+
+/// Polls `cond` every 20 ms until it holds; panics after `timeout` naming `what` (built then,
+/// so it can show the state that was waited for).
+pub fn wait_until(timeout: Duration, what: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
+    let t0 = Instant::now();
+    while !cond() {
+        assert!(t0.elapsed() < timeout, "timed out after {timeout:?} waiting for {}", what());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits until `rostopic info topic` names every node of `nodes` (as publisher or subscriber,
+/// e.g. `/amcl` or the prefix `/record_`); panics with the last answer after `timeout`.
+pub fn wait_for_topic(core: &Roscore, topic: &str, nodes: &[&str], timeout: Duration) {
+    let info = std::cell::RefCell::new(String::new());
+    wait_until(
+        timeout,
+        || format!("{nodes:?} on {topic}; rostopic info:\n{}", info.borrow()),
+        || {
+            let now = run_tool(core, "rostopic", &["info", topic]).1;
+            let all = nodes.iter().all(|n| now.contains(&format!(" * {n}")));
+            *info.borrow_mut() = now;
+            all
+        },
+    );
+}
