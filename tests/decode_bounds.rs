@@ -6,7 +6,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ferrobase::ros::message::RosMessage;
 use ferrobase::ros::msgs::actionlib_msgs::{GoalID, GoalStatusArray};
 use ferrobase::ros::msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use ferrobase::ros::msgs::map_msgs::OccupancyGridUpdate;
@@ -15,6 +14,7 @@ use ferrobase::ros::msgs::nav_msgs::{OccupancyGrid, Odometry, Path};
 use ferrobase::ros::msgs::sensor_msgs::{CameraInfo, Image, LaserScan, PointCloud2};
 use ferrobase::ros::msgs::std_msgs::Float32MultiArray;
 use ferrobase::ros::msgs::tf2_msgs::TFMessage;
+use ferrobase::ros::RosMessage;
 
 struct Counting;
 

@@ -62,14 +62,14 @@ fn the_seeds_are_accepted_by_the_readers_they_are_for() {
     assert!(xmlrpc::parse_method_call(&read("xmlrpc", "register_publisher")).is_ok());
     assert!(xmlrpc::parse_method_call(&read("xmlrpc", "values")).is_ok());
     assert!(xmlrpc::check_request_head(&read("http_head", "post"), 1 << 20).is_ok());
-    assert!(ferrobase::ros::tcpros::Header::decode(&read("tcpros", "subscriber_header")).is_ok());
+    assert!(ferrobase::ros::Header::decode(&read("tcpros", "subscriber_header")).is_ok());
     let t = ferrobase::vision::pth::parse_legacy_pth(&read("pth", "one_tensor")).unwrap();
     assert_eq!(t["w"].f32s().unwrap(), &[1.0, 2.0, 3.0, 4.0]);
     for f in ["p5", "p2", "png_gray", "png_gray_alpha", "png_rgb"] {
         ferrobase::map::decode_image_bytes(Path::new(f), &read("map_image", f)).unwrap();
     }
-    use ferrobase::ros::message::RosMessage;
     use ferrobase::ros::msgs::sensor_msgs::{LaserScan, PointCloud2};
+    use ferrobase::ros::RosMessage;
     assert_eq!(LaserScan::from_bytes(&read("ros_msgs", "00_LaserScan")[1..]).unwrap().ranges.len(), 7);
     let cloud = PointCloud2::from_bytes(&read("ros_msgs", "01_PointCloud2")[1..]).unwrap();
     assert_eq!(ferrobase::ros::move_base::cloud_points(&cloud).unwrap().len(), 2);

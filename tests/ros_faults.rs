@@ -14,8 +14,8 @@ mod ros_common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use ferrobase::ros::master::MasterClient;
 use ferrobase::ros::xmlrpc::{self, Value};
+use ferrobase::ros::MasterClient;
 use ros_common::{json, Peer, Proc, Roscore, PYTHON};
 
 /// Master restarts in one run (each costs a rosmaster start-up, about a second).

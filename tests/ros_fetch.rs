@@ -258,9 +258,9 @@ fn fetch_launch_loads_every_fetch_parameter_and_they_validate() {
         }
     }
     assert!(tree.len() >= 20, "{tree:?}");
-    let p = ferrobase::ros::fetch_params::FetchParams::from_params(Some(&ferrobase::params::Value::Mapping(tree)))
+    let p = ferrobase::ros::FetchParams::from_params(Some(&ferrobase::params::Value::Mapping(tree)))
         .unwrap_or_else(|e| panic!("launch/params/fetch_params.yaml: {e}"));
-    let d = ferrobase::ros::fetch_params::FetchParams::from_params(None).unwrap();
+    let d = ferrobase::ros::FetchParams::from_params(None).unwrap();
     // the file documents the defaults: loading it changes nothing
     let (pm, dm) = (&p.mission, &d.mission);
     assert_eq!(format!("{:?}", pm.keypoints), format!("{:?}", dm.keypoints));

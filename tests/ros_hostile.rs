@@ -14,9 +14,9 @@ use std::time::Duration;
 
 use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
-use ferrobase::ros::node::{request_topic, Node, RosArgs, MAX_PUBLISHERS_PER_TOPIC};
-use ferrobase::ros::tcpros::{HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES_PER_HOST};
 use ferrobase::ros::xmlrpc::{self, Value, MAX_CONNECTIONS_PER_HOST, SERVER_IO_TIMEOUT};
+use ferrobase::ros::{request_topic, Node, RosArgs, MAX_PUBLISHERS_PER_TOPIC};
+use ferrobase::ros::{HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES_PER_HOST};
 use ros_common::{wait_until, Roscore, PYTHON};
 
 /// Threads the test itself and the node's fixed threads may add beside what a flood is allowed.

@@ -9,9 +9,9 @@ mod ros_common;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use ferrobase::ros::master::{from_yaml, to_yaml, MasterClient, MasterError};
-use ferrobase::ros::slave::{SlaveHandler, SlaveServer};
 use ferrobase::ros::xmlrpc::Value;
+use ferrobase::ros::{from_yaml, to_yaml, MasterClient, MasterError};
+use ferrobase::ros::{SlaveHandler, SlaveServer};
 use ros_common::{free_port, wait_until, Roscore};
 
 /// A node that publishes `/chatter` and subscribes to `/cmd`, and records what the slave API hands it.

@@ -378,7 +378,7 @@ print(json.dumps({"before": before, "after": got[-1] if got else None, "messages
 /// back to the starting values; a new `inflation_radius` re-inflates the global costmap.
 #[test]
 fn dynamic_reconfigure_describes_applies_clamps_and_refuses() {
-    use ferrobase::ros::reconfigure::{ConfigSpec, ParamValue};
+    use ferrobase::ros::{ConfigSpec, ParamValue};
     let core = Roscore::start();
     core.load_move_base_params();
     core.run_ok("rosparam", &["set", "/move_base/global_costmap/always_send_full_costmap", "true"]);
@@ -446,5 +446,5 @@ fn shipped_reconfigure_descriptions_are_the_generators_output() {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), shipped, "cfg/{name} differs from the generator's output");
         n += 1;
     }
-    assert_eq!(n, ferrobase::ros::reconfigure::ConfigSpec::shipped_names().count());
+    assert_eq!(n, ferrobase::ros::ConfigSpec::shipped_names().count());
 }

@@ -6,7 +6,6 @@
 //! Needs Debian's ROS 1 Python packages under `/usr/bin/python3` (`scripts/setup.sh`).
 #![cfg(feature = "ros1")]
 
-use ferrobase::ros::message::{RosMessage, RosService};
 use ferrobase::ros::msgs::actionlib_msgs::*;
 use ferrobase::ros::msgs::ferrobase_msgs::*;
 use ferrobase::ros::msgs::geometry_msgs::*;
@@ -18,6 +17,7 @@ use ferrobase::ros::msgs::std_msgs::{self, Empty, Float32MultiArray, Header, Mul
 use ferrobase::ros::msgs::tf2_msgs::*;
 use ferrobase::ros::msgs::{dynamic_reconfigure as dr, rosgraph_msgs};
 use ferrobase::ros::msgs::{genmsg, std_srvs, Time};
+use ferrobase::ros::{RosMessage, RosService};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Debug;

@@ -2,7 +2,7 @@
 //! 0.9.12, one test per row of that table, each against real Debian ROS 1 peers: a rosmaster,
 //! rospy, `rostopic`, `rosnode`, and raw TCP peers (Python sockets) that register with the real
 //! master and misbehave on the wire. The ferrobase nodes run in this process, built with the
-//! library (`ferrobase::ros::node::Node`).
+//! library (`ferrobase::ros::Node`).
 
 mod ros_common;
 
@@ -15,12 +15,12 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use ferrobase::ros::master::MasterClient;
 use ferrobase::ros::msgs::sensor_msgs::LaserScan;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
 use ferrobase::ros::msgs::std_srvs::{Empty, EmptyResponse};
-use ferrobase::ros::node::{request_topic, Node};
-use ferrobase::ros::tcpros::{
+use ferrobase::ros::MasterClient;
+use ferrobase::ros::{request_topic, Node};
+use ferrobase::ros::{
     Publisher, HANDSHAKE_TIMEOUT, MAX_PENDING_HANDSHAKES, MAX_PENDING_HANDSHAKES_PER_HOST, WRITE_TIMEOUT,
 };
 use ros_common::{run_with_timeout, start_node, wait_until, Peer, Roscore, PYTHON};

@@ -18,9 +18,9 @@ use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
 
 use ferrobase::geometry::Twist2;
-use ferrobase::ros::cmd_vel::CmdVel;
 use ferrobase::ros::msgs::geometry_msgs::Twist;
 use ferrobase::ros::msgs::std_msgs::String as RosString;
+use ferrobase::ros::CmdVel;
 use ros_common::{json, spawn_with_stderr, start_node, wait_until, Peer, Roscore, PYTHON};
 
 /// How long a peer gets to come up or answer (Python start-up on a loaded machine included).

@@ -16,15 +16,15 @@ use ferrobase::costmap::observation::{LaserScan as CmScan, Observation, SensorPo
 use ferrobase::costmap::LayeredCostmap;
 use ferrobase::geometry::Pose2;
 use ferrobase::map::{MapInfo, OccupancyGrid as Grid};
-use ferrobase::ros::action::{ActionEvent, GoalId, GoalState, SimpleActionServerCore, StatusEntry, MAX_TRACKERS};
-use ferrobase::ros::message::RosMessage;
 use ferrobase::ros::msgs::{
     actionlib_msgs, dynamic_reconfigure, ferrobase_msgs, geometry_msgs, map_msgs, move_base_msgs, nav_msgs,
     rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs,
 };
-use ferrobase::ros::tcpros::{self, Header};
-use ferrobase::ros::tf::{StampedTransform, TfBuffer};
 use ferrobase::ros::xmlrpc;
+use ferrobase::ros::{
+    read_frame, ActionEvent, GoalId, GoalState, Header, RosMessage, SimpleActionServerCore, StampedTransform,
+    StatusEntry, TfBuffer, MAX_FRAME, MAX_TRACKERS,
+};
 
 /// What every input may allocate besides its per-byte share.
 const BASE: usize = 1 << 20;
@@ -64,7 +64,7 @@ pub fn tcpros(data: &[u8]) {
         }
         let _ = Header::read(&mut Cursor::new(data));
         let mut c = Cursor::new(data);
-        while let Ok(frame) = tcpros::read_frame(&mut c, tcpros::MAX_FRAME, "fuzz") {
+        while let Ok(frame) = read_frame(&mut c, MAX_FRAME, "fuzz") {
             assert!(frame.len() <= data.len());
         }
     });

@@ -518,15 +518,6 @@ pub fn canonicalize_name(name: &str) -> String {
     out
 }
 
-/// The parent namespace of a global name (`/a/b/c` → `/a/b`, `/a` → `/`).
-pub fn parent_namespace(name: &str) -> String {
-    let c = canonicalize_name(name);
-    match c.rfind('/') {
-        Some(0) | None => "/".to_string(),
-        Some(i) => c[..i].to_string(),
-    }
-}
-
 /// Resolves a ROS 1 name to its global form, as `rosgraph.names.resolve_name` does:
 /// - global `/x` stays `/x`;
 /// - relative `x` becomes `namespace/x`;
@@ -654,9 +645,6 @@ mod tests {
         for (name, ns, node, want) in cases {
             assert_eq!(resolve_name(name, ns, node), want, "resolve_name({name:?}, {ns:?}, {node:?})");
         }
-        assert_eq!(parent_namespace("/a/b/c"), "/a/b");
-        assert_eq!(parent_namespace("/a"), "/");
-        assert_eq!(parent_namespace("/"), "/");
     }
 
     #[test]

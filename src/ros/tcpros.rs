@@ -17,7 +17,7 @@
 
 use super::gate::{Gate, Pass};
 use super::message::{RosMessage, RosService};
-pub use super::subscriber::{max_frame_for, subscribe_to, SubStats, MAX_INBOUND_BYTES};
+pub use super::subscriber::{subscribe_to, SubStats, MAX_INBOUND_BYTES};
 use super::wire::WireError;
 use crate::sync::LockExt;
 use std::collections::{BTreeMap, VecDeque};

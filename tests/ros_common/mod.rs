@@ -352,14 +352,14 @@ pub fn true_pose(path: &Path) -> Option<(f64, f64, f64)> {
 }
 
 /// A ferrobase node named `name` on the test's master, on 127.0.0.1.
-pub fn start_node(core: &Roscore, name: &str) -> Arc<ferrobase::ros::node::Node> {
-    let args = ferrobase::ros::node::RosArgs {
+pub fn start_node(core: &Roscore, name: &str) -> Arc<ferrobase::ros::Node> {
+    let args = ferrobase::ros::RosArgs {
         master: Some(core.uri.clone()),
         host: Some("127.0.0.1".into()),
         name: Some(name.into()),
         ..Default::default()
     };
-    ferrobase::ros::node::Node::init(name, &args).unwrap_or_else(|e| panic!("starting the node {name}: {e}"))
+    ferrobase::ros::Node::init(name, &args).unwrap_or_else(|e| panic!("starting the node {name}: {e}"))
 }
 
 /// Polls `cond` every 20 ms until it holds; panics after `timeout` naming `what` (built then,

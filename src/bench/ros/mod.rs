@@ -34,11 +34,11 @@ pub use run::bench_ros;
 pub use stats::{bench_grid, bench_scan};
 
 use super::median_ms;
-use crate::ros::master::{master_uri_from_env, MasterClient};
-use crate::ros::message::RosMessage;
 use crate::ros::msgs::{geometry_msgs as gm, nav_msgs as nm, sensor_msgs as sm, Time};
-use crate::ros::node::{Node, NodeError, RosArgs};
-use crate::ros::tcpros::Publisher;
+use crate::ros::Publisher;
+use crate::ros::RosMessage;
+use crate::ros::{master_uri_from_env, MasterClient};
+use crate::ros::{Node, NodeError, RosArgs};
 use peers::*;
 pub(super) use peers::{ChildEnv, PyChild};
 use stats::*;

@@ -31,7 +31,7 @@
 //! the entries `set_*` return) on the `result` topic.
 //!
 //! Deliberate differences: the goal-id counter is per server (actionlib's is per process); a
-//! non-finite stamp is taken as 0; a stamp more than [`MAX_FUTURE_STAMP`] ahead of `now` is taken
+//! non-finite stamp is taken as 0; a stamp more than [`MAX_FUTURE_STAMP`](server::MAX_FUTURE_STAMP) ahead of `now` is taken
 //! as `now` (a goal or cancel stamped in 2100 would otherwise recall every later goal and keep
 //! its tracker for ever); where actionlib would keep a tracker forever (a cancel naming an
 //! unknown id with stamp 0, a duplicate goal with stamp 0 for a finished goal) its timeout runs from
@@ -48,8 +48,8 @@ mod server;
 mod status;
 
 pub use self::server::{
-    Accepted, ActionError, ActionEvent, SimpleActionServerCore, DEFAULT_STATUS_LIST_TIMEOUT, MAX_FUTURE_STAMP,
-    MAX_TRACKERS, TEXT_ACCEPTED, TEXT_CANCELED_BY_NEW_GOAL, TEXT_CANCELED_BY_STAMP,
+    Accepted, ActionError, ActionEvent, SimpleActionServerCore, DEFAULT_STATUS_LIST_TIMEOUT, MAX_TRACKERS,
+    TEXT_ACCEPTED, TEXT_CANCELED_BY_NEW_GOAL, TEXT_CANCELED_BY_STAMP,
 };
 pub use self::status::{GoalId, GoalState, StatusEntry};
 
