@@ -44,24 +44,7 @@ impl<G> SimpleActionServerCore<G> {
         let stamp = sanitise(id.stamp, now);
 
         if let Some(i) = self.trackers.iter().position(|t| t.goal_id.id == id.id) {
-            // Already tracked: a cancel that came first completes; otherwise nothing happens.
-            if self.trackers[i].state == GoalState::Recalling {
-                let t = &mut self.trackers[i];
-                t.state = GoalState::Recalled;
-                t.goal = None;
-                events.push(ActionEvent::Result(t.entry()));
-                let key = t.key;
-                if self.next == Some(key) && self.current != Some(key) {
-                    // It was the waiting goal: nothing is waiting any more.
-                    self.next = self.current;
-                    self.new_goal = false;
-                    self.new_goal_preempt_request = false;
-                }
-            }
-            if !self.held(self.trackers[i].key) {
-                self.trackers[i].released_at = Some(if stamp != 0.0 { stamp } else { now });
-            }
-            return events;
+            return self.on_tracked_goal(i, stamp, now);
         }
 
         self.make_room();
@@ -116,6 +99,29 @@ impl<G> SimpleActionServerCore<G> {
             }
         }
         events.push(ActionEvent::NewGoal { id: goal_id });
+        events
+    }
+
+    /// A goal message for tracker `i`, already tracked: a cancel that came first completes
+    /// (Recalled); otherwise nothing happens. A released tracker's timeout restarts.
+    fn on_tracked_goal(&mut self, i: usize, stamp: f64, now: f64) -> Vec<ActionEvent> {
+        let mut events = Vec::new();
+        if self.trackers[i].state == GoalState::Recalling {
+            let t = &mut self.trackers[i];
+            t.state = GoalState::Recalled;
+            t.goal = None;
+            events.push(ActionEvent::Result(t.entry()));
+            let key = t.key;
+            if self.next == Some(key) && self.current != Some(key) {
+                // It was the waiting goal: nothing is waiting any more.
+                self.next = self.current;
+                self.new_goal = false;
+                self.new_goal_preempt_request = false;
+            }
+        }
+        if !self.held(self.trackers[i].key) {
+            self.trackers[i].released_at = Some(if stamp != 0.0 { stamp } else { now });
+        }
         events
     }
 
