@@ -42,6 +42,10 @@ pub(crate) enum LearnCommand {
         /// The sample file.
         #[arg(long, default_value = "target/learned/samples.bin")]
         out: PathBuf,
+        /// Also write the same cells labelled by the other source (privileged when the default
+        /// is self-supervised) to this file.
+        #[arg(long)]
+        other_labels: Option<PathBuf>,
     },
     /// Train the head on collected samples and write the model.
     Train {
@@ -66,6 +70,9 @@ pub(crate) enum LearnCommand {
         /// The samples have no CNN channels (collected with --no-cnn).
         #[arg(long)]
         no_cnn: bool,
+        /// Weight hazard and slow labels up by the square root of the class ratio.
+        #[arg(long)]
+        balance: bool,
     },
     /// Score a model against the simulator's truth on worlds it was not trained in.
     Eval {
@@ -112,7 +119,7 @@ pub(crate) fn load_model(path: &Path) -> Result<(TraversabilityModel, Option<Eff
 
 pub(crate) fn run(cmd: LearnCommand) -> Result<()> {
     match cmd {
-        LearnCommand::Collect { world, goals, seed, camera_hz, timeout, privileged, no_cnn, out } => {
+        LearnCommand::Collect { world, goals, seed, camera_hz, timeout, privileged, no_cnn, out, other_labels } => {
             let net = load_encoder(!no_cnn)?;
             let cfg = CollectConfig {
                 worlds: world,
@@ -122,11 +129,16 @@ pub(crate) fn run(cmd: LearnCommand) -> Result<()> {
                 timeout,
                 labels: if privileged { Labels::Privileged } else { Labels::SelfSupervised },
                 features: FeatureConfig { cnn: !no_cnn, ..FeatureConfig::default() },
+                also_other_labels: other_labels.is_some(),
                 ..CollectConfig::default()
             };
             let t0 = std::time::Instant::now();
-            let (data, report) = collect(&cfg, net.as_ref(), &mut |line| eprintln!("{line}"))?;
+            let (data, other, report) = collect(&cfg, net.as_ref(), &mut |line| eprintln!("{line}"))?;
             data.save(&out)?;
+            if let (Some(o), Some(path)) = (other, &other_labels) {
+                o.save(path)?;
+                eprintln!("{} samples under the other labels → {}", o.samples.len(), path.display());
+            }
             for r in &report {
                 println!("{}", serde_json::to_string(r)?);
             }
@@ -139,7 +151,7 @@ pub(crate) fn run(cmd: LearnCommand) -> Result<()> {
             );
             Ok(())
         }
-        LearnCommand::Train { data, out, members, hidden, epochs, seed, no_cnn } => {
+        LearnCommand::Train { data, out, members, hidden, epochs, seed, no_cnn, balance } => {
             let mut all = Dataset::default();
             for d in &data {
                 let part = Dataset::load(d)?;
@@ -154,7 +166,7 @@ pub(crate) fn run(cmd: LearnCommand) -> Result<()> {
             }
             let net = load_encoder(!no_cnn)?;
             let features = FeatureConfig { cnn: !no_cnn, ..FeatureConfig::default() };
-            let cfg = TrainConfig { members, hidden, epochs, seed, ..TrainConfig::default() };
+            let cfg = TrainConfig { members, hidden, epochs, seed, balance, ..TrainConfig::default() };
             let model = train(&all, &encoder_id(net.as_ref()), &features, &cfg)?;
             model.save(&out).with_context(|| format!("writing {}", out.display()))?;
             let p = &model.provenance;
@@ -183,10 +195,11 @@ pub(crate) fn run(cmd: LearnCommand) -> Result<()> {
                 .iter()
                 .map(|r| {
                     format!(
-                        "{}: {} frames, AUROC {}, IoU {}, free floor marked lethal {:.2} % of {}, {:.0} ms/frame",
+                        "{}: {} frames, AUROC {} (depth-only rule {}), IoU {}, free floor marked lethal {:.2} % of {}, {:.0} ms/frame",
                         r.world,
                         r.frames,
                         r.auroc.map_or("-".into(), |a| format!("{a:.3}")),
+                        r.auroc_depth_rule.map_or("-".into(), |a| format!("{a:.3}")),
                         r.iou.map_or("-".into(), |a| format!("{a:.3}")),
                         100.0 * r.free_marked_lethal,
                         r.free_seen,

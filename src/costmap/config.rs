@@ -227,7 +227,7 @@ pub struct LearnedLayerConfig {
     /// `model`: the traversability model file, relative to the working directory (default:
     /// "data/learned/traversability.json", the model shipped with ferrobase).
     pub model: String,
-    /// `lethal_probability`: fused hazard probability at which a cell is lethal (default: 0.6).
+    /// `lethal_probability`: fused hazard probability at which a cell is lethal (default: 0.75).
     pub lethal_probability: f64,
     /// `cost_probability`: hazard probability below which a cell gets no cost (default: 0.35).
     pub cost_probability: f64,
@@ -256,7 +256,7 @@ impl Default for LearnedLayerConfig {
         Self {
             enabled: true,
             model: "data/learned/traversability.json".into(),
-            lethal_probability: 0.6,
+            lethal_probability: 0.75,
             cost_probability: 0.35,
             max_cost: 200,
             slow_probability: 0.5,

@@ -50,6 +50,8 @@ pub struct CollectConfig {
     pub features: FeatureConfig,
     /// Speed above which driving over a cell without incident says it is no slow zone, m/s.
     pub fast_speed: f64,
+    /// Also label the same cells with the other source (for the distillation comparison).
+    pub also_other_labels: bool,
 }
 
 impl Default for CollectConfig {
@@ -64,6 +66,7 @@ impl Default for CollectConfig {
             max_free_per_hazard: 20,
             features: FeatureConfig::default(),
             fast_speed: 0.3,
+            also_other_labels: false,
         }
     }
 }
@@ -93,32 +96,42 @@ pub struct WorldCollection {
     pub samples: (usize, usize, usize),
 }
 
-/// Drives every world and returns the samples; `progress` gets a line per goal.
+/// Drives every world and returns the samples (and, with `also_other_labels`, the same cells
+/// under the other label source); `progress` gets a line per goal.
 pub fn collect(
     cfg: &CollectConfig,
     net: Option<&EfficientNetLite0>,
     progress: &mut dyn FnMut(&str),
-) -> Result<(Dataset, Vec<WorldCollection>), LearnError> {
+) -> Result<(Dataset, Option<Dataset>, Vec<WorldCollection>), LearnError> {
     let mut samples = Vec::new();
+    let mut others = Vec::new();
     let mut report = Vec::new();
     let mut frames_total = 0;
     for (wi, path) in cfg.worlds.iter().enumerate() {
         let seed = cfg.seed.wrapping_add(wi as u64 * 1000);
-        let (s, r) = collect_world(cfg, path, seed, net, progress)?;
+        let (s, o, r) = collect_world(cfg, path, seed, net, progress)?;
         frames_total += r.frames;
         samples.extend(s);
+        others.extend(o.unwrap_or_default());
         report.push(r);
     }
-    let provenance = Provenance {
+    let provenance = |labels: Labels| Provenance {
         worlds: cfg.worlds.iter().map(|p| p.display().to_string()).collect(),
         frames: frames_total,
-        labels: match cfg.labels {
+        labels: match labels {
             Labels::SelfSupervised => "self-supervised".into(),
             Labels::Privileged => "privileged".into(),
         },
         ..Provenance::default()
     };
-    Ok((Dataset { features: crate::perception::traversability::FEATURE_DIM, samples, provenance }, report))
+    let other = match cfg.labels {
+        Labels::SelfSupervised => Labels::Privileged,
+        Labels::Privileged => Labels::SelfSupervised,
+    };
+    const D: usize = crate::perception::traversability::FEATURE_DIM;
+    let main = Dataset { features: D, samples, provenance: provenance(cfg.labels) };
+    let also = cfg.also_other_labels.then(|| Dataset { features: D, samples: others, provenance: provenance(other) });
+    Ok((main, also, report))
 }
 
 fn new_sim(path: &std::path::Path, seed: u64, cfg: &CollectConfig, start: Option<Pose2>) -> Result<NavSim, LearnError> {
@@ -138,7 +151,7 @@ fn collect_world(
     seed: u64,
     net: Option<&EfficientNetLite0>,
     progress: &mut dyn FnMut(&str),
-) -> Result<(Vec<Sample>, WorldCollection), LearnError> {
+) -> Result<(Vec<Sample>, Option<Vec<Sample>>, WorldCollection), LearnError> {
     let mut ns = new_sim(path, seed, cfg, None)?;
     let mut labels = LabelMap::new(0.05, cfg.fast_speed);
     let mut frames: Vec<FrameFeatures> = Vec::new();
@@ -224,39 +237,50 @@ fn collect_world(
     rep.label_cells = labels.counts();
 
     let truth = &ns.sim.truth;
-    let mut out = Vec::new();
-    for f in &frames {
-        for g in &f.geometry_cells() {
-            let (i, p) = *g;
-            let label = match cfg.labels {
-                Labels::SelfSupervised => labels.label_at(p.0, p.1).map(|l| (l.hazard, l.slow)),
-                Labels::Privileged => match truth.hazard_class_at(p.0, p.1) {
-                    HazardClass::Free => Some((false, Some(false))),
-                    HazardClass::Lethal(_) => Some((true, None)),
-                    HazardClass::Slow { .. } => Some((false, Some(true))),
-                },
-            };
-            if let Some((hazard, slow)) = label {
-                let x = f.values[i * crate::perception::traversability::FEATURE_DIM
-                    ..(i + 1) * crate::perception::traversability::FEATURE_DIM]
-                    .to_vec();
-                out.push(Sample { x, hazard: Some(hazard), slow });
-            }
-        }
-    }
-    // Keep at most `max_free_per_hazard` traversable samples per hazard sample.
-    let hazards = out.iter().filter(|s| s.hazard == Some(true)).count();
-    let free = out.len() - hazards;
-    let keep_free = (hazards.max(50) * cfg.max_free_per_hazard).min(free);
-    let p = keep_free as f64 / free.max(1) as f64;
-    let mut drop_rng = goal_rng(seed ^ 0x5eed);
-    out.retain(|s| s.hazard == Some(true) || s.slow == Some(true) || drop_rng.gen_bool(p.clamp(0.0, 1.0)));
+    let self_label = |x: f64, y: f64| labels.label_at(x, y).map(|l| (l.hazard, l.slow));
+    let truth_label = |x: f64, y: f64| match truth.hazard_class_at(x, y) {
+        HazardClass::Free => Some((false, Some(false))),
+        HazardClass::Lethal(_) => Some((true, None)),
+        HazardClass::Slow { .. } => Some((false, Some(true))),
+    };
+    let (primary, other): (&dyn Fn(f64, f64) -> _, &dyn Fn(f64, f64) -> _) = match cfg.labels {
+        Labels::SelfSupervised => (&self_label, &truth_label),
+        Labels::Privileged => (&truth_label, &self_label),
+    };
+    let out = samples_of(&frames, primary, cfg.max_free_per_hazard, seed);
+    let also = cfg.also_other_labels.then(|| samples_of(&frames, other, cfg.max_free_per_hazard, seed));
     rep.samples = (
         out.iter().filter(|s| s.hazard == Some(true)).count(),
         out.iter().filter(|s| s.hazard == Some(false)).count(),
         out.iter().filter(|s| s.slow == Some(true)).count(),
     );
-    Ok((out, rep))
+    Ok((out, also, rep))
+}
+
+/// The labelled cells of `frames` as samples, at most `max_free` traversable ones per hazard one
+/// (the rest dropped at random; slow-zone samples are all kept).
+fn samples_of(
+    frames: &[FrameFeatures],
+    label: &dyn Fn(f64, f64) -> Option<(bool, Option<bool>)>,
+    max_free: usize,
+    seed: u64,
+) -> Vec<Sample> {
+    const D: usize = crate::perception::traversability::FEATURE_DIM;
+    let mut out = Vec::new();
+    for f in frames {
+        for (i, p) in f.geometry_cells() {
+            if let Some((hazard, slow)) = label(p.0, p.1) {
+                out.push(Sample { x: f.values[i * D..(i + 1) * D].to_vec(), hazard: Some(hazard), slow });
+            }
+        }
+    }
+    let hazards = out.iter().filter(|s| s.hazard == Some(true)).count();
+    let free = out.len() - hazards;
+    let keep_free = (hazards.max(50) * max_free).min(free);
+    let p = keep_free as f64 / free.max(1) as f64;
+    let mut drop_rng = goal_rng(seed ^ 0x5eed);
+    out.retain(|s| s.hazard == Some(true) || s.slow == Some(true) || drop_rng.gen_bool(p.clamp(0.0, 1.0)));
+    out
 }
 
 /// A free pose away from every hazard (the stack's global costmap free there), if one is found.

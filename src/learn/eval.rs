@@ -8,7 +8,8 @@ use super::metrics::{auroc, iou};
 use super::LearnError;
 use crate::costmap::config::LearnedLayerConfig;
 use crate::costmap::{GridGeometry, Layer, LearnedLayer};
-use crate::perception::traversability::{label_point, TraversabilityModel};
+use crate::perception::traversability::features::{CNN_DIM, GEO_NAMES};
+use crate::perception::traversability::{label_point, TraversabilityModel, FEATURE_DIM};
 use crate::sim::{goal_rng, HazardClass, LethalKind, NavSim, World};
 use crate::vision::efficientnet::EfficientNetLite0;
 use std::path::PathBuf;
@@ -41,10 +42,15 @@ pub struct EvalReport {
     pub cells: (usize, usize),
     /// Per-cell AUROC, hazard vs free.
     pub auroc: Option<f64>,
+    /// The same cells scored by a depth-only rule (the larger of the shares of depth points above
+    /// and below the floor band, and of missing returns where the floor should be): the baseline.
+    pub auroc_depth_rule: Option<f64>,
     /// Per-cell AUROC by hazard kind (that kind vs free): low obstacle, glass, drop.
     pub auroc_by_kind: Vec<(String, Option<f64>)>,
     /// IoU of the layer's lethal cells with the true hazard cells, over the cells it saw.
     pub iou: Option<f64>,
+    /// At fused-probability thresholds 0.5 … 0.9: (threshold, IoU, share of free floor above it).
+    pub by_threshold: Vec<(f64, Option<f64>, f64)>,
     /// Free floor cells the layer saw, and of those marked lethal.
     pub free_seen: usize,
     /// Of `free_seen`, the share marked lethal.
@@ -77,6 +83,7 @@ fn evaluate_world(
     let mut layer = LearnedLayer::new("learned_layer", cfg.layer.clone());
     layer.match_size(&GridGeometry { size_x: 1, size_y: 1, resolution: 0.05, origin_x: 0.0, origin_y: 0.0 });
     let (mut scores, mut truths, mut kinds) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rule_scores = Vec::new();
     let mut rng = goal_rng(cfg.seed);
     let (mut frames, mut seconds) = (0usize, 0f64);
     let mut failure = None;
@@ -100,7 +107,7 @@ fn evaluate_world(
             seconds += t0.elapsed().as_secs_f64();
             frames += 1;
             layer.add_traversability(&obs);
-            for (g, p) in frame.geometry.iter().zip(&preds) {
+            for (i, (g, p)) in frame.geometry.iter().zip(&preds).enumerate() {
                 let Some((x, y)) = label_point(g) else { continue };
                 let class = ns.sim.truth.hazard_class_at(x, y);
                 let truth = match class {
@@ -109,6 +116,7 @@ fn evaluate_world(
                     HazardClass::Free | HazardClass::Slow { .. } => None,
                 };
                 scores.push(p.hazard);
+                rule_scores.push(depth_rule(&frame.values[i * FEATURE_DIM..(i + 1) * FEATURE_DIM]));
                 truths.push(truth.is_some());
                 kinds.push(truth);
             }
@@ -133,7 +141,8 @@ fn evaluate_world(
     // The layer's cells against the truth (walls left out).
     let (mut pred, mut truth) = (Vec::new(), Vec::new());
     let (mut free_seen, mut free_lethal) = (0usize, 0usize);
-    for (x, y, _, cost) in layer.cells() {
+    let mut fused = Vec::new();
+    for (x, y, p, cost) in layer.cells() {
         let class = ns.sim.truth.hazard_class_at(x, y);
         if class == HazardClass::Lethal(LethalKind::Wall) {
             continue;
@@ -141,20 +150,37 @@ fn evaluate_world(
         let lethal = cost == crate::costmap::cost::LETHAL_OBSTACLE;
         pred.push(lethal);
         truth.push(class.is_lethal());
+        fused.push(p);
         if !class.is_lethal() {
             free_seen += 1;
             free_lethal += usize::from(lethal);
         }
     }
+    let by_threshold = [0.5, 0.6, 0.7, 0.8, 0.9]
+        .iter()
+        .map(|&t| {
+            let above: Vec<bool> = fused.iter().map(|&p| f64::from(p) >= t).collect();
+            let free_above = above.iter().zip(&truth).filter(|(a, h)| **a && !**h).count();
+            (t, iou(&above, &truth), free_above as f64 / free_seen.max(1) as f64)
+        })
+        .collect();
     Ok(EvalReport {
+        by_threshold,
         world: path.display().to_string(),
         frames,
         cells: (truths.iter().filter(|t| **t).count(), truths.iter().filter(|t| !**t).count()),
         auroc: auroc(&scores, &truths),
+        auroc_depth_rule: auroc(&rule_scores, &truths),
         auroc_by_kind: by_kind,
         iou: iou(&pred, &truth),
         free_seen,
         free_marked_lethal: free_lethal as f64 / free_seen.max(1) as f64,
         ms_per_frame: seconds * 1e3 / frames.max(1) as f64,
     })
+}
+
+/// The depth-only baseline score of a cell's features.
+fn depth_rule(x: &[f32]) -> f32 {
+    let ch = |name: &str| GEO_NAMES.iter().position(|n| *n == name).map_or(0.0, |k| x[CNN_DIM + k]);
+    ch("frac_above").max(ch("frac_below")).max(ch("no_return_floor"))
 }

@@ -100,11 +100,14 @@ pub struct TrainConfig {
     pub weight_decay: f32,
     /// Seed.
     pub seed: u64,
+    /// Weight positive labels up toward the negatives' count (square root of the ratio, at most
+    /// 50) (default: false: probabilities stay calibrated to the data's base rate).
+    pub balance: bool,
 }
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { members: 3, hidden: 32, epochs: 12, learning_rate: 2e-3, weight_decay: 1e-4, seed: 1 }
+        Self { members: 3, hidden: 32, epochs: 12, learning_rate: 2e-3, weight_decay: 1e-4, seed: 1, balance: false }
     }
 }
 
@@ -173,7 +176,7 @@ impl Ensemble {
     }
 
     /// Trains an ensemble on `samples` (each with `inputs` features). Positive labels are
-    /// weighted up to balance each output's classes.
+    /// weighted up when `cfg.balance` is set.
     pub fn train(samples: &[Sample], inputs: usize, cfg: &TrainConfig) -> Ensemble {
         let n = samples.len().max(1) as f64;
         let mut mean = vec![0f64; inputs];
@@ -202,10 +205,10 @@ impl Ensemble {
         let pos_weight = |f: &dyn Fn(&Sample) -> Option<bool>| {
             let (p, q) =
                 samples.iter().filter_map(f).fold((0usize, 0usize), |(p, q), l| (p + l as usize, q + !l as usize));
-            if p == 0 {
+            if p == 0 || !cfg.balance {
                 1.0
             } else {
-                (q as f32 / p as f32).clamp(1.0, 50.0)
+                (q as f32 / p as f32).sqrt().clamp(1.0, 50.0)
             }
         };
         let weights = [pos_weight(&|s| s.hazard), pos_weight(&|s| s.slow)];
