@@ -145,13 +145,19 @@ fn new_sim(path: &std::path::Path, seed: u64, cfg: &CollectConfig, start: Option
     Ok(ns)
 }
 
+/// One world's samples, the same cells under the other labels when asked, and the report.
+type WorldSamples = (Vec<Sample>, Option<Vec<Sample>>, WorldCollection);
+
+/// A cell's label at a map point: (hazard, slow zone), if known.
+type LabelFn<'a> = &'a dyn Fn(f64, f64) -> Option<(bool, Option<bool>)>;
+
 fn collect_world(
     cfg: &CollectConfig,
     path: &std::path::Path,
     seed: u64,
     net: Option<&EfficientNetLite0>,
     progress: &mut dyn FnMut(&str),
-) -> Result<(Vec<Sample>, Option<Vec<Sample>>, WorldCollection), LearnError> {
+) -> Result<WorldSamples, LearnError> {
     let mut ns = new_sim(path, seed, cfg, None)?;
     let mut labels = LabelMap::new(0.05, cfg.fast_speed);
     let mut frames: Vec<FrameFeatures> = Vec::new();
@@ -243,7 +249,7 @@ fn collect_world(
         HazardClass::Lethal(_) => Some((true, None)),
         HazardClass::Slow { .. } => Some((false, Some(true))),
     };
-    let (primary, other): (&dyn Fn(f64, f64) -> _, &dyn Fn(f64, f64) -> _) = match cfg.labels {
+    let (primary, other): (LabelFn<'_>, LabelFn<'_>) = match cfg.labels {
         Labels::SelfSupervised => (&self_label, &truth_label),
         Labels::Privileged => (&truth_label, &self_label),
     };
@@ -259,12 +265,7 @@ fn collect_world(
 
 /// The labelled cells of `frames` as samples, at most `max_free` traversable ones per hazard one
 /// (the rest dropped at random; slow-zone samples are all kept).
-fn samples_of(
-    frames: &[FrameFeatures],
-    label: &dyn Fn(f64, f64) -> Option<(bool, Option<bool>)>,
-    max_free: usize,
-    seed: u64,
-) -> Vec<Sample> {
+fn samples_of(frames: &[FrameFeatures], label: LabelFn<'_>, max_free: usize, seed: u64) -> Vec<Sample> {
     const D: usize = crate::perception::traversability::FEATURE_DIM;
     let mut out = Vec::new();
     for f in frames {
