@@ -6,4 +6,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo run --release --quiet -- demo --png demo.png
-echo "wrote demo.png (navigation) and demo-fetch.png (fetch)"
+echo "wrote demo.png (navigation), demo-fetch.png (fetch) and demo-learned.png (hazards the laser cannot see)"

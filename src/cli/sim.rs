@@ -295,5 +295,59 @@ pub(crate) fn demo(seed: u64, png: PathBuf, json: bool) -> Result<()> {
         png: Some(PathBuf::from("demo-fetch.png")),
         json,
     };
-    super::fetch::fetch(&f)
+    super::fetch::fetch(&f)?;
+    // Then what the laser cannot see: the same goal past a box below the laser plane, laser-only
+    // and with the learned layer.
+    demo_learned(seed, Path::new("demo-learned.png"), json)
+}
+
+/// The learned-layer part of the demo: one goal on the office with hazards whose straight way
+/// passes a low box, driven by the laser-only stack and by the stack with the learned layer;
+/// `png` shows the true hazards and both global costmaps side by side.
+pub(crate) fn demo_learned(seed: u64, png: &Path, json: bool) -> Result<()> {
+    use ferrobase::sim::{add_learned_layers, learned_hook, stack_config, HazardCounts, LearnedStats, NavSim, World};
+    let world_path = Path::new("maps/office_hazards.world.yaml");
+    let goal = Pose2::new(9.0, 10.5, 0.0);
+    let (model, net) = super::learn::load_model(Path::new(super::learn::DEFAULT_MODEL))?;
+    let (model, net) = (std::sync::Arc::new(model), net.map(std::sync::Arc::new));
+    let mut rows = Vec::new();
+    let mut costmaps = Vec::new();
+    let mut truth = None;
+    for learned in [false, true] {
+        let mut w = World::load(world_path)?;
+        w.start = [3.0, 10.5, 0.0];
+        let mut cfg = stack_config(&w, &ferrobase::params::Value::Null)?;
+        let layer = ferrobase::costmap::config::LearnedLayerConfig::default();
+        if learned {
+            add_learned_layers(&mut cfg, &layer);
+        }
+        let mut ns = NavSim::from_config(w, seed, &cfg)?;
+        let stats = std::sync::Arc::new(std::sync::Mutex::new(LearnedStats::default()));
+        if learned {
+            ns.set_camera(layer.camera_rate, Some(learned_hook(model.clone(), net.clone(), stats.clone())))?;
+        }
+        let r = ns.run_goal(goal, None, 90.0);
+        let c = HazardCounts::of(&r.events);
+        let stack = if learned { "learned layer" } else { "laser only" };
+        eprintln!(
+            "hazards, {stack}: {} in {:.1} s, {:.1} m, {} contacts with what the laser cannot see",
+            if r.success { "reached".to_string() } else { format!("failed: {}", r.reason) },
+            r.time_s,
+            r.path_length_m,
+            c.hazard_contacts
+        );
+        rows.push(json!({"stack": stack, "success": r.success, "reason": r.reason, "time_s": r.time_s,
+            "path_length_m": r.path_length_m, "hazard_contacts": c.hazard_contacts}));
+        costmaps.push(ns.global.master().clone());
+        truth = Some(ns.sim.truth.clone());
+    }
+    if let Some(t) = truth {
+        let img = ferrobase::sim::render_hazard_panels(&t, &costmaps[0], &costmaps[1], [1.0, 8.0, 11.0, 14.0]);
+        let img =
+            image::imageops::resize(&img, img.width() * 2, img.height() * 2, image::imageops::FilterType::Nearest);
+        img.save(png).with_context(|| format!("writing {}", png.display()))?;
+    }
+    let human = format!("wrote {} (true hazards | laser-only costmap | learned costmap)", png.display());
+    emit(json, json!({"learned_demo": rows}), human);
+    Ok(())
 }

@@ -72,3 +72,59 @@ pub fn learned_hook(
         }
     })
 }
+
+/// Three panels side by side over `region` ([x0, y0, x1, y1], metres) at the costmaps'
+/// resolution: the true hazards over the walls (low obstacles red, glass cyan, drops purple, slow
+/// zones yellow), the laser-only stack's costmap, and the learned stack's costmap (rviz colours).
+pub fn render_hazard_panels(
+    truth: &super::Truth,
+    laser: &crate::costmap::Costmap,
+    learned: &crate::costmap::Costmap,
+    region: [f64; 4],
+) -> image::RgbImage {
+    use super::{HazardClass, LethalKind};
+    let res = laser.resolution();
+    let w = ((region[2] - region[0]) / res).ceil().max(1.0) as u32;
+    let h = ((region[3] - region[1]) / res).ceil().max(1.0) as u32;
+    let gap = 6;
+    let mut img = image::RgbImage::from_pixel(3 * w + 2 * gap, h, image::Rgb([255, 255, 255]));
+    let costmap_rgb = |c: &crate::costmap::Costmap, x: f64, y: f64| -> [u8; 3] {
+        match c.world_to_map(x, y).and_then(|(mx, my)| c.cost(mx, my)) {
+            Some(v) => {
+                let one = crate::costmap::Costmap::new(
+                    crate::costmap::GridGeometry {
+                        size_x: 1,
+                        size_y: 1,
+                        resolution: 1.0,
+                        origin_x: 0.0,
+                        origin_y: 0.0,
+                    },
+                    v,
+                );
+                one.map_or([128, 128, 128], |o| {
+                    let rgb = crate::costmap::render_rgb(&o);
+                    [rgb[0], rgb[1], rgb[2]]
+                })
+            }
+            None => [128, 128, 128],
+        }
+    };
+    for py in 0..h {
+        for px in 0..w {
+            let x = region[0] + (px as f64 + 0.5) * res;
+            let y = region[3] - (py as f64 + 0.5) * res;
+            let t = match truth.hazard_class_at(x, y) {
+                HazardClass::Free => [255, 255, 255],
+                HazardClass::Lethal(LethalKind::Wall) => [40, 40, 40],
+                HazardClass::Lethal(LethalKind::LowObstacle) => [220, 30, 30],
+                HazardClass::Lethal(LethalKind::Glass) => [0, 200, 220],
+                HazardClass::Lethal(LethalKind::Drop) => [120, 40, 160],
+                HazardClass::Slow { .. } => [240, 200, 40],
+            };
+            img.put_pixel(px, py, image::Rgb(t));
+            img.put_pixel(w + gap + px, py, image::Rgb(costmap_rgb(laser, x, y)));
+            img.put_pixel(2 * (w + gap) + px, py, image::Rgb(costmap_rgb(learned, x, y)));
+        }
+    }
+    img
+}

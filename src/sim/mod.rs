@@ -36,7 +36,7 @@ pub use ground::{HazardClass, HazardRaster, LethalKind, Material};
 pub use hazards::{
     FloorMaterial, FloorSpec, HazardSpec, Look, SlowMaterial, TextureName, LOW_OBSTACLE_MAX_M, LOW_OBSTACLE_MIN_M,
 };
-pub use learned::{add_learned_layers, learned_hook, learned_layer_config, LearnedStats};
+pub use learned::{add_learned_layers, learned_hook, learned_layer_config, render_hazard_panels, LearnedStats};
 pub use metrics::{stuck_episodes, STUCK_MIN_S, STUCK_RADIUS_M, STUCK_TURN_RAD};
 pub use people::{add_people_layers, has_people_layer, near_occupied, visible_people, PeopleTracking};
 pub use picture::{render_run, render_slam};
