@@ -43,12 +43,13 @@ pub const BENCH_SCAN_HZ: f64 = 20.0;
 /// The scan rate the equivalent real-time factor is stated for, Hz.
 pub const EQUIVALENT_SCAN_HZ: f64 = 40.0;
 
-/// Runs `goals` seeded goals on each world at each noise scale.
+/// Runs `goals` seeded goals on each world at each noise scale, the mappers on `cfg`.
 pub fn bench_slam(
     worlds: &[&Path],
     noise_scales: &[f64],
     goals: usize,
     seed: u64,
+    cfg: &SlamConfig,
     progress: bool,
 ) -> Result<Vec<SlamBenchRow>, SlamBenchError> {
     let modes = [Mode::Graph, Mode::ScanToScan, Mode::Odometry];
@@ -57,7 +58,7 @@ pub fn bench_slam(
         for &scale in noise_scales {
             let world = World::load(path)?;
             let name = path.file_name().map(|n| n.to_string_lossy().replace(".world.yaml", "")).unwrap_or_default();
-            let mut s = SlamSim::new(world, seed, scale, Some(BENCH_SCAN_HZ), &modes, &SlamConfig::default())?;
+            let mut s = SlamSim::new(world, seed, scale, Some(BENCH_SCAN_HZ), &modes, cfg)?;
             let mut rng = goal_rng(seed);
             let mut reached = 0;
             for _ in 0..goals {

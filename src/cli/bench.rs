@@ -85,6 +85,15 @@ pub(crate) enum BenchCommand {
         /// Random seed.
         #[arg(long, default_value_t = 7)]
         seed: u64,
+        /// World files (default: the office and the lab).
+        #[arg(long)]
+        world: Vec<PathBuf>,
+        /// Odometry noise scales (default: 1 and 2).
+        #[arg(long, value_delimiter = ',')]
+        noise: Vec<f64>,
+        /// Keep every return (no moving-object filter): the mapper as before it.
+        #[arg(long)]
+        no_dynamic_filter: bool,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -250,9 +259,19 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Sim { goals, quick, seed, json } => bench_sim(if quick { 10 } else { goals }, seed, json),
-        BenchCommand::Slam { goals, seed, json } => {
-            let worlds = [Path::new("maps/office.world.yaml"), Path::new("maps/lab.world.yaml")];
-            let rows = ferrobase::bench::bench_slam(&worlds, &[1.0, 2.0], goals, seed, !json)?;
+        BenchCommand::Slam { goals, seed, world, noise, no_dynamic_filter, json } => {
+            let world = if world.is_empty() {
+                vec![PathBuf::from("maps/office.world.yaml"), PathBuf::from("maps/lab.world.yaml")]
+            } else {
+                world
+            };
+            let worlds: Vec<&Path> = world.iter().map(PathBuf::as_path).collect();
+            let noise = if noise.is_empty() { vec![1.0, 2.0] } else { noise };
+            let mut cfg = ferrobase::mapping::SlamConfig::default();
+            if no_dynamic_filter {
+                cfg.dynamic_filter = None;
+            }
+            let rows = ferrobase::bench::bench_slam(&worlds, &noise, goals, seed, &cfg, !json)?;
             let human = ferrobase::bench::slam_table(&rows);
             emit(json, serde_json::json!({ "rows": rows }), human);
             Ok(())

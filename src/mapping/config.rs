@@ -1,6 +1,7 @@
 //! The mapper's parameters, named after gmapping's where one means the same, and Karto's
 //! (slam_toolbox's) for the matcher and the loop closure, which gmapping does not have.
 
+use super::dynamic::DynamicFilter;
 use super::MappingError;
 
 /// How poses are estimated: the SLAM itself, or one of the two baselines it is measured against.
@@ -81,6 +82,10 @@ pub struct SlamConfig {
     pub odom_sigma_translation: f64,
     /// Odometry noise, radians per √radian turned (default: 0.02).
     pub odom_sigma_rotation: f64,
+    /// Drop returns of moving things (seen-free cells of the local map, nothing occupied near)
+    /// before matching and mapping; SLAM mode only; None: keep every return (default: the
+    /// filter's defaults).
+    pub dynamic_filter: Option<DynamicFilter>,
     /// Bounds of the map (gmapping `xmin`, `ymin`, `xmax`, `ymax`); None: the keyframes' reach
     /// (default: None; the map then grows, as gmapping's does).
     pub bounds: Option<[f64; 4]>,
@@ -114,6 +119,7 @@ impl Default for SlamConfig {
             loop_every: 2,
             odom_sigma_translation: 0.02,
             odom_sigma_rotation: 0.02,
+            dynamic_filter: Some(DynamicFilter::default()),
             bounds: None,
         }
     }

@@ -6,6 +6,7 @@
 
 mod beams;
 mod config;
+mod dynamic;
 mod error;
 mod graph;
 mod grid;
@@ -15,6 +16,7 @@ mod slam;
 
 pub use beams::{scan_beams, Beam, ScanBeams, MIN_RETURNS};
 pub use config::{Mode, SlamConfig};
+pub use dynamic::DynamicFilter;
 pub use error::MappingError;
 pub use graph::{Edge, EdgeKind, OptimizeReport, PoseGraph};
 pub use grid::LikelihoodGrid;

@@ -7,6 +7,7 @@
 
 use super::beams::{scan_beams, ScanBeams};
 use super::config::{Mode, SlamConfig};
+use super::dynamic::{drop_moving, local_map};
 use super::graph::{Edge, EdgeKind, OptimizeReport, PoseGraph};
 use super::grid::{densify, LikelihoodGrid};
 use super::matcher::{match_scan, refine, response_covariance, Match, Penalty, SearchWindow};
@@ -73,6 +74,8 @@ pub struct SlamStats {
     pub loop_searches: usize,
     /// Loop matches found but refused by verification.
     pub loops_rejected: usize,
+    /// Returns dropped as moving things' ([`SlamConfig::dynamic_filter`]).
+    pub moving_returns: usize,
 }
 
 /// The mapper.
@@ -268,6 +271,16 @@ impl Slam {
                         (p.x - predicted.x).hypot(p.y - predicted.y) <= self.cfg.scan_buffer_distance
                     })
                     .collect();
+                if let Some(filter) = self.cfg.dynamic_filter {
+                    let laser = predicted.compose(&self.laser);
+                    let scans = near
+                        .iter()
+                        .map(|&k| (self.graph.nodes[k].compose(&self.laser), &self.keyframes[k].scan.beams[..]));
+                    let local =
+                        local_map(scans, Point2::new(laser.x, laser.y), self.cfg.max_urange + 0.5, self.cfg.delta);
+                    let moving = filter.moving(&local, laser, &beams.beams);
+                    self.stats.moving_returns += drop_moving(&mut beams, &moving);
+                }
                 self.match_local(&beams.points, predicted, &near)
             }
         };

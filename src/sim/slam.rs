@@ -88,6 +88,8 @@ pub struct SlamMetrics {
     pub false_loops: usize,
     /// Loop matches refused by verification.
     pub loops_rejected: usize,
+    /// Returns dropped as moving things' (the SLAM's dynamic filter).
+    pub moving_returns: usize,
     /// Simulated seconds over the mapper's wall seconds, at the run's scan rate.
     pub real_time_factor: f64,
     /// The same with the scans that were no keyframe counted as if `rate_hz_equivalent` arrived.
@@ -354,6 +356,7 @@ impl SlamSim {
             loops: slam.loop_closures().len(),
             false_loops,
             loops_rejected: slam.stats().loops_rejected,
+            moving_returns: slam.stats().moving_returns,
             real_time_factor: sim_s / l.wall_s.max(1e-9),
             real_time_factor_equivalent: sim_s / equivalent_wall.max(1e-9),
             rate_hz_equivalent: if rate_hz_equivalent > 0.0 { rate_hz_equivalent } else { rate },
