@@ -24,6 +24,13 @@ pub struct SlamBenchRow {
     pub sim_s: f64,
     /// One per mapper: SLAM, scan-to-scan, odometry.
     pub mappers: Vec<SlamMetrics>,
+    /// The world file.
+    #[serde(skip)]
+    pub world_path: std::path::PathBuf,
+    /// The SLAM's map at the end of the run (its frame the world's: the odometry starts at the
+    /// start pose).
+    #[serde(skip)]
+    pub slam_map: crate::map::OccupancyGrid,
 }
 
 /// Why the benchmark could not run.
@@ -74,6 +81,8 @@ pub fn bench_slam(
                 driven_m: s.ns.sim.travelled(),
                 sim_s: s.ns.sim.time(),
                 mappers,
+                world_path: path.to_path_buf(),
+                slam_map: s.listeners[0].slam.map(crate::mapping::LogOddsModel::default()),
             };
             if progress {
                 eprintln!("{}", slam_table(std::slice::from_ref(&row)));

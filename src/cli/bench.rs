@@ -94,6 +94,13 @@ pub(crate) enum BenchCommand {
         /// Keep every return (no moving-object filter): the mapper as before it.
         #[arg(long)]
         no_dynamic_filter: bool,
+        /// Then this many seeded goals per world with AMCL on the true map and on each SLAM map
+        /// (0: skip).
+        #[arg(long, default_value_t = 8)]
+        nav_goals: usize,
+        /// Where the SLAM maps are written (default: a temporary directory).
+        #[arg(long)]
+        map_dir: Option<PathBuf>,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -259,7 +266,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Sim { goals, quick, seed, json } => bench_sim(if quick { 10 } else { goals }, seed, json),
-        BenchCommand::Slam { goals, seed, world, noise, no_dynamic_filter, json } => {
+        BenchCommand::Slam { goals, seed, world, noise, no_dynamic_filter, nav_goals, map_dir, json } => {
             let world = if world.is_empty() {
                 vec![PathBuf::from("maps/office.world.yaml"), PathBuf::from("maps/lab.world.yaml")]
             } else {
@@ -272,8 +279,18 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
                 cfg.dynamic_filter = None;
             }
             let rows = ferrobase::bench::bench_slam(&worlds, &noise, goals, seed, &cfg, !json)?;
-            let human = ferrobase::bench::slam_table(&rows);
-            emit(json, serde_json::json!({ "rows": rows }), human);
+            let mut human = ferrobase::bench::slam_table(&rows);
+            let mut v = serde_json::json!({ "rows": rows });
+            if nav_goals > 0 {
+                let tmp = tempfile::tempdir()?;
+                let dir = map_dir.as_deref().unwrap_or(tmp.path());
+                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+                let (nav, table) = super::slam::navigate_slam_maps(&rows, nav_goals, seed, dir)?;
+                human.push_str("\n\n");
+                human.push_str(&table);
+                v["navigation"] = nav;
+            }
+            emit(json, v, human);
             Ok(())
         }
         BenchCommand::People { goals, world, seed, reps, json } => {
@@ -362,7 +379,8 @@ fn bench_sim(goals: usize, seed: u64, json: bool) -> Result<()> {
     let mut human = String::new();
     for w in ["maps/office.world.yaml", "maps/lab.world.yaml"] {
         for amcl in [false, true] {
-            let (summary, _, _) = run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, amcl, None)?;
+            let (summary, _, _) =
+                run_goals(Path::new(w), goals, &[], seed, &[], 180.0, false, false, amcl, None, None)?;
             let f = |k: &str| summary[k].as_f64().unwrap_or(0.0);
             human.push_str(&format!(
                 "{w} ({}): success {:.1} %, collisions {} (static {}, robot driving into a person {}), SPL {:.3}, \

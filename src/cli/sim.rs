@@ -44,6 +44,11 @@ pub(crate) struct SimArgs {
     /// lists the layer in --params runs it without this flag.
     #[arg(long, num_args = 0..=1, default_missing_value = super::learn::DEFAULT_MODEL)]
     pub(crate) learned: Option<PathBuf>,
+    /// Navigate on this map (map_server YAML, e.g. one `ferrobase slam` made) instead of the
+    /// world's: the costmaps' static layers and AMCL get it, the world stays the truth; random
+    /// goals are still checked reachable, and SPL measured, on the world's map.
+    #[arg(long)]
+    pub(crate) nav_map: Option<PathBuf>,
     /// One JSON object on stdout.
     #[arg(long)]
     pub(crate) json: bool,
@@ -63,6 +68,7 @@ pub(crate) fn run_goals(
     record: bool,
     amcl: bool,
     learned: Option<&Path>,
+    nav_map: Option<&Path>,
 ) -> Result<(serde_json::Value, Vec<ferrobase::sim::GoalReport>, ferrobase::sim::NavSim)> {
     use ferrobase::sim::{goal_rng, NavSim, World};
     let w = World::load(world)?;
@@ -78,7 +84,11 @@ pub(crate) fn run_goals(
             ferrobase::costmap::config::LearnedLayerConfig { model: model.display().to_string(), ..Default::default() };
         ferrobase::sim::add_learned_layers(&mut cfg, &layer);
     }
-    let mut ns = NavSim::from_config(w, seed, &cfg)?;
+    let nav = match nav_map {
+        Some(p) => Some(ferrobase::map::load_map(p).with_context(|| format!("loading {}", p.display()))?.grid),
+        None => None,
+    };
+    let mut ns = NavSim::from_config_with_map(w, seed, &cfg, nav)?;
     let learned_stats = match ferrobase::sim::learned_layer_config(&cfg) {
         Some(layer) => {
             let (model, net) = super::learn::load_model(Path::new(&layer.model))?;
@@ -229,6 +239,7 @@ pub(crate) fn sim(a: &SimArgs) -> Result<()> {
         a.record.is_some(),
         a.amcl,
         a.learned.as_deref(),
+        a.nav_map.as_deref(),
     )?;
     if let Some(p) = &a.png {
         let c = ns.global.master();
@@ -276,6 +287,7 @@ pub(crate) fn demo(seed: u64, png: PathBuf, json: bool) -> Result<()> {
         record: None,
         amcl: false,
         learned: None,
+        nav_map: None,
         json,
     };
     sim(&a)?;

@@ -157,3 +157,51 @@ fn write_picture(s: &SlamSim, path: &Path) -> Result<()> {
         .save_with_format(path, image::ImageFormat::Png)
         .with_context(|| format!("writing {}", path.display()))
 }
+
+/// `bench slam`'s end-to-end part: on each world, `goals` seeded goals with AMCL on the world's
+/// map, then the same goals with AMCL on each row's SLAM map (saved to `dir` as map_saver writes
+/// it and loaded as map_server reads it), the world the truth in both. One JSON row and one table
+/// line per run.
+pub(crate) fn navigate_slam_maps(
+    rows: &[ferrobase::bench::SlamBenchRow],
+    goals: usize,
+    seed: u64,
+    dir: &Path,
+) -> Result<(serde_json::Value, String)> {
+    let mut worlds: Vec<&Path> = Vec::new();
+    for r in rows {
+        if !worlds.contains(&r.world_path.as_path()) {
+            worlds.push(&r.world_path);
+        }
+    }
+    let mut out = Vec::new();
+    let mut table = String::from("world   map (AMCL on it)  goals  success %    SPL  collisions  recoveries/goal");
+    let mut line = |world: &str, map: String, s: &serde_json::Value, out: &mut Vec<serde_json::Value>| {
+        table.push_str(&format!(
+            "\n{:<7} {:<17} {:>5} {:>10.0} {:>6.3} {:>11} {:>16.2}",
+            world,
+            map,
+            s["goals"].as_u64().unwrap_or(0),
+            s["success_rate"].as_f64().unwrap_or(0.0) * 100.0,
+            s["spl"].as_f64().unwrap_or(0.0),
+            s["collisions"].as_u64().unwrap_or(0),
+            s["recoveries_per_goal"].as_f64().unwrap_or(0.0)
+        ));
+        out.push(json!({"world": world, "map": map, "summary": s}));
+    };
+    for world in worlds {
+        let name = rows.iter().find(|r| r.world_path == world).map(|r| r.world.clone()).unwrap_or_default();
+        let (truth, reports, _) =
+            super::sim::run_goals(world, goals, &[], seed, &[], 180.0, false, false, true, None, None)?;
+        let given: Vec<Pose2> = reports.iter().map(|r| Pose2::new(r.goal[0], r.goal[1], r.goal[2])).collect();
+        line(&name, "true map".into(), &truth, &mut out);
+        for row in rows.iter().filter(|r| r.world_path == world) {
+            let base = dir.join(format!("{}-slam-{}x", row.world, row.noise_scale));
+            let (_, yaml) = ferrobase::map::save_map(&row.slam_map, &base, Default::default())?;
+            let (s, _, _) =
+                super::sim::run_goals(world, 0, &given, seed, &[], 180.0, false, false, true, None, Some(&yaml))?;
+            line(&name, format!("SLAM {}x noise", row.noise_scale), &s, &mut out);
+        }
+    }
+    Ok((serde_json::Value::Array(out), table))
+}

@@ -158,6 +158,9 @@ pub struct NavSim {
     /// The map the stack was given: the world's map with its tables drawn in, as a map made with
     /// the furniture in place shows them (the extra obstacles and the people are not in it).
     pub stack_map: crate::map::OccupancyGrid,
+    /// The world's map with its tables, whatever map the stack was given: random goals'
+    /// reachability and the optimal path (SPL) are measured on it.
+    pub truth_map: crate::map::OccupancyGrid,
     /// The people tracker, when a costmap has a people layer: each scan's tracks go to every
     /// layer that takes people.
     pub people: Option<super::PeopleTracking>,
@@ -289,8 +292,22 @@ impl NavSim {
     /// [`NavSim::new`] from a stack configuration already built (e.g. by [`stack_config`], then
     /// changed); a people layer in either costmap starts the people tracker.
     pub fn from_config(world: World, seed: u64, cfg: &StackConfig) -> Result<Self, RunError> {
+        Self::from_config_with_map(world, seed, cfg, None)
+    }
+
+    /// [`NavSim::from_config`] with the stack (static layers, AMCL, the people tracker) given
+    /// `nav_map` instead of the world's map — e.g. one a mapper made —, the world still the truth
+    /// the robot drives in. The map's frame is taken as the world's (a map made from the start
+    /// pose with odometry that starts there is).
+    pub fn from_config_with_map(
+        world: World,
+        seed: u64,
+        cfg: &StackConfig,
+        nav_map: Option<crate::map::OccupancyGrid>,
+    ) -> Result<Self, RunError> {
         let sim = Simulator::new(world, seed)?;
-        let stack_map = furnished_map(&sim.map.grid, &sim.world);
+        let truth_map = furnished_map(&sim.map.grid, &sim.world);
+        let stack_map = nav_map.unwrap_or_else(|| truth_map.clone());
         let people = if super::has_people_layer(cfg) {
             let tracker_cfg = crate::perception::people::PeopleTrackerConfig::default();
             Some(super::PeopleTracking::new(tracker_cfg, stack_map.clone())?)
@@ -325,6 +342,7 @@ impl NavSim {
             driven: vec![start],
             amcl: None,
             stack_map,
+            truth_map,
             people,
             camera: None,
         };
@@ -484,7 +502,7 @@ impl NavSim {
         self.cmd = Twist2::ZERO;
     }
 
-    /// The stack's map with inflation only, for the robot's inscribed radius: what "reachable"
+    /// The world's map with inflation only, for the robot's inscribed radius: what "reachable"
     /// and "optimal" are measured on (what the sensors add is the stack's business).
     fn static_costmap(&self) -> Option<LayeredCostmap> {
         let mut statics = LayeredCostmap::from_config(&CostmapConfig {
@@ -493,7 +511,7 @@ impl NavSim {
             ..Default::default()
         })
         .ok()?;
-        statics.set_map(&self.stack_map).ok()?;
+        statics.set_map(&self.truth_map).ok()?;
         statics.update_map(self.sim.true_pose(), 0.0).ok()?;
         Some(statics)
     }
