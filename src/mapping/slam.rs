@@ -276,8 +276,12 @@ impl Slam {
                     let scans = near
                         .iter()
                         .map(|&k| (self.graph.nodes[k].compose(&self.laser), &self.keyframes[k].scan.beams[..]));
-                    let local =
-                        local_map(scans, Point2::new(laser.x, laser.y), self.cfg.max_urange + 0.5, self.cfg.delta);
+                    // As far as this scan's returns reach (not `maxUrange`, 80 m in gmapping), in
+                    // whole cells.
+                    let far = beams.beams.iter().filter(|b| b.hit).map(|b| f64::from(b.range_m)).fold(0.0, f64::max);
+                    let d = self.cfg.delta;
+                    let reach = ((far.min(self.cfg.max_urange) + 0.5) / d).ceil() * d;
+                    let local = local_map(scans, Point2::new(laser.x, laser.y), reach, d);
                     let moving = filter.moving(&local, laser, &beams.beams);
                     self.stats.moving_returns += drop_moving(&mut beams, &moving);
                 }
