@@ -16,6 +16,7 @@ mod proposals;
 #[cfg(feature = "ros1")]
 mod ros;
 mod slam;
+mod slam_long;
 #[cfg(feature = "ros1")]
 mod soak;
 
@@ -45,6 +46,7 @@ pub use ros::{
     RosBenchReport, RosBenchRow, RosMaster, SerializeRow, ThroughputRow, ThroughputStats, ROS_BENCH_ROWS,
 };
 pub use slam::{bench_slam, slam_table, SlamBenchError, SlamBenchRow, BENCH_SCAN_HZ, EQUIVALENT_SCAN_HZ};
+pub use slam_long::{bench_slam_long, optimisation_bands, MemorySample, OptimisationBand, SlamLongReport};
 #[cfg(feature = "ros1")]
 pub use soak::{bench_soak, SoakConfig, SoakReport, NOMINAL_CMD_PERIOD_S};
 

@@ -101,6 +101,10 @@ pub(crate) enum BenchCommand {
         /// Where the SLAM maps are written (default: a temporary directory).
         #[arg(long)]
         map_dir: Option<PathBuf>,
+        /// Then the SLAM alone on the first world for this many simulated seconds: memory (RSS and the
+        /// mapper's) per simulated hour, keyframe and optimisation time by graph size (0: skip).
+        #[arg(long, default_value_t = 3600.0)]
+        long_s: f64,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -266,7 +270,7 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Sim { goals, quick, seed, json } => bench_sim(if quick { 10 } else { goals }, seed, json),
-        BenchCommand::Slam { goals, seed, world, noise, no_dynamic_filter, nav_goals, map_dir, json } => {
+        BenchCommand::Slam { goals, seed, world, noise, no_dynamic_filter, nav_goals, map_dir, long_s, json } => {
             let world = if world.is_empty() {
                 vec![PathBuf::from("maps/office.world.yaml"), PathBuf::from("maps/lab.world.yaml")]
             } else {
@@ -289,6 +293,12 @@ pub(crate) fn run(command: BenchCommand) -> Result<()> {
                 human.push_str("\n\n");
                 human.push_str(&table);
                 v["navigation"] = nav;
+            }
+            if let (true, Some(first)) = (long_s > 0.0, worlds.first()) {
+                let r = ferrobase::bench::bench_slam_long(first, seed, long_s, &cfg, 500)?;
+                human.push_str("\n\n");
+                human.push_str(&r.table());
+                v["long_run"] = serde_json::to_value(&r)?;
             }
             emit(json, v, human);
             Ok(())

@@ -32,8 +32,10 @@ pub struct Listener {
     pub skipped_wall_s: f64,
     /// Scans that were no keyframe.
     pub skipped: usize,
-    /// (nodes, wall ms) of each optimisation after a loop closed.
+    /// (nodes, wall ms) of each optimisation after a loop closed (the whole `add_scan`).
     pub optimizations: Vec<(usize, f64)>,
+    /// (nodes, wall ms, whether the graph was optimised) of every keyframe's `add_scan`.
+    pub keyframe_ms: Vec<(usize, f64, bool)>,
     /// Errors the mapper returned (none expected in the simulator).
     pub errors: usize,
 }
@@ -176,6 +178,7 @@ fn listen(
                 l.skipped_wall_s += dt;
             }
             Ok(Update::Keyframe { optimized, .. }) => {
+                l.keyframe_ms.push((l.slam.poses().len(), dt * 1e3, optimized.is_some()));
                 if optimized.is_some() {
                     l.optimizations.push((l.slam.poses().len(), dt * 1e3));
                 }
@@ -227,6 +230,7 @@ impl SlamSim {
                 skipped_wall_s: 0.0,
                 skipped: 0,
                 optimizations: Vec::new(),
+                keyframe_ms: Vec::new(),
                 errors: 0,
             });
         }
