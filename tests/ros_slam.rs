@@ -1,7 +1,8 @@
 //! `ferrobase slam_gmapping` against real ROS 1 peers: the rospy robot drives its room (odometry,
 //! tf odom → base_link, base_link → base_laser, laser) with no map and no map → odom; ferrobase's
 //! mapper publishes `map`, `map_metadata`, `~entropy` and map → odom, serves `dynamic_map`, keeps
-//! mapping through scans it refuses, and `ferrobase map save` writes a map that loads.
+//! mapping through scans it refuses, and `ferrobase map save` writes a map that loads; on simulated
+//! time, a clock that jumps back starts a new map.
 
 mod ros_common;
 
@@ -175,6 +176,58 @@ print(m.info.width, m.info.height, sum(1 for v in m.data if v == 100), sum(1 for
         assert!((n as f64 * 0.05 - 20.0).abs() <= 0.1, "map of {} x {} cells", v[0], v[1]);
     }
     assert!(v[2] > 100 && v[3] > 1000, "occupied {} / free {} cells", v[2], v[3]);
+    let (ok, out) = run(&core, "rosnode", &["list"]);
+    assert!(ok && out.contains("/slam_gmapping"), "{out}");
+}
+
+/// On simulated time, the robot's /clock set back (as a bag played again): the node says so,
+/// starts a new map and maps on from the restart (the map, `dynamic_map` again).
+#[test]
+fn a_clock_jumping_back_starts_a_new_map() {
+    let core = Roscore::start();
+    core.run_ok("rosparam", &["set", "/use_sim_time", "true"]);
+    let dir = tempfile::tempdir().unwrap();
+    let clock_file = dir.path().join("clock");
+    let mut robot = Command::new("/usr/bin/python3");
+    robot.args(["tests/ros/fake_robot.py", "--no-map", "--clock-rate", "1", "--clock-file"]).arg(&clock_file);
+    let _robot = spawn(&core, robot);
+    core.run_ok(
+        "rosparam",
+        &["set", "/slam_gmapping", "{linearUpdate: 0.1, angularUpdate: 0.1, map_update_interval: 1.0}"],
+    );
+    let slam =
+        ros_common::Peer::spawn(&core, env!("CARGO_BIN_EXE_ferrobase"), &["slam_gmapping"], "ferrobase slam_gmapping");
+    let drive = |core: &Roscore| {
+        let mut d = Command::new("rostopic");
+        d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: 0.2}, angular: {z: 0.3}}"]);
+        spawn(core, d)
+    };
+    let driver = drive(&core);
+    std::thread::sleep(Duration::from_secs(5));
+    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    assert!(
+        ok && out.contains("resolution: 0.05"),
+        "no map before the jump: {}\n{}",
+        &out[..out.len().min(300)],
+        slam.stderr()
+    );
+    std::fs::write(&clock_file, "restart 1").unwrap();
+    drop(driver);
+    let _driver = drive(&core);
+    let t = Instant::now();
+    while !slam.stderr().contains("time jumped back: the map starts over") {
+        assert!(t.elapsed() < Duration::from_secs(20), "no restart reported:\n{}", slam.stderr());
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    // A new map from the scans after the restart.
+    std::thread::sleep(Duration::from_secs(4));
+    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    assert!(
+        ok && out.contains("resolution: 0.05"),
+        "no map after the jump: {}\n{}",
+        &out[..out.len().min(300)],
+        slam.stderr()
+    );
     let (ok, out) = run(&core, "rosnode", &["list"]);
     assert!(ok && out.contains("/slam_gmapping"), "{out}");
 }

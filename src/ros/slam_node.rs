@@ -4,7 +4,8 @@
 //! `transform_publish_period`, as gmapping's `tf_delay`); serves `dynamic_map`. gmapping's
 //! parameters are read with their meaning where one exists; the particle filter's own are accepted
 //! and reported unused. A scan the mapper refuses (NaN ranges only, a changed beam count, a wrong
-//! frame, tf missing) is reported and mapping goes on with the next.
+//! frame, tf missing) is reported and mapping goes on with the next. Simulated time jumping back
+//! (a bag played again) starts a new map.
 
 use super::map_server::grid_msg;
 use super::msgs::{geometry_msgs as gm, nav_msgs as nm, std_msgs, tf2_msgs, Time};
@@ -213,7 +214,19 @@ fn run_node(node: &Arc<Node>) -> Result<(), SlamNodeError> {
         }
     };
     eprintln!("ferrobase slam_gmapping: {} up, waiting for scans", node.name);
+    let mut jumps = clock.jumps();
     while !node.is_shutdown() {
+        // Time went backwards (a bag played again): what was mapped is on the old timeline, so a
+        // new map starts, as a freshly started slam_gmapping would; tf's buffer clears itself.
+        if clock.jumps() != jumps {
+            jumps = clock.jumps();
+            slam = Slam::new(cfg.slam.clone())?;
+            laser_frame = None;
+            queue.locked().clear();
+            *latest.locked() = None;
+            (last_map, new_keyframes, last_tf) = (None, false, f64::NEG_INFINITY);
+            eprintln!("ferrobase slam_gmapping: time jumped back: the map starts over");
+        }
         let next = queue.locked().pop_front();
         if let Some(scan) = next {
             let stamp = scan.header.stamp.to_secs_f64();
