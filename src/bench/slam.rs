@@ -24,6 +24,13 @@ pub struct SlamBenchRow {
     pub sim_s: f64,
     /// One per mapper: SLAM, scan-to-scan, odometry.
     pub mappers: Vec<SlamMetrics>,
+    /// The world file.
+    #[serde(skip)]
+    pub world_path: std::path::PathBuf,
+    /// The SLAM's map at the end of the run (its frame the world's: the odometry starts at the
+    /// start pose).
+    #[serde(skip)]
+    pub slam_map: crate::map::OccupancyGrid,
 }
 
 /// Why the benchmark could not run.
@@ -43,12 +50,13 @@ pub const BENCH_SCAN_HZ: f64 = 20.0;
 /// The scan rate the equivalent real-time factor is stated for, Hz.
 pub const EQUIVALENT_SCAN_HZ: f64 = 40.0;
 
-/// Runs `goals` seeded goals on each world at each noise scale.
+/// Runs `goals` seeded goals on each world at each noise scale, the mappers on `cfg`.
 pub fn bench_slam(
     worlds: &[&Path],
     noise_scales: &[f64],
     goals: usize,
     seed: u64,
+    cfg: &SlamConfig,
     progress: bool,
 ) -> Result<Vec<SlamBenchRow>, SlamBenchError> {
     let modes = [Mode::Graph, Mode::ScanToScan, Mode::Odometry];
@@ -57,7 +65,7 @@ pub fn bench_slam(
         for &scale in noise_scales {
             let world = World::load(path)?;
             let name = path.file_name().map(|n| n.to_string_lossy().replace(".world.yaml", "")).unwrap_or_default();
-            let mut s = SlamSim::new(world, seed, scale, Some(BENCH_SCAN_HZ), &modes, &SlamConfig::default())?;
+            let mut s = SlamSim::new(world, seed, scale, Some(BENCH_SCAN_HZ), &modes, cfg)?;
             let mut rng = goal_rng(seed);
             let mut reached = 0;
             for _ in 0..goals {
@@ -73,6 +81,8 @@ pub fn bench_slam(
                 driven_m: s.ns.sim.travelled(),
                 sim_s: s.ns.sim.time(),
                 mappers,
+                world_path: path.to_path_buf(),
+                slam_map: s.listeners[0].slam.map(crate::mapping::LogOddsModel::default()),
             };
             if progress {
                 eprintln!("{}", slam_table(std::slice::from_ref(&row)));

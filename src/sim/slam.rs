@@ -32,8 +32,10 @@ pub struct Listener {
     pub skipped_wall_s: f64,
     /// Scans that were no keyframe.
     pub skipped: usize,
-    /// (nodes, wall ms) of each optimisation after a loop closed.
+    /// (nodes, wall ms) of each optimisation after a loop closed (the whole `add_scan`).
     pub optimizations: Vec<(usize, f64)>,
+    /// (nodes, wall ms, whether the graph was optimised) of every keyframe's `add_scan`.
+    pub keyframe_ms: Vec<(usize, f64, bool)>,
     /// Errors the mapper returned (none expected in the simulator).
     pub errors: usize,
 }
@@ -88,6 +90,8 @@ pub struct SlamMetrics {
     pub false_loops: usize,
     /// Loop matches refused by verification.
     pub loops_rejected: usize,
+    /// Returns dropped as moving things' (the SLAM's dynamic filter).
+    pub moving_returns: usize,
     /// Simulated seconds over the mapper's wall seconds, at the run's scan rate.
     pub real_time_factor: f64,
     /// The same with the scans that were no keyframe counted as if `rate_hz_equivalent` arrived.
@@ -174,6 +178,7 @@ fn listen(
                 l.skipped_wall_s += dt;
             }
             Ok(Update::Keyframe { optimized, .. }) => {
+                l.keyframe_ms.push((l.slam.poses().len(), dt * 1e3, optimized.is_some()));
                 if optimized.is_some() {
                     l.optimizations.push((l.slam.poses().len(), dt * 1e3));
                 }
@@ -225,6 +230,7 @@ impl SlamSim {
                 skipped_wall_s: 0.0,
                 skipped: 0,
                 optimizations: Vec::new(),
+                keyframe_ms: Vec::new(),
                 errors: 0,
             });
         }
@@ -354,6 +360,7 @@ impl SlamSim {
             loops: slam.loop_closures().len(),
             false_loops,
             loops_rejected: slam.stats().loops_rejected,
+            moving_returns: slam.stats().moving_returns,
             real_time_factor: sim_s / l.wall_s.max(1e-9),
             real_time_factor_equivalent: sim_s / equivalent_wall.max(1e-9),
             rate_hz_equivalent: if rate_hz_equivalent > 0.0 { rate_hz_equivalent } else { rate },
