@@ -14,7 +14,7 @@ PACKAGES=(ros-core python3-rospy python3-rosmaster python3-rostopic python3-ross
   ros-actionlib-msgs python3-actionlib-msgs
   # simulated time (/clock), dynamic_reconfigure's messages and Python client, rosbag
   ros-rosgraph-msgs python3-rosgraph-msgs python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev
-  python3-rosbag
+  python3-rosbag python3-visualization-msgs ros-visualization-msgs
   # ferrobase_msgs for rospy clients and the md5 cross-check: genaction.py, genmsg, genpy
   libactionlib-msgs-dev python3-genmsg python3-genpy)
 

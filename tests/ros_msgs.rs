@@ -15,7 +15,7 @@ use ferrobase::ros::msgs::nav_msgs::*;
 use ferrobase::ros::msgs::sensor_msgs::*;
 use ferrobase::ros::msgs::std_msgs::{self, Empty, Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 use ferrobase::ros::msgs::tf2_msgs::*;
-use ferrobase::ros::msgs::{dynamic_reconfigure as dr, rosgraph_msgs};
+use ferrobase::ros::msgs::{dynamic_reconfigure as dr, rosgraph_msgs, visualization_msgs};
 use ferrobase::ros::msgs::{genmsg, std_srvs, Time};
 use ferrobase::ros::{RosMessage, RosService};
 use serde_json::Value;
@@ -120,6 +120,9 @@ fn rust_types() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
         m::<std_srvs::EmptyResponse>(),
         s::<std_srvs::Empty>(),
         m::<rosgraph_msgs::Clock>(),
+        m::<std_msgs::ColorRGBA>(),
+        m::<visualization_msgs::Marker>(),
+        m::<visualization_msgs::MarkerArray>(),
         m::<dr::BoolParameter>(),
         m::<dr::IntParameter>(),
         m::<dr::StrParameter>(),
@@ -215,6 +218,8 @@ from tf2_msgs.msg import TFMessage
 from actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
 from move_base_msgs.msg import (MoveBaseGoal, MoveBaseActionGoal, MoveBaseFeedback, MoveBaseActionFeedback,
     MoveBaseResult, MoveBaseActionResult, RecoveryStatus)
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 nan, inf = float('nan'), float('inf')
 
@@ -256,6 +261,11 @@ samples = {
         data=[0.1, -2.5, nan, -inf]),
     'point32': Point32(x=0.1, y=-0.2, z=3e38),
     'pose_array': PoseArray(header=header(1, 'map'), poses=[pose(1), pose(2)]),
+    'marker_array': MarkerArray(markers=[Marker(header=header(7, 'odom'), ns='people', id=-3, type=Marker.ARROW,
+        action=Marker.ADD, pose=pose(2), scale=Vector3(x=1.0, y=0.05, z=-0.0),
+        color=ColorRGBA(r=0.25, g=1.0, b=0.0, a=0.5), lifetime=genpy.Duration(-2, 500000000), frame_locked=True,
+        points=[Point(x=1.0, y=2.0, z=3.0)], colors=[ColorRGBA(r=1.0, g=0.0, b=0.5, a=1.0)], text='p\u00fc',
+        mesh_resource='', mesh_use_embedded_materials=False), Marker(action=Marker.DELETEALL)]),
     'pose_with_covariance_stamped': PoseWithCovarianceStamped(header=header(2, 'map'),
         pose=PoseWithCovariance(pose=pose(3), covariance=covariance(nan))),
     'twist_stamped': TwistStamped(header=header(4, 'base_link'), twist=twist(4)),
@@ -415,6 +425,27 @@ fn samples_serialise_like_genpy() {
     );
     add("point32");
     same(&py, "point32", &Point32 { x: f(0.1), y: f(-0.2), z: f(3e38) });
+    add("marker_array");
+    let color = |r, g, b, a| std_msgs::ColorRGBA { r, g, b, a };
+    let arrow = visualization_msgs::Marker {
+        header: header(7, "odom"),
+        ns: "people".into(),
+        id: -3,
+        r#type: visualization_msgs::Marker::ARROW,
+        action: visualization_msgs::Marker::ADD,
+        pose: pose(2),
+        scale: Vector3 { x: 1.0, y: 0.05, z: -0.0 },
+        color: color(0.25, 1.0, 0.0, 0.5),
+        lifetime: ferrobase::ros::msgs::Duration::new(-2, 500_000_000),
+        frame_locked: true,
+        points: vec![Point { x: 1.0, y: 2.0, z: 3.0 }],
+        colors: vec![color(1.0, 0.0, 0.5, 1.0)],
+        text: "pü".into(),
+        mesh_resource: String::new(),
+        mesh_use_embedded_materials: false,
+    };
+    let clear = visualization_msgs::Marker { action: visualization_msgs::Marker::DELETEALL, ..Default::default() };
+    same(&py, "marker_array", &visualization_msgs::MarkerArray { markers: vec![arrow, clear] });
     add("pose_array");
     same(&py, "pose_array", &PoseArray { header: header(1, "map"), poses: vec![pose(1), pose(2)] });
     add("pose_with_covariance_stamped");

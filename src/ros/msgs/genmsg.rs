@@ -47,7 +47,7 @@ macro_rules! own {
 /// Every vendored `.msg`: (`pkg/Type`, verbatim text).
 const MESSAGES: &[(&str, &str)] = vendored!("msg":
     std_msgs/Header, std_msgs/String, std_msgs/Empty, std_msgs/Float64,
-    std_msgs/Float32MultiArray, std_msgs/MultiArrayLayout, std_msgs/MultiArrayDimension,
+    std_msgs/Float32MultiArray, std_msgs/MultiArrayLayout, std_msgs/MultiArrayDimension, std_msgs/ColorRGBA,
     geometry_msgs/Point, geometry_msgs/Point32, geometry_msgs/Vector3, geometry_msgs/Quaternion,
     geometry_msgs/Pose, geometry_msgs/PoseStamped, geometry_msgs/PoseArray,
     geometry_msgs/PoseWithCovariance, geometry_msgs/PoseWithCovarianceStamped,
@@ -65,6 +65,7 @@ const MESSAGES: &[(&str, &str)] = vendored!("msg":
     move_base_msgs/MoveBaseResult, move_base_msgs/MoveBaseActionResult,
     move_base_msgs/RecoveryStatus,
     rosgraph_msgs/Clock,
+    visualization_msgs/Marker, visualization_msgs/MarkerArray,
     dynamic_reconfigure/BoolParameter, dynamic_reconfigure/IntParameter, dynamic_reconfigure/StrParameter,
     dynamic_reconfigure/DoubleParameter, dynamic_reconfigure/GroupState, dynamic_reconfigure/Config,
     dynamic_reconfigure/ParamDescription, dynamic_reconfigure/Group, dynamic_reconfigure/ConfigDescription,

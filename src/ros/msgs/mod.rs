@@ -428,6 +428,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;
+pub mod visualization_msgs;
 
 #[cfg(test)]
 mod tests;

@@ -1,4 +1,4 @@
-//! `std_msgs`: Header, String, Empty, Float64 and the `float32` multi-array.
+//! `std_msgs`: Header, String, Empty, Float64, ColorRGBA and the `float32` multi-array.
 
 use super::Time;
 
@@ -87,5 +87,20 @@ impl Float32MultiArray {
         let n = data.len() as u32;
         let dim = vec![MultiArrayDimension { label: label.into(), size: n, stride: n }];
         Self { layout: MultiArrayLayout { dim, data_offset: 0 }, data }
+    }
+}
+
+message! {
+    /// `std_msgs/ColorRGBA`: a colour, each channel in [0, 1] (rviz markers).
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub struct ColorRGBA = "std_msgs/ColorRGBA" {
+        /// Red.
+        pub r: f32,
+        /// Green.
+        pub g: f32,
+        /// Blue.
+        pub b: f32,
+        /// Opacity.
+        pub a: f32,
     }
 }
