@@ -1,4 +1,4 @@
-//! The `ferrobase` command line: one file per subcommand. The ROS 1 nodes (`move_base`, `amcl`,
+//! The `ferrobase` command line: one file per subcommand. The ROS 1 nodes (`move_base`, `amcl`, `people_tracker`,
 //! `map_server`, `map save`) take ROS's own arguments (`__name:=`, `_param:=`, remappings) after
 //! their name, untouched by clap.
 
@@ -95,6 +95,11 @@ enum Command {
     #[cfg(feature = "ros1")]
     #[command(name = "map_server")]
     MapServer(ros::NodeArgs),
+    /// The people tracker node (ROS 1): people from `scan`, published on `people` (PoseArray) and
+    /// `people_markers` (MarkerArray).
+    #[cfg(feature = "ros1")]
+    #[command(name = "people_tracker")]
+    PeopleTracker(ros::NodeArgs),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -120,6 +125,8 @@ pub fn main() -> Result<()> {
         Command::SlamGmapping(a) => Ok(ferrobase::ros::slam_node::run(&a.args)?),
         #[cfg(feature = "ros1")]
         Command::MapServer(a) => Ok(ferrobase::ros::map_server::run(&a.args)?),
+        #[cfg(feature = "ros1")]
+        Command::PeopleTracker(a) => Ok(ferrobase::ros::people_tracker::run(&a.args)?),
     }
 }
 

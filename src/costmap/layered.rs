@@ -274,7 +274,7 @@ impl LayeredCostmap {
 
     /// Whether a static layer has a lethal cell within `radius` metres of (`x`, `y`): the map
     /// itself blocks that spot, whatever the sensors see.
-    pub fn static_blocked(&mut self, x: f64, y: f64, radius: f64) -> bool {
+    pub fn static_blocked(&self, x: f64, y: f64, radius: f64) -> bool {
         for l in &self.layers {
             let Some(grid) = l.map_grid() else { continue };
             let res = grid.resolution();

@@ -7,7 +7,7 @@
 //! dropped malformed messages — is a path this module implements itself.
 //!
 //! The node programs are public modules, each with its `run`: [`move_base`], [`amcl`],
-//! [`slam_node`] (`slam_gmapping`) and [`map_server`]; so are the protocol namespaces [`msgs`]
+//! [`slam_node`] (`slam_gmapping`), [`map_server`] and [`people_tracker`]; so are the protocol namespaces [`msgs`]
 //! (the message types by package) and [`xmlrpc`]. Everything else lives in private rooms and
 //! what others use is re-exported here:
 //!
@@ -23,7 +23,8 @@
 //!   parameters ([`FetchParams`]).
 //!
 //! Private rooms: `wire`, `master`, `slave`, `message`, `tcpros`, `subscriber`, `node`, `time`,
-//! `tf`, `action`, `reconfigure` and `nav_reconfigure`, `cmd_vel`, `freshness` (arrival-time
+//! `tf`, `action`, `reconfigure` and `nav_reconfigure`, `people` (the tracker on ROS scans and its
+//! messages, shared by `people_tracker` and move_base), `cmd_vel`, `freshness` (arrival-time
 //! staleness of sensors, odometry and tf), `gate`, `static_maps`, and the fetch mission's `~fetch`
 //! action and `~command` topic in the move_base node (`fetch_server`, `fetch_params`, `camera`).
 
@@ -42,6 +43,8 @@ pub mod move_base;
 pub mod msgs;
 mod nav_reconfigure;
 mod node;
+mod people;
+pub mod people_tracker;
 mod reconfigure;
 pub mod slam_node;
 mod slave;

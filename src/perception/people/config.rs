@@ -1,4 +1,7 @@
-//! The people tracker's settings, validated once, and its errors.
+//! The people tracker's settings (read from parameters named as the fields), validated once,
+//! and its errors.
+
+use crate::params::{Namespace, ParamError};
 
 /// Why the tracker refused a setting or an input.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -103,6 +106,60 @@ impl Default for PeopleTrackerConfig {
 }
 
 impl PeopleTrackerConfig {
+    /// The parameter names [`PeopleTrackerConfig::from_params`] reads: the fields' names.
+    pub const KEYS: &'static [&'static str] = &[
+        "cluster_jump_m",
+        "min_points",
+        "max_range_m",
+        "leg_max_width_m",
+        "leg_min_width_m",
+        "leg_pair_distance_m",
+        "single_legs",
+        "torso_max_width_m",
+        "min_bulge",
+        "corner_tolerance_m",
+        "person_radius_m",
+        "detection_sigma_m",
+        "accel_sigma",
+        "gate",
+        "min_hits",
+        "keep_time_s",
+        "occluded_keep_time_s",
+        "max_tracks",
+        "max_speed",
+    ];
+
+    /// Reads the settings from parameters named as the fields (a ROS node's `~` or move_base's
+    /// `~people_tracker`), each absent one at its default; wrong types are named by their full
+    /// key. Ranges are checked by [`PeopleTrackerConfig::validate`].
+    pub fn from_params(ns: &Namespace<'_>) -> Result<Self, ParamError> {
+        let d = Self::default();
+        let count = |key: &str, default: usize| ns.count_or(key, default);
+        let min_hits = count("min_hits", d.min_hits as usize)?;
+        Ok(Self {
+            cluster_jump_m: ns.f64_or("cluster_jump_m", d.cluster_jump_m)?,
+            min_points: count("min_points", d.min_points)?,
+            max_range_m: ns.f64_or("max_range_m", d.max_range_m)?,
+            leg_max_width_m: ns.f64_or("leg_max_width_m", d.leg_max_width_m)?,
+            leg_min_width_m: ns.f64_or("leg_min_width_m", d.leg_min_width_m)?,
+            leg_pair_distance_m: ns.f64_or("leg_pair_distance_m", d.leg_pair_distance_m)?,
+            single_legs: ns.bool_or("single_legs", d.single_legs)?,
+            torso_max_width_m: ns.f64_or("torso_max_width_m", d.torso_max_width_m)?,
+            min_bulge: ns.f64_or("min_bulge", d.min_bulge)?,
+            corner_tolerance_m: ns.f64_or("corner_tolerance_m", d.corner_tolerance_m)?,
+            person_radius_m: ns.f64_or("person_radius_m", d.person_radius_m)?,
+            detection_sigma_m: ns.f64_or("detection_sigma_m", d.detection_sigma_m)?,
+            accel_sigma: ns.f64_or("accel_sigma", d.accel_sigma)?,
+            gate: ns.f64_or("gate", d.gate)?,
+            min_hits: u32::try_from(min_hits)
+                .map_err(|_| ParamError::new(ns.full("min_hits"), format!("{min_hits} is too large")))?,
+            keep_time_s: ns.f64_or("keep_time_s", d.keep_time_s)?,
+            occluded_keep_time_s: ns.f64_or("occluded_keep_time_s", d.occluded_keep_time_s)?,
+            max_tracks: count("max_tracks", d.max_tracks)?,
+            max_speed: ns.f64_or("max_speed", d.max_speed)?,
+        })
+    }
+
     /// Checks every setting once; the first bad one is named.
     pub fn validate(&self) -> Result<(), PeopleError> {
         let positive: [(&'static str, f64); 11] = [
@@ -172,5 +229,18 @@ mod tests {
         assert!(matches!(bad.validate(), Err(PeopleError::BadConfig { key: "gate", .. })));
         let bad = PeopleTrackerConfig { occluded_keep_time_s: 0.1, ..Default::default() };
         assert!(matches!(bad.validate(), Err(PeopleError::BadConfig { key: "occluded_keep_time_s", .. })));
+    }
+
+    #[test]
+    fn parameters_named_as_the_fields_are_read_and_wrong_types_named() {
+        let v: crate::params::Value =
+            crate::params::from_str("{max_range_m: 6, min_hits: 2, single_legs: true, fixed_frame: odom}").unwrap();
+        let c = PeopleTrackerConfig::from_params(&Namespace::new("tracker", &v).unwrap()).unwrap();
+        assert_eq!((c.max_range_m, c.min_hits, c.single_legs), (6.0, 2, true));
+        assert_eq!(c.gate, PeopleTrackerConfig::default().gate);
+        assert_eq!(PeopleTrackerConfig::KEYS.len(), 19);
+        let v: crate::params::Value = crate::params::from_str("{gate: fast}").unwrap();
+        let e = PeopleTrackerConfig::from_params(&Namespace::new("tracker", &v).unwrap()).unwrap_err();
+        assert_eq!(e.key, "tracker/gate");
     }
 }

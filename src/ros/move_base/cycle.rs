@@ -14,6 +14,7 @@ use super::super::time::Wait;
 use super::inbox::{self, Inbox, SharedInbox};
 use super::observe::{self, Sink};
 use super::outputs::Outputs;
+use super::people::{People, Targets};
 use super::services::{self, Shared};
 use super::setup::{self, Base};
 use super::MoveBaseError;
@@ -64,6 +65,8 @@ pub(super) struct MoveBase {
     /// The clock's jump count at the last cycle.
     jumps: u64,
     waiting_for_clock: bool,
+    /// The people tracker, when a costmap has a people layer.
+    people: Option<People>,
 }
 
 impl MoveBase {
@@ -83,6 +86,7 @@ impl MoveBase {
         eprintln!("ferrobase move_base: static layers read {}", static_maps.describe());
         let sources = observe::sources(&stack.global_costmap, &stack.local_costmap);
         let inbox = inbox::subscribe(node, &params, &sources)?;
+        let people = People::start(node, &params, &stack, &sources)?;
         let mb = &stack.move_base;
         let period = Duration::from_secs_f64(1.0 / mb.controller_frequency.max(0.1));
         let out = Outputs::advertise(node, &params, stack.planner_kind, &base, period, mb.watchdog_periods)?;
@@ -137,6 +141,7 @@ impl MoveBase {
             last_global: -1.0,
             jumps: node.clock().jumps(),
             waiting_for_clock: false,
+            people,
             current: stack,
         })
     }
@@ -229,11 +234,31 @@ impl MoveBase {
             tolerance: self.current.global_costmap.transform_tolerance,
             fresh: &mut self.fresh,
         };
+        let tracked = self.people.as_ref().map(|p| p.source.clone());
+        let mut for_people = Vec::new();
         for (source, scan, arrival) in ib.scans.drain(..) {
+            if tracked.as_ref() == Some(&source) {
+                for_people.push(scan.clone());
+            }
             sink.scan(&source, scan, arrival);
         }
         for (source, cloud, arrival) in ib.clouds.drain(..) {
             sink.cloud(&source, cloud, arrival);
+        }
+        if let Some(people) = &mut self.people {
+            let mut to = Targets {
+                global: &mut self.global,
+                local: &mut self.local,
+                exec: &mut self.exec,
+                tf: &self.tf,
+                frame: &self.global_frame,
+                tolerance: self.current.global_costmap.transform_tolerance,
+            };
+            for scan in for_people {
+                if let Err(e) = people.on_scan(scan, &mut to) {
+                    people.report(&self.node.name, &e);
+                }
+            }
         }
         if ib.clear {
             self.global.reset_layers();
@@ -344,6 +369,9 @@ impl MoveBase {
         }
         self.jumps = jumps;
         self.tf.locked().clear();
+        if let Some(p) = &mut self.people {
+            p.reset();
+        }
         self.fresh = Freshness::new(self.current.move_base.sensor_timeout, &self.freshness_sources);
         self.last_global = -1.0;
         self.out.restart_timers();

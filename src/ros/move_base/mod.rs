@@ -8,6 +8,7 @@
 //! - `observe` — scans and point clouds into the costmaps, new footprints;
 //! - `services` — `~make_plan` and `~clear_costmaps`;
 //! - `outputs` — every publisher, and the messages the node builds;
+//! - `people` — the people tracker on one laser source, when a costmap has a people layer;
 //! - `cycle` — the node's state and one control cycle, stage by stage.
 //! - `goals` — goals and cancels through the action server into the executive;
 //!
@@ -19,6 +20,7 @@ mod goals;
 mod inbox;
 mod observe;
 mod outputs;
+mod people;
 mod services;
 mod setup;
 
@@ -45,6 +47,9 @@ pub enum MoveBaseError {
     /// The parameters do not describe a stack (unknown plugin names, wrong values).
     #[error(transparent)]
     Stack(#[from] crate::navigation::StackError),
+    /// A `~people_tracker` setting is out of range.
+    #[error(transparent)]
+    People(#[from] crate::perception::people::PeopleError),
     /// The control loop panicked (the robot was sent zero velocity as the loop unwound).
     #[error("the control loop panicked: {0}")]
     Panic(String),

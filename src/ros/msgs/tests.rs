@@ -419,7 +419,7 @@ fn md5sums_and_definitions_follow_genmsg() {
     assert_eq!(Empty::definition(), "");
     assert_eq!(genmsg::definition("nav_msgs/GetPlan"), None, "services have no message_definition");
     assert_eq!(genmsg::md5sum("nav_msgs/Nope"), None);
-    assert_eq!(genmsg::message_types().len(), 62);
+    assert_eq!(genmsg::message_types().len(), 65);
     assert_eq!(
         genmsg::service_types(),
         [
