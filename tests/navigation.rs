@@ -169,7 +169,8 @@ fn planner_failure_patience_recoveries_then_abort() {
     assert!(r.pose.yaw > 2.0 * std::f64::consts::TAU - 0.5, "turned {}", r.pose.yaw);
     let last = outs.last().unwrap();
     match &last.outcome {
-        Some(Outcome::Aborted(t)) => {
+        Some(Outcome::Aborted(r @ AbortReason::PlanFailed { .. })) => {
+            let t = r.to_string();
             assert!(t.starts_with("Failed to find a valid plan. Even after executing recovery behaviors."), "{t}")
         }
         other => panic!("{other:?}"),
@@ -196,7 +197,8 @@ fn controller_failure_replans_then_clears_then_aborts() {
         outs.len()
     );
     match &outs.last().unwrap().outcome {
-        Some(Outcome::Aborted(t)) => {
+        Some(Outcome::Aborted(r @ AbortReason::ControlFailed { .. })) => {
+            let t = r.to_string();
             assert!(t.contains("Failed to find a valid control"), "{t}");
             assert!(t.contains("scripted"), "the typed reason is kept: {t}");
         }
@@ -212,7 +214,9 @@ fn oscillation_and_in_place_rotation() {
     // the robot is told to drive but never moves: oscillation after 2 s
     let outs = r.run(5.0);
     match &outs.last().unwrap().outcome {
-        Some(Outcome::Aborted(t)) => assert!(t.starts_with("Robot is oscillating"), "{t}"),
+        Some(Outcome::Aborted(r @ AbortReason::Oscillating { .. })) => {
+            assert!(r.to_string().starts_with("Robot is oscillating"), "{r}")
+        }
         other => panic!("{other:?}"),
     }
     // turning in place is progress: no oscillation while the heading keeps changing
@@ -285,7 +289,10 @@ fn goal_reached_stale_pose_and_bad_goals() {
     r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), None, r.now);
     let o = r.tick();
     match &o.outcome {
-        Some(Outcome::Aborted(t)) => assert!(t.contains("lethal"), "{t}"),
+        Some(Outcome::Aborted(r @ AbortReason::GoalRejected(PlanError::GoalInLethal { .. }))) => {
+            let t = r.to_string();
+            assert!(t.starts_with("Aborting on goal: global planner: ") && t.contains("lethal"), "{t}")
+        }
         other => panic!("{other:?}"),
     }
     // blocked only by what the sensors see (the map is free there): the usual patience instead
@@ -295,14 +302,18 @@ fn goal_reached_stale_pose_and_bad_goals() {
     r.exec.cancel();
     // non-finite goals are refused
     let o = r.exec.set_goal(Pose2::new(f64::NAN, 0.0, 0.0), None, r.now).unwrap();
-    assert!(matches!(o.outcome, Some(Outcome::Aborted(_))));
+    assert!(matches!(o.outcome, Some(Outcome::Aborted(AbortReason::InvalidGoal { .. }))));
     // stale for longer than controller_patience aborts
     *r.fail.lock().unwrap() = None;
     *r.mode.lock().unwrap() = Mode::Drive;
     r.exec.set_goal(Pose2::new(4.0, 4.0, 0.0), None, r.now);
     r.stamp_lag = 5.0;
     let outs = r.run(20.0);
-    assert!(matches!(&outs.last().unwrap().outcome, Some(Outcome::Aborted(t)) if t.contains("old")));
+    let stale = |o: &Option<Outcome>| match o {
+        Some(Outcome::Aborted(r @ AbortReason::StaleInputs { .. })) => r.to_string().contains("old"),
+        _ => false,
+    };
+    assert!(stale(&outs.last().unwrap().outcome), "{:?}", outs.last().unwrap().outcome);
 }
 
 #[test]

@@ -349,7 +349,9 @@ fn regression_issue28_a_trap_nothing_resolves_ends_the_goal_naming_the_cells() {
     }
     let (outcome, statuses) = drive(&mut ns, Pose2::new(2.5, 2.0, 0.0), 120.0);
     match outcome {
-        Some(Outcome::Aborted(reason)) => assert!(reason.contains("(cell (39, 10), cost 254)"), "{reason}"),
+        Some(Outcome::Aborted(reason)) => {
+            assert!(reason.to_string().contains("(cell (39, 10), cost 254)"), "{reason}")
+        }
         other => panic!("{other:?} {statuses:#?}"),
     }
     let p = ns.sim.true_pose();

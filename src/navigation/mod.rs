@@ -13,7 +13,7 @@ mod waiting;
 
 pub use config::{AffectedMaps, MoveBaseConfig, Recovery};
 pub use escape::ESCAPE_STALL_S;
-pub use executive::{Executive, Inputs, NavState, Outcome, Output, Trigger};
+pub use executive::{AbortReason, Executive, Inputs, NavState, Outcome, Output, Trigger};
 pub use stack::{
     global_planner_kind, LocalPlanner, Stack, StackConfig, StackDefaults, StackError, GLOBAL_PLANNERS, LOCAL_PLANNERS,
 };

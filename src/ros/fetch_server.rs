@@ -129,7 +129,7 @@ impl NavLink {
         if let Some(o) = &out.outcome {
             let (reached, reason) = match o {
                 Outcome::Succeeded => (true, "Goal reached.".to_string()),
-                Outcome::Aborted(t) => (false, t.clone()),
+                Outcome::Aborted(t) => (false, t.to_string()),
                 Outcome::Preempted => (false, "preempted".to_string()),
             };
             Self::finish(&mut s, seq, reached, reason);

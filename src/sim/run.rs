@@ -551,7 +551,7 @@ impl NavSim {
                 // The episode is over: the robot lies at the bottom of a drop.
                 let _ = self.exec.cancel();
                 self.cmd = Twist2::ZERO;
-                outcome = Some(Outcome::Aborted(FELL.into()));
+                outcome = Some(Outcome::Aborted(crate::navigation::AbortReason::Fell));
                 break;
             }
             let start = std::time::Instant::now();
@@ -571,14 +571,14 @@ impl NavSim {
                 if let Some(c) = cancelled.and_then(|o| o.cmd) {
                     self.cmd = c;
                 }
-                Outcome::Aborted(format!("timed out after {timeout:.0} s"))
+                Outcome::Aborted(crate::navigation::AbortReason::TimedOut { after_s: timeout })
             }
         };
         let success = outcome == Outcome::Succeeded;
         let driven = self.sim.travelled() - d0;
         let reason = match &outcome {
             Outcome::Succeeded => "goal reached".to_string(),
-            Outcome::Aborted(r) => r.clone(),
+            Outcome::Aborted(r) => r.to_string(),
             Outcome::Preempted => "preempted".to_string(),
         };
         let spl = if success && optimal > 0.0 { optimal / driven.max(optimal) } else { 0.0 };

@@ -1,7 +1,7 @@
 //! The state machine: a goal starts (preempting the previous one) and ends, each tick is
 //! dispatched on the state, and stale data holds the robot still.
 
-use super::{Executive, Inputs, NavState, Outcome, Output, Trigger};
+use super::{AbortReason, Executive, Inputs, NavState, Outcome, Output, Trigger};
 use crate::geometry::{Pose2, Twist2};
 use crate::planning::{CancelToken, PlanError};
 
@@ -27,7 +27,7 @@ impl Executive {
         self.moving = false;
         let status = match &outcome {
             Outcome::Succeeded => "Goal reached.".to_string(),
-            Outcome::Aborted(r) => r.clone(),
+            Outcome::Aborted(r) => r.to_string(),
             Outcome::Preempted => "Goal preempted.".to_string(),
         };
         // Zero on every end of a goal, moving or not (navigation#750).
@@ -42,10 +42,7 @@ impl Executive {
             || tolerance.is_some_and(|t| t.is_nan() || t < 0.0)
         {
             self.goal = Some((goal, tolerance));
-            return Some(self.finish(Outcome::Aborted(format!(
-                "Aborting on goal because it was sent with an invalid pose ({}, {}, {}) or tolerance",
-                goal.x, goal.y, goal.yaw
-            ))));
+            return Some(self.finish(Outcome::Aborted(AbortReason::InvalidGoal { goal })));
         }
         self.goal = Some((goal, tolerance));
         self.controller.set_tolerance(tolerance, None);
@@ -98,7 +95,8 @@ impl Executive {
         }
         let since = *self.stale_since.get_or_insert(now);
         if now - since > self.cfg.controller_patience {
-            return self.finish(Outcome::Aborted(format!("Aborting: {why} for {:.1} s", now - since)));
+            let reason = AbortReason::StaleInputs { why: why.to_string(), for_s: now - since };
+            return self.finish(Outcome::Aborted(reason));
         }
         self.moving = false;
         self.out(Some(Twist2::ZERO), None, format!("stopped: {why}"))

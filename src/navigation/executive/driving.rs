@@ -3,7 +3,7 @@
 //! controller's own escape from a believed collision.
 
 use super::super::escape::{self, Episode};
-use super::{text, Executive, Inputs, NavState, Outcome, Output, Trigger};
+use super::{text, AbortReason, Executive, Inputs, NavState, Outcome, Output, Trigger};
 use crate::control::{ControlError, EscapeStep, RobotState};
 use crate::geometry::{Pose2, Twist2};
 use crate::planning::PlanError;
@@ -33,7 +33,7 @@ impl Executive {
         // robot still. (A goal blocked only by what the sensors see — a person standing there —
         // gets the usual patience.)
         if blocked_by_map || matches!(e, PlanError::GoalOffMap { .. } | PlanError::NotFinite { .. }) {
-            return self.finish(Outcome::Aborted(format!("Aborting on goal: {}", self.last_error)));
+            return self.finish(Outcome::Aborted(AbortReason::GoalRejected(e)));
         }
         if self.waiting_now {
             // A person in the way: the planner's patience starts again once they are gone.

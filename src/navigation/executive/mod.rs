@@ -8,11 +8,13 @@
 //! data); `driving.rs`, planning and following the plan with move_base's patience; `progress.rs`,
 //! oscillation and people-waiting checks; `recovery.rs`, the recovery behaviours.
 
+mod abort;
 mod cycle;
 mod driving;
 mod progress;
 mod recovery;
 
+pub use self::abort::AbortReason;
 use self::recovery::{Rotation, SlowZone};
 use super::config::{MoveBaseConfig, Recovery};
 use super::escape::{DrivenPath, Episode};
@@ -50,8 +52,8 @@ pub enum Trigger {
 pub enum Outcome {
     /// Reached within tolerance.
     Succeeded,
-    /// Given up; the reason in words.
-    Aborted(String),
+    /// Given up, and why (its `Display` is move_base's status text).
+    Aborted(AbortReason),
     /// Cancelled or replaced by a new goal.
     Preempted,
 }
@@ -84,21 +86,8 @@ pub struct Output {
     /// What is happening, in words (feedback / status text).
     pub status: String,
 }
-/// Text for errors and aborts, in one place (move_base's abort texts, with the typed reason).
+/// Text for errors, in one place (the abort texts are [`AbortReason`]'s `Display`).
 mod text {
-    use super::Trigger;
-    pub fn abort(trigger: Trigger, last: &str) -> String {
-        let base = match trigger {
-            Trigger::Planning => "Failed to find a valid plan. Even after executing recovery behaviors.",
-            Trigger::Controlling => "Failed to find a valid control. Even after executing recovery behaviors.",
-            Trigger::Oscillation => "Robot is oscillating. Even after executing recovery behaviors.",
-        };
-        if last.is_empty() {
-            base.to_string()
-        } else {
-            format!("{base} Last error: {last}")
-        }
-    }
     pub fn plan_error(e: &crate::planning::PlanError) -> String {
         format!("global planner: {e}")
     }

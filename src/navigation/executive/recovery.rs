@@ -4,7 +4,7 @@
 
 use super::super::config::{AffectedMaps, Recovery};
 use super::super::escape::{self, Episode};
-use super::{text, Executive, Inputs, NavState, Outcome, Output};
+use super::{AbortReason, Executive, Inputs, NavState, Outcome, Output};
 use crate::control::{blocking_cells, escape_cost, trapped, turn_allowed};
 use crate::geometry::{normalize_angle, Pose2, Twist2};
 
@@ -88,7 +88,7 @@ impl Executive {
     pub(super) fn clear(&mut self, inp: &mut Inputs<'_>) -> Output {
         let now = inp.now;
         if !self.cfg.recovery_behavior_enabled || self.recovery_index >= self.recoveries.len() {
-            let reason = text::abort(self.trigger, &self.last_error);
+            let reason = AbortReason::recoveries_exhausted(self.trigger, &self.last_error);
             return self.finish(Outcome::Aborted(reason));
         }
         let p = inp.pose;

@@ -335,7 +335,7 @@ impl MoveBase {
     pub(super) fn end_goal(&mut self, outcome: &Option<Outcome>) {
         let r = match outcome {
             Some(Outcome::Succeeded) => self.action.set_succeeded("Goal reached."),
-            Some(Outcome::Aborted(text)) => self.action.set_aborted(text),
+            Some(Outcome::Aborted(why)) => self.action.set_aborted(&why.to_string()),
             Some(Outcome::Preempted) | None => return,
         };
         self.publish_result(r);

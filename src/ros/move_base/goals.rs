@@ -73,7 +73,7 @@ impl MoveBase {
         self.out.current_goal(goal, &self.global_frame, self.node.clock().now());
         let Some(prev) = self.exec.set_goal(goal, None, now) else { return Some(None) };
         if let Some(Outcome::Aborted(t)) = &prev.outcome {
-            let r = self.action.set_aborted(t);
+            let r = self.action.set_aborted(&t.to_string());
             self.publish_result(r);
         }
         Some(prev.cmd)
