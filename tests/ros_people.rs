@@ -2,7 +2,8 @@
 //! standing robot's tf and laser, a person's two legs walking past): `ferrobase people_tracker`
 //! publishes a track near the true position heading the way the person walks, and goes on after
 //! scans of NaN ranges, a NaN angle step and an unknown frame; move_base with a people layer in its
-//! local costmap publishes cost around the person.
+//! local costmap publishes cost around the person, whether its laser sees them or another source
+//! gives them as a PoseArray.
 #![cfg(feature = "ros1")]
 
 mod ros_common;
@@ -73,23 +74,23 @@ local_costmap:
   obstacle_layer:
     observation_sources: laser
     laser: {data_type: LaserScan, topic: scan, marking: true, clearing: true}
-people_tracker: {max_range_m: 6.0}
 ";
 
-#[test]
-fn move_base_tracks_people_into_its_people_layer() {
+/// move_base with [`PEOPLE_PARAMS`] plus `extra` (its `people_tracker` settings) against `walker.py mode`: the walker's
+/// report and move_base's stderr.
+fn move_base_with_walker(mode: &str, extra: &str) -> (serde_json::Value, String) {
     let core = Roscore::start();
     let dir = tempfile::tempdir().unwrap();
     let params = dir.path().join("people.yaml");
-    std::fs::write(&params, PEOPLE_PARAMS).unwrap();
+    std::fs::write(&params, format!("{PEOPLE_PARAMS}{extra}")).unwrap();
     let (ok, _, err) = run_tool(&core, "rosparam", &["load", params.to_str().unwrap(), "/move_base"]);
     assert!(ok, "rosparam load: {err}");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
     cmd.arg("move_base");
     let mut mb = spawn_with_stderr(&core, cmd, "ferrobase move_base");
-    let r = walker(&core, "costmap");
+    let r = walker(&core, mode);
     let log = stderr_of(&mut mb);
-    eprintln!("walker: {r}");
+    eprintln!("walker {mode}: {r}");
     assert_eq!(r["costmap"], true, "no local costmap: {r}\n{log}");
     assert!(log.contains("tracking people on the laser scans"), "{log}");
     // No inflation layer: only the people layer puts cost 0.35–0.7 m from the person's centre
@@ -97,4 +98,19 @@ fn move_base_tracks_people_into_its_people_layer() {
     let share = r["ring_share"].as_f64().unwrap();
     assert!(share > 0.5, "{:.0} % of the cells around the person have a cost: {r}\n{log}", 100.0 * share);
     assert_eq!(r["far_max"], 0, "cost far from the person: {r}");
+    (r, log)
+}
+
+#[test]
+fn move_base_tracks_people_into_its_people_layer() {
+    move_base_with_walker("costmap", "people_tracker: {max_range_m: 6.0}\n");
+}
+
+/// A person the laser does not see, given by another source as a PoseArray, is tracked the same
+/// way.
+#[test]
+fn move_base_fuses_people_from_an_external_topic() {
+    let (_, log) =
+        move_base_with_walker("external", "people_tracker: {max_range_m: 6.0, external_topic: /people_external}\n");
+    assert!(log.contains("people from /people_external fused"), "{log}");
 }

@@ -8,7 +8,7 @@
 use super::msgs::{geometry_msgs as gm, sensor_msgs as sm, std_msgs, visualization_msgs as vm, Time};
 use super::tf::{planar, TfBuffer, TfError};
 use crate::geometry::{LaserScan, PersonEstimate, Point2, Pose2};
-use crate::perception::people::{detect_people, PeopleError, PeopleTracker, ScanView};
+use crate::perception::people::{detect_people, Detection, PeopleError, PeopleTracker, ScanView};
 
 /// Why a scan was skipped.
 #[derive(Debug, PartialEq, thiserror::Error)]
@@ -103,18 +103,20 @@ impl LaserPeople {
     }
 
     /// One checked scan taken at `sensor` (tracking frame): detections (returns for which
-    /// `is_static` holds dropped), then the tracker at the scan's stamp. Returns the people
-    /// reported after it.
+    /// `is_static` holds dropped) and `external` ones (a camera, another tracker; tracking
+    /// frame), then the tracker at the scan's stamp. Returns the people reported after it.
     pub fn update(
         &mut self,
         m: sm::LaserScan,
         sensor: Pose2,
         is_static: &dyn Fn(Point2) -> bool,
+        external: &[Detection],
     ) -> Result<&[PersonEstimate], ScanError> {
         let stamp = m.header.stamp.to_secs_f64();
         let scan = LaserScan::from(m);
         let cfg = self.tracker.config();
-        let dets = detect_people(&scan, sensor, cfg, is_static);
+        let mut dets = detect_people(&scan, sensor, cfg, is_static);
+        dets.extend_from_slice(external);
         let view = ScanView { scan: &scan, sensor, max_range_m: cfg.max_range_m };
         self.tracker.update(stamp, &dets, Some(&view))?;
         self.people = self.tracker.people();

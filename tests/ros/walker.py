@@ -12,7 +12,9 @@ Modes (first argument):
               heading, and how many PoseArrays and tracks came after the bad scans.
   costmap  -- listens to /move_base/local_costmap/costmap; after 3 s prints one JSON line with the
               share of cells 0.35-0.7 m from the person that have a cost, and the most costly cell
-              further than 2 m from the person and the robot."""
+              further than 2 m from the person and the robot.
+  external -- as costmap, but the laser does not see the person (a wall only): the person's true
+              position is published as a PoseArray on /people_external (frame odom, 10 Hz)."""
 import json
 import math
 import sys
@@ -20,7 +22,7 @@ import threading
 
 import rospy
 import tf2_ros
-from geometry_msgs.msg import PoseArray, TransformStamped
+from geometry_msgs.msg import Pose, PoseArray, TransformStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import LaserScan
 
@@ -36,9 +38,9 @@ def legs(t):
     return [(X, y + 0.15 + g), (X, y - 0.15 - g)]
 
 
-def ranges_at(t):
+def ranges_at(t, with_legs=True):
     out = []
-    centres = legs(t)
+    centres = legs(t) if with_legs else []
     for i in range(N):
         a = AMIN + INC * i
         c, s = math.cos(a), math.sin(a)
@@ -69,6 +71,7 @@ def main():
     br = tf2_ros.TransformBroadcaster()
     scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=10)
     odom_pub = rospy.Publisher("/odom", Odometry, queue_size=10)
+    external_pub = rospy.Publisher("/people_external", PoseArray, queue_size=10)
     lock = threading.Lock()
     state = {"t0": None, "phase": "walk", "best": None, "after_bad": 0, "tracks_after_bad": 0, "costmap": None,
              "errors": []}
@@ -129,7 +132,14 @@ def main():
         scan.header.stamp, scan.header.frame_id = now, "base_laser"
         scan.angle_min, scan.angle_max, scan.angle_increment = AMIN, AMAX, INC
         scan.scan_time, scan.range_min, scan.range_max = 0.1, 0.05, 10.0
-        scan.ranges = ranges_at(t)
+        scan.ranges = ranges_at(t, mode != "external")
+        if mode == "external":
+            seen = PoseArray()
+            seen.header.stamp, seen.header.frame_id = now, "odom"
+            seen.poses = [Pose()]
+            seen.poses[0].position.x, seen.poses[0].position.y = X, Y0 + V * t
+            seen.poses[0].orientation.w = 1.0
+            external_pub.publish(seen)
         if phase == "bad":
             k = int(el * 10) % 3
             if k == 0:

@@ -18,8 +18,13 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-/// Scans queued between two steps, at most; beyond it the oldest goes (and is counted).
-pub(super) const MAX_QUEUED_SCANS: usize = 16;
+/// Scans queued between two steps, at most, and their bytes of ranges and intensities; beyond
+/// either the oldest goes (and is counted), the newest always stays.
+pub(super) const MAX_QUEUED_SCANS: (usize, usize) = (16, 32 << 20);
+
+fn scan_bytes(m: &sm::LaserScan) -> usize {
+    4 * (m.ranges.len() + m.intensities.len())
+}
 
 /// What the subscriptions hand to the loop.
 #[derive(Default)]
@@ -32,11 +37,13 @@ pub(super) struct Inbox {
 impl Inbox {
     /// Queues a scan; the oldest goes when the queue is full.
     pub fn push_scan(&mut self, m: sm::LaserScan) {
-        if self.scans.len() >= MAX_QUEUED_SCANS {
+        self.scans.push_back(m);
+        let (n, bytes) = MAX_QUEUED_SCANS;
+        while self.scans.len() > 1 && (self.scans.len() > n || self.scans.iter().map(scan_bytes).sum::<usize>() > bytes)
+        {
             self.scans.pop_front();
             self.dropped += 1;
         }
-        self.scans.push_back(m);
     }
 }
 
@@ -175,7 +182,7 @@ impl PeopleTrackerNode {
             (Some(map), Some(t)) => crate::sim::near_occupied(&map.grid, t.transform_point(p), margin),
             _ => false,
         };
-        self.people.update(m, sensor, &is_static)?;
+        self.people.update(m, sensor, &is_static, &[])?;
         Ok(())
     }
 
@@ -201,7 +208,16 @@ mod tests {
             m.header.seq = k;
             ib.push_scan(m);
         }
-        assert_eq!((ib.scans.len(), ib.dropped), (MAX_QUEUED_SCANS, 40 - MAX_QUEUED_SCANS as u64));
+        let n = MAX_QUEUED_SCANS.0;
+        assert_eq!((ib.scans.len(), ib.dropped), (n, 40 - n as u64));
         assert_eq!(ib.scans.back().map(|m| m.header.seq), Some(39));
+        // Large scans: the byte budget decides; one larger than it still stays.
+        let big = sm::LaserScan { ranges: vec![1.0; MAX_QUEUED_SCANS.1 / 4 / 3], ..Default::default() };
+        for _ in 0..5 {
+            ib.push_scan(big.clone());
+        }
+        assert_eq!(ib.scans.len(), 3);
+        ib.push_scan(sm::LaserScan { ranges: vec![1.0; MAX_QUEUED_SCANS.1 / 2], ..Default::default() });
+        assert_eq!(ib.scans.len(), 1);
     }
 }
