@@ -472,7 +472,7 @@ fn the_help_lists_every_subcommand_including_the_ros_nodes() {
         .collect();
     let mut want = vec!["map", "costmap", "plan", "sim", "demo", "fetch", "kinematics", "mack", "camera", "bench"];
     if cfg!(feature = "ros1") {
-        want.extend(["move_base", "amcl", "map_server"]);
+        want.extend(["move_base", "amcl", "map_server", "slam_gmapping", "people_tracker"]);
     }
     for w in want {
         assert!(listed.contains(&w), "{w} missing from --help: {listed:?}");

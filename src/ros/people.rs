@@ -118,7 +118,19 @@ impl LaserPeople {
         let mut dets = detect_people(&scan, sensor, cfg, is_static);
         dets.extend_from_slice(external);
         let view = ScanView { scan: &scan, sensor, max_range_m: cfg.max_range_m };
-        self.tracker.update(stamp, &dets, Some(&view))?;
+        match self.tracker.update(stamp, &dets, Some(&view)) {
+            // Stamps far in the past (a bag looped on wall time, a driver restarted): a new
+            // timeline, so the tracks start again rather than every later scan being refused.
+            Err(PeopleError::OutOfOrder { last, .. }) if last - stamp > RESTART_JUMP_S => {
+                eprintln!(
+                    "ferrobase: people tracker: scan stamps jumped back {:.1} s: every track forgotten",
+                    last - stamp
+                );
+                self.tracker.reset();
+                self.tracker.update(stamp, &dets, Some(&view))?;
+            }
+            r => r?,
+        }
         self.people = self.tracker.people();
         Ok(&self.people)
     }
@@ -128,6 +140,10 @@ impl LaserPeople {
         &self.people
     }
 }
+
+/// A scan stamped this much before the last one starts the tracker again, seconds (a smaller step
+/// back is refused: [`ScanError::Tracker`]).
+const RESTART_JUMP_S: f64 = 1.0;
 
 /// Below this speed (m/s) a person has no heading worth drawing.
 const STANDING_SPEED: f64 = 0.05;
@@ -222,6 +238,22 @@ mod tests {
         assert_eq!(check_scan(&s), Ok(()), "an unbounded range_max is allowed");
         s.range_max = 0.0;
         assert!(check_scan(&s).is_err());
+    }
+
+    #[test]
+    fn stamps_far_in_the_past_start_the_tracker_again_a_small_step_back_is_refused() {
+        let tracker = PeopleTracker::new(crate::perception::people::PeopleTrackerConfig::default()).unwrap();
+        let mut lp = LaserPeople::new(tracker);
+        let at = |sec: u32, nsec: u32| sm::LaserScan {
+            header: std_msgs::Header::new("laser", Time::new(sec, nsec)),
+            ..scan()
+        };
+        let none = |_: Point2| false;
+        assert!(lp.update(at(10, 0), Pose2::default(), &none, &[]).is_ok());
+        let back = lp.update(at(9, 600_000_000), Pose2::default(), &none, &[]);
+        assert!(matches!(back, Err(ScanError::Tracker(PeopleError::OutOfOrder { .. }))), "{back:?}");
+        assert!(lp.update(at(3, 0), Pose2::default(), &none, &[]).is_ok(), "a new timeline");
+        assert!(lp.update(at(3, 100_000_000), Pose2::default(), &none, &[]).is_ok());
     }
 
     #[test]
