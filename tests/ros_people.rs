@@ -1,7 +1,8 @@
 //! People tracking on the ROS 1 bridge against real rospy peers (`tests/ros/walker.py`: a
 //! standing robot's tf and laser, a person's two legs walking past): `ferrobase people_tracker`
-//! publishes a track near the true position heading the way the person walks, and goes on after
-//! scans of NaN ranges, a NaN angle step and an unknown frame; move_base with a people layer in its
+//! publishes a track near the true position heading the way the person walks, goes on after
+//! scans of NaN ranges, a NaN angle step and an unknown frame, and with the map drops two posts that
+//! are on it (without it they are a person); move_base with a people layer in its
 //! local costmap publishes cost around the person, whether its laser sees them or another source
 //! gives them as a PoseArray.
 #![cfg(feature = "ros1")]
@@ -17,13 +18,19 @@ fn walker(core: &Roscore, mode: &str) -> serde_json::Value {
     json(out.lines().last().unwrap_or_else(|| panic!("walker.py {mode} printed nothing: {err}")))
 }
 
-#[test]
-fn the_people_tracker_node_follows_a_walking_person_and_survives_bad_scans() {
+/// The people_tracker node against `walker.py tracker` with two leg-sized posts standing in view;
+/// `map`: the node uses the map (which has the posts) and the walker publishes it.
+fn tracker_with_walker(map: bool) -> (serde_json::Value, String) {
     let core = Roscore::start();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_ferrobase"));
-    cmd.args(["people_tracker", "_use_map:=false", "_max_range_m:=6.0"]);
+    cmd.args(["people_tracker", if map { "_use_map:=true" } else { "_use_map:=false" }, "_max_range_m:=6.0"]);
     let mut node = spawn_with_stderr(&core, cmd, "ferrobase people_tracker");
-    let r = walker(&core, "tracker");
+    let args: &[&str] = if map { &["tracker", "--posts", "--map"] } else { &["tracker", "--posts"] };
+    let mut a = vec!["tests/ros/walker.py"];
+    a.extend_from_slice(args);
+    let (ok, out, err) = run_tool(&core, "/usr/bin/python3", &a);
+    assert!(ok, "walker.py {args:?} failed: {err}");
+    let r = json(out.lines().last().unwrap_or_else(|| panic!("walker.py {args:?} printed nothing: {err}")));
     let alive = node.0.try_wait().unwrap().is_none();
     let log = stderr_of(&mut node);
     eprintln!("walker: {r}");
@@ -44,6 +51,21 @@ fn the_people_tracker_node_follows_a_walking_person_and_survives_bad_scans() {
     assert!(log.contains("angle_increment") || log.contains("nowhere"), "{log}");
     assert!(r["after_bad"].as_u64().unwrap() >= 10, "too few PoseArrays after the bad scans: {r}\n{log}");
     assert!(r["tracks_after_bad"].as_u64().unwrap() >= 5, "the person was not tracked again: {r}\n{log}");
+    (r, log)
+}
+
+#[test]
+fn the_people_tracker_node_follows_a_walking_person_and_survives_bad_scans() {
+    let (r, log) = tracker_with_walker(false);
+    // Without the map the posts are a person too (the control for the test below).
+    assert!(r["near_posts"].as_u64().unwrap() > 10, "the posts were not taken for a person: {r}\n{log}");
+}
+
+#[test]
+fn with_the_map_the_people_tracker_node_drops_returns_on_it() {
+    let (r, log) = tracker_with_walker(true);
+    assert!(log.contains("map 200x200 in map"), "{log}");
+    assert_eq!(r["near_posts"], 0, "the posts on the map were taken for a person: {r}\n{log}");
 }
 
 const PEOPLE_PARAMS: &str = "global_costmap:

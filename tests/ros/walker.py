@@ -13,6 +13,9 @@ Modes (first argument):
   costmap  -- listens to /move_base/local_costmap/costmap; after 3 s prints one JSON line with the
               share of cells 0.35-0.7 m from the person that have a cost, and the most costly cell
               further than 2 m from the person and the robot.
+  With --posts the scans also show two leg-sized posts standing still (the report counts the poses
+  near them as near_posts); with --map a latched /map (frame map, map->odom identity) has the posts
+  in it.
   external -- as costmap, but the laser does not see the person (a wall only): the person's true
               position is published as a PoseArray on /people_external (frame odom, 10 Hz)."""
 import json
@@ -30,6 +33,9 @@ N = 720
 AMIN, AMAX = -0.75 * math.pi, 0.75 * math.pi
 INC = (AMAX - AMIN) / (N - 1)
 LEG_R, X, V, Y0 = 0.06, 2.5, 0.5, -1.5
+# With --posts: two leg-sized posts that stand still (a coat stand), (1.5, -2.5 +- 0.15).
+POSTS = [(1.5, -2.35), (1.5, -2.65)]
+POSTS_AT = (1.5, -2.5)
 
 
 def legs(t):
@@ -38,9 +44,9 @@ def legs(t):
     return [(X, y + 0.15 + g), (X, y - 0.15 - g)]
 
 
-def ranges_at(t, with_legs=True):
+def ranges_at(t, with_legs=True, posts=False):
     out = []
-    centres = legs(t) if with_legs else []
+    centres = (legs(t) if with_legs else []) + (POSTS if posts else [])
     for i in range(N):
         a = AMIN + INC * i
         c, s = math.cos(a), math.sin(a)
@@ -64,16 +70,34 @@ def transform(parent, child, stamp):
 
 
 def main():
-    mode = rospy.myargv(sys.argv)[1]
+    args = rospy.myargv(sys.argv)
+    mode, posts, with_map = args[1], "--posts" in args, "--map" in args
     rospy.init_node("walker")
     static = tf2_ros.StaticTransformBroadcaster()
-    static.sendTransform(transform("base_link", "base_laser", rospy.Time.now()))
+    statics = [transform("base_link", "base_laser", rospy.Time.now())]
+    if with_map:
+        statics.append(transform("map", "odom", rospy.Time.now()))
+        grid = OccupancyGrid()
+        grid.header.stamp, grid.header.frame_id = rospy.Time.now(), "map"
+        grid.info.resolution, grid.info.width, grid.info.height = 0.05, 200, 200
+        grid.info.origin.position.x, grid.info.origin.position.y = -5.0, -5.0
+        grid.info.origin.orientation.w = 1.0
+        data = [0] * (200 * 200)
+        for j in range(200):
+            for i in range(200):
+                x, y = -5.0 + (i + 0.5) * 0.05, -5.0 + (j + 0.5) * 0.05
+                if any(math.hypot(x - px, y - py) <= LEG_R + 0.03 for (px, py) in POSTS):
+                    data[j * 200 + i] = 100
+        grid.data = data
+        map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
+        map_pub.publish(grid)
+    static.sendTransform(statics)
     br = tf2_ros.TransformBroadcaster()
     scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=10)
     odom_pub = rospy.Publisher("/odom", Odometry, queue_size=10)
     external_pub = rospy.Publisher("/people_external", PoseArray, queue_size=10)
     lock = threading.Lock()
-    state = {"t0": None, "phase": "walk", "best": None, "after_bad": 0, "tracks_after_bad": 0, "costmap": None,
+    state = {"t0": None, "phase": "walk", "best": None, "near_posts": 0, "after_bad": 0, "tracks_after_bad": 0, "costmap": None,
              "errors": []}
 
     def truth(stamp):
@@ -85,6 +109,8 @@ def main():
             if state["t0"] is None:
                 return
             tx, ty = truth(m.header.stamp)
+            state["near_posts"] += sum(1 for p in m.poses
+                                       if math.hypot(p.position.x - POSTS_AT[0], p.position.y - POSTS_AT[1]) < 0.3)
             if state["phase"] == "walk":
                 if m.poses:
                     state["errors"].append(min(math.hypot(p.position.x - tx, p.position.y - ty) for p in m.poses))
@@ -132,7 +158,7 @@ def main():
         scan.header.stamp, scan.header.frame_id = now, "base_laser"
         scan.angle_min, scan.angle_max, scan.angle_increment = AMIN, AMAX, INC
         scan.scan_time, scan.range_min, scan.range_max = 0.1, 0.05, 10.0
-        scan.ranges = ranges_at(t, mode != "external")
+        scan.ranges = ranges_at(t, mode != "external", posts)
         if mode == "external":
             seen = PoseArray()
             seen.header.stamp, seen.header.frame_id = now, "odom"
@@ -156,7 +182,7 @@ def main():
             errors = sorted(state["errors"])
             median = errors[len(errors) // 2] if errors else None
             print(json.dumps({"best": state["best"], "median_error": median, "tracked": len(errors),
-                              "after_bad": state["after_bad"],
+                              "after_bad": state["after_bad"], "near_posts": state["near_posts"],
                               "tracks_after_bad": state["tracks_after_bad"]}), flush=True)
             return
         m = state["costmap"]
