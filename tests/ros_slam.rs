@@ -176,7 +176,7 @@ fn a_clock_jumping_back_starts_a_new_map() {
     let clock_file = dir.path().join("clock");
     let mut robot = Command::new("/usr/bin/python3");
     robot.args(["tests/ros/fake_robot.py", "--no-map", "--clock-rate", "1", "--clock-file"]).arg(&clock_file);
-    let _robot = spawn(&core, robot);
+    let _robot = spawn_silent(&core, robot);
     core.run_ok(
         "rosparam",
         &["set", "/slam_gmapping", "{linearUpdate: 0.1, angularUpdate: 0.1, map_update_interval: 1.0}"],
@@ -186,11 +186,11 @@ fn a_clock_jumping_back_starts_a_new_map() {
     let drive = |core: &Roscore| {
         let mut d = Command::new("rostopic");
         d.args(["pub", "-r", "10", "/cmd_vel", "geometry_msgs/Twist", "{linear: {x: 0.2}, angular: {z: 0.3}}"]);
-        spawn(core, d)
+        spawn_silent(core, d)
     };
     let driver = drive(&core);
     std::thread::sleep(Duration::from_secs(5));
-    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/dynamic_map"]);
     assert!(
         ok && out.contains("resolution: 0.05"),
         "no map before the jump: {}\n{}",
@@ -207,13 +207,13 @@ fn a_clock_jumping_back_starts_a_new_map() {
     }
     // A new map from the scans after the restart.
     std::thread::sleep(Duration::from_secs(4));
-    let (ok, out) = run(&core, "rosservice", &["call", "/dynamic_map"]);
+    let (ok, out) = run_tool_merged(&core, "rosservice", &["call", "/dynamic_map"]);
     assert!(
         ok && out.contains("resolution: 0.05"),
         "no map after the jump: {}\n{}",
         &out[..out.len().min(300)],
         slam.stderr()
     );
-    let (ok, out) = run(&core, "rosnode", &["list"]);
+    let (ok, out) = run_tool_merged(&core, "rosnode", &["list"]);
     assert!(ok && out.contains("/slam_gmapping"), "{out}");
 }
