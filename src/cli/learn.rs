@@ -110,9 +110,7 @@ pub(crate) fn load_encoder(needed: bool) -> Result<Option<EfficientNetLite0>> {
 
 /// Loads a traversability model and the encoder it needs.
 pub(crate) fn load_model(path: &Path) -> Result<(TraversabilityModel, Option<EfficientNetLite0>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let needs_cnn = !text.contains("\"encoder\":\"none\"");
-    let net = load_encoder(needs_cnn)?;
+    let net = load_encoder(TraversabilityModel::needs_encoder(path)?)?;
     let model = TraversabilityModel::load(path, net.as_ref())?;
     Ok((model, net))
 }

@@ -121,6 +121,19 @@ impl TraversabilityModel {
         }
     }
 
+    /// Whether the model file at `path` has CNN channels (and so needs the encoder to load).
+    pub fn needs_encoder(path: &Path) -> Result<bool, TraversabilityError> {
+        #[derive(Deserialize)]
+        struct Head {
+            encoder: String,
+        }
+        let text = crate::files::read_text_limited(path, MAX_MODEL_BYTES)
+            .map_err(|source| TraversabilityError::Read { path: path.into(), source })?;
+        let h: Head = serde_json::from_str(&text)
+            .map_err(|e| TraversabilityError::Model { path: path.into(), reason: e.to_string() })?;
+        Ok(h.encoder != "none")
+    }
+
     /// Reads a model file and checks it against the encoder that will feed it.
     pub fn load(path: &Path, net: Option<&EfficientNetLite0>) -> Result<Self, TraversabilityError> {
         let text = crate::files::read_text_limited(path, MAX_MODEL_BYTES)
