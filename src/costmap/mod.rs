@@ -28,7 +28,7 @@ pub use layered::LayeredCostmap;
 pub use learned::LearnedLayer;
 pub use obstacle::{fill_convex_polygon, line_cells, raytrace_line, ObstacleLayer};
 pub use people::{person_cost, write_people, PeopleLayer, MAX_LAYER_PEOPLE};
-pub use render::{render_png, render_rgb};
+pub use render::{cost_rgb, render_png, render_rgb};
 pub use static_layer::{MapReception, MapUpdate, StaticLayer};
 pub use wavefront::WavefrontInflation;
 

@@ -22,9 +22,14 @@ fn palette(v: i8) -> [u8; 3] {
     }
 }
 
+/// The rviz colour of one cost.
+pub fn cost_rgb(cost: u8) -> [u8; 3] {
+    palette(to_occupancy(cost))
+}
+
 /// RGB bytes of the costmap, top row first.
 pub fn render_rgb(c: &Costmap) -> Vec<u8> {
-    let lut: Vec<[u8; 3]> = (0..=255u8).map(|cost| palette(to_occupancy(cost))).collect();
+    let lut: Vec<[u8; 3]> = (0..=255u8).map(cost_rgb).collect();
     let (w, h) = (c.size_x() as usize, c.size_y() as usize);
     let mut out = Vec::with_capacity(w * h * 3);
     for y in (0..h).rev() {

@@ -617,6 +617,20 @@ fn prism_hit(o: &Vector3<f64>, d: &Vector3<f64>, poly: &[[f64; 2]], height: f64)
             best = Some((t, true));
         }
     }
+    edge_crossings(o, d, poly, |t| {
+        if t > 0.0 && best.map_or(true, |b| t < b.0) {
+            let z = o.z + d.z * t;
+            if (0.0..=height).contains(&z) {
+                best = Some((t, false));
+            }
+        }
+    });
+    best
+}
+
+/// Calls `f` with the ray parameter `t` (any sign) of every crossing of the ray's plan-view line
+/// with an edge of `poly` (the vertical walls of a prism over it).
+pub(super) fn edge_crossings(o: &Vector3<f64>, d: &Vector3<f64>, poly: &[[f64; 2]], mut f: impl FnMut(f64)) {
     let n = poly.len();
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
@@ -626,16 +640,11 @@ fn prism_hit(o: &Vector3<f64>, d: &Vector3<f64>, poly: &[[f64; 2]], height: f64)
             continue;
         }
         let (wx, wy) = (a[0] - o.x, a[1] - o.y);
-        let t = (wx * ey - wy * ex) / den;
         let u = (wx * d.y - wy * d.x) / den;
-        if t > 0.0 && (0.0..=1.0).contains(&u) && best.map_or(true, |b| t < b.0) {
-            let z = o.z + d.z * t;
-            if (0.0..=height).contains(&z) {
-                best = Some((t, false));
-            }
+        if (0.0..=1.0).contains(&u) {
+            f((wx * ey - wy * ex) / den);
         }
     }
-    best
 }
 
 /// Standard normal sample (Box–Muller).

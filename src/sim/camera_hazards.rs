@@ -238,21 +238,11 @@ impl HazardGeometry {
             }
             let t1 = (-depth - o.z) / d.z;
             let mut best = (t1, Surface::DropFloor { index: i });
-            let n = polygon.len();
-            for k in 0..n {
-                let (a, b) = (polygon[k], polygon[(k + 1) % n]);
-                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-                let den = d.x * ey - d.y * ex;
-                if den.abs() < 1e-12 {
-                    continue;
-                }
-                let (wx, wy) = (a[0] - o.x, a[1] - o.y);
-                let t = (wx * ey - wy * ex) / den;
-                let u = (wx * d.y - wy * d.x) / den;
-                if t > t0 + 1e-9 && t < best.0 && (0.0..=1.0).contains(&u) {
+            super::camera::edge_crossings(o, d, polygon, |t| {
+                if t > t0 + 1e-9 && t < best.0 {
                     best = (t, Surface::DropWall { index: i });
                 }
-            }
+            });
             return best;
         }
         (t0, Surface::Floor)

@@ -89,25 +89,7 @@ pub fn render_hazard_panels(
     let gap = 6;
     let mut img = image::RgbImage::from_pixel(3 * w + 2 * gap, h, image::Rgb([255, 255, 255]));
     let costmap_rgb = |c: &crate::costmap::Costmap, x: f64, y: f64| -> [u8; 3] {
-        match c.world_to_map(x, y).and_then(|(mx, my)| c.cost(mx, my)) {
-            Some(v) => {
-                let one = crate::costmap::Costmap::new(
-                    crate::costmap::GridGeometry {
-                        size_x: 1,
-                        size_y: 1,
-                        resolution: 1.0,
-                        origin_x: 0.0,
-                        origin_y: 0.0,
-                    },
-                    v,
-                );
-                one.map_or([128, 128, 128], |o| {
-                    let rgb = crate::costmap::render_rgb(&o);
-                    [rgb[0], rgb[1], rgb[2]]
-                })
-            }
-            None => [128, 128, 128],
-        }
+        c.world_to_map(x, y).and_then(|(mx, my)| c.cost(mx, my)).map_or([128, 128, 128], crate::costmap::cost_rgb)
     };
     for py in 0..h {
         for px in 0..w {

@@ -64,6 +64,23 @@ struct MbConv {
     skip: bool,
 }
 
+impl MbConv {
+    /// Expand, depthwise, project, and the skip connection where the block has one.
+    fn forward(&self, x: FeatureMap, threads: usize) -> FeatureMap {
+        let inp = if self.skip { Some(x.clone()) } else { None };
+        let e = match &self.expand {
+            Some(e) => e.forward(&x),
+            None => x,
+        };
+        let d = self.dw.forward(&e, threads);
+        let mut y = self.project.forward(&d);
+        if let Some(inp) = inp {
+            y.data.iter_mut().zip(&inp.data).for_each(|(a, b)| *a += b);
+        }
+        y
+    }
+}
+
 /// The network, batch norm folded, weights in GEMM layout.
 #[derive(Debug, Clone)]
 pub struct EfficientNetLite0 {
@@ -227,17 +244,7 @@ impl EfficientNetLite0 {
     pub fn features_of_input(&self, x: &FeatureMap) -> FeatureMap {
         let mut x = self.stem.forward(x);
         for b in &self.blocks {
-            let inp = if b.skip { Some(x.clone()) } else { None };
-            let e = match &b.expand {
-                Some(e) => e.forward(&x),
-                None => x,
-            };
-            let d = b.dw.forward(&e, self.threads);
-            let mut y = b.project.forward(&d);
-            if let Some(inp) = inp {
-                y.data.iter_mut().zip(&inp.data).for_each(|(a, b)| *a += b);
-            }
-            x = y;
+            x = b.forward(x, self.threads);
         }
         self.head.forward(&x)
     }
@@ -250,17 +257,7 @@ impl EfficientNetLite0 {
         let Some(&last) = taps.iter().max() else { return out };
         let mut x = self.stem.forward(x);
         for (i, b) in self.blocks.iter().enumerate().take(last + 1) {
-            let inp = if b.skip { Some(x.clone()) } else { None };
-            let e = match &b.expand {
-                Some(e) => e.forward(&x),
-                None => x,
-            };
-            let d = b.dw.forward(&e, self.threads);
-            let mut y = b.project.forward(&d);
-            if let Some(inp) = inp {
-                y.data.iter_mut().zip(&inp.data).for_each(|(a, b)| *a += b);
-            }
-            x = y;
+            x = b.forward(x, self.threads);
             if taps.contains(&i) {
                 out.push(x.clone());
             }

@@ -280,8 +280,8 @@ impl Layer for LearnedLayer {
     }
 
     fn reset(&mut self) {
-        for (&k, _) in self.costly.iter() {
-            let (x, y) = ((k.0 as f64 + 0.5) * self.resolution, (k.1 as f64 + 0.5) * self.resolution);
+        for &k in self.costly.keys() {
+            let (x, y) = self.centre(k);
             self.dirty.touch(x, y);
         }
         self.beliefs.clear();
